@@ -1,0 +1,1 @@
+"""Session-log analysis: MCAP to pandas, metrics, statistics and plots (arrives with step 3)."""

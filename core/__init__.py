@@ -1,0 +1,1 @@
+"""The HARPS decision core: models, beliefs, planner and session loop. Never imports Textual."""

@@ -1,0 +1,1 @@
+"""Validation domains for the generic planner and filter."""

@@ -1,0 +1,219 @@
+"""The ``harps`` command line (DESIGN section 4).
+
+Exit codes: 0 success, 2 bad input (a message on stderr says what was wrong and what to do),
+1 a failure of the run itself. ``--json`` prints one JSON object as the last stdout line.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Callable, Sequence
+
+from rich.console import Console
+from rich.table import Table
+
+EXIT_OK, EXIT_FAILURE, EXIT_USAGE = 0, 1, 2
+
+MODES = ("both", "active", "passive", "robot")
+
+NOT_BUILT: dict[str, str] = {
+    "tui": "the operator console arrives with step 5",
+    "replay": "session replay arrives with step 6",
+    "script": "scripted trials arrive with step 5",
+    "sim": "headless HARPS trials arrive with step 3",
+    "study": "batch studies arrive with step 4",
+    "analyze": "log analysis arrives with step 3",
+}
+"""Subcommands that are part of the contract but not built yet, and when they arrive."""
+
+
+class UsageError(Exception):
+    """A mistake in the command line: reported in one line with exit code 2."""
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a number of at least 1, got {value}")
+    return value
+
+
+def _non_negative_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected a number of at least 0, got {value}")
+    return value
+
+
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {value}")
+    return value
+
+
+def _probability(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number between 0 and 1, got {text!r}") from None
+    if not 0.0 <= value <= 1.0:
+        raise argparse.ArgumentTypeError(f"expected a number between 0 and 1, got {value}")
+    return value
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (exit 2) instead of a usage dump."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n(see '{self.prog} --help')\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The parser of every subcommand of the contract."""
+    parser = _Parser(prog="harps", description="Human-assisted robotic search: planner, console, studies.")
+    sub = parser.add_subparsers(dest="command", parser_class=_Parser, metavar="COMMAND")
+
+    tui = sub.add_parser("tui", help="the operator console (default)")
+    tui.add_argument("--scenario", metavar="PATH", help="scenario TOML file (default: the embedded scenario)")
+    tui.add_argument("--seed", type=_non_negative_int, default=None, help="random seed")
+    tui.add_argument("--mode", choices=MODES, default="both", help="what the operator may do")
+    tui.add_argument("--speed", type=_positive_float, default=1.0, help="simulated seconds per wall second")
+    tui.add_argument("--log-dir", metavar="DIR", default="logs", help="folder for the session log")
+
+    replay = sub.add_parser("replay", help="play back a logged session")
+    replay.add_argument("session", metavar="SESSION.mcap")
+
+    script = sub.add_parser("script", help="a keyboard-driven trial from a script, headless")
+    script.add_argument("script", metavar="SCRIPT")
+    script.add_argument("--out", metavar="FILE.mcap")
+    script.add_argument("--seed", type=_non_negative_int, default=None)
+
+    sim = sub.add_parser("sim", help="one headless trial with a simulated human")
+    sim.add_argument("--seed", type=_non_negative_int, default=0)
+    sim.add_argument("--human", choices=("sim", "none"), default="sim")
+    sim.add_argument("--accuracy", type=_probability, default=None)
+    sim.add_argument("--availability", type=_probability, default=None)
+    sim.add_argument("--assumed-accuracy", type=_probability, default=None)
+    sim.add_argument("--sketch-interval", type=_positive_float, default=None)
+    sim.add_argument("--planner", choices=("predictive", "blind"), default="predictive")
+    sim.add_argument("--sims", type=_positive_int, default=None)
+    sim.add_argument("--out", metavar="FILE.mcap")
+    sim.add_argument("--json", action="store_true")
+
+    study = sub.add_parser("study", help="a batch study over many trials")
+    study.add_argument("name", metavar="NAME")
+    study.add_argument("--trials", type=_positive_int, default=None)
+    study.add_argument("--workers", type=_positive_int, default=None)
+    study.add_argument("--scheduler", metavar="ADDRESS")
+    study.add_argument("--out", metavar="DIR")
+    study.add_argument("--json", action="store_true")
+
+    analyze = sub.add_parser("analyze", help="metrics and plots from session logs")
+    analyze.add_argument("paths", nargs="+", metavar="FILE_OR_DIR")
+    analyze.add_argument("--out", metavar="DIR")
+    analyze.add_argument("--json", action="store_true")
+
+    bench = sub.add_parser("bench", help="planner and filter benchmark on whole episodes")
+    bench.add_argument("--problem", choices=("harps", "rocksample", "tiger"), default="rocksample")
+    bench.add_argument("--sims", type=_positive_int, default=1000, help="simulations per decision (default 1000)")
+    bench.add_argument("--episodes", type=_positive_int, default=10, help="episodes to play (default 10)")
+    bench.add_argument("--particles", type=_positive_int, default=10_000, help="belief particles (default 10000)")
+    bench.add_argument("--seed", type=_non_negative_int, default=0, help="episode e uses seed + e (default 0)")
+    bench.add_argument("--exploration", type=_positive_float, default=None, help="UCB1 constant (default per problem)")
+    bench.add_argument("--backup", choices=("mean", "max"), default=None, help="value backup (default per problem)")
+    bench.add_argument("--json", action="store_true", help="print the figures as one JSON line")
+    return parser
+
+
+def _print_json(obj: dict) -> None:
+    sys.stdout.write(json.dumps(obj) + "\n")
+    sys.stdout.flush()
+
+
+def run_bench_command(args: argparse.Namespace) -> int:
+    """``harps bench``: play episodes, print the figures."""
+    if args.problem == "harps":
+        raise UsageError("harps bench --problem harps: the HARPS model arrives with step 2; use tiger or rocksample")
+    from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
+
+    from core.bench import BenchSettings, run_bench
+
+    settings = BenchSettings(
+        problem=args.problem,
+        simulations=args.sims,
+        episodes=args.episodes,
+        particles=args.particles,
+        seed=args.seed,
+        exploration=args.exploration,
+        backup=args.backup,
+    )
+    err = Console(stderr=True)
+    with Progress(
+        TextColumn(f"bench {args.problem}"),
+        BarColumn(),
+        TextColumn("{task.completed}/{task.total} episodes"),
+        TimeRemainingColumn(),
+        console=err,
+        transient=True,
+    ) as progress:
+        err.print("compiling kernels (cached after the first run)...", style="dim")
+        task = progress.add_task("episodes", total=settings.episodes)
+        result = run_bench(settings, progress=lambda done, total: progress.update(task, completed=done))
+    out = Console()
+    table = Table(title=f"harps bench --problem {args.problem}", show_header=False)
+    sem = "n/a" if result.return_sem is None else f"{result.return_sem:.2f}"
+    rows = [
+        ("episodes", f"{result.episodes} ({result.decisions} decisions)"),
+        ("simulations per decision", f"{settings.simulations}"),
+        ("particles", f"{settings.particles}"),
+        ("sims/s", f"{result.sims_per_s:,.0f}"),
+        ("model steps/s", f"{result.steps_per_s:,.0f}"),
+        ("median decision time", f"{result.decision_ms_median:.2f} ms"),
+        ("mean belief update", f"{result.update_ms_mean:.3f} ms"),
+        ("mean discounted return", f"{result.return_mean:.2f} ± {sem} (s.e.)"),
+        ("JIT warm-up", f"{result.warmup_s:.2f} s"),
+    ]
+    for key, value in rows:
+        table.add_row(key, value)
+    out.print(table)
+    if args.json:
+        _print_json(result.to_json())
+    return EXIT_OK
+
+
+COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {"bench": run_bench_command}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``harps`` and ``python -m harps_tui``."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    command = args.command or "tui"
+    handler = COMMANDS.get(command)
+    if handler is None:
+        sys.stderr.write(f"harps {command}: not built yet: {NOT_BUILT[command]}\n")
+        return EXIT_USAGE
+    try:
+        return handler(args)
+    except UsageError as exc:
+        sys.stderr.write(f"{exc}\n")
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        sys.stderr.write(f"harps {command}: interrupted\n")
+        return EXIT_FAILURE
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,67 @@
+"""Tiny deterministic models whose search values are known exactly, for planner tests."""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from core.compiled import ModelKernels
+from core.generative import GenerativeModel, uniform_legal_rollout, zero_leaf_value
+
+
+@njit(cache=True)
+def _chain_gen(params, s, a, rng, sp):  # noqa: ANN001, ANN202
+    length, reward, duration = params
+    sp[0] = s[0] + 1.0
+    return 0, reward, sp[0] >= length, duration
+
+
+@njit(cache=True)
+def _chain_obs_prob(params, s, a, sp, o):  # noqa: ANN001, ANN202
+    return 1.0 if o == 0 else 0.0
+
+
+@njit(cache=True)
+def _one_action(params, s, mask):  # noqa: ANN001, ANN202
+    mask[:] = True
+    return mask.shape[0]
+
+
+@njit(cache=True)
+def _no_action(params, s, mask):  # noqa: ANN001, ANN202
+    mask[:] = False
+    return 0
+
+
+@njit(cache=True)
+def constant_leaf(params, s):  # noqa: ANN001, ANN201
+    return 5.0
+
+
+class Chain(GenerativeModel):
+    """One action; each step pays ``reward`` and lasts ``duration``; the episode ends after ``length`` steps.
+
+    The value of the root action is exactly sum_{k < length} reward * gamma ** (k * duration)
+    (or the truncated sum plus a leaf estimate when the search depth is shorter).
+    """
+
+    name = "chain"
+    state_dim = 1
+    n_actions = 1
+    reward_range = (0.0, 1.0)
+
+    def __init__(self, length: int = 3, reward: float = 1.0, duration: float = 2.0, discount: float = 0.9,
+                 legal: bool = True) -> None:
+        self.discount = discount
+        self._kernels = ModelKernels.build(
+            (float(length), float(reward), float(duration)),
+            _chain_gen, _chain_obs_prob, _one_action if legal else _no_action,
+            uniform_legal_rollout, zero_leaf_value,
+        )
+
+    @property
+    def kernels(self) -> ModelKernels:
+        return self._kernels
+
+    def sample_initial(self, n: int, rng: np.random.Generator) -> np.ndarray:
+        return np.zeros((n, 1))

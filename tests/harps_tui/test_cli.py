@@ -1,0 +1,75 @@
+"""The `harps` command line contract: subcommands, exit codes, the bench JSON line."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from harps_tui.cli import EXIT_USAGE, NOT_BUILT, build_parser, main
+
+BENCH_KEYS = {"sims_per_s", "steps_per_s", "decision_ms_median", "update_ms_mean", "return_mean", "return_sem", "episodes"}
+
+
+@pytest.mark.parametrize("command", sorted(NOT_BUILT))
+def test_unbuilt_subcommands_say_so_with_exit_2(command, capsys) -> None:
+    argv = {"replay": ["replay", "x.mcap"], "script": ["script", "s.txt"], "study": ["study", "human"],
+            "analyze": ["analyze", "logs"]}.get(command, [command])
+    assert main(argv) == EXIT_USAGE
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "not built yet" in err[0] and command in err[0]
+
+
+def test_no_arguments_means_tui(capsys) -> None:
+    assert main([]) == EXIT_USAGE
+    assert "harps tui: not built yet" in capsys.readouterr().err
+
+
+def test_parser_knows_every_contract_option() -> None:
+    parser = build_parser()
+    args = parser.parse_args(["sim", "--seed", "3", "--human", "none", "--accuracy", "0.9", "--availability", "0.8",
+                              "--assumed-accuracy", "0.7", "--sketch-interval", "30", "--planner", "blind",
+                              "--sims", "500", "--out", "a.mcap", "--json"])
+    assert (args.seed, args.human, args.planner, args.sims, args.assumed_accuracy) == (3, "none", "blind", 500, 0.7)
+    args = parser.parse_args(["tui", "--mode", "robot", "--speed", "2", "--log-dir", "d", "--seed", "1"])
+    assert (args.mode, args.speed, args.log_dir) == ("robot", 2.0, "d")
+    args = parser.parse_args(["study", "human", "--trials", "5", "--workers", "2", "--scheduler", "tcp://h:1"])
+    assert (args.name, args.trials, args.workers) == ("human", 5, 2)
+
+
+@pytest.mark.parametrize(
+    "argv, fragment",
+    [
+        (["bench", "--sims", "0"], "at least 1"),
+        (["bench", "--problem", "chess"], "invalid choice"),
+        (["sim", "--accuracy", "1.5"], "between 0 and 1"),
+        (["bench", "--episodes", "many"], "whole number"),
+        (["frobnicate"], "invalid choice"),
+    ],
+)
+def test_bad_input_gets_a_message_and_exit_2(argv, fragment, capsys) -> None:
+    with pytest.raises(SystemExit) as exc:
+        main(argv)
+    assert exc.value.code == EXIT_USAGE
+    err = capsys.readouterr().err
+    assert fragment in err and "Traceback" not in err
+
+
+def test_bench_harps_not_built_yet(capsys) -> None:
+    assert main(["bench", "--problem", "harps"]) == EXIT_USAGE
+    assert "step 2" in capsys.readouterr().err
+
+
+def test_bench_json_is_the_last_line(capsys) -> None:
+    assert main(["bench", "--problem", "tiger", "--sims", "50", "--episodes", "3", "--particles", "200", "--json"]) == 0
+    out = capsys.readouterr().out.strip().splitlines()
+    result = json.loads(out[-1])
+    assert BENCH_KEYS <= set(result) and result["episodes"] == 3
+    assert result["sims_per_s"] > 0 and result["decision_ms_median"] > 0
+
+
+def test_python_dash_m_is_the_same_entry_point() -> None:
+    done = subprocess.run([sys.executable, "-m", "harps_tui", "sim"], capture_output=True, text=True, timeout=120)
+    assert done.returncode == EXIT_USAGE and "harps sim: not built yet" in done.stderr
