@@ -20,18 +20,20 @@ core/problems/rocksample.py), not taken from pomdp-py's bundled examples, whose 
 differ (e.g. their Tiger resets after a door opens, their RockSample treats legality and the
 east exit differently).
 
-Where pomdp-py's API forces a deviation (see also the report printed with --json):
+Where pomdp-py's API forces a deviation:
 
 * pomdp-py has no notion of a terminal state: every simulation and rollout runs to
   ``max_depth``. Episode ends (a door opens, the robot exits east) are therefore modelled as an
-  absorbing zero-reward TERMINAL state with a single legal action and the observation "none".
+  absorbing zero-reward TERMINAL state with a single legal action and a fixed observation
+  ("nothing" for Tiger, "none" for RockSample).
   Values are unchanged (every step after the end adds 0), but planning time is spent on the
   padding, so sims/s is lower than a terminal-aware planner would reach on the same models.
 * The real episode still stops at the terminal transition; the planner is never asked to act
   in TERMINAL.
 * If the real observation was never (or only once) simulated, ``POMCP.update`` raises "Particle
   deprivation"; we then fall back to pomdp-py's own ``update_particles_belief`` (rejection
-  filtering of the previous particles) and rebuild the tree. Such events are counted.
+  filtering of the previous particles) and rebuild the tree. Such events are counted
+  (``particle_deprivations`` in the JSON summary).
 """
 
 from __future__ import annotations
@@ -533,6 +535,7 @@ def main(argv: Sequence[str] | None = None) -> None:
         print(
             f"episode {episode + 1}/{settings.episodes}: return {result.discounted_return:.3f}, "
             f"{result.decisions} decisions, {result.sims / result.planning_s:.0f} sims/s, "
+            f"{result.reinvigorations} reinvigorations, {result.deprivations} deprivations, "
             f"actions {' '.join(result.actions)}",
             file=sys.stderr,
             flush=True,

@@ -103,19 +103,27 @@ class UpdateReport:
 
 @njit(cache=True, nogil=True)
 def systematic_indices(weights, u0):  # noqa: ANN001, ANN201 - numba kernel
-    """Systematic resampling: n indices from normalised weights and one uniform draw ``u0`` in [0, 1)."""
+    """Systematic resampling: n indices from non-negative weights and one uniform draw ``u0`` in [0, 1).
+
+    Pointer k sits at (u0 + k) / n of the total weight and picks the particle whose interval
+    [C(j-1), C(j)) of the running sum contains it, so a zero-weight particle is never picked.
+    """
     n = weights.shape[0]
     out = np.empty(n, dtype=np.int64)
-    step = 1.0 / n
-    u = u0 * step
+    total = 0.0
+    for w in weights:  # the same summation order as the running sum below
+        total += w
+    step = total / n
     cumulative = weights[0]
     j = 0
     for i in range(n):
-        while u > cumulative and j < n - 1:
+        u = (u0 + i) * step
+        while u >= cumulative and j < n - 1:
             j += 1
             cumulative += weights[j]
+        while weights[j] == 0.0 and j > 0:  # rounding at the very end of the sum
+            j -= 1
         out[i] = j
-        u += step
     return out
 
 

@@ -21,10 +21,6 @@ from core.pomcp import POMCP, PlannerConfig
 from core.problems.rocksample import RockSample
 from core.problems.tiger import Tiger
 
-PROBLEMS: tuple[str, ...] = ("tiger", "rocksample", "harps")
-"""Problem names ``harps bench`` accepts."""
-
-
 @dataclass(frozen=True)
 class BenchSettings:
     """What one benchmark run does."""
@@ -54,18 +50,29 @@ class BenchResult:
     """The figures of a benchmark run (the keys of ``harps bench --json``)."""
 
     problem: str
+    """The problem benchmarked."""
     sims_per_s: float
+    """Simulations per second of planning time."""
     steps_per_s: float
+    """Generative model steps (tree and rollouts) per second of planning time."""
     decision_ms_median: float
+    """Median wall-clock time of one decision."""
     update_ms_mean: float
+    """Mean wall-clock time of one belief update."""
     return_mean: float
+    """Mean discounted return over the episodes."""
     return_sem: float | None
     """Standard error of the mean return; None with a single episode."""
     episodes: int
+    """Episodes played."""
     decisions: int
+    """Decisions taken over all episodes."""
     simulations: int
+    """Simulations run over all decisions."""
     warmup_s: float
+    """Seconds spent compiling or loading the compiled kernels before any timing."""
     settings: dict
+    """The settings of the run, with the planner defaults filled in."""
 
     def to_json(self) -> dict:
         """The JSON object printed by ``harps bench --json``."""

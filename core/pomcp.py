@@ -264,7 +264,7 @@ class POMCP:
         elapsed = time.perf_counter() - start
         visits, values = tree.root_statistics()
         if not np.any(visits > 0):
-            raise self._no_decision(belief, reason, int(stats[STAT_SIMS]))
+            raise self._no_decision(reason, int(stats[STAT_SIMS]))
         action = self._choose(visits, values)
         return action, SearchInfo(
             action=action,
@@ -285,7 +285,7 @@ class POMCP:
             return int(tried[np.argmax(visits[tried])])
         return int(tried[np.argmax(values[tried])])
 
-    def _no_decision(self, belief: ParticleBelief, reason: str, sims: int) -> NoDecisionError:
+    def _no_decision(self, reason: str, sims: int) -> NoDecisionError:
         if sims > 0:
             return NoLegalActionError(
                 f"{self.model.name}: no legal action in any of the {sims} root states sampled from the belief"

@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
 
 from core.belief import (
     BeliefError, BootstrapFilter, FilterConfig, ParticleBelief, systematic_indices, systematic_resample,
@@ -119,3 +122,19 @@ def test_belief_summaries() -> None:
     belief = ParticleBelief(np.array([[0.0, 2.0], [2.0, 4.0]]), np.array([0.25, 0.75]))
     np.testing.assert_allclose(belief.mean(), [1.5, 3.5])
     assert belief.ess() == pytest.approx(1 / (0.25**2 + 0.75**2))
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    weights=arrays(np.float64, st.integers(1, 60), elements=st.floats(0.0, 1e6)).filter(lambda w: w.sum() > 0),
+    u=st.floats(0.0, 1.0, exclude_max=True),
+)
+def test_systematic_indices_property(weights: np.ndarray, u: float) -> None:
+    """For any weights and offset: n valid, sorted indices, each count within 1 of n * w."""
+    w = weights / weights.sum()
+    idx = systematic_indices(w, u)
+    assert idx.shape == w.shape and np.all(np.diff(idx) >= 0)
+    assert idx.min() >= 0 and idx.max() < len(w)
+    counts = np.bincount(idx, minlength=len(w))
+    assert np.all(np.abs(counts - len(w) * w) < 1 + 1e-6)
+    assert np.all(w[idx] > 0)  # a particle of weight zero is never copied
