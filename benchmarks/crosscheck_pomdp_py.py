@@ -71,8 +71,8 @@ DEFAULT_EXPLORATION = {"tiger": 110.0, "rocksample": 20.0}
 # --------------------------------------------------------------------------------------------
 
 
-class NamedAction(pomdp_py.Action):
-    """An action identified by an integer index (HARPS's action numbering)."""
+class _Indexed:
+    """A value identified by an integer index (HARPS's numbering of actions or observations)."""
 
     def __init__(self, index: int, name: str) -> None:
         self.index = index
@@ -82,27 +82,18 @@ class NamedAction(pomdp_py.Action):
         return self.index
 
     def __eq__(self, other: object) -> bool:
-        return isinstance(other, NamedAction) and other.index == self.index
+        return type(other) is type(self) and other.index == self.index  # type: ignore[attr-defined]
 
     def __repr__(self) -> str:
         return self.name
 
 
-class NamedObservation(pomdp_py.Observation):
-    """An observation identified by an integer index (HARPS's observation numbering)."""
+class NamedAction(_Indexed, pomdp_py.Action):
+    """An action of HARPS's numbering."""
 
-    def __init__(self, index: int, name: str) -> None:
-        self.index = index
-        self.name = name
 
-    def __hash__(self) -> int:
-        return self.index
-
-    def __eq__(self, other: object) -> bool:
-        return isinstance(other, NamedObservation) and other.index == self.index
-
-    def __repr__(self) -> str:
-        return self.name
+class NamedObservation(_Indexed, pomdp_py.Observation):
+    """An observation of HARPS's numbering."""
 
 
 class LegalRandomRollout(pomdp_py.RandomRollout):

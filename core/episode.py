@@ -70,6 +70,7 @@ def run_episode(
     decisions: list[DecisionRecord] = []
     updates: list[float] = []
     terminated = False
+    planner.reset()
     for _ in range(max_steps):
         action, info = planner.plan(belief, rngs["planner"])
         mean = belief.mean() if keep_beliefs else np.empty(0)
@@ -84,5 +85,6 @@ def run_episode(
         t0 = time.perf_counter()
         belief, _report = filt.update(belief, action, step.observation, rngs["filter"])
         updates.append(time.perf_counter() - t0)
+        planner.advance(action, step.observation)
         state = step.next_state
     return EpisodeResult(discounted, total, terminated, decisions, updates)

@@ -21,7 +21,9 @@ import numpy as np
 
 from core.belief import ParticleBelief
 from core.generative import GenerativeModel
-from core.pomcp_kernel import N_STATS, STAT_DEPTH, STAT_SIMS, STAT_STEPS, STAT_TREE_DEPTH, search
+from core.pomcp_kernel import (
+    N_STATS, STAT_DEPTH, STAT_SIMS, STAT_STEPS, STAT_TREE_DEPTH, copy_subtree, find_child, search,
+)
 
 
 class NoDecisionError(RuntimeError):
@@ -54,6 +56,9 @@ class PlannerConfig:
     """Maximum number of actions in a simulation, tree and rollout together."""
     action_selection: Literal["value", "visits"] = "value"
     """Pick the root action of highest value, or the most visited one."""
+    reuse_tree: bool = True
+    """Keep the subtree below the action taken and the observation received for the next
+    decision (Silver & Veness); the episode loop calls ``advance`` and ``reset``."""
     backup: Literal["mean", "max"] = "mean"
     """Value backup: "mean" (POMCP's Monte Carlo returns) or "max" (Bellman-style, see pomcp_kernel)."""
     batch_time_s: float = 0.005
@@ -100,6 +105,8 @@ class SearchInfo:
     """Mean discounted return per root action (NaN where never tried)."""
     stop_reason: Literal["simulations", "deadline", "cancelled"]
     """What ended the search."""
+    reused_simulations: int
+    """Simulations inherited at the root from the previous decision's tree."""
     tree_nodes: int
     """Belief nodes in the tree."""
 
@@ -153,6 +160,21 @@ class _Tree:
         self.q_value = bigger(self.q_value, 0.0)
         self.q_child = bigger(self.q_child, -1)
 
+    def subtree(self, root: int) -> "_Tree":
+        """A new tree holding the subtree below belief node ``root``, re-rooted at 0."""
+        out = _Tree(self.n_actions, self.v_visits.shape[0])
+        n_v, n_q = copy_subtree(
+            self.v_visits, self.v_first_q, self.v_obs, self.v_sibling, self.q_visits, self.q_value, self.q_child,
+            root, self.n_actions,
+            out.v_visits, out.v_first_q, out.v_obs, out.v_sibling, out.q_visits, out.q_value, out.q_child,
+        )  # fmt: skip
+        out.sizes[:] = (n_v, n_q)
+        return out
+
+    def child(self, action: int, observation: int) -> int:
+        """The root's child reached by ``action`` then ``observation``, or -1."""
+        return int(find_child(self.v_first_q, self.v_obs, self.v_sibling, self.q_child, 0, action, observation))
+
     def root_statistics(self) -> tuple[np.ndarray, np.ndarray]:
         """Visits and values of the root's actions (NaN values where untried)."""
         first = int(self.v_first_q[0])
@@ -168,6 +190,11 @@ class POMCP:
 
     ``rollout`` and ``leaf_value`` replace the model's default rollout policy and leaf value
     estimate; they are numba functions with the signatures of :mod:`core.compiled`.
+
+    With ``reuse_tree`` the planner keeps its tree between decisions: after acting, call
+    :meth:`advance` with the action and the observation; at a new episode call :meth:`reset`.
+    A planner with a kept tree serves one decision sequence; use one planner per concurrent
+    search.
     """
 
     def __init__(
@@ -178,23 +205,57 @@ class POMCP:
         rollout: Any | None = None,
         leaf_value: Any | None = None,
     ) -> None:
-        self.model = model
         self.config = config or PlannerConfig()
-        self._kernels = model.kernels.with_policy(rollout=rollout, leaf_value=leaf_value)
+        self._rollout = rollout
+        self._leaf_value = leaf_value
+        self._tree: _Tree | None = None
+        self.set_model(model)
+
+    @property
+    def model(self) -> GenerativeModel:
+        """The model the planner searches (replace it with :meth:`set_model`)."""
+        return self._model
+
+    def set_model(self, model: GenerativeModel) -> None:
+        """Plan with a new model (version) from now on, discarding every statistic of the old one."""
+        self._model = model
+        self._kernels = model.kernels.with_policy(rollout=self._rollout, leaf_value=self._leaf_value)
         lo, hi = model.reward_range
         self.exploration = float(self.config.exploration if self.config.exploration is not None else hi - lo)
         self._log_gamma = math.log(model.discount) if model.discount > 0 else -math.inf
+        self._tree = None
+
+    def reset(self) -> None:
+        """Forget the kept tree (a new episode starts)."""
+        self._tree = None
+
+    def advance(self, action: int, observation: int) -> bool:
+        """Move the kept tree's root to the node after ``action`` and ``observation``.
+
+        Returns True when that node existed (its statistics seed the next search); False when
+        there is nothing to keep, and the next search starts afresh.
+        """
+        tree, self._tree = self._tree, None
+        if tree is None:
+            return False
+        child = tree.child(int(action), int(observation))
+        if child < 0:
+            return False
+        self._tree = tree.subtree(child)
+        return True
 
     def warm_up(self) -> float:
-        """Compile or load every kernel now; return the seconds it took."""
+        """Compile or load every kernel now; return the seconds it took. The kept tree is dropped."""
         t0 = time.perf_counter()
         self._kernels.compile()
         rng = np.random.default_rng(0)
         belief = ParticleBelief.from_model(self.model, 4, rng)
         try:
             self.plan(belief, rng, simulations=2, time_limit_s=None)
+            self.advance(0, 0)
         except NoDecisionError:
             pass
+        self._tree = None
         return time.perf_counter() - t0
 
     def plan(
@@ -224,7 +285,9 @@ class POMCP:
         deadline = None if limit is None else start + limit
         k = self._kernels
         n_actions = self.model.n_actions
-        tree = _Tree(n_actions, (sims + 1) if sims is not None else 4096)
+        tree = self._tree if self._tree is not None else _Tree(n_actions, (sims + 1) if sims is not None else 4096)
+        self._tree = None
+        reused = int(tree.v_visits[0])
         stats = np.zeros(N_STATS, dtype=np.int64)
         states = np.ascontiguousarray(belief.states, dtype=np.float64)
         cumulative = np.cumsum(belief.weights)
@@ -262,8 +325,11 @@ class POMCP:
                 per_sim_s = (time.perf_counter() - now) / ran
                 batch = max(1, int(self.config.batch_time_s / per_sim_s))
         elapsed = time.perf_counter() - start
+        if self.config.reuse_tree:
+            self._tree = tree
         visits, values = tree.root_statistics()
         if not np.any(visits > 0):
+            self._tree = None
             raise self._no_decision(reason, int(stats[STAT_SIMS]))
         action = self._choose(visits, values)
         return action, SearchInfo(
@@ -276,6 +342,7 @@ class POMCP:
             visits=visits,
             values=values,
             stop_reason=reason,
+            reused_simulations=reused,
             tree_nodes=int(tree.sizes[0]),
         )
 

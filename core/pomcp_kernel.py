@@ -209,3 +209,65 @@ def search(  # noqa: ANN201, PLR0913 - numba kernel: flat arguments keep it cach
         stats[STAT_SIMS] += 1
         done += 1
     return done
+
+
+@njit(cache=True, nogil=True)
+def copy_subtree(  # noqa: ANN201, PLR0913 - numba kernel
+    v_visits, v_first_q, v_obs, v_sibling, q_visits, q_value, q_child,
+    root, n_actions,
+    nv_visits, nv_first_q, nv_obs, nv_sibling, nq_visits, nq_value, nq_child,
+):
+    """Copy the subtree below belief node ``root`` into the (empty) ``nv_*``/``nq_*`` arrays.
+
+    ``root`` becomes node 0. Nodes are numbered in breadth-first order and child lists keep
+    their order, so a search continued on the copy is the one it would have been on the
+    original. Returns the numbers of belief and action nodes copied.
+    """
+    queue = np.empty(v_visits.shape[0], dtype=np.int64)  # old ids, in new-id order
+    queue[0] = root
+    nv_sibling[0] = -1
+    n_v = 1
+    n_q = 0
+    head = 0
+    while head < n_v:
+        old = queue[head]
+        new = head
+        head += 1
+        nv_visits[new] = v_visits[old]
+        nv_obs[new] = v_obs[old]
+        first = v_first_q[old]
+        if first < 0:
+            nv_first_q[new] = -1
+            continue
+        nfirst = n_q
+        nv_first_q[new] = nfirst
+        n_q += n_actions
+        for a in range(n_actions):
+            nq_visits[nfirst + a] = q_visits[first + a]
+            nq_value[nfirst + a] = q_value[first + a]
+            nq_child[nfirst + a] = -1
+            child = q_child[first + a]
+            previous = -1
+            while child >= 0:
+                queue[n_v] = child
+                nv_sibling[n_v] = -1
+                if previous < 0:
+                    nq_child[nfirst + a] = n_v
+                else:
+                    nv_sibling[previous] = n_v
+                previous = n_v
+                n_v += 1
+                child = v_sibling[child]
+    return n_v, n_q
+
+
+@njit(cache=True, nogil=True)
+def find_child(v_first_q, v_obs, v_sibling, q_child, node, action, obs):  # noqa: ANN001, ANN201
+    """The belief node reached from ``node`` by ``action`` then ``obs``, or -1."""
+    first = v_first_q[node]
+    if first < 0:
+        return -1
+    child = q_child[first + action]
+    while child >= 0 and v_obs[child] != obs:
+        child = v_sibling[child]
+    return child

@@ -44,3 +44,11 @@ def test_logs_folder_contents_are_ignored() -> None:
     ignore = (ROOT / ".gitignore").read_text().splitlines()
     assert "logs/*" in ignore and "!logs/README.md" in ignore
     assert (ROOT / "logs" / "README.md").exists()
+
+
+def test_readme_python_examples_run() -> None:
+    text = (ROOT / "README.md").read_text()
+    blocks = re.findall(r"```python\n(.*?)```", text, re.S)
+    assert blocks
+    for block in blocks:
+        exec(compile(block, "README.md", "exec"), {})

@@ -14,7 +14,8 @@ from core.pomcp import (
     POMCP, NoLegalActionError, NoSimulationError, PlannerConfig, SearchCancelledError,
 )
 from core.problems.rocksample import RockSample
-from core.problems.tiger import Tiger
+from core.episode import run_episode
+from core.problems.tiger import HEAR_LEFT, HEAR_RIGHT, LISTEN, NOTHING, Tiger
 from tests.core.toy_models import Chain, constant_leaf
 
 
@@ -160,3 +161,73 @@ def test_bad_planner_configs_are_refused(kwargs, message) -> None:
 def test_belief_of_the_wrong_model_is_refused() -> None:
     with pytest.raises(ValueError, match="columns"):
         POMCP(Tiger()).plan(_belief(RockSample()), np.random.default_rng(0))
+
+
+def test_tree_reuse_carries_the_subtree_over() -> None:
+    """After advance(a, o) the next search starts from the old child's statistics, exactly."""
+    tiger = Tiger()
+    planner = POMCP(tiger, PlannerConfig(simulations=500))
+    belief = _belief(tiger)
+    planner.plan(belief, np.random.default_rng(0))
+    old = planner._tree
+    child = old.child(LISTEN, HEAR_LEFT)
+    first = old.v_first_q[child]
+    expected_visits = old.q_visits[first : first + 3].copy()
+    expected_values = old.q_value[first : first + 3].copy()
+    assert planner.advance(LISTEN, HEAR_LEFT)
+    copied = planner._tree
+    np.testing.assert_array_equal(copied.q_visits[:3], expected_visits)
+    np.testing.assert_array_equal(copied.q_value[:3], expected_values)
+    assert copied.v_visits[0] == old.v_visits[child] and copied.sizes[0] < old.sizes[0]
+    _, info = planner.plan(belief, np.random.default_rng(1))
+    assert info.reused_simulations == old.v_visits[child] > 0
+    assert info.visits.sum() == expected_visits.sum() + 500
+
+
+def test_subtree_copy_keeps_every_descendant() -> None:
+    """Copying a whole tree from its root reproduces it node for node (ids in BFS order)."""
+    rs = RockSample()
+    planner = POMCP(rs, PlannerConfig(simulations=3000, exploration=20))
+    planner.plan(_belief(rs), np.random.default_rng(2))
+    tree = planner._tree
+    copy = tree.subtree(0)
+    assert tuple(copy.sizes) == tuple(tree.sizes)
+    assert copy.v_visits[: copy.sizes[0]].sum() == tree.v_visits[: tree.sizes[0]].sum()
+    assert sorted(copy.q_value[: copy.sizes[1]]) == sorted(tree.q_value[: tree.sizes[1]])
+
+
+def test_no_reuse_after_unseen_observation_model_change_or_reset() -> None:
+    tiger = Tiger()
+    planner = POMCP(tiger, PlannerConfig(simulations=200))
+    belief = _belief(tiger)
+    planner.plan(belief, np.random.default_rng(0))
+    assert not planner.advance(LISTEN, NOTHING)  # never simulated: nothing to keep
+    assert planner.plan(belief, np.random.default_rng(0))[1].reused_simulations == 0
+    assert planner.advance(LISTEN, HEAR_RIGHT)
+    planner.set_model(Tiger())  # a new model version: statistics of the old one are discarded
+    assert planner.plan(belief, np.random.default_rng(0))[1].reused_simulations == 0
+    planner.advance(LISTEN, HEAR_RIGHT)
+    planner.reset()
+    assert planner.plan(belief, np.random.default_rng(0))[1].reused_simulations == 0
+    fresh = POMCP(tiger, PlannerConfig(simulations=200, reuse_tree=False))
+    fresh.plan(belief, np.random.default_rng(0))
+    assert not fresh.advance(LISTEN, HEAR_LEFT)
+
+
+def test_whole_episodes_replay_bit_identically() -> None:
+    """Same seed: the same actions, observations, rewards and search figures, to the bit."""
+    rs = RockSample()
+
+    def play(seed: int):
+        planner = POMCP(rs, PlannerConfig(simulations=300, exploration=20))
+        return run_episode(rs, planner, seed=seed, particles=500)
+
+    first, second, other = play(5), play(5), play(6)
+    assert first.discounted_return == second.discounted_return
+    assert [(d.action, d.observation, d.reward) for d in first.decisions] == [
+        (d.action, d.observation, d.reward) for d in second.decisions
+    ]
+    for a, b in zip(first.decisions, second.decisions):
+        np.testing.assert_array_equal(a.info.values, b.info.values)
+        assert a.info.model_steps == b.info.model_steps and a.info.reused_simulations == b.info.reused_simulations
+    assert [d.action for d in other.decisions] != [d.action for d in first.decisions]
