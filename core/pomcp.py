@@ -192,9 +192,9 @@ class POMCP:
     estimate; they are numba functions with the signatures of :mod:`core.compiled`.
 
     With ``reuse_tree`` the planner keeps its tree between decisions: after acting, call
-    :meth:`advance` with the action and the observation; at a new episode call :meth:`reset`.
-    A planner with a kept tree serves one decision sequence; use one planner per concurrent
-    search.
+    :meth:`advance` with the action and the observation, and the next search starts from the
+    matching subtree. A search not preceded by ``advance`` starts afresh. A planner with a
+    kept tree serves one decision sequence; use one planner per concurrent search.
     """
 
     def __init__(
@@ -208,7 +208,8 @@ class POMCP:
         self.config = config or PlannerConfig()
         self._rollout = rollout
         self._leaf_value = leaf_value
-        self._tree: _Tree | None = None
+        self._searched: _Tree | None = None  # the last search's tree, until advance() or reset()
+        self._kept: _Tree | None = None  # the subtree the next search continues
         self.set_model(model)
 
     @property
@@ -223,11 +224,12 @@ class POMCP:
         lo, hi = model.reward_range
         self.exploration = float(self.config.exploration if self.config.exploration is not None else hi - lo)
         self._log_gamma = math.log(model.discount) if model.discount > 0 else -math.inf
-        self._tree = None
+        self.reset()
 
     def reset(self) -> None:
-        """Forget the kept tree (a new episode starts)."""
-        self._tree = None
+        """Forget every kept statistic (a new episode starts)."""
+        self._searched = None
+        self._kept = None
 
     def advance(self, action: int, observation: int) -> bool:
         """Move the kept tree's root to the node after ``action`` and ``observation``.
@@ -235,13 +237,13 @@ class POMCP:
         Returns True when that node existed (its statistics seed the next search); False when
         there is nothing to keep, and the next search starts afresh.
         """
-        tree, self._tree = self._tree, None
+        tree, self._searched, self._kept = self._searched, None, None
         if tree is None:
             return False
         child = tree.child(int(action), int(observation))
         if child < 0:
             return False
-        self._tree = tree.subtree(child)
+        self._kept = tree.subtree(child)
         return True
 
     def warm_up(self) -> float:
@@ -255,7 +257,7 @@ class POMCP:
             self.advance(0, 0)
         except NoDecisionError:
             pass
-        self._tree = None
+        self.reset()
         return time.perf_counter() - t0
 
     def plan(
@@ -285,8 +287,8 @@ class POMCP:
         deadline = None if limit is None else start + limit
         k = self._kernels
         n_actions = self.model.n_actions
-        tree = self._tree if self._tree is not None else _Tree(n_actions, (sims + 1) if sims is not None else 4096)
-        self._tree = None
+        tree = self._kept if self._kept is not None else _Tree(n_actions, (sims + 1) if sims is not None else 4096)
+        self.reset()
         reused = int(tree.v_visits[0])
         stats = np.zeros(N_STATS, dtype=np.int64)
         states = np.ascontiguousarray(belief.states, dtype=np.float64)
@@ -326,10 +328,10 @@ class POMCP:
                 batch = max(1, int(self.config.batch_time_s / per_sim_s))
         elapsed = time.perf_counter() - start
         if self.config.reuse_tree:
-            self._tree = tree
+            self._searched = tree
         visits, values = tree.root_statistics()
         if not np.any(visits > 0):
-            self._tree = None
+            self._searched = None
             raise self._no_decision(reason, int(stats[STAT_SIMS]))
         action = self._choose(visits, values)
         return action, SearchInfo(

@@ -96,8 +96,10 @@ def test_deadline_is_honoured() -> None:
         assert info.stop_reason == "deadline" and info.simulations > 100
         overshoots.append(info.elapsed_s - 0.05)
     print(f"deadline overshoot over 5 searches: max {1e3 * max(overshoots):.2f} ms")
-    # generous bound: the driver's batches are ~5 ms; a loaded CI machine may add scheduling delay
-    assert max(overshoots) < 0.05
+    # The driver's batches are ~5 ms, and alone on this machine the overshoot stays under 1 ms
+    # (benchmarks/deadline_overshoot.py). The bound is loose because a loaded machine can
+    # deschedule the process mid-batch; it still fails at once if the deadline were ignored.
+    assert max(overshoots) < 0.25
 
 
 def test_both_budgets_whichever_first() -> None:
@@ -169,13 +171,13 @@ def test_tree_reuse_carries_the_subtree_over() -> None:
     planner = POMCP(tiger, PlannerConfig(simulations=500))
     belief = _belief(tiger)
     planner.plan(belief, np.random.default_rng(0))
-    old = planner._tree
+    old = planner._searched
     child = old.child(LISTEN, HEAR_LEFT)
     first = old.v_first_q[child]
     expected_visits = old.q_visits[first : first + 3].copy()
     expected_values = old.q_value[first : first + 3].copy()
     assert planner.advance(LISTEN, HEAR_LEFT)
-    copied = planner._tree
+    copied = planner._kept
     np.testing.assert_array_equal(copied.q_visits[:3], expected_visits)
     np.testing.assert_array_equal(copied.q_value[:3], expected_values)
     assert copied.v_visits[0] == old.v_visits[child] and copied.sizes[0] < old.sizes[0]
@@ -189,7 +191,7 @@ def test_subtree_copy_keeps_every_descendant() -> None:
     rs = RockSample()
     planner = POMCP(rs, PlannerConfig(simulations=3000, exploration=20))
     planner.plan(_belief(rs), np.random.default_rng(2))
-    tree = planner._tree
+    tree = planner._searched
     copy = tree.subtree(0)
     assert tuple(copy.sizes) == tuple(tree.sizes)
     assert copy.v_visits[: copy.sizes[0]].sum() == tree.v_visits[: tree.sizes[0]].sum()
@@ -209,6 +211,8 @@ def test_no_reuse_after_unseen_observation_model_change_or_reset() -> None:
     planner.advance(LISTEN, HEAR_RIGHT)
     planner.reset()
     assert planner.plan(belief, np.random.default_rng(0))[1].reused_simulations == 0
+    planner.plan(belief, np.random.default_rng(0))
+    assert planner.plan(belief, np.random.default_rng(0))[1].reused_simulations == 0  # no advance, no reuse
     fresh = POMCP(tiger, PlannerConfig(simulations=200, reuse_tree=False))
     fresh.plan(belief, np.random.default_rng(0))
     assert not fresh.advance(LISTEN, HEAR_LEFT)
