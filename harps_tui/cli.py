@@ -7,6 +7,7 @@ Exit codes: 0 success, 2 bad input (a message on stderr says what was wrong and 
 from __future__ import annotations
 
 import argparse
+import importlib.metadata
 import math
 import json
 import sys
@@ -56,6 +57,13 @@ _positive_float = _typed(float, lambda v: math.isfinite(v) and v > 0, "a positiv
 _probability = _typed(float, lambda v: 0.0 <= v <= 1.0, "a number between 0 and 1")
 
 
+def _version() -> str:
+    try:
+        return importlib.metadata.version("harps")
+    except importlib.metadata.PackageNotFoundError:  # running from a source tree that is not installed
+        return "unknown"
+
+
 class _Parser(argparse.ArgumentParser):
     """argparse with one-line errors (exit 2) instead of a usage dump."""
 
@@ -66,6 +74,7 @@ class _Parser(argparse.ArgumentParser):
 def build_parser() -> argparse.ArgumentParser:
     """The parser of every subcommand of the contract."""
     parser = _Parser(prog="harps", description="Human-assisted robotic search: planner, console, studies.")
+    parser.add_argument("--version", action="version", version=f"harps {_version()}")
     sub = parser.add_subparsers(dest="command", parser_class=_Parser, metavar="COMMAND")
 
     tui = sub.add_parser("tui", help="the operator console (default)")
@@ -109,7 +118,9 @@ def build_parser() -> argparse.ArgumentParser:
     analyze.add_argument("--json", action="store_true")
 
     bench = sub.add_parser("bench", help="planner and filter benchmark on whole episodes")
-    bench.add_argument("--problem", choices=("harps", "rocksample", "tiger"), default="rocksample")
+    bench.add_argument(
+        "--problem", choices=("harps", "rocksample", "tiger"), default="rocksample", help="problem (default rocksample)"
+    )
     bench.add_argument("--sims", type=_positive_int, default=1000, help="simulations per decision (default 1000)")
     bench.add_argument("--episodes", type=_positive_int, default=10, help="episodes to play (default 10)")
     bench.add_argument("--particles", type=_positive_int, default=10_000, help="belief particles (default 10000)")
