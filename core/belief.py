@@ -102,21 +102,22 @@ class UpdateReport:
 
 
 @njit(cache=True, nogil=True)
-def systematic_indices(weights, u0):  # noqa: ANN001, ANN201 - numba kernel
-    """Systematic resampling: n indices from non-negative weights and one uniform draw ``u0`` in [0, 1).
+def systematic_indices(weights, u0, count):  # noqa: ANN001, ANN201 - numba kernel
+    """Systematic resampling: ``count`` indices from non-negative weights and one draw ``u0`` in [0, 1).
 
-    Pointer k sits at (u0 + k) / n of the total weight and picks the particle whose interval
-    [C(j-1), C(j)) of the running sum contains it, so a zero-weight particle is never picked.
+    Pointer k sits at (u0 + k) / count of the total weight and picks the particle whose
+    interval [C(j-1), C(j)) of the running sum contains it, so a zero-weight particle is never
+    picked and particle j is picked floor or ceil of count * w(j) times.
     """
     n = weights.shape[0]
-    out = np.empty(n, dtype=np.int64)
+    out = np.empty(count, dtype=np.int64)
     total = 0.0
     for w in weights:  # the same summation order as the running sum below
         total += w
-    step = total / n
+    step = total / count
     cumulative = weights[0]
     j = 0
-    for i in range(n):
+    for i in range(count):
         u = (u0 + i) * step
         while u >= cumulative and j < n - 1:
             j += 1
@@ -127,10 +128,11 @@ def systematic_indices(weights, u0):  # noqa: ANN001, ANN201 - numba kernel
     return out
 
 
-def systematic_resample(belief: ParticleBelief, rng: np.random.Generator) -> ParticleBelief:
-    """Equally weighted particles drawn systematically in proportion to the weights."""
-    idx = systematic_indices(belief.weights, rng.random())
-    return ParticleBelief(np.ascontiguousarray(belief.states[idx]), np.full(belief.n, 1.0 / belief.n))
+def systematic_resample(belief: ParticleBelief, rng: np.random.Generator, count: int | None = None) -> ParticleBelief:
+    """``count`` (default: as many as now) equally weighted particles drawn systematically by weight."""
+    n = belief.n if count is None else int(count)
+    idx = systematic_indices(belief.weights, rng.random(), n)
+    return ParticleBelief(np.ascontiguousarray(belief.states[idx]), np.full(n, 1.0 / n))
 
 
 def predict(model: GenerativeModel, belief: ParticleBelief, action: int, rng: np.random.Generator) -> np.ndarray:
@@ -184,9 +186,10 @@ class BootstrapFilter:
             total = float(weights.sum())
         posterior = ParticleBelief(next_states, weights / total)
         ess = posterior.ess()
-        resampled = ess < self.config.resample_threshold * posterior.n
+        # Recovery may bring a different number of candidates: resample back to the belief's size.
+        resampled = ess < self.config.resample_threshold * posterior.n or posterior.n != belief.n
         if resampled:
-            posterior = systematic_resample(posterior, rng)
+            posterior = systematic_resample(posterior, rng, belief.n)
             if self.config.reinvigorate_fraction > 0.0:
                 posterior, extra = self._mix_in(posterior, action, observation, rng)
                 reinvigorated += extra
@@ -216,14 +219,23 @@ class BootstrapFilter:
     def _mix_in(
         self, belief: ParticleBelief, action: int, observation: int, rng: np.random.Generator
     ) -> tuple[ParticleBelief, int]:
-        """Replace a random fraction of equally weighted particles by reinvigoration proposals."""
+        """Replace a random fraction of equally weighted particles by proposals that fit the observation.
+
+        Proposals are drawn in proportion to their likelihood of the latest observation, so
+        the fresh particles never contradict it; with no fitting proposal nothing changes.
+        """
         k = int(round(self.config.reinvigorate_fraction * belief.n))
         if k == 0:
             return belief, 0
         fresh = self.model.reinvigorate(belief.states, action, observation, rng)
         if fresh is None or len(fresh) == 0:
             return belief, 0
+        fresh = np.ascontiguousarray(fresh, dtype=np.float64)
+        lik = self.model.likelihood(fresh, action, fresh, observation)
+        total = float(lik.sum())
+        if not np.isfinite(total) or total <= 0.0:
+            return belief, 0
+        picks = systematic_indices(lik / total, rng.random(), k)
         states = belief.states.copy()
-        slots = rng.choice(belief.n, size=k, replace=False)
-        states[slots] = fresh[rng.integers(0, len(fresh), size=k)]
+        states[rng.choice(belief.n, size=k, replace=False)] = fresh[picks]
         return ParticleBelief(states, belief.weights), k

@@ -7,7 +7,9 @@ on-disk cache; a first-class function type is keyed only by its signature, so th
 kernels are compiled once per parameter type and cached across runs.
 
 A model provides plain ``@numba.njit(cache=True)`` functions with these signatures, where
-``params`` is the model's own tuple of scalars and arrays and states are float64 vectors:
+``params`` is the model's own tuple of scalars and arrays and states are float64 vectors.
+``gen`` receives ``next_state`` as a copy of ``state`` and changes what moves; it must not
+raise (compiled callbacks cannot carry Python exceptions):
 
 ==============  =========================================================  ===================
 name            arguments                                                  returns

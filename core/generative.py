@@ -177,7 +177,7 @@ class GenerativeModel(ABC):
         a = self._check_action(action)
         n = arr.shape[0]
         out = Prediction(
-            next_states=np.empty_like(arr),
+            next_states=arr.copy(),  # gen changes what moves (see core.compiled)
             observations=np.empty(n, dtype=np.int64),
             rewards=np.empty(n, dtype=np.float64),
             terminal=np.empty(n, dtype=np.bool_),

@@ -219,11 +219,13 @@ class POMCP:
 
     def set_model(self, model: GenerativeModel) -> None:
         """Plan with a new model (version) from now on, discarding every statistic of the old one."""
+        if not 0.0 < model.discount <= 1.0:
+            raise ValueError(f"{model.name}: discount must lie in (0, 1], got {model.discount}")
         self._model = model
         self._kernels = model.kernels.with_policy(rollout=self._rollout, leaf_value=self._leaf_value)
         lo, hi = model.reward_range
         self.exploration = float(self.config.exploration if self.config.exploration is not None else hi - lo)
-        self._log_gamma = math.log(model.discount) if model.discount > 0 else -math.inf
+        self._log_gamma = math.log(model.discount)
         self.reset()
 
     def reset(self) -> None:
@@ -237,6 +239,8 @@ class POMCP:
         Returns True when that node existed (its statistics seed the next search); False when
         there is nothing to keep, and the next search starts afresh.
         """
+        if not 0 <= int(action) < self.model.n_actions:
+            raise ValueError(f"{self.model.name}: action {action} is out of range 0..{self.model.n_actions - 1}")
         tree, self._searched, self._kept = self._searched, None, None
         if tree is None:
             return False
@@ -279,6 +283,10 @@ class POMCP:
         limit = self.config.time_limit_s if time_limit_s == "config" else time_limit_s
         if sims is None and limit is None:
             raise ValueError("planner: give a simulation budget, a time limit, or both")
+        if sims is not None and sims < 1:
+            raise ValueError(f"planner: simulations must be at least 1, got {sims}")
+        if limit is not None and not limit > 0:
+            raise ValueError(f"planner: time_limit_s must be positive, got {limit}")
         if belief.states.shape[1] != self.model.state_dim:
             raise ValueError(
                 f"planner: belief states have {belief.states.shape[1]} columns, the model expects {self.model.state_dim}"
@@ -287,14 +295,16 @@ class POMCP:
         deadline = None if limit is None else start + limit
         k = self._kernels
         n_actions = self.model.n_actions
-        tree = self._kept if self._kept is not None else _Tree(n_actions, (sims + 1) if sims is not None else 4096)
+        # Room for a moderate search up front; larger ones grow the arrays as they go.
+        tree = self._kept if self._kept is not None else _Tree(n_actions, min(sims or 4096, 4096) + 1)
         self.reset()
         reused = int(tree.v_visits[0])
         stats = np.zeros(N_STATS, dtype=np.int64)
+        root_legal = np.zeros(n_actions, dtype=np.bool_)
         states = np.ascontiguousarray(belief.states, dtype=np.float64)
         cumulative = np.cumsum(belief.weights)
         per_sim_s = 0.0
-        batch = 16
+        batch = 1  # the first batch times one simulation: a slow model cannot overrun a deadline
         reason: Literal["simulations", "deadline", "cancelled"] = "simulations"
         while True:
             if cancel is not None and cancel.is_set():
@@ -319,20 +329,28 @@ class POMCP:
                 tree.v_visits, tree.v_first_q, tree.v_obs, tree.v_sibling,
                 tree.q_visits, tree.q_value, tree.q_child, tree.sizes,
                 batch, self.config.max_depth, self._log_gamma, self.exploration, self.config.backup == "max",
-                rng, stats,
+                rng, stats, root_legal,
             )  # fmt: skip
-            if ran < batch:
-                tree.grow()
+            full = ran < batch  # stopped early: the arrays could not hold another simulation
             if ran > 0:
                 per_sim_s = (time.perf_counter() - now) / ran
                 batch = max(1, int(self.config.batch_time_s / per_sim_s))
+            if full:
+                tree.grow()
         elapsed = time.perf_counter() - start
         if self.config.reuse_tree:
             self._searched = tree
         visits, values = tree.root_statistics()
-        if not np.any(visits > 0):
+        # Statistics inherited through advance() may cover actions no current particle allows.
+        visits[~root_legal] = 0
+        values[~root_legal] = np.nan
+        done = int(stats[STAT_SIMS])
+        if done == 0 or not np.any(visits > 0):
             self._searched = None
-            raise self._no_decision(reason, int(stats[STAT_SIMS]))
+            raise self._no_decision(reason, done)
+        if not np.all(np.isfinite(values[visits > 0])):
+            self._searched = None
+            raise ValueError(f"{self.model.name}: the search produced non-finite action values (NaN or infinite rewards?)")
         action = self._choose(visits, values)
         return action, SearchInfo(
             action=action,

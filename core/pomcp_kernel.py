@@ -57,6 +57,10 @@ def _select_ucb(node, n_actions, mask, v_visits, v_first_q, q_visits, q_value, e
             ties += 1
             if rng.random() * ties < 1.0:
                 chosen = a
+    if chosen < 0:  # every score NaN (a model returned NaN): stay inside the node's block
+        for a in range(n_actions):
+            if mask[a]:
+                return a
     return chosen
 
 
@@ -85,6 +89,7 @@ def _rollout(gen, legal, rollout, leaf, params, state, spare, mask, depth, max_d
                 stats[STAT_DEPTH] = d
             return total
         a = rollout(params, cur, mask, rng)
+        nxt[:] = cur
         _o, r, terminal, duration = gen(params, cur, a, rng, nxt)
         stats[STAT_STEPS] += 1
         total += discount * r
@@ -125,8 +130,12 @@ def search(  # noqa: ANN201, PLR0913 - numba kernel: flat arguments keep it cach
     max_backup,
     rng,
     stats,
+    root_legal,
 ):
-    """Run up to ``n_sims`` POMCP simulations from root particles; return how many ran."""
+    """Run up to ``n_sims`` POMCP simulations from root particles; return how many ran.
+
+    ``root_legal`` accumulates the actions legal in at least one root state simulated here.
+    """
     dim = root_states.shape[1]
     cur = np.empty(dim)
     nxt = np.empty(dim)
@@ -157,6 +166,9 @@ def search(  # noqa: ANN201, PLR0913 - numba kernel: flat arguments keep it cach
                 break
             if legal(params, cur, mask) == 0:
                 break
+            if depth == 0:
+                for a in range(n_actions):
+                    root_legal[a] |= mask[a]
             if v_first_q[node] < 0:
                 first = sizes[1]
                 v_first_q[node] = first
@@ -166,6 +178,7 @@ def search(  # noqa: ANN201, PLR0913 - numba kernel: flat arguments keep it cach
                     q_child[first + a] = -1
                 sizes[1] += n_actions
             a = _select_ucb(node, n_actions, mask, v_visits, v_first_q, q_visits, q_value, exploration, rng)
+            nxt[:] = cur
             o, r, terminal, duration = gen(params, cur, a, rng, nxt)
             stats[STAT_STEPS] += 1
             q = v_first_q[node] + a

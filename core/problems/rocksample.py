@@ -76,10 +76,6 @@ def _gen(params, s, a, rng, sp):  # noqa: ANN001, ANN202 - numba kernel
     y = int(s[1])
     good = int(s[2])
     collected = int(s[3])
-    sp[0] = s[0]
-    sp[1] = s[1]
-    sp[2] = s[2]
-    sp[3] = s[3]
     if a == NORTH:
         if y + 1 < size:
             sp[1] = y + 1
@@ -161,8 +157,8 @@ class RockSample(GenerativeModel):
         self.config = c = config or RockSampleConfig()
         if c.size < 1:
             raise ValueError(f"rocksample: size must be at least 1, got {c.size}")
-        if len(c.rocks) > 62:
-            raise ValueError(f"rocksample: at most 62 rocks fit the state's bit masks, got {len(c.rocks)}")
+        if len(c.rocks) > 53:  # the bit masks live in float64, exact for integers below 2**53
+            raise ValueError(f"rocksample: at most 53 rocks fit the state's bit masks, got {len(c.rocks)}")
         cells = [tuple(r) for r in c.rocks]
         for x, y in cells + [tuple(c.start)]:
             if not (0 <= x < c.size and 0 <= y < c.size):

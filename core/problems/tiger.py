@@ -40,7 +40,6 @@ class TigerConfig:
 def _gen(params, s, a, rng, sp):  # noqa: ANN001, ANN202 - numba kernel
     accuracy, r_listen, r_tiger, r_treasure = params
     tiger = int(s[0])
-    sp[0] = s[0]
     if a == LISTEN:
         correct = rng.random() < accuracy
         heard_left = (tiger == TIGER_LEFT) == correct

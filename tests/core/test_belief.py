@@ -58,7 +58,7 @@ def test_systematic_resampling_is_low_variance() -> None:
     weights = rng.random(1000)
     weights /= weights.sum()
     for _ in range(20):
-        counts = np.bincount(systematic_indices(weights, rng.random()), minlength=1000)
+        counts = np.bincount(systematic_indices(weights, rng.random(), 1000), minlength=1000)
         expected = 1000 * weights
         assert np.all(counts >= np.floor(expected) - 1e-9) and np.all(counts <= np.ceil(expected) + 1e-9)
     belief = systematic_resample(ParticleBelief(np.arange(1000.0).reshape(-1, 1), weights), rng)
@@ -76,11 +76,55 @@ def test_depletion_recovers_through_the_reinvigoration_hook() -> None:
     new, report = BootstrapFilter(rs).update(belief, FIRST_CHECK + 1, OBS_BAD, rng)
     assert report.depleted and report.reinvigorated > 0 and not report.observation_discarded
     assert report.evidence == 0.0
-    assert new.n > 0 and np.isfinite(new.weights).all() and new.weights.sum() == pytest.approx(1.0)
-    # the posterior is consistent with the (exact) observation: rock 1 bad everywhere
-    assert np.all((new.states[:, 2].astype(int) >> 1) & 1 == 0)
+    assert new.n == 500 and np.isfinite(new.weights).all() and new.weights.sum() == pytest.approx(1.0)
+    # the posterior agrees with the (exact) observation: no weight on rock 1 being good
+    rock1_good = (new.states[:, 2].astype(int) >> 1) & 1 == 1
+    assert new.probability(rock1_good) == 0.0
     # and keeps what was known for certain: position and collected rocks
     assert np.all(new.states[:, 0:2] == rs.config.rocks[1]) and np.all(new.states[:, 3] == 0)
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_depletion_recovery_for_any_seed(seed: int) -> None:
+    """The same contradiction under 20 seeds: always consistent, never a size change."""
+    rs = RockSample()
+    rng = np.random.default_rng(seed)
+    states = rs.sample_initial(300, rng)
+    states[:, 0:2] = rs.config.rocks[1]
+    states[:, 2] = 0b10
+    new, report = BootstrapFilter(rs).update(ParticleBelief.uniform(states), FIRST_CHECK + 1, OBS_BAD, rng)
+    assert report.depleted and new.n == 300
+    assert new.probability((new.states[:, 2].astype(int) >> 1) & 1 == 1) == 0.0
+
+
+class _FewCandidates(RockSample):
+    """A hook that proposes fewer candidates than there are particles."""
+
+    def reinvigorate(self, predicted, action, observation, rng):  # noqa: ANN001, ANN201
+        return super().reinvigorate(predicted[:7], action, observation, rng)
+
+
+def test_recovery_keeps_the_number_of_particles() -> None:
+    rs = _FewCandidates()
+    rng = np.random.default_rng(8)
+    states = rs.sample_initial(500, rng)
+    states[:, 0:2] = rs.config.rocks[1]
+    states[:, 2] = 0b10
+    new, report = BootstrapFilter(rs).update(ParticleBelief.uniform(states), FIRST_CHECK + 1, OBS_BAD, rng)
+    assert report.depleted and report.resampled and new.n == 500
+
+
+def test_mixed_in_particles_agree_with_the_observation() -> None:
+    """Reinvigoration after resampling only brings particles that fit the latest observation."""
+    rs = RockSample()
+    rng = np.random.default_rng(9)
+    states = rs.sample_initial(2000, rng)
+    states[:, 0:2] = rs.config.rocks[1]  # checks of rock 1 are exact here
+    belief = ParticleBelief.uniform(states)
+    filt = BootstrapFilter(rs, FilterConfig(resample_threshold=1.0, reinvigorate_fraction=0.1))
+    new, report = filt.update(belief, FIRST_CHECK + 1, OBS_BAD, rng)
+    assert report.resampled and report.reinvigorated == 200
+    assert new.probability((new.states[:, 2].astype(int) >> 1) & 1 == 1) == 0.0
 
 
 def test_depletion_without_a_hook_discards_the_observation() -> None:
@@ -96,15 +140,23 @@ def test_depletion_without_a_hook_discards_the_observation() -> None:
 
 
 def test_repeated_contradictions_never_produce_nan() -> None:
+    """Exact checks that alternate good / bad: every update after the first is a contradiction."""
     rs = RockSample()
     rng = np.random.default_rng(5)
-    belief = ParticleBelief.from_model(rs, 300, rng)
+    states = rs.sample_initial(300, rng)
+    states[:, 0:2] = rs.config.rocks[3]  # on rock 3's cell: its check is exact
+    belief = ParticleBelief.uniform(states)
     filt = BootstrapFilter(rs, FilterConfig(reinvigorate_fraction=0.1))
+    depletions = 0
     for k in range(40):
         obs = OBS_GOOD if k % 2 else OBS_BAD  # a liar alternating answers about the same rock
-        belief, _ = filt.update(belief, FIRST_CHECK + 3, obs, rng)
+        belief, report = filt.update(belief, FIRST_CHECK + 3, obs, rng)
+        depletions += report.depleted
         assert belief.n == 300 and np.isfinite(belief.weights).all() and np.isfinite(belief.states).all()
         assert belief.weights.sum() == pytest.approx(1.0)
+        good = belief.probability((belief.states[:, 2].astype(int) >> 3) & 1 == 1)
+        assert good == pytest.approx(1.0 if obs == OBS_GOOD else 0.0, abs=1e-12)  # recovered to the latest exact answer
+    assert depletions == 39
 
 
 def test_invalid_beliefs_are_refused() -> None:
@@ -124,17 +176,18 @@ def test_belief_summaries() -> None:
     assert belief.ess() == pytest.approx(1 / (0.25**2 + 0.75**2))
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=300, deadline=None)
 @given(
     weights=arrays(np.float64, st.integers(1, 60), elements=st.floats(0.0, 1e6)).filter(lambda w: w.sum() > 0),
     u=st.floats(0.0, 1.0, exclude_max=True),
+    count=st.integers(1, 120),
 )
-def test_systematic_indices_property(weights: np.ndarray, u: float) -> None:
-    """For any weights and offset: n valid, sorted indices, each count within 1 of n * w."""
+def test_systematic_indices_property(weights: np.ndarray, u: float, count: int) -> None:
+    """For any weights, offset and count: valid sorted indices, each count within 1 of count * w."""
     w = weights / weights.sum()
-    idx = systematic_indices(w, u)
-    assert idx.shape == w.shape and np.all(np.diff(idx) >= 0)
+    idx = systematic_indices(w, u, count)
+    assert idx.shape == (count,) and np.all(np.diff(idx) >= 0)
     assert idx.min() >= 0 and idx.max() < len(w)
     counts = np.bincount(idx, minlength=len(w))
-    assert np.all(np.abs(counts - len(w) * w) < 1 + 1e-6)
+    assert np.all(np.abs(counts - count * w) < 1 + 1e-6)
     assert np.all(w[idx] > 0)  # a particle of weight zero is never copied

@@ -38,16 +38,16 @@ def test_observation_likelihoods_normalise(model) -> None:
 def test_generated_observations_follow_the_likelihood(model) -> None:
     """Frequencies of gen's observations match obs_prob within 5 standard errors (seeded)."""
     rng = np.random.default_rng(11)
-    state = _all_states(model)[:1]
     n = 20_000
-    states = np.repeat(state, n, axis=0)
-    for a in range(model.n_actions):
-        pred = model.predict(states, a, rng)
-        for o in range(len(model.observation_names)):
-            p = float(model.likelihood(states[:1], a, pred.next_states[:1], o)[0])
-            freq = float(np.mean(pred.observations == o))
-            tol = 5 * np.sqrt(max(p * (1 - p), 1e-12) / n) + 1e-9
-            assert abs(freq - p) <= tol, (model.action_name(a), o, freq, p)
+    for state in _all_states(model)[:3]:  # Tiger: both states; RockSample: three random ones
+        states = np.repeat(state[None, :], n, axis=0)
+        for a in range(model.n_actions):
+            pred = model.predict(states, a, rng)
+            for o in range(len(model.observation_names)):
+                p = float(model.likelihood(states[:1], a, pred.next_states[:1], o)[0])
+                freq = float(np.mean(pred.observations == o))
+                tol = 5 * np.sqrt(max(p * (1 - p), 1e-12) / n) + 1e-9
+                assert abs(freq - p) <= tol, (state, model.action_name(a), o, freq, p)
 
 
 def test_tiger_rewards_and_terminal() -> None:

@@ -16,7 +16,8 @@ from core.pomcp import (
 from core.problems.rocksample import RockSample
 from core.episode import run_episode
 from core.problems.tiger import HEAR_LEFT, HEAR_RIGHT, LISTEN, NOTHING, Tiger
-from tests.core.toy_models import Chain, constant_leaf
+from core.pomcp import _Tree
+from tests.core.toy_models import Chain, DeadEnd, Fork, constant_leaf
 
 
 def _belief(model, n: int = 200, seed: int = 0) -> ParticleBelief:
@@ -46,6 +47,27 @@ def test_max_depth_and_leaf_value() -> None:
     _, info = planner.plan(_belief(chain), np.random.default_rng(0))
     assert info.values[0] == pytest.approx(1 + 0.5 * 5.0)
     assert info.max_depth == 1
+
+
+def test_rollouts_end_in_the_leaf_value() -> None:
+    """Depth 3 on a long chain: one tree step, a rollout of two, then the leaf estimate."""
+    chain = Chain(length=10, reward=1.0, duration=1.0, discount=0.5)
+    planner = POMCP(chain, PlannerConfig(simulations=30, max_depth=3), leaf_value=constant_leaf)
+    _, info = planner.plan(_belief(chain), np.random.default_rng(0))
+    assert info.values[0] == pytest.approx(1 + 0.5 + 0.25 + 0.125 * 5.0)
+
+
+def test_max_backup_values_the_best_branch() -> None:
+    """Fork: max backups give gamma * 1 (within the first few simulations' share); mean backups less."""
+    fork = Fork()
+    n = 1000
+    values = {}
+    for backup in ("mean", "max"):
+        planner = POMCP(fork, PlannerConfig(simulations=n, exploration=1.0, backup=backup))
+        values[backup] = planner.plan(_belief(fork), np.random.default_rng(0))[1].values[0]
+    assert values["max"] == pytest.approx(0.9, abs=3 * 0.9 / n)
+    # mean backups average in the ~log(n) explorations of the 0-reward branch: 0.894 here
+    assert values["mean"] < values["max"] - 0.003
 
 
 def test_simulation_budget_is_exact_and_info_is_consistent() -> None:
@@ -145,6 +167,41 @@ def test_tiny_deadline_without_simulations_raises_typed_error() -> None:
         planner.plan(_belief(tiger), np.random.default_rng(0))
 
 
+def test_bad_budget_overrides_and_actions_are_refused() -> None:
+    tiger = Tiger()
+    planner = POMCP(tiger)
+    with pytest.raises(ValueError, match="at least 1"):
+        planner.plan(_belief(tiger), np.random.default_rng(0), simulations=0)
+    with pytest.raises(ValueError, match="positive"):
+        planner.plan(_belief(tiger), np.random.default_rng(0), time_limit_s=-1.0)
+    planner.plan(_belief(tiger), np.random.default_rng(0))
+    with pytest.raises(ValueError, match="out of range"):
+        planner.advance(3, 0)
+
+
+def test_model_with_nan_rewards_or_bad_discount_is_refused() -> None:
+    with pytest.raises(ValueError, match="non-finite"):
+        broken = Chain(reward=float("nan"))
+        POMCP(broken, PlannerConfig(simulations=20)).plan(_belief(broken), np.random.default_rng(0))
+    with pytest.raises(ValueError, match="discount"):
+        POMCP(Chain(discount=0.0))
+
+
+def test_reused_statistics_never_choose_an_action_illegal_now() -> None:
+    """After advance, a belief of dead ends raises instead of returning an inherited action."""
+    dead = DeadEnd(dead_at=1)
+    planner = POMCP(dead, PlannerConfig(simulations=50))
+    planner.plan(_belief(dead), np.random.default_rng(0))
+    assert planner.advance(0, 0)
+    stuck = ParticleBelief.uniform(np.ones((10, 1)))  # state 1: no legal action
+    with pytest.raises(NoLegalActionError):
+        planner.plan(stuck, np.random.default_rng(1))
+    planner.plan(_belief(dead), np.random.default_rng(0))
+    planner.advance(0, 0)
+    with pytest.raises(NoSimulationError):  # inherited statistics alone are no decision
+        planner.plan(_belief(dead), np.random.default_rng(0), simulations=None, time_limit_s=1e-9)
+
+
 @pytest.mark.parametrize(
     "kwargs, message",
     [
@@ -186,16 +243,71 @@ def test_tree_reuse_carries_the_subtree_over() -> None:
     assert info.visits.sum() == expected_visits.sum() + 500
 
 
-def test_subtree_copy_keeps_every_descendant() -> None:
-    """Copying a whole tree from its root reproduces it node for node (ids in BFS order)."""
+def _canonical(tree: _Tree, node: int = 0) -> tuple:
+    """The subtree below ``node`` as nested tuples: visits, and per action (visits, value, children by obs)."""
+    first = int(tree.v_first_q[node])
+    actions = ()
+    if first >= 0:
+        rows = []
+        for a in range(tree.n_actions):
+            q = first + a
+            children = []
+            child = int(tree.q_child[q])
+            while child >= 0:
+                children.append((int(tree.v_obs[child]), _canonical(tree, child)))
+                child = int(tree.v_sibling[child])
+            rows.append((int(tree.q_visits[q]), float(tree.q_value[q]), tuple(children)))
+        actions = tuple(rows)
+    return (int(tree.v_visits[node]), actions)
+
+
+def test_subtree_copy_is_the_same_tree_node_for_node() -> None:
     rs = RockSample()
     planner = POMCP(rs, PlannerConfig(simulations=3000, exploration=20))
     planner.plan(_belief(rs), np.random.default_rng(2))
     tree = planner._searched
-    copy = tree.subtree(0)
-    assert tuple(copy.sizes) == tuple(tree.sizes)
-    assert copy.v_visits[: copy.sizes[0]].sum() == tree.v_visits[: tree.sizes[0]].sum()
-    assert sorted(copy.q_value[: copy.sizes[1]]) == sorted(tree.q_value[: tree.sizes[1]])
+    assert _canonical(tree.subtree(0)) == _canonical(tree)
+    first = int(tree.v_first_q[0])
+    for a in np.flatnonzero(tree.q_visits[first : first + rs.n_actions]):
+        child = int(tree.q_child[first + a])
+        if child >= 0:
+            assert _canonical(tree.subtree(child)) == _canonical(tree, child)
+
+
+def test_continuing_on_a_copy_or_a_grown_tree_changes_nothing() -> None:
+    """The same search continued on the original, on its copy, and from a 2-node tree that must grow."""
+    rs = RockSample()
+    belief = _belief(rs, 500)
+    planner = POMCP(rs, PlannerConfig(simulations=800, exploration=20))
+    planner.plan(belief, np.random.default_rng(3))
+    original = planner._searched
+    results = []
+    for kept in (original, original.subtree(0)):
+        planner._kept = kept
+        results.append(planner.plan(belief, np.random.default_rng(4))[1])
+    np.testing.assert_array_equal(results[0].visits, results[1].visits)
+    np.testing.assert_array_equal(results[0].values, results[1].values)
+    grown = []
+    for kept in (None, _Tree(rs.n_actions, 2)):
+        planner._kept = kept
+        grown.append(planner.plan(belief, np.random.default_rng(5))[1])
+    np.testing.assert_array_equal(grown[0].values, grown[1].values)
+    assert grown[0].model_steps == grown[1].model_steps
+
+
+def test_advancing_twice_follows_the_history() -> None:
+    tiger = Tiger()
+    planner = POMCP(tiger, PlannerConfig(simulations=2000))
+    planner.plan(_belief(tiger), np.random.default_rng(0))
+    after_left = dict(_canonical(planner._searched)[1][LISTEN][2])[HEAR_LEFT]
+    grandchild = dict(after_left[1][LISTEN][2])[HEAR_RIGHT]
+    assert planner.advance(LISTEN, HEAR_LEFT)
+    assert _canonical(planner._kept) == after_left
+    planner._searched = planner._kept  # advance again without a search in between
+    assert planner.advance(LISTEN, HEAR_RIGHT)
+    assert _canonical(planner._kept) == grandchild
+    _, info = planner.plan(_belief(tiger), np.random.default_rng(1), simulations=1)
+    assert info.reused_simulations == grandchild[0] > 0
 
 
 def test_no_reuse_after_unseen_observation_model_change_or_reset() -> None:

@@ -11,9 +11,8 @@ from core.generative import GenerativeModel, uniform_legal_rollout, zero_leaf_va
 
 @njit(cache=True)
 def _chain_gen(params, s, a, rng, sp):  # noqa: ANN001, ANN202
-    length, reward, duration = params
     sp[0] = s[0] + 1.0
-    return 0, reward, sp[0] >= length, duration
+    return 0, params[1], sp[0] >= params[0], params[2]  # (length, reward, duration, ...)
 
 
 @njit(cache=True)
@@ -57,6 +56,71 @@ class Chain(GenerativeModel):
             (float(length), float(reward), float(duration)),
             _chain_gen, _chain_obs_prob, _one_action if legal else _no_action,
             uniform_legal_rollout, zero_leaf_value,
+        )
+
+    @property
+    def kernels(self) -> ModelKernels:
+        return self._kernels
+
+    def sample_initial(self, n: int, rng: np.random.Generator) -> np.ndarray:
+        return np.zeros((n, 1))
+
+
+@njit(cache=True)
+def _alive_before_end(params, s, mask):  # noqa: ANN001, ANN202
+    """Legal only before state ``params[3]``: the chain dead-ends there."""
+    alive = s[0] < params[3]
+    mask[:] = alive
+    return mask.shape[0] if alive else 0
+
+
+class DeadEnd(Chain):
+    """A chain whose states from ``dead_at`` on have no legal action."""
+
+    name = "dead-end"
+
+    def __init__(self, dead_at: int = 1) -> None:
+        self.discount = 0.9
+        self._kernels = ModelKernels.build(
+            (10.0, 1.0, 1.0, float(dead_at)),
+            _chain_gen, _chain_obs_prob, _alive_before_end, uniform_legal_rollout, zero_leaf_value,
+        )
+
+
+@njit(cache=True)
+def _fork_gen(params, s, a, rng, sp):  # noqa: ANN001, ANN202
+    if s[0] == 0.0:
+        sp[0] = 1.0
+        return 0, 0.0, False, 1.0
+    return 0, float(a), True, 1.0  # at the fork: action 1 pays 1, action 0 pays 0
+
+
+@njit(cache=True)
+def _fork_legal(params, s, mask):  # noqa: ANN001, ANN202
+    if s[0] == 0.0:
+        mask[0] = True
+        mask[1] = False
+        return 1
+    mask[:] = True
+    return 2
+
+
+class Fork(GenerativeModel):
+    """One forced step, then a choice between reward 0 and reward 1; the episode ends.
+
+    The root value is gamma * 1 under max backups (after the first few simulations) and
+    below it under mean backups, which average in the explored 0-reward branch.
+    """
+
+    name = "fork"
+    state_dim = 1
+    n_actions = 2
+    reward_range = (0.0, 1.0)
+    discount = 0.9
+
+    def __init__(self) -> None:
+        self._kernels = ModelKernels.build(
+            (0.0,), _fork_gen, _chain_obs_prob, _fork_legal, uniform_legal_rollout, zero_leaf_value
         )
 
     @property
