@@ -202,19 +202,33 @@ class BootstrapFilter:
             observation_discarded=discarded,
         )
 
+    def _proposals(
+        self, states: np.ndarray, action: int, observation: int, rng: np.random.Generator
+    ) -> tuple[np.ndarray, np.ndarray] | None:
+        """The hook's candidates with their likelihood of ``observation``; None when none fits.
+
+        The candidates are posterior states already, so they are scored as if they had just
+        made the transition (s = s'), which is what the hook promises.
+        """
+        fresh = self.model.reinvigorate(states, action, observation, rng)
+        if fresh is None or len(fresh) == 0:
+            return None
+        fresh = np.ascontiguousarray(fresh, dtype=np.float64)
+        lik = self.model.likelihood(fresh, action, fresh, observation)
+        total = float(lik.sum())
+        if not np.isfinite(total) or total <= 0.0:
+            return None
+        return fresh, lik
+
     def _recover(
         self, predicted: np.ndarray, action: int, observation: int, rng: np.random.Generator
     ) -> tuple[np.ndarray, np.ndarray, int]:
         """Candidates from the hook, weighted by the observation; (predicted, zeros, 0) if none fit."""
-        fresh = self.model.reinvigorate(predicted, action, observation, rng)
-        if fresh is not None and len(fresh):
-            fresh = np.ascontiguousarray(fresh, dtype=np.float64)
-            # The candidates are posterior states already: score them by the observation as if
-            # they had just made the transition (s = s'), which is what the hook promises.
-            lik = self.model.likelihood(fresh, action, fresh, observation)
-            if np.all(np.isfinite(lik)) and lik.sum() > 0.0:
-                return fresh, lik, int(len(fresh))
-        return predicted, np.zeros(len(predicted)), 0
+        proposals = self._proposals(predicted, action, observation, rng)
+        if proposals is None:
+            return predicted, np.zeros(len(predicted)), 0
+        fresh, lik = proposals
+        return fresh, lik, int(len(fresh))
 
     def _mix_in(
         self, belief: ParticleBelief, action: int, observation: int, rng: np.random.Generator
@@ -227,15 +241,11 @@ class BootstrapFilter:
         k = int(round(self.config.reinvigorate_fraction * belief.n))
         if k == 0:
             return belief, 0
-        fresh = self.model.reinvigorate(belief.states, action, observation, rng)
-        if fresh is None or len(fresh) == 0:
+        proposals = self._proposals(belief.states, action, observation, rng)
+        if proposals is None:
             return belief, 0
-        fresh = np.ascontiguousarray(fresh, dtype=np.float64)
-        lik = self.model.likelihood(fresh, action, fresh, observation)
-        total = float(lik.sum())
-        if not np.isfinite(total) or total <= 0.0:
-            return belief, 0
-        picks = systematic_indices(lik / total, rng.random(), k)
+        fresh, lik = proposals
+        picks = systematic_indices(lik / lik.sum(), rng.random(), k)
         states = belief.states.copy()
         states[rng.choice(belief.n, size=k, replace=False)] = fresh[picks]
         return ParticleBelief(states, belief.weights), k

@@ -166,7 +166,8 @@ class GenerativeModel(ABC):
             )
         return arr
 
-    def _check_action(self, action: int) -> int:
+    def check_action(self, action: int) -> int:
+        """``action`` as an int, or ValueError naming the valid range."""
         if not 0 <= int(action) < self.n_actions:
             raise ValueError(f"{self.name}: action {action} is out of range 0..{self.n_actions - 1}")
         return int(action)
@@ -174,7 +175,7 @@ class GenerativeModel(ABC):
     def predict(self, states: np.ndarray, action: int, rng: np.random.Generator) -> Prediction:
         """Apply ``action`` to every state (one row each) with the generative step."""
         arr = self._as_states(states)
-        a = self._check_action(action)
+        a = self.check_action(action)
         n = arr.shape[0]
         out = Prediction(
             next_states=arr.copy(),  # gen changes what moves (see core.compiled)
@@ -206,7 +207,7 @@ class GenerativeModel(ABC):
             raise ValueError(f"{self.name}: states {s.shape} and next states {sp.shape} differ in shape")
         out = np.empty(s.shape[0], dtype=np.float64)
         k = self.kernels
-        likelihoods(k.obs_prob, k.params, s, self._check_action(action), sp, int(observation), out)
+        likelihoods(k.obs_prob, k.params, s, self.check_action(action), sp, int(observation), out)
         return out
 
     def legal_actions(self, state: np.ndarray) -> np.ndarray:

@@ -239,12 +239,11 @@ class POMCP:
         Returns True when that node existed (its statistics seed the next search); False when
         there is nothing to keep, and the next search starts afresh.
         """
-        if not 0 <= int(action) < self.model.n_actions:
-            raise ValueError(f"{self.model.name}: action {action} is out of range 0..{self.model.n_actions - 1}")
+        action = self.model.check_action(action)
         tree, self._searched, self._kept = self._searched, None, None
         if tree is None:
             return False
-        child = tree.child(int(action), int(observation))
+        child = tree.child(action, int(observation))
         if child < 0:
             return False
         self._kept = tree.subtree(child)
