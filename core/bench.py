@@ -15,18 +15,26 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from core.belief import BootstrapFilter, ParticleBelief, systematic_resample
-from core.episode import run_episode
+from core.codebook import Codebook, make_sketch, parse_speed
+from core.episode import DecisionRecord, EpisodeResult, run_episode
 from core.generative import GenerativeModel
+from core.model import HarpsModel, observation
 from core.pomcp import POMCP, PlannerConfig
 from core.problems.rocksample import RockSample
 from core.problems.tiger import Tiger
+from core.questions import select_questions
+from core.scenario import load_scenario
+from core.seeding import spawn_streams
+from core.sensors import NULL
+from core.target_filter import TargetFilter
+from core.world import World
 
 @dataclass(frozen=True)
 class BenchSettings:
     """What one benchmark run does."""
 
     problem: str = "rocksample"
-    """Which problem: tiger or rocksample (harps arrives with the HARPS model)."""
+    """Which problem: harps, tiger or rocksample."""
     simulations: int = 1000
     """Simulations per decision."""
     episodes: int = 10
@@ -41,8 +49,8 @@ class BenchSettings:
     """UCB1 exploration constant; None for the problem's default."""
     backup: str | None = None
     """Value backup, "mean" or "max"; None for the problem's default."""
-    max_depth: int = 90
-    """Maximum simulation depth."""
+    max_depth: int | None = None
+    """Maximum simulation depth in actions; None for the problem's default."""
 
 
 @dataclass(frozen=True)
@@ -58,7 +66,7 @@ class BenchResult:
     decision_ms_median: float
     """Median wall-clock time of one decision."""
     update_ms_mean: float
-    """Mean wall-clock time of one belief update."""
+    """Mean wall-clock time of one belief update (HARPS: one simulated second of 10k particles)."""
     return_mean: float
     """Mean discounted return over the episodes."""
     return_sem: float | None
@@ -80,21 +88,40 @@ class BenchResult:
 
 
 DEFAULT_PLANNERS: dict[str, dict] = {
-    "tiger": {"exploration": 110.0, "backup": "max"},
-    "rocksample": {"exploration": 20.0, "backup": "mean"},
+    "tiger": {"exploration": 110.0, "backup": "max", "max_depth": 90},
+    "rocksample": {"exploration": 20.0, "backup": "mean", "max_depth": 90},
+    "harps": {"exploration": 100.0, "backup": "mean", "max_depth": 20},
 }
 """Planner settings per problem when none are given (why: README, Benchmarks). The Tiger
 constant is its reward span; RockSample's is the span of a sample's reward. Tiger uses max
-backups: with mean backups 1000 simulations are too few to see that listening pays."""
+backups: with mean backups 1000 simulations are too few to see that listening pays. HARPS
+looks 20 actions ahead (about 200 simulated seconds, where the per-second discount 0.99 has
+fallen to 0.13); its constant is the capture reward."""
+
+BENCH_SKETCHES: tuple[tuple[str, str | None], ...] = (("Pond", "impassable"), ("Town", None), ("Woods", "slow"))
+"""The sketches of ``harps bench``: true landmarks of the default scenario, drawn as their outlines."""
 
 
 def make_problem(name: str) -> GenerativeModel:
-    """The model of a validation problem by name."""
+    """The model of a benchmark problem by name (HARPS: the default scenario with three sketches)."""
     if name == "tiger":
         return Tiger()
     if name == "rocksample":
         return RockSample()
-    raise ValueError(f"unknown problem {name!r}; choose one of: tiger, rocksample")
+    if name == "harps":
+        return bench_harps_model()
+    raise ValueError(f"unknown problem {name!r}; choose one of: harps, tiger, rocksample")
+
+
+def bench_harps_model() -> HarpsModel:
+    """The default scenario with the three sketches of :data:`BENCH_SKETCHES`."""
+    scenario = load_scenario("default")
+    codebook = Codebook()
+    for label, meta in BENCH_SKETCHES:
+        outline = np.asarray(scenario.region(label).polygon, dtype=np.float64)
+        codebook = codebook.add(make_sketch(label, outline, scenario.sketch, scenario.area,
+                                            None if meta is None else parse_speed(meta)))
+    return HarpsModel(scenario, codebook)
 
 
 def warm_up(model: GenerativeModel, planner: POMCP) -> float:
@@ -105,6 +132,12 @@ def warm_up(model: GenerativeModel, planner: POMCP) -> float:
     belief = ParticleBelief.from_model(model, 8, rng)
     BootstrapFilter(model).update(belief, 0, 0, rng)
     systematic_resample(belief, rng)
+    if isinstance(model, HarpsModel):
+        world = World(model.scenario, rng)
+        tracker = TargetFilter(model)
+        belief, _ = tracker.observe_flight(belief, world.fly_to(int(world.moves()[0])), rng)
+        tracker.fuse_answer(belief, 0, NULL, rng)
+        select_questions(model, belief)
     return time.perf_counter() - t0
 
 
@@ -114,22 +147,20 @@ def run_bench(settings: BenchSettings, progress: Callable[[int, int], None] | No
     defaults = DEFAULT_PLANNERS[settings.problem]
     exploration = defaults["exploration"] if settings.exploration is None else settings.exploration
     backup = defaults["backup"] if settings.backup is None else settings.backup
+    max_depth = defaults["max_depth"] if settings.max_depth is None else settings.max_depth
     planner = POMCP(
         model,
-        PlannerConfig(
-            simulations=settings.simulations, exploration=exploration, backup=backup, max_depth=settings.max_depth
-        ),
+        PlannerConfig(simulations=settings.simulations, exploration=exploration, backup=backup, max_depth=max_depth),
     )
     warmup = warm_up(model, planner)
+    play = _play_harps if isinstance(model, HarpsModel) else _play_generic
     returns: list[float] = []
     decision_s: list[float] = []
     update_s: list[float] = []
     sims = 0
     steps = 0
     for e in range(settings.episodes):
-        result = run_episode(
-            model, planner, seed=settings.seed + e, particles=settings.particles, max_steps=settings.max_steps
-        )
+        result = play(model, planner, settings, settings.seed + e)
         returns.append(result.discounted_return)
         update_s.extend(result.update_s)
         for d in result.decisions:
@@ -152,5 +183,61 @@ def run_bench(settings: BenchSettings, progress: Callable[[int, int], None] | No
         decisions=len(decision_s),
         simulations=sims,
         warmup_s=warmup,
-        settings={**asdict(settings), "exploration": exploration, "backup": backup},
+        settings={**asdict(settings), "exploration": exploration, "backup": backup, "max_depth": max_depth},
     )
+
+
+def _play_generic(model: GenerativeModel, planner: POMCP, settings: BenchSettings, seed: int) -> EpisodeResult:
+    return run_episode(model, planner, seed=seed, particles=settings.particles, max_steps=settings.max_steps)
+
+
+def _play_harps(model: HarpsModel, planner: POMCP, settings: BenchSettings, seed: int) -> EpisodeResult:
+    """One HARPS trial for the benchmark: the planner, the per-second filter and a truthful simulated answerer.
+
+    Every decision offers the top-K questions of the current belief; the answer comes from the
+    true state with the scenario's true accuracy and availability. (The full mission loop, with
+    predictive planning, sketches arriving and statements, is core.session.)
+    """
+    rngs = spawn_streams(seed)
+    scenario = model.scenario
+    world = World(scenario, rngs["world"])
+    belief = ParticleBelief.from_model(model, settings.particles, rngs["filter"])
+    tracker = TargetFilter(model)
+    human = scenario.human
+    planner.reset()
+    planner.set_model(model)
+    decisions: list[DecisionRecord] = []
+    updates: list[float] = []
+    discounted = total = 0.0
+    terminated = False
+    for _ in range(settings.max_steps):
+        offered = select_questions(model, belief)
+        if offered != model.offered:
+            model = model.with_offered(offered)
+            planner.set_model(model)
+            tracker.model = model
+        action, info = planner.plan(belief, rngs["planner"])
+        parts = model.parts(action, world.drone_node)
+        answer = NULL
+        reward = scenario.reward.no_question
+        if parts.question_id is not None:
+            answer = world.answer(model.codebook, parts.question_id, human.accuracy, human.availability)
+            belief, _ = tracker.fuse_answer(belief, parts.question_id, answer, rngs["filter"])
+            reward = scenario.reward.question
+        start = world.time
+        flight = world.fly_to(parts.destination)
+        if flight.captured:
+            reward += scenario.reward.capture * scenario.reward.discount_per_s ** flight.elapsed
+        discounted += scenario.reward.discount_per_s**start * reward
+        total += reward
+        reading = int(flight.readings.max()) if len(flight.readings) else 0
+        decisions.append(DecisionRecord(action, observation(reading, answer), reward, info, np.empty(0)))
+        if flight.captured or flight.timed_out:
+            terminated = flight.captured
+            break
+        t0 = time.perf_counter()
+        belief, reports = tracker.observe_flight(belief, flight, rngs["filter"])
+        if reports:
+            updates.extend([(time.perf_counter() - t0) / len(reports)] * len(reports))
+        planner.advance(action, observation(reading, answer))
+    return EpisodeResult(discounted, total, terminated, decisions, updates)

@@ -119,7 +119,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     bench = sub.add_parser("bench", help="planner and filter benchmark on whole episodes")
     bench.add_argument(
-        "--problem", choices=("harps", "rocksample", "tiger"), default="rocksample", help="problem (default rocksample)"
+        "--problem", choices=("harps", "rocksample", "tiger"), default="harps", help="problem (default harps)"
     )
     bench.add_argument("--sims", type=_positive_int, default=1000, help="simulations per decision (default 1000)")
     bench.add_argument("--episodes", type=_positive_int, default=10, help="episodes to play (default 10)")
@@ -138,8 +138,6 @@ def _print_json(obj: dict) -> None:
 
 def run_bench_command(args: argparse.Namespace) -> int:
     """``harps bench``: play episodes, print the figures."""
-    if args.problem == "harps":
-        raise UsageError("harps bench --problem harps: the HARPS model arrives with step 2; use tiger or rocksample")
     from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 
     from core.bench import BenchSettings, run_bench

@@ -57,9 +57,13 @@ def test_bad_input_gets_a_message_and_exit_2(argv, fragment, capsys) -> None:
     assert fragment in err and "Traceback" not in err
 
 
-def test_bench_harps_not_built_yet(capsys) -> None:
-    assert main(["bench", "--problem", "harps"]) == EXIT_USAGE
-    assert "step 2" in capsys.readouterr().err
+def test_bench_harps_gives_the_same_keys(capsys) -> None:
+    argv = ["bench", "--problem", "harps", "--sims", "50", "--episodes", "1", "--particles", "500", "--json"]
+    assert main(argv) == 0
+    result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert BENCH_KEYS <= set(result) and result["problem"] == "harps" and result["episodes"] == 1
+    assert result["decisions"] >= 1 and result["simulations"] == 50 * result["decisions"]
+    assert result["settings"]["max_depth"] == 20 and result["update_ms_mean"] > 0
 
 
 def test_bench_json_is_the_last_line(capsys) -> None:

@@ -1,0 +1,106 @@
+"""Sketch geometry and softmax relation models: the paper's example, invariance, answer regions."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from core.codebook import SketchError, make_sketch
+from core.geometry import convex_hull, reduce_hull, signed_area
+from core.scenario import Area, SketchConfig
+from core.softmax import EAST, INSIDE, NEAR, NORTH, RELATIONS, SOUTH, WEST
+
+CONFIG = SketchConfig()
+AREA = Area(1000.0, 1000.0)
+
+
+def rough_rectangle(rng: np.random.Generator, n: int = 661) -> np.ndarray:
+    """A hand-drawn-looking stroke around a 300 x 160 m rectangle at (350, 420): jittered perimeter points."""
+    corners = np.array([[350.0, 420.0], [650.0, 420.0], [650.0, 580.0], [350.0, 580.0]])
+    t = np.sort(rng.random(n)) * 4.0
+    side = np.minimum(t.astype(int), 3)
+    frac = t - side
+    start, end = corners[side], corners[(side + 1) % 4]
+    return start + frac[:, None] * (end - start) + rng.normal(0.0, 4.0, (n, 2))
+
+
+def test_paper_example_rough_rectangle_reduces_to_its_corners() -> None:
+    pts = rough_rectangle(np.random.default_rng(3))
+    assert len(pts) == 661
+    hull = convex_hull(pts)
+    assert len(hull) > 8  # the paper's stroke gave 21 hull vertices
+    reduced = reduce_hull(hull, 4)
+    assert len(reduced) == 4
+    corners = np.array([[350.0, 420.0], [650.0, 420.0], [650.0, 580.0], [350.0, 580.0]])
+    for c in corners:  # every true corner has a reduced vertex within 25 m (the jitter is 4 m)
+        assert np.min(np.linalg.norm(reduced - c, axis=1)) < 25.0
+
+
+def regular_polygon(sides: int, across: float, centre: tuple[float, float], rotation: float) -> np.ndarray:
+    angles = rotation + 2 * math.pi * np.arange(sides) / sides
+    radius = across / 2.0
+    return np.array(centre) + radius * np.stack([np.cos(angles), np.sin(angles)], axis=1)
+
+
+@pytest.mark.parametrize("sides", [4, 6])
+@pytest.mark.parametrize("across", [20.0, 80.0, 500.0])
+@pytest.mark.parametrize("centre", [(260.0, 260.0), (500.0, 500.0), (740.0, 700.0)])
+@pytest.mark.parametrize("rotation", [0.0, math.pi / 4, math.pi / 6])
+def test_answer_regions_make_sense_anywhere_at_any_size(sides: int, across: float, centre: tuple, rotation: float) -> None:
+    poly = regular_polygon(sides, across, centre, rotation)
+    sketch = make_sketch("Shape", poly, SketchConfig(vertices=sides), AREA)
+    model = sketch.relations
+    c = np.array(centre)
+    assert model.probability(INSIDE, c[None])[0] > 0.9
+    assert model.probability(NEAR, c[None])[0] > 0.9
+    far = 1.5 * across  # "well north": one and a half sketch widths from the centre
+    for rel, offset in ((NORTH, (0, far)), (SOUTH, (0, -far)), (EAST, (far, 0)), (WEST, (-far, 0))):
+        point = (c + np.array(offset))[None]
+        assert model.probability(rel, point)[0] > 0.8, RELATIONS[rel]
+        assert model.probability(INSIDE, point)[0] < 0.01
+
+
+def test_softmax_classes_sum_to_one_everywhere() -> None:
+    rng = np.random.default_rng(0)
+    sketch = make_sketch("Blob", rng.uniform(300, 500, (30, 2)), CONFIG, AREA)
+    pts = rng.uniform(-2000, 3000, (20000, 2))
+    for model in (sketch.relations.classes, sketch.relations.near):
+        probs = model.probabilities(pts)
+        assert np.all(np.isfinite(probs))
+        np.testing.assert_allclose(probs.sum(axis=1), 1.0, atol=1e-12)
+    compass = sum(sketch.relations.probability(r, pts) for r in (NORTH, SOUTH, EAST, WEST))
+    np.testing.assert_allclose(compass + sketch.relations.probability(INSIDE, pts), 1.0, atol=1e-12)
+
+
+def test_model_is_invariant_to_translation_and_scale() -> None:
+    base = np.array([[0.0, 0.0], [1.0, 0.1], [0.9, 0.8], [0.1, 1.0]])
+    a = make_sketch("A", 100 + 50 * base, CONFIG, AREA).relations
+    b = make_sketch("B", 400 + 400 * base, CONFIG, AREA).relations
+    unit = np.random.default_rng(1).uniform(-2, 3, (500, 2))
+    for rel in range(len(RELATIONS)):
+        np.testing.assert_allclose(a.probability(rel, 100 + 50 * unit), b.probability(rel, 400 + 400 * unit), atol=1e-9)
+
+
+def test_the_closing_vertex_is_never_repeated() -> None:
+    square = np.array([[100.0, 100.0], [200.0, 100.0], [200.0, 200.0], [100.0, 200.0], [100.0, 100.0]])
+    sketch = make_sketch("Closed", square, CONFIG, AREA)
+    assert len(sketch.vertices) == 4
+    assert sketch.relations.classes.n_classes == 5
+    assert signed_area(sketch.vertices) == pytest.approx(10000.0)
+
+
+@pytest.mark.parametrize(
+    ("points", "message"),
+    [
+        ([[100, 100], [200, 200]], "at least 3 distinct points"),
+        ([[100, 100], [100, 100], [100, 100], [200, 200]], "at least 3 distinct points"),
+        ([[100, 100], [200, 200], [300, 300], [400, 400]], "one line"),
+        ([[100, 100], [1200, 100], [100, 300]], "outside the map"),
+        ([[100, 100], [102, 100], [100, 102]], "draw around the whole landmark"),
+    ],
+)
+def test_degenerate_sketches_are_refused_with_what_to_do(points: list, message: str) -> None:
+    with pytest.raises(SketchError, match=message):
+        make_sketch("Bad", np.array(points, dtype=float), CONFIG, AREA)

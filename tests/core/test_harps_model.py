@@ -1,0 +1,170 @@
+"""The HARPS POMDP, its filter and question selection: consistency, concentration, robustness."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from core.belief import ParticleBelief
+from core.codebook import Codebook, Question, make_sketch
+from core.dynamics import DRONE_NODE, MODE, ROAD, TARGET_X, TARGET_Y, TIME
+from core.geometry import points_in_polygon
+from core.model import HarpsModel, observation, split_observation
+from core.pomcp import POMCP, PlannerConfig
+from core.questions import information_gains, select_questions
+from core.scenario import load_scenario
+from core.sensors import NO, NULL, YES
+from core.target_filter import TargetFilter
+from core.world import World
+
+SC = load_scenario("default")
+
+
+@pytest.fixture(scope="module")
+def codebook() -> Codebook:
+    cb = Codebook()
+    for label in ("Pond", "Town", "Lake"):
+        cb = cb.add(make_sketch(label, np.asarray(SC.region(label).polygon), SC.sketch, SC.area))
+    return cb
+
+
+def test_action_layout_and_legal_mask(codebook: Codebook) -> None:
+    m = HarpsModel(SC, codebook, offered=(0, 4))
+    assert m.slots == 1 + SC.questions.top_k and m.n_actions == m.moves.shape[1] * m.slots
+    s = m.sample_initial(1, np.random.default_rng(0))[0]
+    legal = m.legal_actions(s)
+    node = int(s[DRONE_NODE])
+    n_moves = int((m.moves[node] >= 0).sum())
+    assert len(legal) == n_moves * 3  # no question, and the two offered ones
+    assert all(a % m.slots in (0, 1, 2) for a in legal)
+    assert m.parts(m.action(0, 2), node).question == m.questions[4]
+    robot = HarpsModel(SC, codebook, questions_enabled=False)
+    assert robot.slots == 1 and len(robot.legal_actions(s)) == n_moves
+
+
+def test_observation_likelihood_matches_the_generative_step(codebook: Codebook) -> None:
+    """P(o) estimated from gen's draws agrees with the mean of obs_prob over the successors."""
+    m = HarpsModel(SC, codebook, offered=(codebook.question_id(Question("north", "Lake")),))
+    rng = np.random.default_rng(4)
+    s = m.sample_initial(1, rng)[0]
+    s[TARGET_X], s[TARGET_Y] = 560.0, 540.0  # near the drone's first moves, so readings vary
+    action = m.action(0, 1)
+    n = 20_000
+    pred = m.predict(np.repeat(s[None], n, axis=0), action, rng)
+    nonterminal = ~pred.terminal
+    for o in range(9):
+        freq = float(np.mean(pred.observations[nonterminal] == o))
+        lik = m.likelihood(np.repeat(s[None], int(nonterminal.sum()), axis=0), action, pred.next_states[nonterminal], o)
+        # both estimate P(o | s, a); s.e. below 0.004 at n = 20000: tolerance 0.015
+        assert freq == pytest.approx(float(lik.mean()), abs=0.015), split_observation(o)
+
+
+def test_no_question_means_a_null_answer_and_no_cost(codebook: Codebook) -> None:
+    m = HarpsModel(SC, codebook, offered=(0,))
+    rng = np.random.default_rng(1)
+    s = m.sample_initial(1, rng)[0]
+    step = m.step(s, m.action(0, 0), rng)
+    assert split_observation(step.observation)[1] == NULL
+    assert step.reward in (0.0,) or step.terminal
+    asked = m.step(s, m.action(0, 1), rng)
+    assert asked.reward == pytest.approx(-1.0) or asked.terminal
+    assert asked.next_state[TIME] == pytest.approx(asked.duration)
+
+
+def test_belief_concentrates_inside_after_consistent_answers(codebook: Codebook) -> None:
+    m = HarpsModel(SC, codebook)
+    rng = np.random.default_rng(2)
+    belief = ParticleBelief.from_model(m, 10_000, rng)
+    tracker = TargetFilter(m)
+    town = codebook.find("Town").vertices
+    inside_q = codebook.question_id(Question("inside", "Town"))
+
+    def p_inside(b: ParticleBelief) -> float:
+        return b.probability(points_in_polygon(np.ascontiguousarray(b.states[:, [TARGET_X, TARGET_Y]]), town))
+
+    before = p_inside(belief)
+    for _ in range(5):
+        belief, report = tracker.fuse_answer(belief, inside_q, YES, rng)
+        assert np.isfinite(report.ess)
+    after = p_inside(belief)
+    # the prior puts about a quarter of the road length in town; five yeses at 0.9 accuracy
+    assert before < 0.4 and after > 0.95
+
+
+def test_contradictions_never_give_nan_or_an_empty_belief(codebook: Codebook) -> None:
+    m = HarpsModel(SC, codebook)
+    rng = np.random.default_rng(3)
+    belief = ParticleBelief.from_model(m, 2000, rng)
+    tracker = TargetFilter(m)
+    inside = codebook.question_id(Question("inside", "Pond"))
+    road = codebook.question_id(Question("road"))
+    reports = []
+    for k in range(40):  # "on the road", "off the road", ... credited as certain: each one kills every particle
+        belief, report = tracker.fuse_statement(belief, road, k % 2 == 0, 1.0, rng)
+        reports.append(report)
+        belief, report = tracker.fuse_answer(belief, inside, YES if k % 3 else NO, rng)
+        reports.append(report)
+        assert belief.n == 2000 and np.all(np.isfinite(belief.weights)) and np.all(np.isfinite(belief.states))
+        assert belief.weights.sum() == pytest.approx(1.0)
+    assert any(r.depleted for r in reports)
+    assert all(r.reinvigorated > 0 or r.observation_discarded for r in reports if r.depleted)
+
+
+def test_a_detection_pulls_the_belief_to_the_cone() -> None:
+    m = HarpsModel(SC)
+    rng = np.random.default_rng(5)
+    belief = ParticleBelief.from_model(m, 5000, rng)
+    tracker = TargetFilter(m)
+    x, y = SC.roads.nodes[16]  # the west end of the through road, looking east along it
+    d = np.hypot(belief.states[:, TARGET_X] - x, belief.states[:, TARGET_Y] - y)
+    prior = belief.probability(d < 150.0)
+    assert prior < 0.15  # mass within 150 m, most of it behind or beside the drone
+    belief, _ = tracker.observe_second(belief, 1.0, 1.0, (x, y, 1.0, 0.0), 1, rng)  # Detected
+    d = np.hypot(belief.states[:, TARGET_X] - x, belief.states[:, TARGET_Y] - y)
+    assert belief.probability(d < 150.0) > 0.5 > 3 * prior
+
+
+def test_information_gain_prefers_informative_questions(codebook: Codebook) -> None:
+    m = HarpsModel(SC, codebook)
+    rng = np.random.default_rng(6)
+    states = m.sample_initial(4000, rng)
+    states[:2000, MODE] = 1.0  # half the particles walking: the mode question is worth a full bit of doubt
+    belief = ParticleBelief.uniform(states)
+    gains = information_gains(m, belief)
+    assert gains.shape == (len(m.questions),) and np.all(gains >= 0)
+    road = codebook.question_id(Question("road"))
+    pond_inside = codebook.question_id(Question("inside", "Pond"))  # no road runs through the pond
+    assert gains[road] > 0.2 and gains[pond_inside] < 0.01
+    chosen = select_questions(m, belief)
+    assert len(chosen) == SC.questions.top_k and list(chosen) == sorted(chosen) and road in chosen
+    assert select_questions(m, belief) == chosen  # deterministic
+
+
+def test_world_and_planner_play_a_trial(codebook: Codebook) -> None:
+    m = HarpsModel(SC, codebook)
+    rngs = [np.random.default_rng(k) for k in range(3)]
+    world = World(SC, rngs[0])
+    belief = ParticleBelief.from_model(m, 2000, rngs[1])
+    tracker = TargetFilter(m)
+    planner = POMCP(m, PlannerConfig(simulations=200, exploration=100.0, max_depth=10))
+    for _ in range(5):
+        action, info = planner.plan(belief, rngs[2])
+        parts = m.parts(action, world.drone_node)
+        flight = world.fly_to(parts.destination)
+        assert flight.elapsed > 0 and len(flight.readings) == len(flight.record)
+        if flight.captured or flight.timed_out:
+            break
+        belief, reports = tracker.observe_flight(belief, flight, rngs[1])
+        assert len(reports) == len(flight.readings)
+        assert np.all(belief.states[:, DRONE_NODE] == world.drone_node)
+        assert belief.states[0, TIME] == pytest.approx(world.time)
+        planner.advance(action, observation(int(flight.readings.max()), NULL))
+
+
+def test_sketch_metadata_changes_only_the_robots_model() -> None:
+    lake = np.asarray(SC.region("Lake").polygon)
+    cb = Codebook().add(make_sketch("Lake", lake, SC.sketch, SC.area, speed_factor=0.0))
+    m = HarpsModel(SC, cb)
+    assert m.speed_factor_at(300, 390) == 0.0 and HarpsModel(SC).speed_factor_at(300, 390) == 1.0
+    m2 = m.with_offered((0,))
+    assert m2.version == m.version + 1 and m2.codebook is m.codebook
