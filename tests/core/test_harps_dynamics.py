@@ -133,9 +133,9 @@ def test_capture_is_detected_mid_flight_and_the_target_moves_all_the_way(scenari
     s[TARGET_X], s[TARGET_Y] = 430.0, 520.0
     s[MODE] = ROAD
     s[7], s[8] = 20, 19  # EDGE_FROM, EDGE_TO: heading west too, slowly
-    s[SPEED] = 1.0
+    crawl = model.motion._replace(leave_road_per_s=0.0, road_speed_mean=1.0, road_speed_sd=0.0)
     record = np.zeros((100, RECORD_COLUMNS))
-    captured, timed_out, elapsed, steps = fly(model.motion._replace(leave_road_per_s=0.0), sensor, 600.0,
+    captured, timed_out, elapsed, steps = fly(crawl, sensor, 600.0,
                                               model.motion.nodes, s, 19, 15.0, np.random.default_rng(1), record)
     assert captured and not timed_out
     # the drone starts 90 m east of the target, flies west at 15 m/s, the target at 1 m/s:
