@@ -10,6 +10,7 @@ Coordinates are metres, x east and y north; headings are compass bearings (0 nor
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from importlib import resources
@@ -332,7 +333,7 @@ def scenario_from_table(table: dict, source: str) -> Scenario:
     if "source" in table:
         raise ConfigError(source, "source", "is set by the loader; remove it from the file")
     scenario = from_table(Scenario, table, source)
-    scenario = Scenario(**{**scenario.__dict__, "source": source})
+    scenario = dataclasses.replace(scenario, source=source)
     validate(scenario)
     return scenario
 

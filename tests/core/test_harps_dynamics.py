@@ -127,9 +127,9 @@ def test_sensor_zones_and_confusion() -> None:
 def test_capture_is_detected_mid_flight_and_the_target_moves_all_the_way(scenario) -> None:  # noqa: ANN001
     model = HarpsModel(scenario)
     sensor = sensor_params(30, 75, 150, 0.98)
-    start = scenario.drone.start_node  # node 20 (520, 520); node 4 is (580, 480), node 19 is (420, 520)
+    assert scenario.drone.start_node == 20  # (520, 520); node 19 is (420, 520), across the middle bridge
     s = model.sample_initial(1, np.random.default_rng(0))[0]
-    # target driving west along the bridge road towards node 19, 300 m ahead of the drone... the drone flies to 19
+    # the target crawls west along the bridge road towards node 19, 90 m ahead; the drone flies to 19
     s[TARGET_X], s[TARGET_Y] = 430.0, 520.0
     s[MODE] = ROAD
     s[7], s[8] = 20, 19  # EDGE_FROM, EDGE_TO: heading west too, slowly
@@ -156,7 +156,6 @@ def test_capture_is_detected_mid_flight_and_the_target_moves_all_the_way(scenari
     # the target drove for the whole flight, not one step: 20 m/s x 6.67 s down the mountain road
     assert np.hypot(s[TARGET_X] - before[0], s[TARGET_Y] - before[1]) == pytest.approx(20.0 * elapsed, rel=0.02)
     assert s[DRONE_NODE] == 19 and (s[DRONE_X], s[DRONE_Y]) == tuple(scenario.roads.nodes[19])
-    assert start == 20
 
 
 def test_flight_respects_the_flight_time(scenario) -> None:  # noqa: ANN001

@@ -7,7 +7,7 @@ import pytest
 
 from core.belief import ParticleBelief
 from core.codebook import Codebook, Question, make_sketch
-from core.dynamics import DRONE_NODE, MODE, ROAD, TARGET_X, TARGET_Y, TIME
+from core.dynamics import DRONE_NODE, MODE, TARGET_X, TARGET_Y, TIME
 from core.geometry import points_in_polygon
 from core.model import HarpsModel, observation, split_observation
 from core.pomcp import POMCP, PlannerConfig
@@ -65,7 +65,7 @@ def test_no_question_means_a_null_answer_and_no_cost(codebook: Codebook) -> None
     s = m.sample_initial(1, rng)[0]
     step = m.step(s, m.action(0, 0), rng)
     assert split_observation(step.observation)[1] == NULL
-    assert step.reward in (0.0,) or step.terminal
+    assert step.reward == 0.0 or step.terminal
     asked = m.step(s, m.action(0, 1), rng)
     assert asked.reward == pytest.approx(-1.0) or asked.terminal
     assert asked.next_state[TIME] == pytest.approx(asked.duration)
