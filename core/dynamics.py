@@ -15,7 +15,9 @@ neighbours of neighbours); :mod:`core.flight` evaluates the sensor along the way
 
 Speed: every helper that takes the random generator is inlined (``inline="always"``). Passing
 numba's Generator through a call costs about 20 ns per call layer, and the per-second path
-had four layers: inlined, a simulated second of road driving costs about 15 ns, not 140.
+had four layers: inlined, a simulated second of road driving costs about 15 ns, not 140. The
+loops that call :func:`move_target` are :func:`core.kernel.refcount_free` kernels, which keeps
+numba's reference counting of the parameter arrays out of them.
 """
 
 from __future__ import annotations
@@ -27,6 +29,7 @@ import numpy as np
 from numba import njit
 
 from core.geometry import point_in_polygon
+from core.kernel import refcount_free
 
 # State vector layout.
 TIME = 0  # simulated seconds since the trial started
@@ -311,7 +314,7 @@ def move_target(mp, s, dt, rng):  # noqa: ANN001, ANN201 - numba kernel
         _walk(mp, s, dt, rng)
 
 
-@njit(cache=True, nogil=True)
+@refcount_free
 def move_targets(mp, states, dt, rng):  # noqa: ANN001, ANN201 - numba kernel
     """:func:`move_target` for every row of ``states`` (the filter's prediction step)."""
     for i in range(states.shape[0]):

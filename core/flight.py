@@ -17,6 +17,7 @@ from numba import njit
 from core.dynamics import (
     DRONE_NODE, DRONE_X, DRONE_Y, TARGET_X, TARGET_Y, TIME, ZONES_CAPTURED, ZONES_DETECTED, ZONES_NONE, move_target,
 )
+from core.kernel import refcount_free
 from core.sensors import ZONE_CAPTURED, ZONE_DETECTED, view_zone
 
 # Columns of a flight record row (one row per simulated sub-step).
@@ -47,7 +48,7 @@ def no_record() -> np.ndarray:
     return np.zeros((0, RECORD_COLUMNS))
 
 
-@njit(cache=True, nogil=True)
+@refcount_free
 def fly(mp, sensor, flight_time, nodes, s, dest, speed, rng, record):  # noqa: ANN001, ANN201, PLR0913 - numba kernel
     """Fly the drone in ``s`` to node ``dest`` at ``speed``, moving the target every second.
 

@@ -16,6 +16,7 @@ import numpy as np
 from numba import njit
 
 from core.compiled import ModelKernels
+from core.kernel import refcount_free
 
 
 @njit(cache=True)
@@ -42,7 +43,7 @@ def zero_leaf_value(params, state):  # noqa: ANN001, ANN201 - numba kernel
     return 0.0
 
 
-@njit(cache=True, nogil=True)
+@refcount_free
 def propagate(gen, params, states, action, rng, next_states, observations, rewards, terminal, durations):  # noqa: ANN001, ANN201
     """Apply one generative step to every row of ``states`` (in place into the output arrays)."""
     for i in range(states.shape[0]):
@@ -53,7 +54,7 @@ def propagate(gen, params, states, action, rng, next_states, observations, rewar
         durations[i] = d
 
 
-@njit(cache=True, nogil=True)
+@refcount_free
 def likelihoods(obs_prob, params, states, action, next_states, obs, out):  # noqa: ANN001, ANN201
     """``out[i] = p(obs | states[i], action, next_states[i])``."""
     for i in range(states.shape[0]):

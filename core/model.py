@@ -34,6 +34,7 @@ from core.dynamics import (
 )
 from core.flight import SensorParams, fly, max_flight_steps, no_record, sensor_params
 from core.generative import GenerativeModel, zero_leaf_value
+from core.kernel import refcount_free
 from core.scenario import Scenario
 from core.sensors import NULL, ZONE_CAPTURED, answer_probability, flight_reading_probability, sample_answer, sample_flight_reading
 
@@ -86,7 +87,7 @@ def draw_drone_speed(p, rng):  # noqa: ANN001, ANN201 - numba kernel
     return max(p.drone_min_speed, p.drone_speed_mean + p.drone_speed_sd * rng.standard_normal())
 
 
-@njit(cache=True, nogil=True)
+@refcount_free
 def _gen(p, s, a, rng, sp):  # noqa: ANN001, ANN202 - numba kernel
     move = a // p.slots
     q = a % p.slots
@@ -110,7 +111,7 @@ def _gen(p, s, a, rng, sp):  # noqa: ANN001, ANN202 - numba kernel
     return reading + N_READINGS * answer, reward, timed_out, max(elapsed, 1e-6)
 
 
-@njit(cache=True, nogil=True)
+@refcount_free
 def answer_likelihood(p, s, q, answer):  # noqa: ANN001, ANN201 - numba kernel
     """``P(answer | s)`` for question slot ``q`` (slot 0: only Null is possible)."""
     if q == 0 or p.offered[q - 1] < 0:
@@ -118,7 +119,7 @@ def answer_likelihood(p, s, q, answer):  # noqa: ANN001, ANN201 - numba kernel
     return answer_probability(answer, state_truth(p.semantic, p.offered[q - 1], s), p.assumed_accuracy, p.assumed_availability)
 
 
-@njit(cache=True, nogil=True)
+@refcount_free
 def _obs_prob(p, s, a, sp, o):  # noqa: ANN001, ANN202 - numba kernel
     reading = o % N_READINGS
     answer = o // N_READINGS
@@ -128,7 +129,7 @@ def _obs_prob(p, s, a, sp, o):  # noqa: ANN001, ANN202 - numba kernel
     return pa * flight_reading_probability(reading, sp[ZONES_NONE], sp[ZONES_DETECTED], sp[ZONES_CAPTURED], p.sensor.accuracy)
 
 
-@njit(cache=True, nogil=True)
+@refcount_free
 def _legal(p, s, mask):  # noqa: ANN001, ANN202 - numba kernel
     node = int(s[DRONE_NODE])
     count = 0
@@ -141,7 +142,7 @@ def _legal(p, s, mask):  # noqa: ANN001, ANN202 - numba kernel
     return count
 
 
-@njit(cache=True, nogil=True)
+@refcount_free
 def random_move_rollout(p, s, mask, rng):  # noqa: ANN001, ANN201 - numba kernel
     """Rollout policy: a random destination, no question (questions only cost in a rollout)."""
     node = int(s[DRONE_NODE])

@@ -20,12 +20,13 @@ from core.belief import FilterConfig, ParticleBelief, UpdateReport, systematic_r
 from core.codebook import relation_truths
 from core.dynamics import DRONE_NODE, DRONE_X, DRONE_Y, TARGET_X, TARGET_Y, TIME, ZONES_CAPTURED, ZONES_DETECTED, ZONES_NONE, move_target
 from core.flight import REC_DRONE_X, REC_DRONE_Y, REC_HEADING_X, REC_HEADING_Y, REC_TIME
+from core.kernel import refcount_free
 from core.model import HarpsModel
 from core.sensors import agreement, answer_probability, reading_probability, view_zone
 from core.world import Flight
 
 
-@njit(cache=True, nogil=True)
+@refcount_free
 def predict_and_weigh(mp, sensor, states, dt, time, x, y, hx, hy, reading, rng, lik):  # noqa: ANN001, ANN201, PLR0913
     """Move every particle's target by ``dt``, set the drone pose and time, and fill ``lik`` with P(reading | particle)."""
     for i in range(states.shape[0]):

@@ -1,0 +1,30 @@
+"""The decorator for the hot, allocation-free compiled loops of the planner and the filter.
+
+Numba reference-counts every array it passes on, and a tuple of arrays (``MotionParams`` has
+eight) counts each member. When a kernel hands arrays through two levels of calls, inlined or
+not, the counting is left inside the per-particle or per-second loop (numba issue #2345):
+measured here it cost about 80 ns per particle-second, six times the dynamics themselves.
+
+:func:`refcount_free` compiles a kernel without the runtime's reference counting
+(numba's ``_nrt=False``). That is safe for kernels that only read and write arrays their
+caller owns, and numba enforces it: a kernel that would allocate (``np.empty``, a slice copy)
+fails to compile with "NRT required but not enabled" instead of leaking. Measured with
+``benchmarks/filter_step.py`` and ``harps bench``: one simulated second of 10,000 particles went
+from 2.4 ms to 0.40 ms and the HARPS planner from 25,600 to 84,600 simulations per second, with
+bit-identical results.
+
+``_nrt`` is a private numba option (present since numba 0.19); ``pyproject.toml`` pins numba's
+range, and the test suite compiles every kernel that uses it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+from numba import njit
+
+
+def refcount_free(func: Callable[..., Any]) -> Any:
+    """``njit(cache=True, nogil=True)`` without reference counting, for kernels that never allocate."""
+    return njit(cache=True, nogil=True, _nrt=False)(func)
