@@ -15,14 +15,14 @@ import numpy as np
 from numba import njit
 
 from core.dynamics import (
-    DRONE_NODE, DRONE_X, DRONE_Y, TARGET_X, TARGET_Y, TIME, ZONES_CAPTURED, ZONES_DETECTED, ZONES_NONE, move_target,
+    DRONE_NODE, DRONE_X, DRONE_Y, MODE, TARGET_X, TARGET_Y, TIME, ZONES_CAPTURED, ZONES_DETECTED, ZONES_NONE, move_target,
 )
 from core.kernel import refcount_free
 from core.sensors import ZONE_CAPTURED, ZONE_DETECTED, view_zone
 
 # Columns of a flight record row (one row per simulated sub-step).
-REC_TIME, REC_DRONE_X, REC_DRONE_Y, REC_HEADING_X, REC_HEADING_Y, REC_TARGET_X, REC_TARGET_Y, REC_ZONE = range(8)
-RECORD_COLUMNS = 8
+REC_TIME, REC_DRONE_X, REC_DRONE_Y, REC_HEADING_X, REC_HEADING_Y, REC_TARGET_X, REC_TARGET_Y, REC_ZONE, REC_MODE = range(9)
+RECORD_COLUMNS = 9
 
 
 class SensorParams(NamedTuple):
@@ -91,6 +91,7 @@ def fly(mp, sensor, flight_time, nodes, s, dest, speed, rng, record):  # noqa: A
             row[REC_TARGET_X] = s[TARGET_X]
             row[REC_TARGET_Y] = s[TARGET_Y]
             row[REC_ZONE] = zone
+            row[REC_MODE] = s[MODE]
         steps += 1
         captured = zone == ZONE_CAPTURED
         if zone == ZONE_DETECTED:

@@ -22,13 +22,17 @@ from core.dynamics import DRONE_NODE, DRONE_X, DRONE_Y, TARGET_X, TARGET_Y, TIME
 from core.flight import REC_DRONE_X, REC_DRONE_Y, REC_HEADING_X, REC_HEADING_Y, REC_TIME
 from core.kernel import refcount_free
 from core.model import HarpsModel
-from core.sensors import agreement, answer_probability, reading_probability, view_zone
+from core.sensors import ZONE_CAPTURED, agreement, answer_probability, reading_probability, view_zone
 from core.world import Flight
 
 
 @refcount_free
-def predict_and_weigh(mp, sensor, states, dt, time, x, y, hx, hy, reading, rng, lik):  # noqa: ANN001, ANN201, PLR0913
-    """Move every particle's target by ``dt``, set the drone pose and time, and fill ``lik`` with P(reading | particle)."""
+def predict_and_weigh(mp, sensor, states, dt, time, x, y, hx, hy, reading, survived, rng, lik):  # noqa: ANN001, ANN201, PLR0913
+    """Move every particle's target by ``dt``, set the drone pose and time, and fill ``lik`` with P(reading | particle).
+
+    With ``survived`` the trial went on after this second, so no particle's target was in the
+    capture zone (a capture would have ended it): those get likelihood 0.
+    """
     for i in range(states.shape[0]):
         s = states[i]
         move_target(mp, s, dt, rng)
@@ -36,15 +40,21 @@ def predict_and_weigh(mp, sensor, states, dt, time, x, y, hx, hy, reading, rng, 
         s[DRONE_X] = x
         s[DRONE_Y] = y
         zone = view_zone(x, y, hx, hy, s[TARGET_X], s[TARGET_Y], sensor.cos_half_cone, sensor.capture_m, sensor.detect_m)
-        lik[i] = reading_probability(reading, zone, sensor.accuracy)
+        if survived and zone == ZONE_CAPTURED:
+            lik[i] = 0.0
+        else:
+            lik[i] = reading_probability(reading, zone, sensor.accuracy)
 
 
 @njit(cache=True, nogil=True)
-def reading_likelihoods(sensor, states, x, y, hx, hy, reading, lik):  # noqa: ANN001, ANN201
-    """P(reading | particle) without moving anything (for reinvigorated candidates)."""
+def reading_likelihoods(sensor, states, x, y, hx, hy, reading, survived, lik):  # noqa: ANN001, ANN201
+    """P(reading | particle) without moving anything (for reinvigorated candidates); ``survived`` as above."""
     for i in range(states.shape[0]):
         zone = view_zone(x, y, hx, hy, states[i, TARGET_X], states[i, TARGET_Y], sensor.cos_half_cone, sensor.capture_m, sensor.detect_m)
-        lik[i] = reading_probability(reading, zone, sensor.accuracy)
+        if survived and zone == ZONE_CAPTURED:
+            lik[i] = 0.0
+        else:
+            lik[i] = reading_probability(reading, zone, sensor.accuracy)
 
 
 @njit(cache=True, nogil=True)
@@ -111,17 +121,24 @@ class TargetFilter:
         pose: tuple[float, float, float, float],
         reading: int,
         rng: np.random.Generator,
+        *,
+        survived: bool = True,
     ) -> tuple[ParticleBelief, UpdateReport]:
-        """One sub-step: targets move ``dt`` seconds; the drone at ``pose`` (x, y, heading x, y) read ``reading``."""
+        """One sub-step: targets move ``dt`` seconds; the drone at ``pose`` (x, y, heading x, y) read ``reading``.
+
+        ``survived``: the trial went on after this second, so the target was not in the capture
+        zone (pass False for the second that ended a trial, or when capture does not end it).
+        """
         m = self.model
         states = belief.states.copy()
         lik = np.empty(belief.n)
         x, y, hx, hy = (float(v) for v in pose)
-        predict_and_weigh(m.motion, m.sensor, states, float(dt), float(time), x, y, hx, hy, int(reading), rng, lik)
+        predict_and_weigh(m.motion, m.sensor, states, float(dt), float(time), x, y, hx, hy, int(reading), bool(survived),
+                          rng, lik)
 
         def recover(fresh: np.ndarray) -> np.ndarray:
             out = np.empty(len(fresh))
-            reading_likelihoods(m.sensor, fresh, x, y, hx, hy, int(reading), out)
+            reading_likelihoods(m.sensor, fresh, x, y, hx, hy, int(reading), bool(survived), out)
             return out
 
         return self._finish(belief, states, lik, rng, recover)
@@ -130,9 +147,12 @@ class TargetFilter:
         """Every second of a flight, then the drone's arrival at its destination."""
         reports = []
         previous = float(belief.states[0, TIME])
-        for row, reading in zip(flight.record, flight.readings):
+        last = len(flight.record) - 1
+        for k, (row, reading) in enumerate(zip(flight.record, flight.readings)):
             pose = (row[REC_DRONE_X], row[REC_DRONE_Y], row[REC_HEADING_X], row[REC_HEADING_Y])
-            belief, report = self.observe_second(belief, row[REC_TIME] - previous, row[REC_TIME], pose, int(reading), rng)
+            survived = not (k == last and flight.captured)
+            belief, report = self.observe_second(belief, row[REC_TIME] - previous, row[REC_TIME], pose, int(reading), rng,
+                                                 survived=survived)
             previous = float(row[REC_TIME])
             reports.append(report)
         if not flight.captured and not flight.timed_out:

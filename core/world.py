@@ -27,7 +27,7 @@ class Flight:
     speed: float
     """Flight speed, m/s."""
     record: np.ndarray
-    """(steps, RECORD_COLUMNS) per sub-step: time, drone x, y, heading x, y, target x, y, true zone."""
+    """(steps, RECORD_COLUMNS) per sub-step: time, drone x, y, heading x, y, target x, y, true zone, target mode."""
     readings: np.ndarray
     """(steps,) the sensor's noisy reading each sub-step."""
     captured: bool

@@ -1,0 +1,120 @@
+"""The simulated operator's statistics: intervals, accuracy, availability, sketches of true landmarks."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from core.codebook import Codebook, make_sketch
+from core.geometry import centroid, convex_hull, signed_area
+from core.human import SimulatedHuman, SimulatedHumanConfig, sketch_points
+from core.scenario import load_scenario
+from core.sensors import NO, NULL, YES
+
+
+@pytest.fixture(scope="module")
+def scenario():  # noqa: ANN201
+    return load_scenario("default")
+
+
+def test_statements_come_at_exponential_intervals_with_the_configured_mean(scenario) -> None:  # noqa: ANN001
+    human = SimulatedHuman(scenario, SimulatedHumanConfig(statement_interval_s=30.0), np.random.default_rng(11))
+    times = []
+    t = 0.0
+    while len(times) < 2000:
+        t += 1.0
+        if human.statement(t, Codebook(), (500.0, 500.0), True, lambda label: [0.0] * 6) is not None:
+            times.append(t)
+    gaps = np.diff([0.0, *times])
+    # Polled once a second: the gaps are the exponential's, rounded up to whole seconds (about +0.5 s).
+    assert gaps.mean() == pytest.approx(30.5, rel=0.05)
+    assert np.std(gaps) == pytest.approx(30.0, rel=0.08)  # an exponential's sd equals its mean
+
+
+def test_answers_follow_the_true_accuracy_and_availability(scenario) -> None:  # noqa: ANN001
+    config = SimulatedHumanConfig(accuracy=0.8, availability=0.6, answer_latency_s=3.0)
+    human = SimulatedHuman(scenario, config, np.random.default_rng(5))
+    answers = [human.answer(1.0) for _ in range(20_000)]  # the relation certainly holds
+    codes = np.array([a for a, _ in answers])
+    n = len(codes)
+    assert (codes == NULL).mean() == pytest.approx(0.4, abs=0.015)
+    assert (codes == YES).mean() == pytest.approx(0.6 * 0.8, abs=0.015)
+    assert (codes == NO).mean() == pytest.approx(0.6 * 0.2, abs=0.01)
+    latencies = np.array([lat for a, lat in answers if a != NULL])
+    assert latencies.mean() == pytest.approx(3.0, rel=0.05) and n == 20_000
+    assert all(lat == 0.0 for a, lat in answers if a == NULL)
+
+
+def test_statements_are_correct_with_the_true_accuracy(scenario) -> None:  # noqa: ANN001
+    human = SimulatedHuman(scenario, SimulatedHumanConfig(accuracy=0.7, statement_interval_s=1.0,
+                                                          mode_statement_probability=1.0), np.random.default_rng(2))
+    said = [human.statement(float(t), Codebook(), (0.0, 0.0), True, lambda label: [0.0] * 6) for t in range(1, 20_001)]
+    said = [s for s in said if s is not None]
+    assert len(said) > 5000 and all(s.relation == "road" for s in said)
+    assert np.mean([s.holds for s in said]) == pytest.approx(0.7, abs=0.02)  # the target is on a road
+
+
+def test_a_statement_is_about_the_nearest_sketch_and_its_most_true_relation(scenario) -> None:  # noqa: ANN001
+    cb = Codebook()
+    for label in ("Pond", "Lake"):
+        cb = cb.add(make_sketch(label, scenario.region(label).polygon, scenario.sketch, scenario.area))
+    human = SimulatedHuman(scenario, SimulatedHumanConfig(accuracy=1.0, statement_interval_s=1.0,
+                                                          mode_statement_probability=0.0, hedge_probability=0.0),
+                           np.random.default_rng(3))
+    truths = {"Pond": [0.0, 0.1, 0.0, 0.9, 0.0, 0.0], "Lake": [0.0, 0.0, 0.0, 0.0, 0.0, 1.0]}
+    said = None
+    t = 0.0
+    while said is None:
+        t += 1.0
+        said = human.statement(t, cb, (930.0, 600.0), False, lambda label: truths[label])
+    assert (said.relation, said.label, said.negated, said.hedged) == ("south", "Pond", False, False)
+
+
+def test_sketches_surround_the_true_landmark_with_poisson_plus_3_points(scenario) -> None:  # noqa: ANN001
+    rng = np.random.default_rng(8)
+    lake = scenario.region("Lake")
+    true_centre = centroid(convex_hull(np.asarray(lake.polygon, dtype=float)))
+    true_size = math.sqrt(signed_area(convex_hull(np.asarray(lake.polygon, dtype=float))))
+    counts, offsets, sizes = [], [], []
+    for _ in range(500):
+        pts = sketch_points(lake, 3.0, 8.0, 0.12, scenario.area.width, scenario.area.height, rng)
+        counts.append(len(pts))
+        assert np.all((pts >= 0) & (pts <= 1000))
+        sketch = make_sketch("Lake", pts, scenario.sketch, scenario.area)
+        offsets.append(np.hypot(*(centroid(sketch.vertices) - true_centre)))
+        sizes.append(math.sqrt(sketch.area))
+    assert min(counts) >= 3 and np.mean(counts) == pytest.approx(6.0, abs=0.2)
+    assert np.median(offsets) < 0.25 * true_size  # centred on the landmark
+    assert 0.5 * true_size < np.median(sizes) < 1.1 * true_size  # about its size (a hull of few points is smaller)
+
+
+def test_sketches_arrive_at_the_configured_mean_interval_and_tag_terrain(scenario) -> None:  # noqa: ANN001
+    gaps = []
+    factors = {}
+    for seed in range(60):
+        human = SimulatedHuman(scenario, SimulatedHumanConfig(sketch_interval_s=20.0), np.random.default_rng(seed))
+        cb, last = Codebook(), 0.0
+        for t in range(1, 3000):
+            sketch = human.sketch(float(t), cb)
+            if sketch is not None:
+                gaps.append(t - last)
+                last = t
+                cb = cb.add(sketch)
+                factors[sketch.label] = sketch.speed_factor
+        assert len(cb.sketches) <= len(scenario.regions)
+    assert np.mean(gaps) == pytest.approx(20.5, rel=0.06)
+    assert factors["Pond"] == 0.0 and factors["Woods"] == 0.5 and factors["Town"] is None
+
+
+def test_no_sketch_interval_means_no_sketches(scenario) -> None:  # noqa: ANN001
+    human = SimulatedHuman(scenario, SimulatedHumanConfig(sketch_interval_s=None), np.random.default_rng(0))
+    assert all(human.sketch(float(t), Codebook()) is None for t in range(1000))
+
+
+@pytest.mark.parametrize("field, value", [("accuracy", 1.2), ("availability", -0.1), ("sketch_interval_s", 0.0),
+                                          ("answer_latency_s", -1.0)])
+def test_bad_settings_are_refused(field, value) -> None:  # noqa: ANN001
+    with pytest.raises(ValueError, match=field):
+        SimulatedHumanConfig(**{field: value})

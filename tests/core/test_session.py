@@ -1,0 +1,164 @@
+"""The mission loop: what ends a trial, what each mode lets the human do, sketches mid-trial, replay."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import pytest
+
+from core.codebook import make_sketch
+from core.events import (
+    AnswerGiven, BeliefSummary, Decision, DroneState, QuestionAsked, SketchAdded, StatementMade, TrialEnded, TrialStarted, Truth,
+)
+from core.human import SimulatedHumanConfig
+from core.scenario import load_scenario
+from core.sensors import YES
+from core.session import Session, SessionConfig, SessionError
+from core.statements import Statement
+
+FAST = dict(simulations=100, particles=1000)
+BUSY_HUMAN = SimulatedHumanConfig(sketch_interval_s=12.0, statement_interval_s=10.0)
+
+
+@pytest.fixture(scope="module")
+def scenario():  # noqa: ANN201
+    return load_scenario("default")
+
+
+def short(scenario, seconds: float):  # noqa: ANN001, ANN201
+    """The scenario with a shorter flight time."""
+    return dataclasses.replace(scenario, drone=dataclasses.replace(scenario.drone, flight_time_s=seconds))
+
+
+def play(scenario, seed: int, **config) -> list:  # noqa: ANN001
+    events: list = []
+    Session(scenario, SessionConfig(**{**FAST, **config}), seed=seed).run(events.append)
+    return events
+
+
+def of(events: list, kind: type) -> list:
+    return [e for e in events if isinstance(e, kind)]
+
+
+def test_capture_ends_the_trial_at_the_capture_second(scenario) -> None:  # noqa: ANN001
+    events = play(scenario, 1, human="none")
+    end = events[-1]
+    assert isinstance(events[0], TrialStarted) and isinstance(end, TrialEnded)
+    assert end.reason == "capture" and end.captured and end.time_to_capture_s == end.t
+    last_truth = of(events, Truth)[-1]
+    assert last_truth.t == end.t and last_truth.zone == 2  # the target was in the capture zone then
+    assert all(t.zone != 2 for t in of(events, Truth)[:-1])  # and never before: that would have ended it
+    assert len(of(events, TrialEnded)) == 1
+
+
+def test_the_flight_time_limit_ends_the_trial(scenario) -> None:  # noqa: ANN001
+    events = play(short(scenario, 40.0), 2, human="none")
+    end = events[-1]
+    assert isinstance(end, TrialEnded) and end.reason == "timeout" and not end.captured
+    assert end.time_to_capture_s is None and end.t == pytest.approx(40.0)
+    assert max(e.t for e in events) == pytest.approx(40.0)
+    drone = of(events, DroneState)
+    assert drone[-1].flight_time_left_s == pytest.approx(0.0)
+    assert [round(d.t - c.t, 6) for c, d in zip(drone, drone[1:])] == [1.0] * (len(drone) - 1) or all(
+        0 < d.t - c.t <= 1.0 + 1e-9 for c, d in zip(drone, drone[1:]))
+
+
+@pytest.mark.parametrize(
+    "mode, sketches, questions, statements",
+    [("robot", False, False, False), ("active", True, True, False), ("passive", True, False, True), ("both", True, True, True)],
+)
+def test_modes_restrict_what_the_human_may_do(scenario, mode, sketches, questions, statements) -> None:  # noqa: ANN001
+    events = play(short(scenario, 150.0), 4, mode=mode, human_model=BUSY_HUMAN)
+    assert bool(of(events, SketchAdded)) == sketches
+    assert bool(of(events, QuestionAsked)) == questions
+    assert bool(of(events, StatementMade)) == statements
+    assert all(d.question_id == -1 for d in of(events, Decision)) == (not questions)
+    end = events[-1]
+    assert (end.sketches, end.questions, end.statements) == (
+        len(of(events, SketchAdded)), len(of(events, QuestionAsked)), len(of(events, StatementMade)))
+    assert end.answers == sum(a.answer in ("yes", "no") for a in of(events, AnswerGiven))
+    assert len(of(events, AnswerGiven)) == len(of(events, QuestionAsked))  # every question gets an answer or a Null
+
+
+def test_no_human_means_robot_only_whatever_the_mode(scenario) -> None:  # noqa: ANN001
+    events = play(short(scenario, 100.0), 4, mode="both", human="none", human_model=BUSY_HUMAN)
+    assert not of(events, SketchAdded) and not of(events, QuestionAsked) and not of(events, StatementMade)
+
+
+def test_a_sketch_changes_the_question_set_from_the_next_decision(scenario) -> None:  # noqa: ANN001
+    events = play(short(scenario, 150.0), 4, mode="active", human_model=BUSY_HUMAN)
+    assert len(of(events, SketchAdded)) >= 2
+    for i, sketch in enumerate(events):
+        if not isinstance(sketch, SketchAdded):
+            continue
+        before = [e for e in events[:i] if isinstance(e, Decision)]
+        after = [e for e in events[i:] if isinstance(e, Decision)]
+        if before:
+            assert before[-1].codebook_version < sketch.codebook_version
+        if after:
+            first = after[0]
+            assert first.codebook_version >= sketch.codebook_version
+            assert first.source == "search"  # the forecast made under the old codebook is void
+            n_questions = 1 + 6 * first.codebook_version
+            assert all(0 <= q < n_questions for q in first.offered)
+    # A question about a sketch is asked only after the sketch exists.
+    seen: set[str] = set()
+    for e in events:
+        if isinstance(e, SketchAdded):
+            seen.add(e.label)
+        elif isinstance(e, QuestionAsked) and e.question_id > 0:
+            assert any(label in e.text for label in seen)
+
+
+def test_same_seed_same_trial(scenario) -> None:  # noqa: ANN001
+    def strip(events: list) -> list:
+        return [dataclasses.replace(e, elapsed_s=0.0) if isinstance(e, Decision) else e for e in events]
+
+    sc = short(scenario, 120.0)
+    first, second = play(sc, 7, human_model=BUSY_HUMAN), play(sc, 7, human_model=BUSY_HUMAN)
+    assert strip(first) == strip(second)
+    assert strip(first) != strip(play(sc, 8, human_model=BUSY_HUMAN))
+
+
+def test_blind_and_predictive_plans_are_labelled(scenario) -> None:  # noqa: ANN001
+    sc = short(scenario, 120.0)
+    for planner, later in (("predictive", "predicted"), ("blind", "blind")):
+        sources = [d.source for d in of(play(sc, 3, planner=planner, human="none"), Decision)]
+        assert sources[0] == "search"
+        assert later in sources[1:] and set(sources) <= {"search", later}
+
+
+def test_every_update_is_summarised_and_finite(scenario) -> None:  # noqa: ANN001
+    events = play(short(scenario, 120.0), 5, human_model=BUSY_HUMAN)
+    beliefs = of(events, BeliefSummary)
+    assert len(beliefs) >= len(of(events, DroneState))
+    for b in beliefs:
+        assert 0.0 <= b.p_road <= 1.0 and 1.0 <= b.ess <= 1000.0 + 1e-6 and b.spread_m >= 0.0
+
+
+def test_operator_input_is_checked_against_the_mode(scenario) -> None:  # noqa: ANN001
+    robot = Session(scenario, SessionConfig(mode="robot", human="operator", **FAST), seed=1)
+    robot.step()
+    pond = make_sketch("Pond", scenario.region("Pond").polygon, scenario.sketch, scenario.area)
+    with pytest.raises(SessionError, match="not part of 'robot' mode"):
+        robot.submit_sketch(pond)
+    with pytest.raises(SessionError, match="not part of 'robot' mode"):
+        robot.submit_statement(Statement("road", None))
+    with pytest.raises(SessionError, match="no question is waiting"):
+        robot.submit_answer(YES)
+    both = Session(scenario, SessionConfig(mode="both", human="operator", **FAST), seed=1)
+    both.step()
+    events = both.submit_sketch(pond)
+    assert isinstance(events[0], SketchAdded) and events[0].source == "operator" and both.codebook.labels == ("Pond",)
+    with pytest.raises(SessionError, match="exists already"):
+        both.submit_sketch(pond)
+    told = both.submit_statement(Statement("inside", "Pond", negated=True))
+    assert isinstance(told[0], StatementMade) and told[0].source == "operator" and isinstance(told[1], BeliefSummary)
+
+
+def test_the_session_clock_is_the_last_second_stepped(scenario) -> None:  # noqa: ANN001
+    session = Session(scenario, SessionConfig(human="none", **FAST), seed=3)
+    for _ in range(5):
+        events = session.step()
+        assert session.time == of(events, DroneState)[-1].t
+    assert session.time == pytest.approx(5.0, abs=1.0)
