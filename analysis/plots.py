@@ -1,0 +1,158 @@
+"""PNG plots of one trial: the map with the flight and the target, and the belief's spread over time.
+
+Figures are drawn on :class:`matplotlib.figure.Figure` directly, never through ``pyplot``: no
+backend is chosen, no GUI can open and nothing global changes (PNG output uses Agg), so plotting
+is safe inside the console process and from worker threads.
+"""
+
+from __future__ import annotations
+
+import math
+import textwrap
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+from rich.color import Color, ColorParseError
+
+from analysis.accuracy import sketch_polygons
+from analysis.metrics import outcome, trial_metrics
+from core.config import ConfigError
+from core.scenario import Scenario, load_scenario
+
+DPI = 110
+
+
+def _mpl_color(name: str, fallback: str = "#9e9e9e") -> str:
+    """A scenario colour (a Rich colour name like ``dark_olive_green3`` or ``#rrggbb``) as ``#rrggbb``."""
+    try:
+        return Color.parse(name).get_truecolor().hex
+    except ColorParseError:
+        return fallback
+
+
+def _title(metrics: dict[str, Any], what: str) -> str:
+    return f"{metrics['session']}: {what}, {outcome(metrics)}"
+
+
+def load_map(frames: dict[str, pd.DataFrame], scenario: Scenario | str | None = None) -> tuple[Scenario | None, str]:
+    """The scenario to draw (given, named, or the one in the log's metadata) and "" — or None and why not."""
+    if isinstance(scenario, Scenario):
+        return scenario, ""
+    name = scenario if scenario is not None else frames["session"]["scenario"].iloc[0]
+    if not name:
+        return None, "the log names no scenario"
+    try:
+        return load_scenario(name), ""
+    except (ConfigError, OSError) as exc:
+        return None, f"scenario {name!r} cannot be loaded: {exc}"
+
+
+def _draw_map(ax: Axes, scenario: Scenario) -> None:
+    """Regions lightly filled, then the roads over them."""
+    for region in scenario.regions:
+        if len(region.polygon) < 3:
+            continue
+        xy = np.asarray(region.polygon, dtype=float)
+        color = _mpl_color(region.color)
+        ax.fill(xy[:, 0], xy[:, 1], color=color, alpha=0.25, linewidth=0.8, edgecolor=color, zorder=1)
+        cx, cy = xy.mean(axis=0)
+        ax.text(cx, cy, region.name, fontsize=7, color="#555555", ha="center", va="center", zorder=2)
+    nodes = scenario.node_array
+    for a, b in scenario.edge_array:
+        ax.plot(*nodes[[a, b]].T, color="#8a8a8a", linewidth=1.2, zorder=2, solid_capstyle="round")
+
+
+def plot_trajectory(frames: dict[str, pd.DataFrame], scenario: Scenario | str | None, path: str | Path) -> Path:
+    """The map (roads, true landmarks lightly filled), the sketches (reduced polygons, labelled), the drone's
+    path, the target's true path and the capture point, as a PNG at ``path``.
+
+    ``scenario``: a loaded scenario, a name or path for :func:`~core.scenario.load_scenario`, or None for
+    the one the log's metadata names. A map that cannot be loaded is left out and the title says why not.
+    """
+    m = trial_metrics(frames)
+    scenario, why_not = load_map(frames, scenario)
+    fig = Figure(figsize=(7.0, 7.0), dpi=DPI)
+    ax = fig.add_subplot()
+    if scenario is not None:
+        _draw_map(ax, scenario)
+        ax.set_xlim(0, scenario.area.width)
+        ax.set_ylim(0, scenario.area.height)
+    for label, versions in sketch_polygons(frames["harps/sketch"]).items():
+        polygon = versions[-1][1]
+        x, y = polygon.exterior.xy
+        ax.plot(x, y, color="#e69500", linewidth=1.6, linestyle="--", zorder=4)
+        c = polygon.centroid
+        original = frames["harps/sketch"]["label"][frames["harps/sketch"]["label"].str.casefold() == label].iloc[-1]
+        ax.text(c.x, c.y, original, fontsize=8, color="#b36b00", ha="center", va="center", weight="bold", zorder=5)
+    drone, truth = frames["harps/drone"], frames["harps/truth"]
+    if len(drone):
+        ax.plot(drone["x"], drone["y"], color="#1f5fbf", linewidth=1.4, label="drone", zorder=6)
+        ax.plot(drone["x"].iloc[0], drone["y"].iloc[0], "o", color="#1f5fbf", markersize=5, zorder=7)
+    if len(truth):
+        ax.plot(truth["target_x"], truth["target_y"], color="#c62828", linewidth=1.2, linestyle=":", label="target (true)",
+                zorder=6)
+        ax.plot(truth["target_x"].iloc[0], truth["target_y"].iloc[0], "o", color="#c62828", markersize=5, zorder=7)
+    if m["captured"] and len(truth):
+        at = truth.loc[truth.index <= m["time_to_capture_s"]].iloc[-1]
+        ax.plot(at["target_x"], at["target_y"], "*", color="#2e7d32", markersize=16, markeredgecolor="black",
+                label=f"capture ({m['time_to_capture_s']:.0f} s)", zorder=8)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x east (m)")
+    ax.set_ylabel("y north (m)")
+    note = "\n" + textwrap.fill(f"(no map: {why_not})", 90) if why_not else ""
+    ax.set_title(_title(m, "trajectory") + note, fontsize=9)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(loc="upper left", fontsize=8, framealpha=0.85)
+    return _save(fig, path)
+
+
+def plot_belief_spread(frames: dict[str, pd.DataFrame], path: str | Path) -> Path:
+    """The belief's spread (``spread_m``) over simulated time, with decisions as faint lines and answers
+    (Yes, No, Null) and statements marked on the curve, as a PNG at ``path``."""
+    m = trial_metrics(frames)
+    fig = Figure(figsize=(8.0, 4.0), dpi=DPI)
+    ax = fig.add_subplot()
+    belief = frames["harps/belief"]
+    times = belief.index.to_numpy(dtype=float)
+    spread = belief["spread_m"].to_numpy(dtype=float)
+    ax.plot(times, spread, color="#1f5fbf", linewidth=1.3, label="spread (m)")
+
+    def on_curve(ts: np.ndarray) -> np.ndarray:
+        # Events need not coincide with an update: place them on the curve by interpolation.
+        return np.interp(ts, times, spread) if len(times) else np.zeros_like(ts)
+
+    for i, t in enumerate(frames["harps/decision"].index):
+        ax.axvline(float(t), color="#b0b0b0", linewidth=0.6, zorder=0, label="decision" if i == 0 else None)
+    answers = frames["harps/answer"]
+    styles = {"yes": ("^", "#2e7d32", "answer yes"), "no": ("v", "#c62828", "answer no"),
+              "null": ("x", "#757575", "no answer")}
+    for value, (marker, color, label) in styles.items():
+        ts = answers.index[answers["answer"] == value].to_numpy(dtype=float)
+        if len(ts):
+            ax.plot(ts, on_curve(ts), marker, color=color, markersize=7, linestyle="none", label=label, zorder=3)
+    ts = frames["harps/statement"].index.to_numpy(dtype=float)
+    if len(ts):
+        ax.plot(ts, on_curve(ts), "D", color="#7b1fa2", markersize=5, linestyle="none", label="statement", zorder=3)
+    if m["captured"]:
+        ax.axvline(m["time_to_capture_s"], color="#2e7d32", linewidth=1.2, linestyle="--", label="capture")
+    ax.set_xlabel("simulated time (s)")
+    ax.set_ylabel("belief spread (m)")
+    ax.set_ylim(bottom=0)
+    if not math.isnan(m["duration_s"]):
+        ax.set_xlim(0, max(m["duration_s"], times.max() if len(times) else 0.0) or 1.0)
+    ax.set_title(_title(m, "belief spread"), fontsize=10)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(loc="best", fontsize=8, framealpha=0.85)
+    return _save(fig, path)
+
+
+def _save(fig: Figure, path: str | Path) -> Path:
+    out = Path(path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.tight_layout()
+    fig.savefig(out, format="png")
+    return out

@@ -1,0 +1,207 @@
+"""``harps analyze``: session logs (files or folders) to a metrics table, ``trials.csv`` and per-trial plots.
+
+Output goes where ``--out`` says and nowhere else: writing next to the inputs by default would
+litter the log folders a study or a console session fills (and fail on read-only copies), so
+without ``--out`` the table is only printed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import re
+import sys
+from collections.abc import Iterable
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+from rich.console import Console
+from rich.table import Table
+from rich.text import Text
+
+from analysis.metrics import COLUMNS, outcome, summary, trial_metrics, typed_table
+from analysis.session_log import SessionLogError, load_session
+
+EXIT_OK, EXIT_FAILURE, EXIT_USAGE = 0, 1, 2
+TABLE_FILE = "trials.csv"
+TABLE_COLUMNS: tuple[str, ...] = (*COLUMNS, "error")
+
+
+class AnalyzeInputError(ValueError):
+    """A mistake in what ``analyze`` was given (no such path, no logs, an unusable output folder)."""
+
+
+def _natural_key(path: Path) -> list[object]:
+    """Sort seed2 before seed10: digit runs compare as numbers."""
+    return [int(part) if part.isdigit() else part for part in re.split(r"(\d+)", str(path))]
+
+
+def session_files(paths: Iterable[str | Path]) -> list[Path]:
+    """The ``.mcap`` files under ``paths``: folders searched recursively (sorted), files taken as given,
+    each file once, in the order given. :class:`AnalyzeInputError` for a missing path or no file at all."""
+    found: list[Path] = []
+    seen: set[Path] = set()
+    given = [Path(p) for p in paths]
+    for path in given:
+        if path.is_dir():
+            candidates = sorted((p for p in path.rglob("*.mcap") if p.is_file()), key=_natural_key)
+        elif path.exists():
+            candidates = [path]  # a file given by name is read whatever its suffix; a wrong one is an error row
+        else:
+            raise AnalyzeInputError(f"{path}: no such file or folder; give session logs (.mcap) or folders of them")
+        for candidate in candidates:
+            key = candidate.resolve()
+            if key not in seen:
+                seen.add(key)
+                found.append(candidate)
+    if not found:
+        where = ", ".join(str(p) for p in given) or "(nothing given)"
+        raise AnalyzeInputError(f"no .mcap session logs found in {where}; harps sessions write them to logs/")
+    return found
+
+
+def _output_dir(out_dir: Path | None) -> Path | None:
+    if out_dir is None:
+        return None
+    if out_dir.exists() and not out_dir.is_dir():
+        raise AnalyzeInputError(f"--out {out_dir}: is a file; give a folder for trials.csv and the plots")
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise AnalyzeInputError(f"--out {out_dir}: cannot create the folder ({exc.strerror})") from exc
+    return out_dir
+
+
+def _unique_stem(stem: str, used: set[str]) -> str:
+    """``stem``, or ``stem-2``, ``stem-3``... when logs in different folders share a name."""
+    name, k = stem, 1
+    while name in used:
+        k += 1
+        name = f"{stem}-{k}"
+    used.add(name)
+    return name
+
+
+def analyze(paths: list[str | Path], out_dir: Path | None = None) -> tuple[pd.DataFrame, dict[str, Any]]:
+    """Metrics of every session log under ``paths`` (see :func:`session_files`) and their summary.
+
+    A file that cannot be read becomes a row with its ``error`` (the other metrics NaN) rather than
+    stopping the rest. With ``out_dir``, writes ``trials.csv`` and, per readable trial,
+    ``<session>-trajectory.png`` and ``<session>-belief.png`` there. :class:`AnalyzeInputError` for
+    a missing path, no log at all, or an output folder that cannot be made.
+    """
+    files = session_files(paths)
+    out = _output_dir(Path(out_dir) if out_dir is not None else None)
+    maps: dict[str, Any] = {}  # scenario name -> loaded scenario, so a study's trials load it once
+    used: set[str] = set()
+    rows: list[dict[str, Any]] = []
+    for file in files:
+        try:
+            frames = load_session(file)
+            metrics = trial_metrics(frames)
+        except SessionLogError as exc:
+            rows.append({"session": file.stem, "file": str(file), "error": str(exc)})
+            continue
+        except (KeyError, ValueError, TypeError, AttributeError, IndexError) as exc:
+            # A readable file whose messages lack what the metrics need (another harps version's
+            # log, a hand-edited one): one bad file must not stop a study's worth of analysis.
+            rows.append({"session": file.stem, "file": str(file),
+                         "error": f"{file}: read, but its metrics cannot be computed ({type(exc).__name__}: {exc}); "
+                                  "was it written by another version of harps?"})
+            continue
+        rows.append({**metrics, "error": None})
+        if out is not None:
+            _plot(frames, out, _unique_stem(file.stem, used), maps)
+    table = typed_table(pd.DataFrame(rows, columns=list(TABLE_COLUMNS)))
+    if out is not None:
+        table.to_csv(out / TABLE_FILE, index=False)
+    return table, summary(table)
+
+
+def _plot(frames: dict[str, pd.DataFrame], out: Path, stem: str, maps: dict[str, Any]) -> None:
+    """Both PNGs of one trial (imported here: matplotlib takes about half a second to import, and only plots need it)."""
+    from analysis.plots import load_map, plot_belief_spread, plot_trajectory
+
+    name = str(frames["session"]["scenario"].iloc[0])
+    if name not in maps:
+        maps[name] = load_map(frames)[0]
+    plot_trajectory(frames, maps[name], out / f"{stem}-trajectory.png")
+    plot_belief_spread(frames, out / f"{stem}-belief.png")
+
+
+def _plain(value: Any) -> Any:
+    """A table value as JSON: NaN and <NA> as null, numpy scalars as Python numbers."""
+    if value is None or value is pd.NA:
+        return None
+    if hasattr(value, "item"):  # numpy scalar
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def rows_as_json(table: pd.DataFrame) -> list[dict[str, Any]]:
+    """The table's rows as JSON-ready dicts (NaN -> None)."""
+    return [{k: _plain(v) for k, v in row.items()} for row in table.to_dict(orient="records")]
+
+
+def _number(value: Any, digits: int = 2) -> str:
+    """A cell: "-" for a missing value, floats to ``digits`` places, anything else as text."""
+    value = _plain(value)
+    if value is None:
+        return "-"
+    return f"{value:.{digits}f}" if isinstance(value, float) else str(value)
+
+
+def _render(table: pd.DataFrame, stats: dict[str, Any]) -> Table:
+    """The rich table: one row per trial, cut trials in yellow with [cut], unreadable files in red."""
+    view = Table(title="harps analyze", title_style="bold")
+    for name, justify in (("session", "left"), ("outcome", "left"), ("mode", "left"), ("planner", "left"),
+                          ("dec", "right"), ("q", "right"), ("ans", "right"), ("avail", "right"), ("stmt", "right"),
+                          ("sk", "right"), ("softmax", "right"), ("compass", "right"), ("ok", "center")):
+        view.add_column(name, justify=justify)  # type: ignore[arg-type]
+    for row in table.to_dict(orient="records"):
+        if _plain(row["error"]) is not None:
+            view.add_row(Text(str(row["session"])), Text("unreadable (see below)"), style="red")
+            continue
+        ok = {True: "yes", False: "NO"}.get(_plain(row["consistent"]), "-")
+        cells = [str(row["session"]), outcome(row), _number(row["mode"]), _number(row["planner"]),
+                 _number(row["decisions"]), _number(row["questions"]), _number(row["answers"]),
+                 _number(row["availability"]), _number(row["statements"]), _number(row["sketches"]),
+                 _number(row["softmax_accuracy"]), _number(row["compass_accuracy"]), ok]
+        view.add_row(*(Text(c) for c in cells), style="yellow" if row["cut"] else None)
+    rate = _number(stats["capture_rate"])
+    mean = _number(stats["mean_time_to_capture_s"], 0)
+    view.caption = (f"{stats['n']} trials, {stats['captured']} captured (rate {rate}, mean time to capture {mean} s), "
+                    f"{stats['cut']} cut, {stats['errors']} unreadable")
+    return view
+
+
+def run_analyze(args: argparse.Namespace) -> int:
+    """``harps analyze FILES_OR_DIRS [--out DIR] [--json]``: print the table (and the JSON line), write the files.
+
+    Exit code 2 for a usage mistake (no such path, no logs found, a bad ``--out``), 1 when some file
+    could not be read (the rest are still analysed and printed), else 0.
+    """
+    err = sys.stderr
+    try:
+        table, stats = analyze(list(args.paths), Path(args.out) if args.out else None)
+    except AnalyzeInputError as exc:
+        err.write(f"harps analyze: {exc}\n")
+        return EXIT_USAGE
+    console = Console()
+    if not console.is_terminal:  # piped or captured: rich would assume 80 columns and wrap every cell
+        console = Console(width=max(console.width, 132))
+    console.print(_render(table, stats))
+    for message in table["error"].dropna():
+        err.write(f"harps analyze: {message}\n")
+    if args.out:
+        console.print(f"wrote {Path(args.out) / TABLE_FILE} and the plots", style="dim", highlight=False)
+    if args.json:
+        line = {"trials": rows_as_json(table), "summary": {k: _plain(v) for k, v in stats.items()},
+                "out": str(args.out) if args.out else None}
+        sys.stdout.write(json.dumps(line) + "\n")
+        sys.stdout.flush()
+    return EXIT_FAILURE if stats["errors"] else EXIT_OK

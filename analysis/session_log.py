@@ -1,0 +1,345 @@
+"""Session logs (MCAP) to pandas: one tidy frame per topic, cut files read up to the cut.
+
+Key scheme of :func:`load_session`'s result (every key always present for a HARPS log):
+
+- ``"harps/<name>"`` for every ``/harps/<name>`` topic (the topic without its leading slash):
+  ``"harps/trial/start"``, ``"harps/trial/end"``, ``"harps/drone"``, ``"harps/truth"``,
+  ``"harps/belief"``, ``"harps/decision"``, ``"harps/question"``, ``"harps/answer"``,
+  ``"harps/statement"``, ``"harps/sketch"``, and any ``harps/*`` topic a later step adds
+  (``"harps/camera"`` appears only when the file has that channel, which is how the metrics
+  tell "no camera topic" from "no camera switches"). Columns are the event's fields
+  (:mod:`core.events`) except ``t``; list fields stay Python lists in object columns; numbers,
+  integers and flags get float64 / int64 / bool from the channel's JSON schema (so a float field
+  written as ``3`` is still float, and ``time_to_capture_s`` null is NaN).
+- ``"belief/grid"``: the ``foxglove.Grid`` heatmap decoded: ``columns``, ``rows``, ``cell_m``
+  and ``probabilities``, one (rows, columns) float32 numpy array per row, row 0 the south edge.
+- ``"log"``: the ``foxglove.Log`` lines flat: ``level``, ``message``, ``name``.
+- ``"session"``: one row (a plain RangeIndex, not ``t``): ``file``, ``session``, ``cut``,
+  ``truncated``, ``ended``, ``footer``, ``cut_reason`` ("" for a complete file, else why it is
+  cut), ``messages`` (every message read, decoded or not), ``skipped_messages`` (undecodable),
+  ``last_t`` (the latest ``t`` of any ``harps/*`` frame), ``topics`` (every channel in the file)
+  and every field of the ``harps.session`` metadata record (``seed`` and ``start_ns`` as ints,
+  ``config`` and ``versions`` as dicts parsed from their JSON, the rest the strings the recorder
+  wrote; None for a field the file lacks).
+
+``/drone/fix`` and ``/scene`` are read past without JSON decoding: they only repeat
+``/harps/drone`` (as latitude and longitude), the scenario's roads and ``/harps/sketch`` for
+Foxglove's benefit.
+
+Every topic frame is indexed by the simulated time ``t`` (float seconds, index name ``"t"``),
+in file order, and has a ``session`` column (the file's stem). ``frame.attrs`` holds
+``session`` and ``cut`` too.
+
+A file is *cut* when it is *truncated* (the data section does not end: SIGKILL, a full disk, a
+copy made while the session ran, or a damaged record; everything before the first unreadable
+record is kept) or when it did not *end* (no ``/harps/trial/end`` message, even with a footer).
+A file whose summary or footer alone is missing (killed while closing) has every message and is
+not truncated; ``footer`` says whether the footer was read.
+"""
+
+from __future__ import annotations
+
+import base64
+import json
+import struct
+import typing
+from collections.abc import Callable, Iterator
+from dataclasses import fields
+from pathlib import Path
+from typing import Any, BinaryIO
+
+import numpy as np
+import pandas as pd
+from mcap.exceptions import EndOfFile, McapError
+from mcap.records import Channel, DataEnd, Footer, Message, Metadata, Schema
+from mcap.stream_reader import StreamReader
+
+from core.events import EVENT_TYPES, BeliefGrid, TrialEnded
+from core.recording import METADATA_NAME
+
+MCAP_MAGIC = b"\x89MCAP0\r\n"
+HARPS_PREFIX = "/harps/"
+GRID_TOPIC = BeliefGrid.TOPIC
+LOG_TOPIC = "/log"
+SESSION_KEY = "session"
+
+_JSON_DTYPES = {"number": "float64", "integer": "int64", "boolean": "bool", "string": "str"}
+"""pandas dtypes of JSON-schema types; "str" (pandas' string dtype) is only used for empty frames,
+since pandas infers it for read strings anyway; arrays stay object columns of lists."""
+_JSON_INT_FIELDS = ("seed", "start_ns")
+_JSON_DICT_FIELDS = ("config", "versions")
+
+try:  # the compression the writer uses; a damaged chunk raises its error
+    from zstandard import ZstdError as _ZstdError
+except ImportError:  # pragma: no cover - zstandard is a dependency of mcap's writer here
+    _ZstdError = McapError  # type: ignore[assignment,misc]
+
+_READ_ERRORS: tuple[type[BaseException], ...] = (
+    McapError, struct.error, EOFError, _ZstdError, UnicodeDecodeError, ValueError,
+)
+"""What reading past a cut (or into a damaged record) raises: end of file inside a record, a
+short length field, a short compressed chunk, a garbled string or length."""
+
+
+class SessionLogError(ValueError):
+    """A file that cannot be read as a session log; the message names it and says what to do."""
+
+
+def frame_key(topic: str) -> str:
+    """The key of a topic's frame in :func:`load_session`'s result: the topic without its leading slash."""
+    return topic.lstrip("/")
+
+
+def _open_checked(path: Path) -> BinaryIO:
+    """The file opened for reading past its magic, or :class:`SessionLogError` saying what is wrong."""
+    if not path.exists():
+        raise SessionLogError(f"{path}: no such file; give the path of a session log (.mcap) that harps wrote")
+    if path.is_dir():
+        raise SessionLogError(f"{path}: is a folder, not a session log; give a .mcap file (harps analyze takes folders)")
+    try:
+        handle = open(path, "rb")  # noqa: SIM115 - closed by the caller
+    except OSError as exc:
+        raise SessionLogError(f"{path}: cannot be read ({exc.strerror}); check its permissions") from exc
+    magic = handle.read(len(MCAP_MAGIC))
+    if magic != MCAP_MAGIC:
+        handle.close()
+        if not magic:
+            raise SessionLogError(f"{path}: the file is empty; the session wrote nothing to it, so there is nothing to analyse")
+        raise SessionLogError(
+            f"{path}: not an MCAP file (it does not start with the MCAP magic bytes); give a .mcap session log that harps wrote"
+        )
+    return handle
+
+
+class _Scan:
+    """What one sequential pass over a file found: channels, schemas, metadata, payloads per topic."""
+
+    def __init__(self) -> None:
+        self.schemas: dict[int, Schema] = {}
+        self.channels: dict[int, Channel] = {}
+        self.metadata: dict[str, str] | None = None
+        self.rows: dict[str, list[dict[str, Any]]] = {}
+        self.footer = False
+        self.data_end = False
+        self.error: str = ""
+        self.messages = 0
+        self.skipped = 0
+
+
+def _records(handle: BinaryIO) -> Iterator[Any]:
+    # skip_magic: the leading magic is checked by _open_checked, and a cut file has no trailing one
+    return StreamReader(handle, skip_magic=True, record_size_limit=1 << 30).records
+
+
+def _scan(handle: BinaryIO) -> _Scan:
+    """Read every record up to the footer or the first one that cannot be read."""
+    scan = _Scan()
+    decoders: dict[int, tuple[str, Callable[[Message], dict[str, Any]]]] = {}  # channel id -> (topic, decoder)
+    records = _records(handle)
+    while True:
+        try:
+            record = next(records)
+        except StopIteration:
+            break
+        except _READ_ERRORS as exc:
+            # The generator is finished after raising: everything read up to here is kept.
+            where = handle.tell()
+            if isinstance(exc, (EndOfFile, struct.error)):
+                scan.error = f"the file ends inside a record at byte {where}"
+            else:
+                scan.error = f"damaged record before byte {where} ({type(exc).__name__}: {exc})"
+            break
+        if isinstance(record, Message):
+            scan.messages += 1
+            entry = decoders.get(record.channel_id)
+            if entry is None:
+                continue
+            topic, decode = entry
+            try:
+                payload = decode(record)
+            except (ValueError, TypeError, KeyError):  # one garbled message must not lose the trial
+                scan.skipped += 1
+                continue
+            scan.rows[topic].append(payload)
+        elif isinstance(record, Channel):
+            scan.channels[record.id] = record
+            decoder = _decoder(record.topic)
+            if decoder is not None:
+                decoders[record.id] = (record.topic, decoder)
+                scan.rows.setdefault(record.topic, [])
+        elif isinstance(record, Schema):
+            scan.schemas[record.id] = record
+        elif isinstance(record, Metadata) and record.name == METADATA_NAME:
+            scan.metadata = dict(record.metadata)
+        elif isinstance(record, DataEnd):
+            scan.data_end = True
+        elif isinstance(record, Footer):
+            scan.footer = True
+    return scan
+
+
+def _harps_payload(message: Message) -> dict[str, Any]:
+    payload = json.loads(message.data)
+    if not isinstance(payload, dict):
+        raise TypeError("a harps message must be a JSON object")
+    return payload
+
+
+def _stamp(payload: dict[str, Any]) -> float:
+    stamp = payload["timestamp"]
+    return stamp["sec"] + stamp["nsec"] * 1e-9
+
+
+def _grid_payload(message: Message) -> dict[str, Any]:
+    """A ``foxglove.Grid`` as our BeliefGrid fields, the probabilities as a (rows, columns) array."""
+    grid = json.loads(message.data)
+    columns = int(grid["column_count"])
+    values = np.frombuffer(base64.b64decode(grid["data"]), dtype="<f4")
+    rows = len(values) // columns if columns else 0
+    return {
+        "t": _stamp(grid), "columns": columns, "rows": rows, "cell_m": float(grid["cell_size"]["x"]),
+        "probabilities": values[: rows * columns].reshape(rows, columns),
+    }
+
+
+def _log_payload(message: Message) -> dict[str, Any]:
+    line = json.loads(message.data)
+    return {"t": _stamp(line), "level": line["level"], "message": line["message"], "name": line["name"]}
+
+
+def _decoder(topic: str) -> Callable[[Message], dict[str, Any]] | None:
+    """How to turn a topic's messages into rows; None for topics not decoded."""
+    if topic.startswith(HARPS_PREFIX):
+        return _harps_payload
+    if topic == GRID_TOPIC:
+        return _grid_payload
+    if topic == LOG_TOPIC:
+        return _log_payload
+    return None
+
+
+def _json_dtype(prop: dict[str, Any]) -> str | None:
+    """The pandas dtype of a JSON-schema property (float for a nullable number), None to leave it."""
+    kind = prop.get("type")
+    if isinstance(kind, list):
+        kinds = [k for k in kind if k != "null"]
+        return "float64" if kinds in (["number"], ["integer"]) else None
+    return _JSON_DTYPES.get(kind) if isinstance(kind, str) else None
+
+
+def _event_dtypes(kind: type) -> dict[str, str | None]:
+    """Column dtypes of an event class (for topics whose channel a cut file never reached)."""
+    simple: dict[Any, str] = {float: "float64", int: "int64", bool: "bool", str: "str", float | None: "float64"}
+    hints = typing.get_type_hints(kind)
+    return {f.name: simple.get(hints[f.name]) for f in fields(kind) if f.name != "t"}
+
+
+_GRID_DTYPES: dict[str, str | None] = {"columns": "int64", "rows": "int64", "cell_m": "float64", "probabilities": None}
+_LOG_DTYPES: dict[str, str | None] = {"level": "int64", "message": "str", "name": "str"}
+_EVENT_DTYPES: dict[str, dict[str, str | None]] = {
+    kind.TOPIC: _event_dtypes(kind) for kind in EVENT_TYPES if kind.TOPIC != GRID_TOPIC
+}
+
+
+def _channel_dtypes(scan: _Scan, topic: str) -> dict[str, str | None]:
+    """Column dtypes of a topic: from the channel's JSON schema in the file, else from core.events."""
+    if topic == GRID_TOPIC:
+        return _GRID_DTYPES
+    if topic == LOG_TOPIC:
+        return _LOG_DTYPES
+    for channel in scan.channels.values():
+        schema = scan.schemas.get(channel.schema_id)
+        if channel.topic == topic and schema is not None and schema.encoding == "jsonschema":
+            try:
+                props = json.loads(schema.data).get("properties", {})
+            except ValueError:
+                break
+            return {name: _json_dtype(prop) for name, prop in props.items() if name != "t"}
+    return _EVENT_DTYPES.get(topic, {})
+
+
+def _frame(rows: list[dict[str, Any]], dtypes: dict[str, str | None], session: str, cut: bool) -> pd.DataFrame:
+    """A tidy frame indexed by ``t``, with the schema's dtypes where the values allow them."""
+    if rows:
+        frame = pd.DataFrame.from_records(rows)
+        times = frame.pop("t").astype("float64") if "t" in frame else np.full(len(frame), np.nan)
+        frame.index = pd.Index(times, name="t")
+    else:
+        frame = pd.DataFrame({name: pd.Series([], dtype=dtype or "object") for name, dtype in dtypes.items()},
+                             index=pd.Index([], dtype="float64", name="t"))
+    for name, dtype in dtypes.items():
+        if name not in frame or dtype in (None, "str") or frame[name].dtype == dtype:
+            continue
+        column = frame[name]
+        if dtype != "float64" and column.isna().any():
+            continue  # an int or flag column with gaps (a field older logs lack): leave it as read
+        try:
+            frame[name] = column.astype(dtype)
+        except (TypeError, ValueError):
+            pass  # a value the schema did not promise: keep the column as read rather than fail
+    frame["session"] = session
+    frame.attrs.update(session=session, cut=cut)
+    return frame
+
+
+def _metadata_fields(raw: dict[str, str] | None) -> dict[str, Any]:
+    """The ``harps.session`` metadata: ``seed`` and ``start_ns`` as ints, ``config`` and ``versions``
+    as dicts parsed from their JSON; every other field stays the string the recorder wrote."""
+    out: dict[str, Any] = {name: None for name in ("scenario", "scenario_name", "seed", "mode", "human", "planner",
+                                                    "config", "versions", "start_ns")}
+    for name, value in (raw or {}).items():
+        out[name] = value
+        if name in _JSON_INT_FIELDS or name in _JSON_DICT_FIELDS:
+            try:
+                out[name] = json.loads(value)
+            except ValueError:
+                pass  # not JSON after all: keep the text rather than lose it
+    return out
+
+
+def load_session(path: str | Path) -> dict[str, pd.DataFrame]:
+    """Every ``harps.*`` topic of a session log as a tidy frame, plus the belief grid, the log lines and a
+    one-row ``"session"`` frame; see the module docstring for the keys, columns and what ``cut`` means.
+
+    A cut file is read up to the cut. A missing, empty or non-MCAP file, or an MCAP file that is not a
+    HARPS session log, raises :class:`SessionLogError`.
+    """
+    file = Path(path)
+    handle = _open_checked(file)
+    try:
+        scan = _scan(handle)
+    finally:
+        handle.close()
+    session = file.stem
+    has_harps = any(topic.startswith(HARPS_PREFIX) for topic in scan.rows)
+    if scan.data_end and scan.metadata is None and not has_harps:
+        raise SessionLogError(
+            f"{file}: an MCAP file, but not a HARPS session log (no {METADATA_NAME!r} metadata, no /harps/ topics)"
+        )
+    # Every message is in the data section, which DataEnd closes: a file cut in its summary or
+    # footer (killed while closing) has lost only the index, so it is not truncated.
+    truncated = not scan.data_end
+    ended = bool(scan.rows.get(TrialEnded.TOPIC))
+    cut = truncated or not ended
+    if truncated:
+        reason = scan.error or "the file ends without its data end record (the session was killed or still runs)"
+    elif not ended:
+        reason = f"no {TrialEnded.TOPIC} message (the trial did not finish)"
+    else:
+        reason = ""
+
+    topics = set(scan.rows) | set(_EVENT_DTYPES) | {GRID_TOPIC, LOG_TOPIC}
+    frames: dict[str, pd.DataFrame] = {}
+    for topic in sorted(topics):
+        frames[frame_key(topic)] = _frame(scan.rows.get(topic, []), _channel_dtypes(scan, topic), session, cut)
+    last_t = max((float(f.index.max()) for k, f in frames.items() if k.startswith("harps/") and len(f)), default=np.nan)
+    info: dict[str, Any] = {
+        "file": str(file), "session": session, "cut": cut, "truncated": truncated, "ended": ended, "footer": scan.footer,
+        "cut_reason": reason, "messages": scan.messages, "skipped_messages": scan.skipped, "last_t": last_t,
+        "topics": sorted(c.topic for c in scan.channels.values()),
+        **_metadata_fields(scan.metadata),
+    }
+    meta = pd.DataFrame([info])
+    meta.attrs.update(session=session, cut=cut)
+    frames[SESSION_KEY] = meta
+    return frames

@@ -1,0 +1,122 @@
+"""Trial metrics against numbers worked out by hand from the hand-made trial (tests/analysis/logs.py)."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from analysis.accuracy import Observation, compass_holds, softmax_term
+from analysis.metrics import COLUMNS, metrics_table, summary, trial_metrics
+from analysis.session_log import load_session
+from core.events import TrialEnded
+from tests.analysis.logs import METADATA, long_events, write_events, write_trial
+
+
+@pytest.fixture(scope="module")
+def frames(tmp_path_factory: pytest.TempPathFactory) -> dict[str, pd.DataFrame]:
+    return load_session(write_trial(tmp_path_factory.mktemp("m") / "trial.mcap"))
+
+
+def test_counts_capture_and_rates(frames) -> None:
+    m = trial_metrics(frames)
+    assert (m["session"], m["seed"], m["mode"], m["human"], m["planner"]) == ("trial", 7, "both", "sim", "predictive")
+    assert m["captured"] and m["time_to_capture_s"] == 42.0 and m["duration_s"] == 42.0 and m["reason"] == "capture"
+    assert (m["decisions"], m["questions"], m["answers"], m["nulls"], m["statements"], m["sketches"]) == (2, 4, 3, 1, 4, 2)
+    assert m["availability"] == 3 / 4  # four questions, one answered Null
+    assert m["sketch_rate_per_min"] == pytest.approx(2 / (42 / 60), rel=1e-12)
+    assert math.isnan(m["view_rate_per_min"])  # the log has no camera topic
+    assert m["consistent"] is True and m["mismatch"] == "" and not m["cut"]
+
+
+def test_softmax_accuracy_by_hand(frames) -> None:
+    # p_o / p_max per observation (Null is none):
+    #   yes North of Pond      0.6 / max(lp) 0.6                   = 1.0
+    #   no Inside Pond         (1 - 0.2) / max(1 - p) = 0.8 / 1.0   = 0.8
+    #   yes on a road          truth 0.0 / 1                        = 0.0
+    #   probably near Pond     0.5 / 0.8                            = 0.625
+    #   not East of Barn       (1 - 0.7) / max(1 - p) = 0.3 / 1.0   = 0.3
+    #   on a road (statement)  1.0 / 1                              = 1.0
+    #   West of Ghost          0.4 / 0.8                            = 0.5
+    m = trial_metrics(frames)
+    assert m["observations"] == 7
+    assert m["softmax_accuracy"] == pytest.approx((1.0 + 0.8 + 0.0 + 0.625 + 0.3 + 1.0 + 0.5) / 7, abs=1e-12)
+
+
+def test_compass_accuracy_by_hand(frames) -> None:
+    # target / sketch:                                     holds?
+    #   yes North of Pond: (50, 150) above centroid y 50     yes
+    #   no Inside Pond: (150, 50) outside the square         yes (the No is right)
+    #   yes on a road: truth 0                                no
+    #   near Pond: (140, 50) is 40 m out, <= 0.5 * 100 m      yes
+    #   not East of Barn: x 140 < centroid x 250              yes
+    #   on a road (statement): truth 1                        yes
+    #   West of Ghost: no sketch called Ghost                 not judged
+    assert trial_metrics(frames)["compass_accuracy"] == pytest.approx(5 / 6, abs=1e-12)
+
+
+def _obs(relation: str, positive: bool, tp: float, lp: tuple[float, ...], x: float = 0.0, y: float = 0.0) -> Observation:
+    return Observation(0.0, relation, "Pond", positive, tp, lp, x, y)
+
+
+def test_softmax_terms_and_their_edge_cases() -> None:
+    assert softmax_term(_obs("north", True, 0.3, (0.1, 0.2, 0.3, 0.6))) == pytest.approx(0.5)
+    assert softmax_term(_obs("north", False, 0.3, (0.1, 0.2, 0.3, 0.6))) == pytest.approx(0.7 / 0.9)
+    assert softmax_term(_obs("road", False, 0.0, ())) == 1.0
+    assert softmax_term(_obs("north", True, 0.0, (0.0,) * 6)) is None  # nothing could be said truly: not counted
+
+
+def test_compass_heuristic_edges(frames) -> None:
+    from shapely.geometry import Polygon
+
+    square = Polygon([(0, 0), (100, 0), (100, 100), (0, 100)])
+    assert compass_holds(_obs("inside", True, 0.5, (), 100.0, 50.0), square)  # the boundary counts as inside
+    assert compass_holds(_obs("near", True, 0.5, (), 150.0, 50.0), square)  # exactly 0.5 sizes out
+    assert not compass_holds(_obs("near", True, 0.5, (), 150.1, 50.0), square)
+    assert compass_holds(_obs("south", False, 0.5, (), 50.0, 50.0), square)  # at the centroid: not south
+    assert compass_holds(_obs("north", True, 0.5, (), 50.0, 60.0), None) is None
+
+
+def test_a_trial_end_that_disagrees_with_the_events_is_flagged(tmp_path: Path) -> None:
+    wrong = TrialEnded(42.0, "capture", True, 41.0, 2, 5, 3, 4, 2)  # one question too many, capture 1 s early
+    m = trial_metrics(load_session(write_trial(tmp_path / "wrong.mcap", end=wrong)))
+    assert m["consistent"] is False and m["mismatch"] == "questions,time_to_capture_s"
+    assert m["questions"] == 4 and m["time_to_capture_s"] == 42.0  # the events win
+
+
+def test_a_timeout_lasts_the_flight_time_from_the_config(tmp_path: Path) -> None:
+    meta = {**METADATA, "config": {"drone": {"flight_time_s": 25.0}}}
+    # the log stops at 20 s: a timeout lasts the configured flight time, whatever was logged last
+    m = trial_metrics(load_session(write_events(tmp_path / "timeout.mcap", long_events(20), meta)))
+    assert not m["captured"] and math.isnan(m["time_to_capture_s"]) and m["duration_s"] == 25.0
+    assert math.isnan(m["availability"]) and math.isnan(m["softmax_accuracy"]) and math.isnan(m["compass_accuracy"])
+    assert m["sketch_rate_per_min"] == 0.0 and m["consistent"] is True
+
+
+def test_a_cut_trial_lasts_to_its_last_logged_second(tmp_path: Path) -> None:
+    m = trial_metrics(load_session(write_events(tmp_path / "cut.mcap", long_events(30)[:-1])))
+    assert m["cut"] and m["duration_s"] == 30.0 and m["consistent"] is None and m["mismatch"] is None
+    assert m["reason"] is None
+
+
+def test_view_rate_counts_camera_switches_per_minute(frames) -> None:
+    with_camera = dict(frames)
+    with_camera["harps/camera"] = pd.DataFrame({"camera": ["a", "b", "c"]}, index=pd.Index([5.0, 9.0, 30.0], name="t"))
+    assert trial_metrics(with_camera)["view_rate_per_min"] == pytest.approx(3 / (42 / 60))
+    with_camera["harps/camera"] = with_camera["harps/camera"].iloc[:0]
+    assert trial_metrics(with_camera)["view_rate_per_min"] == 0.0  # a camera topic without switches
+
+
+def test_the_table_and_its_summary(tmp_path: Path, frames) -> None:
+    timeout = write_events(tmp_path / "timeout.mcap", long_events(25))
+    table = metrics_table([frames, timeout])
+    assert list(table.columns) == list(COLUMNS) and len(table) == 2
+    assert list(table["session"]) == ["trial", "timeout"]
+    assert table["decisions"].dtype == "Int64" and table["captured"].dtype == "boolean"
+    stats = summary(table)
+    assert stats == {"n": 2, "captured": 1, "capture_rate": 0.5, "mean_time_to_capture_s": 42.0,
+                     "median_time_to_capture_s": 42.0, "cut": 0, "errors": 0}
+    empty = summary(table.iloc[:0])
+    assert empty["n"] == 0 and math.isnan(empty["capture_rate"]) and math.isnan(empty["mean_time_to_capture_s"])

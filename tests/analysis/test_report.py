@@ -1,0 +1,134 @@
+"""analyze() and `harps analyze`: folders, broken files as rows, trials.csv, PNGs, exit codes, the JSON line."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import pandas as pd
+import pytest
+from mcap.writer import Writer
+
+from analysis.plots import plot_belief_spread, plot_trajectory
+from analysis.report import AnalyzeInputError, analyze, run_analyze, session_files
+from analysis.session_log import load_session
+from tests.analysis.logs import long_events, write_events, write_trial
+
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.fixture()
+def logs(tmp_path: Path) -> Path:
+    """A study folder: a captured trial, a cut one in a subfolder, a file that is not a log."""
+    root = tmp_path / "logs"
+    write_trial(root / "a-trial.mcap")
+    (root / "sub").mkdir()
+    full = write_events(root / "sub" / "b-cut.mcap", long_events(200))
+    full.write_bytes(full.read_bytes()[: int(full.stat().st_size * 0.6)])
+    (root / "c-broken.mcap").write_text("not a log\n")
+    (root / "notes.txt").write_text("ignored: not .mcap\n")
+    return root
+
+
+def _args(*paths: Path | str, out: Path | None = None, json_line: bool = False) -> argparse.Namespace:
+    return argparse.Namespace(paths=[str(p) for p in paths], out=None if out is None else str(out), json=json_line)
+
+
+def _is_png(path: Path) -> bool:
+    return path.exists() and path.stat().st_size > 1000 and path.read_bytes()[:8] == PNG_MAGIC
+
+
+def test_folders_are_searched_recursively_in_order(logs: Path) -> None:
+    files = session_files([logs, logs / "a-trial.mcap"])  # the file again: read once
+    assert [f.name for f in files] == ["a-trial.mcap", "c-broken.mcap", "b-cut.mcap"]
+
+
+def test_analyze_writes_the_table_and_plots_and_keeps_broken_files_as_rows(logs: Path, tmp_path: Path) -> None:
+    out = tmp_path / "report"
+    table, stats = analyze([logs], out)
+    assert list(table["session"]) == ["a-trial", "c-broken", "b-cut"]
+    broken = table.set_index("session").loc["c-broken"]
+    assert "not an MCAP file" in broken["error"] and pd.isna(broken["decisions"])
+    assert table.set_index("session").loc["b-cut", "cut"]
+    assert stats["n"] == 2 and stats["errors"] == 1 and stats["cut"] == 1 and stats["captured"] == 1
+    csv = pd.read_csv(out / "trials.csv")
+    assert list(csv["session"]) == ["a-trial", "c-broken", "b-cut"] and "error" in csv.columns
+    assert csv.loc[0, "softmax_accuracy"] == pytest.approx(4.225 / 7)
+    for session in ("a-trial", "b-cut"):
+        assert _is_png(out / f"{session}-trajectory.png") and _is_png(out / f"{session}-belief.png")
+    assert not (out / "c-broken-trajectory.png").exists()
+
+
+def test_analyze_without_out_writes_nothing(logs: Path) -> None:
+    before = sorted(p.name for p in logs.rglob("*"))
+    table, _ = analyze([logs / "a-trial.mcap"])
+    assert len(table) == 1 and sorted(p.name for p in logs.rglob("*")) == before
+
+
+@pytest.mark.parametrize("given, fragment", [("missing.mcap", "no such file or folder"), ("empty", "no .mcap session logs")])
+def test_usage_mistakes_raise(tmp_path: Path, given: str, fragment: str) -> None:
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(AnalyzeInputError, match=fragment):
+        analyze([tmp_path / given])
+
+
+def test_run_analyze_exit_2_for_a_missing_path(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert run_analyze(_args(tmp_path / "nowhere")) == 2
+    captured = capsys.readouterr()
+    assert "no such file or folder" in captured.err and str(tmp_path / "nowhere") in captured.err
+    assert captured.out == "" and "Traceback" not in captured.err
+
+
+def test_run_analyze_exit_2_for_an_out_that_is_a_file(logs: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert run_analyze(_args(logs, out=logs / "notes.txt")) == 2
+    assert "is a file" in capsys.readouterr().err
+
+
+def test_run_analyze_json_last_line_and_exit_1_for_an_unreadable_file(logs: Path, tmp_path: Path,
+                                                                      capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "out"
+    assert run_analyze(_args(logs, out=out, json_line=True)) == 1
+    captured = capsys.readouterr()
+    lines = captured.out.strip().splitlines()
+    result = json.loads(lines[-1])
+    assert set(result) == {"trials", "summary", "out"} and result["out"] == str(out)
+    trials = {row["session"]: row for row in result["trials"]}
+    assert trials["a-trial"]["captured"] is True and trials["a-trial"]["decisions"] == 2
+    assert trials["a-trial"]["view_rate_per_min"] is None  # NaN becomes null
+    assert trials["b-cut"]["cut"] is True and trials["b-cut"]["consistent"] is None
+    assert "not an MCAP file" in trials["c-broken"]["error"]
+    assert result["summary"]["n"] == 2 and result["summary"]["errors"] == 1
+    assert "c-broken.mcap" in captured.err  # the unreadable file is reported
+    table_text = "\n".join(lines[:-1])
+    assert "a-trial" in table_text and "captured at 42 s" in table_text and "[cut]" in table_text
+
+
+def test_run_analyze_exit_0_when_every_file_reads(logs: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert run_analyze(_args(logs / "a-trial.mcap")) == 0
+    assert "a-trial" in capsys.readouterr().out
+
+
+def test_plots_without_a_loadable_map(tmp_path: Path) -> None:
+    meta_missing = {"scenario": str(tmp_path / "gone.toml"), "seed": "1"}
+    frames = load_session(write_trial(tmp_path / "nomap.mcap", metadata=meta_missing))
+    assert _is_png(plot_trajectory(frames, None, tmp_path / "t.png"))
+    assert _is_png(plot_belief_spread(frames, tmp_path / "b.png"))
+
+
+def test_same_names_in_two_folders_get_distinct_plots_and_odd_logs_become_error_rows(tmp_path: Path) -> None:
+    write_trial(tmp_path / "x" / "run.mcap")
+    write_trial(tmp_path / "y" / "run.mcap")
+    odd = tmp_path / "y" / "odd.mcap"
+    with open(odd, "wb") as f:  # a readable log whose answers lack every field the metrics need
+        writer = Writer(f)
+        writer.start()
+        channel = writer.register_channel("/harps/answer", "json", 0)
+        writer.add_metadata("harps.session", {"scenario": "default"})
+        writer.add_message(channel, 1, json.dumps({"t": 1.0, "reply": "yes"}).encode(), 1)
+        writer.finish()
+    out = tmp_path / "out"
+    table, stats = analyze([tmp_path / "x", tmp_path / "y"], out)
+    assert list(table["session"]) == ["run", "odd", "run"]
+    assert "metrics cannot be computed" in table.loc[1, "error"] and stats["errors"] == 1 and stats["n"] == 2
+    assert _is_png(out / "run-trajectory.png") and _is_png(out / "run-2-trajectory.png")
