@@ -25,9 +25,7 @@ NOT_BUILT: dict[str, str] = {
     "tui": "the operator console arrives with step 5",
     "replay": "session replay arrives with step 6",
     "script": "scripted trials arrive with step 5",
-    "sim": "headless HARPS trials arrive with step 3",
     "study": "batch studies arrive with step 4",
-    "analyze": "log analysis arrives with step 3",
 }
 """Subcommands that are part of the contract but not built yet, and when they arrive."""
 
@@ -93,16 +91,20 @@ def build_parser() -> argparse.ArgumentParser:
     script.add_argument("--seed", type=_non_negative_int, default=None)
 
     sim = sub.add_parser("sim", help="one headless trial with a simulated human")
-    sim.add_argument("--seed", type=_non_negative_int, default=0)
-    sim.add_argument("--human", choices=("sim", "none"), default="sim")
-    sim.add_argument("--accuracy", type=_probability, default=None)
-    sim.add_argument("--availability", type=_probability, default=None)
-    sim.add_argument("--assumed-accuracy", type=_probability, default=None)
-    sim.add_argument("--sketch-interval", type=_positive_float, default=None)
-    sim.add_argument("--planner", choices=("predictive", "blind"), default="predictive")
-    sim.add_argument("--sims", type=_positive_int, default=None)
-    sim.add_argument("--out", metavar="FILE.mcap")
-    sim.add_argument("--json", action="store_true")
+    sim.add_argument("--seed", type=_non_negative_int, default=0, help="session seed (default 0)")
+    sim.add_argument("--human", choices=("sim", "none"), default="sim", help="simulated operator, or none (default sim)")
+    sim.add_argument("--mode", choices=MODES, default="both", help="what the human may do (default both)")
+    sim.add_argument("--accuracy", type=_probability, default=None, help="the simulated human's true accuracy (default 0.9)")
+    sim.add_argument("--availability", type=_probability, default=None, help="its true availability (default 0.9)")
+    sim.add_argument("--assumed-accuracy", type=_probability, default=None,
+                     help="the accuracy the robot assumes (default: the scenario's)")
+    sim.add_argument("--sketch-interval", type=_positive_float, default=None, help="mean seconds between sketches (default 60)")
+    sim.add_argument("--planner", choices=("predictive", "blind"), default="predictive", help="default predictive")
+    sim.add_argument("--sims", type=_positive_int, default=None, help="simulations per decision (default 1000)")
+    sim.add_argument("--particles", type=_positive_int, default=None, help="belief particles (default 10000)")
+    sim.add_argument("--scenario", metavar="PATH", help="scenario TOML file or embedded name (default: default)")
+    sim.add_argument("--out", metavar="FILE.mcap", help="log file (default logs/sim-seed<N>-<settings hash>.mcap)")
+    sim.add_argument("--json", action="store_true", help="print the summary as one JSON line")
 
     study = sub.add_parser("study", help="a batch study over many trials")
     study.add_argument("name", metavar="NAME")
@@ -185,7 +187,41 @@ def run_bench_command(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {"bench": run_bench_command}
+def run_sim_command(args: argparse.Namespace) -> int:
+    """``harps sim``: one headless trial; a table of its figures and, with --json, the summary."""
+    from harps_tui.sim import run_sim
+
+    summary, code = run_sim(args, UsageError)
+    table = Table(title=f"harps sim --seed {args.seed}", show_header=False)
+    ttc = summary["time_to_capture_s"]
+    rows = [
+        ("result", f"captured at {ttc:.1f} s" if summary["captured"] else f"not captured ({summary['reason']})"),
+        ("mode / human / planner", f"{summary['mode']} / {summary['human']} / {summary['planner']}"),
+        ("decisions", str(summary["decisions"])),
+        ("questions / answers", f"{summary['questions']} / {summary['answers']}"),
+        ("statements / sketches", f"{summary['statements']} / {summary['sketches']}"),
+        ("log", summary["file"]),
+    ]
+    for key, value in rows:
+        table.add_row(key, value)
+    Console().print(table)
+    if args.json:
+        _print_json(summary)
+    return code
+
+
+def run_analyze_command(args: argparse.Namespace) -> int:
+    """``harps analyze``: metrics and plots from session logs."""
+    from analysis.report import run_analyze
+
+    return run_analyze(args)
+
+
+COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {
+    "bench": run_bench_command,
+    "sim": run_sim_command,
+    "analyze": run_analyze_command,
+}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -1,0 +1,76 @@
+"""`harps sim`: the summary contract, a repeatable trial, its log, bad input, and SIGTERM."""
+
+from __future__ import annotations
+
+import json
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from mcap.reader import make_reader
+
+from harps_tui.cli import EXIT_USAGE, main
+
+SUMMARY_KEYS = {"captured", "time_to_capture_s", "decisions", "questions", "answers", "sketches", "seed", "file"}
+QUICK = ["--sims", "100", "--particles", "1000"]
+
+
+def last_json(text: str) -> dict:
+    return json.loads(text.strip().splitlines()[-1])
+
+
+def test_sim_prints_the_same_summary_twice_and_logs_it(tmp_path: Path, capsys) -> None:  # noqa: ANN001
+    out = tmp_path / "trial.mcap"
+    argv = ["sim", "--seed", "4", *QUICK, "--sketch-interval", "20", "--out", str(out), "--json"]
+    assert main(argv) == 0
+    first = last_json(capsys.readouterr().out)
+    assert main(argv) == 0
+    second = last_json(capsys.readouterr().out)
+    assert first == second and SUMMARY_KEYS <= set(first) and first["file"] == str(out) and first["seed"] == 4
+    with out.open("rb") as f:
+        reader = make_reader(f)
+        topics = {c.topic for c in reader.get_summary().channels.values()}
+        messages = [(c.topic, json.loads(m.data)) for _, c, m in reader.iter_messages()]
+    assert {"/harps/trial/start", "/harps/trial/end", "/harps/drone", "/harps/truth", "/harps/decision", "/belief/grid",
+            "/drone/fix", "/scene", "/log"} <= topics
+    end = [d for t, d in messages if t == "/harps/trial/end"]
+    assert len(end) == 1 and end[0]["captured"] == first["captured"] and end[0]["decisions"] == first["decisions"]
+    assert sum(t == "/harps/decision" for t, _ in messages) == first["decisions"]
+    assert sum(t == "/harps/sketch" for t, _ in messages) == first["sketches"]
+
+
+def test_default_log_name_depends_on_the_settings_not_the_clock(tmp_path: Path, monkeypatch, capsys) -> None:  # noqa: ANN001
+    monkeypatch.chdir(tmp_path)
+    assert main(["sim", "--seed", "1", *QUICK, "--human", "none", "--json"]) == 0
+    a = last_json(capsys.readouterr().out)["file"]
+    assert main(["sim", "--seed", "1", *QUICK, "--human", "sim", "--json"]) == 0
+    b = last_json(capsys.readouterr().out)["file"]
+    assert a.startswith("logs/sim-seed1-") and a.endswith(".mcap") and a != b and (tmp_path / a).exists()
+
+
+def test_bad_sim_input_exits_2_with_a_message(tmp_path: Path, capsys) -> None:  # noqa: ANN001
+    assert main(["sim", "--out", str(tmp_path / "x.txt")]) == EXIT_USAGE
+    assert "must end in .mcap" in capsys.readouterr().err
+    assert main(["sim", "--scenario", str(tmp_path / "missing.toml")]) == EXIT_USAGE
+    err = capsys.readouterr().err
+    assert "missing.toml" in err and "Traceback" not in err
+
+
+def test_sigterm_finishes_the_log(tmp_path: Path) -> None:
+    out = tmp_path / "stopped.mcap"
+    proc = subprocess.Popen([sys.executable, "-m", "harps_tui", "sim", "--seed", "2", "--human", "none", "--sims", "3000",
+                             "--out", str(out), "--json"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and (not out.exists() or out.stat().st_size < 20_000):
+        time.sleep(0.05)  # until the trial is well under way
+    proc.send_signal(signal.SIGTERM)
+    stdout, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == 128 + signal.SIGTERM, stderr
+    summary = last_json(stdout)
+    assert summary["reason"] == "stopped" and not summary["captured"]
+    with out.open("rb") as f:
+        reader = make_reader(f)  # a complete file: the seeking reader works
+        ends = [json.loads(m.data) for _, c, m in reader.iter_messages(topics=["/harps/trial/end"])]
+    assert len(ends) == 1 and ends[0]["reason"] == "stopped"
