@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import json
+import re
 import signal
 import subprocess
 import sys
 import time
 from pathlib import Path
 
+import pytest
 from mcap.reader import make_reader
 
 from harps_tui.cli import EXIT_USAGE, main
@@ -58,19 +60,37 @@ def test_bad_sim_input_exits_2_with_a_message(tmp_path: Path, capsys) -> None:  
     assert "missing.toml" in err and "Traceback" not in err
 
 
-def test_sigterm_finishes_the_log(tmp_path: Path) -> None:
+@pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGHUP])
+def test_sigterm_and_sighup_finish_the_log(tmp_path: Path, signum: int) -> None:
     out = tmp_path / "stopped.mcap"
     proc = subprocess.Popen([sys.executable, "-m", "harps_tui", "sim", "--seed", "2", "--human", "none", "--sims", "3000",
                              "--out", str(out), "--json"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline and (not out.exists() or out.stat().st_size < 20_000):
         time.sleep(0.05)  # until the trial is well under way
-    proc.send_signal(signal.SIGTERM)
+    proc.send_signal(signum)
     stdout, stderr = proc.communicate(timeout=60)
-    assert proc.returncode == 128 + signal.SIGTERM, stderr
+    assert proc.returncode == 128 + signum, stderr
     summary = last_json(stdout)
     assert summary["reason"] == "stopped" and not summary["captured"]
     with out.open("rb") as f:
         reader = make_reader(f)  # a complete file: the seeking reader works
         ends = [json.loads(m.data) for _, c, m in reader.iter_messages(topics=["/harps/trial/end"])]
     assert len(ends) == 1 and ends[0]["reason"] == "stopped"
+
+
+def test_analyze_reproduces_the_sim_summary(tmp_path: Path, capsys) -> None:  # noqa: ANN001
+    out = tmp_path / "trial.mcap"
+    assert main(["sim", "--seed", "3", *QUICK, "--sketch-interval", "20", "--out", str(out), "--json"]) == 0
+    summary = last_json(capsys.readouterr().out)
+    assert main(["analyze", str(out), "--json"]) == 0
+    row = last_json(capsys.readouterr().out)["trials"][0]
+    for key in ("captured", "decisions", "questions", "answers", "statements", "sketches", "seed"):
+        assert row[key] == summary[key], key
+    if summary["captured"]:
+        assert row["time_to_capture_s"] == pytest.approx(summary["time_to_capture_s"], abs=1e-6)
+    assert row["cut"] is False and row["consistent"] is True
+    with out.open("rb") as f:
+        channels = {c.topic for c in make_reader(f).get_summary().channels.values()}
+    documented = set(re.findall(r"^\| `(/[^`]+)` \|", (Path(__file__).resolve().parents[2] / "docs" / "topics.md").read_text(), re.M))
+    assert channels == documented  # every documented topic is in the file, even if no message came on it
