@@ -33,6 +33,9 @@ from core.sensors import NULL, sample_answer
 from core.statements import Statement
 
 
+_AREA_TRIES = 20  # extra areas tried per sketch before giving up (a try fails when noise makes it degenerate)
+
+
 @dataclass(frozen=True)
 class SimulatedHumanConfig:
     """How the simulated operator behaves."""
@@ -57,6 +60,12 @@ class SimulatedHumanConfig:
     """Fraction of statements said with "probably"."""
     mode_statement_probability: float = 0.2
     """Fraction of statements about the target's mode rather than a landmark."""
+    max_sketches: int | None = None
+    """Stop after this many sketches; None for no limit."""
+    extra_areas: bool = False
+    """Once every landmark is sketched, go on sketching areas around random intersections
+    ("Area 1", ...), as the paper's operators sketched around cameras or where they thought
+    the target was; needed for more sketches than the map has landmarks."""
 
     def __post_init__(self) -> None:
         for name in ("accuracy", "availability", "hedge_probability", "mode_statement_probability"):
@@ -67,6 +76,8 @@ class SimulatedHumanConfig:
             value = getattr(self, name)
             if value is not None and not value > 0:
                 raise ValueError(f"simulated human: {name} must be positive or None, got {value}")
+        if self.max_sketches is not None and self.max_sketches < 0:
+            raise ValueError(f"simulated human: max_sketches must be non-negative or None, got {self.max_sketches}")
         if self.answer_latency_s < 0:
             raise ValueError(f"simulated human: answer_latency_s must be non-negative, got {self.answer_latency_s}")
 
@@ -105,6 +116,8 @@ class SimulatedHuman:
         self.config = config
         self.rng = rng
         self._landmarks = [scenario.regions[i] for i in rng.permutation(len(scenario.regions))]
+        self._areas = 0
+        self.sketches_made = 0
         self.next_sketch_t = self._after(0.0, config.sketch_interval_s)
         self.next_statement_t = self._after(0.0, config.statement_interval_s)
 
@@ -117,18 +130,34 @@ class SimulatedHuman:
             return None
         self.next_sketch_t = self._after(self.next_sketch_t, self.config.sketch_interval_s)
         c, s = self.config, self.scenario
-        while self._landmarks:
-            region = self._landmarks.pop(0)
+        if c.max_sketches is not None and self.sketches_made >= c.max_sketches:
+            return None
+        for _ in range(len(self._landmarks) + (_AREA_TRIES if c.extra_areas else 0)):
+            region = self._landmarks.pop(0) if self._landmarks else self._area() if c.extra_areas else None
+            if region is None:
+                break
             if codebook.find(region.name) is not None:
                 continue
             points = sketch_points(region, c.extra_vertices_mean, c.angular_noise_deg, c.radial_noise,
                                    s.area.width, s.area.height, self.rng)
             factor = None if region.foot_speed == 1.0 else float(region.foot_speed)
             try:
-                return make_sketch(region.name, points, s.sketch, s.area, factor)
+                sketch = make_sketch(region.name, points, s.sketch, s.area, factor)
             except SketchError:
                 continue  # too thin or too small after the noise: an operator would sketch another one
+            self.sketches_made += 1
+            return sketch
         return None
+
+    def _area(self) -> Region:
+        """An area of 50 to 120 m radius around a random intersection, as an extra sketch."""
+        self._areas += 1
+        nodes = self.scenario.node_array
+        cx, cy = nodes[int(self.rng.integers(len(nodes)))]
+        r = float(self.rng.uniform(50.0, 120.0))
+        angles = np.linspace(0.0, 2.0 * math.pi, 12, endpoint=False)
+        polygon = tuple((float(cx + r * math.cos(a)), float(cy + r * math.sin(a))) for a in angles)
+        return Region(name=f"Area {self._areas}", kind="area", polygon=polygon)
 
     def answer(self, truth_probability: float) -> tuple[int, float]:
         """(answer, latency in seconds) to a question whose relation model at the target is given."""

@@ -25,7 +25,6 @@ NOT_BUILT: dict[str, str] = {
     "tui": "the operator console arrives with step 5",
     "replay": "session replay arrives with step 6",
     "script": "scripted trials arrive with step 5",
-    "study": "batch studies arrive with step 4",
 }
 """Subcommands that are part of the contract but not built yet, and when they arrive."""
 
@@ -107,12 +106,15 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--json", action="store_true", help="print the summary as one JSON line")
 
     study = sub.add_parser("study", help="a batch study over many trials")
-    study.add_argument("name", metavar="NAME")
-    study.add_argument("--trials", type=_positive_int, default=None)
-    study.add_argument("--workers", type=_positive_int, default=None)
-    study.add_argument("--scheduler", metavar="ADDRESS")
-    study.add_argument("--out", metavar="DIR")
-    study.add_argument("--json", action="store_true")
+    study.add_argument("name", metavar="NAME", help="human, predictive, accuracy, availability, sketch-rate, modes, sketch-count")
+    study.add_argument("--trials", type=_positive_int, default=None, help="trials per arm (default: the study's)")
+    study.add_argument("--workers", type=_positive_int, default=None, help="local processes (default: one per core)")
+    study.add_argument("--scheduler", metavar="ADDRESS", help="run on a Dask cluster, e.g. tcp://host:8786")
+    study.add_argument("--out", metavar="DIR", help="results folder (default logs/studies)")
+    study.add_argument("--sims", type=_positive_int, default=None, help="simulations per decision (default 1000)")
+    study.add_argument("--particles", type=_positive_int, default=None, help="belief particles (default 10000)")
+    study.add_argument("--seed", type=_positive_int, default=1, help="seed of each arm's first trial (default 1)")
+    study.add_argument("--json", action="store_true", help="print the figures as one JSON line")
 
     analyze = sub.add_parser("analyze", help="metrics and plots from session logs")
     analyze.add_argument("paths", nargs="+", metavar="FILE_OR_DIR")
@@ -210,6 +212,13 @@ def run_sim_command(args: argparse.Namespace) -> int:
     return code
 
 
+def run_study_command(args: argparse.Namespace) -> int:
+    """``harps study NAME``: run or resume a batch study and report it."""
+    from harps_tui.study import run_study
+
+    return run_study(args, UsageError)
+
+
 def run_analyze_command(args: argparse.Namespace) -> int:
     """``harps analyze``: metrics and plots from session logs."""
     from analysis.report import run_analyze
@@ -220,6 +229,7 @@ def run_analyze_command(args: argparse.Namespace) -> int:
 COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {
     "bench": run_bench_command,
     "sim": run_sim_command,
+    "study": run_study_command,
     "analyze": run_analyze_command,
 }
 

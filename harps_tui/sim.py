@@ -13,30 +13,17 @@ import dataclasses
 import hashlib
 import json
 import signal
-import time
 from pathlib import Path
-from types import FrameType
 
 from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn
 
 from core.config import ConfigError
-from core.human import SimulatedHumanConfig
-from core.recording import Recorder, versions
-from core.scenario import load_scenario
-from core.session import Session, SessionConfig
+from core.session import SessionConfig
+from core.trial import TrialSpec, run_trial
 
 
-class _Stopped(Exception):
-    """A signal asked the trial to end."""
-
-    def __init__(self, signum: int) -> None:
-        super().__init__(signal.Signals(signum).name)
-        self.signum = signum
-
-
-def _raise_stopped(signum: int, _frame: FrameType | None) -> None:
-    raise _Stopped(signum)
+_STOP_SIGNALS = (signal.SIGTERM, signal.SIGHUP)
 
 
 def session_config(args: argparse.Namespace) -> SessionConfig:
@@ -59,59 +46,43 @@ def session_config(args: argparse.Namespace) -> SessionConfig:
     )
 
 
-def default_log_path(config: SessionConfig, scenario_ref: str, seed: int, assumed_accuracy: float | None) -> Path:
+def default_log_path(spec: TrialSpec) -> Path:
     """``logs/sim-seed<N>-<hash of the settings>.mcap``: the same trial always gets the same name."""
-    settings = json.dumps([config.to_dict(), scenario_ref, assumed_accuracy], sort_keys=True, default=str)
+    settings = json.dumps(spec.to_dict(), sort_keys=True, default=str)
     digest = hashlib.sha256(settings.encode()).hexdigest()[:8]
-    return Path("logs") / f"sim-seed{seed}-{digest}.mcap"
+    return Path("logs") / f"sim-seed{spec.seed}-{digest}.mcap"
 
 
 def run_sim(args: argparse.Namespace, usage_error: type[Exception]) -> tuple[dict, int]:
     """Run the trial; (summary, exit code). Bad input raises ``usage_error`` with what to do."""
-    scenario_ref = args.scenario or "default"
-    try:
-        scenario = load_scenario(scenario_ref)
-    except (ConfigError, OSError, ValueError) as exc:
-        raise usage_error(f"harps sim: {exc}") from None
-    if args.assumed_accuracy is not None:
-        scenario = dataclasses.replace(scenario, human=dataclasses.replace(scenario.human, assumed_accuracy=args.assumed_accuracy))
     try:
         config = session_config(args)
     except ValueError as exc:
         raise usage_error(f"harps sim: {exc}") from None
-    path = Path(args.out) if args.out else default_log_path(config, scenario_ref, args.seed, args.assumed_accuracy)
+    spec = TrialSpec(seed=args.seed, session=config, scenario=args.scenario or "default",
+                     assumed_accuracy=args.assumed_accuracy)
+    try:
+        scenario = spec.load()
+    except (ConfigError, OSError, ValueError) as exc:
+        raise usage_error(f"harps sim: {exc}") from None
+    path = Path(args.out) if args.out else default_log_path(spec)
     if path.suffix != ".mcap":
         raise usage_error(f"harps sim: --out {path}: the log file name must end in .mcap")
     err = Console(stderr=True)
     err.print("compiling kernels (cached after the first run)...", style="dim")
-    session = Session(scenario, config, seed=args.seed)
-    metadata = {
-        "scenario": scenario_ref, "scenario_name": scenario.name, "seed": str(args.seed), "mode": config.mode,
-        "human": config.human, "planner": config.planner,
-        "config": {**config.to_dict(), "assumed_accuracy": scenario.human.assumed_accuracy,
-                   "assumed_availability": scenario.human.assumed_availability},
-        "versions": versions(),
-    }
-    start_ns = time.time_ns()
-    previous = {s: signal.signal(s, _raise_stopped) for s in (signal.SIGTERM, signal.SIGHUP)}
-    code = 0
+    received: list[int] = []
+    previous = {s: signal.signal(s, lambda signum, _frame: received.append(signum)) for s in _STOP_SIGNALS}
     try:
-        with Recorder(path, metadata, start_ns, roads=(scenario.node_array, scenario.edge_array)) as rec:
-            try:
-                with Progress(TextColumn("harps sim"), BarColumn(), TextColumn("{task.completed:.0f}/{task.total:.0f} simulated s"),
-                              console=err, transient=True) as progress:
-                    task = progress.add_task("trial", total=float(scenario.drone.flight_time_s))
-                    while not session.finished:
-                        for event in session.step():
-                            rec.write(event)
-                        progress.update(task, completed=session.time)
-            except _Stopped as stop:
-                for event in session.stop():
-                    rec.write(event)
-                err.print(f"harps sim: {stop} received: trial stopped, log finished")
-                code = 128 + stop.signum
+        with Progress(TextColumn("harps sim"), BarColumn(), TextColumn("{task.completed:.0f}/{task.total:.0f} simulated s"),
+                      console=err, transient=True) as progress:
+            task = progress.add_task("trial", total=float(scenario.drone.flight_time_s))
+            summary = run_trial(spec, path, on_second=lambda t: progress.update(task, completed=t),
+                                should_stop=lambda: bool(received))
     finally:
         for s, handler in previous.items():
             signal.signal(s, handler)
-    summary = {**session.summary(), "file": str(path)}
-    return summary, code
+    summary.pop("wall_s")  # the summary is the same for the same trial: no wall-clock figures in it
+    if received:
+        err.print(f"harps sim: {signal.Signals(received[0]).name} received: trial stopped, log finished")
+        return summary, 128 + received[0]
+    return summary, 0

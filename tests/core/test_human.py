@@ -118,3 +118,17 @@ def test_no_sketch_interval_means_no_sketches(scenario) -> None:  # noqa: ANN001
 def test_bad_settings_are_refused(field, value) -> None:  # noqa: ANN001
     with pytest.raises(ValueError, match=field):
         SimulatedHumanConfig(**{field: value})
+
+
+def test_max_sketches_and_extra_areas_give_exactly_that_many_sketches(scenario) -> None:  # noqa: ANN001
+    for count in (1, 14):
+        config = SimulatedHumanConfig(sketch_interval_s=5.0, max_sketches=count, extra_areas=True)
+        human = SimulatedHuman(scenario, config, np.random.default_rng(count))
+        cb = Codebook()
+        for t in range(1, 2000):
+            sketch = human.sketch(float(t), cb)
+            if sketch is not None:
+                cb = cb.add(sketch)
+        assert len(cb.sketches) == count
+        areas = [s for s in cb.labels if s.startswith("Area ")]
+        assert len(areas) == max(0, count - len(scenario.regions))

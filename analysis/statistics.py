@@ -1,0 +1,104 @@
+"""Statistics for capture studies: Wilson intervals, paired and unpaired tests, a trend test.
+
+Capture is a yes/no outcome per trial. Arms of a study play the same seeds, so two arms are
+compared trial by trial with McNemar's exact test (the discordant pairs, binomial at 1/2); when
+trials are not paired, Fisher's exact test on the 2 x 2 table. The paper used a binomial test
+of one arm's captures against the other's rate; it is here too, for comparison with its
+p-values. A trend over ordered arms (sketch rate, sketch count) uses the Cochran-Armitage test.
+Times to capture are compared with the Mann-Whitney U test over the captured trials.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import stats
+
+
+def wilson_interval(successes: int, trials: int, confidence: float = 0.95) -> tuple[float, float]:
+    """The Wilson score interval of a binomial proportion ((nan, nan) with no trials)."""
+    if trials <= 0:
+        return math.nan, math.nan
+    z = float(stats.norm.ppf(0.5 + confidence / 2.0))
+    p = successes / trials
+    denominator = 1.0 + z * z / trials
+    centre = (p + z * z / (2.0 * trials)) / denominator
+    half = z * math.sqrt(p * (1.0 - p) / trials + z * z / (4.0 * trials * trials)) / denominator
+    return max(0.0, centre - half), min(1.0, centre + half)
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """Two arms' capture rates and the tests between them."""
+
+    a: str
+    b: str
+    n_a: int
+    n_b: int
+    rate_a: float
+    rate_b: float
+    test: str
+    """"mcnemar" (paired) or "fisher" (unpaired): the test ``p`` comes from."""
+    p: float
+    """Two-sided p-value of ``test``."""
+    p_binomial: float
+    """Two-sided binomial test of a's captures against b's rate (the paper's test)."""
+    a_only: int | None = None
+    """Paired: trials a captured and b did not."""
+    b_only: int | None = None
+    """Paired: trials b captured and a did not."""
+
+
+def mcnemar_exact(a_only: int, b_only: int) -> float:
+    """McNemar's exact two-sided p-value from the discordant pair counts."""
+    n = a_only + b_only
+    if n == 0:
+        return 1.0
+    return float(stats.binomtest(a_only, n, 0.5).pvalue)
+
+
+def compare(name_a: str, captured_a: Sequence[bool], name_b: str, captured_b: Sequence[bool], *,
+            paired: bool) -> Comparison:
+    """Compare arm a with arm b. ``paired``: element i of both is the same trial seed."""
+    a = np.asarray(captured_a, dtype=bool)
+    b = np.asarray(captured_b, dtype=bool)
+    rate_a = float(a.mean()) if len(a) else math.nan
+    rate_b = float(b.mean()) if len(b) else math.nan
+    p_binomial = float(stats.binomtest(int(a.sum()), len(a), min(max(rate_b, 1e-12), 1 - 1e-12)).pvalue) if len(a) and len(b) else math.nan
+    if paired:
+        if len(a) != len(b):
+            raise ValueError(f"paired arms need the same trials: {name_a} has {len(a)}, {name_b} {len(b)}")
+        a_only = int(np.sum(a & ~b))
+        b_only = int(np.sum(~a & b))
+        return Comparison(name_a, name_b, len(a), len(b), rate_a, rate_b, "mcnemar", mcnemar_exact(a_only, b_only),
+                          p_binomial, a_only, b_only)
+    table = [[int(a.sum()), int((~a).sum())], [int(b.sum()), int((~b).sum())]]
+    p = float(stats.fisher_exact(table).pvalue) if len(a) and len(b) else math.nan
+    return Comparison(name_a, name_b, len(a), len(b), rate_a, rate_b, "fisher", p, p_binomial)
+
+
+def cochran_armitage(successes: Sequence[int], trials: Sequence[int], scores: Sequence[float]) -> tuple[float, float]:
+    """Cochran-Armitage trend test over ordered groups: (z, two-sided p). z > 0: rates rise with the score."""
+    k = np.asarray(successes, dtype=float)
+    n = np.asarray(trials, dtype=float)
+    x = np.asarray(scores, dtype=float)
+    total = n.sum()
+    if total == 0:
+        return math.nan, math.nan
+    p = k.sum() / total
+    t = float(np.sum(x * (k - n * p)))
+    variance = p * (1 - p) * (np.sum(n * x * x) - np.sum(n * x) ** 2 / total)
+    if variance <= 0:
+        return 0.0, 1.0
+    z = t / math.sqrt(variance)
+    return z, float(2.0 * stats.norm.sf(abs(z)))
+
+
+def mann_whitney(times_a: Sequence[float], times_b: Sequence[float]) -> float:
+    """Two-sided Mann-Whitney U p-value of two samples of capture times (nan if either is empty)."""
+    if len(times_a) == 0 or len(times_b) == 0:
+        return math.nan
+    return float(stats.mannwhitneyu(times_a, times_b, alternative="two-sided").pvalue)

@@ -1,0 +1,238 @@
+"""A study's results: the per-trial table, capture rates per arm, tests, plots and a markdown report.
+
+Input is what :func:`core.batch.run_tasks` returns (one dict per finished trial). Arms are
+compared with the study's control trial by trial (McNemar, over the seeds both played), and the
+paper's binomial test is reported beside it; ordered arms also get a trend test. Plots are
+PNGs drawn with matplotlib's object API (no GUI backend): bars with Wilson intervals, a
+true x assumed heatmap, or a curve, plus the times to capture per arm.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+from matplotlib.figure import Figure
+
+from analysis.statistics import Comparison, cochran_armitage, compare, mann_whitney, wilson_interval
+from core.studies import Study
+
+TRIAL_COLUMNS = ("arm", "trial", "seed", "captured", "time_to_capture_s", "duration_s", "decisions", "questions",
+                 "answers", "statements", "sketches", "wall_s", "file")
+
+
+def trials_table(results: list[dict[str, Any]]) -> pd.DataFrame:
+    """One row per trial, the arm's parameters as ``param_<name>`` columns."""
+    rows = []
+    for r in results:
+        row = {k: r.get(k) for k in TRIAL_COLUMNS}
+        row.update({f"param_{k}": v for k, v in (r.get("params") or {}).items()})
+        rows.append(row)
+    table = pd.DataFrame(rows, columns=None if rows else list(TRIAL_COLUMNS))
+    if len(table):
+        table["time_to_capture_s"] = pd.to_numeric(table["time_to_capture_s"], errors="coerce")
+    return table
+
+
+def arm_table(study: Study, trials: pd.DataFrame) -> pd.DataFrame:
+    """Per arm, in the study's order: trials, captures, rate with its 95% Wilson interval, times to capture."""
+    rows = []
+    for arm in study.arms:
+        t = trials[trials["arm"] == arm.name] if len(trials) else trials
+        n = len(t)
+        k = int(t["captured"].sum()) if n else 0
+        lo, hi = wilson_interval(k, n)
+        ttc = t.loc[t["captured"].astype(bool), "time_to_capture_s"] if n else pd.Series(dtype=float)
+        rows.append({
+            "arm": arm.name, **{f"param_{p}": v for p, v in arm.params.items()},
+            "trials": n, "captured": k, "capture_rate": k / n if n else math.nan, "ci_low": lo, "ci_high": hi,
+            "ttc_mean_s": float(ttc.mean()) if len(ttc) else math.nan,
+            "ttc_median_s": float(ttc.median()) if len(ttc) else math.nan,
+            "questions_mean": float(t["questions"].mean()) if n else math.nan,
+            "sketches_mean": float(t["sketches"].mean()) if n else math.nan,
+            "paper_rate": study.paper.get(arm.name, math.nan),
+        })
+    return pd.DataFrame(rows)
+
+
+def comparisons(study: Study, trials: pd.DataFrame) -> list[tuple[Comparison, float]]:
+    """Every arm against the control over the seeds both played: (capture comparison, Mann-Whitney p of TTC)."""
+    out = []
+    if not len(trials):
+        return out
+    control = trials[trials["arm"] == study.control].set_index("seed")
+    for arm in study.arms:
+        if arm.name == study.control:
+            continue
+        mine = trials[trials["arm"] == arm.name].set_index("seed")
+        seeds = sorted(set(mine.index) & set(control.index))
+        if not seeds:
+            continue
+        a = mine.loc[seeds, "captured"].astype(bool).to_numpy()
+        b = control.loc[seeds, "captured"].astype(bool).to_numpy()
+        ttc_a = mine.loc[seeds][a]["time_to_capture_s"].dropna().to_numpy()
+        ttc_b = control.loc[seeds][b]["time_to_capture_s"].dropna().to_numpy()
+        out.append((compare(arm.name, a, study.control, b, paired=True), mann_whitney(ttc_a, ttc_b)))
+    return out
+
+
+def trend(study: Study, arms: pd.DataFrame) -> tuple[str, float, float] | None:
+    """For curve studies: (what varies, Cochran-Armitage z, p) over the arms with a numeric x."""
+    if study.layout != "curve":
+        return None
+    key = next(c for c in arms.columns if c.startswith("param_"))
+    usable = arms[arms[key].notna() & (arms["trials"] > 0)]
+    if len(usable) < 2:
+        return None
+    z, p = cochran_armitage(usable["captured"].tolist(), usable["trials"].tolist(), usable[key].astype(float).tolist())
+    return key.removeprefix("param_"), z, p
+
+
+# -- plots -----------------------------------------------------------------------------------
+
+
+def _bars(study: Study, arms: pd.DataFrame, path: Path) -> None:
+    fig = Figure(figsize=(max(5.0, 1.1 * len(arms)), 4.0))
+    ax = fig.subplots()
+    x = np.arange(len(arms))
+    rate = arms["capture_rate"].to_numpy(dtype=float)
+    err = np.vstack([rate - arms["ci_low"].to_numpy(dtype=float), arms["ci_high"].to_numpy(dtype=float) - rate])
+    ax.bar(x, rate, yerr=err, capsize=4, color="#4c78a8", label="HARPS (this)")
+    if arms["paper_rate"].notna().any():
+        ax.scatter(x, arms["paper_rate"], marker="D", color="#e45756", zorder=3, label="paper")
+    ax.set_xticks(x, arms["arm"], rotation=30 if len(arms) > 4 else 0, ha="right" if len(arms) > 4 else "center")
+    ax.set_ylim(0, 1.05)
+    ax.set_ylabel("capture rate (95% Wilson interval)")
+    ax.set_title(f"harps study {study.name}: n = {int(arms['trials'].max())} per arm")
+    ax.legend(loc="lower right")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+
+
+def _heatmap(study: Study, arms: pd.DataFrame, path: Path) -> None:
+    grid = arms[arms["param_true"].notna()]
+    trues = sorted(grid["param_true"].unique())
+    assumed = sorted(grid["param_assumed"].unique())
+    matrix = np.full((len(trues), len(assumed)), np.nan)
+    for _, row in grid.iterrows():
+        matrix[trues.index(row["param_true"]), assumed.index(row["param_assumed"])] = row["capture_rate"]
+    fig = Figure(figsize=(5.5, 4.5))
+    ax = fig.subplots()
+    image = ax.imshow(matrix, origin="lower", vmin=0.0, vmax=1.0, cmap="viridis")
+    for i in range(len(trues)):
+        for j in range(len(assumed)):
+            if np.isfinite(matrix[i, j]):
+                ax.text(j, i, f"{matrix[i, j]:.2f}", ha="center", va="center", color="white" if matrix[i, j] < 0.6 else "black")
+    ax.set_xticks(range(len(assumed)), [f"{v:g}" for v in assumed])
+    ax.set_yticks(range(len(trues)), [f"{v:g}" for v in trues])
+    ax.set_xlabel(f"assumed {study.name}")
+    ax.set_ylabel(f"true {study.name}")
+    none = arms[arms["arm"] == study.control]["capture_rate"]
+    reference = f" (robot alone {float(none.iloc[0]):.2f})" if len(none) and np.isfinite(none.iloc[0]) else ""
+    ax.set_title(f"capture rate by {study.name}{reference}")
+    fig.colorbar(image, ax=ax, label="capture rate")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+
+
+def _curve(study: Study, arms: pd.DataFrame, path: Path) -> None:
+    key = next(c for c in arms.columns if c.startswith("param_"))
+    on = arms[arms[key].notna()]
+    x = on[key].astype(float).to_numpy()
+    fig = Figure(figsize=(6.0, 4.0))
+    ax = fig.subplots()
+    ax.errorbar(x, on["capture_rate"], yerr=[on["capture_rate"] - on["ci_low"], on["ci_high"] - on["capture_rate"]],
+                marker="o", capsize=3, color="#4c78a8", label="capture rate (95% Wilson)")
+    off = arms[arms[key].isna()]
+    if len(off):
+        ax.axhline(float(off["capture_rate"].iloc[0]), color="#e45756", linestyle="--", label=str(off["arm"].iloc[0]))
+    ax.set_ylim(0, 1.05)
+    ax.set_xlabel(study.x_label or key.removeprefix("param_"))
+    ax.set_ylabel("capture rate")
+    ax.set_title(f"harps study {study.name}")
+    ax.legend(loc="lower right")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+
+
+def _times(study: Study, trials: pd.DataFrame, path: Path) -> None:
+    fig = Figure(figsize=(max(5.0, 0.9 * len(study.arms)), 4.0))
+    ax = fig.subplots()
+    data = [trials[(trials["arm"] == a.name) & trials["captured"].astype(bool)]["time_to_capture_s"].dropna().to_numpy()
+            for a in study.arms]
+    labels = [a.name for a in study.arms]
+    ax.boxplot([d if len(d) else [np.nan] for d in data], tick_labels=labels)
+    ax.tick_params(axis="x", rotation=30 if len(labels) > 4 else 0)
+    ax.set_ylabel("time to capture (s), captured trials")
+    ax.set_title(f"harps study {study.name}: times to capture")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+
+
+# -- the report --------------------------------------------------------------------------------
+
+
+def _fmt(v: Any, digits: int = 2) -> str:
+    if v is None or (isinstance(v, float) and not math.isfinite(v)):
+        return "-"
+    if isinstance(v, float):
+        return f"{v:.{digits}f}"
+    return str(v)
+
+
+def _p(p: float) -> str:
+    if not math.isfinite(p):
+        return "-"
+    return f"{p:.2g}" if p >= 1e-4 else f"{p:.1e}"
+
+
+def write_report(study: Study, results: list[dict[str, Any]], out_dir: Path, command: str) -> dict[str, Any]:
+    """Write ``trials.csv``, ``arms.csv``, the PNGs and ``report.md`` into ``out_dir``; return the figures as JSON."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    trials = trials_table(results)
+    arms = arm_table(study, trials)
+    tests = comparisons(study, trials)
+    trend_result = trend(study, arms)
+    trials.to_csv(out_dir / "trials.csv", index=False)
+    arms.to_csv(out_dir / "arms.csv", index=False)
+    plots = []
+    if len(trials):
+        drawer = {"bars": _bars, "heatmap": _heatmap, "curve": _curve}[study.layout]
+        drawer(study, arms, out_dir / "capture.png")
+        _times(study, trials, out_dir / "times.png")
+        plots = ["capture.png", "times.png"]
+    lines = [f"# harps study {study.name}", "", study.description, "", f"Command: `{command}`", "",
+             "| arm | trials | captured | capture rate | 95% interval | mean TTC (s) | median TTC (s) | paper |",
+             "|---|---|---|---|---|---|---|---|"]
+    for _, a in arms.iterrows():
+        lines.append(f"| {a['arm']} | {a['trials']} | {a['captured']} | {_fmt(a['capture_rate'])} | "
+                     f"{_fmt(a['ci_low'])} to {_fmt(a['ci_high'])} | {_fmt(a['ttc_mean_s'], 0)} | {_fmt(a['ttc_median_s'], 0)} | "
+                     f"{_fmt(a['paper_rate'])} |")
+    if tests:
+        lines += ["", f"Each arm against `{study.control}` over the same seeds: McNemar's exact test on the discordant "
+                  "trials (captured by one arm only), the paper's binomial test, and Mann-Whitney on the times to capture.",
+                  "", "| arm | rate | control rate | only arm | only control | McNemar p | binomial p | TTC p |",
+                  "|---|---|---|---|---|---|---|---|"]
+        for c, p_ttc in tests:
+            lines.append(f"| {c.a} | {_fmt(c.rate_a)} | {_fmt(c.rate_b)} | {c.a_only} | {c.b_only} | {_p(c.p)} | "
+                         f"{_p(c.p_binomial)} | {_p(p_ttc)} |")
+    if trend_result is not None:
+        what, z, p = trend_result
+        direction = "rises" if z > 0 else "falls"
+        lines += ["", f"Trend (Cochran-Armitage over {what}): z = {z:.2f}, p = {_p(p)}: the capture rate {direction} "
+                  f"with {what}{'' if p < 0.05 else ' (not significantly)'}."]
+    lines += [""] + [f"![{p}]({p})" for p in plots]
+    (out_dir / "report.md").write_text("\n".join(lines) + "\n")
+    return {
+        "study": study.name,
+        "arms": [{k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in row.items()}
+                 for row in arms.to_dict(orient="records")],
+        "comparisons": [{"arm": c.a, "control": c.b, "rate": c.rate_a, "control_rate": c.rate_b, "test": c.test,
+                         "p": c.p, "p_binomial": c.p_binomial, "arm_only": c.a_only, "control_only": c.b_only,
+                         "p_time_to_capture": None if not math.isfinite(t) else t} for c, t in tests],
+        "trend": None if trend_result is None else {"over": trend_result[0], "z": trend_result[1], "p": trend_result[2]},
+        "report": str(out_dir / "report.md"),
+    }

@@ -1,0 +1,88 @@
+"""``harps study NAME``: a batch study of headless trials, its statistics and its report.
+
+Trials go to ``OUT/NAME/<arm>/seed<k>.mcap`` with a JSON result beside each; re-running the same
+command skips every finished trial (resume). A progress bar on stderr shows trials done and the
+time left. At the end ``OUT/NAME`` holds ``trials.csv``, ``arms.csv``, the plots and ``report.md``.
+With ``--scheduler tcp://host:port`` the trials run on a Dask cluster (its workers must see
+``OUT``: a shared file system).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+from rich.table import Table
+
+from analysis.studies import write_report
+from core.batch import read_result, run_tasks, study_tasks
+from core.studies import STUDIES, StudySettings, make_study
+
+DEFAULT_OUT = Path("logs") / "studies"
+
+
+def _command_line(args: argparse.Namespace) -> str:
+    parts = ["harps study", args.name]
+    for flag, value in (("--trials", args.trials), ("--sims", args.sims), ("--particles", args.particles),
+                        ("--seed", args.seed if args.seed != 1 else None)):
+        if value is not None:
+            parts.append(f"{flag} {value}")
+    return " ".join(parts)
+
+
+def run_study(args: argparse.Namespace, usage_error: type[Exception]) -> int:
+    """Run (or resume) the study; print its figures; 0, or 1 when trials failed."""
+    if args.name not in STUDIES:
+        raise usage_error(f"harps study: no study called {args.name!r}; studies: {', '.join(STUDIES)}")
+    base = StudySettings()
+    settings = StudySettings(simulations=args.sims or base.simulations, particles=args.particles or base.particles)
+    study = make_study(args.name, settings)
+    trials = args.trials or study.default_trials
+    out = Path(args.out) if args.out else DEFAULT_OUT
+    where = out / study.name
+    tasks = study_tasks(study, trials, where, first_seed=args.seed)
+    finished = sum(read_result(t) is not None for t in tasks)
+    err = Console(stderr=True)
+    err.print(f"harps study {study.name}: {len(study.arms)} arms x {trials} trials = {len(tasks)} "
+              f"({finished} already done) into {where}", style="dim")
+    t0 = time.perf_counter()
+    with Progress(TextColumn(f"study {study.name}"), BarColumn(), MofNCompleteColumn(), TextColumn("trials"),
+                  TimeElapsedColumn(), TextColumn("left"), TimeRemainingColumn(), console=err, transient=False) as progress:
+        bar = progress.add_task("trials", total=len(tasks), completed=finished)
+        results, failures = run_tasks(tasks, workers=args.workers, scheduler=args.scheduler,
+                                      on_done=lambda _task, _result: progress.advance(bar))
+    elapsed = time.perf_counter() - t0
+    ran = len(tasks) - finished - len(failures)
+    report = write_report(study, results, where, _command_line(args))
+    report.update({"trials_per_arm": trials, "ran": ran, "resumed": finished, "failed": len(failures),
+                   "elapsed_s": elapsed, "trials_per_hour": ran / elapsed * 3600 if ran and elapsed > 0 else None,
+                   "out": str(where)})
+    table = Table(title=f"harps study {study.name} ({trials} trials per arm)")
+    for column in ("arm", "trials", "captured", "rate", "95% interval", "mean TTC", "paper"):
+        table.add_column(column, justify="left" if column == "arm" else "right")
+    for arm in report["arms"]:
+        rate = arm["capture_rate"]
+        table.add_row(arm["arm"], str(arm["trials"]), str(arm["captured"]), "-" if rate is None else f"{rate:.2f}",
+                      "-" if arm["ci_low"] is None else f"{arm['ci_low']:.2f}-{arm['ci_high']:.2f}",
+                      "-" if arm["ttc_mean_s"] is None else f"{arm['ttc_mean_s']:.0f} s",
+                      "-" if arm["paper_rate"] is None else f"{arm['paper_rate']:.2f}")
+    out_console = Console()
+    out_console.print(table)
+    for c in report["comparisons"]:
+        out_console.print(f"{c['arm']} vs {c['control']}: {c['rate']:.2f} vs {c['control_rate']:.2f}, "
+                          f"McNemar p = {c['p']:.2g} ({c['arm_only']} vs {c['control_only']} discordant), "
+                          f"binomial p = {c['p_binomial']:.2g}")
+    if report["trend"]:
+        tr = report["trend"]
+        out_console.print(f"trend over {tr['over']}: z = {tr['z']:.2f}, p = {tr['p']:.2g}")
+    rate = f", {report['trials_per_hour']:.0f} trials/hour" if report["trials_per_hour"] else ""
+    out_console.print(f"{ran} trials run in {elapsed:.0f} s{rate}; {finished} resumed; report: {report['report']}")
+    for failure in failures:
+        err.print(f"harps study: trial {failure.task.arm} seed {failure.task.spec.seed} failed:\n{failure.error}")
+    if args.json:
+        print(json.dumps(report))
+    return 1 if failures else 0

@@ -1,0 +1,57 @@
+"""Capture statistics against hand-worked and textbook values."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy import stats
+
+from analysis.statistics import cochran_armitage, compare, mann_whitney, mcnemar_exact, wilson_interval
+
+
+def test_wilson_interval_textbook_values() -> None:
+    assert wilson_interval(0, 10) == pytest.approx((0.0, 0.27753), abs=1e-5)
+    assert wilson_interval(10, 10) == pytest.approx((0.72247, 1.0), abs=1e-5)
+    assert wilson_interval(15, 148) == pytest.approx((0.0624, 0.1605), abs=1e-4)  # Newcombe (1998), method 3
+    assert wilson_interval(81, 263) == pytest.approx((0.2553, 0.3662), abs=1e-4)  # the same table
+    assert all(math.isnan(v) for v in wilson_interval(0, 0))
+
+
+def test_mcnemar_is_the_binomial_on_discordant_pairs() -> None:
+    assert mcnemar_exact(0, 5) == pytest.approx(2 * 0.5**5)
+    assert mcnemar_exact(3, 3) == pytest.approx(1.0)
+    assert mcnemar_exact(0, 0) == 1.0
+
+
+def test_paired_comparison_counts_discordant_trials() -> None:
+    a = [True, True, True, False, True, True]
+    b = [True, False, False, False, False, True]
+    c = compare("human", a, "none", b, paired=True)
+    assert (c.a_only, c.b_only, c.test) == (3, 0, "mcnemar")
+    assert c.p == pytest.approx(0.25) and c.rate_a == pytest.approx(5 / 6) and c.rate_b == pytest.approx(2 / 6)
+    assert c.p_binomial == pytest.approx(stats.binomtest(5, 6, 2 / 6).pvalue)
+    with pytest.raises(ValueError, match="same trials"):
+        compare("a", a, "b", b[:3], paired=True)
+
+
+def test_unpaired_comparison_is_fisher() -> None:
+    c = compare("a", [True] * 8 + [False] * 2, "b", [True] * 3 + [False] * 7, paired=False)
+    assert c.test == "fisher" and c.p == pytest.approx(stats.fisher_exact([[8, 2], [3, 7]]).pvalue)
+
+
+def test_cochran_armitage_with_two_groups_is_the_chi_square_test() -> None:
+    z, p = cochran_armitage([1, 5], [10, 10], [0, 1])
+    chi2, p_chi2, _, _ = stats.chi2_contingency([[1, 9], [5, 5]], correction=False)
+    assert z == pytest.approx(math.sqrt(chi2)) and p == pytest.approx(p_chi2)
+    assert z > 0  # the rate rises with the score
+    z_flat, p_flat = cochran_armitage([5, 5, 5], [10, 10, 10], [1, 2, 3])
+    assert z_flat == pytest.approx(0.0) and p_flat == pytest.approx(1.0)
+
+
+def test_mann_whitney_on_capture_times() -> None:
+    rng = np.random.default_rng(0)
+    fast, slow = rng.exponential(100, 60), rng.exponential(200, 60)
+    assert mann_whitney(fast, slow) < 0.01
+    assert math.isnan(mann_whitney([], [1.0]))

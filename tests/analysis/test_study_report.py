@@ -1,0 +1,51 @@
+"""A study's report from known results: arm rates, paired tests, the trend, the heatmap."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from analysis.statistics import mcnemar_exact, wilson_interval
+from analysis.studies import arm_table, trials_table, write_report
+from core.studies import make_study
+
+
+def result(arm: str, params: dict, seed: int, captured: bool, ttc: float = 100.0) -> dict:
+    return {"arm": arm, "params": params, "trial": seed - 1, "seed": seed, "captured": captured,
+            "time_to_capture_s": ttc if captured else None, "duration_s": ttc if captured else 600.0, "decisions": 10,
+            "questions": 3, "answers": 2, "statements": 1, "sketches": 2, "wall_s": 1.0, "file": f"{arm}/seed{seed}.mcap"}
+
+
+def test_human_study_report_numbers(tmp_path: Path) -> None:
+    study = make_study("human")
+    # 10 seeds: the human arm captures 9, the robot alone 5; seeds 1-5 both, 6-9 human only, 10 neither.
+    results = [result("human", {"human": "sim"}, s, s <= 9, 50.0 + s) for s in range(1, 11)]
+    results += [result("none", {"human": "none"}, s, s <= 5, 200.0 + s) for s in range(1, 11)]
+    report = write_report(study, results, tmp_path, "harps study human --trials 10")
+    arms = {a["arm"]: a for a in report["arms"]}
+    assert arms["human"]["captured"] == 9 and arms["human"]["capture_rate"] == pytest.approx(0.9)
+    assert (arms["human"]["ci_low"], arms["human"]["ci_high"]) == pytest.approx(wilson_interval(9, 10))
+    assert arms["none"]["ttc_mean_s"] == pytest.approx(203.0) and arms["human"]["paper_rate"] == 0.82
+    (c,) = report["comparisons"]
+    assert (c["arm_only"], c["control_only"]) == (4, 0) and c["p"] == pytest.approx(mcnemar_exact(4, 0))
+    assert c["p_time_to_capture"] < 0.01  # 51-59 s against 201-205 s
+    md = (tmp_path / "report.md").read_text()
+    assert "| human | 10 | 9 | 0.90 |" in md and "harps study human --trials 10" in md
+    assert pd.read_csv(tmp_path / "trials.csv").shape[0] == 20
+
+
+def test_sketch_count_trend_and_accuracy_heatmap(tmp_path: Path) -> None:
+    counts = make_study("sketch-count")
+    results = [result(a.name, a.params, s, s <= 2 + i // 4) for i, a in enumerate(counts.arms) for s in range(1, 7)]
+    report = write_report(counts, results, tmp_path / "counts", "harps study sketch-count")
+    assert report["trend"]["over"] == "sketches" and report["trend"]["z"] > 0  # rates rise with the count
+    assert (tmp_path / "counts" / "capture.png").stat().st_size > 0
+    accuracy = make_study("accuracy")
+    results = [result(a.name, a.params, s, (a.params["true"] or 0.0) >= 0.7) for a in accuracy.arms for s in (1, 2)]
+    report = write_report(accuracy, results, tmp_path / "acc", "harps study accuracy")
+    table = arm_table(accuracy, trials_table(results))
+    assert table.loc[table["arm"] == "true0.9-assumed0.3", "capture_rate"].item() == 1.0
+    assert table.loc[table["arm"] == "true0.3-assumed0.9", "capture_rate"].item() == 0.0
+    assert (tmp_path / "acc" / "capture.png").stat().st_size > 0 and report["trend"] is None

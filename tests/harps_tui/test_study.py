@@ -1,0 +1,41 @@
+"""`harps study`: a quick study end to end, its report, resume, and bad input."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from harps_tui.cli import EXIT_USAGE, main
+
+QUICK = ["--trials", "2", "--sims", "30", "--particles", "300", "--workers", "1"]
+
+
+def last_json(text: str) -> dict:
+    return json.loads(text.strip().splitlines()[-1])
+
+
+@pytest.mark.parametrize("name", ["human", "sketch-rate"])
+def test_a_quick_study_runs_end_to_end_and_resumes(name: str, tmp_path: Path, capsys) -> None:  # noqa: ANN001
+    argv = ["study", name, *QUICK, "--out", str(tmp_path), "--json"]
+    assert main(argv) == 0
+    report = last_json(capsys.readouterr().out)
+    arms = report["arms"]
+    assert report["ran"] == 2 * len(arms) and report["resumed"] == 0 and report["failed"] == 0
+    assert all(a["trials"] == 2 and 0 <= a["captured"] <= 2 for a in arms)
+    folder = tmp_path / name
+    for file in ("trials.csv", "arms.csv", "report.md", "capture.png", "times.png"):
+        assert (folder / file).stat().st_size > 0, file
+    md = (folder / "report.md").read_text()
+    assert f"harps study {name}" in md and "| arm | trials |" in md
+    assert len(report["comparisons"]) == len(arms) - 1
+    assert main(argv) == 0  # the second time every trial is resumed, and the figures are the same
+    again = last_json(capsys.readouterr().out)
+    assert again["ran"] == 0 and again["resumed"] == 2 * len(arms) and again["arms"] == arms
+
+
+def test_unknown_study_exits_2_listing_the_studies(capsys) -> None:  # noqa: ANN001
+    assert main(["study", "chess"]) == EXIT_USAGE
+    err = capsys.readouterr().err
+    assert "no study called 'chess'" in err and "sketch-count" in err and "Traceback" not in err
