@@ -75,5 +75,5 @@ def test_bench_json_is_the_last_line(capsys) -> None:
 
 
 def test_python_dash_m_is_the_same_entry_point() -> None:
-    done = subprocess.run([sys.executable, "-m", "harps_tui", "study", "human"], capture_output=True, text=True, timeout=120)
-    assert done.returncode == EXIT_USAGE and "harps study: not built yet" in done.stderr
+    done = subprocess.run([sys.executable, "-m", "harps_tui", "replay", "x.mcap"], capture_output=True, text=True, timeout=120)
+    assert done.returncode == EXIT_USAGE and "harps replay: not built yet" in done.stderr
