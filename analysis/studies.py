@@ -99,7 +99,7 @@ def _bars(study: Study, arms: pd.DataFrame, path: Path) -> None:
     ax = fig.subplots()
     x = np.arange(len(arms))
     rate = arms["capture_rate"].to_numpy(dtype=float)
-    err = np.vstack([rate - arms["ci_low"].to_numpy(dtype=float), arms["ci_high"].to_numpy(dtype=float) - rate])
+    err = np.clip(np.vstack([rate - arms["ci_low"].to_numpy(dtype=float), arms["ci_high"].to_numpy(dtype=float) - rate]), 0, None)
     ax.bar(x, rate, yerr=err, capsize=4, color="#4c78a8", label="HARPS (this)")
     if arms["paper_rate"].notna().any():
         ax.scatter(x, arms["paper_rate"], marker="D", color="#e45756", zorder=3, label="paper")
@@ -144,7 +144,9 @@ def _curve(study: Study, arms: pd.DataFrame, path: Path) -> None:
     x = on[key].astype(float).to_numpy()
     fig = Figure(figsize=(6.0, 4.0))
     ax = fig.subplots()
-    ax.errorbar(x, on["capture_rate"], yerr=[on["capture_rate"] - on["ci_low"], on["ci_high"] - on["capture_rate"]],
+    rate = on["capture_rate"].to_numpy(dtype=float)
+    err = np.clip(np.vstack([rate - on["ci_low"].to_numpy(dtype=float), on["ci_high"].to_numpy(dtype=float) - rate]), 0, None)
+    ax.errorbar(x, rate, yerr=err,
                 marker="o", capsize=3, color="#4c78a8", label="capture rate (95% Wilson)")
     off = arms[arms[key].isna()]
     if len(off):

@@ -101,6 +101,8 @@ def run_tasks(
     ``workers`` = 1 runs in this process; more use a process pool (default: one per core).
     ``scheduler`` (``tcp://host:port``) sends the trials to a Dask cluster instead.
     ``on_done(task, result)`` is called as each trial finishes (result None when it failed).
+    The pool starts its workers with "spawn", so a script that calls this with more than one
+    worker needs the usual ``if __name__ == "__main__":`` guard.
     """
     done: dict[int, dict[str, Any]] = {}
     todo = []

@@ -12,7 +12,6 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
 
 from core.dynamics import (
     DRONE_NODE, DRONE_X, DRONE_Y, MODE, TARGET_X, TARGET_Y, TIME, ZONES_CAPTURED, ZONES_DETECTED, ZONES_NONE, move_target,

@@ -154,6 +154,37 @@ def random_move_rollout(p, s, mask, rng):  # noqa: ANN001, ANN201 - numba kernel
     return k * p.slots
 
 
+_GREEDY_EXPLORE = 0.25  # the chance a greedy rollout step is random: it keeps the rollouts' spread
+
+
+@refcount_free
+def toward_target_rollout(p, s, mask, rng):  # noqa: ANN001, ANN201 - numba kernel
+    """Rollout policy: usually the move ending nearest the simulated target, sometimes a random one; no question.
+
+    A rollout knows its sampled state, so flying at the target estimates the value of a belief
+    node far better than a random walk does (capture needs the target ahead within 75 m).
+    """
+    node = int(s[DRONE_NODE])
+    count = 0
+    best = 0
+    best_d = np.inf
+    for m in range(p.moves.shape[1]):
+        dest = p.moves[node, m]
+        if dest < 0:
+            continue
+        count += 1
+        dx = p.motion.nodes[dest, 0] - s[TARGET_X]
+        dy = p.motion.nodes[dest, 1] - s[TARGET_Y]
+        d = dx * dx + dy * dy
+        if d < best_d:
+            best_d = d
+            best = m
+    if rng.random() < _GREEDY_EXPLORE:
+        k = min(int(rng.random() * count), count - 1)
+        return k * p.slots
+    return best * p.slots
+
+
 @dataclass(frozen=True)
 class ActionParts:
     """What an action does, in words and ids."""

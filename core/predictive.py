@@ -17,7 +17,7 @@ the model version its action belongs to.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 
@@ -120,7 +120,7 @@ class DecisionMaker:
     """
 
     def __init__(self, config: PlannerConfig, kind: Literal["predictive", "blind"] = "predictive",
-                 min_branch_probability: float = 0.02, min_branch_simulations: int = 50) -> None:
+                 min_branch_probability: float = 0.02, min_branch_simulations: int = 50, rollout: Any | None = None) -> None:
         if kind not in ("predictive", "blind"):
             raise ValueError(f"planner kind must be 'predictive' or 'blind', got {kind!r}")
         if not 0.0 <= min_branch_probability < 1.0:
@@ -129,6 +129,8 @@ class DecisionMaker:
         self.kind = kind
         self.min_branch_probability = min_branch_probability
         self.min_branch_simulations = max(1, int(min_branch_simulations))
+        self.rollout = rollout
+        """A rollout policy replacing the model's (see :class:`core.pomcp.POMCP`); None keeps it."""
         self._planner: POMCP | None = None
 
     @property
@@ -139,7 +141,7 @@ class DecisionMaker:
     def _search(self, model: HarpsModel, belief: ParticleBelief, rng: np.random.Generator, simulations: int) -> tuple[int, SearchInfo, HarpsModel]:
         model = offer_questions(model, belief)
         if self._planner is None:
-            self._planner = POMCP(model, self.config)
+            self._planner = POMCP(model, self.config, rollout=self.rollout)
         else:
             self._planner.set_model(model)
         action, info = self._planner.plan(belief, rng, simulations=simulations)

@@ -34,7 +34,7 @@ from typing import Literal
 import numpy as np
 
 from core.belief import ParticleBelief, UpdateReport
-from core.codebook import RELATION_NAMES, Codebook, Question, Sketch, SketchError, relation_truth
+from core.codebook import Codebook, Sketch, SketchError, relation_truth
 from core.dynamics import MODE, MODE_NAMES, ROAD, TARGET_X, TARGET_Y
 from core.events import (
     AnswerGiven, BeliefGrid, BeliefSummary, Decision, DroneState, Event, QuestionAsked, SketchAdded, StatementMade,
@@ -43,7 +43,7 @@ from core.events import (
 from core.flight import REC_DRONE_X, REC_DRONE_Y, REC_HEADING_X, REC_HEADING_Y, REC_MODE, REC_TARGET_X, REC_TARGET_Y, REC_TIME, REC_ZONE
 from core.geometry import bearing_deg
 from core.human import SimulatedHuman, SimulatedHumanConfig
-from core.model import HarpsModel, observation
+from core.model import HarpsModel, observation, toward_target_rollout
 from core.pomcp import PlannerConfig
 from core.predictive import DecisionMaker, Forecast, Plan
 from core.scenario import Scenario
@@ -78,7 +78,7 @@ class SessionConfig:
     """Who the human is: the simulated operator, nobody, or a person at the console."""
     planner: Literal["predictive", "blind"] = "predictive"
     """Plan the next decision during the action per possible observation, or on the dynamics alone."""
-    simulations: int = 1000
+    simulations: int = 2000
     """POMCP simulations per decision (split over the forecast observations when predictive)."""
     particles: int = 10_000
     """Belief particles."""
@@ -88,6 +88,10 @@ class SessionConfig:
     """UCB1 exploration constant (the capture reward's scale)."""
     backup: Literal["mean", "max"] = "mean"
     """POMCP value backup."""
+    rollout: Literal["greedy", "random"] = "greedy"
+    """Rollout policy: fly at the simulated target (mostly), or random moves. Measured on seeds 1-60 at
+    1000 simulations: greedy captured 0.93 with the simulated operator and 0.75 without, random 0.88
+    and 0.77 (2000 simulations, greedy: 0.95 and 0.78)."""
     min_branch_probability: float = 0.02
     """Forecast observations less likely than this get no plan of their own."""
     grid_cells: int = 40
@@ -147,6 +151,7 @@ class Session:
             PlannerConfig(simulations=c.simulations, exploration=c.exploration, backup=c.backup, max_depth=c.max_depth,
                           reuse_tree=False),
             kind=c.planner, min_branch_probability=c.min_branch_probability,
+            rollout=toward_target_rollout if c.rollout == "greedy" else None,
         )
         self._semantic = self.codebook.semantic_params()
         self._flight: Flight | None = None

@@ -27,7 +27,7 @@ SKETCH_COUNTS = tuple(range(1, 15))
 class StudySettings:
     """What the command line may change in every arm."""
 
-    simulations: int = 1000
+    simulations: int = 2000
     """POMCP simulations per decision."""
     particles: int = 10_000
     """Belief particles."""

@@ -55,3 +55,11 @@ def test_mann_whitney_on_capture_times() -> None:
     fast, slow = rng.exponential(100, 60), rng.exponential(200, 60)
     assert mann_whitney(fast, slow) < 0.01
     assert math.isnan(mann_whitney([], [1.0]))
+
+
+def test_wilson_interval_contains_the_rate_at_the_ends() -> None:
+    for n in (1, 7, 50, 250):
+        lo, hi = wilson_interval(n, n)
+        assert hi == 1.0 and lo < 1.0
+        lo, hi = wilson_interval(0, n)
+        assert lo == 0.0 and hi > 0.0

@@ -38,7 +38,8 @@ def test_human_study_report_numbers(tmp_path: Path) -> None:
 
 def test_sketch_count_trend_and_accuracy_heatmap(tmp_path: Path) -> None:
     counts = make_study("sketch-count")
-    results = [result(a.name, a.params, s, s <= 2 + i // 4) for i, a in enumerate(counts.arms) for s in range(1, 7)]
+    # The rate rises with the count, to every trial captured for the last arms (a Wilson interval ending at 1).
+    results = [result(a.name, a.params, s, s <= 2 + i // 3) for i, a in enumerate(counts.arms) for s in range(1, 7)]
     report = write_report(counts, results, tmp_path / "counts", "harps study sketch-count")
     assert report["trend"]["over"] == "sketches" and report["trend"]["z"] > 0  # rates rise with the count
     assert (tmp_path / "counts" / "capture.png").stat().st_size > 0

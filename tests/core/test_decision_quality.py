@@ -16,7 +16,7 @@ import pytest
 from core.episode import run_episode
 from core.pomcp import POMCP, PlannerConfig
 from core.problems.rocksample import RockSample
-from core.problems.tiger import LISTEN, TIGER_LEFT, Tiger
+from core.problems.tiger import LISTEN, Tiger
 
 
 def threshold_policy_value(k: int, accuracy: float = 0.85, gamma: float = 0.95) -> float:

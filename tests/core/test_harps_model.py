@@ -9,7 +9,7 @@ from core.belief import ParticleBelief
 from core.codebook import Codebook, Question, make_sketch
 from core.dynamics import DRONE_NODE, MODE, TARGET_X, TARGET_Y, TIME
 from core.geometry import points_in_polygon
-from core.model import HarpsModel, observation, split_observation
+from core.model import HarpsModel, observation, split_observation, toward_target_rollout
 from core.pomcp import POMCP, PlannerConfig
 from core.questions import information_gains, select_questions
 from core.scenario import load_scenario
@@ -168,3 +168,18 @@ def test_sketch_metadata_changes_only_the_robots_model() -> None:
     assert m.speed_factor_at(300, 390) == 0.0 and HarpsModel(SC).speed_factor_at(300, 390) == 1.0
     m2 = m.with_offered((0,))
     assert m2.version == m.version + 1 and m2.codebook is m.codebook
+
+
+def test_the_greedy_rollout_flies_at_the_simulated_target_three_times_in_four() -> None:
+    model = HarpsModel(load_scenario("default"))
+    state = model.sample_initial(1, np.random.default_rng(0))[0]
+    node = int(state[DRONE_NODE])
+    moves = model.moves[node][model.moves[node] >= 0]
+    target = model.scenario.roads.nodes[int(moves[-1])]  # put the target on the last move's destination
+    state[TARGET_X], state[TARGET_Y] = target
+    rng = np.random.default_rng(1)
+    picks = np.array([toward_target_rollout(model.params, state, np.ones(model.n_actions, dtype=np.bool_), rng)
+                      for _ in range(4000)])
+    assert np.all(picks % model.slots == 0)  # rollouts never ask
+    share = np.mean(picks // model.slots == len(moves) - 1)
+    assert share == pytest.approx(0.75 + 0.25 / len(moves), abs=0.02)
