@@ -50,9 +50,10 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=20)
     parser.add_argument("--human", choices=("sim", "none"), default="sim")
     parser.add_argument("--sims", type=int, default=2000)
+    parser.add_argument("--select", choices=("value", "visits"), default="value", help="root action selection")
     args = parser.parse_args()
     scenario = load_scenario("default")
-    config = SessionConfig(human=args.human, simulations=args.sims)
+    config = SessionConfig(human=args.human, simulations=args.sims, action_selection=args.select)
     keys = ("predicted = blind, move", "blind = blind, move", "predicted = blind, move and question",
             "blind = blind, move and question")
     counts = dict.fromkeys(keys, 0)

@@ -88,6 +88,8 @@ class SessionConfig:
     """UCB1 exploration constant (the capture reward's scale)."""
     backup: Literal["mean", "max"] = "mean"
     """POMCP value backup."""
+    action_selection: Literal["value", "visits"] = "value"
+    """Act on the root action of highest value, or the most visited one."""
     rollout: Literal["greedy", "random"] = "greedy"
     """Rollout policy: fly at the simulated target (mostly), or random moves. Measured on seeds 1-60 at
     1000 simulations: greedy captured 0.93 with the simulated operator and 0.75 without, random 0.88
@@ -149,7 +151,7 @@ class Session:
         self.tracker = TargetFilter(self.model)
         self.decider = DecisionMaker(
             PlannerConfig(simulations=c.simulations, exploration=c.exploration, backup=c.backup, max_depth=c.max_depth,
-                          reuse_tree=False),
+                          action_selection=c.action_selection, reuse_tree=False),
             kind=c.planner, min_branch_probability=c.min_branch_probability,
             rollout=toward_target_rollout if c.rollout == "greedy" else None,
         )
