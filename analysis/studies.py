@@ -94,12 +94,18 @@ def trend(study: Study, arms: pd.DataFrame) -> tuple[str, float, float] | None:
 # -- plots -----------------------------------------------------------------------------------
 
 
+def _rate_and_errors(arms: pd.DataFrame) -> tuple[np.ndarray, np.ndarray]:
+    """Capture rates and their (2, n) error bars from the Wilson interval columns."""
+    rate = arms["capture_rate"].to_numpy(dtype=float)
+    low, high = arms["ci_low"].to_numpy(dtype=float), arms["ci_high"].to_numpy(dtype=float)
+    return rate, np.clip(np.vstack([rate - low, high - rate]), 0, None)  # rounding must not make a bar negative
+
+
 def _bars(study: Study, arms: pd.DataFrame, path: Path) -> None:
     fig = Figure(figsize=(max(5.0, 1.1 * len(arms)), 4.0))
     ax = fig.subplots()
     x = np.arange(len(arms))
-    rate = arms["capture_rate"].to_numpy(dtype=float)
-    err = np.clip(np.vstack([rate - arms["ci_low"].to_numpy(dtype=float), arms["ci_high"].to_numpy(dtype=float) - rate]), 0, None)
+    rate, err = _rate_and_errors(arms)
     ax.bar(x, rate, yerr=err, capsize=4, color="#4c78a8", label="HARPS (this)")
     if arms["paper_rate"].notna().any():
         ax.scatter(x, arms["paper_rate"], marker="D", color="#e45756", zorder=3, label="paper")
@@ -144,8 +150,7 @@ def _curve(study: Study, arms: pd.DataFrame, path: Path) -> None:
     x = on[key].astype(float).to_numpy()
     fig = Figure(figsize=(6.0, 4.0))
     ax = fig.subplots()
-    rate = on["capture_rate"].to_numpy(dtype=float)
-    err = np.clip(np.vstack([rate - on["ci_low"].to_numpy(dtype=float), on["ci_high"].to_numpy(dtype=float) - rate]), 0, None)
+    rate, err = _rate_and_errors(on)
     ax.errorbar(x, rate, yerr=err,
                 marker="o", capsize=3, color="#4c78a8", label="capture rate (95% Wilson)")
     off = arms[arms[key].isna()]

@@ -75,26 +75,33 @@ def offer_questions(model: HarpsModel, belief: ParticleBelief) -> HarpsModel:
     return model if offered == model.offered else model.with_offered(offered)
 
 
-def forecast_beliefs(
-    model: HarpsModel, belief: ParticleBelief, action: int, rng: np.random.Generator, min_probability: float
-) -> list[tuple[int, float, ParticleBelief]]:
-    """(observation, p(o | b, a), forecast belief) for each observation at least ``min_probability`` likely.
-
-    Particles whose simulated flight ends the trial (a capture, or the flight time) are left
-    out: if the real trial goes on, they did not happen. Most likely first.
-    """
+def _surviving(
+    model: HarpsModel, belief: ParticleBelief, action: int, rng: np.random.Generator
+) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """(states, their successors, renormalised weights) of the particles whose simulated flight
+    through ``action`` does not end the trial (a capture, or the flight time): if the real trial
+    goes on, those did not happen. None when every particle ends it."""
     prediction = model.predict(belief.states, action, rng)
     going_on = ~prediction.terminal
     if not np.any(going_on):
-        return []
-    states = np.ascontiguousarray(belief.states[going_on])
-    after = np.ascontiguousarray(prediction.next_states[going_on])
+        return None
     weights = belief.weights[going_on]
-    weights = weights / weights.sum()
+    return (np.ascontiguousarray(belief.states[going_on]), np.ascontiguousarray(prediction.next_states[going_on]),
+            weights / weights.sum())
+
+
+def forecast_beliefs(
+    model: HarpsModel, belief: ParticleBelief, action: int, rng: np.random.Generator, min_probability: float
+) -> list[tuple[int, float, ParticleBelief]]:
+    """(observation, p(o | b, a), forecast belief) for each observation at least ``min_probability`` likely,
+    over the particles that survive the action (see :func:`_surviving`). Most likely first."""
+    surviving = _surviving(model, belief, action, rng)
+    if surviving is None:
+        return []
+    states, after, weights = surviving
     out = []
     for o in range(len(model.observation_names)):
-        lik = model.likelihood(states, action, after, o)
-        w = weights * lik
+        w = weights * model.likelihood(states, action, after, o)
         p = float(w.sum())
         if p >= min_probability and p > 0.0:
             out.append((o, p, ParticleBelief(after, w / p)))
@@ -104,12 +111,8 @@ def forecast_beliefs(
 
 def blind_belief(model: HarpsModel, belief: ParticleBelief, action: int, rng: np.random.Generator) -> ParticleBelief | None:
     """The dynamics-only prediction of ``belief`` through ``action`` (None if every particle ends the trial)."""
-    prediction = model.predict(belief.states, action, rng)
-    going_on = ~prediction.terminal
-    if not np.any(going_on):
-        return None
-    w = belief.weights[going_on]
-    return ParticleBelief(np.ascontiguousarray(prediction.next_states[going_on]), w / w.sum())
+    surviving = _surviving(model, belief, action, rng)
+    return None if surviving is None else ParticleBelief(surviving[1], surviving[2])
 
 
 class DecisionMaker:

@@ -155,7 +155,6 @@ class Session:
             kind=c.planner, min_branch_probability=c.min_branch_probability,
             rollout=toward_target_rollout if c.rollout == "greedy" else None,
         )
-        self._semantic = self.codebook.semantic_params()
         self._flight: Flight | None = None
         self._plan: Plan | None = None
         self._cursor = 0
@@ -199,7 +198,8 @@ class Session:
 
     def _truth(self, question: int) -> float:
         x, y, mode = self._target_now()
-        return float(relation_truth(self._semantic, int(question), x, y, float(mode)))
+        # The model packs the codebook it was built with, which is always the current one.
+        return float(relation_truth(self.model.params.semantic, int(question), x, y, float(mode)))
 
     def _label_truths(self, label: str) -> list[float]:
         return [self._truth(q) for q in _label_questions(self.codebook, label)]
@@ -424,7 +424,6 @@ class Session:
 
     def _take_sketch(self, sketch: Sketch, t: float, source: str) -> list[Event]:
         self.codebook = self.codebook.add(sketch)
-        self._semantic = self.codebook.semantic_params()
         self.model = self.model.with_codebook(self.codebook)
         self.tracker.model = self.model
         self.sketches += 1
