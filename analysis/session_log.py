@@ -6,8 +6,9 @@ Key scheme of :func:`load_session`'s result (every key always present for a HARP
   ``"harps/trial/start"``, ``"harps/trial/end"``, ``"harps/drone"``, ``"harps/truth"``,
   ``"harps/belief"``, ``"harps/decision"``, ``"harps/question"``, ``"harps/answer"``,
   ``"harps/statement"``, ``"harps/sketch"``, and any ``harps/*`` topic a later step adds
-  (``"harps/camera"`` appears only when the file has that channel, which is how the metrics
-  tell "no camera topic" from "no camera switches"). Columns are the event's fields
+  (the console's ``"harps/camera"``, ``"harps/command"`` and ``"harps/survey"`` appear only when
+  the file has that channel, which is how the metrics tell "no camera topic" from "no camera
+  switches"). Columns are the event's fields
   (:mod:`core.events`) except ``t``; list fields stay Python lists in object columns; numbers,
   integers and flags get float64 / int64 / bool from the channel's JSON schema (so a float field
   written as ``3`` is still float, and ``time_to_capture_s`` null is NaN).
@@ -54,7 +55,7 @@ from mcap.exceptions import EndOfFile, McapError
 from mcap.records import Channel, DataEnd, Footer, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 
-from core.events import EVENT_TYPES, BeliefGrid, TrialEnded
+from core.events import ALL_EVENT_TYPES, EVENT_TYPES, BeliefGrid, TrialEnded
 from core.recording import METADATA_NAME
 
 MCAP_MAGIC = b"\x89MCAP0\r\n"
@@ -237,7 +238,7 @@ def _event_dtypes(kind: type) -> dict[str, str | None]:
 _GRID_DTYPES: dict[str, str | None] = {"columns": "int64", "rows": "int64", "cell_m": "float64", "probabilities": None}
 _LOG_DTYPES: dict[str, str | None] = {"level": "int64", "message": "str", "name": "str"}
 _EVENT_DTYPES: dict[str, dict[str, str | None]] = {
-    kind.TOPIC: _event_dtypes(kind) for kind in EVENT_TYPES if kind.TOPIC != GRID_TOPIC
+    kind.TOPIC: _event_dtypes(kind) for kind in ALL_EVENT_TYPES if kind.TOPIC != GRID_TOPIC
 }
 
 
@@ -328,7 +329,9 @@ def load_session(path: str | Path) -> dict[str, pd.DataFrame]:
     else:
         reason = ""
 
-    topics = set(scan.rows) | set(_EVENT_DTYPES) | {GRID_TOPIC, LOG_TOPIC}
+    # Console topics (camera, command, survey) only when the file has their channel.
+    channel_topics = {c.topic for c in scan.channels.values()}
+    topics = set(scan.rows) | {k.TOPIC for k in EVENT_TYPES} | (channel_topics & set(_EVENT_DTYPES)) | {GRID_TOPIC, LOG_TOPIC}
     frames: dict[str, pd.DataFrame] = {}
     for topic in sorted(topics):
         frames[frame_key(topic)] = _frame(scan.rows.get(topic, []), _channel_dtypes(scan, topic), session, cut)

@@ -262,8 +262,58 @@ class BeliefGrid(Event):
     """rows x columns probabilities, row-major from the south-west cell."""
 
 
+@dataclass(frozen=True)
+class CommandEntered(Event):
+    """A line the operator entered at the console, and what the console made of it."""
+
+    TOPIC: ClassVar[str] = "/harps/command"
+    SCHEMA: ClassVar[str] = "harps.Command"
+
+    text: str
+    """The raw text as typed (or the key's command, e.g. "cam 3" for key 3)."""
+    accepted: bool
+    """False when the console refused it."""
+    reply: str
+    """What the console said back: the result, or the error shown."""
+
+
+@dataclass(frozen=True)
+class CameraSwitched(Event):
+    """The operator switched the camera view (for the paper's view rate)."""
+
+    TOPIC: ClassVar[str] = "/harps/camera"
+    SCHEMA: ClassVar[str] = "harps.Camera"
+
+    camera: int
+    """1..N for the scenario's cameras, 0 for the drone's own camera."""
+    name: str
+    """The camera's display name."""
+
+
+@dataclass(frozen=True)
+class SurveyAnswered(Event):
+    """One item of the end-of-trial questionnaires (RTLX workload, MDMT trust)."""
+
+    TOPIC: ClassVar[str] = "/harps/survey"
+    SCHEMA: ClassVar[str] = "harps.Survey"
+
+    instrument: str
+    """"rtlx" or "mdmt"."""
+    scale: str
+    """The item's scale: the RTLX dimension, or the MDMT factor ("reliable", "capable")."""
+    item: str
+    """The item as shown."""
+    value: float | None
+    """0 to 7; None when the operator chose "not applicable" (MDMT only)."""
+
+
 EVENT_TYPES: tuple[type[Event], ...] = (
     TrialStarted, TrialEnded, DroneState, Truth, BeliefSummary, Decision, QuestionAsked, AnswerGiven,
     StatementMade, SketchAdded, BeliefGrid,
 )
-"""Every event kind, for the recorder's channel registration and the docs check."""
+"""Every event a session emits, for the recorder's channel registration and the docs check."""
+CONSOLE_EVENT_TYPES: tuple[type[Event], ...] = (CommandEntered, CameraSwitched, SurveyAnswered)
+"""Events only a console session (live or scripted) has; only its logs carry these channels, so
+an analysis can tell "no camera topic" (a headless trial) from "no camera switches"."""
+ALL_EVENT_TYPES: tuple[type[Event], ...] = EVENT_TYPES + CONSOLE_EVENT_TYPES
+"""Every event kind any log may hold (the docs check and the log reader)."""

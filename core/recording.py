@@ -29,7 +29,7 @@ from typing import Any
 import numpy as np
 from mcap.writer import Writer
 
-from core.events import EVENT_TYPES, BeliefGrid, DroneState, Event, SketchAdded, TrialEnded, TrialStarted
+from core.events import CONSOLE_EVENT_TYPES, EVENT_TYPES, BeliefGrid, DroneState, Event, SketchAdded, TrialEnded, TrialStarted
 
 MAX_CHUNK_BYTES = 256 * 1024
 DEFAULT_CHUNK_BYTES = 4 * 1024
@@ -228,7 +228,8 @@ class Recorder:
     ``metadata`` (scenario, seed, configuration, versions) goes into one metadata record; values
     that are not strings are stored as JSON. ``start_ns`` is the wall-clock start of the session
     (also recorded in the metadata).
-    ``roads`` (node array, edge array) are drawn once on ``/scene``.
+    ``roads`` (node array, edge array) are drawn once on ``/scene``. ``console`` adds the
+    channels of the console's own events (commands, camera switches, surveys).
     """
 
     def __init__(
@@ -239,6 +240,7 @@ class Recorder:
         *,
         roads: tuple[np.ndarray, np.ndarray] | None = None,
         chunk_size: int = DEFAULT_CHUNK_BYTES,
+        console: bool = False,
     ) -> None:
         if not 0 < chunk_size <= MAX_CHUNK_BYTES:
             raise ValueError(f"chunk_size must lie in 1..{MAX_CHUNK_BYTES} bytes, got {chunk_size}")
@@ -255,7 +257,7 @@ class Recorder:
         schemas: dict[str, int] = {}
         for name, schema in FOXGLOVE_SCHEMAS.items():
             schemas[name] = self._writer.register_schema(name, "jsonschema", json.dumps(schema).encode())
-        for kind in EVENT_TYPES:
+        for kind in EVENT_TYPES + (CONSOLE_EVENT_TYPES if console else ()):
             if kind.SCHEMA not in schemas:
                 schemas[kind.SCHEMA] = self._writer.register_schema(kind.SCHEMA, "jsonschema", json.dumps(event_schema(kind)).encode())
             self._channels.setdefault(kind.TOPIC, self._writer.register_channel(kind.TOPIC, "json", schemas[kind.SCHEMA]))

@@ -179,6 +179,12 @@ class Session:
         return self._prev_t if self._flight is not None else self.world.time
 
     @property
+    def action_end(self) -> float | None:
+        """Simulated second at which the action under way ends (when an unanswered question
+        becomes Null); None between actions."""
+        return None if self._flight is None else float(self._flight.record[-1, REC_TIME])
+
+    @property
     def finished(self) -> bool:
         """True once the trial has ended."""
         return self.ended is not None
@@ -188,6 +194,11 @@ class Session:
         """(question id, text, asked at) of the question awaiting an answer, or None."""
         p = self._pending
         return None if p is None else (p.question_id, p.text, p.asked_t)
+
+    def question_truth(self, question_id: int) -> float:
+        """The relation model of question ``question_id`` at the true target now (what a perfectly
+        informed operator would go by: above 0.5 means "yes"). For scripted operators and tests."""
+        return self._truth(question_id)
 
     def _target_now(self) -> tuple[float, float, int]:
         """The true target at the current second of the flight (or the world's state between flights)."""

@@ -22,9 +22,7 @@ EXIT_OK, EXIT_FAILURE, EXIT_USAGE = 0, 1, 2
 MODES = ("both", "active", "passive", "robot")
 
 NOT_BUILT: dict[str, str] = {
-    "tui": "the operator console arrives with step 5",
     "replay": "session replay arrives with step 6",
-    "script": "scripted trials arrive with step 5",
 }
 """Subcommands that are part of the contract but not built yet, and when they arrive."""
 
@@ -85,9 +83,10 @@ def build_parser() -> argparse.ArgumentParser:
     replay.add_argument("session", metavar="SESSION.mcap")
 
     script = sub.add_parser("script", help="a keyboard-driven trial from a script, headless")
-    script.add_argument("script", metavar="SCRIPT")
-    script.add_argument("--out", metavar="FILE.mcap")
-    script.add_argument("--seed", type=_non_negative_int, default=None)
+    script.add_argument("script", metavar="SCRIPT", help="the script file (format: harps_tui/script.py, examples/)")
+    script.add_argument("--out", metavar="FILE.mcap", help="log file (default logs/script-<name>-seed<N>.mcap)")
+    script.add_argument("--seed", type=_non_negative_int, default=None, help="session seed (default: the script's, else 0)")
+    script.add_argument("--json", action="store_true", help="print the summary as one JSON line")
 
     sim = sub.add_parser("sim", help="one headless trial with a simulated human")
     sim.add_argument("--seed", type=_non_negative_int, default=0, help="session seed (default 0)")
@@ -194,7 +193,21 @@ def run_sim_command(args: argparse.Namespace) -> int:
     from harps_tui.sim import run_sim
 
     summary, code = run_sim(args, UsageError)
-    table = Table(title=f"harps sim --seed {args.seed}", show_header=False)
+    _print_summary(f"harps sim --seed {args.seed}", summary, args.json)
+    return code
+
+
+def run_script_command(args: argparse.Namespace) -> int:
+    """``harps script``: a scripted console trial, headless; the same figures as ``harps sim``."""
+    from harps_tui.script import run_script
+
+    summary, code = run_script(args, UsageError)
+    _print_summary(f"harps script {args.script}", summary, args.json)
+    return code
+
+
+def _print_summary(title: str, summary: dict, as_json: bool) -> None:
+    table = Table(title=title, show_header=False)
     ttc = summary["time_to_capture_s"]
     rows = [
         ("result", f"captured at {ttc:.1f} s" if summary["captured"] else f"not captured ({summary['reason']})"),
@@ -207,9 +220,8 @@ def run_sim_command(args: argparse.Namespace) -> int:
     for key, value in rows:
         table.add_row(key, value)
     Console().print(table)
-    if args.json:
+    if as_json:
         _print_json(summary)
-    return code
 
 
 def run_study_command(args: argparse.Namespace) -> int:
@@ -217,6 +229,13 @@ def run_study_command(args: argparse.Namespace) -> int:
     from harps_tui.study import run_study
 
     return run_study(args, UsageError)
+
+
+def run_tui_command(args: argparse.Namespace) -> int:
+    """``harps`` / ``harps tui``: the operator console."""
+    from harps_tui.tui import run_tui
+
+    return run_tui(args, UsageError)
 
 
 def run_analyze_command(args: argparse.Namespace) -> int:
@@ -227,6 +246,8 @@ def run_analyze_command(args: argparse.Namespace) -> int:
 
 
 COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {
+    "tui": run_tui_command,
+    "script": run_script_command,
     "bench": run_bench_command,
     "sim": run_sim_command,
     "study": run_study_command,
@@ -237,8 +258,11 @@ COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``harps`` and ``python -m harps_tui``."""
     parser = build_parser()
-    args = parser.parse_args(argv)
-    command = args.command or "tui"
+    words = list(sys.argv[1:] if argv is None else argv)
+    if not words or (words[0].startswith("-") and words[0] not in ("-h", "--help", "--version")):
+        words = ["tui", *words]  # plain ``harps [options]`` is the console
+    args = parser.parse_args(words)
+    command = args.command
     handler = COMMANDS.get(command)
     if handler is None:
         sys.stderr.write(f"harps {command}: not built yet: {NOT_BUILT[command]}\n")

@@ -16,7 +16,7 @@ from mcap.stream_reader import StreamReader
 from mcap.records import Message
 
 from core.events import (
-    EVENT_TYPES, AnswerGiven, BeliefGrid, BeliefSummary, Decision, DroneState, QuestionAsked, SketchAdded, StatementMade,
+    ALL_EVENT_TYPES, EVENT_TYPES, AnswerGiven, CameraSwitched, CommandEntered, SurveyAnswered, BeliefGrid, BeliefSummary, Decision, DroneState, QuestionAsked, SketchAdded, StatementMade,
     TrialEnded, TrialStarted, Truth,
 )
 from core.recording import FOXGLOVE_TOPICS, MAX_CHUNK_BYTES, METADATA_NAME, Recorder, event_schema
@@ -34,6 +34,9 @@ SAMPLES = [
     StatementMade(4.0, "Target is North of Pond", "north", "Pond", False, False, "sim", 0.9, [0.0, 0.1, 0.9, 0.0, 0.1, 0.0], 1.0, 2.0),
     SketchAdded(5.0, "Pond", [0.0, 0.0, 10.0, 0.0, 5.0, 8.0], [0.0, 0.0, 10.0, 0.0, 5.0, 8.0], [0.0, 0.0, 10.0, 0.0, 5.0, 8.0], 0.0, 1, "sim"),
     BeliefGrid(5.0, 2, 2, 500.0, [0.1, 0.2, 0.3, 0.4]),
+    CommandEntered(5.0, "cam 3", True, "camera 3: Farm"),
+    CameraSwitched(5.0, 3, "Farm"),
+    SurveyAnswered(6.0, "mdmt", "reliable", "Predictable", None),
     TrialEnded(6.0, "capture", True, 6.0, 1, 1, 1, 1, 1),
 ]
 
@@ -41,7 +44,7 @@ SAMPLES = [
 def record(path: Path, events: list, chunk_size: int = 4 * 1024, close: bool = True) -> Recorder:
     roads = (np.array([[0.0, 0.0], [100.0, 0.0], [100.0, 100.0]]), np.array([[0, 1], [1, 2]]))
     rec = Recorder(path, {"seed": 7, "scenario": "default", "config": {"mode": "both"}}, 1_700_000_000_000_000_000,
-                   roads=roads, chunk_size=chunk_size)
+                   roads=roads, chunk_size=chunk_size, console=True)
     for e in events:
         rec.write(e)
     if close:
@@ -60,14 +63,14 @@ def documented_topics() -> dict[str, str]:
 
 
 def test_every_event_kind_has_a_sample() -> None:
-    assert {type(e) for e in SAMPLES} == set(EVENT_TYPES)
+    assert {type(e) for e in SAMPLES} == set(ALL_EVENT_TYPES)
 
 
 def test_the_topic_table_documents_every_topic_and_field() -> None:
     rows = documented_topics()
-    expected = {k.TOPIC for k in EVENT_TYPES} | set(FOXGLOVE_TOPICS)
+    expected = {k.TOPIC for k in ALL_EVENT_TYPES} | set(FOXGLOVE_TOPICS)
     assert set(rows) == expected
-    for kind in EVENT_TYPES:
+    for kind in ALL_EVENT_TYPES:
         if kind is BeliefGrid:
             continue  # logged in Foxglove's Grid layout, documented as such
         row = rows[kind.TOPIC]

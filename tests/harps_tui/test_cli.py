@@ -8,7 +8,7 @@ import sys
 
 import pytest
 
-from harps_tui.cli import EXIT_USAGE, NOT_BUILT, build_parser, main
+from harps_tui.cli import COMMANDS, EXIT_USAGE, NOT_BUILT, build_parser, main
 
 BENCH_KEYS = {"sims_per_s", "steps_per_s", "decision_ms_median", "update_ms_mean", "return_mean", "return_sem", "episodes"}
 
@@ -22,9 +22,12 @@ def test_unbuilt_subcommands_say_so_with_exit_2(command, capsys) -> None:
     assert len(err) == 1 and "not built yet" in err[0] and command in err[0]
 
 
-def test_no_arguments_means_tui(capsys) -> None:
-    assert main([]) == EXIT_USAGE
-    assert "harps tui: not built yet" in capsys.readouterr().err
+def test_no_subcommand_means_the_console_with_its_options(monkeypatch) -> None:
+    seen = []
+    monkeypatch.setitem(COMMANDS, "tui", lambda args: seen.append(args) or 0)
+    assert main([]) == 0 and main(["--seed", "4", "--mode", "active"]) == 0
+    assert (seen[0].command, seen[0].seed, seen[0].mode) == ("tui", None, "both")
+    assert (seen[1].seed, seen[1].mode, seen[1].log_dir) == (4, "active", "logs")
 
 
 def test_parser_knows_every_contract_option() -> None:

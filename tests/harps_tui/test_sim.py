@@ -93,4 +93,6 @@ def test_analyze_reproduces_the_sim_summary(tmp_path: Path, capsys) -> None:  # 
     with out.open("rb") as f:
         channels = {c.topic for c in make_reader(f).get_summary().channels.values()}
     documented = set(re.findall(r"^\| `(/[^`]+)` \|", (Path(__file__).resolve().parents[2] / "docs" / "topics.md").read_text(), re.M))
-    assert channels == documented  # every documented topic is in the file, even if no message came on it
+    console_only = {"/harps/command", "/harps/camera", "/harps/survey"}
+    assert console_only <= documented
+    assert channels == documented - console_only  # every other documented topic is in the file, even if empty

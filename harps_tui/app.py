@@ -1,0 +1,368 @@
+"""The operator console: one Textual app over a :class:`~harps_tui.live.ConsoleSession`.
+
+:func:`create_app` is the single factory the command line, ``harps script`` and the snapshot
+tests share. With ``clock="wall"`` a 10 Hz timer paces simulated time (``speed`` simulated
+seconds per second) and each batch of seconds is stepped in a worker thread, so planning never
+blocks the interface; with ``clock="manual"`` nothing moves until :meth:`HarpsApp.step_seconds`
+is called, which makes tests and scripted trials deterministic.
+
+Screen refresh is budgeted for SSH: the map redraws only rows that changed, and the belief
+heatmap is recomputed at most every ``heat_interval_s`` wall seconds.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import signal
+import time
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+from rich.text import Text
+from textual.app import App, ComposeResult, SystemCommand
+from textual.binding import Binding
+from textual.containers import Horizontal, Vertical
+from textual.screen import Screen
+from textual.widgets import Static
+
+from core.scenario import Scenario
+from core.trial import TrialSpec
+from harps_tui.camera_render import View, render_view, target_in_view
+from harps_tui.canvas import Terrain
+from harps_tui.commands import AnswerCommand, ClockCommand, ViewCommand
+from harps_tui.live import ConsoleSession
+from harps_tui.map_render import MapPainter, MapState, heat_cells
+from harps_tui.panels import feed_text, question_text, status_text, telemetry_text
+from harps_tui.screens import HelpScreen, ResultScreen, SurveyScreen
+from harps_tui.survey import scores
+from harps_tui.widgets import CanvasView, CommandLine, MapView, Panel
+
+TICK_S = 0.1
+"""Wall seconds between clock ticks."""
+MAX_BATCH = 8
+"""Most simulated seconds one worker batch steps (a fast clock catches up in batches)."""
+HEAT_INTERVAL_S = 2.0
+"""Default wall seconds between heatmap recomputations (DESIGN section 6: 1-2 Hz at most)."""
+COMPACT_WIDTH, COMPACT_HEIGHT = 120, 36
+"""Below either, the compact layout (80x24 must work)."""
+
+
+class HarpsApp(App[None]):
+    """The live console."""
+
+    TITLE = "HARPS"
+    CSS = """
+    Screen { layout: vertical; }
+    #status { height: 1; background: $boost; }
+    #main { height: 1fr; }
+    #map { width: 1fr; border: round $primary; }
+    #map:focus { border: round $accent; }
+    #side { width: 50; }
+    #telemetry { height: auto; max-height: 11; border: round $primary; }
+    #camera { height: 14; border: round $primary; }
+    #question { height: 4; border: round $primary; }
+    #feed { height: 7; border: round $primary; }
+    #reply { height: 1; color: $text-muted; }
+    #reply.-error { color: $error; }
+    #command { height: 3; }
+    .-compact #side { width: 34; }
+    .-compact #telemetry { max-height: 8; }
+    .-compact #camera { height: 7; }
+    .-compact #question { height: 4; }
+    .-compact #feed { height: 4; }
+    """
+    BINDINGS = [
+        Binding("ctrl+q", "quit_session", "quit", priority=True),
+        Binding("f1", "help", "help"),
+        Binding("question_mark", "help", "help", show=False),
+    ]
+
+    def __init__(self, live: ConsoleSession, *, clock: Literal["wall", "manual"] = "wall",
+                 heat_interval_s: float = HEAT_INTERVAL_S) -> None:
+        super().__init__()
+        self.live = live
+        self.clock = clock
+        self.heat_interval_s = heat_interval_s
+        self.terrain = Terrain(live.scenario)
+        self.painter = MapPainter(live.scenario, self.terrain)
+        self._budget = 0.0
+        self._stepping = False
+        self._heat: np.ndarray | None = None
+        self._heat_at = -1e9
+        self._heat_shape: tuple[int, int] | None = None
+        self._ended_shown = False
+        self._seen_version = -1
+        self._timer = None
+        self.map_build_ms: list[float] = []
+        """Wall milliseconds of each map frame built (for the benchmark)."""
+
+    # -- layout --------------------------------------------------------------------------------
+
+    def compose(self) -> ComposeResult:
+        yield Static(id="status")
+        with Horizontal(id="main"):
+            yield MapView(id="map")
+            with Vertical(id="side"):
+                yield Panel(id="telemetry")
+                yield CanvasView(id="camera")
+                yield Panel(id="question")
+        yield Panel(id="feed")
+        yield Static(id="reply")
+        yield CommandLine(lambda: self.live.labels, id="command")
+
+    def on_mount(self) -> None:
+        self.query_one("#map").border_title = "map (N up)"
+        self.query_one("#telemetry").border_title = "telemetry"
+        self.query_one("#question").border_title = "question"
+        self.query_one("#feed").border_title = "events"
+        self._apply_layout()
+        self.query_one(CommandLine).focus()
+        if self.clock == "wall":
+            self._timer = self.set_interval(TICK_S, self._tick)
+            loop = asyncio.get_running_loop()
+            for sig in (signal.SIGHUP, signal.SIGTERM):
+                try:
+                    loop.add_signal_handler(sig, self._hang_up)
+                except (NotImplementedError, RuntimeError, ValueError):  # not the main thread, or no signals here
+                    pass
+        self.refresh_views()
+
+    def on_resize(self) -> None:
+        self._apply_layout()
+
+    def _apply_layout(self) -> None:
+        compact = self.size.width < COMPACT_WIDTH or self.size.height < COMPACT_HEIGHT
+        self.screen.set_class(compact, "-compact")
+
+    def get_system_commands(self, screen: Screen):  # noqa: ANN201 - Textual's generator signature
+        yield from super().get_system_commands(screen)
+        yield SystemCommand("Pause or resume", "Stop or restart the simulation clock", self.action_toggle_pause)
+        yield SystemCommand("Toggle heatmap", "Show or hide the robot's belief on the map", lambda: self.run_line("heatmap"))
+        yield SystemCommand("Help", "Commands and keys", self.action_help)
+        yield SystemCommand("Drone camera", "Show the drone's own camera", lambda: self.run_line("cam 0"))
+        yield SystemCommand("Quit session", "End the trial and finish the log", self.action_quit_session)
+
+    # -- the clock -----------------------------------------------------------------------------
+
+    def _tick(self) -> None:
+        live = self.live
+        if live.finished:
+            self._show_end()
+            return
+        if live.paused or self._stepping:
+            return
+        self._budget += TICK_S * live.speed
+        n = int(self._budget)
+        if n >= 1:
+            self._budget -= n
+            self._stepping = True
+            self.run_worker(lambda: self._advance(min(n, MAX_BATCH)), thread=True, group="clock", exit_on_error=True)
+
+    def _advance(self, n: int) -> None:
+        """Worker thread: step ``n`` simulated seconds, then redraw on the UI thread."""
+        try:
+            for _ in range(n):
+                if self.live.finished:
+                    break
+                self.live.advance()
+        finally:
+            self.call_from_thread(self._stepped)
+
+    def _stepped(self) -> None:
+        self._stepping = False
+        self.refresh_views()
+
+    def step_seconds(self, seconds: int = 1) -> None:
+        """Manual clock: step ``seconds`` simulated seconds now and redraw (tests, scripts)."""
+        for _ in range(seconds):
+            self.live.advance()
+        self.refresh_views()
+
+    def _hang_up(self) -> None:
+        """SIGHUP / SIGTERM (an SSH drop): finish the log and leave."""
+        self.live.close()
+        self._stop_timer()
+        self.exit()
+
+    def _stop_timer(self) -> None:
+        if self._timer is not None:
+            self._timer.stop()
+            self._timer = None
+
+    # -- drawing -------------------------------------------------------------------------------
+
+    def refresh_views(self) -> None:
+        """Redraw everything that may have changed."""
+        live = self.live
+        self.query_one("#status", Static).update(status_text(live))
+        compact = self.screen.has_class("-compact")
+        self.query_one("#telemetry", Panel).show(telemetry_text(live, top=1 if compact else 3))
+        self.query_one("#question", Panel).show(question_text(live))
+        feed = self.query_one("#feed", Panel)
+        feed.show(feed_text(live, max(1, feed.size.height - 2) if feed.size.height else 3))
+        self.draw_camera()
+        self.draw_map()
+        if live.finished:
+            self._show_end()
+
+    def draw_map(self) -> None:
+        view = self.query_one(MapView)
+        size = view.canvas_size
+        if size.width <= 0 or size.height <= 0:
+            return
+        t0 = time.perf_counter()
+        live = self.live
+        proj = self.painter.projection(size.width, size.height)
+        heat = None
+        if live.heatmap:
+            now = time.monotonic()
+            due = self.clock == "manual" or now - self._heat_at >= self.heat_interval_s
+            if due or self._heat_shape != (size.height, size.width):
+                xy, w = live.particles()
+                self._heat = heat_cells(proj, xy, w)
+                self._heat_at, self._heat_shape = now, (size.height, size.width)
+            heat = self._heat
+        d = live.drone
+        decision = live.decision
+        destination = None
+        if decision is not None and live.session.action_end is not None:
+            destination = tuple(live.scenario.roads.nodes[decision.destination])
+        state = MapState(
+            drone=(d.x, d.y, d.heading_deg), trail=list(live.trail), destination=destination,
+            sketches=[(sk.label, sk.vertices) for sk in live.session.codebook.sketches], draft=list(live.draft),
+            heat=heat, cursor=view.cursor if view.has_focus else None,
+        )
+        canvas = self.painter.frame(size.width, size.height, state)
+        view.show(canvas)
+        self.map_build_ms.append((time.perf_counter() - t0) * 1000.0)
+        subtitle = proj.scale_bar()
+        if view.has_focus:
+            x, y = proj.point(*view.cursor)
+            subtitle += f"  cursor {x:.0f}, {y:.0f}"
+        view.border_subtitle = subtitle
+
+    def draw_camera(self) -> None:
+        live = self.live
+        view = self.query_one("#camera", CanvasView)
+        if live.camera == 0:
+            d, sensor = live.drone, live.scenario.sensor
+            pose = View(d.x, d.y, d.heading_deg, 2 * sensor.cone_deg, 2 * sensor.detect_m)
+        else:
+            cam = live.scenario.cameras[live.camera - 1]
+            pose = View(cam.position[0], cam.position[1], cam.heading_deg, cam.fov_deg, cam.range_m)
+        target = None if live.truth is None else (live.truth.target_x, live.truth.target_y)
+        size = view.canvas_size
+        view.show(render_view(self.terrain, pose, size.width, size.height, target))
+        seen = target_in_view(pose, target)
+        title = f"cam {live.camera}: {live.camera_name}"
+        view.border_title = title
+        view.border_subtitle = "" if seen is None else f"TARGET in view, {seen:.0f} m"
+
+    def on_canvas_view_resized(self, message: CanvasView.Resized) -> None:
+        if message.view.id == "camera":
+            self.draw_camera()
+        else:
+            self.draw_map()
+
+    # -- input ---------------------------------------------------------------------------------
+
+    def on_input_submitted(self, event: CommandLine.Submitted) -> None:
+        if not isinstance(event.input, CommandLine):
+            return
+        text = event.value.strip()
+        if not text:
+            return
+        if self.run_line(text):
+            event.input.remember(text)
+            event.input.value = ""
+        else:
+            event.input.remember(text)  # kept in the input for correcting, and in the history
+
+    def run_line(self, text: str) -> bool:
+        """Run one command line as the operator typed it; True when it was accepted."""
+        if text == "pause_toggle":
+            text = "resume" if self.live.paused else "pause"
+        reply = self.live.execute(text)
+        line = self.query_one("#reply", Static)
+        line.update(Text(reply.message))
+        line.set_class(not reply.ok, "-error")
+        if not reply.ok:
+            self.notify(reply.message, title=text, severity="warning", markup=False)
+        command = reply.command
+        if isinstance(command, ViewCommand) and command.action == "help":
+            self.action_help()
+        elif isinstance(command, ViewCommand) and command.action == "quit":
+            self.action_quit_session()
+            return True
+        elif isinstance(command, ClockCommand):
+            self._budget = 0.0
+        elif isinstance(command, AnswerCommand):
+            pass
+        self.refresh_views()
+        return reply.ok
+
+    def on_map_view_run(self, message: MapView.Run) -> None:
+        view = self.query_one(MapView)
+        if message.text == "__focus__":
+            self.query_one(CommandLine).focus()
+        elif message.text == "__vertex__":
+            size = view.canvas_size
+            x, y = self.painter.projection(size.width, size.height).point(*view.cursor)
+            self.run_line(f"v {x:.0f} {y:.0f}")
+        else:
+            self.run_line(message.text)
+
+    def on_map_view_finish(self, message: MapView.Finish) -> None:
+        command = self.query_one(CommandLine)
+        if self.live.draft:
+            command.value = "done "
+            command.cursor_position = len(command.value)
+            line = self.query_one("#reply", Static)
+            line.update(Text("name the sketch: done LABEL [slow|fast|impassable|speed=F], Enter"))
+            line.set_class(False, "-error")
+        command.focus()
+
+    def on_command_line_leave(self, message: CommandLine.Leave) -> None:
+        self.query_one(MapView).focus()
+
+    def action_help(self) -> None:
+        if not isinstance(self.screen, HelpScreen):
+            self.push_screen(HelpScreen())
+
+    def action_toggle_pause(self) -> None:
+        self.run_line("pause_toggle")
+
+    def action_quit_session(self) -> None:
+        self.live.close()
+        self._stop_timer()
+        self.exit()
+
+    # -- the end -------------------------------------------------------------------------------
+
+    def _show_end(self) -> None:
+        if self._ended_shown or self.live.ended is None:
+            return
+        self._ended_shown = True
+        self._stop_timer()
+        e = self.live.ended
+        self.push_screen(ResultScreen(e.captured, e.t, e.reason, str(self.live.log_path)), lambda _: self._survey())
+
+    def _survey(self) -> None:
+        self.push_screen(SurveyScreen(), self._surveyed)
+
+    def _surveyed(self, answers: list | None) -> None:
+        if answers:
+            self.live.answer_survey(answers)
+            s = scores(answers)
+            self.notify(f"Thank you. RTLX {s['rtlx']:.1f}; trust: reliable {s['mdmt_reliable']:.1f}, capable "
+                        f"{s['mdmt_capable']:.1f}. Log: {self.live.log_path}. Ctrl+Q quits.", timeout=30, markup=False)
+        self.refresh_views()
+
+
+def create_app(scenario: Scenario, spec: TrialSpec, log_path: str | Path, *, clock: Literal["wall", "manual"] = "wall",
+               speed: float = 1.0, start_ns: int | None = None, heat_interval_s: float = HEAT_INTERVAL_S) -> HarpsApp:
+    """The console for a new session of ``spec`` logged to ``log_path``."""
+    live = ConsoleSession(scenario, spec, log_path, start_ns=start_ns)
+    live.speed = speed
+    return HarpsApp(live, clock=clock, heat_interval_s=heat_interval_s)

@@ -1,0 +1,277 @@
+"""The console's command language: one typed line -> one command, or a :class:`CommandError`.
+
+Everything the operator can do is a line of text (map shortcuts are turned into the same
+lines), so the live console, ``harps script`` and the tests share one parser:
+
+=====================================================  ==========================================
+``sketch LABEL x,y x,y x,y ... [slow|fast|impassable|speed=F]``  a sketch from its vertices
+``v X Y`` (or ``v X,Y``)                                add a vertex to the sketch being drawn
+``done LABEL [slow|fast|impassable|speed=F]``           finish it under that label
+``undo`` / ``cancel``                                   drop the last vertex / the whole draft
+``target is [not] [probably] <relation> <label>``       a statement (also ``target is on the road``)
+``y`` / ``n`` / ``d``                                   answer the robot's question (d = don't know)
+``cam N``                                               camera N (0 = the drone's own)
+``pause`` / ``resume`` / ``speed X``                    the simulation clock
+``heatmap``                                             show or hide the belief on the map
+``help`` / ``quit``                                     the help screen / end the session
+=====================================================  ==========================================
+
+Parsing needs only the codebook's labels (for statements) and never touches the session.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass
+
+from core.codebook import SketchError, parse_speed
+from core.sensors import NO, NULL, YES
+from core.statements import Statement, StatementError, parse_statement
+
+
+class CommandError(ValueError):
+    """A line that is not a command; the message says what was expected."""
+
+
+@dataclass(frozen=True)
+class SketchCommand:
+    """A whole sketch in one line."""
+
+    label: str
+    points: tuple[tuple[float, float], ...]
+    speed_factor: float | None
+
+
+@dataclass(frozen=True)
+class VertexCommand:
+    """Add one vertex to the draft sketch."""
+
+    x: float
+    y: float
+
+
+@dataclass(frozen=True)
+class DoneCommand:
+    """Finish the draft sketch."""
+
+    label: str
+    speed_factor: float | None
+
+
+@dataclass(frozen=True)
+class UndoCommand:
+    """Drop the draft's last vertex."""
+
+
+@dataclass(frozen=True)
+class CancelCommand:
+    """Drop the draft."""
+
+
+@dataclass(frozen=True)
+class StatementCommand:
+    """A statement about the target."""
+
+    statement: Statement
+
+
+@dataclass(frozen=True)
+class AnswerCommand:
+    """An answer to the pending question (YES, NO or NULL)."""
+
+    answer: int
+
+
+@dataclass(frozen=True)
+class CameraCommand:
+    """Show camera ``index`` (0 = the drone's)."""
+
+    index: int
+
+
+@dataclass(frozen=True)
+class ClockCommand:
+    """pause, resume, or a new speed."""
+
+    action: str
+    """"pause", "resume" or "speed"."""
+    speed: float = 1.0
+
+
+@dataclass(frozen=True)
+class ViewCommand:
+    """Console-only actions: "heatmap", "help", "quit"."""
+
+    action: str
+
+
+Command = (SketchCommand | VertexCommand | DoneCommand | UndoCommand | CancelCommand | StatementCommand
+           | AnswerCommand | CameraCommand | ClockCommand | ViewCommand)
+
+ANSWER_WORDS: dict[str, int] = {
+    "y": YES, "yes": YES, "n": NO, "no": NO, "d": NULL, "dk": NULL, "don't know": NULL, "dont know": NULL,
+}
+MAX_SPEED = 64.0
+"""Fastest clock: simulated seconds per wall second."""
+VERBS = ("sketch", "v", "done", "undo", "cancel", "target is", "y", "n", "d", "cam", "pause", "resume", "speed",
+         "heatmap", "help", "quit")
+"""First words of the commands, for completion and for "did you mean"."""
+_POINT = re.compile(r"^\(?(-?[0-9]*\.?[0-9]+)\s*,\s*(-?[0-9]*\.?[0-9]+)\)?$")
+SKETCH_EXAMPLE = "sketch Pond 120,340 180,360 200,300 [slow|fast|impassable|speed=0.5]"
+
+
+def _number(word: str, what: str) -> float:
+    try:
+        value = float(word)
+    except ValueError:
+        raise CommandError(f"{what}: expected a number, got {word!r}") from None
+    if not math.isfinite(value):
+        raise CommandError(f"{what}: expected a finite number, got {word!r}")
+    return value
+
+
+def _label_and_speed(words: list[str], example: str) -> tuple[str, float | None]:
+    """Split 'Big Pond slow' into ('Big Pond', 0.5): the last word is metadata if it reads as one."""
+    if not words:
+        raise CommandError(f"name the landmark, e.g. '{example}'")
+    speed = None
+    last = words[-1].casefold()
+    if len(words) > 1 and (last in ("slow", "fast", "impassable", "normal") or last.startswith("speed=")):
+        try:
+            speed = parse_speed(words[-1])
+        except SketchError as exc:
+            raise CommandError(str(exc)) from None
+        words = words[:-1]
+    return " ".join(words), speed
+
+
+def _parse_sketch(rest: str) -> SketchCommand:
+    words = rest.split()
+    first_point = next((i for i, w in enumerate(words) if _POINT.match(w)), None)
+    if first_point is None or first_point == 0:
+        raise CommandError(f"a sketch is a label then vertices x,y in metres, e.g. '{SKETCH_EXAMPLE}'")
+    label = " ".join(words[:first_point])
+    points: list[tuple[float, float]] = []
+    tail: list[str] = []
+    for w in words[first_point:]:
+        m = _POINT.match(w)
+        if m and not tail:
+            points.append((float(m.group(1)), float(m.group(2))))
+        else:
+            tail.append(w)
+    if len(tail) > 1:
+        raise CommandError(f"after the vertices only one of slow, fast, impassable or speed=F may follow, got {' '.join(tail)!r}")
+    speed = None
+    if tail:
+        try:
+            speed = parse_speed(tail[0])
+        except SketchError as exc:
+            raise CommandError(str(exc)) from None
+    if len(points) < 3:
+        raise CommandError(f"a sketch needs at least 3 vertices, got {len(points)}: e.g. '{SKETCH_EXAMPLE}'")
+    return SketchCommand(label, tuple(points), speed)
+
+
+def _parse_vertex(rest: str) -> VertexCommand:
+    text = rest.replace(",", " ").replace("(", " ").replace(")", " ").split()
+    if len(text) != 2:
+        raise CommandError("a vertex is 'v X Y' in metres, e.g. 'v 120 340'")
+    return VertexCommand(_number(text[0], "v X"), _number(text[1], "v Y"))
+
+
+def _parse_speed(rest: str) -> ClockCommand:
+    words = rest.split()
+    if len(words) != 1:
+        raise CommandError(f"say how fast, e.g. 'speed 2' (simulated seconds per second, up to {MAX_SPEED:g})")
+    value = _number(words[0].rstrip("x"), "speed")
+    if not 0 < value <= MAX_SPEED:
+        raise CommandError(f"speed must lie above 0 and at most {MAX_SPEED:g}, got {value:g}")
+    return ClockCommand("speed", value)
+
+
+def _parse_camera(rest: str, cameras: int) -> CameraCommand:
+    words = rest.split()
+    if len(words) != 1 or not words[0].isdigit():
+        raise CommandError(f"say which camera, e.g. 'cam 3' (1 to {cameras}, 0 for the drone's)")
+    index = int(words[0])
+    if index > cameras:
+        raise CommandError(f"there is no camera {index}: the scenario has cameras 1 to {cameras} (0 is the drone's)")
+    return CameraCommand(index)
+
+
+def parse_command(text: str, labels: tuple[str, ...], cameras: int) -> Command:
+    """The command ``text`` says; :class:`CommandError` with what to type instead."""
+    line = " ".join(text.split())
+    if not line:
+        raise CommandError("type a command, or 'help' for the list")
+    lower = line.casefold()
+    verb, _, rest = line.partition(" ")
+    verb = verb.casefold()
+    if lower in ANSWER_WORDS:
+        return AnswerCommand(ANSWER_WORDS[lower])
+    if verb in ("target", "the", "target's") or lower.startswith("target"):
+        try:
+            return StatementCommand(parse_statement(line, labels))
+        except StatementError as exc:
+            raise CommandError(str(exc)) from None
+    if verb == "sketch":
+        return _parse_sketch(rest)
+    if verb == "v":
+        return _parse_vertex(rest)
+    if verb == "done":
+        label, speed = _label_and_speed(rest.split(), "done Pond [slow]")
+        return DoneCommand(label, speed)
+    if verb in ("cam", "camera"):
+        return _parse_camera(rest, cameras)
+    if verb == "speed":
+        return _parse_speed(rest)
+    simple: dict[str, Command] = {
+        "undo": UndoCommand(), "cancel": CancelCommand(), "pause": ClockCommand("pause"), "resume": ClockCommand("resume"),
+        "heatmap": ViewCommand("heatmap"), "help": ViewCommand("help"), "?": ViewCommand("help"), "quit": ViewCommand("quit"),
+    }
+    if verb in simple:
+        if rest:
+            raise CommandError(f"'{verb}' takes nothing after it")
+        return simple[verb]
+    near = [v for v in VERBS if v.startswith(verb[:1])][:4] or list(VERBS[:6])
+    raise CommandError(f"unknown command {verb!r}; did you mean: {', '.join(near)}? ('help' lists them all)")
+
+
+_RELATION_PHRASES = ("north of", "south of", "east of", "west of", "inside", "near", "on the road", "off the road")
+
+
+def complete(text: str, labels: tuple[str, ...]) -> str | None:
+    """The whole line ``text`` probably grows into (for the input's inline suggestion), or None.
+
+    Completes command words, ``target is [not] <relation>`` phrases and sketch labels after a
+    relation or after ``done``. Matching ignores case; the suggestion keeps what was typed.
+    """
+    if not text or text.endswith("  "):
+        return None
+    lower = text.casefold()
+    for verb in ("sketch", "done", "undo", "cancel", "pause", "resume", "speed", "heatmap", "help", "quit", "cam",
+                 "target is"):
+        if len(lower) >= 2 and verb.startswith(lower) and verb != lower:
+            return text + verb[len(lower):]
+    m = re.match(r"^(the )?target is (not |probably |not probably |probably not )?", lower)
+    if m:
+        rest = lower[m.end():]
+        for phrase in _RELATION_PHRASES:
+            if phrase.startswith(rest) and phrase != rest and rest:
+                return text + phrase[len(rest):]
+        for phrase in _RELATION_PHRASES[:6]:
+            if rest.startswith(phrase + " "):
+                typed = rest[len(phrase) + 1:]
+                return _complete_label(text, typed, labels)
+        return None
+    if lower.startswith("done "):
+        return _complete_label(text, lower[5:], labels)
+    return None
+
+
+def _complete_label(text: str, typed: str, labels: tuple[str, ...]) -> str | None:
+    for label in labels:
+        if label.casefold().startswith(typed) and label.casefold() != typed:
+            return text + label[len(typed):]
+    return None

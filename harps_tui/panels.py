@@ -1,0 +1,80 @@
+"""The console's text panels as Rich ``Text``, built from a :class:`~harps_tui.live.ConsoleSession`.
+
+Kept apart from the widgets so what the operator reads can be tested without a terminal.
+Everything that comes from the operator or the scenario is appended as plain text (no markup).
+"""
+
+from __future__ import annotations
+
+from rich.text import Text
+
+from harps_tui.live import ConsoleSession
+
+FEED_STYLES = {"robot": "bold cyan", "operator": "green", "answer": "cyan", "sketch": "yellow", "error": "red",
+               "info": "dim", "end": "bold magenta"}
+
+
+def status_text(live: ConsoleSession) -> Text:
+    """One line: scenario, seed, mode, time, clock."""
+    s = live.scenario
+    clock = "PAUSED" if live.paused else f"running {live.speed:g}x"
+    if live.finished:
+        clock = "trial over"
+    text = Text()
+    text.append(" HARPS ", style="bold reverse")
+    text.append(f" {s.name}  seed {live.spec.seed}  mode {live.config.mode}  ")
+    text.append(f"t {live.t:5.0f} s  ", style="bold")
+    text.append(clock, style="bold yellow" if live.paused else "bold green")
+    if live.draft:
+        text.append(f"  drawing: {len(live.draft)} vertices", style="dark_orange")
+    return text
+
+
+def telemetry_text(live: ConsoleSession, top: int = 3) -> Text:
+    """Time, flight, action, planner figures and the belief in a few lines."""
+    d = live.drone
+    text = Text()
+    text.append(f"t {live.t:.0f} s   flight left {d.flight_time_left_s:.0f} s\n")
+    text.append(f"drone {d.x:.0f}, {d.y:.0f} m  hdg {d.heading_deg:03.0f}°  {d.speed:.1f} m/s\n")
+    decision = live.decision
+    end = live.session.action_end
+    if decision is not None:
+        eta = "" if end is None else f" (ETA {max(0.0, end - live.t):.0f} s)"
+        text.append(f"action: fly to {decision.destination}{eta}\n", style="bold")
+        text.append(f"planner: {decision.simulations} sims, {decision.source}, {decision.elapsed_s * 1000:.0f} ms, "
+                    f"depth {decision.tree_depth}\n", style="dim")
+        for i, line in enumerate(decision.top_actions[:top], start=1):
+            text.append(f" {i}. {line}\n")
+    else:
+        text.append("action: planning the first move\n", style="dim")
+    b = live.belief
+    if b is not None:
+        text.append(f"belief: spread {b.spread_m:.0f} m  ESS {b.ess:.0f}  P(road) {b.p_road:.2f}")
+    return text
+
+
+def question_text(live: ConsoleSession) -> Text:
+    """The robot's question with its keys and countdown, or why there is none."""
+    if not live.session.asks:
+        return Text(f"No questions in {live.config.mode} mode.", style="dim")
+    q = live.question()
+    if q is None:
+        return Text("No question pending.", style="dim")
+    question, left = q
+    text = Text()
+    text.append("ROBOT ASKS: ", style="bold cyan")
+    text.append(question + "\n", style="bold")
+    text.append("[y] yes  [n] no  [d] don't know", style="cyan")
+    if left is not None:
+        text.append(f"   {left:.0f} s left", style="bold yellow" if left > 3 else "bold red")
+    return text
+
+
+def feed_text(live: ConsoleSession, lines: int) -> Text:
+    """The last ``lines`` feed lines, newest last."""
+    text = Text()
+    for item in list(live.feed)[-lines:] if lines > 0 else []:
+        text.append(f"{item.t:5.0f} ", style="dim")
+        text.append(item.text + "\n", style=FEED_STYLES.get(item.kind, ""))
+    text.rstrip()
+    return text

@@ -1,0 +1,152 @@
+"""The console's other screens: help, the end-of-trial result, and the questionnaires."""
+
+from __future__ import annotations
+
+from rich.table import Table
+from rich.text import Text
+from textual.app import ComposeResult
+from textual.binding import Binding
+from textual.containers import Vertical, VerticalScroll
+from textual.screen import ModalScreen, Screen
+from textual.widgets import Input, Static
+
+from harps_tui.survey import SCALE_MAX, SURVEY_ITEMS, SurveyItem, parse_rating
+
+COMMAND_HELP: tuple[tuple[str, str], ...] = (
+    ("sketch LABEL x,y x,y x,y ... [slow|fast|impassable|speed=F]", "sketch a landmark from its vertices (metres)"),
+    ("v X Y", "add a vertex to the sketch being drawn"),
+    ("done LABEL [slow|fast|impassable|speed=F]", "finish that sketch under a label"),
+    ("undo / cancel", "drop the last vertex / the whole draft"),
+    ("target is [not] [probably] north of|south of|east of|west of|inside|near LABEL", "tell the robot where the target is"),
+    ("target is [not] on the road / target is off the road", "tell the robot how the target moves"),
+    ("y / n / d", "answer the robot's question: yes, no, don't know"),
+    ("cam N", "show camera N (0 = the drone's camera)"),
+    ("pause / resume / speed X", "the simulation clock (X simulated seconds per second)"),
+    ("heatmap", "show or hide the robot's belief on the map"),
+    ("help / quit", "this screen / end the session (the log is kept)"),
+)
+KEY_HELP: tuple[tuple[str, str], ...] = (
+    ("Esc", "command line -> map (single-key shortcuts)"),
+    (": or Enter", "map -> command line (Enter finishes a cursor sketch first)"),
+    ("arrows (shift: x5)", "move the map cursor"),
+    ("space / backspace", "add a vertex at the cursor / undo it"),
+    ("1-7, 0", "camera 1-7, the drone's camera"),
+    ("y n d", "answer the question"),
+    ("h / p", "heatmap on/off / pause or resume"),
+    ("up / down (command line)", "recall earlier commands; right arrow accepts a completion"),
+    ("? / F1", "this help;  ctrl+p: command palette;  ctrl+q: quit"),
+)
+
+
+def help_table() -> Table:
+    """Commands and keys as one table."""
+    table = Table(show_header=True, header_style="bold", expand=True, box=None, pad_edge=False)
+    table.add_column("command or key", ratio=3, no_wrap=False)
+    table.add_column("what it does", ratio=2)
+    for cmd, what in COMMAND_HELP:
+        table.add_row(Text(cmd, style="bold cyan"), Text(what))
+    table.add_row("", "")
+    for key, what in KEY_HELP:
+        table.add_row(Text(key, style="bold yellow"), Text(what))
+    return table
+
+
+class HelpScreen(ModalScreen[None]):
+    """Every command and key."""
+
+    BINDINGS = [Binding("escape,q,question_mark,f1", "dismiss", "close")]
+    DEFAULT_CSS = """
+    HelpScreen { align: center middle; }
+    HelpScreen > VerticalScroll { width: 96%; max-width: 120; height: 90%; border: round $accent; padding: 0 1;
+                                  background: $surface; }
+    """
+
+    def compose(self) -> ComposeResult:
+        with VerticalScroll():
+            yield Static(Text("HARPS console: help (Esc closes)", style="bold"))
+            yield Static(help_table())
+
+    def action_dismiss(self) -> None:  # type: ignore[override]
+        self.dismiss(None)
+
+
+class ResultScreen(ModalScreen[None]):
+    """The trial's outcome; Enter goes on to the questionnaire."""
+
+    BINDINGS = [Binding("enter,space", "dismiss", "questionnaire")]
+    DEFAULT_CSS = """
+    ResultScreen { align: center middle; }
+    ResultScreen > Vertical { width: 60; height: auto; border: double $accent; padding: 1 2; background: $surface; }
+    """
+
+    def __init__(self, captured: bool, t: float, reason: str, log_path: str) -> None:
+        super().__init__()
+        self.captured, self.t, self.reason, self.log_path = captured, t, reason, log_path
+
+    def compose(self) -> ComposeResult:
+        if self.captured:
+            headline = Text(f"TARGET CAPTURED after {self.t:.0f} s", style="bold green")
+        else:
+            why = {"timeout": "the flight time ran out", "stopped": "the session was stopped"}.get(self.reason, self.reason)
+            headline = Text(f"Not captured: {why} ({self.t:.0f} s)", style="bold red")
+        with Vertical():
+            yield Static(headline)
+            yield Static(Text(f"\nLog: {self.log_path}\n\nPress Enter for the short questionnaire "
+                              "(workload and trust, 14 items)."))
+
+    def action_dismiss(self) -> None:  # type: ignore[override]
+        self.dismiss(None)
+
+
+class SurveyScreen(Screen[list[tuple[SurveyItem, float | None]]]):
+    """RTLX then MDMT, one item at a time: type 0-7 (or na where allowed) and Enter."""
+
+    DEFAULT_CSS = """
+    SurveyScreen { align: center middle; }
+    SurveyScreen > Vertical { width: 80%; max-width: 90; height: auto; border: round $accent; padding: 1 2; }
+    SurveyScreen #survey-error { color: $error; }
+    """
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.answers: list[tuple[SurveyItem, float | None]] = []
+
+    @property
+    def item(self) -> SurveyItem:
+        return SURVEY_ITEMS[len(self.answers)]
+
+    def compose(self) -> ComposeResult:
+        with Vertical():
+            yield Static(id="survey-title")
+            yield Static(id="survey-item")
+            yield Input(placeholder=f"0-{SCALE_MAX}", id="survey-input")
+            yield Static(id="survey-error")
+
+    def on_mount(self) -> None:
+        self._show()
+        self.query_one("#survey-input", Input).focus()
+
+    def _show(self) -> None:
+        item = self.item
+        title = "Workload (RTLX)" if item.instrument == "rtlx" else "Trust in the robot (MDMT)"
+        self.query_one("#survey-title", Static).update(
+            Text(f"{title}: item {len(self.answers) + 1} of {len(SURVEY_ITEMS)}", style="bold"))
+        scale = f"0 = {item.low} ... {SCALE_MAX} = {item.high}" + ("; na = not applicable" if item.allows_na else "")
+        self.query_one("#survey-item", Static).update(Text(f"\n{item.text}\n{scale}\n"))
+        self.query_one("#survey-input", Input).placeholder = f"0-{SCALE_MAX}" + (" or na" if item.allows_na else "")
+
+    def on_input_submitted(self, event: Input.Submitted) -> None:
+        error = self.query_one("#survey-error", Static)
+        try:
+            value = parse_rating(event.value, self.item)
+        except ValueError as exc:
+            error.update(Text(str(exc)))
+            self.app.notify(str(exc), severity="warning", markup=False)
+            return  # the typed text stays for correcting
+        error.update("")
+        self.answers.append((self.item, value))
+        event.input.value = ""
+        if len(self.answers) == len(SURVEY_ITEMS):
+            self.dismiss(self.answers)
+        else:
+            self._show()

@@ -1,0 +1,45 @@
+"""``harps`` / ``harps tui``: a live session at the operator console, logged to ``logs/``."""
+
+from __future__ import annotations
+
+import argparse
+import secrets
+import sys
+import time
+
+from core.config import ConfigError
+from core.session import SessionConfig
+from core.trial import TrialSpec
+from harps_tui.live import default_console_log
+
+
+def console_spec(args: argparse.Namespace, usage_error: type[Exception]) -> TrialSpec:
+    """The session the command line asks for (a person at the console is the human)."""
+    seed = args.seed if args.seed is not None else secrets.randbelow(1_000_000)
+    try:
+        config = SessionConfig(mode=args.mode, human="operator")
+    except ValueError as exc:
+        raise usage_error(f"harps tui: {exc}") from None
+    return TrialSpec(seed=seed, session=config, scenario=args.scenario or "default")
+
+
+def run_tui(args: argparse.Namespace, usage_error: type[Exception]) -> int:
+    """Open the console; returns the exit code once the operator quits (or the terminal hangs up)."""
+    from harps_tui.app import create_app
+
+    spec = console_spec(args, usage_error)
+    try:
+        scenario = spec.load()
+    except (ConfigError, OSError, ValueError) as exc:
+        raise usage_error(f"harps tui: {exc}") from None
+    start_ns = time.time_ns()
+    path = default_console_log(args.log_dir, spec.seed, start_ns)
+    app = create_app(scenario, spec, path, speed=args.speed, start_ns=start_ns)
+    try:
+        app.run()
+    finally:
+        app.live.close()
+    ended = app.live.ended
+    outcome = "no result" if ended is None else ("captured at %.0f s" % ended.t if ended.captured else ended.reason)
+    sys.stderr.write(f"harps: session seed {spec.seed}: {outcome}; log {path}\n")
+    return 0

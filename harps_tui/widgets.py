@@ -1,0 +1,230 @@
+"""The console's widgets: the map and camera (Line API, cached strips), telemetry, the question
+panel, the event feed and the command line with completion and history.
+
+The map and the camera draw a :class:`~harps_tui.canvas.Canvas`; each row becomes one cached
+:class:`~textual.strip.Strip` and only rows that changed are refreshed, which keeps the terminal
+output of a steady session small (DESIGN section 6: bandwidth is the limit over SSH). Text
+that comes from the operator or the scenario (labels, statements) goes into ``Text`` objects and
+segments, never through markup, so ``[red]`` in a label is shown as typed.
+"""
+
+from __future__ import annotations
+
+from rich.segment import Segment
+from rich.style import Style
+from rich.text import Text
+from textual.binding import Binding
+from textual.events import Resize
+from textual.geometry import Region, Size
+from textual.message import Message
+from textual.strip import Strip
+from textual.suggester import Suggester
+from textual.widget import Widget
+from textual.widgets import Input, Static
+
+from harps_tui.canvas import DEFAULT, PALETTE, Canvas
+from harps_tui.commands import complete
+
+_STYLES: dict[tuple[int, int], Style] = {}
+
+
+def _style(fg: int, bg: int) -> Style:
+    key = (fg, bg)
+    style = _STYLES.get(key)
+    if style is None:
+        style = _STYLES[key] = Style(color=None if fg == DEFAULT else PALETTE[fg],
+                                     bgcolor=None if bg == DEFAULT else PALETTE[bg])
+    return style
+
+
+def canvas_strips(canvas: Canvas) -> list[Strip]:
+    """One strip per canvas row, consecutive cells of one style joined into one segment."""
+    strips = []
+    chars, fg, bg = canvas.chars, canvas.fg.tolist(), canvas.bg.tolist()
+    for r in range(canvas.rows):
+        row_chars = chars[r].tolist()
+        row_fg, row_bg = fg[r], bg[r]
+        segments = []
+        start = 0
+        for c in range(1, canvas.columns + 1):
+            if c == canvas.columns or row_fg[c] != row_fg[start] or row_bg[c] != row_bg[start]:
+                segments.append(Segment("".join(row_chars[start:c]), _style(row_fg[start], row_bg[start])))
+                start = c
+        strips.append(Strip(segments, canvas.columns))
+    return strips
+
+
+class CanvasView(Widget):
+    """A widget showing a canvas through the Line API; :meth:`show` refreshes only changed rows."""
+
+    DEFAULT_CSS = "CanvasView { height: 1fr; }"
+
+    def __init__(self, *, id: str | None = None, classes: str | None = None) -> None:
+        super().__init__(id=id, classes=classes)
+        self._strips: list[Strip] = []
+        self._keys: list[bytes] = []
+        self.frames = 0
+        """Frames built (for the benchmark)."""
+
+    @property
+    def canvas_size(self) -> Size:
+        """Columns and rows available to draw."""
+        return self.scrollable_content_region.size if self.is_mounted else Size(0, 0)
+
+    def show(self, canvas: Canvas) -> None:
+        """Display ``canvas``: rebuild its strips and refresh the rows that differ."""
+        keys = [canvas.chars[r].tobytes() + canvas.fg[r].tobytes() + canvas.bg[r].tobytes() for r in range(canvas.rows)]
+        if len(keys) != len(self._keys) or canvas.columns != (self._strips[0].cell_length if self._strips else -1):
+            self._strips, self._keys = canvas_strips(canvas), keys
+            self.refresh()
+        else:
+            changed = [r for r, k in enumerate(keys) if k != self._keys[r]]
+            if changed:
+                fresh = canvas_strips(Canvas(canvas.chars[changed], canvas.fg[changed], canvas.bg[changed]))
+                width = self.size.width
+                for r, strip in zip(changed, fresh):
+                    self._strips[r] = strip
+                    self.refresh(Region(0, r, width, 1))
+                self._keys = keys
+        self.frames += 1
+
+    def render_line(self, y: int) -> Strip:
+        if 0 <= y < len(self._strips):
+            return self._strips[y]
+        return Strip.blank(self.size.width)
+
+    def on_resize(self, event: Resize) -> None:
+        self._keys = []
+        self.post_message(self.Resized(self))
+
+    class Resized(Message):
+        """The view changed size: redraw it."""
+
+        def __init__(self, view: "CanvasView") -> None:
+            super().__init__()
+            self.view = view
+
+
+class MapView(CanvasView, can_focus=True):
+    """The overhead map; with focus, single-key shortcuts and a pointing cursor."""
+
+    BINDINGS = [
+        Binding("up", "cursor(0,-1)", "cursor", show=False),
+        Binding("down", "cursor(0,1)", "cursor", show=False),
+        Binding("left", "cursor(-1,0)", "cursor", show=False),
+        Binding("right", "cursor(1,0)", "cursor", show=False),
+        Binding("shift+up", "cursor(0,-5)", show=False),
+        Binding("shift+down", "cursor(0,5)", show=False),
+        Binding("shift+left", "cursor(-5,0)", show=False),
+        Binding("shift+right", "cursor(5,0)", show=False),
+        Binding("space", "vertex", "add vertex"),
+        Binding("enter", "finish", "finish sketch / command line"),
+        Binding("colon", "command_line", "command line"),
+        Binding("backspace", "run('undo')", "undo vertex", show=False),
+        Binding("y", "run('y')", "yes"),
+        Binding("n", "run('n')", "no"),
+        Binding("d", "run('d')", "don't know"),
+        Binding("h", "run('heatmap')", "heatmap"),
+        Binding("p", "run('pause_toggle')", "pause"),
+        *[Binding(str(i), f"run('cam {i}')", f"camera {i}", show=False) for i in range(10)],
+    ]
+
+    class Run(Message):
+        """The map asks the app to run a command line."""
+
+        def __init__(self, text: str) -> None:
+            super().__init__()
+            self.text = text
+
+    class Finish(Message):
+        """Enter on the map: finish the cursor sketch (or go to the command line)."""
+
+    def __init__(self, *, id: str | None = None) -> None:
+        super().__init__(id=id)
+        self._cursor: tuple[int, int] | None = None
+
+    @property
+    def cursor(self) -> tuple[int, int]:
+        """(column, row) of the pointing cursor; the centre of the map until it is moved."""
+        size = self.canvas_size
+        c, r = self._cursor or (size.width // 2, size.height // 2)
+        return min(max(c, 0), max(size.width - 1, 0)), min(max(r, 0), max(size.height - 1, 0))
+
+    def on_focus(self) -> None:
+        self.post_message(self.Resized(self))
+
+    def on_blur(self) -> None:
+        self.post_message(self.Resized(self))
+
+    def action_cursor(self, dc: int, dr: int) -> None:
+        c, r = self.cursor
+        self._cursor = (c + dc, r + dr)
+        self._cursor = self.cursor  # clamped to the map
+        self.post_message(self.Resized(self))
+
+    def action_vertex(self) -> None:
+        self.post_message(self.Run("__vertex__"))
+
+    def action_finish(self) -> None:
+        self.post_message(self.Finish())
+
+    def action_command_line(self) -> None:
+        self.post_message(self.Run("__focus__"))
+
+    def action_run(self, text: str) -> None:
+        self.post_message(self.Run(text))
+
+
+class CommandSuggester(Suggester):
+    """Inline completion of commands, statements and labels (right arrow accepts)."""
+
+    def __init__(self, labels: callable) -> None:  # type: ignore[valid-type]
+        super().__init__(use_cache=False, case_sensitive=True)
+        self._labels = labels
+
+    async def get_suggestion(self, value: str) -> str | None:
+        return complete(value, self._labels())
+
+
+class CommandLine(Input):
+    """The one command line: Enter runs it, up/down recall earlier lines, Esc goes to the map."""
+
+    BINDINGS = [
+        Binding("up", "history(-1)", "earlier command", show=False),
+        Binding("down", "history(1)", "later command", show=False),
+        Binding("escape", "leave", "to the map", show=False),
+    ]
+
+    class Leave(Message):
+        """Esc: move focus to the map."""
+
+    def __init__(self, labels: callable, *, id: str | None = None) -> None:  # type: ignore[valid-type]
+        super().__init__(placeholder="type a command (help lists them); Esc: map keys", suggester=CommandSuggester(labels),
+                         id=id)
+        self.history: list[str] = []
+        self._recall: int | None = None
+
+    def remember(self, text: str) -> None:
+        """Add a run line to the history."""
+        if text and (not self.history or self.history[-1] != text):
+            self.history.append(text)
+        self._recall = None
+
+    def action_history(self, step: int) -> None:
+        if not self.history:
+            return
+        i = len(self.history) if self._recall is None else self._recall
+        i = min(max(i + step, 0), len(self.history))
+        self._recall = i
+        self.value = self.history[i] if i < len(self.history) else ""
+        self.cursor_position = len(self.value)
+
+    def action_leave(self) -> None:
+        self.post_message(self.Leave())
+
+
+class Panel(Static):
+    """A bordered text panel whose content is always a literal ``Text``."""
+
+    def show(self, text: Text) -> None:
+        self.update(text)

@@ -1,0 +1,82 @@
+"""The console's command language: every command parses, every mistake says what to type."""
+
+from __future__ import annotations
+
+import pytest
+
+from core.sensors import NO, NULL, YES
+from harps_tui.commands import (
+    AnswerCommand, CameraCommand, CancelCommand, ClockCommand, CommandError, DoneCommand, SketchCommand,
+    StatementCommand, UndoCommand, VertexCommand, ViewCommand, complete, parse_command,
+)
+
+LABELS = ("Pond", "Big Rock")
+
+
+def parse(text: str):
+    return parse_command(text, LABELS, cameras=7)
+
+
+def test_sketch_in_one_line_with_and_without_metadata() -> None:
+    assert parse("sketch Pond 120,340 180,360 200,300") == SketchCommand(
+        "Pond", ((120.0, 340.0), (180.0, 360.0), (200.0, 300.0)), None)
+    cmd = parse("sketch Big Lake (10,20) 30,40 50,10 speed=0.25")
+    assert cmd == SketchCommand("Big Lake", ((10.0, 20.0), (30.0, 40.0), (50.0, 10.0)), 0.25)
+    assert parse("sketch Marsh 1,1 9,1 5,9 impassable").speed_factor == 0.0
+
+
+def test_vertex_done_undo_cancel() -> None:
+    assert parse("v 120 340") == VertexCommand(120.0, 340.0)
+    assert parse("v 120,340") == VertexCommand(120.0, 340.0)
+    assert parse("done Big Rock slow") == DoneCommand("Big Rock", 0.5)
+    assert parse("done Pond") == DoneCommand("Pond", None)
+    assert parse("undo") == UndoCommand() and parse("cancel") == CancelCommand()
+
+
+def test_statements_answers_cameras_clock_and_views() -> None:
+    cmd = parse("Target is not north of big rock")
+    assert isinstance(cmd, StatementCommand)
+    assert (cmd.statement.relation, cmd.statement.label, cmd.statement.negated) == ("north", "Big Rock", True)
+    assert parse("target is on the road").statement.relation == "road"
+    assert [parse(w).answer for w in ("y", "YES", "n", "no", "d", "don't know")] == [YES, YES, NO, NO, NULL, NULL]
+    assert parse("cam 0") == CameraCommand(0) and parse("camera 7") == CameraCommand(7)
+    assert parse("pause") == ClockCommand("pause") and parse("resume") == ClockCommand("resume")
+    assert parse("speed 4") == ClockCommand("speed", 4.0) and parse("speed 0.5x") == ClockCommand("speed", 0.5)
+    assert parse("heatmap") == ViewCommand("heatmap") and parse("?") == ViewCommand("help")
+    assert isinstance(parse("  Y "), AnswerCommand)
+
+
+@pytest.mark.parametrize(("text", "message"), [
+    ("", "type a command"),
+    ("sketch Pond", "a label then vertices"),
+    ("sketch 1,2 3,4 5,6", "a label then vertices"),
+    ("sketch Pond 1,2 3,4", "at least 3 vertices, got 2"),
+    ("sketch Pond 1,2 3,4 5,6 muddy", "unknown sketch metadata 'muddy'"),
+    ("sketch Pond 1,2 3,4 5,6 slow wet", "only one of slow"),
+    ("v 12", "'v X Y'"),
+    ("v a b", "expected a number"),
+    ("done", "name the landmark"),
+    ("target is nrth of Pond", "did you mean: north"),
+    ("target is north of Pnd", "Pond"),
+    ("cam 8", "no camera 8: the scenario has cameras 1 to 7"),
+    ("cam x", "which camera"),
+    ("speed 0", "above 0"),
+    ("speed 1000", "at most 64"),
+    ("speed nan", "finite"),
+    ("pause now", "takes nothing after it"),
+    ("skech Pond 1,1 2,2 3,1", "unknown command 'skech'; did you mean: sketch"),
+])
+def test_mistakes_say_what_to_type(text: str, message: str) -> None:
+    with pytest.raises(CommandError) as err:
+        parse(text)
+    assert message in str(err.value)
+
+
+def test_completion_of_commands_relations_and_labels() -> None:
+    assert complete("sk", LABELS) == "sketch"
+    assert complete("target is no", LABELS) == "target is north of"
+    assert complete("target is not so", LABELS) == "target is not south of"
+    assert complete("Target is north of bi", LABELS) == "Target is north of big Rock"  # keeps what was typed
+    assert complete("done Po", LABELS) == "done Pond"
+    assert complete("target is on", LABELS) == "target is on the road"
+    assert complete("zzz", LABELS) is None and complete("", LABELS) is None

@@ -1,0 +1,117 @@
+"""ConsoleSession: operator lines reach the session and the log, mistakes are refused and logged."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from analysis.session_log import load_session
+from core.session import SessionConfig
+from core.trial import TrialSpec
+from harps_tui.live import ConsoleSession, default_console_log
+from harps_tui.survey import MDMT_ITEMS, RTLX_ITEMS, SURVEY_ITEMS, parse_rating, scores
+
+
+def console(tmp_path: Path, mode: str = "both", seed: int = 3, particles: int = 2000) -> ConsoleSession:
+    spec = TrialSpec(seed=seed, session=SessionConfig(mode=mode, human="operator", simulations=300, particles=particles))
+    return ConsoleSession(spec.load(), spec, tmp_path / "c.mcap", start_ns=0)
+
+
+def test_sketches_by_line_and_by_vertices_statements_and_cameras_are_logged(tmp_path: Path) -> None:
+    live = console(tmp_path)
+    assert live.execute("sketch Pond 215,330 300,300 330,230 240,190").ok
+    for line in ("v 110 610", "v 270 640", "v 999 999", "undo", "v 300 560", "v 120 470"):
+        assert live.execute(line).ok
+    assert live.draft == [(110.0, 610.0), (270.0, 640.0), (300.0, 560.0), (120.0, 470.0)]
+    reply = live.execute("done Woods slow")
+    assert reply.ok and "walking speed x0.5" in reply.message and live.draft == []
+    assert live.labels == ("Pond", "Woods")
+    assert live.execute("target is not north of pond").ok
+    bad = live.execute("target is nrth of pond")
+    assert not bad.ok and "did you mean: north" in bad.message
+    assert live.execute("cam 3").ok and live.camera == 3 and live.camera_name == "Farm"
+    live.run_for(5)
+    live.close()
+    frames = load_session(tmp_path / "c.mcap")
+    commands = frames["harps/command"]
+    assert commands["text"].tolist()[:3] == ["sketch Pond 215,330 300,300 330,230 240,190", "v 110 610", "v 270 640"]
+    assert commands["accepted"].tolist().count(False) == 1
+    assert commands[~commands["accepted"]]["reply"].iloc[0] == bad.message
+    sketches = frames["harps/sketch"]
+    assert sketches["label"].tolist() == ["Pond", "Woods"] and sketches["source"].tolist() == ["operator"] * 2
+    assert sketches["speed_factor"].tolist()[1] == 0.5
+    statement = frames["harps/statement"].iloc[0]
+    assert statement["text"] == "Target is not North of Pond" and statement["source"] == "operator"
+    assert frames["harps/camera"]["name"].tolist() == ["Farm"]
+    assert frames["harps/trial/end"]["reason"].tolist() == ["stopped"]
+    assert not frames["session"]["cut"].iloc[0]
+
+
+def test_drafting_mistakes_and_the_mode_are_explained(tmp_path: Path) -> None:
+    live = console(tmp_path, mode="active")
+    assert "add at least 3" in live.execute("done Pond").message
+    assert "no vertex to undo" in live.execute("undo").message
+    assert "no sketch is being drawn" in live.execute("cancel").message
+    assert "off the map" in live.execute("v -5 20").message
+    assert "statements are not part of 'active' mode" in live.execute("target is on the road").message
+    assert "no question is waiting" in live.execute("y").message
+    assert "encloses" in live.execute("sketch Dot 1,1 2,1 1,2").message  # too small: refused by the codebook
+    assert live.execute("v 1 1").ok and live.execute("cancel").ok and live.draft == []
+    robot = console(tmp_path / "r", mode="robot")
+    assert "sketches are not part of 'robot' mode" in robot.execute("sketch Pond 215,330 300,300 330,230").message
+    live.close()
+    robot.close()
+
+
+def test_questions_are_answered_or_time_out_as_null(tmp_path: Path) -> None:
+    live = console(tmp_path, seed=1)
+    assert live.execute("sketch Pond 215,330 300,300 330,230 240,190").ok
+    answered = timed_out = 0
+    for _ in range(200):
+        live.advance()
+        q = live.question()
+        if q is not None and answered < 2:
+            text, left = q
+            assert text.startswith("Is the target") and left is not None and left >= 0
+            assert live.execute("n").ok
+            answered += 1
+        if live.finished:
+            break
+    live.close()
+    answers = load_session(tmp_path / "c.mcap")["harps/answer"]
+    assert answers["answer"].tolist()[:2] == ["no", "no"]
+    timed_out = int((answers["answer"] == "null").sum())
+    assert len(answers) >= 3 and timed_out == len(answers) - 2  # the later questions were never answered
+
+
+def test_pause_and_speed_are_console_state(tmp_path: Path) -> None:
+    live = console(tmp_path)
+    assert live.execute("pause").ok and live.paused
+    assert live.execute("speed 8").message == "paused at 8x"
+    assert live.execute("resume").ok and not live.paused and live.speed == 8.0
+    assert live.execute("heatmap").message == "belief heatmap hidden"
+    live.close()
+
+
+def test_survey_items_ratings_and_scores(tmp_path: Path) -> None:
+    assert len(RTLX_ITEMS) == 6 and len(MDMT_ITEMS) == 8
+    assert {i.scale for i in MDMT_ITEMS} == {"reliable", "capable"}
+    assert parse_rating("na", MDMT_ITEMS[0]) is None and parse_rating("6", RTLX_ITEMS[0]) == 6.0
+    with pytest.raises(ValueError, match="0 to 7, got 'na'"):
+        parse_rating("na", RTLX_ITEMS[0])
+    with pytest.raises(ValueError, match="between 0 and 7"):
+        parse_rating("9", MDMT_ITEMS[0])
+    values = [3, 1, 4, 2, 3, 2, 5, 5, 6, None, 5, 5, 4, None]
+    answers = list(zip(SURVEY_ITEMS, values))
+    assert scores(answers) == pytest.approx({"rtlx": 2.5, "mdmt_reliable": 16 / 3, "mdmt_capable": 14 / 3})
+    live = console(tmp_path)
+    live.answer_survey(answers)
+    live.close()
+    survey = load_session(tmp_path / "c.mcap")["harps/survey"]
+    assert survey["instrument"].tolist() == ["rtlx"] * 6 + ["mdmt"] * 8
+    assert survey["value"].isna().sum() == 2 and survey["value"].iloc[0] == 3.0
+
+
+def test_console_log_name_is_start_time_and_seed() -> None:
+    assert default_console_log("logs", 7, 1_700_000_000_000_000_000) == Path("logs/session-20231114T221320Z-seed7.mcap")
