@@ -59,18 +59,16 @@ class HarpsApp(App[None]):
     #map { width: 1fr; border: round $primary; }
     #map:focus { border: round $accent; }
     #side { width: 50; }
-    #telemetry { height: auto; max-height: 11; border: round $primary; }
-    #camera { height: 14; border: round $primary; }
-    #question { height: 4; border: round $primary; }
+    #telemetry { height: auto; border: round $primary; }
+    #camera { height: 1fr; min-height: 5; border: round $primary; }
+    #question { height: auto; min-height: 4; border: round $primary; }
     #feed { height: 7; border: round $primary; }
     #reply { height: 1; color: $text-muted; }
     #reply.-error { color: $error; }
     #command { height: 3; }
-    .-compact #side { width: 34; }
-    .-compact #telemetry { max-height: 8; }
-    .-compact #camera { height: 7; }
-    .-compact #question { height: 4; }
-    .-compact #feed { height: 4; }
+    .-compact #side { width: 36; }
+    .-compact #feed { height: 3; }
+    .-compact #command { height: 1; border: none; padding: 0 1; }
     """
     BINDINGS = [
         Binding("ctrl+q", "quit_session", "quit", priority=True),
@@ -79,10 +77,12 @@ class HarpsApp(App[None]):
     ]
 
     def __init__(self, live: ConsoleSession, *, clock: Literal["wall", "manual"] = "wall",
-                 heat_interval_s: float = HEAT_INTERVAL_S) -> None:
+                 heat_interval_s: float = HEAT_INTERVAL_S, show_wall_times: bool = True) -> None:
         super().__init__()
         self.live = live
         self.clock = clock
+        self.show_wall_times = show_wall_times
+        """Show the planner's wall-clock time (off for snapshot tests: it is the one figure that varies)."""
         self.heat_interval_s = heat_interval_s
         self.terrain = Terrain(live.scenario)
         self.painter = MapPainter(live.scenario, self.terrain)
@@ -197,7 +197,7 @@ class HarpsApp(App[None]):
         live = self.live
         self.query_one("#status", Static).update(status_text(live))
         compact = self.screen.has_class("-compact")
-        self.query_one("#telemetry", Panel).show(telemetry_text(live, top=1 if compact else 3))
+        self.query_one("#telemetry", Panel).show(telemetry_text(live, compact=compact, wall_times=self.show_wall_times))
         self.query_one("#question", Panel).show(question_text(live))
         feed = self.query_one("#feed", Panel)
         feed.show(feed_text(live, max(1, feed.size.height - 2) if feed.size.height else 3))
@@ -361,8 +361,9 @@ class HarpsApp(App[None]):
 
 
 def create_app(scenario: Scenario, spec: TrialSpec, log_path: str | Path, *, clock: Literal["wall", "manual"] = "wall",
-               speed: float = 1.0, start_ns: int | None = None, heat_interval_s: float = HEAT_INTERVAL_S) -> HarpsApp:
+               speed: float = 1.0, start_ns: int | None = None, heat_interval_s: float = HEAT_INTERVAL_S,
+               show_wall_times: bool = True) -> HarpsApp:
     """The console for a new session of ``spec`` logged to ``log_path``."""
     live = ConsoleSession(scenario, spec, log_path, start_ns=start_ns)
     live.speed = speed
-    return HarpsApp(live, clock=clock, heat_interval_s=heat_interval_s)
+    return HarpsApp(live, clock=clock, heat_interval_s=heat_interval_s, show_wall_times=show_wall_times)

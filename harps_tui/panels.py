@@ -30,24 +30,33 @@ def status_text(live: ConsoleSession) -> Text:
     return text
 
 
-def telemetry_text(live: ConsoleSession, top: int = 3) -> Text:
-    """Time, flight, action, planner figures and the belief in a few lines."""
+def telemetry_text(live: ConsoleSession, *, compact: bool = False, wall_times: bool = True, top: int = 3) -> Text:
+    """Time, flight, action, planner figures (with the ``top`` actions) and the belief."""
     d = live.drone
-    text = Text()
-    text.append(f"t {live.t:.0f} s   flight left {d.flight_time_left_s:.0f} s\n")
-    text.append(f"drone {d.x:.0f}, {d.y:.0f} m  hdg {d.heading_deg:03.0f}°  {d.speed:.1f} m/s\n")
     decision = live.decision
     end = live.session.action_end
+    eta = "" if end is None else f" ETA {max(0.0, end - live.t):.0f} s"
+    b = live.belief
+    text = Text()
+    if compact:
+        text.append(f"t {live.t:.0f} s  flight left {d.flight_time_left_s:.0f} s\n")
+        text.append(f"drone {d.x:.0f},{d.y:.0f} {d.heading_deg:03.0f}° {d.speed:.1f} m/s\n")
+        if decision is not None:
+            text.append(f"fly to {decision.destination}{eta}  {decision.simulations} sims\n", style="bold")
+        if b is not None:
+            text.append(f"ESS {b.ess:.0f}  P(road) {b.p_road:.2f}  ±{b.spread_m:.0f} m")
+        return text
+    text.append(f"t {live.t:.0f} s   flight left {d.flight_time_left_s:.0f} s\n")
+    text.append(f"drone {d.x:.0f}, {d.y:.0f} m  hdg {d.heading_deg:03.0f}°  {d.speed:.1f} m/s\n")
     if decision is not None:
-        eta = "" if end is None else f" (ETA {max(0.0, end - live.t):.0f} s)"
-        text.append(f"action: fly to {decision.destination}{eta}\n", style="bold")
-        text.append(f"planner: {decision.simulations} sims, {decision.source}, {decision.elapsed_s * 1000:.0f} ms, "
-                    f"depth {decision.tree_depth}\n", style="dim")
+        text.append(f"action: fly to {decision.destination}{eta and ' (' + eta.strip() + ')'}\n", style="bold")
+        timing = f", {decision.elapsed_s * 1000:.0f} ms" if wall_times else ""
+        text.append(f"planner: {decision.simulations} sims, {decision.source}{timing}, depth {decision.tree_depth}\n",
+                    style="dim")
         for i, line in enumerate(decision.top_actions[:top], start=1):
             text.append(f" {i}. {line}\n")
     else:
         text.append("action: planning the first move\n", style="dim")
-    b = live.belief
     if b is not None:
         text.append(f"belief: spread {b.spread_m:.0f} m  ESS {b.ess:.0f}  P(road) {b.p_road:.2f}")
     return text

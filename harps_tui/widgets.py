@@ -199,8 +199,9 @@ class CommandLine(Input):
         """Esc: move focus to the map."""
 
     def __init__(self, labels: callable, *, id: str | None = None) -> None:  # type: ignore[valid-type]
+        # select_on_focus off: coming back from the map must not let the next key replace the line.
         super().__init__(placeholder="type a command (help lists them); Esc: map keys", suggester=CommandSuggester(labels),
-                         id=id)
+                         id=id, select_on_focus=False)
         self.history: list[str] = []
         self._recall: int | None = None
 

@@ -1,0 +1,181 @@
+"""Pilot tests of the console: each interaction as an operator does it, checked on the session
+state, on the screen and on the logged messages."""
+
+from __future__ import annotations
+
+import asyncio
+from pathlib import Path
+
+from analysis.session_log import load_session
+from harps_tui.screens import HelpScreen, ResultScreen, SurveyScreen
+from harps_tui.widgets import CommandLine, MapView
+from tests.harps_tui.console_apps import console_app, type_line
+
+POND = "sketch Pond 215,330 300,300 330,230 240,190"
+
+
+def frames(app) -> dict:  # noqa: ANN001
+    app.live.close()
+    return load_session(app.live.log_path)
+
+
+async def test_the_command_line_has_focus_and_sketches_by_command(tmp_path: Path) -> None:
+    app = console_app(tmp_path / "s.mcap")
+    async with app.run_test(size=(160, 50)) as pilot:
+        assert isinstance(app.focused, CommandLine)
+        await type_line(pilot, POND)
+        assert app.live.labels == ("Pond",)
+        assert app.query_one(CommandLine).value == ""  # accepted: cleared
+        assert "sketch 'Pond' added (4 vertices)" in str(app.query_one("#reply").render())
+        await type_line(pilot, "v 110 610")
+        await type_line(pilot, "v 270 640")
+        await type_line(pilot, "v 300 560")
+        await type_line(pilot, "undo")
+        await type_line(pilot, "v 120 470")
+        await type_line(pilot, "done Woods impassable")
+        app.step_seconds(3)
+        await pilot.pause()
+    f = frames(app)
+    assert f["harps/sketch"]["label"].tolist() == ["Pond", "Woods"]
+    assert f["harps/sketch"]["speed_factor"].iloc[1] == 0.0
+    assert f["harps/command"]["text"].tolist()[-1] == "done Woods impassable"
+
+
+async def test_sketch_by_map_cursor(tmp_path: Path) -> None:
+    app = console_app(tmp_path / "s.mcap")
+    async with app.run_test(size=(160, 50)) as pilot:
+        await pilot.press("escape")
+        view = app.query_one(MapView)
+        assert app.focused is view
+        start = view.cursor
+        await pilot.press("space", "right", "right", "right", "right", "space", "down", "down", "space")
+        assert len(app.live.draft) == 3 and view.cursor == (start[0] + 4, start[1] + 2)
+        proj = app.painter.projection(*view.canvas_size)
+        assert app.live.draft[0] == tuple(round(v) for v in proj.point(*start))
+        await pilot.press("enter")  # finish: the command line asks for the label
+        command = app.query_one(CommandLine)
+        assert app.focused is command and command.value == "done "
+        await type_line(pilot, "Field")
+        assert app.live.labels == ("Field",) and app.live.draft == []
+    f = frames(app)
+    assert f["harps/command"]["text"].str.startswith("v ").sum() == 3
+    assert f["harps/sketch"]["vertices"].iloc[0]
+
+
+async def test_statement_accepted_and_rejected_keeps_the_text(tmp_path: Path) -> None:
+    app = console_app(tmp_path / "s.mcap")
+    async with app.run_test(size=(160, 50)) as pilot:
+        await type_line(pilot, POND)
+        await type_line(pilot, "target is nort of Pond")
+        command = app.query_one(CommandLine)
+        assert command.value == "target is nort of Pond"  # nothing entered is lost
+        reply = app.query_one("#reply")
+        assert reply.has_class("-error") and "did you mean: north" in str(reply.render())
+        assert any("did you mean: north" in n.message for n in app._notifications)
+        command.value = ""
+        await type_line(pilot, "target is not north of Pond")
+        assert not reply.has_class("-error")
+        assert "you said: Target is not North of Pond" in str(app.query_one("#feed").render())
+        await pilot.press("up")
+        assert command.value == "target is not north of Pond"  # history recall
+        await pilot.press("up")
+        assert command.value == "target is nort of Pond"
+    f = frames(app)
+    assert f["harps/statement"]["text"].tolist() == ["Target is not North of Pond"]
+    cmds = f["harps/command"]
+    assert cmds["accepted"].tolist() == [True, False, True]
+
+
+async def test_question_answered_by_key_and_one_left_to_time_out(tmp_path: Path) -> None:
+    app = console_app(tmp_path / "s.mcap")
+    async with app.run_test(size=(160, 50)) as pilot:
+        await type_line(pilot, POND)
+        await pilot.press("escape")
+        for _ in range(120):
+            app.step_seconds(1)
+            if app.live.question() is not None:
+                break
+        await pilot.pause()
+        assert "ROBOT ASKS" in str(app.query_one("#question").render())
+        await pilot.press("y")
+        assert app.live.question() is None
+        for _ in range(120):  # the next question is not answered: it becomes Null when the action ends
+            app.step_seconds(1)
+            if app.live.question() is not None:
+                break
+        asked = app.live.session.pending_question
+        while app.live.session.pending_question == asked:
+            app.step_seconds(1)
+        await pilot.pause()
+    answers = frames(app)["harps/answer"]
+    assert answers["answer"].tolist()[:2] == ["yes", "null"]
+
+
+async def test_camera_switch_by_key_and_command_is_logged(tmp_path: Path) -> None:
+    app = console_app(tmp_path / "s.mcap")
+    async with app.run_test(size=(160, 50)) as pilot:
+        await pilot.press("escape", "3")
+        assert app.live.camera == 3 and app.query_one("#camera").border_title == "cam 3: Farm"
+        await pilot.press("colon")
+        assert isinstance(app.focused, CommandLine)
+        await type_line(pilot, "cam 0")
+        assert app.query_one("#camera").border_title == "cam 0: Drone camera"
+    cams = frames(app)["harps/camera"]
+    assert cams["camera"].tolist() == [3, 0] and cams["name"].tolist() == ["Farm", "Drone camera"]
+
+
+async def test_pause_and_speed_on_the_wall_clock(tmp_path: Path) -> None:
+    app = console_app(tmp_path / "s.mcap", clock="wall", speed=20.0)
+    async with app.run_test(size=(120, 40)) as pilot:
+        for _ in range(100):
+            await asyncio.sleep(0.05)
+            if app.live.t >= 5:
+                break
+        assert app.live.t >= 5  # 20 simulated seconds per second
+        await type_line(pilot, "pause")
+        await pilot.pause(0.3)
+        held = app.live.t
+        await pilot.pause(0.5)
+        assert app.live.t == held and "PAUSED" in str(app.query_one("#status").render())
+        await type_line(pilot, "speed 2")
+        await type_line(pilot, "resume")
+        assert app.live.speed == 2.0 and not app.live.paused
+    texts = frames(app)["harps/command"]["text"].tolist()
+    assert texts == ["pause", "speed 2", "resume"]
+
+
+async def test_end_of_trial_result_then_survey_with_a_mistake(tmp_path: Path) -> None:
+    app = console_app(tmp_path / "s.mcap", flight_time_s=20)
+    async with app.run_test(size=(120, 40)) as pilot:
+        app.step_seconds(25)
+        await pilot.pause()
+        assert isinstance(app.screen, ResultScreen)
+        await pilot.press("enter")
+        await pilot.pause()
+        assert isinstance(app.screen, SurveyScreen)
+        for value in ["3", "1", "9"]:  # 9 is out of range: refused, kept for correcting
+            await type_line(pilot, value)
+        assert len(app.screen.answers) == 2 and "between 0 and 7" in str(app.screen.query_one("#survey-error").render())
+        app.screen.query_one("#survey-input").value = ""
+        for value in ["4", "2", "3", "2", "5", "5", "6", "na", "5", "5", "4", "na"]:
+            await type_line(pilot, value)
+        assert app.live.survey_done and not isinstance(app.screen, SurveyScreen)
+    survey = frames(app)["harps/survey"]
+    assert len(survey) == 14 and survey["value"].isna().sum() == 2
+    assert survey["value"].tolist()[:3] == [3.0, 1.0, 4.0]
+
+
+async def test_help_by_key_and_command_and_labels_shown_literally(tmp_path: Path) -> None:
+    app = console_app(tmp_path / "s.mcap")
+    async with app.run_test(size=(120, 40)) as pilot:
+        await type_line(pilot, "help")
+        assert isinstance(app.screen, HelpScreen)
+        await pilot.press("escape")
+        assert not isinstance(app.screen, HelpScreen)
+        await pilot.press("escape", "question_mark")
+        assert isinstance(app.screen, HelpScreen)
+        await pilot.press("escape", "colon")
+        await type_line(pilot, "sketch [b]Pond 215,330 300,300 330,230 240,190")
+        assert "sketch [b]Pond added" in str(app.query_one("#feed").render())
+        strips = "".join(s.text for s in app.query_one(MapView)._strips)
+        assert "[b]Pond" in strips
