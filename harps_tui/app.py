@@ -24,7 +24,6 @@ from textual.app import App, ComposeResult, SystemCommand
 from textual.binding import Binding
 from textual.containers import Horizontal, Vertical
 from textual.screen import Screen
-from textual.widgets import Static
 
 from core.scenario import Scenario
 from core.trial import TrialSpec
@@ -36,7 +35,7 @@ from harps_tui.map_render import MapPainter, MapState, heat_cells
 from harps_tui.panels import feed_text, question_text, status_text, telemetry_text
 from harps_tui.screens import HelpScreen, ResultScreen, SurveyScreen
 from harps_tui.survey import scores
-from harps_tui.widgets import CanvasView, CommandLine, MapView, Panel
+from harps_tui.widgets import CanvasView, CommandLine, MapView, Panel, set_titles
 
 TICK_S = 0.1
 """Wall seconds between clock ticks."""
@@ -59,14 +58,15 @@ class HarpsApp(App[None]):
     #map { width: 1fr; border: round $primary; }
     #map:focus { border: round $accent; }
     #side { width: 50; }
-    #telemetry { height: auto; border: round $primary; }
+    #telemetry { height: 10; border: round $primary; }
     #camera { height: 1fr; min-height: 5; border: round $primary; }
-    #question { height: auto; min-height: 4; border: round $primary; }
+    #question { height: 5; border: round $primary; }
     #feed { height: 7; border: round $primary; }
     #reply { height: 1; color: $text-muted; }
     #reply.-error { color: $error; }
     #command { height: 3; }
     .-compact #side { width: 36; }
+    .-compact #telemetry { height: 6; }
     .-compact #feed { height: 3; }
     .-compact #command { height: 1; border: none; padding: 0 1; }
     """
@@ -100,7 +100,7 @@ class HarpsApp(App[None]):
     # -- layout --------------------------------------------------------------------------------
 
     def compose(self) -> ComposeResult:
-        yield Static(id="status")
+        yield Panel(id="status")
         with Horizontal(id="main"):
             yield MapView(id="map")
             with Vertical(id="side"):
@@ -108,14 +108,13 @@ class HarpsApp(App[None]):
                 yield CanvasView(id="camera")
                 yield Panel(id="question")
         yield Panel(id="feed")
-        yield Static(id="reply")
+        yield Panel(id="reply")
         yield CommandLine(lambda: self.live.labels, id="command")
 
     def on_mount(self) -> None:
-        self.query_one("#map").border_title = "map (N up)"
-        self.query_one("#telemetry").border_title = "telemetry"
-        self.query_one("#question").border_title = "question"
-        self.query_one("#feed").border_title = "events"
+        for widget_id, title in (("#map", "map (N up)"), ("#telemetry", "telemetry"), ("#question", "question"),
+                                 ("#feed", "events")):
+            set_titles(self.query_one(widget_id), title)
         self._apply_layout()
         self.query_one(CommandLine).focus()
         if self.clock == "wall":
@@ -195,7 +194,7 @@ class HarpsApp(App[None]):
     def refresh_views(self) -> None:
         """Redraw everything that may have changed."""
         live = self.live
-        self.query_one("#status", Static).update(status_text(live))
+        self.query_one("#status", Panel).show(status_text(live))
         compact = self.screen.has_class("-compact")
         self.query_one("#telemetry", Panel).show(telemetry_text(live, compact=compact, wall_times=self.show_wall_times))
         self.query_one("#question", Panel).show(question_text(live))
@@ -240,7 +239,7 @@ class HarpsApp(App[None]):
         if view.has_focus:
             x, y = proj.point(*view.cursor)
             subtitle += f"  cursor {x:.0f}, {y:.0f}"
-        view.border_subtitle = subtitle
+        set_titles(view, subtitle=subtitle)
 
     def draw_camera(self) -> None:
         live = self.live
@@ -255,9 +254,7 @@ class HarpsApp(App[None]):
         size = view.canvas_size
         view.show(render_view(self.terrain, pose, size.width, size.height, target))
         seen = target_in_view(pose, target)
-        title = f"cam {live.camera}: {live.camera_name}"
-        view.border_title = title
-        view.border_subtitle = "" if seen is None else f"TARGET in view, {seen:.0f} m"
+        set_titles(view, f"cam {live.camera}: {live.camera_name}", "" if seen is None else f"TARGET in view, {seen:.0f} m")
 
     def on_canvas_view_resized(self, message: CanvasView.Resized) -> None:
         if message.view.id == "camera":
@@ -284,8 +281,8 @@ class HarpsApp(App[None]):
         if text == "pause_toggle":
             text = "resume" if self.live.paused else "pause"
         reply = self.live.execute(text)
-        line = self.query_one("#reply", Static)
-        line.update(Text(reply.message))
+        line = self.query_one("#reply", Panel)
+        line.show(Text(reply.message))
         line.set_class(not reply.ok, "-error")
         if not reply.ok:
             self.notify(reply.message, title=text, severity="warning", markup=False)
@@ -318,8 +315,8 @@ class HarpsApp(App[None]):
         if self.live.draft:
             command.value = "done "
             command.cursor_position = len(command.value)
-            line = self.query_one("#reply", Static)
-            line.update(Text("name the sketch: done LABEL [slow|fast|impassable|speed=F], Enter"))
+            line = self.query_one("#reply", Panel)
+            line.show(Text("name the sketch: done LABEL [slow|fast|impassable|speed=F], Enter"))
             line.set_class(False, "-error")
         command.focus()
 

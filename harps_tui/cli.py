@@ -78,6 +78,9 @@ def build_parser() -> argparse.ArgumentParser:
     tui.add_argument("--mode", choices=MODES, default="both", help="what the operator may do")
     tui.add_argument("--speed", type=_positive_float, default=1.0, help="simulated seconds per wall second")
     tui.add_argument("--log-dir", metavar="DIR", default="logs", help="folder for the session log")
+    tui.add_argument("--planner", choices=("predictive", "blind"), default="predictive", help="default predictive")
+    tui.add_argument("--sims", type=_positive_int, default=None, help="simulations per decision (default 2000)")
+    tui.add_argument("--particles", type=_positive_int, default=None, help="belief particles (default 10000)")
 
     replay = sub.add_parser("replay", help="play back a logged session")
     replay.add_argument("session", metavar="SESSION.mcap")

@@ -20,7 +20,7 @@ from textual.message import Message
 from textual.strip import Strip
 from textual.suggester import Suggester
 from textual.widget import Widget
-from textual.widgets import Input, Static
+from textual.widgets import Input
 
 from harps_tui.canvas import DEFAULT, PALETTE, Canvas
 from harps_tui.commands import complete
@@ -52,6 +52,19 @@ def canvas_strips(canvas: Canvas) -> list[Strip]:
                 start = c
         strips.append(Strip(segments, canvas.columns))
     return strips
+
+
+def set_titles(widget: Widget, title: str | None = None, subtitle: str | None = None) -> None:
+    """Set a widget's border title and subtitle literally (no markup), only when they change.
+
+    Textual repaints the whole widget on every assignment, even of the same text: for the map
+    that was a full repaint every simulated second.
+    """
+    cache = widget.__dict__.setdefault("_harps_titles", {})
+    for name, value in (("border_title", title), ("border_subtitle", subtitle)):
+        if value is not None and cache.get(name) != value:
+            cache[name] = value
+            setattr(widget, name, Text(value))
 
 
 class CanvasView(Widget):
@@ -224,8 +237,30 @@ class CommandLine(Input):
         self.post_message(self.Leave())
 
 
-class Panel(Static):
-    """A bordered text panel whose content is always a literal ``Text``."""
+class Panel(Widget):
+    """A fixed-size text panel whose content is always a literal ``Text``.
+
+    ``show`` repaints only this widget and only when the text changed. (``Static.update`` asks
+    for a new layout, which repaints the whole screen: measured at about 280 KB/s of terminal
+    output at 16x speed with the panels updated every simulated second.)
+    """
+
+    DEFAULT_CSS = "Panel { height: 1; }"
+
+    def __init__(self, *, id: str | None = None, classes: str | None = None) -> None:
+        super().__init__(id=id, classes=classes)
+        self._text = Text()
+
+    @property
+    def text(self) -> Text:
+        """What the panel shows."""
+        return self._text
 
     def show(self, text: Text) -> None:
-        self.update(text)
+        if text == self._text:
+            return
+        self._text = text
+        self.refresh()
+
+    def render(self) -> Text:
+        return self._text

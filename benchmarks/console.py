@@ -1,0 +1,202 @@
+"""Console figures: map frame build time, keypress-to-screen latency while the planner runs, and
+steady terminal output.
+
+Run: ``python benchmarks/console.py [--seconds 30] [--keys 30]``.
+
+- **Map frame build** at 160x50, in process (headless): the heatmap histogram, the frame
+  drawn over the cached terrain, and the strips; every row redrawn (the worst case), then
+  as a live session does it (only changed rows become new strips), with and without a fresh
+  heatmap.
+- **Keypress to screen**: ``harps`` runs in a real pseudo-terminal at 16x speed with 20,000
+  simulations per decision, so the planner searches in its worker thread nearly all the time.
+  The script types one ``Q`` (a letter the console never draws otherwise) and times until a
+  ``Q`` comes back on the terminal, then clears the line (ctrl+U) and waits a moment before the
+  next key. When a trial ends, the next seed starts.
+- **Steady output**: ``harps`` at its defaults (1x, heatmap on) in a pseudo-terminal at 160x50
+  and at 80x24; bytes written per second after the first 5 s.
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import fcntl
+import os
+import signal
+import statistics
+import struct
+import subprocess
+import sys
+import tempfile
+import termios
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+
+
+class Terminal:
+    """A child on a pseudo-terminal; output drained in a thread with arrival times."""
+
+    def __init__(self, argv: list[str], cwd: str, columns: int, rows: int) -> None:
+        self.master, slave = os.openpty()
+        fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", rows, columns, 0, 0))
+        env = {**os.environ, "TERM": "xterm-256color"}
+        self.proc = subprocess.Popen(argv, stdin=slave, stdout=slave, stderr=slave, cwd=cwd, env=env,
+                                     start_new_session=True)
+        os.close(slave)
+        self.chunks: list[tuple[float, bytes]] = []
+        self.lock = threading.Lock()
+        threading.Thread(target=self._drain, daemon=True).start()
+
+    def _drain(self) -> None:
+        while True:
+            try:
+                data = os.read(self.master, 65536)
+            except OSError:
+                return
+            if not data:
+                return
+            with self.lock:
+                self.chunks.append((time.perf_counter(), data))
+
+    def since(self, t0: float) -> bytes:
+        with self.lock:
+            return b"".join(d for t, d in self.chunks if t >= t0)
+
+    def bytes_between(self, t0: float, t1: float) -> int:
+        with self.lock:
+            return sum(len(d) for t, d in self.chunks if t0 <= t < t1)
+
+    def wait_for(self, text: bytes, timeout: float) -> bool:
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            if text in self.since(0.0):
+                return True
+            time.sleep(0.05)
+        return False
+
+    def close(self) -> None:
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGHUP)
+            try:
+                self.proc.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+        os.close(self.master)
+
+
+def harps(logs: str, *extra: str) -> list[str]:
+    return [sys.executable, "-m", "harps_tui", "--seed", "1", "--log-dir", logs, *extra]
+
+
+async def _map_build(frames: int) -> dict[str, float]:
+    from core.session import SessionConfig
+    from core.trial import TrialSpec
+    from harps_tui.app import create_app
+
+    with tempfile.TemporaryDirectory() as tmp:
+        spec = TrialSpec(seed=1, session=SessionConfig(human="operator"))
+        app = create_app(spec.load(), spec, Path(tmp) / "b.mcap", clock="manual", start_ns=0)
+        async with app.run_test(size=(160, 50)) as pilot:
+            await pilot.pause()
+            app.live.execute("sketch Pond 215,330 300,300 330,230 240,190")
+            app.step_seconds(30)
+            await pilot.pause()
+            view = app.query_one("#map")
+            app.map_build_ms.clear()
+            for _ in range(frames):
+                view._keys = []  # forget the previous frame: every row is drawn and turned into a strip
+                app.draw_map()  # manual clock: a fresh heatmap every frame
+            full = list(app.map_build_ms)
+            app.map_build_ms.clear()
+            for _ in range(frames):
+                app.draw_map()
+            fresh = list(app.map_build_ms)
+            app.clock = "wall"  # keep the heatmap of the last frame: what most frames of a live session do
+            app._heat_at = time.monotonic()
+            app.map_build_ms.clear()
+            for _ in range(frames):
+                app.draw_map()
+            cached = list(app.map_build_ms)
+            size = view.canvas_size
+        app.live.close()
+    return {"map_cells": f"{size.width}x{size.height}", "full_median_ms": statistics.median(full),
+            "full_p95_ms": float(np.percentile(full, 95)), "fresh_heat_median_ms": statistics.median(fresh),
+            "fresh_heat_p95_ms": float(np.percentile(fresh, 95)), "cached_heat_median_ms": statistics.median(cached)}
+
+
+def _keypress(keys: int, sims: int) -> dict[str, float]:
+    """Time keys in sessions at 16x with a heavy planner; a new session when one ends."""
+    latencies: list[float] = []
+    seed = 1
+    while len(latencies) < keys:
+        with tempfile.TemporaryDirectory() as tmp:
+            argv = [sys.executable, "-m", "harps_tui", "--seed", str(seed), "--log-dir", tmp, "--speed", "16",
+                    "--sims", str(sims)]
+            term = Terminal(argv, tmp, 160, 50)
+            try:
+                if not term.wait_for(b"fly to", 180):
+                    raise SystemExit("the console did not start")
+                while len(latencies) < keys:
+                    time.sleep(0.3)
+                    if b"questionnaire" in term.since(0.0):
+                        break  # the trial ended: the result screen has the keys now
+                    t0 = time.perf_counter()
+                    os.write(term.master, b"Q")
+                    while b"Q" not in term.since(t0) and time.perf_counter() - t0 < 5:
+                        time.sleep(0.001)
+                    with term.lock:
+                        echo = next((t for t, d in term.chunks if t >= t0 and b"Q" in d), None)
+                    if echo is None:
+                        break
+                    latencies.append((echo - t0) * 1000.0)
+                    os.write(term.master, b"\x15")  # ctrl+U: clear the line again
+            finally:
+                term.close()
+        seed += 1
+    return {"keys": keys, "sims": sims, "median_ms": statistics.median(latencies),
+            "p95_ms": float(np.percentile(latencies, 95)), "max_ms": max(latencies)}
+
+
+def _steady(seconds: float, columns: int, rows: int) -> dict[str, float]:
+    with tempfile.TemporaryDirectory() as tmp:
+        term = Terminal(harps(tmp), tmp, columns, rows)
+        try:
+            if not term.wait_for(b"telemetry", 180):
+                raise SystemExit("the console did not start")
+            start = time.perf_counter() + 5.0
+            time.sleep(5.0 + seconds)
+            sent = term.bytes_between(start, start + seconds)
+        finally:
+            term.close()
+    return {"size": f"{columns}x{rows}", "seconds": seconds, "kb_per_s": sent / seconds / 1000.0}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seconds", type=float, default=30.0, help="steady-output window per size (default 30)")
+    parser.add_argument("--keys", type=int, default=30, help="keypresses timed (default 30)")
+    parser.add_argument("--frames", type=int, default=50, help="map frames timed (default 50)")
+    parser.add_argument("--sims", type=int, default=20000,
+                        help="simulations per decision in the keypress test (default 20000: the planner is busy "
+                             "nearly all the time at 16x)")
+    args = parser.parse_args()
+    keys = _keypress(args.keys, args.sims)
+    print(f"keypress to screen while the planner runs (16x, {keys['sims']} simulations per decision): median {keys['median_ms']:.0f} ms, p95 "
+          f"{keys['p95_ms']:.0f} ms, max {keys['max_ms']:.0f} ms over {keys['keys']} keys   [target <= 100 ms]")
+    for columns, rows in ((160, 50), (80, 24)):
+        out = _steady(args.seconds, columns, rows)
+        print(f"steady output at 1x, heatmap on, {out['size']}: {out['kb_per_s']:.1f} KB/s over {out['seconds']:.0f} s"
+              "   [target <= 100 KB/s]")
+    # In process, last: a Textual app run here changes the environment its children would inherit.
+    build = asyncio.run(_map_build(args.frames))
+    print(f"map frame build at 160x50 ({build['map_cells']} map cells), every row redrawn: median "
+          f"{build['full_median_ms']:.1f} ms (p95 {build['full_p95_ms']:.1f})   [target <= 25 ms]")
+    print(f"  as in a live session (changed rows only): fresh heatmap {build['fresh_heat_median_ms']:.1f} ms "
+          f"(p95 {build['fresh_heat_p95_ms']:.1f}), cached heatmap {build['cached_heat_median_ms']:.1f} ms")
+
+
+if __name__ == "__main__":
+    main()
