@@ -20,71 +20,15 @@ from __future__ import annotations
 
 import argparse
 import asyncio
-import fcntl
-import os
-import signal
 import statistics
-import struct
-import subprocess
 import sys
 import tempfile
-import termios
-import threading
 import time
 from pathlib import Path
 
 import numpy as np
 
-
-class Terminal:
-    """A child on a pseudo-terminal; output drained in a thread with arrival times."""
-
-    def __init__(self, argv: list[str], cwd: str, columns: int, rows: int) -> None:
-        self.master, slave = os.openpty()
-        fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", rows, columns, 0, 0))
-        env = {**os.environ, "TERM": "xterm-256color"}
-        self.proc = subprocess.Popen(argv, stdin=slave, stdout=slave, stderr=slave, cwd=cwd, env=env,
-                                     start_new_session=True)
-        os.close(slave)
-        self.chunks: list[tuple[float, bytes]] = []
-        self.lock = threading.Lock()
-        threading.Thread(target=self._drain, daemon=True).start()
-
-    def _drain(self) -> None:
-        while True:
-            try:
-                data = os.read(self.master, 65536)
-            except OSError:
-                return
-            if not data:
-                return
-            with self.lock:
-                self.chunks.append((time.perf_counter(), data))
-
-    def since(self, t0: float) -> bytes:
-        with self.lock:
-            return b"".join(d for t, d in self.chunks if t >= t0)
-
-    def bytes_between(self, t0: float, t1: float) -> int:
-        with self.lock:
-            return sum(len(d) for t, d in self.chunks if t0 <= t < t1)
-
-    def wait_for(self, text: bytes, timeout: float) -> bool:
-        end = time.monotonic() + timeout
-        while time.monotonic() < end:
-            if text in self.since(0.0):
-                return True
-            time.sleep(0.05)
-        return False
-
-    def close(self) -> None:
-        if self.proc.poll() is None:
-            self.proc.send_signal(signal.SIGHUP)
-            try:
-                self.proc.wait(timeout=20)
-            except subprocess.TimeoutExpired:
-                self.proc.kill()
-        os.close(self.master)
+from harps_tui.pseudo_terminal import PseudoTerminal
 
 
 def harps(logs: str, *extra: str) -> list[str]:
@@ -135,7 +79,7 @@ def _keypress(keys: int, sims: int) -> dict[str, float]:
         with tempfile.TemporaryDirectory() as tmp:
             argv = [sys.executable, "-m", "harps_tui", "--seed", str(seed), "--log-dir", tmp, "--speed", "16",
                     "--sims", str(sims)]
-            term = Terminal(argv, tmp, 160, 50)
+            term = PseudoTerminal(argv, tmp, 160, 50)
             try:
                 if not term.wait_for(b"fly to", 180):
                     raise SystemExit("the console did not start")
@@ -144,15 +88,14 @@ def _keypress(keys: int, sims: int) -> dict[str, float]:
                     if b"questionnaire" in term.since(0.0):
                         break  # the trial ended: the result screen has the keys now
                     t0 = time.perf_counter()
-                    os.write(term.master, b"Q")
+                    term.write(b"Q")
                     while b"Q" not in term.since(t0) and time.perf_counter() - t0 < 5:
                         time.sleep(0.001)
-                    with term.lock:
-                        echo = next((t for t, d in term.chunks if t >= t0 and b"Q" in d), None)
+                    echo = term.first_arrival(b"Q", t0)
                     if echo is None:
                         break
                     latencies.append((echo - t0) * 1000.0)
-                    os.write(term.master, b"\x15")  # ctrl+U: clear the line again
+                    term.write(b"\x15")  # ctrl+U: clear the line again
             finally:
                 term.close()
         seed += 1
@@ -162,7 +105,7 @@ def _keypress(keys: int, sims: int) -> dict[str, float]:
 
 def _steady(seconds: float, columns: int, rows: int) -> dict[str, float]:
     with tempfile.TemporaryDirectory() as tmp:
-        term = Terminal(harps(tmp), tmp, columns, rows)
+        term = PseudoTerminal(harps(tmp), tmp, columns, rows)
         try:
             if not term.wait_for(b"telemetry", 180):
                 raise SystemExit("the console did not start")

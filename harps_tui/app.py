@@ -104,7 +104,7 @@ class HarpsApp(App[None]):
         with Horizontal(id="main"):
             yield MapView(id="map")
             with Vertical(id="side"):
-                yield Panel(id="telemetry")
+                yield Panel(id="telemetry", wrap=False)
                 yield CanvasView(id="camera")
                 yield Panel(id="question")
         yield Panel(id="feed")
@@ -239,6 +239,9 @@ class HarpsApp(App[None]):
         if view.has_focus:
             x, y = proj.point(*view.cursor)
             subtitle += f"  cursor {x:.0f}, {y:.0f}"
+        elif size.width >= 60:
+            area = live.scenario.area
+            subtitle += f"  x 0-{area.width:.0f} m east, y 0-{area.height:.0f} m north"
         set_titles(view, subtitle=subtitle)
 
     def draw_camera(self) -> None:

@@ -247,9 +247,11 @@ class Panel(Widget):
 
     DEFAULT_CSS = "Panel { height: 1; }"
 
-    def __init__(self, *, id: str | None = None, classes: str | None = None) -> None:
+    def __init__(self, *, id: str | None = None, classes: str | None = None, wrap: bool = True) -> None:
         super().__init__(id=id, classes=classes)
         self._text = Text()
+        self.wrap = wrap
+        """False: each line is cut to the panel's width with an ellipsis instead of wrapping."""
 
     @property
     def text(self) -> Text:
@@ -263,4 +265,10 @@ class Panel(Widget):
         self.refresh()
 
     def render(self) -> Text:
-        return self._text
+        if self.wrap:
+            return self._text
+        width = self.content_region.width
+        lines = self._text.split("\n")
+        for line in lines:
+            line.truncate(width, overflow="ellipsis")
+        return Text("\n").join(lines)

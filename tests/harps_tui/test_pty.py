@@ -3,66 +3,20 @@
 
 from __future__ import annotations
 
-import fcntl
-import os
 import signal
-import struct
-import subprocess
 import sys
-import termios
-import threading
 import time
 from pathlib import Path
 
 from analysis.session_log import load_session
-
-
-class Terminal:
-    """A child process on a pty of a given size, its output drained in a thread."""
-
-    def __init__(self, argv: list[str], cwd: Path, columns: int = 120, rows: int = 40) -> None:
-        self.master, slave = os.openpty()
-        fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", rows, columns, 0, 0))
-        env = {**os.environ, "TERM": "xterm-256color", "COLUMNS": str(columns), "LINES": str(rows)}
-        self.proc = subprocess.Popen(argv, stdin=slave, stdout=slave, stderr=slave, cwd=cwd, env=env,
-                                     start_new_session=True, close_fds=True)
-        os.close(slave)
-        self.output = bytearray()
-        self._reader = threading.Thread(target=self._drain, daemon=True)
-        self._reader.start()
-
-    def _drain(self) -> None:
-        while True:
-            try:
-                chunk = os.read(self.master, 65536)
-            except OSError:
-                return
-            if not chunk:
-                return
-            self.output += chunk
-
-    def wait_for(self, text: bytes, timeout: float) -> bool:
-        end = time.monotonic() + timeout
-        while time.monotonic() < end:
-            if text in self.output:
-                return True
-            if self.proc.poll() is not None:
-                return False
-            time.sleep(0.1)
-        return False
-
-    def type(self, text: str) -> None:
-        for ch in text:  # a typist, not a paste
-            os.write(self.master, ch.encode())
-            time.sleep(0.005)
-        os.write(self.master, b"\r")
+from harps_tui.pseudo_terminal import PseudoTerminal
 
 
 def test_typed_sketch_and_statement_survive_a_hangup(tmp_path: Path) -> None:
     logs = tmp_path / "logs"
-    term = Terminal([sys.executable, "-m", "harps_tui", "--seed", "5", "--log-dir", str(logs)], cwd=tmp_path)
+    term = PseudoTerminal([sys.executable, "-m", "harps_tui", "--seed", "5", "--log-dir", str(logs)], cwd=tmp_path)
     try:
-        assert term.wait_for(b"telemetry", timeout=120), term.output[-2000:]
+        assert term.wait_for(b"telemetry", timeout=120), term.since(0.0)[-2000:]
         assert term.wait_for(b"fly to", timeout=120), "the planner never made a first decision"
         term.type("sketch Pond 215,330 300,300 330,230 240,190")
         assert term.wait_for(b"sketch 'Pond' added", timeout=30)
@@ -72,9 +26,7 @@ def test_typed_sketch_and_statement_survive_a_hangup(tmp_path: Path) -> None:
         term.proc.send_signal(signal.SIGHUP)
         assert term.proc.wait(timeout=30) is not None
     finally:
-        if term.proc.poll() is None:
-            term.proc.kill()
-        os.close(term.master)
+        term.close()
     files = list(logs.glob("session-*-seed5.mcap"))
     assert len(files) == 1
     frames = load_session(files[0])

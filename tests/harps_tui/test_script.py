@@ -1,0 +1,85 @@
+"""``harps script``: the format's mistakes are reported by line with exit 2; the example script runs
+the real console headless and gives the same log twice."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from analysis.session_log import load_session
+from harps_tui.cli import EXIT_USAGE, main
+from harps_tui.script import ScriptError, parse_script
+
+EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "operator.harps"
+
+
+@pytest.mark.parametrize(("text", "message"), [
+    ("wait", "line 1: 'wait S' takes one non-negative number"),
+    ("wait -3", "non-negative"),
+    ("type", "line 1: 'type' needs the text"),
+    ("keys", "needs at least one key name"),
+    ("until 30", "write 'until end'"),
+    ("answer sometimes", "answer policy must be one of yes, no, dontknow, truth, never"),
+    ("answer truth accuracy", "unknown answer option"),
+    ("answer truth delay=soon", "delay must be a number"),
+    ("survey 1 2 3", "takes the 14 answers"),
+    ("wait 1\nseed 4", "line 2: 'seed' must come before"),
+    ("seed four", "seed must be a whole number"),
+    ("# a comment\n\njump 3", "line 3: unknown instruction 'jump'"),
+])
+def test_script_mistakes_name_the_line(text: str, message: str) -> None:
+    with pytest.raises(ScriptError) as err:
+        parse_script(text)
+    assert message in str(err.value)
+
+
+def test_the_example_parses() -> None:
+    script = parse_script(EXAMPLE.read_text())
+    assert script.seed == 3 and script.mode == "both"
+    assert [s.verb for s in script.steps][:2] == ["answer", "type"]
+    assert script.steps[1].args == ("v 215 330",)
+
+
+def test_cli_reports_a_bad_script_and_a_missing_file_with_exit_2(tmp_path: Path, capsys) -> None:  # noqa: ANN001
+    bad = tmp_path / "bad.harps"
+    bad.write_text("wait 2\nfly away\n")
+    assert main(["script", str(bad)]) == EXIT_USAGE
+    assert "bad.harps: line 2: unknown instruction 'fly'" in capsys.readouterr().err
+    assert main(["script", str(tmp_path / "none.harps")]) == EXIT_USAGE
+    assert "cannot read" in capsys.readouterr().err
+    early = tmp_path / "early.harps"
+    early.write_text("survey 1 1 1 1 1 1 1 1 1 1 1 1 1 1\n")
+    assert main(["script", str(early), "--out", str(tmp_path / "e.mcap")]) == EXIT_USAGE
+    assert "the survey comes after the trial" in capsys.readouterr().err
+
+
+def _payloads(path: Path) -> dict[str, list]:
+    frames = load_session(path)
+    out = {}
+    for key, frame in frames.items():
+        if key in ("session", "log") or frame.empty:
+            continue
+        frame = frame.drop(columns=[c for c in ("session", "elapsed_s") if c in frame.columns])  # wall clock
+        out[key] = json.loads(frame.reset_index().to_json(orient="records", default_handler=str))
+    return out
+
+
+def test_the_example_script_runs_the_console_and_repeats_exactly(tmp_path: Path, capsys) -> None:  # noqa: ANN001
+    runs = []
+    for name in ("a.mcap", "b.mcap"):
+        assert main(["script", str(EXAMPLE), "--out", str(tmp_path / name), "--json"]) == 0
+        runs.append(json.loads(capsys.readouterr().out.strip().splitlines()[-1]))
+    assert {k: v for k, v in runs[0].items() if k != "file"} == {k: v for k, v in runs[1].items() if k != "file"}
+    summary = runs[0]
+    assert summary["human"] == "operator" and summary["survey"] is True and summary["seed"] == 3
+    assert summary["sketches"] == 3 and summary["statements"] == 2
+    a, b = _payloads(tmp_path / "a.mcap"), _payloads(tmp_path / "b.mcap")
+    assert a == b
+    commands = [row["text"] for row in a["harps/command"]]
+    assert commands[:5] == ["v 215 330", "v 300 300", "v 330 230", "v 240 190", "done Pond"]
+    assert "cam 2" in commands  # key 2 on the map
+    assert all(row["accepted"] for row in a["harps/command"])
+    assert [row["label"] for row in a["harps/sketch"]] == ["Pond", "Woods", "Field"]
+    assert len(a["harps/survey"]) == 14
