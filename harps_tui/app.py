@@ -166,7 +166,10 @@ class HarpsApp(App[None]):
                     break
                 self.live.advance()
         finally:
-            self.call_from_thread(self._stepped)
+            try:
+                self.call_from_thread(self._stepped)
+            except RuntimeError:  # the app closed meanwhile (quit or hang-up): nothing left to draw
+                pass
 
     def _stepped(self) -> None:
         self._stepping = False
