@@ -15,6 +15,7 @@ from __future__ import annotations
 import asyncio
 import signal
 import time
+from collections import deque
 from pathlib import Path
 from typing import Literal
 
@@ -22,6 +23,8 @@ import numpy as np
 from rich.text import Text
 from textual.app import App, ComposeResult, SystemCommand
 from textual.binding import Binding
+from textual.events import Resize
+from textual.geometry import Size
 from textual.containers import Horizontal, Vertical
 from textual.screen import Screen
 
@@ -29,8 +32,8 @@ from core.scenario import Scenario
 from core.trial import TrialSpec
 from harps_tui.camera_render import View, render_view, target_in_view
 from harps_tui.canvas import Terrain
-from harps_tui.commands import AnswerCommand, ClockCommand, ViewCommand
-from harps_tui.live import ConsoleSession
+from harps_tui.commands import ClockCommand, ViewCommand
+from harps_tui.live import ConsoleSession, Reply
 from harps_tui.map_render import MapPainter, MapState, heat_cells
 from harps_tui.panels import feed_text, question_text, status_text, telemetry_text
 from harps_tui.screens import HelpScreen, ResultScreen, SurveyScreen
@@ -43,6 +46,9 @@ MAX_BATCH = 8
 """Most simulated seconds one worker batch steps (a fast clock catches up in batches)."""
 HEAT_INTERVAL_S = 2.0
 """Default wall seconds between heatmap recomputations (DESIGN section 6: 1-2 Hz at most)."""
+DRONE_CAMERA_SCALE = 2.0
+"""The drone's camera shows twice the field and range of its detector: the operator, like the
+paper's, can spot the target on the video before the automatic detection fires."""
 COMPACT_WIDTH, COMPACT_HEIGHT = 120, 36
 """Below either, the compact layout (80x24 must work)."""
 
@@ -92,6 +98,8 @@ class HarpsApp(App[None]):
         self._heat_at = -1e9
         self._heat_shape: tuple[int, int] | None = None
         self._ended_shown = False
+        self._queued: deque[str] = deque()
+        self._draining = False
         self._seen_version = -1
         self._timer = None
         self.map_build_ms: list[float] = []
@@ -107,7 +115,7 @@ class HarpsApp(App[None]):
                 yield Panel(id="telemetry", wrap=False)
                 yield CanvasView(id="camera")
                 yield Panel(id="question")
-        yield Panel(id="feed")
+        yield Panel(id="feed", wrap=False)
         yield Panel(id="reply")
         yield CommandLine(lambda: self.live.labels, id="command")
 
@@ -127,12 +135,18 @@ class HarpsApp(App[None]):
                     pass
         self.refresh_views()
 
-    def on_resize(self) -> None:
-        self._apply_layout()
+    def on_resize(self, event: Resize) -> None:
+        self._apply_layout(event.size)
 
-    def _apply_layout(self) -> None:
-        compact = self.size.width < COMPACT_WIDTH or self.size.height < COMPACT_HEIGHT
-        self.screen.set_class(compact, "-compact")
+    @property
+    def main_screen(self) -> Screen:
+        """The console's own screen (help, result and survey screens stack above it)."""
+        return self.screen_stack[0]
+
+    def _apply_layout(self, size: Size | None = None) -> None:
+        size = size or self.size  # during a resize event, self.size is still the old size
+        compact = size.width < COMPACT_WIDTH or size.height < COMPACT_HEIGHT
+        self.main_screen.set_class(compact, "-compact")
 
     def get_system_commands(self, screen: Screen):  # noqa: ANN201 - Textual's generator signature
         yield from super().get_system_commands(screen)
@@ -162,7 +176,7 @@ class HarpsApp(App[None]):
         """Worker thread: step ``n`` simulated seconds, then redraw on the UI thread."""
         try:
             for _ in range(n):
-                if self.live.finished:
+                if self.live.finished or self.live.paused:  # pause stops a batch under way too
                     break
                 self.live.advance()
         finally:
@@ -198,11 +212,11 @@ class HarpsApp(App[None]):
         """Redraw everything that may have changed."""
         live = self.live
         self.query_one("#status", Panel).show(status_text(live))
-        compact = self.screen.has_class("-compact")
+        compact = self.main_screen.has_class("-compact")
         self.query_one("#telemetry", Panel).show(telemetry_text(live, compact=compact, wall_times=self.show_wall_times))
         self.query_one("#question", Panel).show(question_text(live))
         feed = self.query_one("#feed", Panel)
-        feed.show(feed_text(live, max(1, feed.size.height - 2) if feed.size.height else 3))
+        feed.show(feed_text(live, feed.size.height or 3))  # size is the content size, inside the border
         self.draw_camera()
         self.draw_map()
         if live.finished:
@@ -228,11 +242,11 @@ class HarpsApp(App[None]):
         d = live.drone
         decision = live.decision
         destination = None
-        if decision is not None and live.session.action_end is not None:
+        if decision is not None and live.action_end is not None:
             destination = tuple(live.scenario.roads.nodes[decision.destination])
         state = MapState(
             drone=(d.x, d.y, d.heading_deg), trail=list(live.trail), destination=destination,
-            sketches=[(sk.label, sk.vertices) for sk in live.session.codebook.sketches], draft=list(live.draft),
+            sketches=list(live.sketches), draft=list(live.draft),
             heat=heat, cursor=view.cursor if view.has_focus else None,
         )
         canvas = self.painter.frame(size.width, size.height, state)
@@ -252,7 +266,7 @@ class HarpsApp(App[None]):
         view = self.query_one("#camera", CanvasView)
         if live.camera == 0:
             d, sensor = live.drone, live.scenario.sensor
-            pose = View(d.x, d.y, d.heading_deg, 2 * sensor.cone_deg, 2 * sensor.detect_m)
+            pose = View(d.x, d.y, d.heading_deg, DRONE_CAMERA_SCALE * sensor.cone_deg, DRONE_CAMERA_SCALE * sensor.detect_m)
         else:
             cam = live.scenario.cameras[live.camera - 1]
             pose = View(cam.position[0], cam.position[1], cam.heading_deg, cam.fov_deg, cam.range_m)
@@ -276,22 +290,63 @@ class HarpsApp(App[None]):
         text = event.value.strip()
         if not text:
             return
-        if self.run_line(text):
-            event.input.remember(text)
+        event.input.remember(text)
+        accepted = self.run_line(text)
+        if accepted is not False:  # accepted, or queued behind a step (restored if refused)
             event.input.value = ""
-        else:
-            event.input.remember(text)  # kept in the input for correcting, and in the history
+        # refused: the text stays in the input for correcting (and is in the history)
 
-    def run_line(self, text: str) -> bool:
-        """Run one command line as the operator typed it; True when it was accepted."""
+    def run_line(self, text: str) -> bool | None:
+        """Run one command line as the operator typed it: True accepted, False refused, None
+        queued because the worker is in the middle of a step (the reply comes when it ends).
+
+        The console never waits for the planner: while a step holds the session, lines queue in
+        order and one worker thread carries them out after it.
+        """
         if text == "pause_toggle":
             text = "resume" if self.live.paused else "pause"
-        reply = self.live.execute(text)
+        if self._queued or self._draining or not self.live.lock.acquire(blocking=False):
+            self._queued.append(text)
+            if not self._draining:
+                self._draining = True
+                self.run_worker(self._drain_lines, thread=True, group="commands", exit_on_error=True)
+            return None
+        try:
+            reply = self.live.execute(text)
+        finally:
+            self.live.lock.release()
+        return self._show_reply(text, reply, queued=False)
+
+    def _drain_lines(self) -> None:
+        """Worker thread: carry out queued lines in order, each reply shown on the UI thread."""
+        while self._queued:
+            text = self._queued.popleft()
+            reply = self.live.execute(text)
+            try:
+                self.call_from_thread(self._show_reply, text, reply, True)
+            except RuntimeError:  # the app closed meanwhile
+                return
+        try:
+            self.call_from_thread(self._drained)
+        except RuntimeError:
+            pass
+
+    def _drained(self) -> None:
+        self._draining = False
+        if self._queued:  # lines typed after the worker found the queue empty
+            self._draining = True
+            self.run_worker(self._drain_lines, thread=True, group="commands", exit_on_error=True)
+
+    def _show_reply(self, text: str, reply: Reply, queued: bool) -> bool:
         line = self.query_one("#reply", Panel)
         line.show(Text(reply.message))
         line.set_class(not reply.ok, "-error")
         if not reply.ok:
             self.notify(reply.message, title=text, severity="warning", markup=False)
+            command_line = self.query_one(CommandLine)
+            if queued and not command_line.value:
+                command_line.value = text  # nothing entered is lost: the refused line comes back
+                command_line.cursor_position = len(text)
         command = reply.command
         if isinstance(command, ViewCommand) and command.action == "help":
             self.action_help()
@@ -300,8 +355,6 @@ class HarpsApp(App[None]):
             return True
         elif isinstance(command, ClockCommand):
             self._budget = 0.0
-        elif isinstance(command, AnswerCommand):
-            pass
         self.refresh_views()
         return reply.ok
 

@@ -10,10 +10,12 @@ lookups rather than geometry.
 from __future__ import annotations
 
 import math
+import unicodedata
 from dataclasses import dataclass
 
 import numpy as np
 from matplotlib.path import Path as PolygonPath
+from rich.cells import cell_len
 
 from core.scenario import Scenario
 
@@ -81,6 +83,11 @@ class Canvas:
     def put(self, column: int, row: int, char: str, fg: int | None = None, bg: int | None = None) -> None:
         """One cell (ignored off the canvas)."""
         if 0 <= row < self.rows and 0 <= column < self.columns:
+            old = self.chars[row, column]
+            if old == "" and column > 0:  # drawing over the right half of a wide character
+                self.chars[row, column - 1] = " "
+            elif not old.isascii() and cell_len(old) == 2 and column + 1 < self.columns:
+                self.chars[row, column + 1] = " "  # ... or over its left half
             self.chars[row, column] = char
             if fg is not None:
                 self.fg[row, column] = fg
@@ -88,9 +95,23 @@ class Canvas:
                 self.bg[row, column] = bg
 
     def text(self, column: int, row: int, text: str, fg: int | None = None, bg: int | None = None) -> None:
-        """A string from (column, row) rightwards, clipped (drawn literally: no markup)."""
-        for i, ch in enumerate(text):
-            self.put(column + i, row, ch, fg, bg)
+        """A string from (column, row) rightwards, clipped (drawn literally: no markup).
+
+        Characters are placed by their width on a terminal: a wide one (CJK, most emoji) takes
+        two cells (the second holds "", so the row keeps its width) and a zero-width one, such as
+        a combining accent left after NFC normalisation, is dropped.
+        """
+        c = column
+        for ch in unicodedata.normalize("NFC", text):
+            width = cell_len(ch)
+            if width == 0:
+                continue
+            if width == 2 and c + 1 >= self.columns:
+                break  # half a wide character cannot be drawn
+            self.put(c, row, ch, fg, bg)
+            if width == 2:
+                self.put(c + 1, row, "", fg, bg)
+            c += width
 
     def row_text(self, row: int) -> str:
         """The characters of one row (for tests)."""

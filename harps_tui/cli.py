@@ -17,6 +17,8 @@ from typing import Any
 from rich.console import Console
 from rich.table import Table
 
+from harps_tui.commands import MAX_SPEED
+
 EXIT_OK, EXIT_FAILURE, EXIT_USAGE = 0, 1, 2
 
 MODES = ("both", "active", "passive", "robot")
@@ -50,6 +52,7 @@ _positive_int = _typed(int, lambda v: v >= 1, "a whole number of at least 1")
 _non_negative_int = _typed(int, lambda v: v >= 0, "a whole number of at least 0")
 _positive_float = _typed(float, lambda v: math.isfinite(v) and v > 0, "a positive number")
 _probability = _typed(float, lambda v: 0.0 <= v <= 1.0, "a number between 0 and 1")
+_clock_speed = _typed(float, lambda v: math.isfinite(v) and 0 < v <= MAX_SPEED, f"a speed above 0 and at most {MAX_SPEED:g}")
 
 
 def _version() -> str:
@@ -76,7 +79,8 @@ def build_parser() -> argparse.ArgumentParser:
     tui.add_argument("--scenario", metavar="PATH", help="scenario TOML file (default: the embedded scenario)")
     tui.add_argument("--seed", type=_non_negative_int, default=None, help="random seed")
     tui.add_argument("--mode", choices=MODES, default="both", help="what the operator may do")
-    tui.add_argument("--speed", type=_positive_float, default=1.0, help="simulated seconds per wall second")
+    tui.add_argument("--speed", type=_clock_speed, default=1.0,
+                     help=f"simulated seconds per wall second (default 1, at most {MAX_SPEED:g})")
     tui.add_argument("--log-dir", metavar="DIR", default="logs", help="folder for the session log")
     tui.add_argument("--planner", choices=("predictive", "blind"), default="predictive", help="default predictive")
     tui.add_argument("--sims", type=_positive_int, default=None, help="simulations per decision (default 2000)")

@@ -146,11 +146,17 @@ def _label_and_speed(words: list[str], example: str) -> tuple[str, float | None]
     return " ".join(words), speed
 
 
+_LOOKS_LIKE_A_VERTEX = re.compile(r"[0-9.][,;]|[,;][-0-9.]")
+
+
 def _parse_sketch(rest: str) -> SketchCommand:
-    words = rest.split()
+    words = re.sub(r"\s*,\s*", ",", rest).split()  # "150, 300" is the vertex 150,300
     first_point = next((i for i, w in enumerate(words) if _POINT.match(w)), None)
     if first_point is None or first_point == 0:
         raise CommandError(f"a sketch is a label then vertices x,y in metres, e.g. '{SKETCH_EXAMPLE}'")
+    odd = next((w for w in words[:first_point] if _LOOKS_LIKE_A_VERTEX.search(w)), None)
+    if odd is not None:  # a mistyped first vertex would otherwise silently become part of the label
+        raise CommandError(f"{odd!r} is not a vertex x,y in metres (e.g. 150,300): correct it, or rename the sketch")
     label = " ".join(words[:first_point])
     points: list[tuple[float, float]] = []
     tail: list[str] = []
@@ -192,7 +198,7 @@ def _parse_speed(rest: str) -> ClockCommand:
 
 def _parse_camera(rest: str, cameras: int) -> CameraCommand:
     words = rest.split()
-    if len(words) != 1 or not words[0].isdigit():
+    if len(words) != 1 or not (words[0].isascii() and words[0].isdecimal() and len(words[0]) <= 3):
         raise CommandError(f"say which camera, e.g. 'cam 3' (1 to {cameras}, 0 for the drone's)")
     index = int(words[0])
     if index > cameras:

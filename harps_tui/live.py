@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from core.codebook import SketchError, make_sketch
+from core.codebook import make_sketch
 from core.dynamics import TARGET_X, TARGET_Y
 from core.events import (
     AnswerGiven, BeliefSummary, CameraSwitched, CommandEntered, Decision, DroneState, Event, QuestionAsked, SketchAdded,
@@ -34,8 +34,8 @@ from core.scenario import Scenario
 from core.session import Session, SessionConfig, SessionError
 from core.trial import TrialSpec, session_metadata
 from harps_tui.commands import (
-    AnswerCommand, CameraCommand, CancelCommand, ClockCommand, Command, CommandError, DoneCommand, SketchCommand,
-    StatementCommand, UndoCommand, VertexCommand, ViewCommand, parse_command,
+    AnswerCommand, CameraCommand, CancelCommand, ClockCommand, Command, DoneCommand, SketchCommand, StatementCommand,
+    UndoCommand, VertexCommand, ViewCommand, parse_command,
 )
 from harps_tui.survey import SurveyItem
 
@@ -53,6 +53,26 @@ class Reply:
     message: str
     command: Command | None = None
     """The parsed command (None when it did not parse)."""
+
+
+@dataclass(frozen=True)
+class _View:
+    """What the screen may read of the session, taken under the lock."""
+
+    t: float
+    action_end: float | None
+    pending: tuple[int, str, float] | None
+    labels: tuple[str, ...]
+    sketches: tuple[tuple[str, np.ndarray], ...]
+    finished: bool
+    ended: TrialEnded | None
+    xy: np.ndarray
+    weights: np.ndarray
+
+
+_TRIAL_COMMANDS = (SketchCommand, VertexCommand, DoneCommand, UndoCommand, CancelCommand, StatementCommand,
+                   AnswerCommand)
+"""Commands that change what the robot is told: refused once the trial is over."""
 
 
 @dataclass(frozen=True)
@@ -102,28 +122,52 @@ class ConsoleSession:
         self.survey_done = False
         self.version = 0
         """Grows whenever anything on the screen may have changed."""
+        self._view = _View(0.0, None, None, (), (), False, None, np.zeros((0, 2)), np.zeros(0))
         self._write(self.session.start())
+        self._publish()
 
     # -- state for the screen ------------------------------------------------------------------
+    # The screen reads a view published under the lock after every step and command, never the
+    # session itself: while the worker steps, the session's clock and flight are mid-update.
 
     @property
     def t(self) -> float:
         """Simulated seconds so far."""
-        return self.session.time
+        return self._view.t
+
+    @property
+    def action_end(self) -> float | None:
+        """Simulated second the action under way ends, or None."""
+        return self._view.action_end
+
+    @property
+    def pending(self) -> tuple[int, str, float] | None:
+        """(question id, text, asked at) of the question waiting for an answer, or None."""
+        return self._view.pending
 
     @property
     def finished(self) -> bool:
         """The trial is over (captured, out of time, or stopped)."""
-        return self.session.finished
+        return self._view.finished
 
     @property
     def ended(self) -> TrialEnded | None:
-        return self.session.ended
+        return self._view.ended
 
     @property
     def labels(self) -> tuple[str, ...]:
         """Labels of the sketches in the codebook."""
-        return self.session.codebook.labels
+        return self._view.labels
+
+    @property
+    def sketches(self) -> tuple[tuple[str, np.ndarray], ...]:
+        """(label, reduced polygon) of every sketch in the codebook."""
+        return self._view.sketches
+
+    @property
+    def asks(self) -> bool:
+        """The robot asks questions in this mode."""
+        return self.session.asks
 
     @property
     def camera_name(self) -> str:
@@ -131,17 +175,23 @@ class ConsoleSession:
 
     def question(self) -> tuple[str, float | None] | None:
         """(text, simulated seconds left to answer) of the pending question, or None."""
-        pending = self.session.pending_question
-        if pending is None:
+        view = self._view
+        if view.pending is None:
             return None
-        end = self.session.action_end
-        return pending[1], None if end is None else max(0.0, end - self.t)
+        return view.pending[1], None if view.action_end is None else max(0.0, view.action_end - view.t)
 
     def particles(self) -> tuple[np.ndarray, np.ndarray]:
-        """Copies of the belief's target positions (n, 2) and weights, for the heatmap."""
-        with self.lock:
-            b = self.session.belief
-            return b.states[:, [TARGET_X, TARGET_Y]].copy(), b.weights.copy()
+        """The belief's target positions (n, 2) and weights as last published, for the heatmap."""
+        view = self._view
+        return view.xy, view.weights
+
+    def _publish(self) -> None:
+        """Take the screen's view of the session (call with the lock held)."""
+        s = self.session
+        b = s.belief
+        self._view = _View(s.time, s.action_end, s.pending_question, s.codebook.labels,
+                           tuple((sk.label, sk.vertices) for sk in s.codebook.sketches), s.finished, s.ended,
+                           b.states[:, [TARGET_X, TARGET_Y]], b.weights.copy())
 
     # -- the clock -----------------------------------------------------------------------------
 
@@ -152,6 +202,7 @@ class ConsoleSession:
                 return []
             events = self.session.step()
             self._write(events)
+            self._publish()
             return events
 
     def run_for(self, seconds: float) -> None:
@@ -169,19 +220,20 @@ class ConsoleSession:
                 command = parse_command(text, self.labels, len(self.scenario.cameras))
                 message, events = self._carry_out(command)
                 reply = Reply(True, message, command)
-            except (CommandError, SessionError, SketchError) as exc:
+            except ValueError as exc:  # CommandError, SessionError, SketchError, and any other refusal
                 reply, events = Reply(False, str(exc)), []
             self._log(CommandEntered(self.t, text, reply.ok, reply.message))
             if not reply.ok:
                 self._feed("error", f"{text}: {reply.message}")
             self._write(events)
+            self._publish()
             self.version += 1
             return reply
 
     def _carry_out(self, command: Command) -> tuple[str, list[Event]]:
         """What ``command`` does: (the reply, the session's events). Raises with what to do instead."""
-        if isinstance(command, (SketchCommand, DoneCommand)) and self.finished:
-            raise SessionError("the trial is over: sketches no longer reach the robot")
+        if isinstance(command, _TRIAL_COMMANDS) and self.session.finished:
+            raise SessionError("the trial is over: sketches, statements and answers no longer reach the robot")
         if isinstance(command, SketchCommand):
             return self._sketch(command.label, list(command.points), command.speed_factor)
         if isinstance(command, VertexCommand):
@@ -254,6 +306,7 @@ class ConsoleSession:
             if self.recorder.closed:
                 return
             self._write(self.session.stop())
+            self._publish()
             self.recorder.close()
 
     # -- events -> log and screen state --------------------------------------------------------

@@ -12,6 +12,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from rich.cells import cell_len
 
 from core.scenario import Area, Scenario
 from harps_tui.canvas import (
@@ -158,7 +159,7 @@ class MapPainter:
             _polygon(canvas, proj, [tuple(v) for v in vertices], SKETCH, "•")
             cx, cy = np.asarray(vertices).mean(axis=0)
             c, r = proj.cell(cx, cy)
-            canvas.text(c - len(label) // 2, r, label, SKETCH)
+            canvas.text(c - cell_len(label) // 2, r, label, SKETCH)
         if state.draft:
             _polygon(canvas, proj, state.draft, DRAFT, "+", closed=False)
         for x, y in state.trail:
@@ -173,8 +174,8 @@ class MapPainter:
         canvas.put(*proj.cell(dx, dy), ARROWS[int(((heading % 360.0) + 22.5) // 45.0) % 8], DRONE)
         if state.cursor is not None:
             c, r = state.cursor
-            canvas.put(c, r, "✛" if canvas.chars[r % max(rows, 1), c % max(columns, 1)] == " " else
-                       str(canvas.chars[r % max(rows, 1), c % max(columns, 1)]), CURSOR_FG, CURSOR_BG)
+            under = str(canvas.chars[r % max(rows, 1), c % max(columns, 1)])
+            canvas.put(c, r, "✛" if under in (" ", "") or cell_len(under) != 1 else under, CURSOR_FG, CURSOR_BG)
         return canvas
 
 

@@ -34,7 +34,7 @@ def telemetry_text(live: ConsoleSession, *, compact: bool = False, wall_times: b
     """Time, flight, action, planner figures (with the ``top`` actions) and the belief."""
     d = live.drone
     decision = live.decision
-    end = live.session.action_end
+    end = live.action_end
     eta = "" if end is None else f" ETA {max(0.0, end - live.t):.0f} s"
     b = live.belief
     text = Text()
@@ -64,7 +64,7 @@ def telemetry_text(live: ConsoleSession, *, compact: bool = False, wall_times: b
 
 def question_text(live: ConsoleSession) -> Text:
     """The robot's question with its keys and countdown, or why there is none."""
-    if not live.session.asks:
+    if not live.asks:
         return Text(f"No questions in {live.config.mode} mode.", style="dim")
     q = live.question()
     if q is None:
@@ -73,9 +73,9 @@ def question_text(live: ConsoleSession) -> Text:
     text = Text()
     text.append("ROBOT ASKS: ", style="bold cyan")
     text.append(question + "\n", style="bold")
-    text.append("[y] yes  [n] no  [d] don't know", style="cyan")
+    text.append("[y]es [n]o [d]on't know", style="cyan")  # short enough for the compact layout's 34 columns
     if left is not None:
-        text.append(f"   {left:.0f} s left", style="bold yellow" if left > 3 else "bold red")
+        text.append(f"  {left:.0f} s left", style="bold yellow" if left > 3 else "bold red")
     return text
 
 

@@ -136,6 +136,8 @@ class SurveyScreen(Screen[list[tuple[SurveyItem, float | None]]]):
         self.query_one("#survey-input", Input).placeholder = f"0-{SCALE_MAX}" + (" or na" if item.allows_na else "")
 
     def on_input_submitted(self, event: Input.Submitted) -> None:
+        if len(self.answers) >= len(SURVEY_ITEMS):
+            return  # a second Enter after the last item, before the screen has closed
         error = self.query_one("#survey-error", Static)
         try:
             value = parse_rating(event.value, self.item)

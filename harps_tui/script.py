@@ -7,7 +7,8 @@ session would write. One instruction per line; ``#`` starts a comment:
 ====================================  =====================================================
 ``seed N`` / ``mode M``               session seed and mode (before anything else; the
                                       command line's ``--seed`` wins)
-``type TEXT``                         type TEXT into the command line and press Enter
+``type TEXT``                         type TEXT into the command line (replacing what it
+                                      holds) and press Enter
 ``keys K1 K2 ...``                    press keys (Textual key names: ``escape``, ``space``,
                                       ``up``, ``enter``, ``y``, ``3``, ...)
 ``wait S``                            let S simulated seconds pass
@@ -27,6 +28,7 @@ A script that does not reach the end of the trial leaves it "stopped" when the s
 from __future__ import annotations
 
 import argparse
+import math
 import shlex
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -77,9 +79,12 @@ class AnswerPolicy:
 
 def _number(text: str, step: Step, what: str) -> float:
     try:
-        return float(text)
+        value = float(text)
     except ValueError:
         raise ScriptError(f"line {step.line}: {what} must be a number, got {text!r}") from None
+    if not math.isfinite(value):
+        raise ScriptError(f"line {step.line}: {what} must be a finite number, got {text!r}")
+    return value
 
 
 def parse_script(text: str, path: str = "<script>") -> Script:
@@ -92,14 +97,18 @@ def parse_script(text: str, path: str = "<script>") -> Script:
             continue
         verb, _, rest = line.partition(" ")
         verb = verb.casefold()
-        step = Step(number, verb, tuple(shlex.split(rest)) if verb not in ("type",) else (rest,))
+        try:
+            args = (rest,) if verb == "type" else tuple(shlex.split(rest))
+        except ValueError as exc:  # an unbalanced quote
+            raise ScriptError(f"line {number}: {exc}") from None
+        step = Step(number, verb, args)
         if verb in ("seed", "mode"):
             if started:
                 raise ScriptError(f"line {number}: '{verb}' must come before the first instruction")
             if len(step.args) != 1:
                 raise ScriptError(f"line {number}: '{verb}' takes one value")
             if verb == "seed":
-                if not step.args[0].isdigit():
+                if not (step.args[0].isascii() and step.args[0].isdecimal() and len(step.args[0]) <= 12):
                     raise ScriptError(f"line {number}: seed must be a whole number, got {step.args[0]!r}")
                 script.seed = int(step.args[0])
             else:
@@ -221,7 +230,7 @@ class ScriptRunner:
 
     async def _maybe_answer(self, pilot) -> None:  # noqa: ANN001
         policy, live = self.policy, self.app.live
-        pending = live.session.pending_question
+        pending = live.pending
         if pending is None or policy.kind == "never":
             return
         qid, _, asked = pending

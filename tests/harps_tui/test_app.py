@@ -4,6 +4,7 @@ state, on the screen and on the logged messages."""
 from __future__ import annotations
 
 import asyncio
+import threading
 from pathlib import Path
 
 from analysis.session_log import load_session
@@ -127,7 +128,7 @@ async def test_camera_switch_by_key_and_command_is_logged(tmp_path: Path) -> Non
 async def test_pause_and_speed_on_the_wall_clock(tmp_path: Path) -> None:
     app = console_app(tmp_path / "s.mcap", clock="wall", speed=20.0)
     async with app.run_test(size=(120, 40)) as pilot:
-        for _ in range(100):
+        for _ in range(1200):  # up to a minute: a cold numba cache makes the first decision slow
             await asyncio.sleep(0.05)
             if app.live.t >= 5:
                 break
@@ -179,3 +180,61 @@ async def test_help_by_key_and_command_and_labels_shown_literally(tmp_path: Path
         assert "sketch [b]Pond added" in str(app.query_one("#feed").render())
         strips = "".join(s.text for s in app.query_one(MapView)._strips)
         assert "[b]Pond" in strips
+
+
+async def test_layout_follows_resizes_even_under_the_help_screen(tmp_path: Path) -> None:
+    app = console_app(tmp_path / "s.mcap")
+    async with app.run_test(size=(160, 50)) as pilot:
+        assert not app.main_screen.has_class("-compact")
+        await pilot.resize_terminal(80, 24)
+        await pilot.pause()
+        assert app.main_screen.has_class("-compact")
+        await type_line(pilot, "help")
+        await pilot.resize_terminal(160, 50)
+        await pilot.pause()
+        assert not app.main_screen.has_class("-compact") and not app.screen.has_class("-compact")
+
+
+async def test_wide_characters_in_a_label_keep_the_map_rows_aligned(tmp_path: Path) -> None:
+    app = console_app(tmp_path / "s.mcap")
+    async with app.run_test(size=(160, 50)) as pilot:
+        app.query_one(CommandLine).value = "sketch Big 池塘🌲 Cafe\u0301 115,630 400,600 430,530 140,490"  # pasted
+        await pilot.press("enter")
+        await pilot.pause()
+        assert app.live.labels == ("Big 池塘🌲 Cafe\u0301",)
+        view = app.query_one(MapView)
+        assert {strip.cell_length for strip in view._strips} == {view.canvas_size.width}
+        row = next(s.text for s in view._strips if "池" in s.text)
+        assert "Big 池塘🌲 Café" in row  # the accent composed into one cell
+
+
+async def test_lines_typed_during_a_step_queue_in_order_and_a_refused_one_comes_back(tmp_path: Path) -> None:
+    app = console_app(tmp_path / "s.mcap")
+    async with app.run_test(size=(160, 50)) as pilot:
+        release = threading.Event()
+        held = threading.Event()
+
+        def step_in_progress() -> None:  # what the clock's worker does while it plans
+            with app.live.lock:
+                held.set()
+                release.wait(30)
+
+        holder = threading.Thread(target=step_in_progress)
+        holder.start()
+        held.wait(5)
+        command = app.query_one(CommandLine)
+        for line in (POND, "target is nort of Pond", "target is not north of Pond"):
+            command.value = line
+            await pilot.press("enter")
+        assert command.value == "" and app.live.labels == ()  # queued, the console did not wait
+        release.set()
+        holder.join()
+        for _ in range(50):
+            await pilot.pause(0.05)
+            if not app._draining:
+                break
+        assert app.live.labels == ("Pond",)
+        assert command.value == "target is nort of Pond"  # refused after the step: put back for correcting
+    f = frames(app)
+    assert f["harps/command"]["text"].tolist() == [POND, "target is nort of Pond", "target is not north of Pond"]
+    assert f["harps/command"]["accepted"].tolist() == [True, False, True]

@@ -25,6 +25,11 @@ def test_sketch_in_one_line_with_and_without_metadata() -> None:
     assert parse("sketch Marsh 1,1 9,1 5,9 impassable").speed_factor == 0.0
 
 
+def test_a_space_after_the_comma_is_still_a_vertex() -> None:
+    assert parse("sketch Pond 150, 300 200 ,300 250 , 200") == SketchCommand(
+        "Pond", ((150.0, 300.0), (200.0, 300.0), (250.0, 200.0)), None)
+
+
 def test_vertex_done_undo_cancel() -> None:
     assert parse("v 120 340") == VertexCommand(120.0, 340.0)
     assert parse("v 120,340") == VertexCommand(120.0, 340.0)
@@ -64,6 +69,10 @@ def test_statements_answers_cameras_clock_and_views() -> None:
     ("speed 1000", "at most 64"),
     ("speed nan", "finite"),
     ("pause now", "takes nothing after it"),
+    ("cam ²", "which camera"),
+    ("cam " + "9" * 5000, "which camera"),
+    ("sketch Pond 150;300 200,300 250,200", "'150;300' is not a vertex"),
+    ("sketch Pond 10.,20 30,40 50,10", "'10.,20' is not a vertex"),
     ("skech Pond 1,1 2,2 3,1", "unknown command 'skech'; did you mean: sketch"),
 ])
 def test_mistakes_say_what_to_type(text: str, message: str) -> None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import threading
 from pathlib import Path
 
 import pytest
@@ -115,3 +116,36 @@ def test_survey_items_ratings_and_scores(tmp_path: Path) -> None:
 
 def test_console_log_name_is_start_time_and_seed() -> None:
     assert default_console_log("logs", 7, 1_700_000_000_000_000_000) == Path("logs/session-20231114T221320Z-seed7.mcap")
+
+
+def test_nothing_reaches_the_robot_after_the_trial(tmp_path: Path) -> None:
+    live = console(tmp_path)
+    live.close()
+    for line in ("target is on the road", "sketch Pond 215,330 300,300 330,230", "v 1 1", "y"):
+        reply = live.execute(line)
+        assert not reply.ok and "the trial is over" in reply.message
+    assert live.execute("cam 2").ok  # looking is still allowed
+    assert live.session.summary()["statements"] == 0
+
+
+def test_the_screen_never_sees_the_clock_run_ahead_while_a_worker_steps(tmp_path: Path) -> None:
+    live = console(tmp_path)
+    stop = threading.Event()
+
+    def worker() -> None:
+        while not stop.is_set() and not live.finished and live.t < 150:
+            live.advance()
+
+    thread = threading.Thread(target=worker)
+    thread.start()
+    seen = [live.t]
+    while thread.is_alive():
+        seen.append(live.t)
+        question = live.question()
+        if question is not None and question[1] is not None:
+            assert question[1] >= 0
+    stop.set()
+    thread.join()
+    live.close()
+    assert all(b >= a for a, b in zip(seen, seen[1:])), "the published time went backwards"
+    assert seen[-1] > 20

@@ -28,6 +28,10 @@ EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "operator.harps"
     ("wait 1\nseed 4", "line 2: 'seed' must come before"),
     ("seed four", "seed must be a whole number"),
     ("# a comment\n\njump 3", "line 3: unknown instruction 'jump'"),
+    ('keys "', "line 1: No closing quotation"),
+    ("wait nan", "finite"),
+    ("answer yes delay=inf", "finite"),
+    ("seed ²", "whole number"),
 ])
 def test_script_mistakes_name_the_line(text: str, message: str) -> None:
     with pytest.raises(ScriptError) as err:
