@@ -166,6 +166,8 @@ def _polyline(entity_id: str, t: float, flat: list[float], color: tuple[float, f
     return {
         "timestamp": _time(t), "frame_id": "map", "id": entity_id, "lifetime": {"sec": 0, "nsec": 0},
         "frame_locked": False, "metadata": [],
+        # Foxglove's schema requires every primitive list, even the ones an entity does not use.
+        "arrows": [], "cubes": [], "spheres": [], "cylinders": [], "triangles": [], "models": [],
         "lines": [{"type": 1 if label else 0, "pose": _IDENTITY_POSE, "thickness": 2.0, "scale_invariant": True,
                    "points": points, "color": {"r": color[0], "g": color[1], "b": color[2], "a": 1.0},
                    "colors": [], "indices": []}],

@@ -1,0 +1,74 @@
+"""Every Foxglove message a session writes is valid under Foxglove's own published JSON schemas
+(kept in tests/data/foxglove), so the logs open in Foxglove Studio as its well-known types."""
+
+from __future__ import annotations
+
+import base64
+import json
+from pathlib import Path
+
+import jsonschema
+import numpy as np
+import pytest
+from mcap.reader import make_reader
+
+from core.session import SessionConfig
+from core.trial import TrialSpec, run_trial
+from harps_tui.live import ConsoleSession
+
+SCHEMAS = Path(__file__).resolve().parents[1] / "data" / "foxglove"
+TOPICS = {"/belief/grid": "Grid", "/drone/fix": "LocationFix", "/scene": "SceneUpdate", "/log": "Log"}
+
+
+def published(name: str) -> dict:
+    return json.loads((SCHEMAS / f"{name}.json").read_text())
+
+
+@pytest.fixture(scope="module")
+def logs(tmp_path_factory: pytest.TempPathFactory) -> list[Path]:
+    out = tmp_path_factory.mktemp("foxglove")
+    quick = dict(simulations=200, particles=2000)
+    sim = out / "sim.mcap"
+    run_trial(TrialSpec(seed=3, session=SessionConfig(**quick)), sim)
+    spec = TrialSpec(seed=2, session=SessionConfig(human="operator", **quick))
+    live = ConsoleSession(spec.load(), spec, out / "console.mcap", start_ns=0)
+    live.execute("sketch [b]Pond 215,330 300,300 330,230 240,190")
+    live.execute("target is not north of Pond")
+    live.run_for(30)
+    live.close()
+    return [sim, out / "console.mcap"]
+
+
+def test_the_kept_schemas_are_foxglove_schemas() -> None:
+    for name in TOPICS.values():
+        schema = published(name)
+        assert schema["title"] == f"foxglove.{name}"
+        jsonschema.validators.validator_for(schema).check_schema(schema)
+
+
+def test_every_foxglove_message_validates_against_the_published_schema(logs: list[Path]) -> None:
+    for path in logs:
+        seen = dict.fromkeys(TOPICS, 0)
+        with path.open("rb") as f:
+            for schema, channel, message in make_reader(f).iter_messages(topics=list(TOPICS)):
+                name = TOPICS[channel.topic]
+                assert schema.name == f"foxglove.{name}", (path.name, channel.topic)
+                payload = json.loads(message.data)
+                reference = published(name)
+                jsonschema.validate(payload, reference)
+                missing = set(reference.get("required", reference["properties"])) - set(payload)
+                assert not missing, (path.name, channel.topic, missing)
+                seen[channel.topic] += 1
+        assert all(seen.values()), (path.name, seen)
+
+
+def test_the_grid_payload_decodes_as_its_fields_say(logs: list[Path]) -> None:
+    with logs[0].open("rb") as f:
+        _, _, message = next(iter(make_reader(f).iter_messages(topics=["/belief/grid"])))
+    grid = json.loads(message.data)
+    (field,) = grid["fields"]
+    assert field["type"] == 7 and field["name"] == "probability"  # FLOAT32
+    values = np.frombuffer(base64.b64decode(grid["data"]), dtype="<f4")
+    assert len(values) * grid["cell_stride"] == len(base64.b64decode(grid["data"]))
+    assert grid["row_stride"] == grid["column_count"] * grid["cell_stride"]
+    assert values.sum() == pytest.approx(1.0, abs=1e-4)
