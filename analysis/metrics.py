@@ -17,6 +17,7 @@ import pandas as pd
 
 from analysis.accuracy import compass_accuracy, observations, softmax_accuracy
 from analysis.session_log import load_session
+from core.survey import score_values
 
 CAPTURED_ZONE = 2
 """Truth ``zone`` (and drone ``reading``) of a capture."""
@@ -24,12 +25,13 @@ TTC_TOLERANCE_S = 1e-3
 """How far the time to capture from the events may lie from the end message's (both come from
 the same simulated clock, so only rounding separates them)."""
 CAMERA_KEY = "harps/camera"
+SURVEY_KEY = "harps/survey"
 
 COLUMNS: tuple[str, ...] = (
     "session", "file", "scenario", "seed", "mode", "human", "planner", "cut", "reason", "captured",
     "time_to_capture_s", "duration_s", "decisions", "questions", "answers", "nulls", "availability", "statements",
     "sketches", "sketch_rate_per_min", "view_rate_per_min", "observations", "softmax_accuracy", "compass_accuracy",
-    "consistent", "mismatch",
+    "rtlx", "mdmt_trust", "mdmt_reliable", "mdmt_capable", "consistent", "mismatch",
 )
 """The metrics table's columns, in order (``analyze`` adds ``error``)."""
 INT_COLUMNS = ("seed", "decisions", "questions", "answers", "nulls", "statements", "sketches", "observations")
@@ -110,6 +112,8 @@ def trial_metrics(frames: dict[str, pd.DataFrame]) -> dict[str, Any]:
       minute, NaN when the log has no camera topic.
     - ``observations``: answers plus statements; ``softmax_accuracy`` and ``compass_accuracy``
       as in :mod:`analysis.accuracy`.
+    - ``rtlx``, ``mdmt_trust``, ``mdmt_reliable``, ``mdmt_capable``: the questionnaire's scores
+      (:func:`core.survey.score_values`; NaN without a ``/harps/survey`` answer, as in headless trials).
     - ``consistent``: the counts, capture and time to capture agree with ``/harps/trial/end``
       (None when the trial did not end); ``mismatch``: the fields that do not, comma-separated
       ("" when all agree, None when the trial did not end).
@@ -149,8 +153,16 @@ def trial_metrics(frames: dict[str, pd.DataFrame]) -> dict[str, Any]:
         "sketch_rate_per_min": per_minute(counted["sketches"]),
         "view_rate_per_min": views, "observations": len(obs),
         "softmax_accuracy": softmax_accuracy(obs), "compass_accuracy": compass_accuracy(obs, frames["harps/sketch"]),
+        **_survey_scores(frames),
         "consistent": (not mismatch) if len(end) else None, "mismatch": ",".join(mismatch) if len(end) else None,
     }
+
+
+def _survey_scores(frames: dict[str, pd.DataFrame]) -> dict[str, float]:
+    survey = frames.get(SURVEY_KEY)
+    if survey is None or survey.empty:
+        return score_values([])
+    return score_values(zip(survey["instrument"], survey["scale"], survey["value"]))
 
 
 def outcome(metrics: dict[str, Any]) -> str:

@@ -22,10 +22,12 @@ from rich.table import Table
 from rich.text import Text
 
 from analysis.metrics import COLUMNS, outcome, summary, trial_metrics, typed_table
+from analysis.modes import CONTROL, mode_table, wants_mode_table
 from analysis.session_log import SessionLogError, load_session
 
 EXIT_OK, EXIT_FAILURE, EXIT_USAGE = 0, 1, 2
 TABLE_FILE = "trials.csv"
+MODES_FILE = "modes.csv"
 TABLE_COLUMNS: tuple[str, ...] = (*COLUMNS, "error")
 
 
@@ -117,6 +119,8 @@ def analyze(paths: list[str | Path], out_dir: Path | None = None) -> tuple[pd.Da
     table = typed_table(pd.DataFrame(rows, columns=list(TABLE_COLUMNS)))
     if out is not None:
         table.to_csv(out / TABLE_FILE, index=False)
+        if wants_mode_table(table):
+            mode_table(table).to_csv(out / MODES_FILE, index=False)
     return table, summary(table)
 
 
@@ -179,6 +183,43 @@ def _render(table: pd.DataFrame, stats: dict[str, Any]) -> Table:
     return view
 
 
+def _pm(mean: Any, spread: Any, digits: int) -> str:
+    mean, spread = _plain(mean), _plain(spread)
+    if mean is None:
+        return "N/A"
+    return f"{mean:.{digits}f}" + ("" if spread is None else f" ± {spread:.{digits}f}")
+
+
+def _p(value: Any, mode: str) -> str:
+    if mode == CONTROL:
+        return "control"
+    value = _plain(value)
+    return "-" if value is None else (f"{value:.2g}" if value >= 1e-4 else f"{value:.1e}")
+
+
+def _render_modes(modes: pd.DataFrame) -> Table:
+    """The paper's Table III: one column per mode."""
+    view = Table(title="by mode (the paper's Table III)", title_style="bold")
+    view.add_column("", justify="left")
+    for mode in modes["mode"]:
+        view.add_column(Text(str(mode)), justify="right")
+    rows = modes.to_dict(orient="records")
+    lines = [
+        ("sessions", [str(r["n"]) for r in rows]),
+        ("TTC (s), mean ± sd", [_pm(r["ttc_mean_s"], r["ttc_sd_s"], 0) for r in rows]),
+        ("capture rate", [f"{r['capture_rate']:.1%} ({r['captured']}/{r['n']})" for r in rows]),
+        ("95% interval", [f"{r['ci_low']:.2f}-{r['ci_high']:.2f}" for r in rows]),
+        ("workload (RTLX), mean ± s.e.", [_pm(r["rtlx_mean"], r["rtlx_se"], 1) for r in rows]),
+        ("trust (MDMT), mean ± s.e.", [_pm(r["trust_mean"], r["trust_se"], 1) for r in rows]),
+        ("p capture vs robot (binomial)", [_p(r["p_binomial_vs_robot"], r["mode"]) for r in rows]),
+        ("p capture vs robot (Fisher)", [_p(r["p_fisher_vs_robot"], r["mode"]) for r in rows]),
+        ("p TTC vs robot (Mann-Whitney)", [_p(r["p_ttc_vs_robot"], r["mode"]) for r in rows]),
+    ]
+    for name, cells in lines:
+        view.add_row(Text(name), *(Text(c) for c in cells))
+    return view
+
+
 def run_analyze(args: argparse.Namespace) -> int:
     """``harps analyze FILES_OR_DIRS [--out DIR] [--json]``: print the table (and the JSON line), write the files.
 
@@ -195,13 +236,16 @@ def run_analyze(args: argparse.Namespace) -> int:
     if not console.is_terminal:  # piped or captured: rich would assume 80 columns and wrap every cell
         console = Console(width=max(console.width, 132))
     console.print(_render(table, stats))
+    modes = mode_table(table) if wants_mode_table(table) else None
+    if modes is not None:
+        console.print(_render_modes(modes))
     for message in table["error"].dropna():
         err.write(f"harps analyze: {message}\n")
     if args.out:
         console.print(f"wrote {Path(args.out) / TABLE_FILE} and the plots", style="dim", highlight=False)
     if args.json:
         line = {"trials": rows_as_json(table), "summary": {k: _plain(v) for k, v in stats.items()},
-                "out": str(args.out) if args.out else None}
+                "modes": None if modes is None else rows_as_json(modes), "out": str(args.out) if args.out else None}
         sys.stdout.write(json.dumps(line) + "\n")
         sys.stdout.flush()
     return EXIT_FAILURE if stats["errors"] else EXIT_OK

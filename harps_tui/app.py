@@ -37,7 +37,7 @@ from harps_tui.live import ConsoleSession, Reply
 from harps_tui.map_render import MapPainter, MapState, heat_cells
 from harps_tui.panels import feed_text, question_text, status_text, telemetry_text
 from harps_tui.screens import HelpScreen, ResultScreen, SurveyScreen
-from harps_tui.survey import scores
+from core.survey import scores
 from harps_tui.widgets import CanvasView, CommandLine, MapView, Panel, set_titles
 
 TICK_S = 0.1
@@ -411,8 +411,8 @@ class HarpsApp(App[None]):
         if answers:
             self.live.answer_survey(answers)
             s = scores(answers)
-            self.notify(f"Thank you. RTLX {s['rtlx']:.1f}; trust: reliable {s['mdmt_reliable']:.1f}, capable "
-                        f"{s['mdmt_capable']:.1f}. Log: {self.live.log_path}. Ctrl+Q quits.", timeout=30, markup=False)
+            self.notify(f"Thank you. Workload (RTLX) {s['rtlx']:.1f}; trust (MDMT) {s['mdmt_trust']:.1f}. "
+                        f"Log: {self.live.log_path}. Ctrl+Q quits.", timeout=30, markup=False)
         self.refresh_views()
 
 

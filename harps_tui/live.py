@@ -37,7 +37,7 @@ from harps_tui.commands import (
     AnswerCommand, CameraCommand, CancelCommand, ClockCommand, Command, DoneCommand, SketchCommand, StatementCommand,
     UndoCommand, VertexCommand, ViewCommand, parse_command,
 )
-from harps_tui.survey import SurveyItem
+from core.survey import SurveyItem
 
 FEED_LINES = 200
 """Event feed lines kept for the screen."""

@@ -10,7 +10,7 @@ from textual.containers import Vertical, VerticalScroll
 from textual.screen import ModalScreen, Screen
 from textual.widgets import Input, Static
 
-from harps_tui.survey import SCALE_MAX, SURVEY_ITEMS, SurveyItem, parse_rating
+from core.survey import SCALE_MAX, SURVEY_ITEMS, SurveyItem, parse_rating
 
 COMMAND_HELP: tuple[tuple[str, str], ...] = (
     ("sketch LABEL x,y x,y x,y ... [slow|fast|impassable|speed=F]", "sketch a landmark from its vertices (metres)"),

@@ -92,7 +92,8 @@ def test_run_analyze_json_last_line_and_exit_1_for_an_unreadable_file(logs: Path
     captured = capsys.readouterr()
     lines = captured.out.strip().splitlines()
     result = json.loads(lines[-1])
-    assert set(result) == {"trials", "summary", "out"} and result["out"] == str(out)
+    assert set(result) == {"trials", "summary", "modes", "out"} and result["out"] == str(out)
+    assert result["modes"] is None  # one mode of headless trials: no mode table
     trials = {row["session"]: row for row in result["trials"]}
     assert trials["a-trial"]["captured"] is True and trials["a-trial"]["decisions"] == 2
     assert trials["a-trial"]["view_rate_per_min"] is None  # NaN becomes null

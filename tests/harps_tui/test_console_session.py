@@ -11,7 +11,7 @@ from analysis.session_log import load_session
 from core.session import SessionConfig
 from core.trial import TrialSpec
 from harps_tui.live import ConsoleSession, default_console_log
-from harps_tui.survey import MDMT_ITEMS, RTLX_ITEMS, SURVEY_ITEMS, parse_rating, scores
+from core.survey import MDMT_ITEMS, RTLX_ITEMS, SURVEY_ITEMS, parse_rating, scores
 
 
 def console(tmp_path: Path, mode: str = "both", seed: int = 3, particles: int = 2000) -> ConsoleSession:
@@ -105,7 +105,8 @@ def test_survey_items_ratings_and_scores(tmp_path: Path) -> None:
         parse_rating("9", MDMT_ITEMS[0])
     values = [3, 1, 4, 2, 3, 2, 5, 5, 6, None, 5, 5, 4, None]
     answers = list(zip(SURVEY_ITEMS, values))
-    assert scores(answers) == pytest.approx({"rtlx": 2.5, "mdmt_reliable": 16 / 3, "mdmt_capable": 14 / 3})
+    assert scores(answers) == pytest.approx({"rtlx": 2.5, "mdmt_reliable": 16 / 3, "mdmt_capable": 14 / 3,
+                                             "mdmt_trust": 30 / 6})
     live = console(tmp_path)
     live.answer_survey(answers)
     live.close()

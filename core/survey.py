@@ -4,12 +4,13 @@ RTLX (raw NASA-TLX): six dimensions rated 0-7, higher = more workload; Performan
 0 "perfect" to 7 "failure" so that it points the same way. Its score is the mean of the six.
 MDMT (Multi-Dimensional Measure of Trust), the Reliable and Capable factors the paper used: four
 items each, 0 "not at all" to 7 "very", or "not applicable"; a factor's score is the mean of its
-answered items.
+answered items, and the paper's capacity trust the mean of all answered MDMT items.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 SCALE_MAX = 7
@@ -70,13 +71,25 @@ def parse_rating(text: str, item: SurveyItem) -> float | None:
     return value
 
 
-def scores(answers: list[tuple[SurveyItem, float | None]]) -> dict[str, float]:
-    """RTLX score and MDMT factor scores (NaN where nothing was answered)."""
+def score_values(rows: Iterable[tuple[str, str, float | None]]) -> dict[str, float]:
+    """Scores from (instrument, scale, value) rows, as logged on ``/harps/survey``.
+
+    ``rtlx``: the mean of the RTLX ratings; ``mdmt_reliable`` and ``mdmt_capable``: the mean of
+    each factor's answered items; ``mdmt_trust``: the paper's capacity trust, the mean of all
+    answered MDMT items. NaN where nothing was answered.
+    """
     def mean(values: list[float]) -> float:
         return sum(values) / len(values) if values else math.nan
 
-    rtlx = [v for item, v in answers if item.instrument == "rtlx" and v is not None]
-    out = {"rtlx": mean(rtlx)}
+    answered = [(instrument, scale, float(v)) for instrument, scale, v in rows
+                if v is not None and not (isinstance(v, float) and math.isnan(v))]
+    out = {"rtlx": mean([v for i, _, v in answered if i == "rtlx"])}
     for factor in ("reliable", "capable"):
-        out[f"mdmt_{factor}"] = mean([v for item, v in answers if item.scale == factor and v is not None])
+        out[f"mdmt_{factor}"] = mean([v for i, sc, v in answered if i == "mdmt" and sc == factor])
+    out["mdmt_trust"] = mean([v for i, _, v in answered if i == "mdmt"])
     return out
+
+
+def scores(answers: list[tuple[SurveyItem, float | None]]) -> dict[str, float]:
+    """:func:`score_values` of the questionnaire's answers (None = not applicable)."""
+    return score_values((item.instrument, item.scale, value) for item, value in answers)

@@ -1,0 +1,75 @@
+"""Sessions grouped by mode, in the style of the paper's Table III (human-subject results).
+
+Per mode: trials, captures, the capture rate with its Wilson interval, time to capture of the
+captured trials (mean and standard deviation, as the paper gives it), workload (RTLX) and trust
+(MDMT capacity trust), each the mean and standard error over the sessions that filled in the
+questionnaire. Each mode with a human is compared with ``robot`` (no human) as the paper did:
+the exact binomial test of its captures against the robot's rate, and Fisher's exact test
+(console sessions are not paired by seed); time to capture by Mann-Whitney U.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from analysis.statistics import compare, mann_whitney, wilson_interval
+
+MODE_ORDER = ("active", "passive", "both", "robot")
+"""The paper's column order; other modes follow alphabetically."""
+CONTROL = "robot"
+
+MODE_COLUMNS: tuple[str, ...] = (
+    "mode", "n", "captured", "capture_rate", "ci_low", "ci_high", "ttc_mean_s", "ttc_sd_s", "rtlx_mean", "rtlx_se",
+    "rtlx_n", "trust_mean", "trust_se", "trust_n", "p_binomial_vs_robot", "p_fisher_vs_robot", "p_ttc_vs_robot",
+)
+
+
+def _mean_se(values: pd.Series) -> tuple[float, float, int]:
+    v = values.astype(float).dropna().to_numpy()
+    if len(v) == 0:
+        return math.nan, math.nan, 0
+    se = float(np.std(v, ddof=1) / math.sqrt(len(v))) if len(v) > 1 else math.nan
+    return float(v.mean()), se, len(v)
+
+
+def mode_table(trials: pd.DataFrame) -> pd.DataFrame:
+    """One row per mode (columns :data:`MODE_COLUMNS`) from a metrics table; unreadable rows are left out."""
+    good = trials[trials["error"].isna()] if "error" in trials else trials
+    good = good[good["mode"].notna()]
+    modes = sorted(set(good["mode"]), key=lambda m: (MODE_ORDER.index(m) if m in MODE_ORDER else len(MODE_ORDER), m))
+    control = good[good["mode"] == CONTROL]
+    control_captured = control["captured"].astype(bool).to_numpy()
+    control_ttc = control.loc[control["captured"].astype(bool), "time_to_capture_s"].astype(float).to_numpy()
+    rows: list[dict[str, Any]] = []
+    for mode in modes:
+        group = good[good["mode"] == mode]
+        captured = group["captured"].astype(bool).to_numpy()
+        ttc = group.loc[group["captured"].astype(bool), "time_to_capture_s"].astype(float).to_numpy()
+        low, high = wilson_interval(int(captured.sum()), len(captured))
+        rtlx = _mean_se(group["rtlx"])
+        trust = _mean_se(group["mdmt_trust"])
+        row: dict[str, Any] = {
+            "mode": mode, "n": len(group), "captured": int(captured.sum()), "capture_rate": float(captured.mean()),
+            "ci_low": low, "ci_high": high,
+            "ttc_mean_s": float(ttc.mean()) if len(ttc) else math.nan,
+            "ttc_sd_s": float(np.std(ttc, ddof=1)) if len(ttc) > 1 else math.nan,
+            "rtlx_mean": rtlx[0], "rtlx_se": rtlx[1], "rtlx_n": rtlx[2],
+            "trust_mean": trust[0], "trust_se": trust[1], "trust_n": trust[2],
+            "p_binomial_vs_robot": math.nan, "p_fisher_vs_robot": math.nan, "p_ttc_vs_robot": math.nan,
+        }
+        if mode != CONTROL and len(control_captured):
+            test = compare(mode, captured, CONTROL, control_captured, paired=False)
+            row["p_binomial_vs_robot"], row["p_fisher_vs_robot"] = test.p_binomial, test.p
+            row["p_ttc_vs_robot"] = mann_whitney(ttc, control_ttc)
+        rows.append(row)
+    return pd.DataFrame(rows, columns=list(MODE_COLUMNS))
+
+
+def wants_mode_table(trials: pd.DataFrame) -> bool:
+    """Group by mode when the sessions span more than one mode, or any came from the console."""
+    good = trials[trials["error"].isna()] if "error" in trials else trials
+    return good["mode"].nunique() > 1 or bool((good["human"] == "operator").any())
