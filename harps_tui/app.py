@@ -30,7 +30,7 @@ from textual.screen import Screen
 
 from core.scenario import Scenario
 from core.trial import TrialSpec
-from harps_tui.camera_render import View, render_view, target_in_view
+from harps_tui.camera_render import camera_view, drone_view, render_view, target_in_view
 from harps_tui.canvas import Terrain
 from harps_tui.commands import ClockCommand, ViewCommand
 from harps_tui.live import ConsoleSession, Reply
@@ -46,9 +46,6 @@ MAX_BATCH = 8
 """Most simulated seconds one worker batch steps (a fast clock catches up in batches)."""
 HEAT_INTERVAL_S = 2.0
 """Default wall seconds between heatmap recomputations (DESIGN section 6: 1-2 Hz at most)."""
-DRONE_CAMERA_SCALE = 2.0
-"""The drone's camera shows twice the field and range of its detector: the operator, like the
-paper's, can spot the target on the video before the automatic detection fires."""
 COMPACT_WIDTH, COMPACT_HEIGHT = 120, 36
 """Below either, the compact layout (80x24 must work)."""
 
@@ -264,12 +261,9 @@ class HarpsApp(App[None]):
     def draw_camera(self) -> None:
         live = self.live
         view = self.query_one("#camera", CanvasView)
-        if live.camera == 0:
-            d, sensor = live.drone, live.scenario.sensor
-            pose = View(d.x, d.y, d.heading_deg, DRONE_CAMERA_SCALE * sensor.cone_deg, DRONE_CAMERA_SCALE * sensor.detect_m)
-        else:
-            cam = live.scenario.cameras[live.camera - 1]
-            pose = View(cam.position[0], cam.position[1], cam.heading_deg, cam.fov_deg, cam.range_m)
+        d = live.drone
+        pose = (drone_view(d.x, d.y, d.heading_deg, live.scenario.sensor) if live.camera == 0
+                else camera_view(live.scenario.cameras[live.camera - 1]))
         target = None if live.truth is None else (live.truth.target_x, live.truth.target_y)
         size = view.canvas_size
         view.show(render_view(self.terrain, pose, size.width, size.height, target))

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from core.scenario import Camera, SensorConfig
 from harps_tui.canvas import DEFAULT, DIM, ROAD, SKY, TARGET, Canvas, Terrain
 
 NEAR_M = 8.0
@@ -30,6 +31,21 @@ class View:
     """Compass bearing of the view's centre."""
     fov_deg: float
     range_m: float
+
+
+DRONE_CAMERA_SCALE = 2.0
+"""The drone's camera shows twice the field and range of its detector: the operator, like the
+paper's, can spot the target on the video before the automatic detection fires."""
+
+
+def drone_view(x: float, y: float, heading_deg: float, sensor: SensorConfig) -> View:
+    """The drone's own camera, looking along its flight."""
+    return View(x, y, heading_deg, DRONE_CAMERA_SCALE * sensor.cone_deg, DRONE_CAMERA_SCALE * sensor.detect_m)
+
+
+def camera_view(camera: Camera) -> View:
+    """A scenario camera's view."""
+    return View(camera.position[0], camera.position[1], camera.heading_deg, camera.fov_deg, camera.range_m)
 
 
 def _bearing(dx: float, dy: float) -> float:

@@ -23,12 +23,6 @@ EXIT_OK, EXIT_FAILURE, EXIT_USAGE = 0, 1, 2
 
 MODES = ("both", "active", "passive", "robot")
 
-NOT_BUILT: dict[str, str] = {
-    "replay": "session replay arrives with step 6",
-}
-"""Subcommands that are part of the contract but not built yet, and when they arrive."""
-
-
 class UsageError(Exception):
     """A mistake in the command line: reported in one line with exit code 2."""
 
@@ -88,6 +82,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     replay = sub.add_parser("replay", help="play back a logged session")
     replay.add_argument("session", metavar="SESSION.mcap")
+    replay.add_argument("--speed", type=_clock_speed, default=1.0, help="playback speed (default 1)")
 
     script = sub.add_parser("script", help="a keyboard-driven trial from a script, headless")
     script.add_argument("script", metavar="SCRIPT", help="the script file (format: harps_tui/script.py, examples/)")
@@ -245,6 +240,13 @@ def run_tui_command(args: argparse.Namespace) -> int:
     return run_tui(args, UsageError)
 
 
+def run_replay_command(args: argparse.Namespace) -> int:
+    """``harps replay``: play back a session log."""
+    from harps_tui.replay import run_replay
+
+    return run_replay(args, UsageError)
+
+
 def run_analyze_command(args: argparse.Namespace) -> int:
     """``harps analyze``: metrics and plots from session logs."""
     from analysis.report import run_analyze
@@ -255,6 +257,7 @@ def run_analyze_command(args: argparse.Namespace) -> int:
 COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {
     "tui": run_tui_command,
     "script": run_script_command,
+    "replay": run_replay_command,
     "bench": run_bench_command,
     "sim": run_sim_command,
     "study": run_study_command,
@@ -270,10 +273,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         words = ["tui", *words]  # plain ``harps [options]`` is the console
     args = parser.parse_args(words)
     command = args.command
-    handler = COMMANDS.get(command)
-    if handler is None:
-        sys.stderr.write(f"harps {command}: not built yet: {NOT_BUILT[command]}\n")
-        return EXIT_USAGE
+    handler = COMMANDS[command]
     try:
         return handler(args)
     except UsageError as exc:

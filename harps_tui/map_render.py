@@ -16,7 +16,8 @@ from rich.cells import cell_len
 
 from core.scenario import Area, Scenario
 from harps_tui.canvas import (
-    CAMERA, CURSOR_BG, CURSOR_FG, DEFAULT, DIM, DRAFT, DRONE, HEAT_IDS, PATH, PLAN, ROAD, SKETCH, Canvas, Terrain,
+    CAMERA, CURSOR_BG, CURSOR_FG, DEFAULT, DIM, DRAFT, DRONE, HEAT_IDS, PATH, PLAN, ROAD, SKETCH, TARGET, Canvas,
+    Terrain,
 )
 
 ARROWS = "↑↗→↘↓↙←↖"
@@ -90,6 +91,10 @@ class MapState:
     """(rows, columns) belief probabilities per cell, or None to hide the heatmap."""
     cursor: tuple[int, int] | None = None
     """(column, row) of the pointing cursor, or None."""
+    target_path: list[tuple[float, float]] = field(default_factory=list)
+    """The target's true path so far (replay's truth view; the live operator never sees it)."""
+    target: tuple[float, float] | None = None
+    """The target's true position (replay's truth view)."""
 
 
 def _line_cells(a: tuple[int, int], b: tuple[int, int]) -> list[tuple[int, int]]:
@@ -166,6 +171,10 @@ class MapPainter:
             c, r = proj.cell(x, y)
             if canvas.chars[r % max(rows, 1), c % max(columns, 1)] not in ARROWS:
                 canvas.put(c, r, "·", PATH)
+        for x, y in state.target_path:
+            canvas.put(*proj.cell(x, y), "•", TARGET)
+        if state.target is not None:
+            canvas.put(*proj.cell(*state.target), "◆", TARGET)
         dx, dy, heading = state.drone
         if state.destination is not None:
             for c, r in _line_cells(proj.cell(dx, dy), proj.cell(*state.destination))[1:-1]:
@@ -200,6 +209,16 @@ def _paint_heat(canvas: Canvas, heat: np.ndarray) -> None:
     canvas.bg[shown] = np.asarray(HEAT_IDS, dtype=np.int16)[index[shown]]
     # Keep every glyph readable on the coloured background.
     canvas.fg[shown & (canvas.fg == DEFAULT)] = DIM
+
+
+def grid_cells(proj: Projection, grid: np.ndarray, cell_m: float) -> np.ndarray:
+    """A logged belief grid ((rows, columns) probabilities, row 0 the south edge, square cells of
+    ``cell_m``) sampled at the map's cells, (rows, columns) of the map."""
+    x, y = proj.centres()
+    i = np.clip(np.floor(x / cell_m).astype(np.int64), 0, grid.shape[1] - 1)
+    j = np.clip(np.floor(y / cell_m).astype(np.int64), 0, grid.shape[0] - 1)
+    inside = (x >= 0) & (y >= 0) & (x <= proj.area.width) & (y <= proj.area.height)
+    return np.where(inside, grid[j, i], 0.0)
 
 
 def heat_cells(proj: Projection, xy: np.ndarray, weights: np.ndarray) -> np.ndarray:

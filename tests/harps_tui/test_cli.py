@@ -8,18 +8,15 @@ import sys
 
 import pytest
 
-from harps_tui.cli import COMMANDS, EXIT_USAGE, NOT_BUILT, build_parser, main
+from harps_tui.cli import COMMANDS, EXIT_USAGE, build_parser, main
 
 BENCH_KEYS = {"sims_per_s", "steps_per_s", "decision_ms_median", "update_ms_mean", "return_mean", "return_sem", "episodes"}
 
 
-@pytest.mark.parametrize("command", sorted(NOT_BUILT))
-def test_unbuilt_subcommands_say_so_with_exit_2(command, capsys) -> None:
-    argv = {"replay": ["replay", "x.mcap"], "script": ["script", "s.txt"], "study": ["study", "human"],
-            "analyze": ["analyze", "logs"]}.get(command, [command])
-    assert main(argv) == EXIT_USAGE
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "not built yet" in err[0] and command in err[0]
+def test_every_subcommand_has_a_handler() -> None:
+    parser = build_parser()
+    subcommands = next(a for a in parser._actions if a.dest == "command").choices  # noqa: SLF001
+    assert set(subcommands) == set(COMMANDS)
 
 
 def test_no_subcommand_means_the_console_with_its_options(monkeypatch) -> None:
@@ -79,4 +76,4 @@ def test_bench_json_is_the_last_line(capsys) -> None:
 
 def test_python_dash_m_is_the_same_entry_point() -> None:
     done = subprocess.run([sys.executable, "-m", "harps_tui", "replay", "x.mcap"], capture_output=True, text=True, timeout=120)
-    assert done.returncode == EXIT_USAGE and "harps replay: not built yet" in done.stderr
+    assert done.returncode == EXIT_USAGE and "harps replay: x.mcap: no such file" in done.stderr

@@ -1,0 +1,123 @@
+"""``harps replay``: the recording as a function of time, the replay console's keys, a cut file's
+notice, and a snapshot; on logs from ``harps sim`` and from the console."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from core.session import SessionConfig
+from core.trial import TrialSpec, run_trial
+from harps_tui.cli import EXIT_USAGE, main
+from harps_tui.live import ConsoleSession
+from harps_tui.recording_view import Recording
+from harps_tui.replay import ReplayApp, Timeline, create_replay
+from harps_tui.widgets import CanvasView
+
+QUICK = dict(simulations=300, particles=2000)
+
+
+@pytest.fixture(scope="module")
+def logs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    out = tmp_path_factory.mktemp("replay")
+    sim = out / "sim.mcap"
+    run_trial(TrialSpec(seed=3, session=SessionConfig(**QUICK)), sim)
+    spec = TrialSpec(seed=2, session=SessionConfig(human="operator", **QUICK))
+    live = ConsoleSession(spec.load(), spec, out / "console.mcap", start_ns=0)
+    live.execute("sketch Pond 215,330 300,300 330,230 240,190")
+    live.execute("target is not north of Pond")
+    live.run_for(40)
+    live.close()
+    cut = out / "cut.mcap"
+    data = sim.read_bytes()
+    cut.write_bytes(data[: len(data) // 2])
+    return {"sim": sim, "console": out / "console.mcap", "cut": cut}
+
+
+def test_the_recording_at_any_second(logs: dict[str, Path]) -> None:
+    r = Recording(logs["sim"])
+    assert not r.cut and r.duration > 0
+    assert [m.t for m in r.moments] == sorted(m.t for m in r.moments)
+    assert r.moments[-1].kind in ("capture", "end")
+    answers = r.frames["harps/answer"]
+    for h in (h for h in r.history if h.kind == "answer"):
+        row = answers.loc[h.t]
+        row = row.iloc[0] if hasattr(row, "iloc") and row.ndim > 1 else row
+        expected = {"yes": row.truth_probability, "no": 1 - row.truth_probability}.get(row.answer)
+        assert h.accuracy == (pytest.approx(expected) if expected is not None else None)
+    asked = r.frames["harps/question"].index[0]
+    assert r.pending_question(asked) is not None  # asked, not yet answered
+    answered = r.frames["harps/answer"].index[0]
+    assert r.pending_question(answered) is None
+    t = r.duration / 2
+    assert r.drone(t) is not None and len(r.trail(t)) <= len(r.trail(r.duration))
+    assert all(s[1].shape[1] == 2 for s in r.sketches(r.duration))
+    assert r.next_moment(0.0).t > 0 and r.previous_moment(r.duration).t < r.duration
+
+
+async def test_replay_keys_play_seek_jump_truth_and_cameras(logs: dict[str, Path]) -> None:
+    app = create_replay(logs["console"], clock="manual")
+    async with app.run_test(size=(120, 40)) as pilot:
+        await pilot.pause()
+        assert app.t == 0 and not app.playing
+        await pilot.press("space")
+        assert app.playing
+        app.advance(10)
+        assert app.t == pytest.approx(10)
+        await pilot.press("space", "right")
+        assert not app.playing and app.t == pytest.approx(15)
+        await pilot.press("shift+left")
+        assert app.t == 0
+        await pilot.press("n")
+        first = app.recording.next_moment(0.0)
+        assert app.t == pytest.approx(first.t)
+        await pilot.press("end")
+        assert app.t == pytest.approx(app.recording.duration)
+        await pilot.press("p")
+        assert app.t < app.recording.duration
+        await pilot.press("plus", "plus")
+        assert app.speed == 4.0
+        await pilot.press("t")
+        assert app.show_truth and "target (truth)" in str(app.query_one("#map").border_subtitle)
+        await pilot.press("3")
+        assert "Farm" in str(app.query_one("#camera", CanvasView).border_title)
+        await pilot.click(Timeline, offset=(1, 1))
+        assert app.t < 1.0
+        await pilot.press("end")
+        shown = str(app.query_one("#history").text).splitlines()
+        lines = app.recording.history_until(app.t)
+        assert "operator: Target is not North of Pond" in lines[0].text
+        assert shown[-1].endswith(lines[-1].text) or lines[-1].text[:30] in shown[-1]  # the newest, last
+
+
+async def test_a_cut_file_plays_to_the_cut_with_a_notice(logs: dict[str, Path]) -> None:
+    app = create_replay(logs["cut"], clock="manual")
+    async with app.run_test(size=(120, 40)) as pilot:
+        await pilot.pause()
+        notice = str(app.query_one("#notice").text)
+        assert "CUT FILE (recovered)" in notice
+        full = Recording(logs["sim"])
+        assert 0 < app.recording.duration < full.duration
+        await pilot.press("space")
+        app.advance(10_000)
+        assert app.t == pytest.approx(app.recording.duration) and not app.playing
+
+
+def test_replay_snapshot(snap_compare, logs: dict[str, Path]) -> None:  # noqa: ANN001
+    async def run_before(pilot) -> None:  # noqa: ANN001
+        await pilot.pause()
+        await pilot.press("n", "n", "n", "t")
+        await pilot.pause()
+
+    app = ReplayApp(Recording(logs["sim"]), clock="manual")
+    assert snap_compare(app, terminal_size=(120, 40), run_before=run_before)
+
+
+def test_cli_refuses_what_is_not_a_session(tmp_path: Path, capsys) -> None:  # noqa: ANN001
+    assert main(["replay", str(tmp_path / "none.mcap")]) == EXIT_USAGE
+    assert "no such file" in capsys.readouterr().err
+    junk = tmp_path / "junk.mcap"
+    junk.write_text("not an mcap file")
+    assert main(["replay", str(junk)]) == EXIT_USAGE
+    assert "harps replay:" in capsys.readouterr().err
