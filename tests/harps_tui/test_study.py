@@ -39,3 +39,20 @@ def test_unknown_study_exits_2_listing_the_studies(capsys) -> None:  # noqa: ANN
     assert main(["study", "chess"]) == EXIT_USAGE
     err = capsys.readouterr().err
     assert "no study called 'chess'" in err and "sketch-count" in err and "Traceback" not in err
+
+
+async def test_a_study_trial_replays_and_the_folder_analyses(tmp_path: Path, capsys) -> None:  # noqa: ANN001
+    from harps_tui.replay import create_replay
+
+    assert main(["study", "modes", "--trials", "1", "--sims", "30", "--particles", "300", "--workers", "1",
+                 "--out", str(tmp_path)]) == 0
+    capsys.readouterr()
+    logs = sorted((tmp_path / "modes").rglob("*.mcap"))
+    assert len(logs) == 4  # one trial per mode
+    app = create_replay(logs[0], clock="manual")
+    async with app.run_test(size=(120, 40)) as pilot:
+        await pilot.press("end")
+        assert app.t == app.recording.duration > 0 and app.recording.moments[-1].kind in ("capture", "end")
+    assert main(["analyze", str(tmp_path / "modes"), "--json"]) == 0
+    line = last_json(capsys.readouterr().out)
+    assert sorted(row["mode"] for row in line["modes"]) == ["active", "both", "passive", "robot"]
