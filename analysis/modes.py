@@ -19,11 +19,11 @@ import pandas as pd
 from analysis.statistics import compare, mann_whitney, wilson_interval
 
 MODE_ORDER = ("active", "passive", "both", "robot")
-"""The paper's column order; other modes follow alphabetically."""
+"""The paper's column order; simulated-operator conditions follow their mode, others come last."""
 CONTROL = "robot"
 
 MODE_COLUMNS: tuple[str, ...] = (
-    "mode", "n", "captured", "capture_rate", "ci_low", "ci_high", "ttc_mean_s", "ttc_sd_s", "rtlx_mean", "rtlx_se",
+    "mode", "n", "cut", "captured", "capture_rate", "ci_low", "ci_high", "ttc_mean_s", "ttc_sd_s", "rtlx_mean", "rtlx_se",
     "rtlx_n", "trust_mean", "trust_se", "trust_n", "p_binomial_vs_robot", "p_fisher_vs_robot", "p_ttc_vs_robot",
 )
 
@@ -36,24 +36,46 @@ def _mean_se(values: pd.Series) -> tuple[float, float, int]:
     return float(v.mean()), se, len(v)
 
 
+def condition(mode: Any, human: Any) -> str:
+    """The column a trial belongs to: its mode for a person at the console; "robot" for the robot
+    alone whatever the mode says (``harps sim --human none`` logs mode "both"); "<mode> (sim)" for
+    the simulated operator, so simulated and human-subject trials never pool."""
+    if mode == CONTROL or human == "none":
+        return CONTROL
+    return str(mode) if human in ("operator", None) or pd.isna(human) else f"{mode} ({human})"
+
+
+def _order(name: str) -> tuple[int, bool, str]:
+    base = name.split(" ")[0]
+    return MODE_ORDER.index(base) if base in MODE_ORDER else len(MODE_ORDER), " " in name, name
+
+
 def mode_table(trials: pd.DataFrame) -> pd.DataFrame:
-    """One row per mode (columns :data:`MODE_COLUMNS`) from a metrics table; unreadable rows are left out."""
+    """One row per condition (:func:`condition`; columns :data:`MODE_COLUMNS`) from a metrics table.
+
+    Unreadable files and cut sessions (killed mid-trial: their outcome is unknown, not a miss) are
+    left out; ``cut`` counts the latter per condition.
+    """
     good = trials[trials["error"].isna()] if "error" in trials else trials
     good = good[good["mode"].notna()]
-    modes = sorted(set(good["mode"]), key=lambda m: (MODE_ORDER.index(m) if m in MODE_ORDER else len(MODE_ORDER), m))
-    control = good[good["mode"] == CONTROL]
+    good = good.assign(condition=[condition(m, h) for m, h in zip(good["mode"], good["human"])])
+    cut = good["cut"].astype(bool)
+    cut_counts = good[cut]["condition"].value_counts()
+    good = good[~cut]
+    modes = sorted(set(good["condition"]), key=_order)
+    control = good[good["condition"] == CONTROL]
     control_captured = control["captured"].astype(bool).to_numpy()
     control_ttc = control.loc[control["captured"].astype(bool), "time_to_capture_s"].astype(float).to_numpy()
     rows: list[dict[str, Any]] = []
     for mode in modes:
-        group = good[good["mode"] == mode]
+        group = good[good["condition"] == mode]
         captured = group["captured"].astype(bool).to_numpy()
         ttc = group.loc[group["captured"].astype(bool), "time_to_capture_s"].astype(float).to_numpy()
         low, high = wilson_interval(int(captured.sum()), len(captured))
         rtlx = _mean_se(group["rtlx"])
         trust = _mean_se(group["mdmt_trust"])
         row: dict[str, Any] = {
-            "mode": mode, "n": len(group), "captured": int(captured.sum()), "capture_rate": float(captured.mean()),
+            "mode": mode, "n": len(group), "cut": int(cut_counts.get(mode, 0)), "captured": int(captured.sum()), "capture_rate": float(captured.mean()),
             "ci_low": low, "ci_high": high,
             "ttc_mean_s": float(ttc.mean()) if len(ttc) else math.nan,
             "ttc_sd_s": float(np.std(ttc, ddof=1)) if len(ttc) > 1 else math.nan,

@@ -205,7 +205,7 @@ def _render_modes(modes: pd.DataFrame) -> Table:
         view.add_column(Text(str(mode)), justify="right")
     rows = modes.to_dict(orient="records")
     lines = [
-        ("sessions", [str(r["n"]) for r in rows]),
+        ("sessions", [str(r["n"]) + (f" (+{r['cut']} cut, left out)" if r["cut"] else "") for r in rows]),
         ("TTC (s), mean ± sd", [_pm(r["ttc_mean_s"], r["ttc_sd_s"], 0) for r in rows]),
         ("capture rate", [f"{r['capture_rate']:.1%} ({r['captured']}/{r['n']})" for r in rows]),
         ("95% interval", [f"{r['ci_low']:.2f}-{r['ci_high']:.2f}" for r in rows]),

@@ -69,7 +69,10 @@ def compare(name_a: str, captured_a: Sequence[bool], name_b: str, captured_b: Se
     b = np.asarray(captured_b, dtype=bool)
     rate_a = float(a.mean()) if len(a) else math.nan
     rate_b = float(b.mean()) if len(b) else math.nan
-    p_binomial = float(stats.binomtest(int(a.sum()), len(a), min(max(rate_b, 1e-12), 1 - 1e-12)).pvalue) if len(a) and len(b) else math.nan
+    # Against a control that always (or never) captured, the binomial test's null rate is 0 or 1 and
+    # any difference looks infinitely significant: no p-value then (Fisher and McNemar still apply).
+    degenerate = not len(a) or not len(b) or rate_b in (0.0, 1.0)
+    p_binomial = math.nan if degenerate else float(stats.binomtest(int(a.sum()), len(a), rate_b).pvalue)
     if paired:
         if len(a) != len(b):
             raise ValueError(f"paired arms need the same trials: {name_a} has {len(a)}, {name_b} {len(b)}")

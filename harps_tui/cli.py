@@ -83,6 +83,7 @@ def build_parser() -> argparse.ArgumentParser:
     replay = sub.add_parser("replay", help="play back a logged session")
     replay.add_argument("session", metavar="SESSION.mcap")
     replay.add_argument("--speed", type=_clock_speed, default=1.0, help="playback speed (default 1)")
+    replay.add_argument("--scenario", metavar="PATH", help="the scenario, when the log's own cannot be found")
 
     script = sub.add_parser("script", help="a keyboard-driven trial from a script, headless")
     script.add_argument("script", metavar="SCRIPT", help="the script file (format: harps_tui/script.py, examples/)")

@@ -18,11 +18,13 @@ import numpy as np
 import pandas as pd
 
 from analysis.session_log import load_session
+from core.config import ConfigError
 from core.scenario import Scenario, load_scenario
 
-EVENT_KINDS = ("answer", "statement", "sketch", "question", "detection", "capture", "end")
-"""Kinds of moment the replay can jump to, in the order they happen within one second (a question
-that timed out is answered Null in the second the next one is asked)."""
+EVENT_KINDS = ("answer", "sketch", "statement", "question", "detection", "capture", "end")
+"""Kinds of moment the replay can jump to, in the order they are taken within one second: a
+question that timed out is answered Null in the second the next one is asked, and a sketch comes
+before statements about it."""
 
 
 @dataclass(frozen=True)
@@ -60,25 +62,41 @@ def _last(frame: pd.DataFrame, t: float) -> pd.Series | None:
 class Recording:
     """A session log for replay."""
 
-    def __init__(self, path: str | Path, frames: dict[str, pd.DataFrame] | None = None) -> None:
+    def __init__(self, path: str | Path, frames: dict[str, pd.DataFrame] | None = None,
+                 scenario: Scenario | None = None) -> None:
         self.path = Path(path)
         self.frames = frames if frames is not None else load_session(self.path)
         info = self.frames["session"].iloc[0]
         self.info: dict[str, Any] = info.to_dict()
         self.cut: bool = bool(info["cut"])
         self.cut_reason: str = str(info["cut_reason"] or "")
-        self.scenario: Scenario = self._scenario()
+        self.scenario_problem = ""
+        """Why the map is not the log's own scenario ("" when it is)."""
+        self.scenario: Scenario = scenario or self._scenario()
         last = info["last_t"]
         self.duration: float = 0.0 if last is None or (isinstance(last, float) and math.isnan(last)) else float(last)
         self.moments: list[Moment] = self._moments()
         self.history: list[HistoryLine] = self._history()
 
     def _scenario(self) -> Scenario:
-        name = self.info.get("scenario") or "default"
-        try:
-            return load_scenario(str(name))
-        except Exception:  # noqa: BLE001 - a log from elsewhere: the map falls back to the embedded valley
+        name = self.info.get("scenario")
+        if not isinstance(name, str) or not name:
+            self.scenario_problem = "the log does not name its scenario (cut before its metadata?)"
             return load_scenario("default")
+        try:
+            return load_scenario(name)
+        except (ConfigError, OSError, ValueError) as exc:
+            self.scenario_problem = f"its scenario {name!r} cannot be loaded ({exc}); give it with --scenario"
+            return load_scenario("default")
+
+    def node(self, index: Any) -> tuple[float, float] | None:
+        """The map position of road node ``index``, or None when the map has no such node."""
+        nodes = self.scenario.roads.nodes
+        try:
+            i = int(index)
+        except (TypeError, ValueError):
+            return None
+        return tuple(nodes[i]) if 0 <= i < len(nodes) else None  # type: ignore[return-value]
 
     # -- the timeline --------------------------------------------------------------------------
 
@@ -98,13 +116,22 @@ class Recording:
                               f"target captured at {t:.0f} s" if row.captured else f"trial ended ({row.reason})"))
         return sorted(out, key=lambda m: (m.t, EVENT_KINDS.index(m.kind)))
 
-    def next_moment(self, t: float) -> Moment | None:
-        """The first moment after ``t``."""
-        return next((m for m in self.moments if m.t > t + 1e-6), None)
+    def next_moment(self, t: float, current: int | None = None) -> int | None:
+        """Index of the moment after the one at ``current`` (when the playhead is still on it), else
+        of the first moment after ``t`` (at or after it at the very start); None when none is left.
 
-    def previous_moment(self, t: float) -> Moment | None:
-        """The last moment before ``t``."""
-        return next((m for m in reversed(self.moments) if m.t < t - 1e-6), None)
+        Moving by index reaches every moment, several in one second included.
+        """
+        if current is not None and 0 <= current < len(self.moments) and abs(self.moments[current].t - t) < 1e-6:
+            return current + 1 if current + 1 < len(self.moments) else None
+        start = t <= 1e-9
+        return next((i for i, m in enumerate(self.moments) if m.t > t + 1e-6 or (start and m.t >= 0)), None)
+
+    def previous_moment(self, t: float, current: int | None = None) -> int | None:
+        """Index of the moment before the one at ``current``, else of the last moment before ``t``."""
+        if current is not None and 0 <= current < len(self.moments) and abs(self.moments[current].t - t) < 1e-6:
+            return current - 1 if current > 0 else None
+        return next((i for i in range(len(self.moments) - 1, -1, -1) if self.moments[i].t < t - 1e-6), None)
 
     def _history(self) -> list[HistoryLine]:
         f = self.frames
@@ -150,14 +177,19 @@ class Recording:
         return [(str(row.label), np.asarray(row.vertices, dtype=float).reshape(-1, 2)) for _, row in s.iterrows()]
 
     def pending_question(self, t: float) -> str | None:
-        """The question asked and not yet answered (or timed out) at ``t``."""
+        """The question asked and not yet answered (or timed out) at ``t``.
+
+        Every asking gets exactly one answer (Null when none came), so the last question waits
+        while it has been asked more often than answered; counting, rather than comparing times,
+        stays right when a question times out in the very second it is asked again.
+        """
         asked = _last(self.frames["harps/question"], t)
         if asked is None:
             return None
-        answers = _upto(self.frames["harps/answer"], t)
-        asked_t = float(_upto(self.frames["harps/question"], t).index[-1])
-        later = answers[(answers.index >= asked_t - 1e-9) & (answers["question_id"] == asked["question_id"])]
-        return None if len(later) else str(asked["text"])
+        qid = asked["question_id"]
+        askings = int((_upto(self.frames["harps/question"], t)["question_id"] == qid).sum())
+        answers = int((_upto(self.frames["harps/answer"], t)["question_id"] == qid).sum())
+        return str(asked["text"]) if askings > answers else None
 
     def history_until(self, t: float) -> list[HistoryLine]:
         return [h for h in self.history if h.t <= t + 1e-9]

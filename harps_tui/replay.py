@@ -20,6 +20,8 @@ from textual.containers import Horizontal, Vertical
 from textual.events import Click
 
 from analysis.session_log import SessionLogError
+from core.config import ConfigError
+from core.scenario import Scenario, load_scenario
 from harps_tui.camera_render import camera_view, drone_view, render_view, target_in_view
 from harps_tui.canvas import Terrain
 from harps_tui.map_render import MapPainter, MapState, grid_cells
@@ -53,8 +55,11 @@ class Timeline(Panel):
         self.show(text)
 
     def on_click(self, event: Click) -> None:
+        offset = event.get_content_offset(self)
+        if offset is None:
+            return  # on the border
         width = max(self.content_region.width, 10)
-        self.app.seek(event.x / (width - 1) * self.recording.duration)  # type: ignore[attr-defined]
+        self.app.seek(min(offset.x, width - 1) / (width - 1) * self.recording.duration)  # type: ignore[attr-defined]
 
 
 class ReplayApp(App[None]):
@@ -73,7 +78,9 @@ class ReplayApp(App[None]):
     #history { height: 12; border: round $primary; }
     #timeline { height: 3; border: round $primary; }
     .-compact #side { width: 36; }
-    .-compact #history { height: 6; }
+    .-compact #telemetry { height: 7; }
+    .-compact #camera { min-height: 3; }
+    .-compact #history { height: 5; }
     """
     BINDINGS = [
         Binding("space", "toggle_play", "play/pause"),
@@ -104,6 +111,8 @@ class ReplayApp(App[None]):
         self.terrain = Terrain(recording.scenario)
         self.painter = MapPainter(recording.scenario, self.terrain)
         self._timer = None
+        self._moment: int | None = None
+        """Index of the moment last jumped to (so moments in one second are each reached)."""
 
     def compose(self) -> ComposeResult:
         yield Panel(id="status")
@@ -120,10 +129,15 @@ class ReplayApp(App[None]):
         for widget_id, title in (("#map", "map (N up)"), ("#telemetry", "what the robot knew"),
                                  ("#history", "questions, answers, statements (accuracy)"), ("#timeline", "timeline")):
             set_titles(self.query_one(widget_id), title)
+        notes = []
         if self.recording.cut:
-            self.query_one("#notice", Panel).show(Text(
-                f"CUT FILE (recovered): it ends at {self.recording.duration:.0f} s without its end record: "
-                f"{self.recording.cut_reason}", style="bold"))
+            notes.append(f"CUT FILE (recovered): it ends at {self.recording.duration:.0f} s without its end record: "
+                         f"{self.recording.cut_reason}")
+        if self.recording.scenario_problem:
+            notes.append(f"MAP: the embedded valley is shown, because {self.recording.scenario_problem}")
+        notice = self.query_one("#notice", Panel)
+        notice.show(Text("\n".join(notes), style="bold"))
+        notice.display = bool(notes)
         if self.clock == "wall":
             self._timer = self.set_interval(TICK_S, self._tick)
         self.redraw()
@@ -167,11 +181,14 @@ class ReplayApp(App[None]):
         self.seek(self.recording.duration if t < 0 else t)
 
     def action_jump(self, direction: int) -> None:
-        moment = self.recording.next_moment(self.t) if direction > 0 else self.recording.previous_moment(self.t)
-        if moment is None:
+        r = self.recording
+        index = r.next_moment(self.t, self._moment) if direction > 0 else r.previous_moment(self.t, self._moment)
+        if index is None:
             self.notify("no more moments that way", markup=False)
             return
+        moment = r.moments[index]
         self.seek(moment.t)
+        self._moment = index
         self.notify(f"{moment.t:.0f} s: {moment.text}", markup=False, timeout=4)
 
     def action_toggle_truth(self) -> None:
@@ -211,11 +228,9 @@ class ReplayApp(App[None]):
         if size.width <= 0 or size.height <= 0:
             return
         proj = self.painter.projection(size.width, size.height)
-        drone = r.drone(t)
-        start = r.scenario.roads.nodes[r.scenario.drone.start_node]
-        pose = (float(drone.x), float(drone.y), float(drone.heading_deg)) if drone is not None else (*start, 0.0)
+        pose = self._drone_pose()
         decision = r.decision(t)
-        destination = None if decision is None else tuple(r.scenario.roads.nodes[int(decision.destination)])
+        destination = None if decision is None else r.node(decision.destination)
         heat = None
         truth = r.truth(t)
         if not self.show_truth:
@@ -235,9 +250,7 @@ class ReplayApp(App[None]):
         truth = r.truth(t)
         target = None if truth is None else (float(truth.target_x), float(truth.target_y))
         if self.camera == 0:
-            d = r.drone(t)
-            x, y, h = (float(d.x), float(d.y), float(d.heading_deg)) if d is not None else (0.0, 0.0, 0.0)
-            pose, name = drone_view(x, y, h, r.scenario.sensor), "Drone camera"
+            pose, name = drone_view(*self._drone_pose(), r.scenario.sensor), "Drone camera"
         else:
             cam = r.scenario.cameras[self.camera - 1]
             pose, name = camera_view(cam), cam.name
@@ -245,6 +258,15 @@ class ReplayApp(App[None]):
         view.show(render_view(self.terrain, pose, size.width, size.height, target))
         seen = target_in_view(pose, target)
         set_titles(view, f"cam {self.camera}: {name}", "" if seen is None else f"TARGET in view, {seen:.0f} m")
+
+    def _drone_pose(self) -> tuple[float, float, float]:
+        """x, y, heading of the drone at the playhead (its start before the first flight)."""
+        r = self.recording
+        d = r.drone(self.t)
+        if d is not None:
+            return float(d.x), float(d.y), float(d.heading_deg)
+        x, y = r.node(r.scenario.drone.start_node) or (0.0, 0.0)
+        return x, y, 0.0
 
     def _telemetry(self) -> Text:
         r, t = self.recording, self.t
@@ -286,9 +308,10 @@ class ReplayApp(App[None]):
         self.exit()
 
 
-def create_replay(path: str | Path, *, clock: Literal["wall", "manual"] = "wall", speed: float = 1.0) -> ReplayApp:
+def create_replay(path: str | Path, *, clock: Literal["wall", "manual"] = "wall", speed: float = 1.0,
+                  scenario: Scenario | None = None) -> ReplayApp:
     """The replay console for ``path``; :class:`SessionLogError` if it is not a session log."""
-    return ReplayApp(Recording(path), clock=clock, speed=speed)
+    return ReplayApp(Recording(path, scenario=scenario), clock=clock, speed=speed)
 
 
 def run_replay(args: argparse.Namespace, usage_error: type[Exception]) -> int:
@@ -296,8 +319,14 @@ def run_replay(args: argparse.Namespace, usage_error: type[Exception]) -> int:
     path = Path(args.session)
     if not path.exists():
         raise usage_error(f"harps replay: {path}: no such file; give a session log (.mcap)")
+    scenario = None
+    if args.scenario:
+        try:
+            scenario = load_scenario(args.scenario)
+        except (ConfigError, OSError, ValueError) as exc:
+            raise usage_error(f"harps replay: --scenario: {exc}") from None
     try:
-        app = create_replay(path, speed=args.speed)
+        app = create_replay(path, speed=args.speed, scenario=scenario)
     except SessionLogError as exc:
         raise usage_error(f"harps replay: {exc}") from None
     app.run()

@@ -85,3 +85,22 @@ def test_analyze_prints_the_mode_table_and_writes_modes_csv(folder: Path, tmp_pa
 def test_one_mode_of_headless_trials_gets_no_mode_table() -> None:
     table = pd.DataFrame({"mode": ["both", "both"], "human": ["sim", "sim"], "error": [None, None]})
     assert not wants_mode_table(table)
+
+
+def test_conditions_keep_simulated_humans_and_robots_alone_apart_and_cut_sessions_out() -> None:
+    from analysis.modes import condition
+
+    assert condition("both", "operator") == "both" and condition("both", "none") == "robot"
+    assert condition("active", "sim") == "active (sim)" and condition("robot", "operator") == "robot"
+    table = pd.DataFrame({
+        "mode": ["both", "both", "both", "robot", "both"], "human": ["operator", "sim", "none", "operator", "operator"],
+        "captured": [True, True, False, False, False], "time_to_capture_s": [100.0, 90.0, math.nan, math.nan, math.nan],
+        "cut": [False, False, False, False, True], "rtlx": [2.0, math.nan, math.nan, math.nan, 5.0],
+        "mdmt_trust": [4.0, math.nan, math.nan, math.nan, 1.0], "error": [None] * 5,
+    })
+    modes = mode_table(table).set_index("mode")
+    assert list(modes.index) == ["both", "both (sim)", "robot"]
+    assert modes.loc["both", "n"] == 1 and modes.loc["both", "cut"] == 1 and modes.loc["both", "rtlx_mean"] == 2.0
+    assert modes.loc["robot", "n"] == 2 and modes.loc["robot", "captured"] == 0
+    # the control never captured: a binomial test against rate 0 means nothing, Fisher still applies
+    assert math.isnan(modes.loc["both", "p_binomial_vs_robot"]) and 0 < modes.loc["both", "p_fisher_vs_robot"] <= 1

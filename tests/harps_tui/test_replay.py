@@ -53,7 +53,52 @@ def test_the_recording_at_any_second(logs: dict[str, Path]) -> None:
     t = r.duration / 2
     assert r.drone(t) is not None and len(r.trail(t)) <= len(r.trail(r.duration))
     assert all(s[1].shape[1] == 2 for s in r.sketches(r.duration))
-    assert r.next_moment(0.0).t > 0 and r.previous_moment(r.duration).t < r.duration
+    assert r.next_moment(0.0) == 0  # at the start, moments at t = 0 count
+    assert r.moments[r.previous_moment(r.duration)].t < r.duration
+
+
+def test_every_moment_is_reached_in_order_even_several_in_one_second(logs: dict[str, Path]) -> None:
+    r = Recording(logs["sim"])
+    seen, index, t = [], None, 0.0
+    while (index := r.next_moment(t, index)) is not None:
+        seen.append(index)
+        t = r.moments[index].t
+    assert seen == list(range(len(r.moments)))
+    back, index = [], len(r.moments) - 1  # on the last moment
+    while (index := r.previous_moment(t, index)) is not None:
+        back.append(index)
+        t = r.moments[index].t
+    assert back == list(range(len(r.moments) - 2, -1, -1))
+
+
+def test_a_question_asked_again_in_the_second_it_timed_out_is_waiting(logs: dict[str, Path]) -> None:
+    import pandas as pd
+
+    frames = dict(Recording(logs["sim"]).frames)
+    frames["harps/question"] = pd.DataFrame({"question_id": [7, 7], "text": ["Q?", "Q?"], "decision": [0, 1]},
+                                            index=pd.Index([10.0, 20.0], name="t"))
+    frames["harps/answer"] = pd.DataFrame({"question_id": [7], "answer": ["null"], "text": ["Q?"], "truth_probability": [0.5]},
+                                          index=pd.Index([20.0], name="t"))  # the first asking timed out at 20
+    r = Recording(logs["sim"], frames=frames)
+    assert r.pending_question(15.0) == "Q?" and r.pending_question(20.0) == "Q?" and r.pending_question(5.0) is None
+
+
+def test_a_log_whose_scenario_is_gone_says_so_and_takes_one_given(tmp_path: Path, capsys) -> None:  # noqa: ANN001
+    import shutil
+
+    toml = tmp_path / "mine.toml"
+    shutil.copy(Path(__file__).resolve().parents[2] / "core" / "scenarios" / "small.toml", toml)
+    log = tmp_path / "mine.mcap"
+    run_trial(TrialSpec(seed=1, scenario=str(toml), session=SessionConfig(**QUICK)), log)
+    toml.unlink()
+    r = Recording(log)
+    assert "cannot be loaded" in r.scenario_problem and r.scenario.name == "valley"
+    from core.scenario import load_scenario
+
+    given = Recording(log, scenario=load_scenario("small"))
+    assert given.scenario_problem == "" and given.scenario.name == "small"
+    assert all(given.node(d) is not None for d in given.frames["harps/decision"]["destination"])
+    assert r.node(10_000) is None
 
 
 async def test_replay_keys_play_seek_jump_truth_and_cameras(logs: dict[str, Path]) -> None:
@@ -70,8 +115,7 @@ async def test_replay_keys_play_seek_jump_truth_and_cameras(logs: dict[str, Path
         await pilot.press("shift+left")
         assert app.t == 0
         await pilot.press("n")
-        first = app.recording.next_moment(0.0)
-        assert app.t == pytest.approx(first.t)
+        assert app.t == pytest.approx(app.recording.moments[0].t)
         await pilot.press("end")
         assert app.t == pytest.approx(app.recording.duration)
         await pilot.press("p")
@@ -108,6 +152,7 @@ def test_replay_snapshot(snap_compare, logs: dict[str, Path]) -> None:  # noqa: 
     async def run_before(pilot) -> None:  # noqa: ANN001
         await pilot.pause()
         await pilot.press("n", "n", "n", "t")
+        pilot.app.clear_notifications()  # toasts time out in wall time
         await pilot.pause()
 
     app = ReplayApp(Recording(logs["sim"]), clock="manual")

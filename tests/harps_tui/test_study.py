@@ -55,4 +55,5 @@ async def test_a_study_trial_replays_and_the_folder_analyses(tmp_path: Path, cap
         assert app.t == app.recording.duration > 0 and app.recording.moments[-1].kind in ("capture", "end")
     assert main(["analyze", str(tmp_path / "modes"), "--json"]) == 0
     line = last_json(capsys.readouterr().out)
-    assert sorted(row["mode"] for row in line["modes"]) == ["active", "both", "passive", "robot"]
+    # simulated operators get their own columns; they never pool with console sessions
+    assert [row["mode"] for row in line["modes"]] == ["active (sim)", "passive (sim)", "both (sim)", "robot"]
