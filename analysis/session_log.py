@@ -5,7 +5,7 @@ Key scheme of :func:`load_session`'s result (every key always present for a HARP
 - ``"harps/<name>"`` for every ``/harps/<name>`` topic (the topic without its leading slash):
   ``"harps/trial/start"``, ``"harps/trial/end"``, ``"harps/drone"``, ``"harps/truth"``,
   ``"harps/belief"``, ``"harps/decision"``, ``"harps/question"``, ``"harps/answer"``,
-  ``"harps/statement"``, ``"harps/sketch"``, and any ``harps/*`` topic a later step adds
+  ``"harps/statement"``, ``"harps/sketch"``, and any other ``harps/*`` topic
   (the console's ``"harps/camera"``, ``"harps/command"`` and ``"harps/survey"`` appear only when
   the file has that channel, which is how the metrics tell "no camera topic" from "no camera
   switches"). Columns are the event's fields

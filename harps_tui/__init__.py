@@ -1,1 +1,1 @@
-"""The HARPS terminal front end: the command line, and (from step 5) the Textual operator console."""
+"""The HARPS terminal front end: the command line, the Textual operator console, scripted trials and replay."""
