@@ -97,7 +97,6 @@ class HarpsApp(App[None]):
         self._ended_shown = False
         self._queued: deque[str] = deque()
         self._draining = False
-        self._seen_version = -1
         self._timer = None
         self.map_build_ms: list[float] = []
         """Wall milliseconds of each map frame built (for the benchmark)."""

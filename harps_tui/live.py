@@ -120,8 +120,6 @@ class ConsoleSession:
         self.belief: BeliefSummary | None = None
         self.decision: Decision | None = None
         self.survey_done = False
-        self.version = 0
-        """Grows whenever anything on the screen may have changed."""
         self._view = _View(0.0, None, None, (), (), False, None, np.zeros((0, 2)), np.zeros(0))
         self._write(self.session.start())
         self._publish()
@@ -227,7 +225,6 @@ class ConsoleSession:
                 self._feed("error", f"{text}: {reply.message}")
             self._write(events)
             self._publish()
-            self.version += 1
             return reply
 
     def _carry_out(self, command: Command) -> tuple[str, list[Event]]:
@@ -298,7 +295,6 @@ class ConsoleSession:
                 self._log(SurveyAnswered(self.t, item.instrument, item.scale, item.text, value))
             self.survey_done = True
             self._feed("info", "questionnaire saved")
-            self.version += 1
 
     def close(self) -> None:
         """End the trial if it still runs ("stopped") and finish the log. Safe to call twice."""
@@ -322,8 +318,6 @@ class ConsoleSession:
         for event in events:
             self._log(event)
             self._absorb(event)
-        if events:
-            self.version += 1
 
     def _absorb(self, event: Event) -> None:
         if isinstance(event, DroneState):

@@ -76,8 +76,6 @@ class CanvasView(Widget):
         super().__init__(id=id, classes=classes)
         self._strips: list[Strip] = []
         self._keys: list[bytes] = []
-        self.frames = 0
-        """Frames built (for the benchmark)."""
 
     @property
     def canvas_size(self) -> Size:
@@ -99,7 +97,6 @@ class CanvasView(Widget):
                     self._strips[r] = strip
                     self.refresh(Region(0, r, width, 1))
                 self._keys = keys
-        self.frames += 1
 
     def render_line(self, y: int) -> Strip:
         if 0 <= y < len(self._strips):

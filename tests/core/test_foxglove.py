@@ -12,9 +12,7 @@ import numpy as np
 import pytest
 from mcap.reader import make_reader
 
-from core.session import SessionConfig
-from core.trial import TrialSpec, run_trial
-from harps_tui.live import ConsoleSession
+from tests.harps_tui.console_apps import sample_logs
 
 SCHEMAS = Path(__file__).resolve().parents[1] / "data" / "foxglove"
 TOPICS = {"/belief/grid": "Grid", "/drone/fix": "LocationFix", "/scene": "SceneUpdate", "/log": "Log"}
@@ -26,17 +24,8 @@ def published(name: str) -> dict:
 
 @pytest.fixture(scope="module")
 def logs(tmp_path_factory: pytest.TempPathFactory) -> list[Path]:
-    out = tmp_path_factory.mktemp("foxglove")
-    quick = dict(simulations=200, particles=2000)
-    sim = out / "sim.mcap"
-    run_trial(TrialSpec(seed=3, session=SessionConfig(**quick)), sim)
-    spec = TrialSpec(seed=2, session=SessionConfig(human="operator", **quick))
-    live = ConsoleSession(spec.load(), spec, out / "console.mcap", start_ns=0)
-    live.execute("sketch [b]Pond 215,330 300,300 330,230 240,190")
-    live.execute("target is not north of Pond")
-    live.run_for(30)
-    live.close()
-    return [sim, out / "console.mcap"]
+    # A label with markup characters: the scene's text primitive must carry it as typed.
+    return list(sample_logs(tmp_path_factory.mktemp("foxglove"), label="[b]Pond", console_seconds=30))
 
 
 def test_the_kept_schemas_are_foxglove_schemas() -> None:

@@ -6,8 +6,9 @@ import dataclasses
 from pathlib import Path
 
 from core.session import SessionConfig
-from core.trial import TrialSpec
+from core.trial import TrialSpec, run_trial
 from harps_tui.app import HarpsApp, create_app
+from harps_tui.live import ConsoleSession
 
 QUICK = dict(simulations=300, particles=2000)
 """A small planning budget: the tests are about the console, not play quality."""
@@ -27,3 +28,20 @@ async def type_line(pilot, text: str) -> None:  # noqa: ANN001 - textual Pilot
     """Type ``text`` into the focused input and press Enter."""
     await pilot.press(*[("space" if ch == " " else ch) for ch in text], "enter")
     await pilot.pause()
+
+
+def sample_logs(folder: Path, *, label: str = "Pond", console_seconds: float = 40) -> tuple[Path, Path]:
+    """Two small logs for tests that read logs: a headless trial with the simulated operator
+    (``sim.mcap``, seed 3) and a console session (``console.mcap``, seed 2) in which the operator
+    sketches ``label`` and states that the target is not north of it."""
+    sim = folder / "sim.mcap"
+    run_trial(TrialSpec(seed=3, session=SessionConfig(**QUICK)), sim)
+    spec = TrialSpec(seed=2, session=SessionConfig(human="operator", **QUICK))
+    console = folder / "console.mcap"
+    live = ConsoleSession(spec.load(), spec, console, start_ns=0)
+    for line in (f"sketch {label} 215,330 300,300 330,230 240,190", f"target is not north of {label}"):
+        reply = live.execute(line)
+        assert reply.ok, reply.message
+    live.run_for(console_seconds)
+    live.close()
+    return sim, console

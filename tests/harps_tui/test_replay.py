@@ -10,29 +10,21 @@ import pytest
 from core.session import SessionConfig
 from core.trial import TrialSpec, run_trial
 from harps_tui.cli import EXIT_USAGE, main
-from harps_tui.live import ConsoleSession
 from harps_tui.recording_view import Recording
 from harps_tui.replay import ReplayApp, Timeline, create_replay
 from harps_tui.widgets import CanvasView
+from tests.harps_tui.console_apps import QUICK, sample_logs
 
-QUICK = dict(simulations=300, particles=2000)
 
 
 @pytest.fixture(scope="module")
 def logs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     out = tmp_path_factory.mktemp("replay")
-    sim = out / "sim.mcap"
-    run_trial(TrialSpec(seed=3, session=SessionConfig(**QUICK)), sim)
-    spec = TrialSpec(seed=2, session=SessionConfig(human="operator", **QUICK))
-    live = ConsoleSession(spec.load(), spec, out / "console.mcap", start_ns=0)
-    live.execute("sketch Pond 215,330 300,300 330,230 240,190")
-    live.execute("target is not north of Pond")
-    live.run_for(40)
-    live.close()
+    sim, console = sample_logs(out)
     cut = out / "cut.mcap"
     data = sim.read_bytes()
     cut.write_bytes(data[: len(data) // 2])
-    return {"sim": sim, "console": out / "console.mcap", "cut": cut}
+    return {"sim": sim, "console": console, "cut": cut}
 
 
 def test_the_recording_at_any_second(logs: dict[str, Path]) -> None:
