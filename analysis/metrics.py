@@ -15,9 +15,9 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from analysis.accuracy import compass_accuracy, observations, softmax_accuracy
-from analysis.session_log import load_session
-from core.survey import score_values
+from harps.analysis.accuracy import compass_accuracy, observations, softmax_accuracy
+from harps.analysis.session_log import load_session
+from harps.core.mission.survey import score_values
 
 CAPTURED_ZONE = 2
 """Truth ``zone`` (and drone ``reading``) of a capture."""
@@ -98,7 +98,7 @@ def _check_end(end: pd.Series, counted: dict[str, Any]) -> list[str]:
 
 
 def trial_metrics(frames: dict[str, pd.DataFrame]) -> dict[str, Any]:
-    """The metrics of one trial from :func:`~analysis.session_log.load_session`'s frames (keys: :data:`COLUMNS`).
+    """The metrics of one trial from :func:`~harps.analysis.session_log.load_session`'s frames (keys: :data:`COLUMNS`).
 
     - ``captured``: the truth was ever in the capture zone; ``time_to_capture_s`` the first such
       time (NaN if not captured).
@@ -111,9 +111,9 @@ def trial_metrics(frames: dict[str, pd.DataFrame]) -> dict[str, Any]:
       scenario time); ``view_rate_per_min``: camera switches (``/harps/camera`` messages) per
       minute, NaN when the log has no camera topic.
     - ``observations``: answers plus statements; ``softmax_accuracy`` and ``compass_accuracy``
-      as in :mod:`analysis.accuracy`.
+      as in :mod:`harps.analysis.accuracy`.
     - ``rtlx``, ``mdmt_trust``, ``mdmt_reliable``, ``mdmt_capable``: the questionnaire's scores
-      (:func:`core.survey.score_values`; NaN without a ``/harps/survey`` answer, as in headless trials).
+      (:func:`harps.core.mission.survey.score_values`; NaN without a ``/harps/survey`` answer, as in headless trials).
     - ``consistent``: the counts, capture and time to capture agree with ``/harps/trial/end``
       (None when the trial did not end); ``mismatch``: the fields that do not, comma-separated
       ("" when all agree, None when the trial did not end).
@@ -166,7 +166,7 @@ def _survey_scores(frames: dict[str, pd.DataFrame]) -> dict[str, float]:
 
 
 def outcome(metrics: dict[str, Any]) -> str:
-    """A few words on how a trial went (from :func:`~analysis.metrics.trial_metrics`), for titles and tables."""
+    """A few words on how a trial went (from :func:`~harps.analysis.metrics.trial_metrics`), for titles and tables."""
     if metrics["captured"]:
         text = f"captured at {metrics['time_to_capture_s']:.0f} s"
     elif isinstance(metrics["reason"], str) and metrics["reason"]:  # a table row holds NaN for "no end message"
@@ -181,7 +181,7 @@ def outcome(metrics: dict[str, Any]) -> str:
 def metrics_table(paths_or_frames: Iterable[str | Path | dict[str, pd.DataFrame]]) -> pd.DataFrame:
     """One row of :func:`trial_metrics` per trial, from log paths or already loaded frames (columns :data:`COLUMNS`).
 
-    A file that cannot be read raises :class:`~analysis.session_log.SessionLogError`; ``analyze``
+    A file that cannot be read raises :class:`~harps.analysis.session_log.SessionLogError`; ``analyze``
     turns those into rows with an ``error`` instead.
     """
     rows = [trial_metrics(item if isinstance(item, dict) else load_session(item)) for item in paths_or_frames]

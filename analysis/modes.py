@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from analysis.statistics import compare, mann_whitney, wilson_interval
+from harps.analysis.statistics import compare, mann_whitney, wilson_interval
 
 MODE_ORDER = ("active", "passive", "both", "robot")
 """The paper's column order; simulated-operator conditions follow their mode, others come last."""

@@ -1,6 +1,6 @@
 """Execute a Jupyter notebook in this process, the way the test suite keeps ``analysis/*.ipynb`` honest.
 
-``python -m analysis.notebook NOTEBOOK.ipynb [--write]`` runs the code cells in order in one
+``python -m harps.analysis.notebook NOTEBOOK.ipynb [--write]`` runs the code cells in order in one
 namespace (like a kernel would), fails on the first error with the cell's number, and with
 ``--write`` stores each cell's printed output, the value of its last expression and its
 matplotlib figures (PNG) back into the notebook, so the file on disk shows an executed run.
@@ -20,8 +20,10 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from harps.core.errors import HarpsError
 
-class NotebookError(RuntimeError):
+
+class NotebookError(HarpsError):
     """A cell raised; the message names the cell and the exception."""
 
 
@@ -48,8 +50,8 @@ def _run_cell(source: str, namespace: dict[str, Any]) -> tuple[str, Any]:
         tree.body = tree.body[:-1]
     printed = io.StringIO()
     with contextlib.redirect_stdout(printed):
-        exec(compile(tree, "<cell>", "exec"), namespace)  # noqa: S102 - running the notebook is the point
-        value = eval(compile(ast.Expression(last.value), "<cell>", "eval"), namespace) if last is not None else None  # noqa: S307
+        exec(compile(tree, "<cell>", "exec"), namespace)
+        value = eval(compile(ast.Expression(last.value), "<cell>", "eval"), namespace) if last is not None else None
     return printed.getvalue(), value
 
 
@@ -67,7 +69,7 @@ def run_notebook(path: str | Path, *, write: bool = False) -> list[dict[str, Any
         source = "".join(cell.get("source", []))
         try:
             printed, value = _run_cell(source, namespace)
-        except Exception as exc:  # noqa: BLE001 - reported with the cell it came from
+        except Exception as exc:
             raise NotebookError(f"{path}: cell {index} (code cell {count}) raised {type(exc).__name__}: {exc}") from exc
         outputs: list[dict[str, Any]] = []
         if printed:

@@ -18,10 +18,10 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from rich.color import Color, ColorParseError
 
-from analysis.accuracy import sketch_polygons
-from analysis.metrics import outcome, trial_metrics
-from core.config import ConfigError
-from core.scenario import Scenario, load_scenario
+from harps.analysis.accuracy import sketch_polygons
+from harps.analysis.metrics import outcome, trial_metrics
+from harps.core.domain.scenario import Scenario, load_scenario
+from harps.core.errors import ConfigError
 
 DPI = 110
 
@@ -70,7 +70,7 @@ def plot_trajectory(frames: dict[str, pd.DataFrame], scenario: Scenario | str | 
     """The map (roads, true landmarks lightly filled), the sketches (reduced polygons, labelled), the drone's
     path, the target's true path and the capture point, as a PNG at ``path``.
 
-    ``scenario``: a loaded scenario, a name or path for :func:`~core.scenario.load_scenario`, or None for
+    ``scenario``: a loaded scenario, a name or path for :func:`~harps.core.domain.scenario.load_scenario`, or None for
     the one the log's metadata names. A map that cannot be loaded is left out and the title says why not.
     """
     m = trial_metrics(frames)

@@ -21,9 +21,10 @@ from rich.console import Console
 from rich.table import Table
 from rich.text import Text
 
-from analysis.metrics import COLUMNS, outcome, summary, trial_metrics, typed_table
-from analysis.modes import CONTROL, mode_table, wants_mode_table
-from analysis.session_log import SessionLogError, load_session
+from harps.analysis.metrics import COLUMNS, outcome, summary, trial_metrics, typed_table
+from harps.analysis.modes import CONTROL, mode_table, wants_mode_table
+from harps.analysis.session_log import SessionLogError, load_session
+from harps.core.errors import HarpsError
 
 EXIT_OK, EXIT_FAILURE, EXIT_USAGE = 0, 1, 2
 TABLE_FILE = "trials.csv"
@@ -31,7 +32,7 @@ MODES_FILE = "modes.csv"
 TABLE_COLUMNS: tuple[str, ...] = (*COLUMNS, "error")
 
 
-class AnalyzeInputError(ValueError):
+class AnalyzeInputError(HarpsError):
     """A mistake in what ``analyze`` was given (no such path, no logs, an unusable output folder)."""
 
 
@@ -126,7 +127,7 @@ def analyze(paths: list[str | Path], out_dir: Path | None = None) -> tuple[pd.Da
 
 def _plot(frames: dict[str, pd.DataFrame], out: Path, stem: str, maps: dict[str, Any]) -> None:
     """Both PNGs of one trial (imported here: matplotlib takes about half a second to import, and only plots need it)."""
-    from analysis.plots import load_map, plot_belief_spread, plot_trajectory
+    from harps.analysis.plots import load_map, plot_belief_spread, plot_trajectory
 
     name = str(frames["session"]["scenario"].iloc[0])
     if name not in maps:

@@ -9,7 +9,7 @@ Key scheme of :func:`load_session`'s result (every key always present for a HARP
   (the console's ``"harps/camera"``, ``"harps/command"`` and ``"harps/survey"`` appear only when
   the file has that channel, which is how the metrics tell "no camera topic" from "no camera
   switches"). Columns are the event's fields
-  (:mod:`core.events`) except ``t``; list fields stay Python lists in object columns; numbers,
+  (:mod:`harps.core.mission.events`) except ``t``; list fields stay Python lists in object columns; numbers,
   integers and flags get float64 / int64 / bool from the channel's JSON schema (so a float field
   written as ``3`` is still float, and ``time_to_capture_s`` null is NaN).
 - ``"belief/grid"``: the ``foxglove.Grid`` heatmap decoded: ``columns``, ``rows``, ``cell_m``
@@ -55,8 +55,14 @@ from mcap.exceptions import EndOfFile, McapError
 from mcap.records import Channel, DataEnd, Footer, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 
-from core.events import ALL_EVENT_TYPES, EVENT_TYPES, BeliefGrid, TrialEnded
-from core.recording import METADATA_NAME
+from harps.core.errors import HarpsError
+from harps.core.mission.events import (
+    ALL_EVENT_TYPES,
+    EVENT_TYPES,
+    BeliefGrid,
+    TrialEnded,
+)
+from harps.core.mission.recording import METADATA_NAME
 
 MCAP_MAGIC = b"\x89MCAP0\r\n"
 HARPS_PREFIX = "/harps/"
@@ -82,7 +88,7 @@ _READ_ERRORS: tuple[type[BaseException], ...] = (
 short length field, a short compressed chunk, a garbled string or length."""
 
 
-class SessionLogError(ValueError):
+class SessionLogError(HarpsError):
     """A file that cannot be read as a session log; the message names it and says what to do."""
 
 
@@ -243,7 +249,7 @@ _EVENT_DTYPES: dict[str, dict[str, str | None]] = {
 
 
 def _channel_dtypes(scan: _Scan, topic: str) -> dict[str, str | None]:
-    """Column dtypes of a topic: from the channel's JSON schema in the file, else from core.events."""
+    """Column dtypes of a topic: from the channel's JSON schema in the file, else from harps.core.mission.events."""
     if topic == GRID_TOPIC:
         return _GRID_DTYPES
     if topic == LOG_TOPIC:
@@ -286,8 +292,7 @@ def _frame(rows: list[dict[str, Any]], dtypes: dict[str, str | None], session: s
 def _metadata_fields(raw: dict[str, str] | None) -> dict[str, Any]:
     """The ``harps.session`` metadata: ``seed`` and ``start_ns`` as ints, ``config`` and ``versions``
     as dicts parsed from their JSON; every other field stays the string the recorder wrote."""
-    out: dict[str, Any] = {name: None for name in ("scenario", "scenario_name", "seed", "mode", "human", "planner",
-                                                    "config", "versions", "start_ns")}
+    out: dict[str, Any] = dict.fromkeys(("scenario", "scenario_name", "seed", "mode", "human", "planner", "config", "versions", "start_ns"))
     for name, value in (raw or {}).items():
         out[name] = value
         if name in _JSON_INT_FIELDS or name in _JSON_DICT_FIELDS:

@@ -1,6 +1,6 @@
 """A study's results: the per-trial table, capture rates per arm, tests, plots and a markdown report.
 
-Input is what :func:`core.batch.run_tasks` returns (one dict per finished trial). Arms are
+Input is what :func:`harps.core.studies.runner.run_tasks` returns (one dict per finished trial). Arms are
 compared with the study's control trial by trial (McNemar, over the seeds both played), and the
 paper's binomial test is reported beside it; ordered arms also get a trend test. Plots are
 PNGs drawn with matplotlib's object API (no GUI backend): bars with Wilson intervals, a
@@ -17,8 +17,14 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
-from analysis.statistics import Comparison, cochran_armitage, compare, mann_whitney, wilson_interval
-from core.studies import Study
+from harps.analysis.statistics import (
+    Comparison,
+    cochran_armitage,
+    compare,
+    mann_whitney,
+    wilson_interval,
+)
+from harps.core.studies.catalogue import Study
 
 TRIAL_COLUMNS = ("arm", "trial", "seed", "captured", "time_to_capture_s", "duration_s", "decisions", "questions",
                  "answers", "statements", "sketches", "wall_s", "file")

@@ -28,17 +28,19 @@ from pathlib import Path
 
 import numpy as np
 
-from harps_tui.pseudo_terminal import PseudoTerminal
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository root: the test helpers live in tests/
+
+from tests.pseudo_terminal import PseudoTerminal  # noqa: E402 - needs the path above
 
 
 def harps(logs: str, *extra: str) -> list[str]:
-    return [sys.executable, "-m", "harps_tui", "--seed", "1", "--log-dir", logs, *extra]
+    return [sys.executable, "-m", "harps", "--seed", "1", "--log-dir", logs, *extra]
 
 
 async def _map_build(frames: int) -> dict[str, float]:
-    from core.session import SessionConfig
-    from core.trial import TrialSpec
-    from harps_tui.app import create_app
+    from harps.app import create_app
+    from harps.core.mission.session import SessionConfig
+    from harps.core.mission.trial import TrialSpec
 
     with tempfile.TemporaryDirectory() as tmp:
         spec = TrialSpec(seed=1, session=SessionConfig(human="operator"))
@@ -77,7 +79,7 @@ def _keypress(keys: int, sims: int) -> dict[str, float]:
     seed = 1
     while len(latencies) < keys:
         with tempfile.TemporaryDirectory() as tmp:
-            argv = [sys.executable, "-m", "harps_tui", "--seed", str(seed), "--log-dir", tmp, "--speed", "16",
+            argv = [sys.executable, "-m", "harps", "--seed", str(seed), "--log-dir", tmp, "--speed", "16",
                     "--sims", str(sims)]
             term = PseudoTerminal(argv, tmp, 160, 50)
             try:

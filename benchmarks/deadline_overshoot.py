@@ -17,9 +17,9 @@ import time
 
 import numpy as np
 
-from core.belief import ParticleBelief
-from core.pomcp import POMCP, PlannerConfig
-from core.problems.rocksample import RockSample
+from harps.core.pomdp.belief import ParticleBelief
+from harps.core.pomdp.pomcp import POMCP, PlannerConfig
+from harps.core.pomdp.problems.rocksample import RockSample
 
 DEADLINES_S = (0.01, 0.05, 0.2)
 

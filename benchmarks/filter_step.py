@@ -15,11 +15,11 @@ import time
 
 import numpy as np
 
-from core.belief import ParticleBelief
-from core.bench import bench_harps_model
-from core.codebook import Question
-from core.sensors import NO, YES
-from core.target_filter import TargetFilter
+from harps.core.domain.codebook import Question
+from harps.core.domain.sensors import NO, YES
+from harps.core.domain.target_filter import TargetFilter
+from harps.core.pomdp.belief import ParticleBelief
+from harps.core.studies.bench import bench_harps_model
 
 
 def main() -> None:

@@ -16,12 +16,12 @@ import argparse
 
 import numpy as np
 
-from core.belief import ParticleBelief
-from core.events import Decision
-from core.model import HarpsModel
-from core.predictive import DecisionMaker, Forecast, Plan
-from core.scenario import load_scenario
-from core.session import Session, SessionConfig
+from harps.core.domain.model import HarpsModel
+from harps.core.domain.predictive import DecisionMaker, Forecast, Plan
+from harps.core.domain.scenario import load_scenario
+from harps.core.mission.events import Decision
+from harps.core.mission.session import Session, SessionConfig
+from harps.core.pomdp.belief import ParticleBelief
 
 
 class ComparingDecisionMaker(DecisionMaker):

@@ -1,7 +1,7 @@
 """Time ``analysis.load_session`` on a synthetic 600-simulated-second session log.
 
 Run: ``python benchmarks/session_log_load.py [--seconds S] [--decision-every D] [--grid N] [--repeats R]``.
-The log is written with :class:`core.recording.Recorder` the way a session would: every simulated
+The log is written with :class:`harps.core.mission.recording.Recorder` the way a session would: every simulated
 second a drone state (with its ``/drone/fix``), the truth and a belief summary; a decision with an
 N x N belief grid every D seconds, most with a question answered a few seconds later; a statement
 every 40 s; three sketches. Prints the file's size and message count, and the median load time
@@ -19,12 +19,21 @@ from pathlib import Path
 
 import numpy as np
 
-from core.events import (
-    AnswerGiven, BeliefGrid, BeliefSummary, Decision, DroneState, QuestionAsked, SketchAdded, StatementMade,
-    TrialEnded, TrialStarted, Truth,
+from harps.core.domain.scenario import load_scenario
+from harps.core.mission.events import (
+    AnswerGiven,
+    BeliefGrid,
+    BeliefSummary,
+    Decision,
+    DroneState,
+    QuestionAsked,
+    SketchAdded,
+    StatementMade,
+    TrialEnded,
+    TrialStarted,
+    Truth,
 )
-from core.recording import Recorder, versions
-from core.scenario import load_scenario
+from harps.core.mission.recording import Recorder, versions
 
 SKETCHES = {"Pond": (920.0, 720.0), "Woods": (160.0, 410.0), "Lake": (280.0, 400.0)}
 """Square sketches near the default scenario's landmarks of those names (centre x, y)."""
@@ -92,7 +101,7 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=5)
     args = parser.parse_args()
 
-    from analysis.session_log import load_session
+    from harps.analysis.session_log import load_session
 
     with tempfile.TemporaryDirectory() as tmp:
         path = write_log(Path(tmp) / "bench.mcap", args.seconds, args.decision_every, args.grid)

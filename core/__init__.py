@@ -1,1 +1,10 @@
-"""The HARPS decision core: models, beliefs, planner and session loop. Never imports Textual."""
+"""The HARPS decision core, in layers (each imports only the ones above it):
+
+- :mod:`harps.core.pomdp`: the generic engine (generative models, particle filters, POMCP);
+- :mod:`harps.core.domain`: the robot's model of the HARPS world and its belief update;
+- :mod:`harps.core.sim`: the simulated truth and the simulated human;
+- :mod:`harps.core.mission`: the mission loop, its events, the recorder, trials, surveys;
+- :mod:`harps.core.studies`: studies, their runner and the benchmark.
+
+:mod:`harps.core.errors` holds the one error root every layer raises from. Never imports Textual.
+"""

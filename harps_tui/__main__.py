@@ -1,7 +1,7 @@
-"""``python -m harps_tui`` is the same as ``harps``."""
+"""``python -m harps`` is the same as ``harps``."""
 
 import sys
 
-from harps_tui.cli import main
+from harps.cli import main
 
 sys.exit(main())

@@ -1,4 +1,4 @@
-"""The operator console: one Textual app over a :class:`~harps_tui.live.ConsoleSession`.
+"""The operator console: one Textual app over a :class:`~harps.live.ConsoleSession`.
 
 :func:`create_app` is the single factory the command line, ``harps script`` and the snapshot
 tests share. With ``clock="wall"`` a 10 Hz timer paces simulated time (``speed`` simulated
@@ -23,22 +23,22 @@ import numpy as np
 from rich.text import Text
 from textual.app import App, ComposeResult, SystemCommand
 from textual.binding import Binding
+from textual.containers import Horizontal, Vertical
 from textual.events import Resize
 from textual.geometry import Size
-from textual.containers import Horizontal, Vertical
 from textual.screen import Screen
 
-from core.scenario import Scenario
-from core.trial import TrialSpec
-from harps_tui.camera_render import camera_view, drone_view, render_view, target_in_view
-from harps_tui.canvas import Terrain
-from harps_tui.commands import ClockCommand, ViewCommand
-from harps_tui.live import ConsoleSession, Reply
-from harps_tui.map_render import MapPainter, MapState, heat_cells
-from harps_tui.panels import feed_text, question_text, status_text, telemetry_text
-from harps_tui.screens import HelpScreen, ResultScreen, SurveyScreen
-from core.survey import scores
-from harps_tui.widgets import CanvasView, CommandLine, MapView, Panel, set_titles
+from harps.camera_render import camera_view, drone_view, render_view, target_in_view
+from harps.canvas import Terrain
+from harps.commands import ClockCommand, ViewCommand
+from harps.core.domain.scenario import Scenario
+from harps.core.mission.survey import scores
+from harps.core.mission.trial import TrialSpec
+from harps.live import ConsoleSession, Reply
+from harps.map_render import MapPainter, MapState, heat_cells
+from harps.panels import feed_text, question_text, status_text, telemetry_text
+from harps.screens import HelpScreen, ResultScreen, SurveyScreen
+from harps.widgets import CanvasView, CommandLine, MapView, Panel, set_titles
 
 TICK_S = 0.1
 """Wall seconds between clock ticks."""
@@ -144,7 +144,7 @@ class HarpsApp(App[None]):
         compact = size.width < COMPACT_WIDTH or size.height < COMPACT_HEIGHT
         self.main_screen.set_class(compact, "-compact")
 
-    def get_system_commands(self, screen: Screen):  # noqa: ANN201 - Textual's generator signature
+    def get_system_commands(self, screen: Screen):
         yield from super().get_system_commands(screen)
         yield SystemCommand("Pause or resume", "Stop or restart the simulation clock", self.action_toggle_pause)
         yield SystemCommand("Toggle heatmap", "Show or hide the robot's belief on the map", lambda: self.run_line("heatmap"))
@@ -335,7 +335,10 @@ class HarpsApp(App[None]):
         line.show(Text(reply.message))
         line.set_class(not reply.ok, "-error")
         if not reply.ok:
-            self.notify(reply.message, title=text, severity="warning", markup=False)
+            if reply.bug:
+                self.notify(reply.message, title="internal error", severity="error", markup=False, timeout=15)
+            else:
+                self.notify(reply.message, title=text, severity="warning", markup=False)
             command_line = self.query_one(CommandLine)
             if queued and not command_line.value:
                 command_line.value = text  # nothing entered is lost: the refused line comes back

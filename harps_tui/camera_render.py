@@ -14,8 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from core.scenario import Camera, SensorConfig
-from harps_tui.canvas import DEFAULT, DIM, ROAD, SKY, TARGET, Canvas, Terrain
+from harps.canvas import DEFAULT, DIM, ROAD, SKY, TARGET, Canvas, Terrain
+from harps.core.domain.scenario import Camera, SensorConfig
 
 NEAR_M = 8.0
 """Distance of the bottom row of ground."""

@@ -17,7 +17,7 @@ import numpy as np
 from matplotlib.path import Path as PolygonPath
 from rich.cells import cell_len
 
-from core.scenario import Scenario
+from harps.core.domain.scenario import Scenario
 
 DEFAULT = -1
 """Colour id of the terminal's default colour."""
@@ -64,7 +64,7 @@ class Canvas:
     """(rows, columns) colour ids."""
 
     @classmethod
-    def blank(cls, columns: int, rows: int, char: str = " ") -> "Canvas":
+    def blank(cls, columns: int, rows: int, char: str = " ") -> Canvas:
         shape = (max(rows, 0), max(columns, 0))
         return cls(np.full(shape, char, dtype="<U1"), np.full(shape, DEFAULT, dtype=np.int16),
                    np.full(shape, DEFAULT, dtype=np.int16))
@@ -77,7 +77,7 @@ class Canvas:
     def columns(self) -> int:
         return int(self.chars.shape[1])
 
-    def copy(self) -> "Canvas":
+    def copy(self) -> Canvas:
         return Canvas(self.chars.copy(), self.fg.copy(), self.bg.copy())
 
     def put(self, column: int, row: int, char: str, fg: int | None = None, bg: int | None = None) -> None:

@@ -8,8 +8,8 @@ from __future__ import annotations
 
 import argparse
 import importlib.metadata
-import math
 import json
+import math
 import sys
 from collections.abc import Callable, Sequence
 from typing import Any
@@ -17,13 +17,14 @@ from typing import Any
 from rich.console import Console
 from rich.table import Table
 
-from harps_tui.commands import MAX_SPEED
+from harps.commands import MAX_SPEED
+from harps.core.errors import HarpsError
 
 EXIT_OK, EXIT_FAILURE, EXIT_USAGE = 0, 1, 2
 
 MODES = ("both", "active", "passive", "robot")
 
-class UsageError(Exception):
+class UsageError(HarpsError):
     """A mistake in the command line: reported in one line with exit code 2."""
 
 
@@ -146,7 +147,7 @@ def run_bench_command(args: argparse.Namespace) -> int:
     """``harps bench``: play episodes, print the figures."""
     from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 
-    from core.bench import BenchSettings, run_bench
+    from harps.core.studies.bench import BenchSettings, run_bench
 
     settings = BenchSettings(
         problem=args.problem,
@@ -193,7 +194,7 @@ def run_bench_command(args: argparse.Namespace) -> int:
 
 def run_sim_command(args: argparse.Namespace) -> int:
     """``harps sim``: one headless trial; a table of its figures and, with --json, the summary."""
-    from harps_tui.sim import run_sim
+    from harps.sim import run_sim
 
     summary, code = run_sim(args, UsageError)
     _print_summary(f"harps sim --seed {args.seed}", summary, args.json)
@@ -202,7 +203,7 @@ def run_sim_command(args: argparse.Namespace) -> int:
 
 def run_script_command(args: argparse.Namespace) -> int:
     """``harps script``: a scripted console trial, headless; the same figures as ``harps sim``."""
-    from harps_tui.script import run_script
+    from harps.script import run_script
 
     summary, code = run_script(args, UsageError)
     _print_summary(f"harps script {args.script}", summary, args.json)
@@ -229,28 +230,28 @@ def _print_summary(title: str, summary: dict, as_json: bool) -> None:
 
 def run_study_command(args: argparse.Namespace) -> int:
     """``harps study NAME``: run or resume a batch study and report it."""
-    from harps_tui.study import run_study
+    from harps.study import run_study
 
     return run_study(args, UsageError)
 
 
 def run_tui_command(args: argparse.Namespace) -> int:
     """``harps`` / ``harps tui``: the operator console."""
-    from harps_tui.tui import run_tui
+    from harps.tui import run_tui
 
     return run_tui(args, UsageError)
 
 
 def run_replay_command(args: argparse.Namespace) -> int:
     """``harps replay``: play back a session log."""
-    from harps_tui.replay import run_replay
+    from harps.replay import run_replay
 
     return run_replay(args, UsageError)
 
 
 def run_analyze_command(args: argparse.Namespace) -> int:
     """``harps analyze``: metrics and plots from session logs."""
-    from analysis.report import run_analyze
+    from harps.analysis.report import run_analyze
 
     return run_analyze(args)
 
@@ -267,7 +268,7 @@ COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of ``harps`` and ``python -m harps_tui``."""
+    """Entry point of ``harps`` and ``python -m harps``."""
     parser = build_parser()
     words = list(sys.argv[1:] if argv is None else argv)
     if not words or (words[0].startswith("-") and words[0] not in ("-h", "--help", "--version")):

@@ -25,12 +25,13 @@ import math
 import re
 from dataclasses import dataclass
 
-from core.codebook import SketchError, parse_speed
-from core.sensors import NO, NULL, YES
-from core.statements import Statement, StatementError, parse_statement
+from harps.core.domain.codebook import parse_speed
+from harps.core.domain.sensors import NO, NULL, YES
+from harps.core.domain.statements import Statement, parse_statement
+from harps.core.errors import HarpsError, SketchError, StatementError
 
 
-class CommandError(ValueError):
+class CommandError(HarpsError):
     """A line that is not a command; the message says what was expected."""
 
 

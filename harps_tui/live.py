@@ -1,10 +1,10 @@
 """A console session: the trial, its log, and what the operator's screen shows, without any UI.
 
-:class:`ConsoleSession` is shared by the live console (:mod:`harps_tui.app`), ``harps script``
-and the tests. It owns the :class:`~core.session.Session` and its :class:`~core.recording.Recorder`
+:class:`ConsoleSession` is shared by the live console (:mod:`harps.app`), ``harps script``
+and the tests. It owns the :class:`~harps.core.mission.session.Session` and its :class:`~harps.core.mission.recording.Recorder`
 and keeps the operator-side state: the sketch being drawn, the camera shown, the clock (paused,
 speed), the event feed, the drone's path and the latest telemetry. Every operator action arrives
-as one line of text (:func:`harps_tui.commands.parse_command`); map shortcuts are turned into the
+as one line of text (:func:`harps.commands.parse_command`); map shortcuts are turned into the
 same lines, so every action is logged on ``/harps/command`` with what the console replied.
 
 Thread safety: the console steps the session in a worker thread while the operator types, so
@@ -23,21 +23,43 @@ from pathlib import Path
 
 import numpy as np
 
-from core.codebook import make_sketch
-from core.dynamics import TARGET_X, TARGET_Y
-from core.events import (
-    AnswerGiven, BeliefSummary, CameraSwitched, CommandEntered, Decision, DroneState, Event, QuestionAsked, SketchAdded,
-    StatementMade, SurveyAnswered, TrialEnded, Truth,
+from harps.commands import (
+    AnswerCommand,
+    CameraCommand,
+    CancelCommand,
+    ClockCommand,
+    Command,
+    DoneCommand,
+    SketchCommand,
+    StatementCommand,
+    UndoCommand,
+    VertexCommand,
+    ViewCommand,
+    parse_command,
 )
-from core.recording import Recorder
-from core.scenario import Scenario
-from core.session import Session, SessionConfig, SessionError
-from core.trial import TrialSpec, session_metadata
-from harps_tui.commands import (
-    AnswerCommand, CameraCommand, CancelCommand, ClockCommand, Command, DoneCommand, SketchCommand, StatementCommand,
-    UndoCommand, VertexCommand, ViewCommand, parse_command,
+from harps.core.domain.codebook import make_sketch
+from harps.core.domain.dynamics import TARGET_X, TARGET_Y
+from harps.core.domain.scenario import Scenario
+from harps.core.errors import HarpsError, SessionError
+from harps.core.mission.events import (
+    AnswerGiven,
+    BeliefSummary,
+    CameraSwitched,
+    CommandEntered,
+    Decision,
+    DroneState,
+    Event,
+    QuestionAsked,
+    SketchAdded,
+    StatementMade,
+    SurveyAnswered,
+    TrialEnded,
+    Truth,
 )
-from core.survey import SurveyItem
+from harps.core.mission.recording import Recorder
+from harps.core.mission.session import Session, SessionConfig
+from harps.core.mission.survey import SurveyItem
+from harps.core.mission.trial import TrialSpec, session_metadata
 
 FEED_LINES = 200
 """Event feed lines kept for the screen."""
@@ -53,6 +75,8 @@ class Reply:
     message: str
     command: Command | None = None
     """The parsed command (None when it did not parse)."""
+    bug: bool = False
+    """The line failed because of an error in harps itself, not because of what was typed."""
 
 
 @dataclass(frozen=True)
@@ -218,8 +242,10 @@ class ConsoleSession:
                 command = parse_command(text, self.labels, len(self.scenario.cameras))
                 message, events = self._carry_out(command)
                 reply = Reply(True, message, command)
-            except ValueError as exc:  # CommandError, SessionError, SketchError, and any other refusal
+            except HarpsError as exc:  # a refusal: the message says what to do instead
                 reply, events = Reply(False, str(exc)), []
+            except Exception as exc:  # a bug: say so, and keep the trial (and its log) going
+                reply, events = Reply(False, f"internal error, please report it ({type(exc).__name__}: {exc})", bug=True), []
             self._log(CommandEntered(self.t, text, reply.ok, reply.message))
             if not reply.ok:
                 self._feed("error", f"{text}: {reply.message}")

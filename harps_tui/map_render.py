@@ -1,4 +1,4 @@
-"""The operator's overhead map as a :class:`~harps_tui.canvas.Canvas`: terrain, roads, cameras,
+"""The operator's overhead map as a :class:`~harps.canvas.Canvas`: terrain, roads, cameras,
 sketches, the drone and its path, the planned move, the belief heatmap and the cursor.
 
 North is up. A terminal cell is about twice as tall as it is wide, so a row covers twice the
@@ -14,11 +14,24 @@ from dataclasses import dataclass, field
 import numpy as np
 from rich.cells import cell_len
 
-from core.scenario import Area, Scenario
-from harps_tui.canvas import (
-    CAMERA, CURSOR_BG, CURSOR_FG, DEFAULT, DIM, DRAFT, DRONE, HEAT_IDS, PATH, PLAN, ROAD, SKETCH, TARGET, Canvas,
+from harps.canvas import (
+    CAMERA,
+    CURSOR_BG,
+    CURSOR_FG,
+    DEFAULT,
+    DIM,
+    DRAFT,
+    DRONE,
+    HEAT_IDS,
+    PATH,
+    PLAN,
+    ROAD,
+    SKETCH,
+    TARGET,
+    Canvas,
     Terrain,
 )
+from harps.core.domain.scenario import Area, Scenario
 
 ARROWS = "↑↗→↘↓↙←↖"
 """The drone's glyph by heading, in 45-degree steps clockwise from north."""

@@ -1,4 +1,4 @@
-"""The console's text panels as Rich ``Text``, built from a :class:`~harps_tui.live.ConsoleSession`.
+"""The console's text panels as Rich ``Text``, built from a :class:`~harps.live.ConsoleSession`.
 
 Kept apart from the widgets so what the operator reads can be tested without a terminal.
 Everything that comes from the operator or the scenario is appended as plain text (no markup).
@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from rich.text import Text
 
-from harps_tui.live import ConsoleSession
+from harps.live import ConsoleSession
 
 FEED_STYLES = {"robot": "bold cyan", "operator": "green", "answer": "cyan", "sketch": "yellow", "error": "red",
                "info": "dim", "end": "bold magenta"}

@@ -4,7 +4,7 @@
 and answers "what was true at t": the drone, the truth, the robot's belief summary and heatmap,
 the last decision, the sketches, the question waiting for an answer, and the history of
 questions, answers and statements with how accurate each was. It also lists the moments worth
-jumping to. No UI here; :mod:`harps_tui.replay` draws it.
+jumping to. No UI here; :mod:`harps.replay` draws it.
 """
 
 from __future__ import annotations
@@ -17,9 +17,9 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from analysis.session_log import load_session
-from core.config import ConfigError
-from core.scenario import Scenario, load_scenario
+from harps.analysis.session_log import load_session
+from harps.core.domain.scenario import Scenario, load_scenario
+from harps.core.errors import HarpsError
 
 EVENT_KINDS = ("answer", "sketch", "statement", "question", "detection", "capture", "end")
 """Kinds of moment the replay can jump to, in the order they are taken within one second: a
@@ -85,7 +85,7 @@ class Recording:
             return load_scenario("default")
         try:
             return load_scenario(name)
-        except (ConfigError, OSError, ValueError) as exc:
+        except (HarpsError, OSError) as exc:
             self.scenario_problem = f"its scenario {name!r} cannot be loaded ({exc}); give it with --scenario"
             return load_scenario("default")
 

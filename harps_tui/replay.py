@@ -19,14 +19,14 @@ from textual.binding import Binding
 from textual.containers import Horizontal, Vertical
 from textual.events import Click
 
-from analysis.session_log import SessionLogError
-from core.config import ConfigError
-from core.scenario import Scenario, load_scenario
-from harps_tui.camera_render import camera_view, drone_view, render_view, target_in_view
-from harps_tui.canvas import Terrain
-from harps_tui.map_render import MapPainter, MapState, grid_cells
-from harps_tui.recording_view import Recording
-from harps_tui.widgets import CanvasView, Panel, set_titles
+from harps.analysis.session_log import SessionLogError
+from harps.camera_render import camera_view, drone_view, render_view, target_in_view
+from harps.canvas import Terrain
+from harps.core.domain.scenario import Scenario, load_scenario
+from harps.core.errors import HarpsError
+from harps.map_render import MapPainter, MapState, grid_cells
+from harps.recording_view import Recording
+from harps.widgets import CanvasView, Panel, set_titles
 
 SPEEDS = (0.25, 0.5, 1.0, 2.0, 4.0, 8.0, 16.0, 32.0, 64.0)
 TICK_S = 0.1
@@ -142,7 +142,7 @@ class ReplayApp(App[None]):
             self._timer = self.set_interval(TICK_S, self._tick)
         self.redraw()
 
-    def on_resize(self, event) -> None:  # noqa: ANN001
+    def on_resize(self, event) -> None:
         compact = event.size.width < 120 or event.size.height < 36
         self.screen_stack[0].set_class(compact, "-compact")
         self.call_after_refresh(self.redraw)
@@ -323,7 +323,7 @@ def run_replay(args: argparse.Namespace, usage_error: type[Exception]) -> int:
     if args.scenario:
         try:
             scenario = load_scenario(args.scenario)
-        except (ConfigError, OSError, ValueError) as exc:
+        except (HarpsError, OSError) as exc:
             raise usage_error(f"harps replay: --scenario: {exc}") from None
     try:
         app = create_replay(path, speed=args.speed, scenario=scenario)

@@ -10,7 +10,7 @@ from textual.containers import Vertical, VerticalScroll
 from textual.screen import ModalScreen, Screen
 from textual.widgets import Input, Static
 
-from core.survey import SCALE_MAX, SURVEY_ITEMS, SurveyItem, parse_rating
+from harps.core.mission.survey import SCALE_MAX, SURVEY_ITEMS, RatingError, SurveyItem, parse_rating
 
 COMMAND_HELP: tuple[tuple[str, str], ...] = (
     ("sketch LABEL x,y x,y x,y ... [slow|fast|impassable|speed=F]", "sketch a landmark from its vertices (metres)"),
@@ -141,7 +141,7 @@ class SurveyScreen(Screen[list[tuple[SurveyItem, float | None]]]):
         error = self.query_one("#survey-error", Static)
         try:
             value = parse_rating(event.value, self.item)
-        except ValueError as exc:
+        except RatingError as exc:
             error.update(Text(str(exc)))
             self.app.notify(str(exc), severity="warning", markup=False)
             return  # the typed text stays for correcting

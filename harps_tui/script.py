@@ -35,16 +35,16 @@ from pathlib import Path
 
 import numpy as np
 
-from core.config import ConfigError
-from core.session import SessionConfig
-from core.trial import TrialSpec
+from harps.core.errors import HarpsError
+from harps.core.mission.session import SessionConfig
+from harps.core.mission.trial import TrialSpec
 
 POLICIES = ("yes", "no", "dontknow", "truth", "never")
 SCRIPT_SIZE = (160, 50)
 """Terminal size the script runs in (the layout only affects what is drawn, not the trial)."""
 
 
-class ScriptError(ValueError):
+class ScriptError(HarpsError):
     """A script line that cannot be run; the message names the line."""
 
 
@@ -149,20 +149,20 @@ def parse_script(text: str, path: str = "<script>") -> Script:
 class ScriptRunner:
     """Runs a script against a headless console."""
 
-    def __init__(self, script: Script, app, seed: int) -> None:  # noqa: ANN001 - HarpsApp (imported lazily)
+    def __init__(self, script: Script, app, seed: int) -> None:
         self.script = script
         self.app = app
         self.policy = AnswerPolicy()
         self.rng = np.random.default_rng([seed, 0x5C])
 
-    async def run(self, pilot) -> None:  # noqa: ANN001 - textual Pilot
+    async def run(self, pilot) -> None:
         await pilot.pause()
         for step in self.script.steps:
             await getattr(self, f"_do_{step.verb}")(pilot, step)
         await pilot.pause()
 
-    async def _type(self, pilot, text: str) -> None:  # noqa: ANN001
-        from harps_tui.widgets import CommandLine
+    async def _type(self, pilot, text: str) -> None:
+        from harps.widgets import CommandLine
 
         command = self.app.query_one(CommandLine)
         if not command.has_focus:
@@ -171,7 +171,7 @@ class ScriptRunner:
         command.value = ""
         await self._send_keys(pilot, [*text, "enter"])
 
-    async def _send_keys(self, pilot, keys: list[str]) -> None:  # noqa: ANN001
+    async def _send_keys(self, pilot, keys: list[str]) -> None:
         """Press the keys in order and wait until the console has handled them.
 
         Pilot.press waits for idle after every key (about 0.1 s each). The clock is manual, so
@@ -190,25 +190,25 @@ class ScriptRunner:
                 await pilot.pause()
         await pilot.pause()
 
-    async def _do_type(self, pilot, step: Step) -> None:  # noqa: ANN001
+    async def _do_type(self, pilot, step: Step) -> None:
         await self._type(pilot, step.args[0])
 
-    async def _do_keys(self, pilot, step: Step) -> None:  # noqa: ANN001
+    async def _do_keys(self, pilot, step: Step) -> None:
         await self._send_keys(pilot, list(step.args))
 
-    async def _do_wait(self, pilot, step: Step) -> None:  # noqa: ANN001
+    async def _do_wait(self, pilot, step: Step) -> None:
         await self._run_for(pilot, float(step.args[0]))
 
-    async def _do_until(self, pilot, step: Step) -> None:  # noqa: ANN001
+    async def _do_until(self, pilot, step: Step) -> None:
         limit = float(step.args[1]) if len(step.args) == 2 else float("inf")
         await self._run_for(pilot, limit)
 
-    async def _do_answer(self, pilot, step: Step) -> None:  # noqa: ANN001
+    async def _do_answer(self, pilot, step: Step) -> None:
         options = dict(o.split("=", 1) for o in step.args[1:])
         self.policy = AnswerPolicy(step.args[0], float(options.get("delay", 2.0)), float(options.get("accuracy", 1.0)))
 
-    async def _do_survey(self, pilot, step: Step) -> None:  # noqa: ANN001
-        from harps_tui.screens import SurveyScreen
+    async def _do_survey(self, pilot, step: Step) -> None:
+        from harps.screens import SurveyScreen
 
         if not self.app.live.finished:
             raise ScriptError(f"line {step.line}: the survey comes after the trial: add 'until end' before it")
@@ -220,7 +220,7 @@ class ScriptRunner:
         if not self.app.live.survey_done:
             raise ScriptError(f"line {step.line}: the survey refused an answer; use 0-7 (na only for MDMT items)")
 
-    async def _run_for(self, pilot, seconds: float) -> None:  # noqa: ANN001
+    async def _run_for(self, pilot, seconds: float) -> None:
         live = self.app.live
         end = live.t + seconds
         while not live.finished and live.t < end - 1e-9:
@@ -228,7 +228,7 @@ class ScriptRunner:
             await self._maybe_answer(pilot)
         await pilot.pause()
 
-    async def _maybe_answer(self, pilot) -> None:  # noqa: ANN001
+    async def _maybe_answer(self, pilot) -> None:
         policy, live = self.policy, self.app.live
         pending = live.pending
         if pending is None or policy.kind == "never":
@@ -244,7 +244,7 @@ class ScriptRunner:
             key = "y" if yes else "n"
         else:
             key = {"yes": "y", "no": "n", "dontknow": "d"}[policy.kind]
-        from harps_tui.widgets import MapView
+        from harps.widgets import MapView
 
         if isinstance(self.app.focused, MapView):
             await self._send_keys(pilot, [key])  # the map's shortcut; focus stays where the script left it
@@ -259,7 +259,7 @@ def default_script_log(script_path: str, seed: int) -> Path:
 
 def run_script(args: argparse.Namespace, usage_error: type[Exception]) -> tuple[dict, int]:
     """Run ``args.script``; (summary, exit code). Bad input raises ``usage_error``."""
-    from harps_tui.app import create_app
+    from harps.app import create_app
 
     try:
         text = Path(args.script).read_text(encoding="utf-8")
@@ -273,7 +273,7 @@ def run_script(args: argparse.Namespace, usage_error: type[Exception]) -> tuple[
     try:
         spec = TrialSpec(seed=seed, session=SessionConfig(mode=script.mode, human="operator"))  # type: ignore[arg-type]
         scenario = spec.load()
-    except (ConfigError, OSError, ValueError) as exc:
+    except (HarpsError, OSError) as exc:
         raise usage_error(f"harps script: {args.script}: {exc}") from None
     path = Path(args.out) if args.out else default_script_log(args.script, seed)
     if path.suffix != ".mcap":
@@ -282,10 +282,10 @@ def run_script(args: argparse.Namespace, usage_error: type[Exception]) -> tuple[
     runner = ScriptRunner(script, app, seed)
     failure: list[BaseException] = []
 
-    async def autopilot(pilot) -> None:  # noqa: ANN001
+    async def autopilot(pilot) -> None:
         try:
             await runner.run(pilot)
-        except BaseException as exc:  # noqa: BLE001 - reported after the app has shut down
+        except BaseException as exc:
             failure.append(exc)
         finally:
             app.live.close()

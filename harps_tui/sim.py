@@ -18,10 +18,9 @@ from pathlib import Path
 from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn
 
-from core.config import ConfigError
-from core.session import SessionConfig
-from core.trial import TrialSpec, run_trial
-
+from harps.core.errors import HarpsError
+from harps.core.mission.session import SessionConfig
+from harps.core.mission.trial import TrialSpec, run_trial
 
 _STOP_SIGNALS = (signal.SIGTERM, signal.SIGHUP)
 
@@ -57,13 +56,13 @@ def run_sim(args: argparse.Namespace, usage_error: type[Exception]) -> tuple[dic
     """Run the trial; (summary, exit code). Bad input raises ``usage_error`` with what to do."""
     try:
         config = session_config(args)
-    except ValueError as exc:
+    except HarpsError as exc:
         raise usage_error(f"harps sim: {exc}") from None
     spec = TrialSpec(seed=args.seed, session=config, scenario=args.scenario or "default",
                      assumed_accuracy=args.assumed_accuracy)
     try:
         scenario = spec.load()
-    except (ConfigError, OSError, ValueError) as exc:
+    except (HarpsError, OSError) as exc:
         raise usage_error(f"harps sim: {exc}") from None
     path = Path(args.out) if args.out else default_log_path(spec)
     if path.suffix != ".mcap":

@@ -15,12 +15,19 @@ import time
 from pathlib import Path
 
 from rich.console import Console
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+from rich.progress import (
+    BarColumn,
+    MofNCompleteColumn,
+    Progress,
+    TextColumn,
+    TimeElapsedColumn,
+    TimeRemainingColumn,
+)
 from rich.table import Table
 
-from analysis.studies import write_report
-from core.batch import read_result, run_tasks, study_tasks
-from core.studies import STUDIES, StudySettings, make_study
+from harps.analysis.studies import write_report
+from harps.core.studies.catalogue import STUDIES, StudySettings, make_study
+from harps.core.studies.runner import read_result, run_tasks, study_tasks
 
 DEFAULT_OUT = Path("logs") / "studies"
 

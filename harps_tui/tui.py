@@ -7,10 +7,10 @@ import secrets
 import sys
 import time
 
-from core.config import ConfigError
-from core.session import SessionConfig
-from core.trial import TrialSpec
-from harps_tui.live import default_console_log
+from harps.core.errors import HarpsError
+from harps.core.mission.session import SessionConfig
+from harps.core.mission.trial import TrialSpec
+from harps.live import default_console_log
 
 
 def console_spec(args: argparse.Namespace, usage_error: type[Exception]) -> TrialSpec:
@@ -20,19 +20,19 @@ def console_spec(args: argparse.Namespace, usage_error: type[Exception]) -> Tria
     try:
         config = SessionConfig(mode=args.mode, human="operator", planner=args.planner,
                                simulations=args.sims or base.simulations, particles=args.particles or base.particles)
-    except ValueError as exc:
+    except HarpsError as exc:
         raise usage_error(f"harps tui: {exc}") from None
     return TrialSpec(seed=seed, session=config, scenario=args.scenario or "default")
 
 
 def run_tui(args: argparse.Namespace, usage_error: type[Exception]) -> int:
     """Open the console; returns the exit code once the operator quits (or the terminal hangs up)."""
-    from harps_tui.app import create_app
+    from harps.app import create_app
 
     spec = console_spec(args, usage_error)
     try:
         scenario = spec.load()
-    except (ConfigError, OSError, ValueError) as exc:
+    except (HarpsError, OSError) as exc:
         raise usage_error(f"harps tui: {exc}") from None
     start_ns = time.time_ns()
     path = default_console_log(args.log_dir, spec.seed, start_ns)

@@ -1,7 +1,7 @@
 """The console's widgets: the map and camera (Line API, cached strips), telemetry, the question
 panel, the event feed and the command line with completion and history.
 
-The map and the camera draw a :class:`~harps_tui.canvas.Canvas`; each row becomes one cached
+The map and the camera draw a :class:`~harps.canvas.Canvas`; each row becomes one cached
 :class:`~textual.strip.Strip` and only rows that changed are refreshed, which keeps the terminal
 output of a steady session small (DESIGN section 6: bandwidth is the limit over SSH). Text
 that comes from the operator or the scenario (labels, statements) goes into ``Text`` objects and
@@ -22,8 +22,8 @@ from textual.suggester import Suggester
 from textual.widget import Widget
 from textual.widgets import Input
 
-from harps_tui.canvas import DEFAULT, PALETTE, Canvas
-from harps_tui.commands import complete
+from harps.canvas import DEFAULT, PALETTE, Canvas
+from harps.commands import complete
 
 _STYLES: dict[tuple[int, int], Style] = {}
 
@@ -110,7 +110,7 @@ class CanvasView(Widget):
     class Resized(Message):
         """The view changed size: redraw it."""
 
-        def __init__(self, view: "CanvasView") -> None:
+        def __init__(self, view: CanvasView) -> None:
             super().__init__()
             self.view = view
 

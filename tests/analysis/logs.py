@@ -10,11 +10,21 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from core.events import (
-    AnswerGiven, BeliefGrid, BeliefSummary, Decision, DroneState, Event, QuestionAsked, SketchAdded, StatementMade,
-    TrialEnded, TrialStarted, Truth,
+from harps.core.mission.events import (
+    AnswerGiven,
+    BeliefGrid,
+    BeliefSummary,
+    Decision,
+    DroneState,
+    Event,
+    QuestionAsked,
+    SketchAdded,
+    StatementMade,
+    TrialEnded,
+    TrialStarted,
+    Truth,
 )
-from core.recording import Recorder
+from harps.core.mission.recording import Recorder
 
 START_NS = 1_700_000_000_000_000_000
 METADATA: dict[str, Any] = {

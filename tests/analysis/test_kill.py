@@ -8,14 +8,14 @@ import sys
 import time
 from pathlib import Path
 
-from analysis import load_session, metrics_table
+from harps.analysis import load_session, metrics_table
 
 # The child runs a real trial into a log, printing the simulated time after every second it logged.
 CHILD = """
 import sys, time
-from core.recording import Recorder
-from core.scenario import load_scenario
-from core.session import Session, SessionConfig
+from harps.core.mission.recording import Recorder
+from harps.core.domain.scenario import load_scenario
+from harps.core.mission.session import Session, SessionConfig
 scenario = load_scenario("default")
 session = Session(scenario, SessionConfig(human="none", simulations=2000, particles=2000), seed=2)
 rec = Recorder(sys.argv[1], {"scenario": "default", "seed": "2"}, time.time_ns(),

@@ -8,10 +8,10 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from analysis.accuracy import Observation, compass_holds, softmax_term
-from analysis.metrics import COLUMNS, metrics_table, summary, trial_metrics
-from analysis.session_log import load_session
-from core.events import TrialEnded
+from harps.analysis.accuracy import Observation, compass_holds, softmax_term
+from harps.analysis.metrics import COLUMNS, metrics_table, summary, trial_metrics
+from harps.analysis.session_log import load_session
+from harps.core.mission.events import TrialEnded
 from tests.analysis.logs import METADATA, long_events, write_events, write_trial
 
 

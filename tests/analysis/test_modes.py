@@ -11,13 +11,13 @@ import pandas as pd
 import pytest
 from scipy import stats
 
-from analysis.modes import mode_table, wants_mode_table
-from analysis.report import analyze
-from core.session import SessionConfig
-from core.survey import SURVEY_ITEMS
-from core.trial import TrialSpec
-from harps_tui.cli import main
-from harps_tui.live import ConsoleSession
+from harps.analysis.modes import mode_table, wants_mode_table
+from harps.analysis.report import analyze
+from harps.cli import main
+from harps.core.mission.session import SessionConfig
+from harps.core.mission.survey import SURVEY_ITEMS
+from harps.core.mission.trial import TrialSpec
+from harps.live import ConsoleSession
 
 QUICK = dict(simulations=200, particles=2000)
 
@@ -71,7 +71,7 @@ def test_sessions_group_by_mode_with_the_papers_figures(folder: Path) -> None:
         assert modes.loc[mode, "ttc_mean_s"] == pytest.approx(group["time_to_capture_s"].mean())
 
 
-def test_analyze_prints_the_mode_table_and_writes_modes_csv(folder: Path, tmp_path: Path, capsys) -> None:  # noqa: ANN001
+def test_analyze_prints_the_mode_table_and_writes_modes_csv(folder: Path, tmp_path: Path, capsys) -> None:
     assert main(["analyze", str(folder), "--out", str(tmp_path / "out"), "--json"]) == 0
     out = capsys.readouterr().out
     assert "by mode (the paper's Table III)" in out and "workload (RTLX)" in out
@@ -88,7 +88,7 @@ def test_one_mode_of_headless_trials_gets_no_mode_table() -> None:
 
 
 def test_conditions_keep_simulated_humans_and_robots_alone_apart_and_cut_sessions_out() -> None:
-    from analysis.modes import condition
+    from harps.analysis.modes import condition
 
     assert condition("both", "operator") == "both" and condition("both", "none") == "robot"
     assert condition("active", "sim") == "active (sim)" and condition("robot", "operator") == "robot"

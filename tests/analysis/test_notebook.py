@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from analysis.notebook import NotebookError, run_notebook
+from harps.analysis.notebook import NotebookError, run_notebook
 
 NOTEBOOK = Path(__file__).resolve().parents[2] / "analysis" / "harps_analysis.ipynb"
 

@@ -10,9 +10,9 @@ import pandas as pd
 import pytest
 from mcap.writer import Writer
 
-from analysis.plots import plot_belief_spread, plot_trajectory
-from analysis.report import AnalyzeInputError, analyze, run_analyze, session_files
-from analysis.session_log import load_session
+from harps.analysis.plots import plot_belief_spread, plot_trajectory
+from harps.analysis.report import AnalyzeInputError, analyze, run_analyze, session_files
+from harps.analysis.session_log import load_session
 from tests.analysis.logs import long_events, write_events, write_trial
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"

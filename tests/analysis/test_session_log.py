@@ -12,10 +12,17 @@ import pytest
 from mcap.reader import make_reader
 from mcap.writer import Writer
 
-from analysis.session_log import SessionLogError, frame_key, load_session
-from core.events import EVENT_TYPES
-from core.recording import Recorder
-from tests.analysis.logs import METADATA, START_NS, long_events, write_events, write_trial
+from harps.analysis.session_log import SessionLogError, frame_key, load_session
+from harps.core.errors import HarpsError
+from harps.core.mission.events import EVENT_TYPES
+from harps.core.mission.recording import Recorder
+from tests.analysis.logs import (
+    METADATA,
+    START_NS,
+    long_events,
+    write_events,
+    write_trial,
+)
 
 TOPIC_KEYS = {frame_key(kind.TOPIC) for kind in EVENT_TYPES} | {"log", "session"}
 
@@ -222,7 +229,7 @@ def test_what_is_not_a_session_log_says_so(tmp_path: Path, content: bytes | None
     with pytest.raises(SessionLogError) as exc:
         load_session(path)
     assert fragment in str(exc.value) and str(path) in str(exc.value)
-    assert isinstance(exc.value, ValueError)
+    assert isinstance(exc.value, HarpsError)  # what the front ends catch
 
 
 def test_a_folder_and_a_foreign_mcap_file_are_refused(tmp_path: Path) -> None:

@@ -8,7 +8,13 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from analysis.statistics import cochran_armitage, compare, mann_whitney, mcnemar_exact, wilson_interval
+from harps.analysis.statistics import (
+    cochran_armitage,
+    compare,
+    mann_whitney,
+    mcnemar_exact,
+    wilson_interval,
+)
 
 
 def test_wilson_interval_textbook_values() -> None:

@@ -7,9 +7,9 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from analysis.statistics import mcnemar_exact, wilson_interval
-from analysis.studies import arm_table, trials_table, write_report
-from core.studies import make_study
+from harps.analysis.statistics import mcnemar_exact, wilson_interval
+from harps.analysis.studies import arm_table, trials_table, write_report
+from harps.core.studies.catalogue import make_study
 
 
 def result(arm: str, params: dict, seed: int, captured: bool, ttc: float = 100.0) -> dict:

@@ -6,8 +6,8 @@ from pathlib import Path
 
 import pytest
 
-from core.batch import read_result, run_tasks, study_tasks
-from core.studies import GRID, STUDIES, StudySettings, make_study
+from harps.core.studies.catalogue import GRID, STUDIES, StudySettings, make_study
+from harps.core.studies.runner import read_result, run_tasks, study_tasks
 
 TINY = StudySettings(simulations=30, particles=300, scenario="small")
 
@@ -18,7 +18,7 @@ def strip(results: list[dict]) -> list[dict]:
 
 
 @pytest.mark.parametrize("name", sorted(STUDIES))
-def test_every_study_builds_with_unique_arms_and_a_control(name) -> None:  # noqa: ANN001
+def test_every_study_builds_with_unique_arms_and_a_control(name) -> None:
     study = make_study(name, TINY)
     names = [a.name for a in study.arms]
     assert len(names) == len(set(names)) >= 2 and study.control in names

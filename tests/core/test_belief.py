@@ -8,11 +8,28 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from core.belief import (
-    BeliefError, BootstrapFilter, FilterConfig, ParticleBelief, systematic_indices, systematic_resample,
+from harps.core.errors import BeliefError, SettingError
+from harps.core.pomdp.belief import (
+    BootstrapFilter,
+    FilterConfig,
+    ParticleBelief,
+    systematic_indices,
+    systematic_resample,
 )
-from core.problems.rocksample import FIRST_CHECK, OBS_BAD, OBS_GOOD, RockSample
-from core.problems.tiger import HEAR_LEFT, HEAR_RIGHT, LISTEN, NOTHING, TIGER_LEFT, Tiger
+from harps.core.pomdp.problems.rocksample import (
+    FIRST_CHECK,
+    OBS_BAD,
+    OBS_GOOD,
+    RockSample,
+)
+from harps.core.pomdp.problems.tiger import (
+    HEAR_LEFT,
+    HEAR_RIGHT,
+    LISTEN,
+    NOTHING,
+    TIGER_LEFT,
+    Tiger,
+)
 
 
 def exact_tiger_left(observations: list[int], accuracy: float = 0.85) -> float:
@@ -100,7 +117,7 @@ def test_depletion_recovery_for_any_seed(seed: int) -> None:
 class _FewCandidates(RockSample):
     """A hook that proposes fewer candidates than there are particles."""
 
-    def reinvigorate(self, predicted, action, observation, rng):  # noqa: ANN001, ANN201
+    def reinvigorate(self, predicted, action, observation, rng):
         return super().reinvigorate(predicted[:7], action, observation, rng)
 
 
@@ -166,7 +183,7 @@ def test_invalid_beliefs_are_refused() -> None:
         ParticleBelief(np.zeros((2, 1)), np.array([0.5, 0.7]))
     with pytest.raises(BeliefError, match="do not match"):
         ParticleBelief(np.zeros((2, 1)), np.array([1.0]))
-    with pytest.raises(ValueError, match="resample_threshold"):
+    with pytest.raises(SettingError, match="resample_threshold"):
         BootstrapFilter(Tiger(), FilterConfig(resample_threshold=2.0))
 
 

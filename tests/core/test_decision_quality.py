@@ -13,10 +13,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from core.episode import run_episode
-from core.pomcp import POMCP, PlannerConfig
-from core.problems.rocksample import RockSample
-from core.problems.tiger import LISTEN, Tiger
+from harps.core.pomdp.episode import run_episode
+from harps.core.pomdp.pomcp import POMCP, PlannerConfig
+from harps.core.pomdp.problems.rocksample import RockSample
+from harps.core.pomdp.problems.tiger import LISTEN, Tiger
 
 
 def threshold_policy_value(k: int, accuracy: float = 0.85, gamma: float = 0.95) -> float:

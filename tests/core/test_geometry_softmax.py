@@ -7,10 +7,11 @@ import math
 import numpy as np
 import pytest
 
-from core.codebook import SketchError, make_sketch
-from core.geometry import convex_hull, reduce_hull, signed_area
-from core.scenario import Area, SketchConfig
-from core.softmax import EAST, INSIDE, NEAR, NORTH, RELATIONS, SOUTH, WEST
+from harps.core.domain.codebook import make_sketch
+from harps.core.domain.geometry import convex_hull, reduce_hull, signed_area
+from harps.core.domain.scenario import Area, SketchConfig
+from harps.core.domain.softmax import EAST, INSIDE, NEAR, NORTH, RELATIONS, SOUTH, WEST
+from harps.core.errors import SketchError
 
 CONFIG = SketchConfig()
 AREA = Area(1000.0, 1000.0)

@@ -5,19 +5,39 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from core.codebook import Codebook, make_sketch
-from core.dynamics import (
-    DRONE_NODE, DRONE_X, DRONE_Y, EDGE_FROM, EDGE_TO, FOOT, GOAL_X, GOAL_Y, MODE, ROAD, SPEED, TARGET_X, TARGET_Y, TIME, move_targets,
+from harps.core.domain.codebook import Codebook, make_sketch
+from harps.core.domain.dynamics import (
+    DRONE_NODE,
+    DRONE_X,
+    DRONE_Y,
+    EDGE_FROM,
+    EDGE_TO,
+    FOOT,
+    GOAL_X,
+    GOAL_Y,
+    MODE,
+    ROAD,
+    SPEED,
+    TARGET_X,
+    TARGET_Y,
+    TIME,
+    move_targets,
 )
-from core.flight import RECORD_COLUMNS, fly, sensor_params
-from core.geometry import points_in_polygon
-from core.model import HarpsModel
-from core.scenario import load_scenario
-from core.sensors import ZONE_CAPTURED, ZONE_DETECTED, ZONE_NONE, sample_reading, view_zone
+from harps.core.domain.flight import RECORD_COLUMNS, fly, sensor_params
+from harps.core.domain.geometry import points_in_polygon
+from harps.core.domain.model import HarpsModel
+from harps.core.domain.scenario import load_scenario
+from harps.core.domain.sensors import (
+    ZONE_CAPTURED,
+    ZONE_DETECTED,
+    ZONE_NONE,
+    sample_reading,
+    view_zone,
+)
 
 
 @pytest.fixture(scope="module")
-def scenario():  # noqa: ANN201
+def scenario():
     return load_scenario("default")
 
 
@@ -43,7 +63,7 @@ def speeds_by_mode(model: HarpsModel, seconds: int, rng: np.random.Generator) ->
     return np.concatenate(road), np.concatenate(foot)
 
 
-def test_road_and_foot_speeds(scenario) -> None:  # noqa: ANN001
+def test_road_and_foot_speeds(scenario) -> None:
     # seed 7; 2000 targets x 120 s; speeds drawn every second from N(20, 5) and N(5, 1).
     # Over 100k+ seconds the s.e. is below 0.02 m/s; tolerances +-0.3 and +-0.1 m/s.
     model = HarpsModel(scenario)
@@ -53,7 +73,7 @@ def test_road_and_foot_speeds(scenario) -> None:  # noqa: ANN001
     assert len(foot) > 10_000  # enough targets left the road to measure
 
 
-def test_leaving_the_road_happens_at_the_configured_rate(scenario) -> None:  # noqa: ANN001
+def test_leaving_the_road_happens_at_the_configured_rate(scenario) -> None:
     model = HarpsModel(scenario)
     rng = np.random.default_rng(11)
     states = model.sample_initial(20_000, rng)
@@ -63,7 +83,7 @@ def test_leaving_the_road_happens_at_the_configured_rate(scenario) -> None:  # n
     assert left == pytest.approx(scenario.target.leave_road_per_s, abs=0.003)
 
 
-def test_impassable_sketch_keeps_walkers_out(scenario) -> None:  # noqa: ANN001
+def test_impassable_sketch_keeps_walkers_out(scenario) -> None:
     pond = np.array(scenario.region("Lake").polygon)
     codebook = Codebook().add(make_sketch("Lake", pond, scenario.sketch, scenario.area, speed_factor=0.0))
     model = HarpsModel(scenario, codebook)
@@ -91,7 +111,7 @@ def test_impassable_sketch_keeps_walkers_out(scenario) -> None:  # noqa: ANN001
     assert points_in_polygon(np.ascontiguousarray(states2[:, [TARGET_X, TARGET_Y]]), hull).any()
 
 
-def test_slow_sketch_halves_walking_speed(scenario) -> None:  # noqa: ANN001
+def test_slow_sketch_halves_walking_speed(scenario) -> None:
     woods = np.array(scenario.region("Woods").polygon)
     codebook = Codebook().add(make_sketch("Woods", woods, scenario.sketch, scenario.area, speed_factor=0.5))
     model = HarpsModel(scenario, codebook)
@@ -124,7 +144,7 @@ def test_sensor_zones_and_confusion() -> None:
             assert counts[other] == pytest.approx(0.01, abs=0.002)
 
 
-def test_capture_is_detected_mid_flight_and_the_target_moves_all_the_way(scenario) -> None:  # noqa: ANN001
+def test_capture_is_detected_mid_flight_and_the_target_moves_all_the_way(scenario) -> None:
     model = HarpsModel(scenario)
     sensor = sensor_params(30, 75, 150, 0.98)
     assert scenario.drone.start_node == 20  # (520, 520); node 19 is (420, 520), across the middle bridge
@@ -158,7 +178,7 @@ def test_capture_is_detected_mid_flight_and_the_target_moves_all_the_way(scenari
     assert s[DRONE_NODE] == 19 and (s[DRONE_X], s[DRONE_Y]) == tuple(scenario.roads.nodes[19])
 
 
-def test_flight_respects_the_flight_time(scenario) -> None:  # noqa: ANN001
+def test_flight_respects_the_flight_time(scenario) -> None:
     model = HarpsModel(scenario)
     s = model.sample_initial(1, np.random.default_rng(0))[0]
     s[TARGET_X], s[TARGET_Y], s[SPEED] = 900.0, 900.0, 0.5

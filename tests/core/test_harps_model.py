@@ -5,17 +5,22 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from core.belief import ParticleBelief
-from core.codebook import Codebook, Question, make_sketch
-from core.dynamics import DRONE_NODE, MODE, TARGET_X, TARGET_Y, TIME
-from core.geometry import points_in_polygon
-from core.model import HarpsModel, observation, split_observation, toward_target_rollout
-from core.pomcp import POMCP, PlannerConfig
-from core.questions import information_gains, select_questions
-from core.scenario import load_scenario
-from core.sensors import NO, NULL, YES
-from core.target_filter import TargetFilter
-from core.world import World
+from harps.core.domain.codebook import Codebook, Question, make_sketch
+from harps.core.domain.dynamics import DRONE_NODE, MODE, TARGET_X, TARGET_Y, TIME
+from harps.core.domain.geometry import points_in_polygon
+from harps.core.domain.model import (
+    HarpsModel,
+    observation,
+    split_observation,
+    toward_target_rollout,
+)
+from harps.core.domain.questions import information_gains, select_questions
+from harps.core.domain.scenario import load_scenario
+from harps.core.domain.sensors import NO, NULL, YES
+from harps.core.domain.target_filter import TargetFilter
+from harps.core.pomdp.belief import ParticleBelief
+from harps.core.pomdp.pomcp import POMCP, PlannerConfig
+from harps.core.sim.world import World
 
 SC = load_scenario("default")
 

@@ -7,19 +7,20 @@ import math
 import numpy as np
 import pytest
 
-from core.codebook import Codebook, make_sketch
-from core.geometry import centroid, convex_hull, signed_area
-from core.human import SimulatedHuman, SimulatedHumanConfig, sketch_points
-from core.scenario import load_scenario
-from core.sensors import NO, NULL, YES
+from harps.core.domain.codebook import Codebook, make_sketch
+from harps.core.domain.geometry import centroid, convex_hull, signed_area
+from harps.core.domain.scenario import load_scenario
+from harps.core.domain.sensors import NO, NULL, YES
+from harps.core.errors import SettingError
+from harps.core.sim.human import SimulatedHuman, SimulatedHumanConfig, sketch_points
 
 
 @pytest.fixture(scope="module")
-def scenario():  # noqa: ANN201
+def scenario():
     return load_scenario("default")
 
 
-def test_statements_come_at_exponential_intervals_with_the_configured_mean(scenario) -> None:  # noqa: ANN001
+def test_statements_come_at_exponential_intervals_with_the_configured_mean(scenario) -> None:
     human = SimulatedHuman(scenario, SimulatedHumanConfig(statement_interval_s=30.0), np.random.default_rng(11))
     times = []
     t = 0.0
@@ -33,7 +34,7 @@ def test_statements_come_at_exponential_intervals_with_the_configured_mean(scena
     assert np.std(gaps) == pytest.approx(30.0, rel=0.08)  # an exponential's sd equals its mean
 
 
-def test_answers_follow_the_true_accuracy_and_availability(scenario) -> None:  # noqa: ANN001
+def test_answers_follow_the_true_accuracy_and_availability(scenario) -> None:
     config = SimulatedHumanConfig(accuracy=0.8, availability=0.6, answer_latency_s=3.0)
     human = SimulatedHuman(scenario, config, np.random.default_rng(5))
     answers = [human.answer(1.0) for _ in range(20_000)]  # the relation certainly holds
@@ -47,7 +48,7 @@ def test_answers_follow_the_true_accuracy_and_availability(scenario) -> None:  #
     assert all(lat == 0.0 for a, lat in answers if a == NULL)
 
 
-def test_statements_are_correct_with_the_true_accuracy(scenario) -> None:  # noqa: ANN001
+def test_statements_are_correct_with_the_true_accuracy(scenario) -> None:
     human = SimulatedHuman(scenario, SimulatedHumanConfig(accuracy=0.7, statement_interval_s=1.0,
                                                           mode_statement_probability=1.0), np.random.default_rng(2))
     said = [human.statement(float(t), Codebook(), (0.0, 0.0), True, lambda label: [0.0] * 6) for t in range(1, 20_001)]
@@ -56,7 +57,7 @@ def test_statements_are_correct_with_the_true_accuracy(scenario) -> None:  # noq
     assert np.mean([s.holds for s in said]) == pytest.approx(0.7, abs=0.02)  # the target is on a road
 
 
-def test_a_statement_is_about_the_nearest_sketch_and_its_most_true_relation(scenario) -> None:  # noqa: ANN001
+def test_a_statement_is_about_the_nearest_sketch_and_its_most_true_relation(scenario) -> None:
     cb = Codebook()
     for label in ("Pond", "Lake"):
         cb = cb.add(make_sketch(label, scenario.region(label).polygon, scenario.sketch, scenario.area))
@@ -72,7 +73,7 @@ def test_a_statement_is_about_the_nearest_sketch_and_its_most_true_relation(scen
     assert (said.relation, said.label, said.negated, said.hedged) == ("south", "Pond", False, False)
 
 
-def test_sketches_surround_the_true_landmark_with_poisson_plus_3_points(scenario) -> None:  # noqa: ANN001
+def test_sketches_surround_the_true_landmark_with_poisson_plus_3_points(scenario) -> None:
     rng = np.random.default_rng(8)
     lake = scenario.region("Lake")
     true_centre = centroid(convex_hull(np.asarray(lake.polygon, dtype=float)))
@@ -90,7 +91,7 @@ def test_sketches_surround_the_true_landmark_with_poisson_plus_3_points(scenario
     assert 0.5 * true_size < np.median(sizes) < 1.1 * true_size  # about its size (a hull of few points is smaller)
 
 
-def test_sketches_arrive_at_the_configured_mean_interval_and_tag_terrain(scenario) -> None:  # noqa: ANN001
+def test_sketches_arrive_at_the_configured_mean_interval_and_tag_terrain(scenario) -> None:
     gaps = []
     factors = {}
     for seed in range(60):
@@ -108,19 +109,19 @@ def test_sketches_arrive_at_the_configured_mean_interval_and_tag_terrain(scenari
     assert factors["Pond"] == 0.0 and factors["Woods"] == 0.5 and factors["Town"] is None
 
 
-def test_no_sketch_interval_means_no_sketches(scenario) -> None:  # noqa: ANN001
+def test_no_sketch_interval_means_no_sketches(scenario) -> None:
     human = SimulatedHuman(scenario, SimulatedHumanConfig(sketch_interval_s=None), np.random.default_rng(0))
     assert all(human.sketch(float(t), Codebook()) is None for t in range(1000))
 
 
 @pytest.mark.parametrize("field, value", [("accuracy", 1.2), ("availability", -0.1), ("sketch_interval_s", 0.0),
                                           ("answer_latency_s", -1.0)])
-def test_bad_settings_are_refused(field, value) -> None:  # noqa: ANN001
-    with pytest.raises(ValueError, match=field):
+def test_bad_settings_are_refused(field, value) -> None:
+    with pytest.raises(SettingError, match=field):
         SimulatedHumanConfig(**{field: value})
 
 
-def test_max_sketches_and_extra_areas_give_exactly_that_many_sketches(scenario) -> None:  # noqa: ANN001
+def test_max_sketches_and_extra_areas_give_exactly_that_many_sketches(scenario) -> None:
     for count in (1, 14):
         config = SimulatedHumanConfig(sketch_interval_s=5.0, max_sketches=count, extra_areas=True)
         human = SimulatedHuman(scenario, config, np.random.default_rng(count))

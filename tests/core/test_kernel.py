@@ -9,24 +9,24 @@ import pytest
 from numba import njit
 from numba.core.errors import NumbaError
 
-from core.bench import bench_harps_model
-from core.kernel import refcount_free
-from core.target_filter import predict_and_weigh
+from harps.core.domain.target_filter import predict_and_weigh
+from harps.core.pomdp.kernel import refcount_free
+from harps.core.studies.bench import bench_harps_model
 
 
 @refcount_free
-def _allocates_a_buffer(n):  # noqa: ANN001, ANN202 - numba kernel
+def _allocates_a_buffer(n):
     buffer = np.zeros(n)
     return buffer.sum()
 
 
 @refcount_free
-def _copies_a_slice(a, b):  # noqa: ANN001, ANN202 - numba kernel
+def _copies_a_slice(a, b):
     a[:] = b  # may overlap: numba copies the source first
 
 
 @refcount_free
-def _sums_rows(states, out):  # noqa: ANN001, ANN202 - numba kernel
+def _sums_rows(states, out):
     for i in range(states.shape[0]):
         row = states[i]
         out[i] = row.sum()

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import string
+from importlib import resources
 from pathlib import Path
 
 import numpy as np
@@ -10,16 +11,22 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from core.codebook import Codebook, Question, SketchError, check_label, make_sketch, parse_speed
-from core.config import ConfigError
-from core.scenario import load_scenario
-from core.statements import Statement, StatementError, parse_statement
+from harps.core.domain.codebook import (
+    Codebook,
+    Question,
+    check_label,
+    make_sketch,
+    parse_speed,
+)
+from harps.core.domain.scenario import load_scenario
+from harps.core.domain.statements import Statement, parse_statement
+from harps.core.errors import ConfigError, SketchError, StatementError
 
 SC = load_scenario("small")
 SQUARE = np.array([[100.0, 100.0], [150.0, 100.0], [150.0, 150.0], [100.0, 150.0]])
 
 
-def sketch(label: str, offset: float = 0.0):  # noqa: ANN201
+def sketch(label: str, offset: float = 0.0):
     return make_sketch(label, SQUARE + offset, SC.sketch, SC.area)
 
 
@@ -107,7 +114,7 @@ label_text = st.text(alphabet=string.ascii_letters + string.digits + " '-&[]", m
 
 
 @st.composite
-def statements(draw):  # noqa: ANN001, ANN201
+def statements(draw):
     label = draw(label_text)
     try:
         label = check_label(label)
@@ -166,7 +173,7 @@ def write(tmp_path: Path, text: str) -> Path:
     return path
 
 
-SMALL_TEXT = (Path(__file__).parents[2] / "core" / "scenarios" / "small.toml").read_text()
+SMALL_TEXT = (resources.files("harps.core.domain") / "scenarios" / "small.toml").read_text()
 
 
 @pytest.mark.parametrize(
@@ -184,7 +191,7 @@ SMALL_TEXT = (Path(__file__).parents[2] / "core" / "scenarios" / "small.toml").r
         (lambda t: t.replace("[area]", "[area"), "", "not valid TOML"),
     ],
 )
-def test_broken_scenarios_name_file_key_and_expectation(tmp_path: Path, edit, key: str, message: str) -> None:  # noqa: ANN001
+def test_broken_scenarios_name_file_key_and_expectation(tmp_path: Path, edit, key: str, message: str) -> None:
     path = write(tmp_path, edit(SMALL_TEXT))
     with pytest.raises(ConfigError) as info:
         load_scenario(path)

@@ -6,11 +6,30 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from core.problems.rocksample import (
-    EAST, FIRST_CHECK, NORTH, OBS_BAD, OBS_GOOD, OBS_NONE, SAMPLE, SOUTH, WEST,
-    RockSample, RockSampleConfig,
+from harps.core.errors import SettingError
+from harps.core.pomdp.problems.rocksample import (
+    EAST,
+    FIRST_CHECK,
+    NORTH,
+    OBS_BAD,
+    OBS_GOOD,
+    OBS_NONE,
+    SAMPLE,
+    SOUTH,
+    WEST,
+    RockSample,
+    RockSampleConfig,
 )
-from core.problems.tiger import HEAR_LEFT, LISTEN, NOTHING, OPEN_LEFT, OPEN_RIGHT, TIGER_LEFT, TIGER_RIGHT, Tiger
+from harps.core.pomdp.problems.tiger import (
+    HEAR_LEFT,
+    LISTEN,
+    NOTHING,
+    OPEN_LEFT,
+    OPEN_RIGHT,
+    TIGER_LEFT,
+    TIGER_RIGHT,
+    Tiger,
+)
 
 
 def _all_states(model) -> np.ndarray:
@@ -127,7 +146,7 @@ def test_rocksample_sampling_exit_and_checks() -> None:
     ],
 )
 def test_rocksample_rejects_bad_instances(config, message) -> None:
-    with pytest.raises(ValueError, match=message):
+    with pytest.raises(SettingError, match=message):
         RockSample(config)
 
 

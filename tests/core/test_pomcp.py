@@ -9,14 +9,23 @@ import time
 import numpy as np
 import pytest
 
-from core.belief import ParticleBelief
-from core.pomcp import (
-    POMCP, NoLegalActionError, NoSimulationError, PlannerConfig, SearchCancelledError,
+from harps.core.errors import (
+    NoLegalActionError,
+    NoSimulationError,
+    SearchCancelledError,
+    SettingError,
 )
-from core.problems.rocksample import RockSample
-from core.episode import run_episode
-from core.problems.tiger import HEAR_LEFT, HEAR_RIGHT, LISTEN, NOTHING, Tiger
-from core.pomcp import _Tree
+from harps.core.pomdp.belief import ParticleBelief
+from harps.core.pomdp.episode import run_episode
+from harps.core.pomdp.pomcp import POMCP, PlannerConfig, _Tree
+from harps.core.pomdp.problems.rocksample import RockSample
+from harps.core.pomdp.problems.tiger import (
+    HEAR_LEFT,
+    HEAR_RIGHT,
+    LISTEN,
+    NOTHING,
+    Tiger,
+)
 from tests.core.toy_models import Chain, DeadEnd, Fork, constant_leaf
 
 
@@ -170,9 +179,9 @@ def test_tiny_deadline_without_simulations_raises_typed_error() -> None:
 def test_bad_budget_overrides_and_actions_are_refused() -> None:
     tiger = Tiger()
     planner = POMCP(tiger)
-    with pytest.raises(ValueError, match="at least 1"):
+    with pytest.raises(SettingError, match="at least 1"):
         planner.plan(_belief(tiger), np.random.default_rng(0), simulations=0)
-    with pytest.raises(ValueError, match="positive"):
+    with pytest.raises(SettingError, match="positive"):
         planner.plan(_belief(tiger), np.random.default_rng(0), time_limit_s=-1.0)
     planner.plan(_belief(tiger), np.random.default_rng(0))
     with pytest.raises(ValueError, match="out of range"):
@@ -183,7 +192,7 @@ def test_model_with_nan_rewards_or_bad_discount_is_refused() -> None:
     with pytest.raises(ValueError, match="non-finite"):
         broken = Chain(reward=float("nan"))
         POMCP(broken, PlannerConfig(simulations=20)).plan(_belief(broken), np.random.default_rng(0))
-    with pytest.raises(ValueError, match="discount"):
+    with pytest.raises(SettingError, match="discount"):
         POMCP(Chain(discount=0.0))
 
 
@@ -213,7 +222,7 @@ def test_reused_statistics_never_choose_an_action_illegal_now() -> None:
     ],
 )
 def test_bad_planner_configs_are_refused(kwargs, message) -> None:
-    with pytest.raises(ValueError, match=message):
+    with pytest.raises(SettingError, match=message):
         PlannerConfig(**kwargs)
 
 

@@ -12,14 +12,34 @@ from pathlib import Path
 import numpy as np
 import pytest
 from mcap.reader import make_reader
-from mcap.stream_reader import StreamReader
 from mcap.records import Message
+from mcap.stream_reader import StreamReader
 
-from core.events import (
-    ALL_EVENT_TYPES, EVENT_TYPES, AnswerGiven, CameraSwitched, CommandEntered, SurveyAnswered, BeliefGrid, BeliefSummary, Decision, DroneState, QuestionAsked, SketchAdded, StatementMade,
-    TrialEnded, TrialStarted, Truth,
+from harps.core.errors import SettingError
+from harps.core.mission.events import (
+    ALL_EVENT_TYPES,
+    AnswerGiven,
+    BeliefGrid,
+    BeliefSummary,
+    CameraSwitched,
+    CommandEntered,
+    Decision,
+    DroneState,
+    QuestionAsked,
+    SketchAdded,
+    StatementMade,
+    SurveyAnswered,
+    TrialEnded,
+    TrialStarted,
+    Truth,
 )
-from core.recording import FOXGLOVE_TOPICS, MAX_CHUNK_BYTES, METADATA_NAME, Recorder, event_schema
+from harps.core.mission.recording import (
+    FOXGLOVE_TOPICS,
+    MAX_CHUNK_BYTES,
+    METADATA_NAME,
+    Recorder,
+    event_schema,
+)
 
 DOCS = Path(__file__).resolve().parents[2] / "docs" / "topics.md"
 
@@ -123,7 +143,7 @@ def test_optional_fields_are_nullable_in_the_schema() -> None:
 
 
 def test_chunks_stay_within_the_limit_and_a_cut_file_reads_up_to_the_cut(tmp_path: Path) -> None:
-    with pytest.raises(ValueError, match="chunk_size"):
+    with pytest.raises(SettingError, match="chunk_size"):
         Recorder(tmp_path / "big.mcap", {}, 0, chunk_size=MAX_CHUNK_BYTES + 1)
     events = [DroneState(float(t), float(t), 0.0, 90.0, 15.0, 1, 0, 600.0 - t) for t in range(1, 601)]
     path = tmp_path / "live.mcap"
@@ -131,9 +151,8 @@ def test_chunks_stay_within_the_limit_and_a_cut_file_reads_up_to_the_cut(tmp_pat
     cut = tmp_path / "cut.mcap"
     shutil.copy(path, cut)
     rec.close()
-    with pytest.raises(Exception):
-        with cut.open("rb") as f:
-            list(make_reader(f).iter_messages())  # the seeking reader needs the summary a cut file lacks
+    with pytest.raises(Exception), cut.open("rb") as f:
+        list(make_reader(f).iter_messages())  # the seeking reader needs the summary a cut file lacks
     times = []
     with cut.open("rb") as f:
         try:
@@ -142,7 +161,7 @@ def test_chunks_stay_within_the_limit_and_a_cut_file_reads_up_to_the_cut(tmp_pat
                     payload = json.loads(r.data)
                     if "t" in payload:
                         times.append(payload["t"])
-        except Exception:  # noqa: BLE001 - the file ends mid-record: everything before it counts
+        except Exception:
             pass
     assert times and max(times) >= 600 - 25  # at most the open chunk (about 20 s of these messages) is lost
     with path.open("rb") as f:

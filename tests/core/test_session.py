@@ -6,31 +6,41 @@ import dataclasses
 
 import pytest
 
-from core.codebook import make_sketch
-from core.events import (
-    AnswerGiven, BeliefSummary, Decision, DroneState, QuestionAsked, SketchAdded, StatementMade, TrialEnded, TrialStarted, Truth,
+from harps.core.domain.codebook import make_sketch
+from harps.core.domain.scenario import load_scenario
+from harps.core.domain.sensors import YES
+from harps.core.domain.statements import Statement
+from harps.core.errors import SessionError
+from harps.core.mission.events import (
+    AnswerGiven,
+    BeliefSummary,
+    Decision,
+    DroneState,
+    QuestionAsked,
+    SketchAdded,
+    StatementMade,
+    TrialEnded,
+    TrialStarted,
+    Truth,
 )
-from core.human import SimulatedHumanConfig
-from core.scenario import load_scenario
-from core.sensors import YES
-from core.session import Session, SessionConfig, SessionError
-from core.statements import Statement
+from harps.core.mission.session import Session, SessionConfig
+from harps.core.sim.human import SimulatedHumanConfig
 
 FAST = dict(simulations=100, particles=1000)
 BUSY_HUMAN = SimulatedHumanConfig(sketch_interval_s=12.0, statement_interval_s=10.0)
 
 
 @pytest.fixture(scope="module")
-def scenario():  # noqa: ANN201
+def scenario():
     return load_scenario("default")
 
 
-def short(scenario, seconds: float):  # noqa: ANN001, ANN201
+def short(scenario, seconds: float):
     """The scenario with a shorter flight time."""
     return dataclasses.replace(scenario, drone=dataclasses.replace(scenario.drone, flight_time_s=seconds))
 
 
-def play(scenario, seed: int, **config) -> list:  # noqa: ANN001
+def play(scenario, seed: int, **config) -> list:
     events: list = []
     Session(scenario, SessionConfig(**{**FAST, **config}), seed=seed).run(events.append)
     return events
@@ -40,7 +50,7 @@ def of(events: list, kind: type) -> list:
     return [e for e in events if isinstance(e, kind)]
 
 
-def test_capture_ends_the_trial_at_the_capture_second(scenario) -> None:  # noqa: ANN001
+def test_capture_ends_the_trial_at_the_capture_second(scenario) -> None:
     events = play(scenario, 1, human="none")
     end = events[-1]
     assert isinstance(events[0], TrialStarted) and isinstance(end, TrialEnded)
@@ -51,7 +61,7 @@ def test_capture_ends_the_trial_at_the_capture_second(scenario) -> None:  # noqa
     assert len(of(events, TrialEnded)) == 1
 
 
-def test_the_flight_time_limit_ends_the_trial(scenario) -> None:  # noqa: ANN001
+def test_the_flight_time_limit_ends_the_trial(scenario) -> None:
     events = play(short(scenario, 40.0), 2, human="none")
     end = events[-1]
     assert isinstance(end, TrialEnded) and end.reason == "timeout" and not end.captured
@@ -67,7 +77,7 @@ def test_the_flight_time_limit_ends_the_trial(scenario) -> None:  # noqa: ANN001
     "mode, sketches, questions, statements",
     [("robot", False, False, False), ("active", True, True, False), ("passive", True, False, True), ("both", True, True, True)],
 )
-def test_modes_restrict_what_the_human_may_do(scenario, mode, sketches, questions, statements) -> None:  # noqa: ANN001
+def test_modes_restrict_what_the_human_may_do(scenario, mode, sketches, questions, statements) -> None:
     events = play(short(scenario, 150.0), 4, mode=mode, human_model=BUSY_HUMAN)
     assert bool(of(events, SketchAdded)) == sketches
     assert bool(of(events, QuestionAsked)) == questions
@@ -80,12 +90,12 @@ def test_modes_restrict_what_the_human_may_do(scenario, mode, sketches, question
     assert len(of(events, AnswerGiven)) == len(of(events, QuestionAsked))  # every question gets an answer or a Null
 
 
-def test_no_human_means_robot_only_whatever_the_mode(scenario) -> None:  # noqa: ANN001
+def test_no_human_means_robot_only_whatever_the_mode(scenario) -> None:
     events = play(short(scenario, 100.0), 4, mode="both", human="none", human_model=BUSY_HUMAN)
     assert not of(events, SketchAdded) and not of(events, QuestionAsked) and not of(events, StatementMade)
 
 
-def test_a_sketch_changes_the_question_set_from_the_next_decision(scenario) -> None:  # noqa: ANN001
+def test_a_sketch_changes_the_question_set_from_the_next_decision(scenario) -> None:
     events = play(short(scenario, 150.0), 4, mode="active", human_model=BUSY_HUMAN)
     assert len(of(events, SketchAdded)) >= 2
     for i, sketch in enumerate(events):
@@ -110,7 +120,7 @@ def test_a_sketch_changes_the_question_set_from_the_next_decision(scenario) -> N
             assert any(label in e.text for label in seen)
 
 
-def test_same_seed_same_trial(scenario) -> None:  # noqa: ANN001
+def test_same_seed_same_trial(scenario) -> None:
     def strip(events: list) -> list:
         return [dataclasses.replace(e, elapsed_s=0.0) if isinstance(e, Decision) else e for e in events]
 
@@ -120,7 +130,7 @@ def test_same_seed_same_trial(scenario) -> None:  # noqa: ANN001
     assert strip(first) != strip(play(sc, 8, human_model=BUSY_HUMAN))
 
 
-def test_blind_and_predictive_plans_are_labelled(scenario) -> None:  # noqa: ANN001
+def test_blind_and_predictive_plans_are_labelled(scenario) -> None:
     sc = short(scenario, 120.0)
     for planner, later in (("predictive", "predicted"), ("blind", "blind")):
         sources = [d.source for d in of(play(sc, 3, planner=planner, human="none"), Decision)]
@@ -128,7 +138,7 @@ def test_blind_and_predictive_plans_are_labelled(scenario) -> None:  # noqa: ANN
         assert later in sources[1:] and set(sources) <= {"search", later}
 
 
-def test_every_update_is_summarised_and_finite(scenario) -> None:  # noqa: ANN001
+def test_every_update_is_summarised_and_finite(scenario) -> None:
     events = play(short(scenario, 120.0), 5, human_model=BUSY_HUMAN)
     beliefs = of(events, BeliefSummary)
     assert len(beliefs) >= len(of(events, DroneState))
@@ -136,7 +146,7 @@ def test_every_update_is_summarised_and_finite(scenario) -> None:  # noqa: ANN00
         assert 0.0 <= b.p_road <= 1.0 and 1.0 <= b.ess <= 1000.0 + 1e-6 and b.spread_m >= 0.0
 
 
-def test_operator_input_is_checked_against_the_mode(scenario) -> None:  # noqa: ANN001
+def test_operator_input_is_checked_against_the_mode(scenario) -> None:
     robot = Session(scenario, SessionConfig(mode="robot", human="operator", **FAST), seed=1)
     robot.step()
     pond = make_sketch("Pond", scenario.region("Pond").polygon, scenario.sketch, scenario.area)
@@ -156,7 +166,7 @@ def test_operator_input_is_checked_against_the_mode(scenario) -> None:  # noqa: 
     assert isinstance(told[0], StatementMade) and told[0].source == "operator" and isinstance(told[1], BeliefSummary)
 
 
-def test_the_session_clock_is_the_last_second_stepped(scenario) -> None:  # noqa: ANN001
+def test_the_session_clock_is_the_last_second_stepped(scenario) -> None:
     session = Session(scenario, SessionConfig(human="none", **FAST), seed=3)
     for _ in range(5):
         events = session.step()

@@ -5,35 +5,39 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from core.compiled import ModelKernels
-from core.generative import GenerativeModel, uniform_legal_rollout, zero_leaf_value
+from harps.core.pomdp.compiled import ModelKernels
+from harps.core.pomdp.generative import (
+    GenerativeModel,
+    uniform_legal_rollout,
+    zero_leaf_value,
+)
 
 
 @njit(cache=True)
-def _chain_gen(params, s, a, rng, sp):  # noqa: ANN001, ANN202
+def _chain_gen(params, s, a, rng, sp):
     sp[0] = s[0] + 1.0
     return 0, params[1], sp[0] >= params[0], params[2]  # (length, reward, duration, ...)
 
 
 @njit(cache=True)
-def _chain_obs_prob(params, s, a, sp, o):  # noqa: ANN001, ANN202
+def _chain_obs_prob(params, s, a, sp, o):
     return 1.0 if o == 0 else 0.0
 
 
 @njit(cache=True)
-def _one_action(params, s, mask):  # noqa: ANN001, ANN202
+def _one_action(params, s, mask):
     mask[:] = True
     return mask.shape[0]
 
 
 @njit(cache=True)
-def _no_action(params, s, mask):  # noqa: ANN001, ANN202
+def _no_action(params, s, mask):
     mask[:] = False
     return 0
 
 
 @njit(cache=True)
-def constant_leaf(params, s):  # noqa: ANN001, ANN201
+def constant_leaf(params, s):
     return 5.0
 
 
@@ -67,7 +71,7 @@ class Chain(GenerativeModel):
 
 
 @njit(cache=True)
-def _alive_before_end(params, s, mask):  # noqa: ANN001, ANN202
+def _alive_before_end(params, s, mask):
     """Legal only before state ``params[3]``: the chain dead-ends there."""
     alive = s[0] < params[3]
     mask[:] = alive
@@ -88,7 +92,7 @@ class DeadEnd(Chain):
 
 
 @njit(cache=True)
-def _fork_gen(params, s, a, rng, sp):  # noqa: ANN001, ANN202
+def _fork_gen(params, s, a, rng, sp):
     if s[0] == 0.0:
         sp[0] = 1.0
         return 0, 0.0, False, 1.0
@@ -96,7 +100,7 @@ def _fork_gen(params, s, a, rng, sp):  # noqa: ANN001, ANN202
 
 
 @njit(cache=True)
-def _fork_legal(params, s, mask):  # noqa: ANN001, ANN202
+def _fork_legal(params, s, mask):
     if s[0] == 0.0:
         mask[0] = True
         mask[1] = False

@@ -5,10 +5,10 @@ from __future__ import annotations
 import dataclasses
 from pathlib import Path
 
-from core.session import SessionConfig
-from core.trial import TrialSpec, run_trial
-from harps_tui.app import HarpsApp, create_app
-from harps_tui.live import ConsoleSession
+from harps.app import HarpsApp, create_app
+from harps.core.mission.session import SessionConfig
+from harps.core.mission.trial import TrialSpec, run_trial
+from harps.live import ConsoleSession
 
 QUICK = dict(simulations=300, particles=2000)
 """A small planning budget: the tests are about the console, not play quality."""
@@ -24,7 +24,7 @@ def console_app(log: Path, *, seed: int = 1, mode: str = "both", flight_time_s: 
     return create_app(scenario, spec, log, clock=clock, speed=speed, start_ns=0, show_wall_times=False)  # type: ignore[arg-type]
 
 
-async def type_line(pilot, text: str) -> None:  # noqa: ANN001 - textual Pilot
+async def type_line(pilot, text: str) -> None:
     """Type ``text`` into the focused input and press Enter."""
     await pilot.press(*[("space" if ch == " " else ch) for ch in text], "enter")
     await pilot.pause()

@@ -7,15 +7,15 @@ import asyncio
 import threading
 from pathlib import Path
 
-from analysis.session_log import load_session
-from harps_tui.screens import HelpScreen, ResultScreen, SurveyScreen
-from harps_tui.widgets import CommandLine, MapView
+from harps.analysis.session_log import load_session
+from harps.screens import HelpScreen, ResultScreen, SurveyScreen
+from harps.widgets import CommandLine, MapView
 from tests.harps_tui.console_apps import console_app, type_line
 
 POND = "sketch Pond 215,330 300,300 330,230 240,190"
 
 
-def frames(app) -> dict:  # noqa: ANN001
+def frames(app) -> dict:
     app.live.close()
     return load_session(app.live.log_path)
 

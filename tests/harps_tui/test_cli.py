@@ -8,14 +8,14 @@ import sys
 
 import pytest
 
-from harps_tui.cli import COMMANDS, EXIT_USAGE, build_parser, main
+from harps.cli import COMMANDS, EXIT_USAGE, build_parser, main
 
 BENCH_KEYS = {"sims_per_s", "steps_per_s", "decision_ms_median", "update_ms_mean", "return_mean", "return_sem", "episodes"}
 
 
 def test_every_subcommand_has_a_handler() -> None:
     parser = build_parser()
-    subcommands = next(a for a in parser._actions if a.dest == "command").choices  # noqa: SLF001
+    subcommands = next(a for a in parser._actions if a.dest == "command").choices
     assert set(subcommands) == set(COMMANDS)
 
 
@@ -61,7 +61,7 @@ def test_bench_harps_gives_the_same_keys(capsys) -> None:
     argv = ["bench", "--problem", "harps", "--sims", "50", "--episodes", "1", "--particles", "500", "--json"]
     assert main(argv) == 0
     result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
-    assert BENCH_KEYS <= set(result) and result["problem"] == "harps" and result["episodes"] == 1
+    assert set(result) >= BENCH_KEYS and result["problem"] == "harps" and result["episodes"] == 1
     assert result["decisions"] >= 1 and result["simulations"] == 50 * result["decisions"]
     assert result["settings"]["max_depth"] == 20 and result["update_ms_mean"] > 0
 
@@ -70,10 +70,10 @@ def test_bench_json_is_the_last_line(capsys) -> None:
     assert main(["bench", "--problem", "tiger", "--sims", "50", "--episodes", "3", "--particles", "200", "--json"]) == 0
     out = capsys.readouterr().out.strip().splitlines()
     result = json.loads(out[-1])
-    assert BENCH_KEYS <= set(result) and result["episodes"] == 3
+    assert set(result) >= BENCH_KEYS and result["episodes"] == 3
     assert result["sims_per_s"] > 0 and result["decision_ms_median"] > 0
 
 
 def test_python_dash_m_is_the_same_entry_point() -> None:
-    done = subprocess.run([sys.executable, "-m", "harps_tui", "replay", "x.mcap"], capture_output=True, text=True, timeout=120)
+    done = subprocess.run([sys.executable, "-m", "harps", "replay", "x.mcap"], capture_output=True, text=True, timeout=120)
     assert done.returncode == EXIT_USAGE and "harps replay: x.mcap: no such file" in done.stderr

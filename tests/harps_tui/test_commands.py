@@ -4,11 +4,22 @@ from __future__ import annotations
 
 import pytest
 
-from core.sensors import NO, NULL, YES
-from harps_tui.commands import (
-    AnswerCommand, CameraCommand, CancelCommand, ClockCommand, CommandError, DoneCommand, SketchCommand,
-    StatementCommand, UndoCommand, VertexCommand, ViewCommand, complete, parse_command,
+from harps.commands import (
+    AnswerCommand,
+    CameraCommand,
+    CancelCommand,
+    ClockCommand,
+    CommandError,
+    DoneCommand,
+    SketchCommand,
+    StatementCommand,
+    UndoCommand,
+    VertexCommand,
+    ViewCommand,
+    complete,
+    parse_command,
 )
+from harps.core.domain.sensors import NO, NULL, YES
 
 LABELS = ("Pond", "Big Rock")
 

@@ -7,11 +7,18 @@ from pathlib import Path
 
 import pytest
 
-from analysis.session_log import load_session
-from core.session import SessionConfig
-from core.trial import TrialSpec
-from harps_tui.live import ConsoleSession, default_console_log
-from core.survey import MDMT_ITEMS, RTLX_ITEMS, SURVEY_ITEMS, parse_rating, scores
+from harps.analysis.session_log import load_session
+from harps.core.mission.session import SessionConfig
+from harps.core.mission.survey import (
+    MDMT_ITEMS,
+    RTLX_ITEMS,
+    SURVEY_ITEMS,
+    RatingError,
+    parse_rating,
+    scores,
+)
+from harps.core.mission.trial import TrialSpec
+from harps.live import ConsoleSession, default_console_log
 
 
 def console(tmp_path: Path, mode: str = "both", seed: int = 3, particles: int = 2000) -> ConsoleSession:
@@ -99,9 +106,9 @@ def test_survey_items_ratings_and_scores(tmp_path: Path) -> None:
     assert len(RTLX_ITEMS) == 6 and len(MDMT_ITEMS) == 8
     assert {i.scale for i in MDMT_ITEMS} == {"reliable", "capable"}
     assert parse_rating("na", MDMT_ITEMS[0]) is None and parse_rating("6", RTLX_ITEMS[0]) == 6.0
-    with pytest.raises(ValueError, match="0 to 7, got 'na'"):
+    with pytest.raises(RatingError, match="0 to 7, got 'na'"):
         parse_rating("na", RTLX_ITEMS[0])
-    with pytest.raises(ValueError, match="between 0 and 7"):
+    with pytest.raises(RatingError, match="between 0 and 7"):
         parse_rating("9", MDMT_ITEMS[0])
     values = [3, 1, 4, 2, 3, 2, 5, 5, 6, None, 5, 5, 4, None]
     answers = list(zip(SURVEY_ITEMS, values))

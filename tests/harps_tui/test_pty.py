@@ -8,13 +8,13 @@ import sys
 import time
 from pathlib import Path
 
-from analysis.session_log import load_session
-from harps_tui.pseudo_terminal import PseudoTerminal
+from harps.analysis.session_log import load_session
+from tests.pseudo_terminal import PseudoTerminal
 
 
 def test_typed_sketch_and_statement_survive_a_hangup(tmp_path: Path) -> None:
     logs = tmp_path / "logs"
-    term = PseudoTerminal([sys.executable, "-m", "harps_tui", "--seed", "5", "--log-dir", str(logs)], cwd=tmp_path)
+    term = PseudoTerminal([sys.executable, "-m", "harps", "--seed", "5", "--log-dir", str(logs)], cwd=tmp_path)
     try:
         assert term.wait_for(b"telemetry", timeout=120), term.since(0.0)[-2000:]
         assert term.wait_for(b"fly to", timeout=120), "the planner never made a first decision"

@@ -3,18 +3,18 @@ notice, and a snapshot; on logs from ``harps sim`` and from the console."""
 
 from __future__ import annotations
 
+from importlib import resources
 from pathlib import Path
 
 import pytest
 
-from core.session import SessionConfig
-from core.trial import TrialSpec, run_trial
-from harps_tui.cli import EXIT_USAGE, main
-from harps_tui.recording_view import Recording
-from harps_tui.replay import ReplayApp, Timeline, create_replay
-from harps_tui.widgets import CanvasView
+from harps.cli import EXIT_USAGE, main
+from harps.core.mission.session import SessionConfig
+from harps.core.mission.trial import TrialSpec, run_trial
+from harps.recording_view import Recording
+from harps.replay import ReplayApp, Timeline, create_replay
+from harps.widgets import CanvasView
 from tests.harps_tui.console_apps import QUICK, sample_logs
-
 
 
 @pytest.fixture(scope="module")
@@ -75,17 +75,16 @@ def test_a_question_asked_again_in_the_second_it_timed_out_is_waiting(logs: dict
     assert r.pending_question(15.0) == "Q?" and r.pending_question(20.0) == "Q?" and r.pending_question(5.0) is None
 
 
-def test_a_log_whose_scenario_is_gone_says_so_and_takes_one_given(tmp_path: Path, capsys) -> None:  # noqa: ANN001
-    import shutil
+def test_a_log_whose_scenario_is_gone_says_so_and_takes_one_given(tmp_path: Path, capsys) -> None:
 
     toml = tmp_path / "mine.toml"
-    shutil.copy(Path(__file__).resolve().parents[2] / "core" / "scenarios" / "small.toml", toml)
+    toml.write_text((resources.files("harps.core.domain") / "scenarios" / "small.toml").read_text())
     log = tmp_path / "mine.mcap"
     run_trial(TrialSpec(seed=1, scenario=str(toml), session=SessionConfig(**QUICK)), log)
     toml.unlink()
     r = Recording(log)
     assert "cannot be loaded" in r.scenario_problem and r.scenario.name == "valley"
-    from core.scenario import load_scenario
+    from harps.core.domain.scenario import load_scenario
 
     given = Recording(log, scenario=load_scenario("small"))
     assert given.scenario_problem == "" and given.scenario.name == "small"
@@ -140,8 +139,8 @@ async def test_a_cut_file_plays_to_the_cut_with_a_notice(logs: dict[str, Path]) 
         assert app.t == pytest.approx(app.recording.duration) and not app.playing
 
 
-def test_replay_snapshot(snap_compare, logs: dict[str, Path]) -> None:  # noqa: ANN001
-    async def run_before(pilot) -> None:  # noqa: ANN001
+def test_replay_snapshot(snap_compare, logs: dict[str, Path]) -> None:
+    async def run_before(pilot) -> None:
         await pilot.pause()
         await pilot.press("n", "n", "n", "t")
         pilot.app.clear_notifications()  # toasts time out in wall time
@@ -151,7 +150,7 @@ def test_replay_snapshot(snap_compare, logs: dict[str, Path]) -> None:  # noqa: 
     assert snap_compare(app, terminal_size=(120, 40), run_before=run_before)
 
 
-def test_cli_refuses_what_is_not_a_session(tmp_path: Path, capsys) -> None:  # noqa: ANN001
+def test_cli_refuses_what_is_not_a_session(tmp_path: Path, capsys) -> None:
     assert main(["replay", str(tmp_path / "none.mcap")]) == EXIT_USAGE
     assert "no such file" in capsys.readouterr().err
     junk = tmp_path / "junk.mcap"

@@ -8,9 +8,9 @@ from pathlib import Path
 
 import pytest
 
-from analysis.session_log import load_session
-from harps_tui.cli import EXIT_USAGE, main
-from harps_tui.script import ScriptError, parse_script
+from harps.analysis.session_log import load_session
+from harps.cli import EXIT_USAGE, main
+from harps.script import ScriptError, parse_script
 
 EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "operator.harps"
 
@@ -46,7 +46,7 @@ def test_the_example_parses() -> None:
     assert script.steps[1].args == ("v 215 330",)
 
 
-def test_cli_reports_a_bad_script_and_a_missing_file_with_exit_2(tmp_path: Path, capsys) -> None:  # noqa: ANN001
+def test_cli_reports_a_bad_script_and_a_missing_file_with_exit_2(tmp_path: Path, capsys) -> None:
     bad = tmp_path / "bad.harps"
     bad.write_text("wait 2\nfly away\n")
     assert main(["script", str(bad)]) == EXIT_USAGE
@@ -70,7 +70,7 @@ def _payloads(path: Path) -> dict[str, list]:
     return out
 
 
-def test_the_example_script_runs_the_console_and_repeats_exactly(tmp_path: Path, capsys) -> None:  # noqa: ANN001
+def test_the_example_script_runs_the_console_and_repeats_exactly(tmp_path: Path, capsys) -> None:
     runs = []
     for name in ("a.mcap", "b.mcap"):
         assert main(["script", str(EXAMPLE), "--out", str(tmp_path / name), "--json"]) == 0

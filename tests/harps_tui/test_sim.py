@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 from mcap.reader import make_reader
 
-from harps_tui.cli import EXIT_USAGE, main
+from harps.cli import EXIT_USAGE, main
 
 SUMMARY_KEYS = {"captured", "time_to_capture_s", "decisions", "questions", "answers", "sketches", "seed", "file"}
 QUICK = ["--sims", "100", "--particles", "1000"]
@@ -23,14 +23,14 @@ def last_json(text: str) -> dict:
     return json.loads(text.strip().splitlines()[-1])
 
 
-def test_sim_prints_the_same_summary_twice_and_logs_it(tmp_path: Path, capsys) -> None:  # noqa: ANN001
+def test_sim_prints_the_same_summary_twice_and_logs_it(tmp_path: Path, capsys) -> None:
     out = tmp_path / "trial.mcap"
     argv = ["sim", "--seed", "4", *QUICK, "--sketch-interval", "20", "--out", str(out), "--json"]
     assert main(argv) == 0
     first = last_json(capsys.readouterr().out)
     assert main(argv) == 0
     second = last_json(capsys.readouterr().out)
-    assert first == second and SUMMARY_KEYS <= set(first) and first["file"] == str(out) and first["seed"] == 4
+    assert first == second and set(first) >= SUMMARY_KEYS and first["file"] == str(out) and first["seed"] == 4
     with out.open("rb") as f:
         reader = make_reader(f)
         topics = {c.topic for c in reader.get_summary().channels.values()}
@@ -43,7 +43,7 @@ def test_sim_prints_the_same_summary_twice_and_logs_it(tmp_path: Path, capsys) -
     assert sum(t == "/harps/sketch" for t, _ in messages) == first["sketches"]
 
 
-def test_default_log_name_depends_on_the_settings_not_the_clock(tmp_path: Path, monkeypatch, capsys) -> None:  # noqa: ANN001
+def test_default_log_name_depends_on_the_settings_not_the_clock(tmp_path: Path, monkeypatch, capsys) -> None:
     monkeypatch.chdir(tmp_path)
     assert main(["sim", "--seed", "1", *QUICK, "--human", "none", "--json"]) == 0
     a = last_json(capsys.readouterr().out)["file"]
@@ -52,7 +52,7 @@ def test_default_log_name_depends_on_the_settings_not_the_clock(tmp_path: Path, 
     assert a.startswith("logs/sim-seed1-") and a.endswith(".mcap") and a != b and (tmp_path / a).exists()
 
 
-def test_bad_sim_input_exits_2_with_a_message(tmp_path: Path, capsys) -> None:  # noqa: ANN001
+def test_bad_sim_input_exits_2_with_a_message(tmp_path: Path, capsys) -> None:
     assert main(["sim", "--out", str(tmp_path / "x.txt")]) == EXIT_USAGE
     assert "must end in .mcap" in capsys.readouterr().err
     assert main(["sim", "--scenario", str(tmp_path / "missing.toml")]) == EXIT_USAGE
@@ -63,7 +63,7 @@ def test_bad_sim_input_exits_2_with_a_message(tmp_path: Path, capsys) -> None:  
 @pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGHUP])
 def test_sigterm_and_sighup_finish_the_log(tmp_path: Path, signum: int) -> None:
     out = tmp_path / "stopped.mcap"
-    proc = subprocess.Popen([sys.executable, "-m", "harps_tui", "sim", "--seed", "2", "--human", "none", "--sims", "3000",
+    proc = subprocess.Popen([sys.executable, "-m", "harps", "sim", "--seed", "2", "--human", "none", "--sims", "3000",
                              "--out", str(out), "--json"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline and (not out.exists() or out.stat().st_size < 20_000):
@@ -79,7 +79,7 @@ def test_sigterm_and_sighup_finish_the_log(tmp_path: Path, signum: int) -> None:
     assert len(ends) == 1 and ends[0]["reason"] == "stopped"
 
 
-def test_analyze_reproduces_the_sim_summary(tmp_path: Path, capsys) -> None:  # noqa: ANN001
+def test_analyze_reproduces_the_sim_summary(tmp_path: Path, capsys) -> None:
     out = tmp_path / "trial.mcap"
     assert main(["sim", "--seed", "3", *QUICK, "--sketch-interval", "20", "--out", str(out), "--json"]) == 0
     summary = last_json(capsys.readouterr().out)

@@ -8,11 +8,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from harps_tui.widgets import CommandLine
+from harps.widgets import CommandLine
 from tests.harps_tui.console_apps import console_app, type_line
 
 
-async def _steady(pilot) -> None:  # noqa: ANN001
+async def _steady(pilot) -> None:
     app = pilot.app
     app.query_one(CommandLine).cursor_blink = False
     await pilot.pause()
@@ -23,16 +23,16 @@ async def _steady(pilot) -> None:  # noqa: ANN001
     await pilot.pause()
 
 
-def test_main_screen_80x24(snap_compare, tmp_path: Path) -> None:  # noqa: ANN001
+def test_main_screen_80x24(snap_compare, tmp_path: Path) -> None:
     assert snap_compare(console_app(tmp_path / "a.mcap"), terminal_size=(80, 24), run_before=_steady)
 
 
-def test_main_screen_160x50(snap_compare, tmp_path: Path) -> None:  # noqa: ANN001
+def test_main_screen_160x50(snap_compare, tmp_path: Path) -> None:
     assert snap_compare(console_app(tmp_path / "b.mcap"), terminal_size=(160, 50), run_before=_steady)
 
 
-def test_help_screen(snap_compare, tmp_path: Path) -> None:  # noqa: ANN001
-    async def run_before(pilot) -> None:  # noqa: ANN001
+def test_help_screen(snap_compare, tmp_path: Path) -> None:
+    async def run_before(pilot) -> None:
         pilot.app.query_one(CommandLine).cursor_blink = False
         await pilot.pause()
         await type_line(pilot, "help")
@@ -40,8 +40,8 @@ def test_help_screen(snap_compare, tmp_path: Path) -> None:  # noqa: ANN001
     assert snap_compare(console_app(tmp_path / "c.mcap"), terminal_size=(120, 40), run_before=run_before)
 
 
-def test_survey_screen(snap_compare, tmp_path: Path) -> None:  # noqa: ANN001
-    async def run_before(pilot) -> None:  # noqa: ANN001
+def test_survey_screen(snap_compare, tmp_path: Path) -> None:
+    async def run_before(pilot) -> None:
         app = pilot.app
         app.query_one(CommandLine).cursor_blink = False
         await pilot.pause()

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from harps_tui.cli import EXIT_USAGE, main
+from harps.cli import EXIT_USAGE, main
 
 QUICK = ["--trials", "2", "--sims", "30", "--particles", "300", "--workers", "1"]
 
@@ -17,7 +17,7 @@ def last_json(text: str) -> dict:
 
 
 @pytest.mark.parametrize("name", ["human", "sketch-rate"])
-def test_a_quick_study_runs_end_to_end_and_resumes(name: str, tmp_path: Path, capsys) -> None:  # noqa: ANN001
+def test_a_quick_study_runs_end_to_end_and_resumes(name: str, tmp_path: Path, capsys) -> None:
     argv = ["study", name, *QUICK, "--out", str(tmp_path), "--json"]
     assert main(argv) == 0
     report = last_json(capsys.readouterr().out)
@@ -35,14 +35,14 @@ def test_a_quick_study_runs_end_to_end_and_resumes(name: str, tmp_path: Path, ca
     assert again["ran"] == 0 and again["resumed"] == 2 * len(arms) and again["arms"] == arms
 
 
-def test_unknown_study_exits_2_listing_the_studies(capsys) -> None:  # noqa: ANN001
+def test_unknown_study_exits_2_listing_the_studies(capsys) -> None:
     assert main(["study", "chess"]) == EXIT_USAGE
     err = capsys.readouterr().err
     assert "no study called 'chess'" in err and "sketch-count" in err and "Traceback" not in err
 
 
-async def test_a_study_trial_replays_and_the_folder_analyses(tmp_path: Path, capsys) -> None:  # noqa: ANN001
-    from harps_tui.replay import create_replay
+async def test_a_study_trial_replays_and_the_folder_analyses(tmp_path: Path, capsys) -> None:
+    from harps.replay import create_replay
 
     assert main(["study", "modes", "--trials", "1", "--sims", "30", "--particles", "300", "--workers", "1",
                  "--out", str(tmp_path)]) == 0

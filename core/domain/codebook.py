@@ -1,0 +1,336 @@
+"""The semantic codebook: the operator's sketches, their likelihood models and the questions they allow.
+
+A sketch goes points -> convex hull -> sequential hull reduction -> softmax relation model
+(:mod:`harps.core.domain.softmax`). The codebook is immutable and versioned: adding or removing a sketch
+returns a new codebook with a higher version, and the model built from it is a new model.
+Labels are unique regardless of case. Questions are the mode question ("Is the target on a
+road?") followed by every relation of every sketch, in sketch order, so adding a sketch never
+renumbers the questions that existed before it.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+
+from harps.core.domain.dynamics import MODE, ROAD, TARGET_X, TARGET_Y
+from harps.core.domain.geometry import convex_hull, reduce_hull, signed_area
+from harps.core.domain.scenario import Area, SketchConfig
+from harps.core.domain.softmax import (
+    INSIDE,
+    NEAR,
+    RELATIONS,
+    RelationModel,
+    class_probability,
+    compass_probability,
+    relation_model,
+)
+from harps.core.errors import GeometryError, SketchError
+
+ON_ROAD = len(RELATIONS)
+"""Relation id of the mode question: is the target on a road?"""
+RELATION_NAMES: tuple[str, ...] = RELATIONS + ("road",)
+"""Every relation a question or statement can use, index = relation id."""
+
+SPEED_WORDS: dict[str, float] = {"impassable": 0.0, "slow": 0.5, "fast": 1.5}
+"""Metadata words and the walking speed factor each means."""
+MAX_SPEED_FACTOR = 3.0
+MAX_LABEL_LENGTH = 40
+_RESERVED_FIRST_WORDS = ("of", "to")  # would make "North of <label>" ambiguous
+
+
+def normalise_label(label: str) -> str:
+    """The label with surrounding spaces removed and runs of whitespace made single spaces."""
+    return " ".join(str(label).split())
+
+
+def check_label(label: str) -> str:
+    """The normalised label, or :class:`SketchError` saying why it cannot name a sketch."""
+    text = normalise_label(label)
+    if not text:
+        raise SketchError("a sketch needs a label: name the landmark, e.g. 'Pond'")
+    if len(text) > MAX_LABEL_LENGTH:
+        raise SketchError(f"label {text!r} is longer than {MAX_LABEL_LENGTH} characters: use a shorter name")
+    if not any(ch.isalnum() for ch in text):
+        raise SketchError(f"label {text!r} has no letter or digit: use a name an operator can type")
+    if not text.isprintable():
+        raise SketchError(f"label {text!r} contains control characters")
+    if text[-1] in ".?!":
+        raise SketchError(f"label {text!r} ends with punctuation: drop the final {text[-1]!r}")
+    if text.split()[0].casefold() in _RESERVED_FIRST_WORDS:
+        raise SketchError(f"label {text!r} starts with {text.split()[0]!r}, which statements use: rename it")
+    return text
+
+
+def parse_speed(word: str) -> float | None:
+    """A metadata word as a walking speed factor: slow, fast, impassable, normal or ``speed=X``."""
+    w = word.strip().casefold()
+    if w in ("", "normal"):
+        return None
+    if w in SPEED_WORDS:
+        return SPEED_WORDS[w]
+    m = re.fullmatch(r"speed\s*=\s*([0-9]*\.?[0-9]+)", w)
+    if m:
+        value = float(m.group(1))
+        if value <= MAX_SPEED_FACTOR:
+            return value
+        raise SketchError(f"speed={value:g} is too fast: use a factor between 0 and {MAX_SPEED_FACTOR:g}")
+    raise SketchError(f"unknown sketch metadata {word!r}: use slow, fast, impassable or speed=X (0 to {MAX_SPEED_FACTOR:g})")
+
+
+@dataclass(frozen=True)
+class Sketch:
+    """One operator sketch and the likelihood model made from it."""
+
+    label: str
+    """The landmark's name as the operator typed it."""
+    points: np.ndarray
+    """The raw points drawn, (n, 2) map metres."""
+    hull: np.ndarray
+    """Their convex hull, counter-clockwise."""
+    vertices: np.ndarray
+    """The hull reduced to at most M vertices (the polygon of the model)."""
+    speed_factor: float | None
+    """Walking speed factor inside (metadata), or None for no change."""
+    relations: RelationModel
+    """Likelihoods of Inside, Near, North, South, East, West."""
+
+    @property
+    def area(self) -> float:
+        """Area of the reduced polygon, m^2."""
+        return signed_area(self.vertices)
+
+
+def make_sketch(
+    label: str,
+    points: np.ndarray | list,
+    config: SketchConfig,
+    area: Area,
+    speed_factor: float | None = None,
+) -> Sketch:
+    """Points -> hull -> reduced polygon -> relation model; :class:`SketchError` for degenerate input."""
+    text = check_label(label)
+    pts = np.asarray(points, dtype=np.float64)
+    if pts.ndim != 2 or pts.shape[1] != 2 or len(pts) == 0:
+        raise SketchError("a sketch is a list of (x, y) points: give at least 3")
+    if not np.all(np.isfinite(pts)):
+        raise SketchError("a sketch point is not a finite number")
+    outside = (pts[:, 0] < 0) | (pts[:, 0] > area.width) | (pts[:, 1] < 0) | (pts[:, 1] > area.height)
+    if np.any(outside):
+        bad = pts[int(np.argmax(outside))]
+        raise SketchError(
+            f"point ({bad[0]:g}, {bad[1]:g}) lies outside the map (0..{area.width:g} x 0..{area.height:g}): "
+            "keep the sketch on the map"
+        )
+    if speed_factor is not None and not 0.0 <= speed_factor <= MAX_SPEED_FACTOR:
+        raise SketchError(f"speed factor {speed_factor:g} must lie between 0 and {MAX_SPEED_FACTOR:g}")
+    try:
+        hull = convex_hull(pts)
+    except GeometryError as exc:
+        raise SketchError(str(exc)) from None
+    vertices = reduce_hull(hull, max(3, config.vertices))
+    if signed_area(vertices) < config.min_area_m2:
+        raise SketchError(
+            f"sketch {text!r} encloses {signed_area(vertices):.1f} m^2, less than {config.min_area_m2:g} m^2: "
+            "draw around the whole landmark"
+        )
+    model = relation_model(vertices, config.steepness, config.near_margin, config.compass_steepness)
+    return Sketch(label=text, points=pts, hull=hull, vertices=vertices, speed_factor=speed_factor, relations=model)
+
+
+@dataclass(frozen=True)
+class Question:
+    """A yes/no question to the operator: a relation to a sketch, or the mode question."""
+
+    relation: str
+    """One of RELATION_NAMES ("road" for the mode question)."""
+    label: str | None = None
+    """The sketch's label; None for the mode question."""
+
+    def render(self) -> str:
+        """The question as the operator reads it."""
+        if self.relation == "road":
+            return "Is the target on a road?"
+        phrase = self.relation.capitalize() + " of" if self.relation in RELATIONS[2:] else self.relation
+        return f"Is the target {phrase} {self.label}?"
+
+
+class SemanticParams(NamedTuple):
+    """The codebook's models as the compiled code reads them (one row per sketch, one per question)."""
+
+    frames: np.ndarray
+    """(S, 4) centre x, centre y, scale of each sketch's frame, and its compass steepness."""
+    classes: np.ndarray
+    """(S, C, 3) softmax weights of each reduced polygon, padded."""
+    class_counts: np.ndarray
+    """(S,) classes used per sketch."""
+    near: np.ndarray
+    """(S, C, 3) weights of the inflated polygon (Near)."""
+    near_counts: np.ndarray
+    """(S,) classes used per Near model."""
+    question_sketch: np.ndarray
+    """(Q,) sketch of each question, -1 for the mode question."""
+    question_relation: np.ndarray
+    """(Q,) relation id of each question."""
+
+
+@njit(cache=True, nogil=True)
+def relation_truth(sp, question, x, y, mode):
+    """The truth model ``p(s)`` of a question's relation for a target at (x, y) in ``mode``.
+
+    Takes scalars, not a state row: a row view per particle cost more than the softmax itself.
+    """
+    rel = sp.question_relation[question]
+    if rel == ON_ROAD:
+        return 1.0 if mode == ROAD else 0.0
+    k = sp.question_sketch[question]
+    u = (x - sp.frames[k, 0]) / sp.frames[k, 2]
+    v = (y - sp.frames[k, 1]) / sp.frames[k, 2]
+    if rel == NEAR:
+        return class_probability(sp.near[k], sp.near_counts[k], 0, u, v)
+    inside = class_probability(sp.classes[k], sp.class_counts[k], 0, u, v)
+    if rel == INSIDE:
+        return inside
+    return (1.0 - inside) * compass_probability(sp.frames[k, 3], rel - 2, u, v)
+
+
+@njit(cache=True, nogil=True)
+def relation_truths(sp, question, states, out):
+    """:func:`relation_truth` for every row of ``states``, into ``out``.
+
+    The per-particle loop makes no calls: in numba a call that takes arrays or tuples of
+    arrays pays reference counting on each of them, which cost more than the softmax (about
+    85 ns per particle against 20).
+    """
+    n = states.shape[0]
+    rel = sp.question_relation[question]
+    if rel == ON_ROAD:
+        for i in range(n):
+            out[i] = 1.0 if states[i, MODE] == ROAD else 0.0
+        return
+    k = sp.question_sketch[question]
+    cx = sp.frames[k, 0]
+    cy = sp.frames[k, 1]
+    scale = sp.frames[k, 2]
+    steep = sp.frames[k, 3]
+    weights = sp.near[k] if rel == NEAR else sp.classes[k]
+    count = sp.near_counts[k] if rel == NEAR else sp.class_counts[k]
+    direction = rel - 2
+    for i in range(n):
+        u = (states[i, TARGET_X] - cx) / scale
+        v = (states[i, TARGET_Y] - cy) / scale
+        top = -np.inf
+        for j in range(count):
+            z = weights[j, 0] * u + weights[j, 1] * v + weights[j, 2]
+            top = max(top, z)
+        total = 0.0
+        interior = 0.0
+        for j in range(count):
+            e = np.exp(weights[j, 0] * u + weights[j, 1] * v + weights[j, 2] - top)
+            total += e
+            if j == 0:
+                interior = e
+        inside = interior / total
+        if rel == NEAR or rel == INSIDE:
+            out[i] = inside
+        else:
+            a = steep * v
+            b = steep * u
+            m = max(abs(a), abs(b))
+            north = np.exp(a - m)
+            south = np.exp(-a - m)
+            east = np.exp(b - m)
+            west = np.exp(-b - m)
+            mine = north if direction == 0 else south if direction == 1 else east if direction == 2 else west
+            out[i] = (1.0 - inside) * mine / (north + south + east + west)
+
+
+@njit(cache=True, nogil=True)
+def state_truth(sp, question, s):
+    """:func:`relation_truth` for the target of state vector ``s``."""
+    return relation_truth(sp, question, s[TARGET_X], s[TARGET_Y], s[MODE])
+
+
+@dataclass(frozen=True)
+class Codebook:
+    """An immutable, versioned set of sketches."""
+
+    sketches: tuple[Sketch, ...] = ()
+    """The sketches in the order they were made."""
+    version: int = 0
+    """Incremented by every change."""
+
+    @property
+    def labels(self) -> tuple[str, ...]:
+        """Every label, in sketch order."""
+        return tuple(s.label for s in self.sketches)
+
+    def find(self, label: str) -> Sketch | None:
+        """The sketch called ``label`` regardless of case, or None."""
+        key = normalise_label(label).casefold()
+        for s in self.sketches:
+            if s.label.casefold() == key:
+                return s
+        return None
+
+    def add(self, sketch: Sketch) -> Codebook:
+        """A new codebook with ``sketch`` added; :class:`SketchError` if its label is taken."""
+        existing = self.find(sketch.label)
+        if existing is not None:
+            raise SketchError(
+                f"a sketch called {existing.label!r} exists already (labels ignore case): choose another name"
+            )
+        return Codebook(self.sketches + (sketch,), self.version + 1)
+
+    def remove(self, label: str) -> Codebook:
+        """A new codebook without the sketch called ``label``."""
+        target = self.find(label)
+        if target is None:
+            raise SketchError(f"no sketch called {label!r}; sketches: {', '.join(self.labels) or 'none yet'}")
+        kept = tuple(s for s in self.sketches if s is not target)
+        return Codebook(kept, self.version + 1)
+
+    def questions(self) -> tuple[Question, ...]:
+        """The mode question, then relation x label for every sketch."""
+        out = [Question("road")]
+        for s in self.sketches:
+            out.extend(Question(rel, s.label) for rel in RELATIONS)
+        return tuple(out)
+
+    def question_id(self, question: Question) -> int:
+        """The index of ``question`` in :meth:`questions` (labels compared ignoring case)."""
+        sketch = None if question.label is None else self.find(question.label)
+        if question.label is not None and sketch is None:
+            raise SketchError(f"no sketch called {question.label!r}; sketches: {', '.join(self.labels) or 'none yet'}")
+        canonical = Question(question.relation, None if sketch is None else sketch.label)
+        try:
+            return self.questions().index(canonical)
+        except ValueError:
+            raise SketchError(f"no question {canonical.render()!r} in the codebook") from None
+
+    def semantic_params(self) -> SemanticParams:
+        """Pack the models for the compiled planner and filter."""
+        n = len(self.sketches)
+        width = max((s.relations.classes.n_classes for s in self.sketches), default=1)
+        width = max(width, max((s.relations.near.n_classes for s in self.sketches), default=1))
+        frames = np.zeros((n, 4))
+        classes = np.zeros((n, width, 3))
+        near = np.zeros((n, width, 3))
+        class_counts = np.zeros(n, dtype=np.int64)
+        near_counts = np.zeros(n, dtype=np.int64)
+        for i, s in enumerate(self.sketches):
+            c, m = s.relations.classes, s.relations.near
+            frames[i] = (c.centre[0], c.centre[1], c.scale, s.relations.compass_steepness)
+            classes[i, : c.n_classes] = c.weights
+            near[i, : m.n_classes] = m.weights
+            class_counts[i] = c.n_classes
+            near_counts[i] = m.n_classes
+        qs = self.questions()
+        index = {s.label: i for i, s in enumerate(self.sketches)}
+        q_sketch = np.array([-1 if q.label is None else index[q.label] for q in qs], dtype=np.int64)
+        q_rel = np.array([RELATION_NAMES.index(q.relation) for q in qs], dtype=np.int64)
+        return SemanticParams(frames, classes, class_counts, near, near_counts, q_sketch, q_rel)

@@ -1,0 +1,105 @@
+"""Frozen dataclasses from TOML tables, with errors that name the file, the key and what was expected.
+
+A configuration class is a frozen dataclass whose fields have defaults and docstrings. Its
+field types drive the conversion: ``float`` (an integer is accepted), ``int``, ``bool``,
+``str``, ``tuple[float, float]``, ``tuple[tuple[float, float], ...]`` (points),
+``tuple[tuple[int, int], ...]`` (pairs), a nested configuration class (a sub-table) and
+``tuple[Class, ...]`` (an array of tables). Unknown keys are errors: a typo must not be
+silently ignored and replaced by a default.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import math
+import tomllib
+import typing
+from pathlib import Path
+from typing import Any, TypeVar
+
+from harps.core.errors import ConfigError, SettingError
+
+T = TypeVar("T")
+
+
+def read_toml(path: Path | str) -> dict[str, Any]:
+    """Parse a TOML file; a missing file or a syntax error becomes a :class:`ConfigError`."""
+    p = Path(path)
+    try:
+        with p.open("rb") as f:
+            return tomllib.load(f)
+    except FileNotFoundError:
+        raise ConfigError(str(p), "", "no such file: give the path of a scenario TOML file") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(str(p), "", f"not valid TOML ({exc})") from None
+
+
+def _join(where: str, key: str) -> str:
+    return f"{where}.{key}" if where else key
+
+
+def _number(value: Any, source: str, where: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ConfigError(source, where, f"expected a number, got {value!r}")
+    if not math.isfinite(float(value)):
+        raise ConfigError(source, where, f"expected a finite number, got {value!r}")
+    return float(value)
+
+
+def _convert(tp: Any, value: Any, source: str, where: str) -> Any:
+    origin = typing.get_origin(tp)
+    if tp is float:
+        return _number(value, source, where)
+    if tp is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(source, where, f"expected a whole number, got {value!r}")
+        return value
+    if tp is bool:
+        if not isinstance(value, bool):
+            raise ConfigError(source, where, f"expected true or false, got {value!r}")
+        return value
+    if tp is str:
+        if not isinstance(value, str):
+            raise ConfigError(source, where, f"expected a string, got {value!r}")
+        return value
+    if dataclasses.is_dataclass(tp):
+        if not isinstance(value, dict):
+            raise ConfigError(source, where, f"expected a table, got {value!r}")
+        return from_table(tp, value, source, where)
+    if origin is tuple:
+        args = typing.get_args(tp)
+        if not isinstance(value, list):
+            raise ConfigError(source, where, f"expected an array, got {value!r}")
+        if len(args) == 2 and args[1] is Ellipsis:
+            return tuple(_convert(args[0], v, source, f"{where}[{i}]") for i, v in enumerate(value))
+        if len(value) != len(args):
+            raise ConfigError(source, where, f"expected an array of {len(args)} values, got {value!r}")
+        return tuple(_convert(a, v, source, f"{where}[{i}]") for i, (a, v) in enumerate(zip(args, value)))
+    if origin is typing.Union or str(origin) == "<class 'types.UnionType'>":
+        args = [a for a in typing.get_args(tp) if a is not type(None)]
+        if len(args) == 1:
+            return _convert(args[0], value, source, where)
+    raise TypeError(f"unsupported configuration field type {tp!r} at {where}")
+
+
+def from_table(cls: type[T], table: dict[str, Any], source: str, where: str = "") -> T:
+    """An instance of the configuration class ``cls`` from a TOML table; missing keys take defaults."""
+    hints = typing.get_type_hints(cls)
+    fields = {f.name: f for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
+    values: dict[str, Any] = {}
+    for key, value in table.items():
+        if key not in fields:
+            near = difflib.get_close_matches(key, list(fields), n=1)
+            hint = f" (did you mean {near[0]!r}?)" if near else ""
+            raise ConfigError(
+                source, _join(where, key), f"unknown key{hint}; expected one of: {', '.join(fields)}"
+            )
+        values[key] = _convert(hints[key], value, source, _join(where, key))
+    for name, f in fields.items():
+        if name not in values and f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
+            raise ConfigError(source, _join(where, name), "missing; this key is required")
+    try:
+        return cls(**values)
+    except SettingError as exc:  # a __post_init__ check of the class itself
+        raise ConfigError(source, where or cls.__name__, str(exc)) from None

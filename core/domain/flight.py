@@ -1,0 +1,130 @@
+"""One drone macro-action, simulated second by second: the target moves and the view cone looks.
+
+The same compiled function serves the planner's simulations and the true world, so both see
+detections and captures along the whole flight and the target moving for the whole action
+(the authors' code checked the sensor only at the end of an action and moved the target
+once per action; we fix both).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from harps.core.domain.dynamics import (
+    DRONE_NODE,
+    DRONE_X,
+    DRONE_Y,
+    MODE,
+    TARGET_X,
+    TARGET_Y,
+    TIME,
+    ZONES_CAPTURED,
+    ZONES_DETECTED,
+    ZONES_NONE,
+    move_target,
+)
+from harps.core.domain.sensors import ZONE_CAPTURED, ZONE_DETECTED, view_zone
+from harps.core.pomdp.kernel import refcount_free
+
+# Columns of a flight record row (one row per simulated sub-step).
+REC_TIME, REC_DRONE_X, REC_DRONE_Y, REC_HEADING_X, REC_HEADING_Y, REC_TARGET_X, REC_TARGET_Y, REC_ZONE, REC_MODE = range(9)
+RECORD_COLUMNS = 9
+
+
+class SensorParams(NamedTuple):
+    """The view cone as the compiled code reads it."""
+
+    cos_half_cone: float
+    """Cosine of half the cone's width."""
+    capture_m: float
+    """Capture distance."""
+    detect_m: float
+    """Detection distance."""
+    accuracy: float
+    """Probability that a reading is the true zone."""
+
+
+def sensor_params(cone_deg: float, capture_m: float, detect_m: float, accuracy: float) -> SensorParams:
+    """Sensor parameters from the scenario's values."""
+    return SensorParams(math.cos(math.radians(cone_deg / 2.0)), float(capture_m), float(detect_m), float(accuracy))
+
+
+def no_record() -> np.ndarray:
+    """An empty record buffer: :func:`fly` then keeps no per-second rows."""
+    return np.zeros((0, RECORD_COLUMNS))
+
+
+@refcount_free
+def fly(mp, sensor, flight_time, nodes, s, dest, speed, rng, record):
+    """Fly the drone in ``s`` to node ``dest`` at ``speed``, moving the target every second.
+
+    Writes the zone counts of the flight into ``s`` and, when ``record`` has rows, one row per
+    sub-step (columns ``REC_*``). Stops at a capture or when the flight time runs out.
+    Returns ``(captured, timed_out, elapsed seconds, sub-steps)``.
+    """
+    x0 = s[DRONE_X]
+    y0 = s[DRONE_Y]
+    ex = nodes[dest, 0] - x0
+    ey = nodes[dest, 1] - y0
+    length = math.sqrt(ex * ex + ey * ey)
+    hx = ex / length if length > 0 else 0.0
+    hy = ey / length if length > 0 else 1.0
+    duration = length / speed
+    counts_none = 0.0
+    counts_detected = 0.0
+    elapsed = 0.0
+    steps = 0
+    captured = False
+    timed_out = False
+    done = not duration > 0.0
+    while not done:
+        dt = min(1.0, duration - elapsed, flight_time - s[TIME])
+        move_target(mp, s, dt, rng)
+        elapsed += dt
+        s[TIME] += dt
+        travelled = min(speed * elapsed, length)
+        s[DRONE_X] = x0 + hx * travelled
+        s[DRONE_Y] = y0 + hy * travelled
+        zone = view_zone(s[DRONE_X], s[DRONE_Y], hx, hy, s[TARGET_X], s[TARGET_Y],
+                         sensor.cos_half_cone, sensor.capture_m, sensor.detect_m)
+        if steps < record.shape[0]:
+            row = record[steps]
+            row[REC_TIME] = s[TIME]
+            row[REC_DRONE_X] = s[DRONE_X]
+            row[REC_DRONE_Y] = s[DRONE_Y]
+            row[REC_HEADING_X] = hx
+            row[REC_HEADING_Y] = hy
+            row[REC_TARGET_X] = s[TARGET_X]
+            row[REC_TARGET_Y] = s[TARGET_Y]
+            row[REC_ZONE] = zone
+            row[REC_MODE] = s[MODE]
+        steps += 1
+        captured = zone == ZONE_CAPTURED
+        if zone == ZONE_DETECTED:
+            counts_detected += 1.0
+        elif not captured:
+            counts_none += 1.0
+        timed_out = not captured and elapsed < duration - 1e-9 and flight_time - s[TIME] <= 1e-9
+        done = captured or timed_out or elapsed >= duration - 1e-9
+    if not captured and not timed_out:
+        s[DRONE_X] = nodes[dest, 0]
+        s[DRONE_Y] = nodes[dest, 1]
+        s[DRONE_NODE] = dest
+    s[ZONES_NONE] = counts_none
+    s[ZONES_DETECTED] = counts_detected
+    s[ZONES_CAPTURED] = 1.0 if captured else 0.0
+    return captured, timed_out, elapsed, steps
+
+
+def max_flight_steps(nodes: np.ndarray, moves: np.ndarray, min_speed: float) -> int:
+    """Sub-steps of the longest possible flight (record buffers need this many rows)."""
+    longest = 0.0
+    for n in range(len(moves)):
+        for d in moves[n]:
+            if d >= 0:
+                longest = max(longest, float(np.linalg.norm(nodes[d] - nodes[n])))
+    return int(math.ceil(longest / min_speed)) + 2
+

@@ -1,0 +1,394 @@
+"""The HARPS POMDP: fly to an intersection and perhaps ask the operator a question.
+
+Actions are ``move_slot * (1 + K) + question_slot``: ``move_slot`` indexes the drone's
+destinations from its current node (neighbours, then neighbours of neighbours; see
+:func:`harps.core.domain.dynamics.drone_moves`), ``question_slot`` 0 asks nothing and 1..K ask one of the K
+questions offered for this decision (the top K by expected information gain; see
+:mod:`harps.core.domain.questions`). The action space therefore has a fixed size however many sketches
+exist, which is what keeps planning from collapsing as sketches multiply (the paper's H2).
+
+Observations are ``reading + 3 * answer``: the highest drone reading over the flight (none,
+detected, captured) and the operator's answer (yes, no, null; null when nothing was asked).
+The answer is about the target where it was when the question was asked (the start of the
+action); the reading is about the whole flight. Reward: capture +100 (terminal, discounted to
+the second it happens), a question -1; discount per simulated second.
+
+A model is immutable: a new sketch or a new set of offered questions is a new model with a
+higher version, and the planner drops statistics of the old one (``POMCP.set_model``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+
+from harps.core.domain.codebook import Codebook, Question, SemanticParams, state_truth
+from harps.core.domain.dynamics import (
+    DRONE_NODE,
+    DRONE_X,
+    DRONE_Y,
+    FOOT,
+    GOAL_X,
+    GOAL_Y,
+    MODE,
+    SPEED,
+    STATE_DIM,
+    TARGET_X,
+    TARGET_Y,
+    TIME,
+    ZONES_CAPTURED,
+    ZONES_DETECTED,
+    ZONES_NONE,
+    MotionParams,
+    adjacency,
+    drone_moves,
+    region_arrays,
+    sample_road_targets,
+    speed_factor,
+)
+from harps.core.domain.flight import (
+    SensorParams,
+    fly,
+    max_flight_steps,
+    no_record,
+    sensor_params,
+)
+from harps.core.domain.scenario import Scenario
+from harps.core.domain.sensors import (
+    NULL,
+    ZONE_CAPTURED,
+    answer_probability,
+    flight_reading_probability,
+    sample_answer,
+    sample_flight_reading,
+)
+from harps.core.pomdp.compiled import ModelKernels
+from harps.core.pomdp.generative import GenerativeModel, zero_leaf_value
+from harps.core.pomdp.kernel import refcount_free
+
+N_READINGS = 3
+N_ANSWERS = 3
+
+
+def observation(reading: int, answer: int) -> int:
+    """The observation index of a (reading, answer) pair."""
+    return int(reading) + N_READINGS * int(answer)
+
+
+def split_observation(obs: int) -> tuple[int, int]:
+    """(reading, answer) of an observation index."""
+    return int(obs) % N_READINGS, int(obs) // N_READINGS
+
+
+class HarpsParams(NamedTuple):
+    """Everything the compiled HARPS functions read."""
+
+    motion: MotionParams
+    """Target dynamics as the robot models them (sketch metadata, not the true terrain)."""
+    sensor: SensorParams
+    """The view cone."""
+    semantic: SemanticParams
+    """The codebook's likelihood models and questions."""
+    moves: np.ndarray
+    """(n, W) drone destinations per node, -1 padded."""
+    offered: np.ndarray
+    """(K,) question ids offered in question slots 1..K; -1 where fewer are offered."""
+    slots: int
+    """1 + K: question slots per move."""
+    drone_speed_mean: float
+    drone_speed_sd: float
+    drone_min_speed: float
+    flight_time: float
+    capture_reward: float
+    question_reward: float
+    no_question_reward: float
+    log_discount: float
+    assumed_accuracy: float
+    assumed_availability: float
+    record: np.ndarray
+    """Empty: the planner keeps no per-second flight rows."""
+
+
+@njit(cache=True, nogil=True, inline="always")
+def draw_drone_speed(p, rng):
+    """A macro-action's flight speed."""
+    return max(p.drone_min_speed, p.drone_speed_mean + p.drone_speed_sd * rng.standard_normal())
+
+
+@refcount_free
+def _gen(p, s, a, rng, sp):
+    move = a // p.slots
+    q = a % p.slots
+    dest = p.moves[int(s[DRONE_NODE]), move]
+    reward = p.no_question_reward
+    answer = NULL
+    if q > 0:
+        reward = p.question_reward
+        question = p.offered[q - 1]
+        if question >= 0:
+            answer = sample_answer(state_truth(p.semantic, question, s), p.assumed_accuracy, p.assumed_availability, rng)
+    if dest < 0:  # an illegal move slot: the planner never takes it; stay put for a second
+        sp[TIME] += 1.0
+        return N_READINGS * answer, reward, sp[TIME] >= p.flight_time, 1.0
+    captured, timed_out, elapsed, _steps = fly(
+        p.motion, p.sensor, p.flight_time, p.motion.nodes, sp, dest, draw_drone_speed(p, rng), rng, p.record
+    )
+    if captured:
+        return ZONE_CAPTURED + N_READINGS * answer, reward + p.capture_reward * np.exp(p.log_discount * elapsed), True, elapsed
+    reading = sample_flight_reading(sp[ZONES_NONE], sp[ZONES_DETECTED], sp[ZONES_CAPTURED], p.sensor.accuracy, rng)
+    return reading + N_READINGS * answer, reward, timed_out, max(elapsed, 1e-6)
+
+
+@refcount_free
+def answer_likelihood(p, s, q, answer):
+    """``P(answer | s)`` for question slot ``q`` (slot 0: only Null is possible)."""
+    if q == 0 or p.offered[q - 1] < 0:
+        return 1.0 if answer == NULL else 0.0
+    return answer_probability(answer, state_truth(p.semantic, p.offered[q - 1], s), p.assumed_accuracy, p.assumed_availability)
+
+
+@refcount_free
+def _obs_prob(p, s, a, sp, o):
+    reading = o % N_READINGS
+    answer = o // N_READINGS
+    pa = answer_likelihood(p, s, a % p.slots, answer)
+    if pa == 0.0:
+        return 0.0
+    return pa * flight_reading_probability(reading, sp[ZONES_NONE], sp[ZONES_DETECTED], sp[ZONES_CAPTURED], p.sensor.accuracy)
+
+
+@refcount_free
+def _legal(p, s, mask):
+    node = int(s[DRONE_NODE])
+    count = 0
+    for a in range(mask.shape[0]):
+        move = a // p.slots
+        q = a % p.slots
+        ok = p.moves[node, move] >= 0 and (q == 0 or p.offered[q - 1] >= 0)
+        mask[a] = ok
+        count += int(ok)
+    return count
+
+
+@refcount_free
+def random_move_rollout(p, s, mask, rng):
+    """Rollout policy: a random destination, no question (questions only cost in a rollout)."""
+    node = int(s[DRONE_NODE])
+    count = 0
+    for m in range(p.moves.shape[1]):
+        if p.moves[node, m] >= 0:
+            count += 1
+    k = min(int(rng.random() * count), count - 1)
+    return k * p.slots
+
+
+_GREEDY_EXPLORE = 0.25  # the chance a greedy rollout step is random: it keeps the rollouts' spread
+
+
+@refcount_free
+def toward_target_rollout(p, s, mask, rng):
+    """Rollout policy: usually the move ending nearest the simulated target, sometimes a random one; no question.
+
+    A rollout knows its sampled state, so flying at the target estimates the value of a belief
+    node far better than a random walk does (capture needs the target ahead within 75 m).
+    """
+    node = int(s[DRONE_NODE])
+    count = 0
+    best = 0
+    best_d = np.inf
+    for m in range(p.moves.shape[1]):
+        dest = p.moves[node, m]
+        if dest < 0:
+            continue
+        count += 1
+        dx = p.motion.nodes[dest, 0] - s[TARGET_X]
+        dy = p.motion.nodes[dest, 1] - s[TARGET_Y]
+        d = dx * dx + dy * dy
+        if d < best_d:
+            best_d = d
+            best = m
+    if rng.random() < _GREEDY_EXPLORE:
+        k = min(int(rng.random() * count), count - 1)
+        return k * p.slots
+    return best * p.slots
+
+
+@dataclass(frozen=True)
+class ActionParts:
+    """What an action does, in words and ids."""
+
+    destination: int
+    """Node the drone flies to."""
+    question: Question | None
+    """The question asked, or None."""
+    question_id: int | None
+    """The question's index in the codebook's questions, or None."""
+
+
+class HarpsModel(GenerativeModel):
+    """The HARPS POMDP for one scenario, codebook and set of offered questions (see the module docstring)."""
+
+    name = "harps"
+    state_dim = STATE_DIM
+    observation_names = tuple(
+        f"{r}/{a}" for a in ("yes", "no", "null") for r in ("none", "detected", "captured")
+    )
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        codebook: Codebook | None = None,
+        offered: tuple[int, ...] = (),
+        *,
+        questions_enabled: bool = True,
+        version: int = 0,
+    ) -> None:
+        self.scenario = sc = scenario
+        self.codebook = codebook or Codebook()
+        self.questions_enabled = questions_enabled
+        self.version = version
+        self.top_k = sc.questions.top_k if questions_enabled else 0
+        self.questions = self.codebook.questions()
+        offered = tuple(int(q) for q in offered)
+        if len(offered) > self.top_k:
+            raise ValueError(f"harps: {len(offered)} questions offered but only {self.top_k} slots")
+        for q in offered:
+            if not 0 <= q < len(self.questions):
+                raise ValueError(f"harps: question {q} does not exist (0..{len(self.questions) - 1})")
+        self.offered = offered
+        nodes = sc.node_array
+        edges = sc.edge_array
+        self.moves = drone_moves(len(nodes), edges)
+        self.slots = 1 + self.top_k
+        self.n_actions = self.moves.shape[1] * self.slots
+        self.discount = sc.reward.discount_per_s
+        self.reward_range = (min(sc.reward.question, sc.reward.no_question), sc.reward.capture)
+        self.motion = motion_params(sc, [s.vertices for s in self.codebook.sketches if s.speed_factor is not None],
+                                    [s.speed_factor for s in self.codebook.sketches if s.speed_factor is not None])
+        self.sensor = sensor_params(sc.sensor.cone_deg, sc.sensor.capture_m, sc.sensor.detect_m, sc.sensor.accuracy)
+        slots = np.full(self.top_k, -1, dtype=np.int64)
+        slots[: len(offered)] = offered
+        d = sc.drone
+        self.params = HarpsParams(
+            motion=self.motion,
+            sensor=self.sensor,
+            semantic=self.codebook.semantic_params(),
+            moves=self.moves,
+            offered=slots,
+            slots=int(self.slots),
+            drone_speed_mean=float(d.speed_mean),
+            drone_speed_sd=float(d.speed_sd),
+            drone_min_speed=float(d.min_speed),
+            flight_time=float(d.flight_time_s),
+            capture_reward=float(sc.reward.capture),
+            question_reward=float(sc.reward.question),
+            no_question_reward=float(sc.reward.no_question),
+            log_discount=float(np.log(sc.reward.discount_per_s)),
+            assumed_accuracy=float(sc.human.assumed_accuracy),
+            assumed_availability=float(sc.human.assumed_availability),
+            record=no_record(),
+        )
+        self.max_flight_steps = max_flight_steps(nodes, self.moves, d.min_speed)
+        self._kernels = ModelKernels.build(self.params, _gen, _obs_prob, _legal, random_move_rollout, zero_leaf_value)
+
+    @property
+    def kernels(self) -> ModelKernels:
+        return self._kernels
+
+    def with_offered(self, offered: tuple[int, ...]) -> HarpsModel:
+        """The same model offering other questions (a new version)."""
+        return HarpsModel(self.scenario, self.codebook, offered, questions_enabled=self.questions_enabled,
+                          version=self.version + 1)
+
+    def with_codebook(self, codebook: Codebook) -> HarpsModel:
+        """The model after the codebook changed (a new version, no questions offered yet)."""
+        return HarpsModel(self.scenario, codebook, (), questions_enabled=self.questions_enabled, version=self.version + 1)
+
+    def action(self, move_slot: int, question_slot: int = 0) -> int:
+        """The action index of a (move slot, question slot) pair."""
+        return int(move_slot) * self.slots + int(question_slot)
+
+    def move_slot(self, node: int, destination: int) -> int:
+        """The move slot that flies from ``node`` to ``destination``; ValueError when it is not a move."""
+        row = self.moves[int(node)]
+        hits = np.flatnonzero(row == int(destination))
+        if len(hits) == 0:
+            raise ValueError(f"harps: node {destination} is not a move from node {node}")
+        return int(hits[0])
+
+    def parts(self, action: int, node: int) -> ActionParts:
+        """Destination and question of ``action`` taken at ``node``."""
+        a = self.check_action(action)
+        dest = int(self.moves[int(node), a // self.slots])
+        q = a % self.slots
+        qid = self.offered[q - 1] if 0 < q <= len(self.offered) else None
+        return ActionParts(dest, None if qid is None else self.questions[qid], qid)
+
+    def describe(self, action: int, node: int) -> str:
+        """The action in words, e.g. ``fly to 12, ask "Is the target North of Pond?"``."""
+        p = self.parts(action, node)
+        text = f"fly to {p.destination}"
+        return text if p.question is None else f'{text}, ask "{p.question.render()}"'
+
+    def initial_drone(self, states: np.ndarray) -> None:
+        """Put the drone at its start node at time 0 in every row."""
+        node = self.scenario.drone.start_node
+        states[:, TIME] = 0.0
+        states[:, DRONE_NODE] = node
+        states[:, DRONE_X], states[:, DRONE_Y] = self.scenario.roads.nodes[node]
+
+    def sample_initial(self, n: int, rng: np.random.Generator) -> np.ndarray:
+        node = self.scenario.drone.start_node
+        states = sample_road_targets(self.motion, n, rng, avoid=self.scenario.roads.nodes[node],
+                                     min_distance=self.scenario.target.min_start_distance_m)
+        self.initial_drone(states)
+        return states
+
+    def reinvigorate(self, predicted: np.ndarray, action: int, observation: int, rng: np.random.Generator) -> np.ndarray:
+        """Fresh targets from the dynamics prior (4 in 5 on roads, the rest walking anywhere), same drone and time."""
+        n = len(predicted)
+        fresh = sample_road_targets(self.motion, n, rng)
+        walkers = rng.random(n) < 0.2
+        k = int(walkers.sum())
+        if k:
+            sc = self.scenario
+            fresh[walkers, TARGET_X] = rng.uniform(0.0, sc.area.width, k)
+            fresh[walkers, TARGET_Y] = rng.uniform(0.0, sc.area.height, k)
+            fresh[walkers, MODE] = FOOT
+            fresh[walkers, SPEED] = np.maximum(sc.target.min_speed, rng.normal(sc.target.foot_speed_mean, sc.target.foot_speed_sd, k))
+            fresh[walkers, GOAL_X] = fresh[walkers, TARGET_X]
+            fresh[walkers, GOAL_Y] = fresh[walkers, TARGET_Y]
+        keep = [TIME, DRONE_NODE, DRONE_X, DRONE_Y, ZONES_NONE, ZONES_DETECTED, ZONES_CAPTURED]
+        fresh[:, keep] = predicted[0, keep]
+        return fresh
+
+    def speed_factor_at(self, x: float, y: float) -> float:
+        """The modelled walking speed factor at a point."""
+        return float(speed_factor(self.motion, float(x), float(y)))
+
+
+def motion_params(scenario: Scenario, polygons: list[np.ndarray], factors: list[float]) -> MotionParams:
+    """Target dynamics of ``scenario`` with walking speed scaled inside ``polygons``."""
+    nodes = scenario.node_array
+    edges = scenario.edge_array
+    start, flat = adjacency(len(nodes), edges)
+    vertices, sizes, boxes, fac = region_arrays(polygons, factors)
+    t = scenario.target
+    return MotionParams(
+        nodes=nodes, adj_start=start, adj=flat, edges=edges,
+        region_vertices=vertices, region_sizes=sizes, region_boxes=boxes, region_factors=fac,
+        road_speed_mean=float(t.road_speed_mean), road_speed_sd=float(t.road_speed_sd),
+        foot_speed_mean=float(t.foot_speed_mean), foot_speed_sd=float(t.foot_speed_sd),
+        min_speed=float(t.min_speed), leave_road_per_s=float(t.leave_road_per_s),
+        foot_goal_min=float(t.foot_goal_min_m), foot_goal_max=float(t.foot_goal_max_m),
+        width=float(scenario.area.width), height=float(scenario.area.height),
+    )
+
+
+def true_motion_params(scenario: Scenario) -> MotionParams:
+    """The target's true dynamics: walking speed scaled by the true terrain."""
+    regions = [r for r in scenario.regions if r.foot_speed != 1.0]
+    return motion_params(scenario, [np.asarray(r.polygon, dtype=np.float64) for r in regions], [r.foot_speed for r in regions])

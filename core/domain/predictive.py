@@ -1,0 +1,177 @@
+"""Deciding the next action while the current one executes (paper IV-C): predictive and blind.
+
+While action k flies, the robot cannot know the observation its end brings. Predictive tree
+planning forecasts it: the belief is pushed through action k with the generative model once,
+and for every observation o the forecast belief is that prediction weighted by p(o | s, a, s').
+Each forecast with p(o | b, a) above a threshold gets its own search, with a share of the
+simulation budget in proportion to p(o | b, a). When the real observation arrives the robot acts
+at once from the matching plan. The blind baseline plans once, on the dynamics-only prediction
+(every weight unchanged), and takes that plan whatever the observation.
+
+Budgets are counted in simulations, so a batch trial is deterministic for its seed; the console
+runs the same forecast in a worker thread while the clock runs. Each search also chooses the
+questions to offer from its own forecast belief (top-K by information gain), so a plan carries
+the model version its action belongs to.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import numpy as np
+
+from harps.core.domain.model import HarpsModel
+from harps.core.domain.questions import select_questions
+from harps.core.errors import SettingError
+from harps.core.pomdp.belief import ParticleBelief
+from harps.core.pomdp.pomcp import POMCP, PlannerConfig, SearchInfo
+
+PlanSource = Literal["search", "predicted", "blind"]
+
+
+@dataclass(frozen=True)
+class Plan:
+    """A decision: the action, the search behind it and the model (offered questions) it belongs to."""
+
+    action: int
+    """Index into ``model``'s actions."""
+    info: SearchInfo
+    """The search's figures."""
+    model: HarpsModel
+    """The model version the action was chosen in."""
+    source: PlanSource
+    """"search" (planned now), "predicted" or "blind" (planned during the previous action)."""
+    observation: int | None = None
+    """The observation a predicted plan was made for."""
+    probability: float = 1.0
+    """p(observation | belief, action) of a predicted plan's forecast."""
+
+
+@dataclass(frozen=True)
+class Forecast:
+    """The plans made during one action, and the codebook they assume."""
+
+    codebook_version: int
+    """Plans are void once the codebook changes (a sketch arrived during the action)."""
+    plans: dict[int | None, Plan]
+    """Predictive: one plan per forecast observation; blind: one plan under the key None."""
+    simulations: int
+    """Simulations spent on the forecast."""
+
+    def plan_for(self, observation: int, codebook_version: int) -> Plan | None:
+        """The plan to act on after ``observation``, or None when there is none (plan now instead)."""
+        if codebook_version != self.codebook_version:
+            return None
+        if None in self.plans:
+            return self.plans[None]
+        return self.plans.get(int(observation))
+
+
+def offer_questions(model: HarpsModel, belief: ParticleBelief) -> HarpsModel:
+    """``model`` offering the top-K questions for ``belief`` (the same object when they are unchanged)."""
+    if model.top_k == 0:
+        return model
+    offered = select_questions(model, belief)
+    return model if offered == model.offered else model.with_offered(offered)
+
+
+def _surviving(
+    model: HarpsModel, belief: ParticleBelief, action: int, rng: np.random.Generator
+) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """(states, their successors, renormalised weights) of the particles whose simulated flight
+    through ``action`` does not end the trial (a capture, or the flight time): if the real trial
+    goes on, those did not happen. None when every particle ends it."""
+    prediction = model.predict(belief.states, action, rng)
+    going_on = ~prediction.terminal
+    if not np.any(going_on):
+        return None
+    weights = belief.weights[going_on]
+    return (np.ascontiguousarray(belief.states[going_on]), np.ascontiguousarray(prediction.next_states[going_on]),
+            weights / weights.sum())
+
+
+def forecast_beliefs(
+    model: HarpsModel, belief: ParticleBelief, action: int, rng: np.random.Generator, min_probability: float
+) -> list[tuple[int, float, ParticleBelief]]:
+    """(observation, p(o | b, a), forecast belief) for each observation at least ``min_probability`` likely,
+    over the particles that survive the action (see :func:`_surviving`). Most likely first."""
+    surviving = _surviving(model, belief, action, rng)
+    if surviving is None:
+        return []
+    states, after, weights = surviving
+    out = []
+    for o in range(len(model.observation_names)):
+        w = weights * model.likelihood(states, action, after, o)
+        p = float(w.sum())
+        if p >= min_probability and p > 0.0:
+            out.append((o, p, ParticleBelief(after, w / p)))
+    out.sort(key=lambda item: -item[1])
+    return out
+
+
+def blind_belief(model: HarpsModel, belief: ParticleBelief, action: int, rng: np.random.Generator) -> ParticleBelief | None:
+    """The dynamics-only prediction of ``belief`` through ``action`` (None if every particle ends the trial)."""
+    surviving = _surviving(model, belief, action, rng)
+    return None if surviving is None else ParticleBelief(surviving[1], surviving[2])
+
+
+class DecisionMaker:
+    """Plans now or forecasts during an action, with one POMCP configuration.
+
+    ``kind`` is "predictive" or "blind". Every search starts from a fresh tree: a forecast
+    belief is not the belief a kept subtree was grown for.
+    """
+
+    def __init__(self, config: PlannerConfig, kind: Literal["predictive", "blind"] = "predictive",
+                 min_branch_probability: float = 0.02, min_branch_simulations: int = 50, rollout: Any | None = None) -> None:
+        if kind not in ("predictive", "blind"):
+            raise SettingError(f"planner kind must be 'predictive' or 'blind', got {kind!r}")
+        if not 0.0 <= min_branch_probability < 1.0:
+            raise SettingError(f"min_branch_probability must lie in [0, 1), got {min_branch_probability}")
+        self.config = config
+        self.kind = kind
+        self.min_branch_probability = min_branch_probability
+        self.min_branch_simulations = max(1, int(min_branch_simulations))
+        self.rollout = rollout
+        """A rollout policy replacing the model's (see :class:`harps.core.pomdp.pomcp.POMCP`); None keeps it."""
+        self._planner: POMCP | None = None
+
+    @property
+    def simulations(self) -> int:
+        """The simulation budget per decision."""
+        return int(self.config.simulations or 1000)
+
+    def _search(self, model: HarpsModel, belief: ParticleBelief, rng: np.random.Generator, simulations: int) -> tuple[int, SearchInfo, HarpsModel]:
+        model = offer_questions(model, belief)
+        if self._planner is None:
+            self._planner = POMCP(model, self.config, rollout=self.rollout)
+        else:
+            self._planner.set_model(model)
+        action, info = self._planner.plan(belief, rng, simulations=simulations)
+        return action, info, model
+
+    def plan_now(self, model: HarpsModel, belief: ParticleBelief, rng: np.random.Generator) -> Plan:
+        """Search from the current belief with the whole budget."""
+        action, info, chosen = self._search(model, belief, rng, self.simulations)
+        return Plan(action, info, chosen, "search")
+
+    def forecast(self, model: HarpsModel, belief: ParticleBelief, action: int, rng: np.random.Generator) -> Forecast:
+        """Plans for the decision after ``action``, made while it executes."""
+        version = model.codebook.version
+        if self.kind == "blind":
+            predicted = blind_belief(model, belief, action, rng)
+            if predicted is None:
+                return Forecast(version, {}, 0)
+            a, info, chosen = self._search(model, predicted, rng, self.simulations)
+            return Forecast(version, {None: Plan(a, info, chosen, "blind")}, info.simulations)
+        branches = forecast_beliefs(model, belief, action, rng, self.min_branch_probability)
+        total = sum(p for _, p, _ in branches)
+        plans: dict[int | None, Plan] = {}
+        spent = 0
+        for o, p, predicted in branches:
+            budget = max(self.min_branch_simulations, int(round(self.simulations * p / total)))
+            a, info, chosen = self._search(model, predicted, rng, budget)
+            plans[o] = Plan(a, info, chosen, "predicted", observation=o, probability=p)
+            spent += info.simulations
+        return Forecast(version, plans, spent)

@@ -1,0 +1,91 @@
+"""One headless trial into one log file: what ``harps sim`` runs, and every trial of a study.
+
+A :class:`TrialSpec` is everything that decides a trial (picklable, so a process pool or a Dask
+worker can run it); :func:`run_trial` builds the session, logs every event and returns the
+summary. The same spec always gives the same trial.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from harps.core.domain.scenario import Scenario, load_scenario
+from harps.core.mission.recording import Recorder, versions
+from harps.core.mission.session import Session, SessionConfig
+
+
+@dataclass(frozen=True)
+class TrialSpec:
+    """What decides a trial."""
+
+    seed: int = 0
+    """The session seed (world, human, filter and planner streams)."""
+    session: SessionConfig = field(default_factory=SessionConfig)
+    """Who takes part and how the robot plans."""
+    scenario: str = "default"
+    """An embedded scenario's name or a TOML path (what :func:`load_scenario` takes)."""
+    assumed_accuracy: float | None = None
+    """The human accuracy the robot assumes; None keeps the scenario's."""
+    assumed_availability: float | None = None
+    """The human availability the robot assumes; None keeps the scenario's."""
+
+    def load(self) -> Scenario:
+        """The scenario with the robot's assumptions applied."""
+        scenario = load_scenario(self.scenario)
+        changes = {}
+        if self.assumed_accuracy is not None:
+            changes["assumed_accuracy"] = float(self.assumed_accuracy)
+        if self.assumed_availability is not None:
+            changes["assumed_availability"] = float(self.assumed_availability)
+        if changes:
+            scenario = dataclasses.replace(scenario, human=dataclasses.replace(scenario.human, **changes))
+        return scenario
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready form (for logs and result tables)."""
+        return dataclasses.asdict(self)
+
+
+def session_metadata(spec: TrialSpec, scenario: Scenario) -> dict[str, Any]:
+    """The log's metadata record for a session of ``spec`` (scenario, seed, configuration, versions)."""
+    return {
+        "scenario": spec.scenario, "scenario_name": scenario.name, "seed": str(spec.seed),
+        "mode": spec.session.mode, "human": spec.session.human, "planner": spec.session.planner,
+        "config": {**spec.session.to_dict(), "assumed_accuracy": scenario.human.assumed_accuracy,
+                   "assumed_availability": scenario.human.assumed_availability,
+                   "flight_time_s": scenario.drone.flight_time_s},
+        "versions": versions(),
+    }
+
+
+def run_trial(
+    spec: TrialSpec,
+    path: str | Path,
+    *,
+    on_second: Callable[[float], None] | None = None,
+    should_stop: Callable[[], bool] | None = None,
+) -> dict[str, Any]:
+    """Play the trial, log it to ``path`` (MCAP) and return its summary (with ``file``).
+
+    ``on_second(t)`` is told the simulated time after every step (progress bars); when
+    ``should_stop()`` turns true the trial ends as "stopped" and the log is finished.
+    """
+    scenario = spec.load()
+    session = Session(scenario, spec.session, seed=spec.seed)
+    t0 = time.perf_counter()
+    with Recorder(path, session_metadata(spec, scenario), time.time_ns(), roads=(scenario.node_array, scenario.edge_array)) as log:
+        while not session.finished:
+            if should_stop is not None and should_stop():
+                for event in session.stop():
+                    log.write(event)
+                break
+            for event in session.step():
+                log.write(event)
+            if on_second is not None:
+                on_second(session.time)
+    return {**session.summary(), "file": str(path), "wall_s": time.perf_counter() - t0}

@@ -1,0 +1,152 @@
+"""Typed first-class compiled functions: how a problem's numba code plugs into the generic core.
+
+The planner and the filter are compiled once, generically, and call a problem's model functions
+through function pointers of a fixed signature. Passing numba dispatchers directly would
+specialise (and re-compile) the planner for every model function object and defeat numba's
+on-disk cache; a first-class function type is keyed only by its signature, so the generic
+kernels are compiled once per parameter type and cached across runs.
+
+A model provides plain ``@numba.njit(cache=True)`` functions with these signatures, where
+``params`` is the model's own tuple of scalars and arrays and states are float64 vectors.
+``gen`` receives ``next_state`` as a copy of ``state`` and changes what moves; it must not
+raise (compiled callbacks cannot carry Python exceptions):
+
+==============  =========================================================  ===================
+name            arguments                                                  returns
+==============  =========================================================  ===================
+``gen``         params, state, action, rng, next_state (written)           (obs, reward,
+                                                                           terminal, duration)
+``obs_prob``    params, state, action, next_state, obs                     probability
+``legal``       params, state, mask (written: True = legal)                number of legal
+``rollout``     params, state, legal mask, rng                             action
+``leaf_value``  params, state                                              value estimate
+==============  =========================================================  ===================
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numba
+
+# Importing this module registers numba's first-class function machinery; without it numba
+# cannot unbox a function-typed argument passed from Python.
+import numba.experimental.function_type as _function_type
+import numpy as np
+from numba import types
+from numba.core.typing.templates import Signature
+
+STATE = types.float64[::1]
+MASK = types.boolean[::1]
+RNG = numba.typeof(np.random.default_rng(0))
+GEN_RESULT = types.Tuple((types.int64, types.float64, types.boolean, types.float64))
+
+
+def gen_signature(params_type: types.Type) -> Signature:
+    """Signature of a generative step: ``(obs, reward, terminal, duration)``."""
+    return GEN_RESULT(params_type, STATE, types.int64, RNG, STATE)
+
+
+def obs_prob_signature(params_type: types.Type) -> Signature:
+    """Signature of an observation likelihood ``p(obs | state, action, next_state)``."""
+    return types.float64(params_type, STATE, types.int64, STATE, types.int64)
+
+
+def legal_signature(params_type: types.Type) -> Signature:
+    """Signature of the legal-action function, which fills a mask and returns its count."""
+    return types.int64(params_type, STATE, MASK)
+
+
+def rollout_signature(params_type: types.Type) -> Signature:
+    """Signature of a rollout policy choosing an action given the legal mask."""
+    return types.int64(params_type, STATE, MASK, RNG)
+
+
+def leaf_value_signature(params_type: types.Type) -> Signature:
+    """Signature of a leaf value estimate used where the search depth runs out."""
+    return types.float64(params_type, STATE)
+
+
+class CompiledFunction:
+    """A numba dispatcher fixed to one signature, passable to jitted code as a function pointer.
+
+    numba types the object by ``_numba_type_`` without inspecting it (a cheap call), and asks
+    ``__wrapper_address__`` for the pointer when it unboxes the argument.
+    """
+
+    def __init__(self, dispatcher: Any, signature: Signature) -> None:
+        self.dispatcher = dispatcher
+        self.signature = signature
+        self._numba_type_ = types.FunctionType(signature)
+        self._address: int | None = None
+
+    def __wrapper_address__(self) -> int:
+        if self._address is None:
+            self._address = _function_type._get_wrapper_address(self.dispatcher, self.signature)
+        return self._address
+
+    def compile(self) -> None:
+        """Compile (or load from numba's cache) now rather than at first use."""
+        self.__wrapper_address__()
+
+    def __repr__(self) -> str:
+        return f"CompiledFunction({self.dispatcher.py_func.__qualname__}, {self.signature})"
+
+
+@dataclass(frozen=True)
+class ModelKernels:
+    """The compiled functions and parameters of one model version, as the generic kernels use them."""
+
+    params: tuple
+    """The model's parameter tuple, passed unchanged to every function."""
+    gen: CompiledFunction
+    """One generative step from (state, action)."""
+    obs_prob: CompiledFunction
+    """Observation likelihood for the filter."""
+    legal: CompiledFunction
+    """Legal actions in a state."""
+    rollout: CompiledFunction
+    """Default rollout policy of the model (the planner may use another)."""
+    leaf_value: CompiledFunction
+    """Value estimate where the search stops at maximum depth."""
+
+    @classmethod
+    def build(
+        cls,
+        params: tuple,
+        gen: Any,
+        obs_prob: Any,
+        legal: Any,
+        rollout: Any,
+        leaf_value: Any,
+    ) -> ModelKernels:
+        """Fix each dispatcher to the signature implied by the type of ``params``."""
+        ptype = numba.typeof(params)
+        return cls(
+            params=params,
+            gen=CompiledFunction(gen, gen_signature(ptype)),
+            obs_prob=CompiledFunction(obs_prob, obs_prob_signature(ptype)),
+            legal=CompiledFunction(legal, legal_signature(ptype)),
+            rollout=CompiledFunction(rollout, rollout_signature(ptype)),
+            leaf_value=CompiledFunction(leaf_value, leaf_value_signature(ptype)),
+        )
+
+    def with_policy(self, rollout: Any | None = None, leaf_value: Any | None = None) -> ModelKernels:
+        """The same model with another rollout policy and/or leaf value estimate."""
+        ptype = numba.typeof(self.params)
+        return ModelKernels(
+            params=self.params,
+            gen=self.gen,
+            obs_prob=self.obs_prob,
+            legal=self.legal,
+            rollout=self.rollout if rollout is None else CompiledFunction(rollout, rollout_signature(ptype)),
+            leaf_value=(
+                self.leaf_value if leaf_value is None else CompiledFunction(leaf_value, leaf_value_signature(ptype))
+            ),
+        )
+
+    def compile(self) -> None:
+        """Compile or load every function now (JIT warm-up outside any timed region)."""
+        for fn in (self.gen, self.obs_prob, self.legal, self.rollout, self.leaf_value):
+            fn.compile()

@@ -1,0 +1,380 @@
+"""POMCP (Silver & Veness 2010) from a weighted particle belief.
+
+``POMCP.plan(belief, rng)`` returns ``(action, SearchInfo)``. The search runs compiled (see
+:mod:`harps.core.pomdp.pomcp_kernel`) in short batches; between batches the driver checks the wall-clock
+deadline and the cancel event, and grows the tree arrays. A budget is a number of
+simulations, a deadline, or both (whichever ends first). Discounting is per unit of action
+duration (semi-MDP): a step of duration d is discounted by ``gamma ** d``.
+
+When no action can be chosen, ``plan`` raises a :class:`NoDecisionError` subclass saying why.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+import numpy as np
+
+from harps.core.errors import (
+    NoDecisionError,
+    NoLegalActionError,
+    NoSimulationError,
+    SearchCancelledError,
+    SettingError,
+)
+from harps.core.pomdp.belief import ParticleBelief
+from harps.core.pomdp.generative import GenerativeModel
+from harps.core.pomdp.pomcp_kernel import (
+    N_STATS,
+    STAT_DEPTH,
+    STAT_SIMS,
+    STAT_STEPS,
+    STAT_TREE_DEPTH,
+    copy_subtree,
+    find_child,
+    search,
+)
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    """Settings of the POMCP planner."""
+
+    simulations: int | None = 1000
+    """Simulations per decision; None for no limit (then ``time_limit_s`` must be set)."""
+    time_limit_s: float | None = None
+    """Wall-clock budget per decision in seconds; None for no deadline."""
+    exploration: float | None = None
+    """UCB1 exploration constant c; None uses the model's single-step reward span."""
+    max_depth: int = 90
+    """Maximum number of actions in a simulation, tree and rollout together."""
+    action_selection: Literal["value", "visits"] = "value"
+    """Pick the root action of highest value, or the most visited one."""
+    reuse_tree: bool = True
+    """Keep the subtree below the action taken and the observation received for the next
+    decision (Silver & Veness); the episode loop calls ``advance`` and ``reset``."""
+    backup: Literal["mean", "max"] = "mean"
+    """Value backup: "mean" (POMCP's Monte Carlo returns) or "max" (Bellman-style, see pomcp_kernel)."""
+    batch_time_s: float = 0.005
+    """Target duration of one compiled batch: the latency of the deadline and cancel checks."""
+
+    def __post_init__(self) -> None:
+        if self.simulations is None and self.time_limit_s is None:
+            raise SettingError("planner: give a simulation budget, a time limit, or both")
+        if self.simulations is not None and self.simulations < 1:
+            raise SettingError(f"planner: simulations must be at least 1, got {self.simulations}")
+        if self.time_limit_s is not None and not self.time_limit_s > 0:
+            raise SettingError(f"planner: time_limit_s must be positive, got {self.time_limit_s}")
+        if self.max_depth < 1:
+            raise SettingError(f"planner: max_depth must be at least 1, got {self.max_depth}")
+        if self.exploration is not None and self.exploration < 0:
+            raise SettingError(f"planner: exploration must be non-negative, got {self.exploration}")
+        if self.action_selection not in ("value", "visits"):
+            raise SettingError(f"planner: action_selection must be 'value' or 'visits', got {self.action_selection!r}")
+        if self.backup not in ("mean", "max"):
+            raise SettingError(f"planner: backup must be 'mean' or 'max', got {self.backup!r}")
+        if not self.batch_time_s > 0:
+            raise SettingError(f"planner: batch_time_s must be positive, got {self.batch_time_s}")
+
+
+@dataclass(frozen=True)
+class SearchInfo:
+    """What one search did: the figures behind a decision."""
+
+    action: int
+    """The chosen action."""
+    simulations: int
+    """Simulations run."""
+    model_steps: int
+    """Generative steps taken, tree and rollouts."""
+    elapsed_s: float
+    """Wall-clock time of the search."""
+    tree_depth: int
+    """Deepest tree level a simulation reached."""
+    max_depth: int
+    """Deepest step reached, rollouts included."""
+    visits: np.ndarray
+    """Visits per root action (0 for untried or illegal ones)."""
+    values: np.ndarray
+    """Mean discounted return per root action (NaN where never tried)."""
+    stop_reason: Literal["simulations", "deadline", "cancelled"]
+    """What ended the search."""
+    reused_simulations: int
+    """Simulations inherited at the root from the previous decision's tree."""
+    tree_nodes: int
+    """Belief nodes in the tree."""
+
+    def ranked_actions(self) -> list[tuple[int, int, float]]:
+        """(action, visits, value) of the tried root actions, best value first."""
+        tried = np.flatnonzero(self.visits > 0)
+        order = tried[np.argsort(-self.values[tried], kind="stable")]
+        return [(int(a), int(self.visits[a]), float(self.values[a])) for a in order]
+
+
+@dataclass
+class _Tree:
+    """Growable struct-of-arrays storage for the kernel's search tree."""
+
+    n_actions: int
+    capacity: int
+    v_visits: np.ndarray = field(init=False)
+    v_first_q: np.ndarray = field(init=False)
+    v_obs: np.ndarray = field(init=False)
+    v_sibling: np.ndarray = field(init=False)
+    q_visits: np.ndarray = field(init=False)
+    q_value: np.ndarray = field(init=False)
+    q_child: np.ndarray = field(init=False)
+    sizes: np.ndarray = field(init=False)
+
+    def __post_init__(self) -> None:
+        cap_v = max(self.capacity, 2)
+        cap_q = cap_v * self.n_actions
+        self.v_visits = np.zeros(cap_v, dtype=np.int64)
+        self.v_first_q = np.full(cap_v, -1, dtype=np.int64)
+        self.v_obs = np.zeros(cap_v, dtype=np.int64)
+        self.v_sibling = np.full(cap_v, -1, dtype=np.int64)
+        self.q_visits = np.zeros(cap_q, dtype=np.int64)
+        self.q_value = np.zeros(cap_q, dtype=np.float64)
+        self.q_child = np.full(cap_q, -1, dtype=np.int64)
+        self.sizes = np.array([1, 0], dtype=np.int64)  # the root exists, unexpanded
+
+    def grow(self) -> None:
+        """Double the capacity, keeping the contents."""
+
+        def bigger(arr: np.ndarray, fill: Any) -> np.ndarray:
+            out = np.full(arr.shape[0] * 2, fill, dtype=arr.dtype)
+            out[: arr.shape[0]] = arr
+            return out
+
+        self.v_visits = bigger(self.v_visits, 0)
+        self.v_first_q = bigger(self.v_first_q, -1)
+        self.v_obs = bigger(self.v_obs, 0)
+        self.v_sibling = bigger(self.v_sibling, -1)
+        self.q_visits = bigger(self.q_visits, 0)
+        self.q_value = bigger(self.q_value, 0.0)
+        self.q_child = bigger(self.q_child, -1)
+
+    def subtree(self, root: int) -> _Tree:
+        """A new tree holding the subtree below belief node ``root``, re-rooted at 0."""
+        out = _Tree(self.n_actions, self.v_visits.shape[0])
+        n_v, n_q = copy_subtree(
+            self.v_visits, self.v_first_q, self.v_obs, self.v_sibling, self.q_visits, self.q_value, self.q_child,
+            root, self.n_actions,
+            out.v_visits, out.v_first_q, out.v_obs, out.v_sibling, out.q_visits, out.q_value, out.q_child,
+        )  # fmt: skip
+        out.sizes[:] = (n_v, n_q)
+        return out
+
+    def child(self, action: int, observation: int) -> int:
+        """The root's child reached by ``action`` then ``observation``, or -1."""
+        return int(find_child(self.v_first_q, self.v_obs, self.v_sibling, self.q_child, 0, action, observation))
+
+    def root_statistics(self) -> tuple[np.ndarray, np.ndarray]:
+        """Visits and values of the root's actions (NaN values where untried)."""
+        first = int(self.v_first_q[0])
+        if first < 0:
+            return np.zeros(self.n_actions, dtype=np.int64), np.full(self.n_actions, np.nan)
+        visits = self.q_visits[first : first + self.n_actions].copy()
+        values = np.where(visits > 0, self.q_value[first : first + self.n_actions], np.nan)
+        return visits, values
+
+
+class POMCP:
+    """Online Monte Carlo tree search over a weighted particle belief.
+
+    ``rollout`` and ``leaf_value`` replace the model's default rollout policy and leaf value
+    estimate; they are numba functions with the signatures of :mod:`harps.core.pomdp.compiled`.
+
+    With ``reuse_tree`` the planner keeps its tree between decisions: after acting, call
+    :meth:`advance` with the action and the observation, and the next search starts from the
+    matching subtree. A search not preceded by ``advance`` starts afresh. A planner with a
+    kept tree serves one decision sequence; use one planner per concurrent search.
+    """
+
+    def __init__(
+        self,
+        model: GenerativeModel,
+        config: PlannerConfig | None = None,
+        *,
+        rollout: Any | None = None,
+        leaf_value: Any | None = None,
+    ) -> None:
+        self.config = config or PlannerConfig()
+        self._rollout = rollout
+        self._leaf_value = leaf_value
+        self._searched: _Tree | None = None  # the last search's tree, until advance() or reset()
+        self._kept: _Tree | None = None  # the subtree the next search continues
+        self.set_model(model)
+
+    @property
+    def model(self) -> GenerativeModel:
+        """The model the planner searches (replace it with :meth:`set_model`)."""
+        return self._model
+
+    def set_model(self, model: GenerativeModel) -> None:
+        """Plan with a new model (version) from now on, discarding every statistic of the old one."""
+        if not 0.0 < model.discount <= 1.0:
+            raise SettingError(f"{model.name}: discount must lie in (0, 1], got {model.discount}")
+        self._model = model
+        self._kernels = model.kernels.with_policy(rollout=self._rollout, leaf_value=self._leaf_value)
+        lo, hi = model.reward_range
+        self.exploration = float(self.config.exploration if self.config.exploration is not None else hi - lo)
+        self._log_gamma = math.log(model.discount)
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget every kept statistic (a new episode starts)."""
+        self._searched = None
+        self._kept = None
+
+    def advance(self, action: int, observation: int) -> bool:
+        """Move the kept tree's root to the node after ``action`` and ``observation``.
+
+        Returns True when that node existed (its statistics seed the next search); False when
+        there is nothing to keep, and the next search starts afresh.
+        """
+        action = self.model.check_action(action)
+        tree, self._searched, self._kept = self._searched, None, None
+        if tree is None:
+            return False
+        child = tree.child(action, int(observation))
+        if child < 0:
+            return False
+        self._kept = tree.subtree(child)
+        return True
+
+    def warm_up(self) -> float:
+        """Compile or load every kernel now; return the seconds it took. The kept tree is dropped."""
+        t0 = time.perf_counter()
+        self._kernels.compile()
+        rng = np.random.default_rng(0)
+        belief = ParticleBelief.from_model(self.model, 4, rng)
+        try:
+            self.plan(belief, rng, simulations=2, time_limit_s=None)
+            self.advance(0, 0)
+        except NoDecisionError:
+            pass
+        self.reset()
+        return time.perf_counter() - t0
+
+    def plan(
+        self,
+        belief: ParticleBelief,
+        rng: np.random.Generator,
+        *,
+        simulations: int | None | Literal["config"] = "config",
+        time_limit_s: float | None | Literal["config"] = "config",
+        cancel: threading.Event | None = None,
+    ) -> tuple[int, SearchInfo]:
+        """Search from ``belief`` and return the chosen action with the search figures.
+
+        ``simulations`` and ``time_limit_s`` override the configured budget for this call.
+        Setting ``cancel`` stops the search at the next batch boundary; the best action so
+        far is returned if any simulation finished.
+        """
+        sims = self.config.simulations if simulations == "config" else simulations
+        limit = self.config.time_limit_s if time_limit_s == "config" else time_limit_s
+        if sims is None and limit is None:
+            raise SettingError("planner: give a simulation budget, a time limit, or both")
+        if sims is not None and sims < 1:
+            raise SettingError(f"planner: simulations must be at least 1, got {sims}")
+        if limit is not None and not limit > 0:
+            raise SettingError(f"planner: time_limit_s must be positive, got {limit}")
+        if belief.states.shape[1] != self.model.state_dim:
+            raise ValueError(
+                f"planner: belief states have {belief.states.shape[1]} columns, the model expects {self.model.state_dim}"
+            )
+        start = time.perf_counter()
+        deadline = None if limit is None else start + limit
+        k = self._kernels
+        n_actions = self.model.n_actions
+        # Room for a moderate search up front; larger ones grow the arrays as they go.
+        tree = self._kept if self._kept is not None else _Tree(n_actions, min(sims or 4096, 4096) + 1)
+        self.reset()
+        reused = int(tree.v_visits[0])
+        stats = np.zeros(N_STATS, dtype=np.int64)
+        root_legal = np.zeros(n_actions, dtype=np.bool_)
+        states = np.ascontiguousarray(belief.states, dtype=np.float64)
+        cumulative = np.cumsum(belief.weights)
+        per_sim_s = 0.0
+        batch = 1  # the first batch times one simulation: a slow model cannot overrun a deadline
+        reason: Literal["simulations", "deadline", "cancelled"] = "simulations"
+        while True:
+            if cancel is not None and cancel.is_set():
+                reason = "cancelled"
+                break
+            done = int(stats[STAT_SIMS])
+            if sims is not None and done >= sims:
+                reason = "simulations"
+                break
+            now = time.perf_counter()
+            if deadline is not None:
+                left = deadline - now
+                if left <= 0:
+                    reason = "deadline"
+                    break
+                if per_sim_s > 0:
+                    batch = min(batch, max(1, int(left / per_sim_s)))
+            if sims is not None:
+                batch = min(batch, sims - done)
+            ran = search(
+                k.gen, k.legal, k.rollout, k.leaf_value, k.params, states, cumulative, n_actions,
+                tree.v_visits, tree.v_first_q, tree.v_obs, tree.v_sibling,
+                tree.q_visits, tree.q_value, tree.q_child, tree.sizes,
+                batch, self.config.max_depth, self._log_gamma, self.exploration, self.config.backup == "max",
+                rng, stats, root_legal,
+            )  # fmt: skip
+            full = ran < batch  # stopped early: the arrays could not hold another simulation
+            if ran > 0:
+                per_sim_s = (time.perf_counter() - now) / ran
+                batch = max(1, int(self.config.batch_time_s / per_sim_s))
+            if full:
+                tree.grow()
+        elapsed = time.perf_counter() - start
+        if self.config.reuse_tree:
+            self._searched = tree
+        visits, values = tree.root_statistics()
+        # Statistics inherited through advance() may cover actions no current particle allows.
+        visits[~root_legal] = 0
+        values[~root_legal] = np.nan
+        done = int(stats[STAT_SIMS])
+        if done == 0 or not np.any(visits > 0):
+            self._searched = None
+            raise self._no_decision(reason, done)
+        if not np.all(np.isfinite(values[visits > 0])):
+            self._searched = None
+            raise ValueError(f"{self.model.name}: the search produced non-finite action values (NaN or infinite rewards?)")
+        action = self._choose(visits, values)
+        return action, SearchInfo(
+            action=action,
+            simulations=int(stats[STAT_SIMS]),
+            model_steps=int(stats[STAT_STEPS]),
+            elapsed_s=elapsed,
+            tree_depth=int(stats[STAT_TREE_DEPTH]),
+            max_depth=int(stats[STAT_DEPTH]),
+            visits=visits,
+            values=values,
+            stop_reason=reason,
+            reused_simulations=reused,
+            tree_nodes=int(tree.sizes[0]),
+        )
+
+    def _choose(self, visits: np.ndarray, values: np.ndarray) -> int:
+        tried = np.flatnonzero(visits > 0)
+        if self.config.action_selection == "visits":
+            return int(tried[np.argmax(visits[tried])])
+        return int(tried[np.argmax(values[tried])])
+
+    def _no_decision(self, reason: str, sims: int) -> NoDecisionError:
+        if sims > 0:
+            return NoLegalActionError(
+                f"{self.model.name}: no legal action in any of the {sims} root states sampled from the belief"
+                " (is the episode over?)"
+            )
+        if reason == "cancelled":
+            return SearchCancelledError(f"{self.model.name}: search cancelled before any simulation finished")
+        return NoSimulationError(f"{self.model.name}: the budget ended before any simulation finished")

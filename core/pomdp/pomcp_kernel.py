@@ -1,0 +1,286 @@
+"""The compiled inner loop of POMCP: simulations over an array-backed search tree.
+
+The tree is a struct of arrays. Belief nodes (``v_*``) hang below action nodes (``q_*``): an
+expanded belief node owns one contiguous block of ``n_actions`` action nodes, starting at
+``v_first_q``; an action node keeps its child belief nodes, one per observation seen, as a
+linked list (``q_child`` -> ``v_sibling`` ...). Node 0 is the root. ``sizes`` holds the
+number of belief and action nodes in use. One call runs up to ``n_sims`` simulations and
+returns early, before a simulation that might not fit, when the arrays are nearly full; the
+caller grows them and calls again. Splitting a search over several calls changes nothing in
+its result: the random stream and the tree carry over.
+
+Backups are Monte Carlo (the simulation's return, as in Silver & Veness) or, with
+``max_backup``, Bellman-style: below the first tree step the return continues from the best
+action value of the child node instead of the sampled continuation (as MaxUCT). Mean backups
+average in the exploration of bad actions deep in the tree, which at small budgets makes
+information gathering look worse than it is (Tiger); max backups remove that pessimism at the
+price of an optimistic bias on noisy values (RockSample at small budgets).
+
+Model functions are first-class function arguments (see :mod:`harps.core.pomdp.compiled`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+# Indices into the ``stats`` array the kernel accumulates into.
+STAT_SIMS, STAT_STEPS, STAT_TREE_DEPTH, STAT_DEPTH = 0, 1, 2, 3
+N_STATS = 4
+
+
+@njit(cache=True, nogil=True)
+def _select_ucb(node, n_actions, mask, v_visits, v_first_q, q_visits, q_value, exploration, rng):
+    """UCB1 over the legal actions of ``node``; untried actions first; ties broken at random."""
+    first = v_first_q[node]
+    chosen = -1
+    ties = 0
+    for a in range(n_actions):
+        if mask[a] and q_visits[first + a] == 0:
+            ties += 1
+            if rng.random() * ties < 1.0:
+                chosen = a
+    if chosen >= 0:
+        return chosen
+    log_n = np.log(max(v_visits[node], 1))
+    best = -np.inf
+    for a in range(n_actions):
+        if not mask[a]:
+            continue
+        q = first + a
+        score = q_value[q] + exploration * np.sqrt(log_n / q_visits[q])
+        if score > best:
+            best = score
+            chosen = a
+            ties = 1
+        elif score == best:
+            ties += 1
+            if rng.random() * ties < 1.0:
+                chosen = a
+    if chosen < 0:  # every score NaN (a model returned NaN): stay inside the node's block
+        for a in range(n_actions):
+            if mask[a]:
+                return a
+    return chosen
+
+
+@njit(cache=True, nogil=True)
+def _best_value(node, n_actions, v_first_q, q_visits, q_value):
+    """The highest value among the tried actions of an expanded node."""
+    first = v_first_q[node]
+    best = -np.inf
+    for a in range(n_actions):
+        if q_visits[first + a] > 0 and q_value[first + a] > best:
+            best = q_value[first + a]
+    return best
+
+
+@njit(cache=True, nogil=True)
+def _rollout(gen, legal, rollout, leaf, params, state, spare, mask, depth, max_depth, log_gamma, rng, stats):
+    """Discounted return of the rollout policy from ``state`` at ``depth`` until terminal or max depth."""
+    total = 0.0
+    discount = 1.0
+    cur = state
+    nxt = spare
+    d = depth
+    while d < max_depth:
+        if legal(params, cur, mask) == 0:
+            if d > stats[STAT_DEPTH]:
+                stats[STAT_DEPTH] = d
+            return total
+        a = rollout(params, cur, mask, rng)
+        nxt[:] = cur
+        _o, r, terminal, duration = gen(params, cur, a, rng, nxt)
+        stats[STAT_STEPS] += 1
+        total += discount * r
+        discount *= np.exp(log_gamma * duration)
+        d += 1
+        if terminal:
+            if d > stats[STAT_DEPTH]:
+                stats[STAT_DEPTH] = d
+            return total
+        cur, nxt = nxt, cur
+    if d > stats[STAT_DEPTH]:
+        stats[STAT_DEPTH] = d
+    return total + discount * leaf(params, cur)
+
+
+@njit(cache=True, nogil=True)
+def search(
+    gen,
+    legal,
+    rollout,
+    leaf,
+    params,
+    root_states,
+    root_cumulative,
+    n_actions,
+    v_visits,
+    v_first_q,
+    v_obs,
+    v_sibling,
+    q_visits,
+    q_value,
+    q_child,
+    sizes,
+    n_sims,
+    max_depth,
+    log_gamma,
+    exploration,
+    max_backup,
+    rng,
+    stats,
+    root_legal,
+):
+    """Run up to ``n_sims`` POMCP simulations from root particles; return how many ran.
+
+    ``root_legal`` accumulates the actions legal in at least one root state simulated here.
+    """
+    dim = root_states.shape[1]
+    cur = np.empty(dim)
+    nxt = np.empty(dim)
+    mask = np.zeros(n_actions, dtype=np.bool_)
+    path_v = np.empty(max_depth, dtype=np.int64)
+    path_q = np.empty(max_depth, dtype=np.int64)
+    path_r = np.empty(max_depth)
+    path_discount = np.empty(max_depth)
+    total_weight = root_cumulative[-1]
+    last = root_states.shape[0] - 1
+    done = 0
+    while done < n_sims:
+        # One simulation adds at most one belief node and expands at most one node.
+        if sizes[0] + 1 > v_visits.shape[0] or sizes[1] + n_actions > q_visits.shape[0]:
+            break
+        i = np.searchsorted(root_cumulative, rng.random() * total_weight, side="right")
+        cur[:] = root_states[min(i, last)]
+        node = 0
+        depth = 0
+        leaf_node = 0
+        tail = 0.0
+        while True:
+            if depth >= max_depth:
+                tail = leaf(params, cur)
+                break
+            if depth > 0 and v_visits[node] == 0:
+                tail = _rollout(gen, legal, rollout, leaf, params, cur, nxt, mask, depth, max_depth, log_gamma, rng, stats)
+                break
+            if legal(params, cur, mask) == 0:
+                break
+            if depth == 0:
+                for a in range(n_actions):
+                    root_legal[a] |= mask[a]
+            if v_first_q[node] < 0:
+                first = sizes[1]
+                v_first_q[node] = first
+                for a in range(n_actions):
+                    q_visits[first + a] = 0
+                    q_value[first + a] = 0.0
+                    q_child[first + a] = -1
+                sizes[1] += n_actions
+            a = _select_ucb(node, n_actions, mask, v_visits, v_first_q, q_visits, q_value, exploration, rng)
+            nxt[:] = cur
+            o, r, terminal, duration = gen(params, cur, a, rng, nxt)
+            stats[STAT_STEPS] += 1
+            q = v_first_q[node] + a
+            path_v[depth] = node
+            path_q[depth] = q
+            path_r[depth] = r
+            path_discount[depth] = np.exp(log_gamma * duration)
+            depth += 1
+            if terminal:
+                leaf_node = -1
+                break
+            child = q_child[q]
+            while child >= 0 and v_obs[child] != o:
+                child = v_sibling[child]
+            if child < 0:
+                child = sizes[0]
+                sizes[0] += 1
+                v_visits[child] = 0
+                v_first_q[child] = -1
+                v_obs[child] = o
+                v_sibling[child] = q_child[q]
+                q_child[q] = child
+            node = child
+            leaf_node = child
+            cur, nxt = nxt, cur
+        if depth > stats[STAT_TREE_DEPTH]:
+            stats[STAT_TREE_DEPTH] = depth
+        if depth > stats[STAT_DEPTH]:
+            stats[STAT_DEPTH] = depth
+        if leaf_node >= 0:  # the node where the descent stopped (not yet counted on the path)
+            v_visits[leaf_node] += 1
+        value = tail
+        for j in range(depth - 1, -1, -1):
+            if max_backup and j < depth - 1:
+                value = _best_value(path_v[j + 1], n_actions, v_first_q, q_visits, q_value)
+            value = path_r[j] + path_discount[j] * value
+            q = path_q[j]
+            q_visits[q] += 1
+            q_value[q] += (value - q_value[q]) / q_visits[q]
+            v_visits[path_v[j]] += 1
+        stats[STAT_SIMS] += 1
+        done += 1
+    return done
+
+
+@njit(cache=True, nogil=True)
+def copy_subtree(
+    v_visits, v_first_q, v_obs, v_sibling, q_visits, q_value, q_child,
+    root, n_actions,
+    nv_visits, nv_first_q, nv_obs, nv_sibling, nq_visits, nq_value, nq_child,
+):
+    """Copy the subtree below belief node ``root`` into the (empty) ``nv_*``/``nq_*`` arrays.
+
+    ``root`` becomes node 0. Nodes are numbered in breadth-first order and child lists keep
+    their order, so a search continued on the copy is the one it would have been on the
+    original. Returns the numbers of belief and action nodes copied.
+    """
+    queue = np.empty(v_visits.shape[0], dtype=np.int64)  # old ids, in new-id order
+    queue[0] = root
+    nv_sibling[0] = -1
+    n_v = 1
+    n_q = 0
+    head = 0
+    while head < n_v:
+        old = queue[head]
+        new = head
+        head += 1
+        nv_visits[new] = v_visits[old]
+        nv_obs[new] = v_obs[old]
+        first = v_first_q[old]
+        if first < 0:
+            nv_first_q[new] = -1
+            continue
+        nfirst = n_q
+        nv_first_q[new] = nfirst
+        n_q += n_actions
+        for a in range(n_actions):
+            nq_visits[nfirst + a] = q_visits[first + a]
+            nq_value[nfirst + a] = q_value[first + a]
+            nq_child[nfirst + a] = -1
+            child = q_child[first + a]
+            previous = -1
+            while child >= 0:
+                queue[n_v] = child
+                nv_sibling[n_v] = -1
+                if previous < 0:
+                    nq_child[nfirst + a] = n_v
+                else:
+                    nv_sibling[previous] = n_v
+                previous = n_v
+                n_v += 1
+                child = v_sibling[child]
+    return n_v, n_q
+
+
+@njit(cache=True, nogil=True)
+def find_child(v_first_q, v_obs, v_sibling, q_child, node, action, obs):
+    """The belief node reached from ``node`` by ``action`` then ``obs``, or -1."""
+    first = v_first_q[node]
+    if first < 0:
+        return -1
+    child = q_child[first + action]
+    while child >= 0 and v_obs[child] != obs:
+        child = v_sibling[child]
+    return child

@@ -1,0 +1,154 @@
+"""The paper's simulated studies (section V) and our sketch-count question, as arms of trial specs.
+
+A study is a set of arms; every arm plays the same trial seeds (a paired design: trial i of
+every arm has seed ``first_seed + i``, so the arms meet the same targets and starts). Each arm
+is a :class:`~harps.core.mission.trial.TrialSpec` template. ``control`` names the arm the others are tested
+against; ``layout`` says how the report draws it: bars, a true x assumed heatmap, or a curve.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+from harps.core.mission.session import SessionConfig
+from harps.core.mission.trial import TrialSpec
+from harps.core.sim.human import SimulatedHumanConfig
+
+GRID = (0.3, 0.5, 0.7, 0.9, 0.95)
+"""True and assumed accuracy / availability values of the paper's grids."""
+SKETCH_INTERVALS = (15.0, 30.0, 60.0, 120.0)
+SKETCH_COUNTS = tuple(range(1, 15))
+
+
+@dataclass(frozen=True)
+class StudySettings:
+    """What the command line may change in every arm."""
+
+    simulations: int = 2000
+    """POMCP simulations per decision."""
+    particles: int = 10_000
+    """Belief particles."""
+    scenario: str = "default"
+    """Scenario name or path."""
+
+
+@dataclass(frozen=True)
+class Arm:
+    """One condition of a study."""
+
+    name: str
+    """Short, unique, file-name safe (also the folder of its trials)."""
+    spec: TrialSpec
+    """The trial template; the seed is set per trial."""
+    params: dict[str, Any] = field(default_factory=dict)
+    """The values that define the arm (for tables and plots), e.g. {"true": 0.7, "assumed": 0.9}."""
+
+
+@dataclass(frozen=True)
+class Study:
+    """A named set of arms over shared seeds."""
+
+    name: str
+    description: str
+    arms: tuple[Arm, ...]
+    default_trials: int
+    """Trials per arm unless told otherwise (the paper's N where it gave one)."""
+    control: str
+    """The arm the others are compared with."""
+    layout: Literal["bars", "heatmap", "curve"] = "bars"
+    x_label: str = ""
+    """For curves: what the arms vary."""
+    paper: dict[str, float] = field(default_factory=dict)
+    """The paper's capture rates per arm, where it reports them."""
+
+    def arm(self, name: str) -> Arm:
+        """The arm called ``name``."""
+        for a in self.arms:
+            if a.name == name:
+                return a
+        raise KeyError(f"study {self.name!r} has no arm {name!r}; arms: {', '.join(a.name for a in self.arms)}")
+
+
+def _spec(settings: StudySettings, human: str = "sim", mode: str = "both", planner: str = "predictive",
+          human_model: SimulatedHumanConfig | None = None, **assumed: float) -> TrialSpec:
+    session = SessionConfig(mode=mode, human=human, planner=planner, simulations=settings.simulations,  # type: ignore[arg-type]
+                            particles=settings.particles, human_model=human_model or SimulatedHumanConfig())
+    return TrialSpec(seed=0, session=session, scenario=settings.scenario, **assumed)
+
+
+def _human(s: StudySettings) -> Study:
+    return Study(
+        "human", "A simulated operator (accuracy = availability = 0.9) against the robot alone (paper Table I).",
+        (Arm("human", _spec(s), {"human": "sim"}), Arm("none", _spec(s, human="none"), {"human": "none"})),
+        default_trials=250, control="none", paper={"human": 0.82, "none": 0.63},
+    )
+
+
+def _predictive(s: StudySettings) -> Study:
+    return Study(
+        "predictive", "Predictive tree planning against the blind baseline, both with the simulated operator.",
+        (Arm("predictive", _spec(s), {"planner": "predictive"}), Arm("blind", _spec(s, planner="blind"), {"planner": "blind"})),
+        default_trials=100, control="blind", paper={"predictive": 0.85, "blind": 0.76},
+    )
+
+
+def _grid(s: StudySettings, what: Literal["accuracy", "availability"]) -> Study:
+    arms = [Arm("none", _spec(s, human="none"), {"true": None, "assumed": None})]
+    for true in GRID:
+        for assumed in GRID:
+            model = dataclasses.replace(SimulatedHumanConfig(), **{what: true})
+            arms.append(Arm(f"true{true:g}-assumed{assumed:g}", _spec(s, human_model=model, **{f"assumed_{what}": assumed}),
+                            {"true": true, "assumed": assumed}))
+    return Study(
+        what, f"True x assumed operator {what} over {', '.join(f'{v:g}' for v in GRID)} (paper Fig. {5 if what == 'accuracy' else 6}); "
+        "the robot alone for reference.", tuple(arms), default_trials=50, control="none", layout="heatmap",
+    )
+
+
+def _sketch_rate(s: StudySettings) -> Study:
+    arms = [Arm(f"every{v:g}s", _spec(s, human_model=SimulatedHumanConfig(sketch_interval_s=v)), {"interval_s": v})
+            for v in SKETCH_INTERVALS]
+    arms.append(Arm("no-sketches", _spec(s, human_model=SimulatedHumanConfig(sketch_interval_s=None)), {"interval_s": None}))
+    return Study("sketch-rate", "Mean seconds between sketches, and none (paper Fig. 7).", tuple(arms), default_trials=50,
+                 control="no-sketches", layout="curve", x_label="mean seconds between sketches")
+
+
+def _modes(s: StudySettings) -> Study:
+    arms = tuple(Arm(m, _spec(s, mode=m), {"mode": m}) for m in ("robot", "active", "passive", "both"))
+    return Study("modes", "What the operator may do: nothing, answer, volunteer, or both (paper section VI's modes).",
+                 arms, default_trials=50, control="robot")
+
+
+def _sketch_count(s: StudySettings) -> Study:
+    arms = tuple(
+        Arm(f"{k}-sketches", _spec(s, human_model=SimulatedHumanConfig(sketch_interval_s=15.0, max_sketches=k, extra_areas=True)),
+            {"sketches": k})
+        for k in SKETCH_COUNTS
+    )
+    return Study("sketch-count", "1 to 14 sketches, one every 15 s on average (the paper's H2: its planner fell as "
+                 "sketches multiplied the action space; ours offers the top-K questions only).", arms, default_trials=30,
+                 control="1-sketches", layout="curve", x_label="sketches drawn")
+
+
+STUDIES: dict[str, Callable[[StudySettings], Study]] = {
+    "human": _human,
+    "predictive": _predictive,
+    "accuracy": lambda s: _grid(s, "accuracy"),
+    "availability": lambda s: _grid(s, "availability"),
+    "sketch-rate": _sketch_rate,
+    "modes": _modes,
+    "sketch-count": _sketch_count,
+}
+"""Every study ``harps study NAME`` runs."""
+
+
+def make_study(name: str, settings: StudySettings | None = None) -> Study:
+    """The study called ``name``; KeyError listing the known ones otherwise."""
+    try:
+        build = STUDIES[name]
+    except KeyError:
+        raise KeyError(f"no study called {name!r}; studies: {', '.join(STUDIES)}") from None
+    return build(settings or StudySettings())
