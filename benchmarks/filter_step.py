@@ -19,7 +19,7 @@ from harps.core.domain.codebook import Question
 from harps.core.domain.sensors import NO, YES
 from harps.core.domain.target_filter import TargetFilter
 from harps.core.pomdp.belief import ParticleBelief
-from harps.core.studies.bench import bench_harps_model
+from harps.core.studies.bench import bench_model
 
 
 def main() -> None:
@@ -27,9 +27,9 @@ def main() -> None:
     parser.add_argument("--particles", type=int, default=10_000)
     parser.add_argument("--repeats", type=int, default=200)
     args = parser.parse_args()
-    model = bench_harps_model()
+    model = bench_model()
     rng = np.random.default_rng(0)
-    tracker = TargetFilter(model)
+    tracker = TargetFilter()
     cb = model.codebook
     answers = [
         (cb.question_id(Question("inside", "Pond")), NO),
@@ -42,10 +42,10 @@ def main() -> None:
     times: dict[str, list[float]] = {"second": [], "answers": [], "step": []}
     for k in range(args.repeats + 10):
         t0 = time.perf_counter()
-        belief, _ = tracker.observe_second(belief, 1.0, float(k + 1), pose, 0, rng)
+        belief, _ = tracker.observe_second(model, belief, 1.0, float(k + 1), pose, 0, rng)
         t1 = time.perf_counter()
         for question, answer in answers:
-            belief, _ = tracker.fuse_answer(belief, question, answer, rng)
+            belief, _ = tracker.fuse_answer(model, belief, question, answer, rng)
         t2 = time.perf_counter()
         if k >= 10:  # the first steps compile or load the kernels
             times["second"].append(t1 - t0)

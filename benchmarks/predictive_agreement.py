@@ -17,7 +17,7 @@ import argparse
 import numpy as np
 
 from harps.core.domain.model import HarpsModel
-from harps.core.domain.predictive import DecisionMaker, Forecast, Plan
+from harps.core.domain.predictive import DecisionMaker, Forecast, Plan, harps_search
 from harps.core.domain.scenario import load_scenario
 from harps.core.mission.events import Decision
 from harps.core.mission.session import Session, SessionConfig
@@ -53,15 +53,15 @@ def main() -> None:
     parser.add_argument("--select", choices=("value", "visits"), default="value", help="root action selection")
     args = parser.parse_args()
     scenario = load_scenario("default")
-    config = SessionConfig(human=args.human, simulations=args.sims, action_selection=args.select)
+    config = SessionConfig(human=args.human, search=harps_search(simulations=args.sims, action_selection=args.select))
     keys = ("predicted = blind, move", "blind = blind, move", "predicted = blind, move and question",
             "blind = blind, move and question")
     counts = dict.fromkeys(keys, 0)
     n = 0
     for seed in range(1, args.seeds + 1):
         session = Session(scenario, config, seed=seed)
-        decider = ComparingDecisionMaker(session.decider, seed)
-        session.decider = decider
+        decider = ComparingDecisionMaker(session.planning.maker, seed)
+        session.planning.maker = decider
         while not session.finished:
             blind = list(decider.blind_plans)
             for event in session.step():

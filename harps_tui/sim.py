@@ -37,12 +37,8 @@ def session_config(args: argparse.Namespace) -> SessionConfig:
     if args.sketch_interval is not None:
         changes["sketch_interval_s"] = args.sketch_interval
     human_model = dataclasses.replace(human_model, **changes)
-    return SessionConfig(
-        mode=args.mode, human=args.human, planner=args.planner,
-        simulations=args.sims if args.sims is not None else base.simulations,
-        particles=args.particles if args.particles is not None else base.particles,
-        human_model=human_model,
-    )
+    config = SessionConfig(mode=args.mode, human=args.human, planner=args.planner, human_model=human_model)
+    return config.with_budget(simulations=args.sims, particles=args.particles)
 
 
 def default_log_path(spec: TrialSpec) -> Path:

@@ -45,8 +45,7 @@ def run_study(args: argparse.Namespace, usage_error: type[Exception]) -> int:
     """Run (or resume) the study; print its figures; 0, or 1 when trials failed."""
     if args.name not in STUDIES:
         raise usage_error(f"harps study: no study called {args.name!r}; studies: {', '.join(STUDIES)}")
-    base = StudySettings()
-    settings = StudySettings(simulations=args.sims or base.simulations, particles=args.particles or base.particles)
+    settings = StudySettings(simulations=args.sims, particles=args.particles)
     study = make_study(args.name, settings)
     trials = args.trials or study.default_trials
     out = Path(args.out) if args.out else DEFAULT_OUT

@@ -16,10 +16,9 @@ from harps.live import default_console_log
 def console_spec(args: argparse.Namespace, usage_error: type[Exception]) -> TrialSpec:
     """The session the command line asks for (a person at the console is the human)."""
     seed = args.seed if args.seed is not None else secrets.randbelow(1_000_000)
-    base = SessionConfig()
     try:
-        config = SessionConfig(mode=args.mode, human="operator", planner=args.planner,
-                               simulations=args.sims or base.simulations, particles=args.particles or base.particles)
+        config = SessionConfig(mode=args.mode, human="operator", planner=args.planner).with_budget(
+            simulations=args.sims, particles=args.particles)
     except HarpsError as exc:
         raise usage_error(f"harps tui: {exc}") from None
     return TrialSpec(seed=seed, session=config, scenario=args.scenario or "default")

@@ -1,7 +1,7 @@
 """The semantic codebook: the operator's sketches, their likelihood models and the questions they allow.
 
 A sketch goes points -> convex hull -> sequential hull reduction -> softmax relation model
-(:mod:`harps.core.domain.softmax`). The codebook is immutable and versioned: adding or removing a sketch
+(:mod:`harps.core.domain.softmax`). The codebook is immutable and versioned: adding a sketch
 returns a new codebook with a higher version, and the model built from it is a new model.
 Labels are unique regardless of case. Questions are the mode question ("Is the target on a
 road?") followed by every relation of every sketch, in sketch order, so adding a sketch never
@@ -286,20 +286,17 @@ class Codebook:
             )
         return Codebook(self.sketches + (sketch,), self.version + 1)
 
-    def remove(self, label: str) -> Codebook:
-        """A new codebook without the sketch called ``label``."""
-        target = self.find(label)
-        if target is None:
-            raise SketchError(f"no sketch called {label!r}; sketches: {', '.join(self.labels) or 'none yet'}")
-        kept = tuple(s for s in self.sketches if s is not target)
-        return Codebook(kept, self.version + 1)
-
     def questions(self) -> tuple[Question, ...]:
         """The mode question, then relation x label for every sketch."""
         out = [Question("road")]
         for s in self.sketches:
             out.extend(Question(rel, s.label) for rel in RELATIONS)
         return tuple(out)
+
+    def relation_question_ids(self, label: str) -> list[int]:
+        """Question ids of the six relations of the sketch called ``label``, in ``RELATIONS`` order."""
+        index = next(i for i, sk in enumerate(self.sketches) if sk.label == label)
+        return [1 + len(RELATIONS) * index + r for r in range(len(RELATIONS))]
 
     def question_id(self, question: Question) -> int:
         """The index of ``question`` in :meth:`questions` (labels compared ignoring case)."""

@@ -23,12 +23,15 @@ numba's reference counting of the parameter arrays out of them.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
 from harps.core.domain.geometry import point_in_polygon
+from harps.core.domain.roadmap import RoadMap
+from harps.core.domain.scenario import Area, TargetConfig
 from harps.core.errors import SettingError
 from harps.core.pomdp.kernel import refcount_free
 
@@ -81,39 +84,34 @@ class MotionParams(NamedTuple):
     height: float
 
 
-def adjacency(n_nodes: int, edges: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """CSR neighbour lists (offsets, neighbours) of an undirected graph, neighbours ascending."""
-    neighbours: list[list[int]] = [[] for _ in range(n_nodes)]
-    for a, b in edges:
-        neighbours[int(a)].append(int(b))
-        neighbours[int(b)].append(int(a))
-    start = np.zeros(n_nodes + 1, dtype=np.int64)
-    for i, nb in enumerate(neighbours):
-        start[i + 1] = start[i] + len(nb)
-    flat = np.array([v for nb in neighbours for v in sorted(nb)], dtype=np.int64)
-    return start, flat
+def motion_params(
+    roads: RoadMap, target: TargetConfig, area: Area, polygons: Sequence[np.ndarray], factors: Sequence[float]
+) -> MotionParams:
+    """Target dynamics on ``roads`` with walking speed scaled by ``factors`` inside ``polygons``.
 
-
-def drone_moves(n_nodes: int, edges: np.ndarray) -> np.ndarray:
-    """Destinations of the drone's macro-actions: (n, max moves) node ids, padded with -1.
-
-    From node n: every neighbour, then every neighbour of a neighbour (paper, A_m), never n
-    itself, each once; neighbours first, ascending within each group.
+    The robot's model passes its sketches' metadata; the simulated world the true terrain.
     """
-    start, flat = adjacency(n_nodes, edges)
-    lists = []
-    for n in range(n_nodes):
-        first = [int(v) for v in flat[start[n]:start[n + 1]]]
-        second = sorted({int(w) for v in first for w in flat[start[v]:start[v + 1]]} - set(first) - {n})
-        lists.append(first + second)
-    width = max(len(m) for m in lists)
-    out = np.full((n_nodes, width), -1, dtype=np.int64)
-    for n, m in enumerate(lists):
-        out[n, : len(m)] = m
-    return out
+    vertices, sizes, boxes, fac = region_arrays(polygons, factors)
+    t = target
+    return MotionParams(
+        nodes=roads.nodes, adj_start=roads.adj_start, adj=roads.adj, edges=roads.edges,
+        region_vertices=vertices, region_sizes=sizes, region_boxes=boxes, region_factors=fac,
+        road_speed_mean=float(t.road_speed_mean), road_speed_sd=float(t.road_speed_sd),
+        foot_speed_mean=float(t.foot_speed_mean), foot_speed_sd=float(t.foot_speed_sd),
+        min_speed=float(t.min_speed), leave_road_per_s=float(t.leave_road_per_s),
+        foot_goal_min=float(t.foot_goal_min_m), foot_goal_max=float(t.foot_goal_max_m),
+        width=float(area.width), height=float(area.height),
+    )
 
 
-def region_arrays(polygons: list[np.ndarray], factors: list[float]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def start_drone(states: np.ndarray, node: int, roads: RoadMap) -> None:
+    """Put the drone at intersection ``node`` at time 0 in every row of ``states``."""
+    states[:, TIME] = 0.0
+    states[:, DRONE_NODE] = node
+    states[:, DRONE_X], states[:, DRONE_Y] = roads.nodes[node]
+
+
+def region_arrays(polygons: Sequence[np.ndarray], factors: Sequence[float]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Pack polygons and their speed factors for :class:`MotionParams` (empty arrays when none)."""
     count = len(polygons)
     width = max((len(p) for p in polygons), default=1)

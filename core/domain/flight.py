@@ -1,14 +1,15 @@
 """One drone macro-action, simulated second by second: the target moves and the view cone looks.
 
-The same compiled function serves the planner's simulations and the true world, so both see
-detections and captures along the whole flight and the target moving for the whole action
-(the authors' code checked the sensor only at the end of an action and moved the target
-once per action; we fix both).
+The same compiled function serves the planner's simulations and the simulated world, so both
+see detections and captures along the whole flight, and the target moves for the whole action
+rather than once per action. What the robot learns of a flight is a :class:`FlightObservation`:
+its own pose and the sensor's reading every second; the target's true path stays in the world.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
@@ -26,6 +27,7 @@ from harps.core.domain.dynamics import (
     ZONES_NONE,
     move_target,
 )
+from harps.core.domain.scenario import SensorConfig
 from harps.core.domain.sensors import ZONE_CAPTURED, ZONE_DETECTED, view_zone
 from harps.core.pomdp.kernel import refcount_free
 
@@ -47,9 +49,41 @@ class SensorParams(NamedTuple):
     """Probability that a reading is the true zone."""
 
 
-def sensor_params(cone_deg: float, capture_m: float, detect_m: float, accuracy: float) -> SensorParams:
+def sensor_params(sensor: SensorConfig) -> SensorParams:
     """Sensor parameters from the scenario's values."""
-    return SensorParams(math.cos(math.radians(cone_deg / 2.0)), float(capture_m), float(detect_m), float(accuracy))
+    return SensorParams(math.cos(math.radians(sensor.cone_deg / 2.0)), float(sensor.capture_m), float(sensor.detect_m),
+                        float(sensor.accuracy))
+
+
+@dataclass(frozen=True)
+class FlightObservation:
+    """What the robot observes of one flight: its own pose and the sensor's reading every sub-step."""
+
+    destination: int
+    """The node flown to."""
+    times: np.ndarray
+    """(steps,) simulated time at the end of each sub-step."""
+    poses: np.ndarray
+    """(steps, 4) drone x, y and unit heading x, y during each sub-step."""
+    readings: np.ndarray
+    """(steps,) the sensor's reading of each sub-step: none, detected or captured."""
+    captured: bool
+    """The target was intercepted (the mission ends with the last sub-step)."""
+    timed_out: bool
+    """The flight time ran out before the destination (the mission ends too)."""
+
+    @property
+    def steps(self) -> int:
+        """Number of sub-steps."""
+        return int(len(self.times))
+
+    @classmethod
+    def from_record(cls, destination: int, record: np.ndarray, readings: np.ndarray, captured: bool,
+                    timed_out: bool) -> FlightObservation:
+        """The robot's part of a flight record (the ``REC_*`` columns other than the target's)."""
+        return cls(int(destination), record[:, REC_TIME].copy(),
+                   record[:, [REC_DRONE_X, REC_DRONE_Y, REC_HEADING_X, REC_HEADING_Y]].copy(),
+                   np.asarray(readings, dtype=np.int64), bool(captured), bool(timed_out))
 
 
 def no_record() -> np.ndarray:
@@ -117,14 +151,3 @@ def fly(mp, sensor, flight_time, nodes, s, dest, speed, rng, record):
     s[ZONES_DETECTED] = counts_detected
     s[ZONES_CAPTURED] = 1.0 if captured else 0.0
     return captured, timed_out, elapsed, steps
-
-
-def max_flight_steps(nodes: np.ndarray, moves: np.ndarray, min_speed: float) -> int:
-    """Sub-steps of the longest possible flight (record buffers need this many rows)."""
-    longest = 0.0
-    for n in range(len(moves)):
-        for d in moves[n]:
-            if d >= 0:
-                longest = max(longest, float(np.linalg.norm(nodes[d] - nodes[n])))
-    return int(math.ceil(longest / min_speed)) + 2
-

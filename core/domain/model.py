@@ -20,7 +20,7 @@ higher version, and the planner drops statistics of the old one (``POMCP.set_mod
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 from numba import njit
@@ -43,23 +43,18 @@ from harps.core.domain.dynamics import (
     ZONES_DETECTED,
     ZONES_NONE,
     MotionParams,
-    adjacency,
-    drone_moves,
-    region_arrays,
+    motion_params,
     sample_road_targets,
     speed_factor,
+    start_drone,
 )
-from harps.core.domain.flight import (
-    SensorParams,
-    fly,
-    max_flight_steps,
-    no_record,
-    sensor_params,
-)
+from harps.core.domain.flight import SensorParams, fly, no_record, sensor_params
+from harps.core.domain.roadmap import RoadMap
 from harps.core.domain.scenario import Scenario
 from harps.core.domain.sensors import (
     NULL,
     ZONE_CAPTURED,
+    HumanSensor,
     answer_probability,
     flight_reading_probability,
     sample_answer,
@@ -70,7 +65,6 @@ from harps.core.pomdp.generative import GenerativeModel, zero_leaf_value
 from harps.core.pomdp.kernel import refcount_free
 
 N_READINGS = 3
-N_ANSWERS = 3
 
 
 def observation(reading: int, answer: int) -> int:
@@ -99,15 +93,25 @@ class HarpsParams(NamedTuple):
     slots: int
     """1 + K: question slots per move."""
     drone_speed_mean: float
+    """Mean flight speed of a macro-action, m/s."""
     drone_speed_sd: float
+    """Its standard deviation."""
     drone_min_speed: float
+    """Flight speeds are drawn no lower than this."""
     flight_time: float
+    """The mission's flight time, s."""
     capture_reward: float
+    """Reward of a capture (discounted to the second it happens)."""
     question_reward: float
+    """Reward of an action that asks a question."""
     no_question_reward: float
+    """Reward of an action that asks nothing."""
     log_discount: float
+    """log of the discount per simulated second."""
     assumed_accuracy: float
+    """The operator's accuracy as the robot assumes it."""
     assumed_availability: float
+    """The operator's availability as the robot assumes it."""
     record: np.ndarray
     """Empty: the planner keeps no per-second flight rows."""
 
@@ -216,6 +220,10 @@ def toward_target_rollout(p, s, mask, rng):
     return best * p.slots
 
 
+ROLLOUT_POLICIES: dict[str, Any] = {"greedy": toward_target_rollout, "random": random_move_rollout}
+"""The rollout policies a mission may plan with, by name."""
+
+
 @dataclass(frozen=True)
 class ActionParts:
     """What an action does, in words and ids."""
@@ -229,7 +237,11 @@ class ActionParts:
 
 
 class HarpsModel(GenerativeModel):
-    """The HARPS POMDP for one scenario, codebook and set of offered questions (see the module docstring)."""
+    """The HARPS POMDP for one scenario, codebook and set of offered questions (see the module docstring).
+
+    ``roads``, ``motion`` and ``semantic`` let a new version share what did not change (the road
+    map always; the dynamics and the likelihood models while the codebook is the same).
+    """
 
     name = "harps"
     state_dim = STATE_DIM
@@ -245,6 +257,9 @@ class HarpsModel(GenerativeModel):
         *,
         questions_enabled: bool = True,
         version: int = 0,
+        roads: RoadMap | None = None,
+        motion: MotionParams | None = None,
+        semantic: SemanticParams | None = None,
     ) -> None:
         self.scenario = sc = scenario
         self.codebook = codebook or Codebook()
@@ -259,23 +274,27 @@ class HarpsModel(GenerativeModel):
             if not 0 <= q < len(self.questions):
                 raise ValueError(f"harps: question {q} does not exist (0..{len(self.questions) - 1})")
         self.offered = offered
-        nodes = sc.node_array
-        edges = sc.edge_array
-        self.moves = drone_moves(len(nodes), edges)
+        self.roads = roads or RoadMap.of(sc)
+        self.moves = self.roads.moves
         self.slots = 1 + self.top_k
         self.n_actions = self.moves.shape[1] * self.slots
         self.discount = sc.reward.discount_per_s
         self.reward_range = (min(sc.reward.question, sc.reward.no_question), sc.reward.capture)
-        self.motion = motion_params(sc, [s.vertices for s in self.codebook.sketches if s.speed_factor is not None],
-                                    [s.speed_factor for s in self.codebook.sketches if s.speed_factor is not None])
-        self.sensor = sensor_params(sc.sensor.cone_deg, sc.sensor.capture_m, sc.sensor.detect_m, sc.sensor.accuracy)
+        self.human = HumanSensor.assumed(sc.human)
+        """The operator as the robot models it (the scenario's assumed accuracy and availability)."""
+        if motion is None:
+            regions = [s for s in self.codebook.sketches if s.speed_factor is not None]
+            motion = motion_params(self.roads, sc.target, sc.area, [s.vertices for s in regions],
+                                   [float(s.speed_factor) for s in regions if s.speed_factor is not None])
+        self.motion = motion
+        self.sensor = sensor_params(sc.sensor)
         slots = np.full(self.top_k, -1, dtype=np.int64)
         slots[: len(offered)] = offered
         d = sc.drone
         self.params = HarpsParams(
             motion=self.motion,
             sensor=self.sensor,
-            semantic=self.codebook.semantic_params(),
+            semantic=self.codebook.semantic_params() if semantic is None else semantic,
             moves=self.moves,
             offered=slots,
             slots=int(self.slots),
@@ -287,11 +306,10 @@ class HarpsModel(GenerativeModel):
             question_reward=float(sc.reward.question),
             no_question_reward=float(sc.reward.no_question),
             log_discount=float(np.log(sc.reward.discount_per_s)),
-            assumed_accuracy=float(sc.human.assumed_accuracy),
-            assumed_availability=float(sc.human.assumed_availability),
+            assumed_accuracy=self.human.accuracy,
+            assumed_availability=self.human.availability,
             record=no_record(),
         )
-        self.max_flight_steps = max_flight_steps(nodes, self.moves, d.min_speed)
         self._kernels = ModelKernels.build(self.params, _gen, _obs_prob, _legal, random_move_rollout, zero_leaf_value)
 
     @property
@@ -301,23 +319,16 @@ class HarpsModel(GenerativeModel):
     def with_offered(self, offered: tuple[int, ...]) -> HarpsModel:
         """The same model offering other questions (a new version)."""
         return HarpsModel(self.scenario, self.codebook, offered, questions_enabled=self.questions_enabled,
-                          version=self.version + 1)
+                          version=self.version + 1, roads=self.roads, motion=self.motion, semantic=self.params.semantic)
 
     def with_codebook(self, codebook: Codebook) -> HarpsModel:
         """The model after the codebook changed (a new version, no questions offered yet)."""
-        return HarpsModel(self.scenario, codebook, (), questions_enabled=self.questions_enabled, version=self.version + 1)
+        return HarpsModel(self.scenario, codebook, (), questions_enabled=self.questions_enabled, version=self.version + 1,
+                          roads=self.roads)
 
     def action(self, move_slot: int, question_slot: int = 0) -> int:
         """The action index of a (move slot, question slot) pair."""
         return int(move_slot) * self.slots + int(question_slot)
-
-    def move_slot(self, node: int, destination: int) -> int:
-        """The move slot that flies from ``node`` to ``destination``; ValueError when it is not a move."""
-        row = self.moves[int(node)]
-        hits = np.flatnonzero(row == int(destination))
-        if len(hits) == 0:
-            raise ValueError(f"harps: node {destination} is not a move from node {node}")
-        return int(hits[0])
 
     def parts(self, action: int, node: int) -> ActionParts:
         """Destination and question of ``action`` taken at ``node``."""
@@ -333,62 +344,40 @@ class HarpsModel(GenerativeModel):
         text = f"fly to {p.destination}"
         return text if p.question is None else f'{text}, ask "{p.question.render()}"'
 
-    def initial_drone(self, states: np.ndarray) -> None:
-        """Put the drone at its start node at time 0 in every row."""
-        node = self.scenario.drone.start_node
-        states[:, TIME] = 0.0
-        states[:, DRONE_NODE] = node
-        states[:, DRONE_X], states[:, DRONE_Y] = self.scenario.roads.nodes[node]
-
     def sample_initial(self, n: int, rng: np.random.Generator) -> np.ndarray:
         node = self.scenario.drone.start_node
         states = sample_road_targets(self.motion, n, rng, avoid=self.scenario.roads.nodes[node],
                                      min_distance=self.scenario.target.min_start_distance_m)
-        self.initial_drone(states)
+        start_drone(states, node, self.roads)
         return states
 
-    def reinvigorate(self, predicted: np.ndarray, action: int, observation: int, rng: np.random.Generator) -> np.ndarray:
-        """Fresh targets from the dynamics prior (4 in 5 on roads, the rest walking anywhere), same drone and time."""
+    def prior_targets(self, predicted: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        """Fresh targets from the dynamics prior (4 in 5 on roads, the rest walking anywhere), same drone and time.
+
+        The belief's recovery when every particle contradicts the evidence (see
+        :func:`harps.core.pomdp.belief.posterior`): one candidate per row of ``predicted``.
+        """
         n = len(predicted)
         fresh = sample_road_targets(self.motion, n, rng)
         walkers = rng.random(n) < 0.2
         k = int(walkers.sum())
         if k:
             sc = self.scenario
+            t = sc.target
             fresh[walkers, TARGET_X] = rng.uniform(0.0, sc.area.width, k)
             fresh[walkers, TARGET_Y] = rng.uniform(0.0, sc.area.height, k)
             fresh[walkers, MODE] = FOOT
-            fresh[walkers, SPEED] = np.maximum(sc.target.min_speed, rng.normal(sc.target.foot_speed_mean, sc.target.foot_speed_sd, k))
+            fresh[walkers, SPEED] = np.maximum(t.min_speed, rng.normal(t.foot_speed_mean, t.foot_speed_sd, k))
             fresh[walkers, GOAL_X] = fresh[walkers, TARGET_X]
             fresh[walkers, GOAL_Y] = fresh[walkers, TARGET_Y]
         keep = [TIME, DRONE_NODE, DRONE_X, DRONE_Y, ZONES_NONE, ZONES_DETECTED, ZONES_CAPTURED]
         fresh[:, keep] = predicted[0, keep]
         return fresh
 
+    def reinvigorate(self, predicted: np.ndarray, action: int, observation: int, rng: np.random.Generator) -> np.ndarray:
+        """:meth:`prior_targets` (the HARPS prior does not depend on the action or the observation)."""
+        return self.prior_targets(predicted, rng)
+
     def speed_factor_at(self, x: float, y: float) -> float:
         """The modelled walking speed factor at a point."""
         return float(speed_factor(self.motion, float(x), float(y)))
-
-
-def motion_params(scenario: Scenario, polygons: list[np.ndarray], factors: list[float]) -> MotionParams:
-    """Target dynamics of ``scenario`` with walking speed scaled inside ``polygons``."""
-    nodes = scenario.node_array
-    edges = scenario.edge_array
-    start, flat = adjacency(len(nodes), edges)
-    vertices, sizes, boxes, fac = region_arrays(polygons, factors)
-    t = scenario.target
-    return MotionParams(
-        nodes=nodes, adj_start=start, adj=flat, edges=edges,
-        region_vertices=vertices, region_sizes=sizes, region_boxes=boxes, region_factors=fac,
-        road_speed_mean=float(t.road_speed_mean), road_speed_sd=float(t.road_speed_sd),
-        foot_speed_mean=float(t.foot_speed_mean), foot_speed_sd=float(t.foot_speed_sd),
-        min_speed=float(t.min_speed), leave_road_per_s=float(t.leave_road_per_s),
-        foot_goal_min=float(t.foot_goal_min_m), foot_goal_max=float(t.foot_goal_max_m),
-        width=float(scenario.area.width), height=float(scenario.area.height),
-    )
-
-
-def true_motion_params(scenario: Scenario) -> MotionParams:
-    """The target's true dynamics: walking speed scaled by the true terrain."""
-    regions = [r for r in scenario.regions if r.foot_speed != 1.0]
-    return motion_params(scenario, [np.asarray(r.polygon, dtype=np.float64) for r in regions], [r.foot_speed for r in regions])

@@ -16,6 +16,7 @@ the model version its action belongs to.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -28,6 +29,18 @@ from harps.core.pomdp.belief import ParticleBelief
 from harps.core.pomdp.pomcp import POMCP, PlannerConfig, SearchInfo
 
 PlanSource = Literal["search", "predicted", "blind"]
+
+HARPS_SEARCH = PlannerConfig(simulations=2000, exploration=100.0, max_depth=20, reuse_tree=False)
+"""The robot's search settings unless told otherwise. 2000 simulations per decision (split over
+the forecast observations when predictive); depth 20 actions, about 200 simulated seconds,
+where the per-second discount 0.99 has fallen to 0.13; an exploration constant on the capture
+reward's scale; no kept tree, because every search starts from a forecast belief that a kept
+subtree was not grown for."""
+
+
+def harps_search(**changes: Any) -> PlannerConfig:
+    """:data:`HARPS_SEARCH` with some fields changed, e.g. ``harps_search(simulations=300)``."""
+    return dataclasses.replace(HARPS_SEARCH, **changes)
 
 
 @dataclass(frozen=True)
@@ -58,6 +71,10 @@ class Forecast:
     """Predictive: one plan per forecast observation; blind: one plan under the key None."""
     simulations: int
     """Simulations spent on the forecast."""
+    elapsed_s: float = 0.0
+    """Wall-clock seconds of its searches."""
+    model_steps: int = 0
+    """Generative steps its searches took."""
 
     def plan_for(self, observation: int, codebook_version: int) -> Plan | None:
         """The plan to act on after ``observation``, or None when there is none (plan now instead)."""
@@ -140,7 +157,9 @@ class DecisionMaker:
     @property
     def simulations(self) -> int:
         """The simulation budget per decision."""
-        return int(self.config.simulations or 1000)
+        if self.config.simulations is None:
+            raise SettingError("the HARPS planner counts its budget in simulations: set PlannerConfig.simulations")
+        return int(self.config.simulations)
 
     def _search(self, model: HarpsModel, belief: ParticleBelief, rng: np.random.Generator, simulations: int) -> tuple[int, SearchInfo, HarpsModel]:
         model = offer_questions(model, belief)
@@ -164,14 +183,18 @@ class DecisionMaker:
             if predicted is None:
                 return Forecast(version, {}, 0)
             a, info, chosen = self._search(model, predicted, rng, self.simulations)
-            return Forecast(version, {None: Plan(a, info, chosen, "blind")}, info.simulations)
+            return Forecast(version, {None: Plan(a, info, chosen, "blind")}, info.simulations, info.elapsed_s,
+                            info.model_steps)
         branches = forecast_beliefs(model, belief, action, rng, self.min_branch_probability)
         total = sum(p for _, p, _ in branches)
         plans: dict[int | None, Plan] = {}
-        spent = 0
+        spent = steps = 0
+        seconds = 0.0
         for o, p, predicted in branches:
             budget = max(self.min_branch_simulations, int(round(self.simulations * p / total)))
             a, info, chosen = self._search(model, predicted, rng, budget)
             plans[o] = Plan(a, info, chosen, "predicted", observation=o, probability=p)
             spent += info.simulations
-        return Forecast(version, plans, spent)
+            steps += info.model_steps
+            seconds += info.elapsed_s
+        return Forecast(version, plans, spent, seconds, steps)

@@ -60,8 +60,8 @@ def information_gains(model: HarpsModel, belief: ParticleBelief, questions: np.n
         states, weights = belief.states[idx], np.full(n, 1.0 / n)
     else:
         states, weights = belief.states, belief.weights
-    human = model.scenario.human
-    return question_gains(model.params.semantic, states, weights, qids, human.assumed_accuracy, human.assumed_availability)
+    human = model.human
+    return question_gains(model.params.semantic, states, weights, qids, human.accuracy, human.availability)
 
 
 def select_questions(model: HarpsModel, belief: ParticleBelief, k: int | None = None) -> tuple[int, ...]:

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+from harps.core.domain.scenario import HumanConfig
 from harps.core.errors import SettingError
 
 ZONE_NONE, ZONE_DETECTED, ZONE_CAPTURED = 0, 1, 2
@@ -127,14 +128,13 @@ class HumanSensor:
             if not 0.0 <= value <= 1.0:
                 raise SettingError(f"human {name} must lie in [0, 1], got {value}")
 
+    @classmethod
+    def assumed(cls, human: HumanConfig) -> HumanSensor:
+        """The operator as the robot assumes it: the scenario's ``assumed_*`` values."""
+        return cls(float(human.assumed_accuracy), float(human.assumed_availability), float(human.hedge_factor))
+
     def statement_accuracy(self, hedged: bool) -> float:
         """The accuracy credited to a statement: lower for "probably"."""
         if not hedged:
             return self.accuracy
         return 0.5 + self.hedge_factor * (self.accuracy - 0.5)
-
-    def answer_probabilities(self, truth: np.ndarray) -> np.ndarray:
-        """(n, 3) probabilities of Yes, No, Null for truth model values ``p(s)``."""
-        p = np.asarray(truth, dtype=np.float64)
-        yes = self.availability * (self.accuracy * p + (1.0 - self.accuracy) * (1.0 - p))
-        return np.stack([yes, self.availability - yes, np.full_like(p, 1.0 - self.availability)], axis=-1)

@@ -3,10 +3,14 @@
 Per second of a flight the particles' targets move by the robot's model of the dynamics, the
 drone's known pose is written into every particle, and the weights are multiplied by the
 likelihood of that second's reading. Answers and statements multiply the weights by the
-human sensor model. Resampling is systematic when the effective sample size is low. When
-every particle contradicts the evidence (a wrong operator, say), the model's reinvigoration
-draws fresh targets from the dynamics prior, weighted by the same evidence; if even those
-cannot explain it, the evidence is discarded and the report says so. Never NaN, never empty.
+human sensor model. The rest is the generic :func:`~harps.core.pomdp.belief.posterior`:
+systematic resampling when the effective sample size is low and, when every particle
+contradicts the evidence (a wrong operator, say), fresh targets from the model's dynamics
+prior weighted by the same evidence; if even those cannot explain it, the evidence is
+discarded and the report says so. Never NaN, never empty.
+
+Every update takes the model it is about: the model changes with each sketch and each set of
+offered questions, and the filter keeps no copy of it.
 """
 
 from __future__ import annotations
@@ -29,13 +33,7 @@ from harps.core.domain.dynamics import (
     ZONES_NONE,
     move_target,
 )
-from harps.core.domain.flight import (
-    REC_DRONE_X,
-    REC_DRONE_Y,
-    REC_HEADING_X,
-    REC_HEADING_Y,
-    REC_TIME,
-)
+from harps.core.domain.flight import FlightObservation
 from harps.core.domain.model import HarpsModel
 from harps.core.domain.sensors import (
     ZONE_CAPTURED,
@@ -44,14 +42,8 @@ from harps.core.domain.sensors import (
     reading_probability,
     view_zone,
 )
-from harps.core.pomdp.belief import (
-    FilterConfig,
-    ParticleBelief,
-    UpdateReport,
-    systematic_resample,
-)
+from harps.core.pomdp.belief import FilterConfig, ParticleBelief, UpdateReport, posterior
 from harps.core.pomdp.kernel import refcount_free
-from harps.core.sim.world import Flight
 
 
 @refcount_free
@@ -103,50 +95,36 @@ def statement_likelihoods(semantic, states, question, holds, accuracy, lik):
 
 
 class TargetFilter:
-    """Belief updates of a HARPS trial; ``model`` may be replaced when the codebook changes."""
+    """Belief updates of a HARPS mission (the model is passed to every update)."""
 
-    def __init__(self, model: HarpsModel, config: FilterConfig | None = None) -> None:
-        self.model = model
+    def __init__(self, config: FilterConfig | None = None) -> None:
         self.config = config or FilterConfig()
 
-    # -- the parts -------------------------------------------------------------------------
-
-    def _finish(
+    def _posterior(
         self,
+        model: HarpsModel,
         belief: ParticleBelief,
         states: np.ndarray,
         lik: np.ndarray,
         rng: np.random.Generator,
-        recover: Callable[[np.ndarray], np.ndarray],
+        score: Callable[[np.ndarray], np.ndarray],
     ) -> tuple[ParticleBelief, UpdateReport]:
-        """Reweight by ``lik``; on depletion score fresh particles with ``recover``; resample on low ESS."""
-        weights = belief.weights * lik
-        total = float(weights.sum())
-        evidence = total
-        depleted = not total > 0.0
-        reinvigorated = 0
-        discarded = False
-        if depleted:
-            fresh = self.model.reinvigorate(states, 0, 0, rng)
-            fresh_lik = recover(fresh)
-            if float(fresh_lik.sum()) > 0.0:
-                states, weights, reinvigorated = fresh, fresh_lik, len(fresh)
-            else:
-                weights, discarded = belief.weights.copy(), True
-            total = float(weights.sum())
-        posterior = ParticleBelief(states, weights / total)
-        ess = posterior.ess()
-        resampled = ess < self.config.resample_threshold * posterior.n
-        if resampled:
-            posterior = systematic_resample(posterior, rng)
-        return posterior, UpdateReport(ess, evidence, resampled, depleted, reinvigorated, discarded)
+        """The generic posterior, recovering from depletion with the model's prior scored by ``score``."""
+
+        def propose(predicted: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray] | None:
+            fresh = model.prior_targets(predicted, rng)
+            fresh_lik = score(fresh)
+            return (fresh, fresh_lik) if float(fresh_lik.sum()) > 0.0 else None
+
+        return posterior(belief, states, lik, rng, self.config, propose)
 
     def observe_second(
         self,
+        model: HarpsModel,
         belief: ParticleBelief,
         dt: float,
         time: float,
-        pose: tuple[float, float, float, float],
+        pose: tuple[float, float, float, float] | np.ndarray,
         reading: int,
         rng: np.random.Generator,
         *,
@@ -157,72 +135,69 @@ class TargetFilter:
         ``survived``: the trial went on after this second, so the target was not in the capture
         zone (pass False for the second that ended a trial, or when capture does not end it).
         """
-        m = self.model
         states = belief.states.copy()
         lik = np.empty(belief.n)
         x, y, hx, hy = (float(v) for v in pose)
-        predict_and_weigh(m.motion, m.sensor, states, float(dt), float(time), x, y, hx, hy, int(reading), bool(survived),
-                          rng, lik)
+        predict_and_weigh(model.motion, model.sensor, states, float(dt), float(time), x, y, hx, hy, int(reading),
+                          bool(survived), rng, lik)
 
-        def recover(fresh: np.ndarray) -> np.ndarray:
+        def score(fresh: np.ndarray) -> np.ndarray:
             out = np.empty(len(fresh))
-            reading_likelihoods(m.sensor, fresh, x, y, hx, hy, int(reading), bool(survived), out)
+            reading_likelihoods(model.sensor, fresh, x, y, hx, hy, int(reading), bool(survived), out)
             return out
 
-        return self._finish(belief, states, lik, rng, recover)
+        return self._posterior(model, belief, states, lik, rng, score)
 
-    def observe_flight(self, belief: ParticleBelief, flight: Flight, rng: np.random.Generator) -> tuple[ParticleBelief, list[UpdateReport]]:
+    def observe_flight(
+        self, model: HarpsModel, belief: ParticleBelief, flight: FlightObservation, rng: np.random.Generator
+    ) -> tuple[ParticleBelief, list[UpdateReport]]:
         """Every second of a flight, then the drone's arrival at its destination."""
         reports = []
         previous = float(belief.states[0, TIME])
-        last = len(flight.record) - 1
-        for k, (row, reading) in enumerate(zip(flight.record, flight.readings)):
-            pose = (row[REC_DRONE_X], row[REC_DRONE_Y], row[REC_HEADING_X], row[REC_HEADING_Y])
+        last = flight.steps - 1
+        for k in range(flight.steps):
+            t = float(flight.times[k])
             survived = not (k == last and flight.captured)
-            belief, report = self.observe_second(belief, row[REC_TIME] - previous, row[REC_TIME], pose, int(reading), rng,
-                                                 survived=survived)
-            previous = float(row[REC_TIME])
+            belief, report = self.observe_second(model, belief, t - previous, t, flight.poses[k], int(flight.readings[k]),
+                                                 rng, survived=survived)
+            previous = t
             reports.append(report)
         if not flight.captured and not flight.timed_out:
-            belief = self.arrive(belief, flight.destination)
+            belief = self.arrive(model, belief, flight.destination)
         return belief, reports
 
-    def arrive(self, belief: ParticleBelief, node: int) -> ParticleBelief:
+    def arrive(self, model: HarpsModel, belief: ParticleBelief, node: int) -> ParticleBelief:
         """The drone's known arrival at ``node``, written into every particle."""
         states = belief.states.copy()
         states[:, DRONE_NODE] = node
-        states[:, DRONE_X], states[:, DRONE_Y] = self.model.scenario.roads.nodes[int(node)]
+        states[:, DRONE_X], states[:, DRONE_Y] = model.roads.nodes[int(node)]
         states[:, [ZONES_NONE, ZONES_DETECTED, ZONES_CAPTURED]] = 0.0
         return ParticleBelief(states, belief.weights)
 
     def fuse_answer(
-        self, belief: ParticleBelief, question: int, answer: int, rng: np.random.Generator
+        self, model: HarpsModel, belief: ParticleBelief, question: int, answer: int, rng: np.random.Generator
     ) -> tuple[ParticleBelief, UpdateReport]:
         """The operator's Yes, No or Null to a question (an id into the model's questions)."""
-        m = self.model
-        h = m.scenario.human
-        sem = m.params.semantic
-        lik = np.empty(belief.n)
-        answer_likelihoods(sem, belief.states, int(question), int(answer), h.assumed_accuracy, h.assumed_availability, lik)
+        sem, h = model.params.semantic, model.human
 
-        def recover(fresh: np.ndarray) -> np.ndarray:
-            out = np.empty(len(fresh))
-            answer_likelihoods(sem, fresh, int(question), int(answer), h.assumed_accuracy, h.assumed_availability, out)
+        def score(states: np.ndarray) -> np.ndarray:
+            out = np.empty(len(states))
+            answer_likelihoods(sem, states, int(question), int(answer), h.accuracy, h.availability, out)
             return out
 
-        return self._finish(belief, belief.states, lik, rng, recover)
+        return self._posterior(model, belief, belief.states, score(belief.states), rng, score)
 
     def fuse_statement(
-        self, belief: ParticleBelief, question: int, holds: bool, accuracy: float, rng: np.random.Generator
+        self, model: HarpsModel, belief: ParticleBelief, question: int, holds: bool, hedged: bool,
+        rng: np.random.Generator,
     ) -> tuple[ParticleBelief, UpdateReport]:
-        """A volunteered statement that the question's relation holds (or not), credited with ``accuracy``."""
-        sem = self.model.params.semantic
-        lik = np.empty(belief.n)
-        statement_likelihoods(sem, belief.states, int(question), bool(holds), float(accuracy), lik)
+        """A volunteered statement that the question's relation holds (or not), perhaps hedged ("probably")."""
+        sem = model.params.semantic
+        accuracy = model.human.statement_accuracy(hedged)
 
-        def recover(fresh: np.ndarray) -> np.ndarray:
-            out = np.empty(len(fresh))
-            statement_likelihoods(sem, fresh, int(question), bool(holds), float(accuracy), out)
+        def score(states: np.ndarray) -> np.ndarray:
+            out = np.empty(len(states))
+            statement_likelihoods(sem, states, int(question), bool(holds), float(accuracy), out)
             return out
 
-        return self._finish(belief, belief.states, lik, rng, recover)
+        return self._posterior(model, belief, belief.states, score(belief.states), rng, score)

@@ -13,6 +13,7 @@ that, keeps the prediction and reports that the observation was discarded.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -78,6 +79,12 @@ class FilterConfig:
     """Resample when the effective sample size falls below this fraction of the particles."""
     reinvigorate_fraction: float = 0.0
     """Fraction of particles replaced by the model's reinvigoration proposals after each resample."""
+
+    def __post_init__(self) -> None:
+        if not 0.0 <= self.resample_threshold <= 1.0:
+            raise SettingError(f"resample_threshold must lie in [0, 1], got {self.resample_threshold}")
+        if not 0.0 <= self.reinvigorate_fraction < 1.0:
+            raise SettingError(f"reinvigorate_fraction must lie in [0, 1), got {self.reinvigorate_fraction}")
 
 
 @dataclass(frozen=True)
@@ -146,23 +153,92 @@ def reweight(
     weights: np.ndarray,
 ) -> tuple[np.ndarray, float]:
     """Multiply ``weights`` by the observation likelihood; return (unnormalised weights, their sum)."""
-    lik = model.likelihood(states, action, next_states, observation)
-    if not np.all(np.isfinite(lik)) or bool(np.any(lik < 0)):
-        raise ValueError(f"{model.name}: observation likelihood returned negative or non-finite values")
+    lik = checked_likelihood(model, model.likelihood(states, action, next_states, observation))
     new = weights * lik
     return new, float(new.sum())
 
 
+def checked_likelihood(model: GenerativeModel, lik: np.ndarray) -> np.ndarray:
+    """``lik`` unchanged, or ValueError when a model's likelihood is negative or not finite (a bug in the model)."""
+    if not np.all(np.isfinite(lik)) or bool(np.any(lik < 0)):
+        raise ValueError(f"{model.name}: observation likelihood returned negative or non-finite values")
+    return lik
+
+
+Proposals = Callable[[np.ndarray, np.random.Generator], "tuple[np.ndarray, np.ndarray] | None"]
+"""A depletion hook: ``propose(states, rng)`` returns fresh candidate states (posterior states
+already) with their likelihood of the evidence, or None when it has nothing that fits."""
+
+
+def posterior(
+    belief: ParticleBelief,
+    states: np.ndarray,
+    likelihood: np.ndarray,
+    rng: np.random.Generator,
+    config: FilterConfig,
+    propose: Proposals | None = None,
+) -> tuple[ParticleBelief, UpdateReport]:
+    """The belief after the evidence: reweight, recover from depletion, resample on low ESS, reinvigorate.
+
+    ``states`` are the particles after the prediction (row i moved from ``belief``'s row i) and
+    ``likelihood`` their likelihood of the evidence. When every particle contradicts it,
+    ``propose`` supplies fresh candidates (any number, weighted by their own likelihood); when it
+    has none either, the evidence is discarded and the predicted particles keep their weights.
+    After a resampling, ``config.reinvigorate_fraction`` of the particles are replaced by proposals.
+    """
+    weights = belief.weights * likelihood
+    total = float(weights.sum())
+    evidence = total
+    reinvigorated = 0
+    discarded = False
+    depleted = not total > 0.0
+    if depleted:
+        fresh = None if propose is None else propose(states, rng)
+        if fresh is None:
+            weights, discarded = belief.weights.copy(), True
+        else:
+            states, weights = fresh
+            reinvigorated = int(len(states))
+        total = float(weights.sum())
+    result = ParticleBelief(states, weights / total)
+    ess = result.ess()
+    # Recovery may bring a different number of candidates: resample back to the belief's size.
+    resampled = ess < config.resample_threshold * result.n or result.n != belief.n
+    if resampled:
+        result = systematic_resample(result, rng, belief.n)
+        if config.reinvigorate_fraction > 0.0 and propose is not None:
+            result, extra = _mix_in(result, config.reinvigorate_fraction, propose, rng)
+            reinvigorated += extra
+    return result, UpdateReport(ess, evidence, resampled, depleted, reinvigorated, discarded)
+
+
+def _mix_in(
+    belief: ParticleBelief, fraction: float, propose: Proposals, rng: np.random.Generator
+) -> tuple[ParticleBelief, int]:
+    """Replace a random ``fraction`` of equally weighted particles by proposals that fit the evidence.
+
+    Proposals are drawn in proportion to their likelihood of the latest evidence, so the fresh
+    particles never contradict it; with no fitting proposal nothing changes.
+    """
+    k = int(round(fraction * belief.n))
+    if k == 0:
+        return belief, 0
+    proposals = propose(belief.states, rng)
+    if proposals is None:
+        return belief, 0
+    fresh, lik = proposals
+    picks = systematic_indices(lik / lik.sum(), rng.random(), k)
+    states = belief.states.copy()
+    states[rng.choice(belief.n, size=k, replace=False)] = fresh[picks]
+    return ParticleBelief(states, belief.weights), k
+
+
 class BootstrapFilter:
-    """Predict, reweight, resample on low effective sample size, recover from depletion."""
+    """Predict, reweight, resample on low effective sample size, recover from depletion (:func:`posterior`)."""
 
     def __init__(self, model: GenerativeModel, config: FilterConfig | None = None) -> None:
         self.model = model
         self.config = config or FilterConfig()
-        if not 0.0 <= self.config.resample_threshold <= 1.0:
-            raise SettingError(f"resample_threshold must lie in [0, 1], got {self.config.resample_threshold}")
-        if not 0.0 <= self.config.reinvigorate_fraction < 1.0:
-            raise SettingError(f"reinvigorate_fraction must lie in [0, 1), got {self.config.reinvigorate_fraction}")
 
     def update(
         self, belief: ParticleBelief, action: int, observation: int, rng: np.random.Generator
@@ -170,79 +246,17 @@ class BootstrapFilter:
         """The posterior after taking ``action`` and receiving ``observation``."""
         model = self.model
         next_states = predict(model, belief, action, rng)
-        weights, total = reweight(model, belief.states, action, next_states, observation, belief.weights)
-        evidence = total
-        reinvigorated = 0
-        discarded = False
-        depleted = total <= 0.0
-        if depleted:
-            next_states, weights, reinvigorated = self._recover(next_states, action, observation, rng)
-            discarded = reinvigorated == 0
-            if discarded:
-                weights = belief.weights.copy()
-            total = float(weights.sum())
-        posterior = ParticleBelief(next_states, weights / total)
-        ess = posterior.ess()
-        # Recovery may bring a different number of candidates: resample back to the belief's size.
-        resampled = ess < self.config.resample_threshold * posterior.n or posterior.n != belief.n
-        if resampled:
-            posterior = systematic_resample(posterior, rng, belief.n)
-            if self.config.reinvigorate_fraction > 0.0:
-                posterior, extra = self._mix_in(posterior, action, observation, rng)
-                reinvigorated += extra
-        return posterior, UpdateReport(
-            ess=ess,
-            evidence=evidence,
-            resampled=resampled,
-            depleted=depleted,
-            reinvigorated=reinvigorated,
-            observation_discarded=discarded,
-        )
+        lik = checked_likelihood(model, model.likelihood(belief.states, action, next_states, observation))
 
-    def _proposals(
-        self, states: np.ndarray, action: int, observation: int, rng: np.random.Generator
-    ) -> tuple[np.ndarray, np.ndarray] | None:
-        """The hook's candidates with their likelihood of ``observation``; None when none fits.
+        def propose(states: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray] | None:
+            # The hook's candidates are posterior states already, so they are scored as if they
+            # had just made the transition (s = s'), which is what the hook promises.
+            fresh = model.reinvigorate(states, action, observation, rng)
+            if fresh is None or len(fresh) == 0:
+                return None
+            fresh = np.ascontiguousarray(fresh, dtype=np.float64)
+            fresh_lik = model.likelihood(fresh, action, fresh, observation)
+            total = float(fresh_lik.sum())
+            return (fresh, fresh_lik) if np.isfinite(total) and total > 0.0 else None
 
-        The candidates are posterior states already, so they are scored as if they had just
-        made the transition (s = s'), which is what the hook promises.
-        """
-        fresh = self.model.reinvigorate(states, action, observation, rng)
-        if fresh is None or len(fresh) == 0:
-            return None
-        fresh = np.ascontiguousarray(fresh, dtype=np.float64)
-        lik = self.model.likelihood(fresh, action, fresh, observation)
-        total = float(lik.sum())
-        if not np.isfinite(total) or total <= 0.0:
-            return None
-        return fresh, lik
-
-    def _recover(
-        self, predicted: np.ndarray, action: int, observation: int, rng: np.random.Generator
-    ) -> tuple[np.ndarray, np.ndarray, int]:
-        """Candidates from the hook, weighted by the observation; (predicted, zeros, 0) if none fit."""
-        proposals = self._proposals(predicted, action, observation, rng)
-        if proposals is None:
-            return predicted, np.zeros(len(predicted)), 0
-        fresh, lik = proposals
-        return fresh, lik, int(len(fresh))
-
-    def _mix_in(
-        self, belief: ParticleBelief, action: int, observation: int, rng: np.random.Generator
-    ) -> tuple[ParticleBelief, int]:
-        """Replace a random fraction of equally weighted particles by proposals that fit the observation.
-
-        Proposals are drawn in proportion to their likelihood of the latest observation, so
-        the fresh particles never contradict it; with no fitting proposal nothing changes.
-        """
-        k = int(round(self.config.reinvigorate_fraction * belief.n))
-        if k == 0:
-            return belief, 0
-        proposals = self._proposals(belief.states, action, observation, rng)
-        if proposals is None:
-            return belief, 0
-        fresh, lik = proposals
-        picks = systematic_indices(lik / lik.sum(), rng.random(), k)
-        states = belief.states.copy()
-        states[rng.choice(belief.n, size=k, replace=False)] = fresh[picks]
-        return ParticleBelief(states, belief.weights), k
+        return posterior(belief, next_states, lik, rng, self.config, propose)

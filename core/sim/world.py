@@ -1,7 +1,10 @@
 """The ground truth of a trial: the target's true dynamics and the drone, one flight at a time.
 
-The world moves the target with the true terrain (the operator sees it; the robot does not),
-and reports what the drone's sensor read every simulated second. The planner never reads it.
+The world moves the target with the true terrain (the operator sees it; the robot does not)
+and says what the drone's sensor read every simulated second. It shares the laws of motion and
+sensing with the robot's model (:mod:`harps.core.domain.dynamics`, :mod:`~harps.core.domain.flight`)
+but none of the model's beliefs: what the robot learns of a flight is its
+:class:`~harps.core.domain.flight.FlightObservation`.
 """
 
 from __future__ import annotations
@@ -10,19 +13,28 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from harps.core.domain.codebook import Codebook, state_truth
 from harps.core.domain.dynamics import (
     DRONE_NODE,
     MODE,
     TARGET_X,
     TARGET_Y,
     TIME,
+    MotionParams,
+    motion_params,
     sample_road_targets,
+    start_drone,
 )
-from harps.core.domain.flight import REC_ZONE, RECORD_COLUMNS, fly, sensor_params
-from harps.core.domain.model import HarpsModel, true_motion_params
+from harps.core.domain.flight import REC_ZONE, RECORD_COLUMNS, FlightObservation, fly, sensor_params
+from harps.core.domain.roadmap import RoadMap
 from harps.core.domain.scenario import Scenario
-from harps.core.domain.sensors import sample_answer, sample_reading
+from harps.core.domain.sensors import sample_reading
+
+
+def true_motion_params(scenario: Scenario) -> MotionParams:
+    """The target's true dynamics: walking speed scaled by the true terrain."""
+    regions = [r for r in scenario.regions if r.foot_speed != 1.0]
+    return motion_params(RoadMap.of(scenario), scenario.target, scenario.area,
+                         [np.asarray(r.polygon, dtype=np.float64) for r in regions], [r.foot_speed for r in regions])
 
 
 @dataclass(frozen=True)
@@ -44,6 +56,11 @@ class Flight:
     elapsed: float
     """Seconds the flight took."""
 
+    @property
+    def observation(self) -> FlightObservation:
+        """What the robot observes of this flight (no truth about the target)."""
+        return FlightObservation.from_record(self.destination, self.record, self.readings, self.captured, self.timed_out)
+
 
 class World:
     """The true state of one trial, advanced by :meth:`fly_to`."""
@@ -51,16 +68,15 @@ class World:
     def __init__(self, scenario: Scenario, rng: np.random.Generator) -> None:
         self.scenario = scenario
         self.rng = rng
+        self.roads = RoadMap.of(scenario)
         self.motion = true_motion_params(scenario)
-        self.sensor = sensor_params(scenario.sensor.cone_deg, scenario.sensor.capture_m, scenario.sensor.detect_m,
-                                    scenario.sensor.accuracy)
-        self._model = HarpsModel(scenario, questions_enabled=False)  # the drone's moves and initial state
+        self.sensor = sensor_params(scenario.sensor)
         node = scenario.drone.start_node
         state = sample_road_targets(self.motion, 1, rng, avoid=scenario.roads.nodes[node],
                                     min_distance=scenario.target.min_start_distance_m)
-        self._model.initial_drone(state)
+        start_drone(state, node, self.roads)
         self.state = state[0]
-        self._buffer = np.zeros((self._model.max_flight_steps, RECORD_COLUMNS))
+        self._buffer = np.zeros((self.roads.flight_steps(scenario.drone.min_speed), RECORD_COLUMNS))
 
     @property
     def time(self) -> float:
@@ -79,12 +95,11 @@ class World:
 
     def moves(self) -> np.ndarray:
         """Nodes the drone can fly to from where it is."""
-        row = self._model.moves[self.drone_node]
-        return row[row >= 0]
+        return self.roads.destinations(self.drone_node)
 
     def fly_to(self, destination: int) -> Flight:
         """Fly to a neighbour or a neighbour's neighbour; the target moves on the way."""
-        if destination not in set(int(d) for d in self.moves()):
+        if destination not in {int(d) for d in self.moves()}:
             raise ValueError(f"node {destination} is not a move from node {self.drone_node}")
         d = self.scenario.drone
         speed = max(d.min_speed, d.speed_mean + d.speed_sd * self.rng.standard_normal())
@@ -96,12 +111,3 @@ class World:
         readings = np.array([sample_reading(int(z), self.sensor.accuracy, self.rng) for z in record[:, REC_ZONE]],
                             dtype=np.int64)
         return Flight(int(destination), float(speed), record, readings, bool(captured), bool(timed_out), float(elapsed))
-
-    def relation_truth(self, codebook: Codebook, question: int) -> float:
-        """The truth model of a question at the target's true state (what a perfect operator would judge)."""
-        return float(state_truth(codebook.semantic_params(), int(question), self.state))
-
-    def answer(self, codebook: Codebook, question: int, accuracy: float, availability: float) -> int:
-        """An answer drawn from the truth with the given accuracy and availability."""
-        truth = self.relation_truth(codebook, question)
-        return int(sample_answer(truth, float(accuracy), float(availability), self.rng))

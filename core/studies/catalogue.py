@@ -27,10 +27,10 @@ SKETCH_COUNTS = tuple(range(1, 15))
 class StudySettings:
     """What the command line may change in every arm."""
 
-    simulations: int = 2000
-    """POMCP simulations per decision."""
-    particles: int = 10_000
-    """Belief particles."""
+    simulations: int | None = None
+    """POMCP simulations per decision; None keeps the mission's default (:class:`SessionConfig`)."""
+    particles: int | None = None
+    """Belief particles; None keeps the mission's default."""
     scenario: str = "default"
     """Scenario name or path."""
 
@@ -74,8 +74,9 @@ class Study:
 
 def _spec(settings: StudySettings, human: str = "sim", mode: str = "both", planner: str = "predictive",
           human_model: SimulatedHumanConfig | None = None, **assumed: float) -> TrialSpec:
-    session = SessionConfig(mode=mode, human=human, planner=planner, simulations=settings.simulations,  # type: ignore[arg-type]
-                            particles=settings.particles, human_model=human_model or SimulatedHumanConfig())
+    session = SessionConfig(mode=mode, human=human, planner=planner,  # type: ignore[arg-type]
+                            human_model=human_model or SimulatedHumanConfig())
+    session = session.with_budget(simulations=settings.simulations, particles=settings.particles)
     return TrialSpec(seed=0, session=session, scenario=settings.scenario, **assumed)
 
 

@@ -17,7 +17,7 @@ from harps.core.mission.recording import Recorder
 from harps.core.domain.scenario import load_scenario
 from harps.core.mission.session import Session, SessionConfig
 scenario = load_scenario("default")
-session = Session(scenario, SessionConfig(human="none", simulations=2000, particles=2000), seed=2)
+session = Session(scenario, SessionConfig(human="none").with_budget(2000, 2000), seed=2)
 rec = Recorder(sys.argv[1], {"scenario": "default", "seed": "2"}, time.time_ns(),
                roads=(scenario.node_array, scenario.edge_array))
 while not session.finished:

@@ -23,7 +23,7 @@ QUICK = dict(simulations=200, particles=2000)
 
 
 def _session(folder: Path, mode: str, seed: int, survey: list[float | None] | None) -> None:
-    spec = TrialSpec(seed=seed, session=SessionConfig(mode=mode, human="operator", **QUICK))  # type: ignore[arg-type]
+    spec = TrialSpec(seed=seed, session=SessionConfig(mode=mode, human="operator").with_budget(**QUICK))  # type: ignore[arg-type]
     live = ConsoleSession(spec.load(), spec, folder / f"{mode}-{seed}.mcap", start_ns=0)
     if mode != "robot":
         live.execute("sketch Pond 215,330 300,300 330,230 240,190")

@@ -26,7 +26,7 @@ from harps.core.domain.dynamics import (
 from harps.core.domain.flight import RECORD_COLUMNS, fly, sensor_params
 from harps.core.domain.geometry import points_in_polygon
 from harps.core.domain.model import HarpsModel
-from harps.core.domain.scenario import load_scenario
+from harps.core.domain.scenario import SensorConfig, load_scenario
 from harps.core.domain.sensors import (
     ZONE_CAPTURED,
     ZONE_DETECTED,
@@ -146,7 +146,7 @@ def test_sensor_zones_and_confusion() -> None:
 
 def test_capture_is_detected_mid_flight_and_the_target_moves_all_the_way(scenario) -> None:
     model = HarpsModel(scenario)
-    sensor = sensor_params(30, 75, 150, 0.98)
+    sensor = sensor_params(SensorConfig(cone_deg=30, capture_m=75, detect_m=150, accuracy=0.98))
     assert scenario.drone.start_node == 20  # (520, 520); node 19 is (420, 520), across the middle bridge
     s = model.sample_initial(1, np.random.default_rng(0))[0]
     # the target crawls west along the bridge road towards node 19, 90 m ahead; the drone flies to 19

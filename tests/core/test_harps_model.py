@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -80,7 +82,7 @@ def test_belief_concentrates_inside_after_consistent_answers(codebook: Codebook)
     m = HarpsModel(SC, codebook)
     rng = np.random.default_rng(2)
     belief = ParticleBelief.from_model(m, 10_000, rng)
-    tracker = TargetFilter(m)
+    tracker = TargetFilter()
     town = codebook.find("Town").vertices
     inside_q = codebook.question_id(Question("inside", "Town"))
 
@@ -89,7 +91,7 @@ def test_belief_concentrates_inside_after_consistent_answers(codebook: Codebook)
 
     before = p_inside(belief)
     for _ in range(5):
-        belief, report = tracker.fuse_answer(belief, inside_q, YES, rng)
+        belief, report = tracker.fuse_answer(m, belief, inside_q, YES, rng)
         assert np.isfinite(report.ess)
     after = p_inside(belief)
     # the prior puts about a quarter of the road length in town; five yeses at 0.9 accuracy
@@ -97,17 +99,18 @@ def test_belief_concentrates_inside_after_consistent_answers(codebook: Codebook)
 
 
 def test_contradictions_never_give_nan_or_an_empty_belief(codebook: Codebook) -> None:
-    m = HarpsModel(SC, codebook)
+    certain = dataclasses.replace(SC, human=dataclasses.replace(SC.human, assumed_accuracy=1.0))
+    m = HarpsModel(certain, codebook)
     rng = np.random.default_rng(3)
     belief = ParticleBelief.from_model(m, 2000, rng)
-    tracker = TargetFilter(m)
+    tracker = TargetFilter()
     inside = codebook.question_id(Question("inside", "Pond"))
     road = codebook.question_id(Question("road"))
     reports = []
     for k in range(40):  # "on the road", "off the road", ... credited as certain: each one kills every particle
-        belief, report = tracker.fuse_statement(belief, road, k % 2 == 0, 1.0, rng)
+        belief, report = tracker.fuse_statement(m, belief, road, k % 2 == 0, False, rng)
         reports.append(report)
-        belief, report = tracker.fuse_answer(belief, inside, YES if k % 3 else NO, rng)
+        belief, report = tracker.fuse_answer(m, belief, inside, YES if k % 3 else NO, rng)
         reports.append(report)
         assert belief.n == 2000 and np.all(np.isfinite(belief.weights)) and np.all(np.isfinite(belief.states))
         assert belief.weights.sum() == pytest.approx(1.0)
@@ -119,12 +122,12 @@ def test_a_detection_pulls_the_belief_to_the_cone() -> None:
     m = HarpsModel(SC)
     rng = np.random.default_rng(5)
     belief = ParticleBelief.from_model(m, 5000, rng)
-    tracker = TargetFilter(m)
+    tracker = TargetFilter()
     x, y = SC.roads.nodes[16]  # the west end of the through road, looking east along it
     d = np.hypot(belief.states[:, TARGET_X] - x, belief.states[:, TARGET_Y] - y)
     prior = belief.probability(d < 150.0)
     assert prior < 0.15  # mass within 150 m, most of it behind or beside the drone
-    belief, _ = tracker.observe_second(belief, 1.0, 1.0, (x, y, 1.0, 0.0), 1, rng)  # Detected
+    belief, _ = tracker.observe_second(m, belief, 1.0, 1.0, (x, y, 1.0, 0.0), 1, rng)  # Detected
     d = np.hypot(belief.states[:, TARGET_X] - x, belief.states[:, TARGET_Y] - y)
     assert belief.probability(d < 150.0) > 0.5 > 3 * prior
 
@@ -150,7 +153,7 @@ def test_world_and_planner_play_a_trial(codebook: Codebook) -> None:
     rngs = [np.random.default_rng(k) for k in range(3)]
     world = World(SC, rngs[0])
     belief = ParticleBelief.from_model(m, 2000, rngs[1])
-    tracker = TargetFilter(m)
+    tracker = TargetFilter()
     planner = POMCP(m, PlannerConfig(simulations=200, exploration=100.0, max_depth=10))
     for _ in range(5):
         action, info = planner.plan(belief, rngs[2])
@@ -159,7 +162,7 @@ def test_world_and_planner_play_a_trial(codebook: Codebook) -> None:
         assert flight.elapsed > 0 and len(flight.readings) == len(flight.record)
         if flight.captured or flight.timed_out:
             break
-        belief, reports = tracker.observe_flight(belief, flight, rngs[1])
+        belief, reports = tracker.observe_flight(m, belief, flight.observation, rngs[1])
         assert len(reports) == len(flight.readings)
         assert np.all(belief.states[:, DRONE_NODE] == world.drone_node)
         assert belief.states[0, TIME] == pytest.approx(world.time)

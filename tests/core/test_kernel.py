@@ -11,7 +11,7 @@ from numba.core.errors import NumbaError
 
 from harps.core.domain.target_filter import predict_and_weigh
 from harps.core.pomdp.kernel import refcount_free
-from harps.core.studies.bench import bench_harps_model
+from harps.core.studies.bench import bench_model
 
 
 @refcount_free
@@ -50,7 +50,7 @@ def test_row_views_work_without_reference_counting() -> None:
 
 
 def test_the_filter_kernel_leaves_every_reference_count_as_it_was() -> None:
-    model = bench_harps_model()
+    model = bench_model()
     rng = np.random.default_rng(3)
     states = model.sample_initial(500, rng)
     lik = np.empty(len(states))

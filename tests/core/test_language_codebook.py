@@ -38,10 +38,7 @@ def test_codebook_versions_and_case_insensitive_labels() -> None:
     assert a.sketches == () and len(b.sketches) == 1  # never mutated in place
     with pytest.raises(SketchError, match="exists already"):
         c.add(sketch("pOND", 50))
-    d = c.remove("barn")
-    assert d.version == 3 and d.labels == ("Pond",)
-    with pytest.raises(SketchError, match="no sketch called"):
-        d.remove("Barn")
+    assert c.find("barn") is c.sketches[1] and c.find("Cow") is None
 
 
 def test_questions_are_mode_then_relations_by_sketch_and_stable() -> None:

@@ -10,7 +10,7 @@ from harps.core.domain.codebook import make_sketch
 from harps.core.domain.scenario import load_scenario
 from harps.core.domain.sensors import YES
 from harps.core.domain.statements import Statement
-from harps.core.errors import SessionError
+from harps.core.errors import SessionError, SketchError
 from harps.core.mission.events import (
     AnswerGiven,
     BeliefSummary,
@@ -42,7 +42,7 @@ def short(scenario, seconds: float):
 
 def play(scenario, seed: int, **config) -> list:
     events: list = []
-    Session(scenario, SessionConfig(**{**FAST, **config}), seed=seed).run(events.append)
+    Session(scenario, SessionConfig(**config).with_budget(**FAST), seed=seed).run(events.append)
     return events
 
 
@@ -147,7 +147,7 @@ def test_every_update_is_summarised_and_finite(scenario) -> None:
 
 
 def test_operator_input_is_checked_against_the_mode(scenario) -> None:
-    robot = Session(scenario, SessionConfig(mode="robot", human="operator", **FAST), seed=1)
+    robot = Session(scenario, SessionConfig(mode="robot", human="operator").with_budget(**FAST), seed=1)
     robot.step()
     pond = make_sketch("Pond", scenario.region("Pond").polygon, scenario.sketch, scenario.area)
     with pytest.raises(SessionError, match="not part of 'robot' mode"):
@@ -156,18 +156,18 @@ def test_operator_input_is_checked_against_the_mode(scenario) -> None:
         robot.submit_statement(Statement("road", None))
     with pytest.raises(SessionError, match="no question is waiting"):
         robot.submit_answer(YES)
-    both = Session(scenario, SessionConfig(mode="both", human="operator", **FAST), seed=1)
+    both = Session(scenario, SessionConfig(mode="both", human="operator").with_budget(**FAST), seed=1)
     both.step()
     events = both.submit_sketch(pond)
     assert isinstance(events[0], SketchAdded) and events[0].source == "operator" and both.codebook.labels == ("Pond",)
-    with pytest.raises(SessionError, match="exists already"):
+    with pytest.raises(SketchError, match="exists already"):
         both.submit_sketch(pond)
     told = both.submit_statement(Statement("inside", "Pond", negated=True))
     assert isinstance(told[0], StatementMade) and told[0].source == "operator" and isinstance(told[1], BeliefSummary)
 
 
 def test_the_session_clock_is_the_last_second_stepped(scenario) -> None:
-    session = Session(scenario, SessionConfig(human="none", **FAST), seed=3)
+    session = Session(scenario, SessionConfig(human="none").with_budget(**FAST), seed=3)
     for _ in range(5):
         events = session.step()
         assert session.time == of(events, DroneState)[-1].t

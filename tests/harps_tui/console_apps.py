@@ -17,7 +17,7 @@ QUICK = dict(simulations=300, particles=2000)
 def console_app(log: Path, *, seed: int = 1, mode: str = "both", flight_time_s: float | None = None,
                 clock: str = "manual", speed: float = 1.0) -> HarpsApp:
     """The default scenario's console on a manual clock, wall-clock figures hidden, log start 0."""
-    spec = TrialSpec(seed=seed, session=SessionConfig(mode=mode, human="operator", **QUICK))  # type: ignore[arg-type]
+    spec = TrialSpec(seed=seed, session=SessionConfig(mode=mode, human="operator").with_budget(**QUICK))  # type: ignore[arg-type]
     scenario = spec.load()
     if flight_time_s is not None:
         scenario = dataclasses.replace(scenario, drone=dataclasses.replace(scenario.drone, flight_time_s=flight_time_s))
@@ -35,8 +35,8 @@ def sample_logs(folder: Path, *, label: str = "Pond", console_seconds: float = 4
     (``sim.mcap``, seed 3) and a console session (``console.mcap``, seed 2) in which the operator
     sketches ``label`` and states that the target is not north of it."""
     sim = folder / "sim.mcap"
-    run_trial(TrialSpec(seed=3, session=SessionConfig(**QUICK)), sim)
-    spec = TrialSpec(seed=2, session=SessionConfig(human="operator", **QUICK))
+    run_trial(TrialSpec(seed=3, session=SessionConfig().with_budget(**QUICK)), sim)
+    spec = TrialSpec(seed=2, session=SessionConfig(human="operator").with_budget(**QUICK))
     console = folder / "console.mcap"
     live = ConsoleSession(spec.load(), spec, console, start_ns=0)
     for line in (f"sketch {label} 215,330 300,300 330,230 240,190", f"target is not north of {label}"):

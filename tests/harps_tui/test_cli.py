@@ -62,7 +62,8 @@ def test_bench_harps_gives_the_same_keys(capsys) -> None:
     assert main(argv) == 0
     result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert set(result) >= BENCH_KEYS and result["problem"] == "harps" and result["episodes"] == 1
-    assert result["decisions"] >= 1 and result["simulations"] == 50 * result["decisions"]
+    # every decision gets at least its budget: a plan made now, or a forecast of 50 per likely branch
+    assert result["decisions"] >= 1 and result["simulations"] >= 50 * result["decisions"]
     assert result["settings"]["max_depth"] == 20 and result["update_ms_mean"] > 0
 
 

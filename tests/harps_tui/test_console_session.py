@@ -22,7 +22,7 @@ from harps.live import ConsoleSession, default_console_log
 
 
 def console(tmp_path: Path, mode: str = "both", seed: int = 3, particles: int = 2000) -> ConsoleSession:
-    spec = TrialSpec(seed=seed, session=SessionConfig(mode=mode, human="operator", simulations=300, particles=particles))
+    spec = TrialSpec(seed=seed, session=SessionConfig(mode=mode, human="operator").with_budget(300, particles))
     return ConsoleSession(spec.load(), spec, tmp_path / "c.mcap", start_ns=0)
 
 

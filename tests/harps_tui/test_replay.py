@@ -80,7 +80,7 @@ def test_a_log_whose_scenario_is_gone_says_so_and_takes_one_given(tmp_path: Path
     toml = tmp_path / "mine.toml"
     toml.write_text((resources.files("harps.core.domain") / "scenarios" / "small.toml").read_text())
     log = tmp_path / "mine.mcap"
-    run_trial(TrialSpec(seed=1, scenario=str(toml), session=SessionConfig(**QUICK)), log)
+    run_trial(TrialSpec(seed=1, scenario=str(toml), session=SessionConfig().with_budget(**QUICK)), log)
     toml.unlink()
     r = Recording(log)
     assert "cannot be loaded" in r.scenario_problem and r.scenario.name == "valley"
