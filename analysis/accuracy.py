@@ -13,12 +13,15 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
 import pandas as pd
-from shapely.geometry import Point, Polygon
 
-NEAR_MARGIN = 0.5
+from harps.core.domain.geometry import centroid, distance_to_polygon, signed_area
+from harps.core.domain.scenario import SketchConfig
+
+NEAR_MARGIN = SketchConfig().near_margin
 """Near, for the compass heuristic: within this many sketch sizes (sqrt of the area) of the polygon,
-the same margin as the default scenario's Near model (``SketchConfig.near_margin``)."""
+the margin of the scenarios' Near model by default."""
 
 ROAD = "road"
 
@@ -75,19 +78,20 @@ def softmax_accuracy(obs: list[Observation]) -> float:
     return math.fsum(terms) / len(terms) if terms else math.nan
 
 
-def sketch_polygons(sketches: pd.DataFrame) -> dict[str, list[tuple[float, Polygon]]]:
-    """Every logged sketch's reduced polygon by case-folded label, as (time added, polygon), oldest first."""
-    out: dict[str, list[tuple[float, Polygon]]] = {}
-    for t, row in zip(sketches.index, sketches.itertuples(index=False)):
+def sketch_polygons(sketches: pd.DataFrame) -> dict[str, list[tuple[float, np.ndarray]]]:
+    """Every logged sketch's reduced polygon ((n, 2) vertices) by case-folded label, as (time added,
+    polygon), oldest first."""
+    out: dict[str, list[tuple[float, np.ndarray]]] = {}
+    for t, row in zip(sketches.index, sketches.itertuples(index=False), strict=True):
         flat = list(row.vertices)
         if len(flat) < 6:
             continue  # not a polygon; a broken message should not stop the rest
-        ring = [(flat[i], flat[i + 1]) for i in range(0, len(flat) - 1, 2)]
-        out.setdefault(str(row.label).casefold(), []).append((float(t), Polygon(ring)))
+        ring = np.asarray(flat[: len(flat) // 2 * 2], dtype=np.float64).reshape(-1, 2)
+        out.setdefault(str(row.label).casefold(), []).append((float(t), ring))
     return out
 
 
-def _polygon_at(polygons: dict[str, list[tuple[float, Polygon]]], label: str, t: float) -> Polygon | None:
+def _polygon_at(polygons: dict[str, list[tuple[float, np.ndarray]]], label: str, t: float) -> np.ndarray | None:
     """The sketch called ``label`` as it was at time ``t`` (the latest drawn by then, else the first drawn)."""
     versions = polygons.get(label.casefold())
     if not versions:
@@ -96,7 +100,7 @@ def _polygon_at(polygons: dict[str, list[tuple[float, Polygon]]], label: str, t:
     return before[-1] if before else versions[0][1]
 
 
-def compass_holds(obs: Observation, polygon: Polygon | None) -> bool | None:
+def compass_holds(obs: Observation, polygon: np.ndarray | None) -> bool | None:
     """Whether the claim is true under the crude compass heuristic; None when it cannot be judged.
 
     North/south/east/west: the true target lies on that side of the sketch's centroid (y greater is
@@ -106,19 +110,18 @@ def compass_holds(obs: Observation, polygon: Polygon | None) -> bool | None:
     rounding). A negative observation holds when the relation does not. Without a logged sketch of
     that label, or for an unknown relation, there is nothing to judge.
     """
-    target = Point(obs.target_x, obs.target_y)
+    x, y = obs.target_x, obs.target_y
     if obs.relation == ROAD:
         holds = obs.truth_probability >= 0.5
     elif polygon is None:
         return None
     elif obs.relation in ("north", "south", "east", "west"):
-        c = polygon.centroid
-        holds = {"north": target.y > c.y, "south": target.y < c.y,
-                 "east": target.x > c.x, "west": target.x < c.x}[obs.relation]
+        cx, cy = centroid(polygon)
+        holds = {"north": y > cy, "south": y < cy, "east": x > cx, "west": x < cx}[obs.relation]
     elif obs.relation == "inside":
-        holds = polygon.covers(target)
+        holds = distance_to_polygon(x, y, polygon) <= 1e-9  # the boundary counts as inside
     elif obs.relation == "near":
-        holds = polygon.distance(target) <= NEAR_MARGIN * math.sqrt(polygon.area)
+        holds = distance_to_polygon(x, y, polygon) <= NEAR_MARGIN * math.sqrt(abs(signed_area(polygon)))
     else:
         return None
     return holds if obs.positive else not holds

@@ -20,6 +20,7 @@ from rich.color import Color, ColorParseError
 
 from harps.analysis.accuracy import sketch_polygons
 from harps.analysis.metrics import outcome, trial_metrics
+from harps.core.domain.geometry import centroid
 from harps.core.domain.scenario import Scenario, load_scenario
 from harps.core.errors import ConfigError
 
@@ -83,11 +84,11 @@ def plot_trajectory(frames: dict[str, pd.DataFrame], scenario: Scenario | str | 
         ax.set_ylim(0, scenario.area.height)
     for label, versions in sketch_polygons(frames["harps/sketch"]).items():
         polygon = versions[-1][1]
-        x, y = polygon.exterior.xy
-        ax.plot(x, y, color="#e69500", linewidth=1.6, linestyle="--", zorder=4)
-        c = polygon.centroid
+        ring = np.vstack([polygon, polygon[:1]])  # closed for drawing only
+        ax.plot(ring[:, 0], ring[:, 1], color="#e69500", linewidth=1.6, linestyle="--", zorder=4)
+        cx, cy = centroid(polygon)
         original = frames["harps/sketch"]["label"][frames["harps/sketch"]["label"].str.casefold() == label].iloc[-1]
-        ax.text(c.x, c.y, original, fontsize=8, color="#b36b00", ha="center", va="center", weight="bold", zorder=5)
+        ax.text(cx, cy, original, fontsize=8, color="#b36b00", ha="center", va="center", weight="bold", zorder=5)
     drone, truth = frames["harps/drone"], frames["harps/truth"]
     if len(drone):
         ax.plot(drone["x"], drone["y"], color="#1f5fbf", linewidth=1.4, label="drone", zorder=6)

@@ -16,6 +16,7 @@ import asyncio
 import signal
 import time
 from collections import deque
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
 
@@ -26,6 +27,7 @@ from textual.binding import Binding
 from textual.containers import Horizontal, Vertical
 from textual.events import Resize
 from textual.geometry import Size
+from textual.message import Message
 from textual.screen import Screen
 
 from harps.camera_render import camera_view, drone_view, render_view, target_in_view
@@ -34,7 +36,7 @@ from harps.commands import ClockCommand, ViewCommand
 from harps.core.domain.scenario import Scenario
 from harps.core.mission.survey import scores
 from harps.core.mission.trial import TrialSpec
-from harps.live import ConsoleSession, Reply
+from harps.live import ConsoleSession, ConsoleView, Reply
 from harps.map_render import MapPainter, MapState, heat_cells
 from harps.panels import feed_text, question_text, status_text, telemetry_text
 from harps.screens import HelpScreen, ResultScreen, SurveyScreen
@@ -50,29 +52,31 @@ COMPACT_WIDTH, COMPACT_HEIGHT = 120, 36
 """Below either, the compact layout (80x24 must work)."""
 
 
+@dataclass
+class Stepped(Message):
+    """Worker to screen: a batch of simulated seconds is done."""
+
+
+@dataclass
+class LineDone(Message):
+    """Worker to screen: a line queued behind a step was carried out."""
+
+    text: str
+    """The line as typed."""
+    reply: Reply
+    """What the console answered."""
+
+
+@dataclass
+class Drained(Message):
+    """Worker to screen: every queued line is done."""
+
+
 class HarpsApp(App[None]):
     """The live console."""
 
     TITLE = "HARPS"
-    CSS = """
-    Screen { layout: vertical; }
-    #status { height: 1; background: $boost; }
-    #main { height: 1fr; }
-    #map { width: 1fr; border: round $primary; }
-    #map:focus { border: round $accent; }
-    #side { width: 50; }
-    #telemetry { height: 10; border: round $primary; }
-    #camera { height: 1fr; min-height: 5; border: round $primary; }
-    #question { height: 5; border: round $primary; }
-    #feed { height: 7; border: round $primary; }
-    #reply { height: 1; color: $text-muted; }
-    #reply.-error { color: $error; }
-    #command { height: 3; }
-    .-compact #side { width: 36; }
-    .-compact #telemetry { height: 6; }
-    .-compact #feed { height: 3; }
-    .-compact #command { height: 1; border: none; padding: 0 1; }
-    """
+    CSS_PATH = "harps.tcss"
     BINDINGS = [
         Binding("ctrl+q", "quit_session", "quit", priority=True),
         Binding("f1", "help", "help"),
@@ -169,19 +173,16 @@ class HarpsApp(App[None]):
             self.run_worker(lambda: self._advance(min(n, MAX_BATCH)), thread=True, group="clock", exit_on_error=True)
 
     def _advance(self, n: int) -> None:
-        """Worker thread: step ``n`` simulated seconds, then redraw on the UI thread."""
+        """Worker thread: step ``n`` simulated seconds, then tell the screen."""
         try:
             for _ in range(n):
                 if self.live.finished or self.live.paused:  # pause stops a batch under way too
                     break
                 self.live.advance()
         finally:
-            try:
-                self.call_from_thread(self._stepped)
-            except RuntimeError:  # the app closed meanwhile (quit or hang-up): nothing left to draw
-                pass
+            self.post_message(Stepped())  # thread-safe; dropped if the app has closed meanwhile
 
-    def _stepped(self) -> None:
+    def on_stepped(self, message: Stepped) -> None:
         self._stepping = False
         self.refresh_views()
 
@@ -205,20 +206,22 @@ class HarpsApp(App[None]):
     # -- drawing -------------------------------------------------------------------------------
 
     def refresh_views(self) -> None:
-        """Redraw everything that may have changed."""
+        """Redraw everything that may have changed, from one snapshot of the session."""
         live = self.live
-        self.query_one("#status", Panel).show(status_text(live))
+        view = live.view
+        self.query_one("#status", Panel).show(status_text(live, view))
         compact = self.main_screen.has_class("-compact")
-        self.query_one("#telemetry", Panel).show(telemetry_text(live, compact=compact, wall_times=self.show_wall_times))
-        self.query_one("#question", Panel).show(question_text(live))
+        self.query_one("#telemetry", Panel).show(telemetry_text(view, compact=compact, wall_times=self.show_wall_times))
+        self.query_one("#question", Panel).show(question_text(live, view))
         feed = self.query_one("#feed", Panel)
-        feed.show(feed_text(live, feed.size.height or 3))  # size is the content size, inside the border
-        self.draw_camera()
-        self.draw_map()
-        if live.finished:
+        feed.show(feed_text(view, feed.size.height or 3))  # size is the content size, inside the border
+        self.draw_camera(view)
+        self.draw_map(view)
+        if view.finished:
             self._show_end()
 
-    def draw_map(self) -> None:
+    def draw_map(self, snapshot: ConsoleView | None = None) -> None:
+        s = snapshot or self.live.view
         view = self.query_one(MapView)
         size = view.canvas_size
         if size.width <= 0 or size.height <= 0:
@@ -227,22 +230,20 @@ class HarpsApp(App[None]):
         live = self.live
         proj = self.painter.projection(size.width, size.height)
         heat = None
-        if live.heatmap:
+        if s.heatmap:
             now = time.monotonic()
             due = self.clock == "manual" or now - self._heat_at >= self.heat_interval_s
             if due or self._heat_shape != (size.height, size.width):
-                xy, w = live.particles()
-                self._heat = heat_cells(proj, xy, w)
+                self._heat = heat_cells(proj, s.xy, s.weights)
                 self._heat_at, self._heat_shape = now, (size.height, size.width)
             heat = self._heat
-        d = live.drone
-        decision = live.decision
+        d = s.drone
         destination = None
-        if decision is not None and live.action_end is not None:
-            destination = tuple(live.scenario.roads.nodes[decision.destination])
+        if s.decision is not None and s.action_end is not None:
+            destination = tuple(live.scenario.roads.nodes[s.decision.destination])
         state = MapState(
-            drone=(d.x, d.y, d.heading_deg), trail=list(live.trail), destination=destination,
-            sketches=list(live.sketches), draft=list(live.draft),
+            drone=(d.x, d.y, d.heading_deg), trail=list(s.trail), destination=destination,
+            sketches=list(s.sketches), draft=list(s.draft),
             heat=heat, cursor=view.cursor if view.has_focus else None,
         )
         canvas = self.painter.frame(size.width, size.height, state)
@@ -257,17 +258,19 @@ class HarpsApp(App[None]):
             subtitle += f"  x 0-{area.width:.0f} m east, y 0-{area.height:.0f} m north"
         set_titles(view, subtitle=subtitle)
 
-    def draw_camera(self) -> None:
+    def draw_camera(self, snapshot: ConsoleView | None = None) -> None:
+        s = snapshot or self.live.view
         live = self.live
         view = self.query_one("#camera", CanvasView)
-        d = live.drone
-        pose = (drone_view(d.x, d.y, d.heading_deg, live.scenario.sensor) if live.camera == 0
-                else camera_view(live.scenario.cameras[live.camera - 1]))
-        target = None if live.truth is None else (live.truth.target_x, live.truth.target_y)
+        d = s.drone
+        pose = (drone_view(d.x, d.y, d.heading_deg, live.scenario.sensor) if s.camera == 0
+                else camera_view(live.scenario.cameras[s.camera - 1]))
+        target = None if s.truth is None else (s.truth.target_x, s.truth.target_y)
         size = view.canvas_size
         view.show(render_view(self.terrain, pose, size.width, size.height, target))
         seen = target_in_view(pose, target)
-        set_titles(view, f"cam {live.camera}: {live.camera_name}", "" if seen is None else f"TARGET in view, {seen:.0f} m")
+        set_titles(view, f"cam {s.camera}: {live.camera_name(s.camera)}",
+                   "" if seen is None else f"TARGET in view, {seen:.0f} m")
 
     def on_canvas_view_resized(self, message: CanvasView.Resized) -> None:
         if message.view.id == "camera":
@@ -296,8 +299,6 @@ class HarpsApp(App[None]):
         The console never waits for the planner: while a step holds the session, lines queue in
         order and one worker thread carries them out after it.
         """
-        if text == "pause_toggle":
-            text = "resume" if self.live.paused else "pause"
         if self._queued or self._draining or not self.live.lock.acquire(blocking=False):
             self._queued.append(text)
             if not self._draining:
@@ -311,20 +312,16 @@ class HarpsApp(App[None]):
         return self._show_reply(text, reply, queued=False)
 
     def _drain_lines(self) -> None:
-        """Worker thread: carry out queued lines in order, each reply shown on the UI thread."""
+        """Worker thread: carry out queued lines in order; the screen shows each reply as it comes."""
         while self._queued:
             text = self._queued.popleft()
-            reply = self.live.execute(text)
-            try:
-                self.call_from_thread(self._show_reply, text, reply, True)
-            except RuntimeError:  # the app closed meanwhile
-                return
-        try:
-            self.call_from_thread(self._drained)
-        except RuntimeError:
-            pass
+            self.post_message(LineDone(text, self.live.execute(text)))
+        self.post_message(Drained())
 
-    def _drained(self) -> None:
+    def on_line_done(self, message: LineDone) -> None:
+        self._show_reply(message.text, message.reply, queued=True)
+
+    def on_drained(self, message: Drained) -> None:
         self._draining = False
         if self._queued:  # lines typed after the worker found the queue empty
             self._draining = True
@@ -354,16 +351,20 @@ class HarpsApp(App[None]):
         self.refresh_views()
         return reply.ok
 
-    def on_map_view_run(self, message: MapView.Run) -> None:
+    def on_map_view_run_line(self, message: MapView.RunLine) -> None:
+        self.run_line(message.text)
+
+    def on_map_view_add_vertex(self, message: MapView.AddVertex) -> None:
         view = self.query_one(MapView)
-        if message.text == "__focus__":
-            self.query_one(CommandLine).focus()
-        elif message.text == "__vertex__":
-            size = view.canvas_size
-            x, y = self.painter.projection(size.width, size.height).point(*view.cursor)
-            self.run_line(f"v {x:.0f} {y:.0f}")
-        else:
-            self.run_line(message.text)
+        size = view.canvas_size
+        x, y = self.painter.projection(size.width, size.height).point(*view.cursor)
+        self.run_line(f"v {x:.0f} {y:.0f}")
+
+    def on_map_view_to_command_line(self, message: MapView.ToCommandLine) -> None:
+        self.query_one(CommandLine).focus()
+
+    def on_map_view_toggle_pause(self, message: MapView.TogglePause) -> None:
+        self.action_toggle_pause()
 
     def on_map_view_finish(self, message: MapView.Finish) -> None:
         command = self.query_one(CommandLine)
@@ -383,7 +384,7 @@ class HarpsApp(App[None]):
             self.push_screen(HelpScreen())
 
     def action_toggle_pause(self) -> None:
-        self.run_line("pause_toggle")
+        self.run_line("resume" if self.live.paused else "pause")
 
     def action_quit_session(self) -> None:
         self.live.close()
@@ -416,6 +417,5 @@ def create_app(scenario: Scenario, spec: TrialSpec, log_path: str | Path, *, clo
                speed: float = 1.0, start_ns: int | None = None, heat_interval_s: float = HEAT_INTERVAL_S,
                show_wall_times: bool = True) -> HarpsApp:
     """The console for a new session of ``spec`` logged to ``log_path``."""
-    live = ConsoleSession(scenario, spec, log_path, start_ns=start_ns)
-    live.speed = speed
+    live = ConsoleSession(scenario, spec, log_path, start_ns=start_ns, speed=speed)
     return HarpsApp(live, clock=clock, heat_interval_s=heat_interval_s, show_wall_times=show_wall_times)

@@ -14,9 +14,9 @@ import unicodedata
 from dataclasses import dataclass
 
 import numpy as np
-from matplotlib.path import Path as PolygonPath
 from rich.cells import cell_len
 
+from harps.core.domain.geometry import points_in_polygon
 from harps.core.domain.scenario import Scenario
 
 DEFAULT = -1
@@ -134,7 +134,7 @@ class Terrain:
         region = np.full(len(centres), -1, dtype=np.int16)
         for i, r in enumerate(scenario.regions):  # later regions are drawn over earlier ones
             if len(r.polygon) >= 3:
-                region[PolygonPath(np.asarray(r.polygon, dtype=float)).contains_points(centres)] = i
+                region[points_in_polygon(centres, np.asarray(r.polygon, dtype=np.float64))] = i
         self.region = region.reshape(self.ny, self.nx)
         """Region index per raster cell (row 0 = the south edge), -1 for open ground."""
         self.textures = [r.texture[:1] or "." for r in scenario.regions]

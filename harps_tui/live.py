@@ -9,8 +9,11 @@ same lines, so every action is logged on ``/harps/command`` with what the consol
 
 Thread safety: the console steps the session in a worker thread while the operator types, so
 :meth:`advance`, :meth:`execute` and :meth:`answer_survey` take one lock (the MCAP writer is not
-thread-safe either). Nothing here paces time: the caller decides when to :meth:`advance`, which
-is what makes scripted trials deterministic.
+thread-safe either) and, before releasing it, publish a new :class:`ConsoleView`: an immutable
+snapshot of everything the screen draws. The screen reads only that snapshot, so it never sees
+a session in the middle of a step (the session's clock runs ahead inside a flight). Nothing here
+paces time: the caller decides when to :meth:`advance`, which is what makes scripted trials
+deterministic.
 """
 
 from __future__ import annotations
@@ -79,21 +82,6 @@ class Reply:
     """The line failed because of an error in harps itself, not because of what was typed."""
 
 
-@dataclass(frozen=True)
-class _View:
-    """What the screen may read of the session, taken under the lock."""
-
-    t: float
-    action_end: float | None
-    pending: tuple[int, str, float] | None
-    labels: tuple[str, ...]
-    sketches: tuple[tuple[str, np.ndarray], ...]
-    finished: bool
-    ended: TrialEnded | None
-    xy: np.ndarray
-    weights: np.ndarray
-
-
 _TRIAL_COMMANDS = (SketchCommand, VertexCommand, DoneCommand, UndoCommand, CancelCommand, StatementCommand,
                    AnswerCommand)
 """Commands that change what the robot is told: refused once the trial is over."""
@@ -109,6 +97,54 @@ class FeedLine:
     text: str
 
 
+@dataclass(frozen=True)
+class ConsoleView:
+    """What the screen may read of the session: one consistent snapshot, published under the lock."""
+
+    t: float
+    """Simulated seconds so far."""
+    action_end: float | None
+    """Simulated second the action under way ends, or None."""
+    pending: tuple[int, str, float] | None
+    """(question id, text, asked at) of the question waiting for an answer, or None."""
+    labels: tuple[str, ...]
+    """Labels of the sketches in the codebook."""
+    sketches: tuple[tuple[str, np.ndarray], ...]
+    """(label, reduced polygon) of every sketch in the codebook."""
+    finished: bool
+    """The trial is over (captured, out of time, or stopped)."""
+    ended: TrialEnded | None
+    """How it ended."""
+    xy: np.ndarray
+    """The belief's target positions (n, 2)."""
+    weights: np.ndarray
+    """Their weights."""
+    draft: tuple[tuple[float, float], ...]
+    """Vertices of the sketch being drawn."""
+    camera: int
+    """The camera shown: 1..N, or 0 for the drone's."""
+    paused: bool
+    """The clock is stopped."""
+    speed: float
+    """Simulated seconds per wall second."""
+    heatmap: bool
+    """The belief heatmap is shown on the map."""
+    feed: tuple[FeedLine, ...]
+    """The event feed, oldest first."""
+    trail: tuple[tuple[float, float], ...]
+    """The drone's path, oldest first."""
+    drone: DroneState
+    """The drone's latest state."""
+    truth: Truth | None
+    """The target's latest true state (for the cameras)."""
+    belief: BeliefSummary | None
+    """The latest belief summary."""
+    decision: Decision | None
+    """The latest decision."""
+    survey_done: bool
+    """The end-of-trial questionnaire was saved."""
+
+
 def default_console_log(log_dir: str | Path, seed: int, start_ns: int) -> Path:
     """``<dir>/session-<UTC start>-seed<N>.mcap`` (DESIGN section 5: start time + seed)."""
     stamp = time.strftime("%Y%m%dT%H%M%SZ", time.gmtime(start_ns / 1e9))
@@ -118,7 +154,8 @@ def default_console_log(log_dir: str | Path, seed: int, start_ns: int) -> Path:
 class ConsoleSession:
     """A trial with an operator at the console, logged to ``log_path``."""
 
-    def __init__(self, scenario: Scenario, spec: TrialSpec, log_path: str | Path, *, start_ns: int | None = None) -> None:
+    def __init__(self, scenario: Scenario, spec: TrialSpec, log_path: str | Path, *, start_ns: int | None = None,
+                 speed: float = 1.0) -> None:
         if spec.session.human != "operator":
             spec = replace(spec, session=replace(spec.session, human="operator"))
         self.scenario = scenario
@@ -130,27 +167,31 @@ class ConsoleSession:
         self.recorder = Recorder(self.log_path, session_metadata(spec, scenario), self.start_ns,
                                  roads=(scenario.node_array, scenario.edge_array), console=True)
         self.lock = threading.RLock()
-        self.draft: list[tuple[float, float]] = []
-        self.camera = 1 if scenario.cameras else 0
-        self.paused = False
-        self.speed = 1.0
-        self.heatmap = True
-        self.feed: deque[FeedLine] = deque(maxlen=FEED_LINES)
-        self.trail: deque[tuple[float, float]] = deque(maxlen=TRAIL_POINTS)
+        # Operator-side state: changed only with the lock held, read by the screen only through the view.
+        self._draft: list[tuple[float, float]] = []
+        self._camera = 1 if scenario.cameras else 0
+        self._paused = False
+        self._speed = float(speed)
+        self._heatmap = True
+        self._feed: deque[FeedLine] = deque(maxlen=FEED_LINES)
+        self._trail: deque[tuple[float, float]] = deque(maxlen=TRAIL_POINTS)
         x, y = scenario.roads.nodes[scenario.drone.start_node]
-        self.drone: DroneState = DroneState(0.0, float(x), float(y), 0.0, 0.0, scenario.drone.start_node, 0,
-                                            float(scenario.drone.flight_time_s))
-        self.truth: Truth | None = None
-        self.belief: BeliefSummary | None = None
-        self.decision: Decision | None = None
-        self.survey_done = False
-        self._view = _View(0.0, None, None, (), (), False, None, np.zeros((0, 2)), np.zeros(0))
-        self._write(self.session.start())
-        self._publish()
+        self._drone = DroneState(0.0, float(x), float(y), 0.0, 0.0, scenario.drone.start_node, 0,
+                                 float(scenario.drone.flight_time_s))
+        self._truth: Truth | None = None
+        self._belief: BeliefSummary | None = None
+        self._decision: Decision | None = None
+        self._survey_done = False
+        with self.lock:
+            self._write(self.session.start())
+            self._publish()
 
-    # -- state for the screen ------------------------------------------------------------------
-    # The screen reads a view published under the lock after every step and command, never the
-    # session itself: while the worker steps, the session's clock and flight are mid-update.
+    # -- what the screen reads ----------------------------------------------------------------
+
+    @property
+    def view(self) -> ConsoleView:
+        """The latest snapshot of everything the screen draws (take it once per frame)."""
+        return self._view
 
     @property
     def t(self) -> float:
@@ -174,6 +215,7 @@ class ConsoleSession:
 
     @property
     def ended(self) -> TrialEnded | None:
+        """How the trial ended, once it has."""
         return self._view.ended
 
     @property
@@ -182,18 +224,39 @@ class ConsoleSession:
         return self._view.labels
 
     @property
-    def sketches(self) -> tuple[tuple[str, np.ndarray], ...]:
-        """(label, reduced polygon) of every sketch in the codebook."""
-        return self._view.sketches
+    def draft(self) -> tuple[tuple[float, float], ...]:
+        """Vertices of the sketch being drawn."""
+        return self._view.draft
+
+    @property
+    def camera(self) -> int:
+        """The camera shown (0: the drone's)."""
+        return self._view.camera
+
+    @property
+    def paused(self) -> bool:
+        """The clock is stopped."""
+        return self._view.paused
+
+    @property
+    def speed(self) -> float:
+        """Simulated seconds per wall second."""
+        return self._view.speed
+
+    @property
+    def survey_done(self) -> bool:
+        """The end-of-trial questionnaire was saved."""
+        return self._view.survey_done
 
     @property
     def asks(self) -> bool:
         """The robot asks questions in this mode."""
         return self.session.asks
 
-    @property
-    def camera_name(self) -> str:
-        return "Drone camera" if self.camera == 0 else self.scenario.cameras[self.camera - 1].name
+    def camera_name(self, camera: int | None = None) -> str:
+        """The display name of ``camera`` (default: the one shown)."""
+        index = self._view.camera if camera is None else camera
+        return "Drone camera" if index == 0 else self.scenario.cameras[index - 1].name
 
     def question(self) -> tuple[str, float | None] | None:
         """(text, simulated seconds left to answer) of the pending question, or None."""
@@ -202,18 +265,18 @@ class ConsoleSession:
             return None
         return view.pending[1], None if view.action_end is None else max(0.0, view.action_end - view.t)
 
-    def particles(self) -> tuple[np.ndarray, np.ndarray]:
-        """The belief's target positions (n, 2) and weights as last published, for the heatmap."""
-        view = self._view
-        return view.xy, view.weights
-
     def _publish(self) -> None:
         """Take the screen's view of the session (call with the lock held)."""
         s = self.session
         b = s.belief
-        self._view = _View(s.time, s.action_end, s.pending_question, s.codebook.labels,
-                           tuple((sk.label, sk.vertices) for sk in s.codebook.sketches), s.finished, s.ended,
-                           b.states[:, [TARGET_X, TARGET_Y]], b.weights.copy())
+        self._view = ConsoleView(
+            t=s.time, action_end=s.action_end, pending=s.pending_question, labels=s.codebook.labels,
+            sketches=tuple((sk.label, sk.vertices) for sk in s.codebook.sketches), finished=s.finished, ended=s.ended,
+            xy=b.states[:, [TARGET_X, TARGET_Y]], weights=b.weights.copy(), draft=tuple(self._draft),
+            camera=self._camera, paused=self._paused, speed=self._speed, heatmap=self._heatmap,
+            feed=tuple(self._feed), trail=tuple(self._trail), drone=self._drone, truth=self._truth,
+            belief=self._belief, decision=self._decision, survey_done=self._survey_done,
+        )
 
     # -- the clock -----------------------------------------------------------------------------
 
@@ -245,10 +308,11 @@ class ConsoleSession:
             except HarpsError as exc:  # a refusal: the message says what to do instead
                 reply, events = Reply(False, str(exc)), []
             except Exception as exc:  # a bug: say so, and keep the trial (and its log) going
-                reply, events = Reply(False, f"internal error, please report it ({type(exc).__name__}: {exc})", bug=True), []
+                reply, events = Reply(False, f"internal error, please report it ({type(exc).__name__}: {exc})",
+                                      bug=True), []
             self._log(CommandEntered(self.t, text, reply.ok, reply.message))
             if not reply.ok:
-                self._feed("error", f"{text}: {reply.message}")
+                self._feed_line("error", f"{text}: {reply.message}")
             self._write(events)
             self._publish()
             return reply
@@ -261,44 +325,48 @@ class ConsoleSession:
             return self._sketch(command.label, list(command.points), command.speed_factor)
         if isinstance(command, VertexCommand):
             self._check_on_map(command.x, command.y)
-            self.draft.append((command.x, command.y))
-            return f"vertex {len(self.draft)} at {command.x:g}, {command.y:g}", []
+            self._draft.append((command.x, command.y))
+            return f"vertex {len(self._draft)} at {command.x:g}, {command.y:g}", []
         if isinstance(command, DoneCommand):
-            if len(self.draft) < 3:
-                raise SessionError(f"the sketch has {len(self.draft)} vertices: add at least 3 with 'v X Y' first")
-            return self._sketch(command.label, list(self.draft), command.speed_factor)
+            if len(self._draft) < 3:
+                raise SessionError(f"the sketch has {len(self._draft)} vertices: add at least 3 with 'v X Y' first")
+            return self._sketch(command.label, list(self._draft), command.speed_factor)
         if isinstance(command, UndoCommand):
-            if not self.draft:
+            if not self._draft:
                 raise SessionError("no vertex to undo: the sketch is empty")
-            x, y = self.draft.pop()
-            return f"removed vertex {x:g}, {y:g}; {len(self.draft)} left", []
+            x, y = self._draft.pop()
+            return f"removed vertex {x:g}, {y:g}; {len(self._draft)} left", []
         if isinstance(command, CancelCommand):
-            if not self.draft:
+            if not self._draft:
                 raise SessionError("no sketch is being drawn")
-            n = len(self.draft)
-            self.draft.clear()
+            n = len(self._draft)
+            self._draft.clear()
             return f"sketch cancelled ({n} vertices dropped)", []
         if isinstance(command, StatementCommand):
             events = self.session.submit_statement(command.statement)
             return f"told the robot: {command.statement.render()}", events
         if isinstance(command, AnswerCommand):
             events = self.session.submit_answer(command.answer)
-            return f"answered {events[0].answer}" if events else "answered", events
+            answered = next(e for e in events if isinstance(e, AnswerGiven))
+            return f"answered {answered.answer}", events
         if isinstance(command, CameraCommand):
-            self.camera = command.index
-            self._log(CameraSwitched(self.t, command.index, self.camera_name))
-            return f"camera {command.index}: {self.camera_name}", []
+            self._camera = command.index
+            name = self.camera_name(command.index)
+            self._log(CameraSwitched(self.t, command.index, name))
+            return f"camera {command.index}: {name}", []
         if isinstance(command, ClockCommand):
             if command.action == "pause":
-                self.paused = True
+                self._paused = True
             elif command.action == "resume":
-                self.paused = False
+                self._paused = False
+            elif command.action == "toggle":
+                self._paused = not self._paused
             else:
-                self.speed = command.speed
-            return ("paused" if self.paused else "running") + f" at {self.speed:g}x", []
+                self._speed = float(command.speed)
+            return ("paused" if self._paused else "running") + f" at {self._speed:g}x", []
         if isinstance(command, ViewCommand) and command.action == "heatmap":
-            self.heatmap = not self.heatmap
-            return "belief heatmap " + ("shown" if self.heatmap else "hidden"), []
+            self._heatmap = not self._heatmap
+            return "belief heatmap " + ("shown" if self._heatmap else "hidden"), []
         assert isinstance(command, ViewCommand)
         return command.action, []
 
@@ -310,7 +378,7 @@ class ConsoleSession:
     def _sketch(self, label: str, points: list[tuple[float, float]], speed: float | None) -> tuple[str, list[Event]]:
         sketch = make_sketch(label, np.asarray(points, dtype=np.float64), self.scenario.sketch, self.scenario.area, speed)
         events = self.session.submit_sketch(sketch)
-        self.draft.clear()
+        self._draft.clear()
         meta = "" if speed is None else f", walking speed x{speed:g}"
         return f"sketch {sketch.label!r} added ({len(sketch.vertices)} vertices{meta})", events
 
@@ -319,8 +387,9 @@ class ConsoleSession:
         with self.lock:
             for item, value in items:
                 self._log(SurveyAnswered(self.t, item.instrument, item.scale, item.text, value))
-            self.survey_done = True
-            self._feed("info", "questionnaire saved")
+            self._survey_done = True
+            self._feed_line("info", "questionnaire saved")
+            self._publish()
 
     def close(self) -> None:
         """End the trial if it still runs ("stopped") and finish the log. Safe to call twice."""
@@ -331,14 +400,15 @@ class ConsoleSession:
             self._publish()
             self.recorder.close()
 
-    # -- events -> log and screen state --------------------------------------------------------
+    # -- events -> log and screen state (with the lock held) -----------------------------------
 
     def _log(self, event: Event) -> None:
         if not self.recorder.closed:
             self.recorder.write(event)
 
-    def _feed(self, kind: str, text: str) -> None:
-        self.feed.append(FeedLine(self.t, kind, text))
+    def _feed_line(self, kind: str, text: str, t: float | None = None) -> None:
+        """Add a feed line stamped ``t`` (an event's own time), or now."""
+        self._feed.append(FeedLine(self.session.time if t is None else t, kind, text))
 
     def _write(self, events: list[Event]) -> None:
         for event in events:
@@ -347,24 +417,24 @@ class ConsoleSession:
 
     def _absorb(self, event: Event) -> None:
         if isinstance(event, DroneState):
-            self.drone = event
-            self.trail.append((event.x, event.y))
+            self._drone = event
+            self._trail.append((event.x, event.y))
         elif isinstance(event, Truth):
-            self.truth = event
+            self._truth = event
         elif isinstance(event, BeliefSummary):
-            self.belief = event
+            self._belief = event
         elif isinstance(event, Decision):
-            self.decision = event
+            self._decision = event
         elif isinstance(event, QuestionAsked):
-            self._feed("robot", f"robot asks: {event.text}")
+            self._feed_line("robot", f"robot asks: {event.text}", event.t)
         elif isinstance(event, AnswerGiven):
             said = {"yes": "yes", "no": "no", "null": "no answer (null)"}[event.answer]
-            self._feed("answer", f"answer: {said}")
+            self._feed_line("answer", f"answer: {said}", event.t)
         elif isinstance(event, StatementMade):
-            self._feed("operator", f"you said: {event.text}")
+            self._feed_line("operator", f"you said: {event.text}", event.t)
         elif isinstance(event, SketchAdded):
-            self._feed("sketch", f"sketch {event.label} added (codebook v{event.codebook_version})")
+            self._feed_line("sketch", f"sketch {event.label} added (codebook v{event.codebook_version})", event.t)
         elif isinstance(event, TrialEnded):
             text = {"capture": f"TARGET CAPTURED at {event.t:.0f} s", "timeout": f"flight time over at {event.t:.0f} s",
                     "stopped": f"session stopped at {event.t:.0f} s"}[event.reason]
-            self._feed("end", text)
+            self._feed_line("end", text, event.t)

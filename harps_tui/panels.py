@@ -1,4 +1,4 @@
-"""The console's text panels as Rich ``Text``, built from a :class:`~harps.live.ConsoleSession`.
+"""The console's text panels as Rich ``Text``, built from one :class:`~harps.live.ConsoleView` snapshot.
 
 Kept apart from the widgets so what the operator reads can be tested without a terminal.
 Everything that comes from the operator or the scenario is appended as plain text (no markup).
@@ -8,45 +8,45 @@ from __future__ import annotations
 
 from rich.text import Text
 
-from harps.live import ConsoleSession
+from harps.live import ConsoleSession, ConsoleView
 
 FEED_STYLES = {"robot": "bold cyan", "operator": "green", "answer": "cyan", "sketch": "yellow", "error": "red",
                "info": "dim", "end": "bold magenta"}
 
 
-def status_text(live: ConsoleSession) -> Text:
+def status_text(live: ConsoleSession, view: ConsoleView) -> Text:
     """One line: scenario, seed, mode, time, clock."""
     s = live.scenario
-    clock = "PAUSED" if live.paused else f"running {live.speed:g}x"
-    if live.finished:
+    clock = "PAUSED" if view.paused else f"running {view.speed:g}x"
+    if view.finished:
         clock = "trial over"
     text = Text()
     text.append(" HARPS ", style="bold reverse")
     text.append(f" {s.name}  seed {live.spec.seed}  mode {live.config.mode}  ")
-    text.append(f"t {live.t:5.0f} s  ", style="bold")
-    text.append(clock, style="bold yellow" if live.paused else "bold green")
-    if live.draft:
-        text.append(f"  drawing: {len(live.draft)} vertices", style="dark_orange")
+    text.append(f"t {view.t:5.0f} s  ", style="bold")
+    text.append(clock, style="bold yellow" if view.paused else "bold green")
+    if view.draft:
+        text.append(f"  drawing: {len(view.draft)} vertices", style="dark_orange")
     return text
 
 
-def telemetry_text(live: ConsoleSession, *, compact: bool = False, wall_times: bool = True, top: int = 3) -> Text:
+def telemetry_text(view: ConsoleView, *, compact: bool = False, wall_times: bool = True, top: int = 3) -> Text:
     """Time, flight, action, planner figures (with the ``top`` actions) and the belief."""
-    d = live.drone
-    decision = live.decision
-    end = live.action_end
-    eta = "" if end is None else f" ETA {max(0.0, end - live.t):.0f} s"
-    b = live.belief
+    d = view.drone
+    decision = view.decision
+    end = view.action_end
+    eta = "" if end is None else f" ETA {max(0.0, end - view.t):.0f} s"
+    b = view.belief
     text = Text()
     if compact:
-        text.append(f"t {live.t:.0f} s  flight left {d.flight_time_left_s:.0f} s\n")
+        text.append(f"t {view.t:.0f} s  flight left {d.flight_time_left_s:.0f} s\n")
         text.append(f"drone {d.x:.0f},{d.y:.0f} {d.heading_deg:03.0f}° {d.speed:.1f} m/s\n")
         if decision is not None:
             text.append(f"fly to {decision.destination}{eta}  {decision.simulations} sims\n", style="bold")
         if b is not None:
             text.append(f"ESS {b.ess:.0f}  P(road) {b.p_road:.2f}  ±{b.spread_m:.0f} m")
         return text
-    text.append(f"t {live.t:.0f} s   flight left {d.flight_time_left_s:.0f} s\n")
+    text.append(f"t {view.t:.0f} s   flight left {d.flight_time_left_s:.0f} s\n")
     text.append(f"drone {d.x:.0f}, {d.y:.0f} m  hdg {d.heading_deg:03.0f}°  {d.speed:.1f} m/s\n")
     if decision is not None:
         text.append(f"action: fly to {decision.destination}{eta and ' (' + eta.strip() + ')'}\n", style="bold")
@@ -62,14 +62,14 @@ def telemetry_text(live: ConsoleSession, *, compact: bool = False, wall_times: b
     return text
 
 
-def question_text(live: ConsoleSession) -> Text:
+def question_text(live: ConsoleSession, view: ConsoleView) -> Text:
     """The robot's question with its keys and countdown, or why there is none."""
     if not live.asks:
         return Text(f"No questions in {live.config.mode} mode.", style="dim")
-    q = live.question()
-    if q is None:
+    if view.pending is None:
         return Text("No question pending.", style="dim")
-    question, left = q
+    question = view.pending[1]
+    left = None if view.action_end is None else max(0.0, view.action_end - view.t)
     text = Text()
     text.append("ROBOT ASKS: ", style="bold cyan")
     text.append(question + "\n", style="bold")
@@ -79,10 +79,10 @@ def question_text(live: ConsoleSession) -> Text:
     return text
 
 
-def feed_text(live: ConsoleSession, lines: int) -> Text:
+def feed_text(view: ConsoleView, lines: int) -> Text:
     """The last ``lines`` feed lines, newest last."""
     text = Text()
-    for item in list(live.feed)[-lines:] if lines > 0 else []:
+    for item in view.feed[-lines:] if lines > 0 else ():
         text.append(f"{item.t:5.0f} ", style="dim")
         text.append(item.text + "\n", style=FEED_STYLES.get(item.kind, ""))
     text.rstrip()

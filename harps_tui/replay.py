@@ -66,22 +66,7 @@ class ReplayApp(App[None]):
     """The replay console."""
 
     TITLE = "HARPS replay"
-    CSS = """
-    Screen { layout: vertical; }
-    #status { height: 1; background: $boost; }
-    #notice { height: auto; color: $warning; }
-    #main { height: 1fr; }
-    #map { width: 1fr; border: round $primary; }
-    #side { width: 50; }
-    #telemetry { height: 9; border: round $primary; }
-    #camera { height: 1fr; min-height: 5; border: round $primary; }
-    #history { height: 12; border: round $primary; }
-    #timeline { height: 3; border: round $primary; }
-    .-compact #side { width: 36; }
-    .-compact #telemetry { height: 7; }
-    .-compact #camera { min-height: 3; }
-    .-compact #history { height: 5; }
-    """
+    CSS_PATH = "harps.tcss"
     BINDINGS = [
         Binding("space", "toggle_play", "play/pause"),
         Binding("plus,equals_sign", "speed(1)", "faster"),
@@ -126,6 +111,7 @@ class ReplayApp(App[None]):
         yield Timeline(self.recording, id="timeline")
 
     def on_mount(self) -> None:
+        self.screen_stack[0].add_class("-replay")
         for widget_id, title in (("#map", "map (N up)"), ("#telemetry", "what the robot knew"),
                                  ("#history", "questions, answers, statements (accuracy)"), ("#timeline", "timeline")):
             set_titles(self.query_one(widget_id), title)

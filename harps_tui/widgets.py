@@ -10,6 +10,8 @@ segments, never through markup, so ``[red]`` in a label is shown as typed.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 from rich.segment import Segment
 from rich.style import Style
 from rich.text import Text
@@ -107,12 +109,11 @@ class CanvasView(Widget):
         self._keys = []
         self.post_message(self.Resized(self))
 
+    @dataclass
     class Resized(Message):
         """The view changed size: redraw it."""
 
-        def __init__(self, view: CanvasView) -> None:
-            super().__init__()
-            self.view = view
+        view: CanvasView
 
 
 class MapView(CanvasView, can_focus=True):
@@ -135,17 +136,29 @@ class MapView(CanvasView, can_focus=True):
         Binding("n", "run('n')", "no"),
         Binding("d", "run('d')", "don't know"),
         Binding("h", "run('heatmap')", "heatmap"),
-        Binding("p", "run('pause_toggle')", "pause"),
+        Binding("p", "toggle_pause", "pause"),
         *[Binding(str(i), f"run('cam {i}')", f"camera {i}", show=False) for i in range(10)],
     ]
 
-    class Run(Message):
-        """The map asks the app to run a command line."""
+    @dataclass
+    class RunLine(Message):
+        """A map key stands for this command line: the app runs it as if typed."""
 
-        def __init__(self, text: str) -> None:
-            super().__init__()
-            self.text = text
+        text: str
 
+    @dataclass
+    class AddVertex(Message):
+        """Space: a sketch vertex at the cursor."""
+
+    @dataclass
+    class ToCommandLine(Message):
+        """Colon: focus the command line."""
+
+    @dataclass
+    class TogglePause(Message):
+        """p: pause or resume the clock."""
+
+    @dataclass
     class Finish(Message):
         """Enter on the map: finish the cursor sketch (or go to the command line)."""
 
@@ -173,16 +186,19 @@ class MapView(CanvasView, can_focus=True):
         self.post_message(self.Resized(self))
 
     def action_vertex(self) -> None:
-        self.post_message(self.Run("__vertex__"))
+        self.post_message(self.AddVertex())
 
     def action_finish(self) -> None:
         self.post_message(self.Finish())
 
     def action_command_line(self) -> None:
-        self.post_message(self.Run("__focus__"))
+        self.post_message(self.ToCommandLine())
+
+    def action_toggle_pause(self) -> None:
+        self.post_message(self.TogglePause())
 
     def action_run(self, text: str) -> None:
-        self.post_message(self.Run(text))
+        self.post_message(self.RunLine(text))
 
 
 class CommandSuggester(Suggester):

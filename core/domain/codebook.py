@@ -21,6 +21,7 @@ from harps.core.domain.dynamics import MODE, ROAD, TARGET_X, TARGET_Y
 from harps.core.domain.geometry import convex_hull, reduce_hull, signed_area
 from harps.core.domain.scenario import Area, SketchConfig
 from harps.core.domain.softmax import (
+    FIRST_COMPASS,
     INSIDE,
     NEAR,
     RELATIONS,
@@ -30,6 +31,7 @@ from harps.core.domain.softmax import (
     relation_model,
 )
 from harps.core.errors import GeometryError, SketchError
+from harps.core.pomdp.kernel import refcount_free
 
 ON_ROAD = len(RELATIONS)
 """Relation id of the mode question: is the target on a road?"""
@@ -178,11 +180,27 @@ class SemanticParams(NamedTuple):
     """(Q,) relation id of each question."""
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _relation_in_frame(relation, weights, n_classes, compass_steepness, u, v):
+    """``p(relation | u, v)`` for a sketch's relation at frame point (u, v) (not the mode relation).
+
+    Inside and Near are the interior class of their softmax model (``weights``: the polygon's, or
+    the inflated polygon's for Near); a compass relation is the exterior mass times the compass
+    softmax. Inlined into its callers, so the per-particle loop below makes no calls.
+    """
+    inside = class_probability(weights, n_classes, 0, u, v)
+    if relation == INSIDE or relation == NEAR:
+        return inside
+    return (1.0 - inside) * compass_probability(compass_steepness, relation - FIRST_COMPASS, u, v)
+
+
 @njit(cache=True, nogil=True)
 def relation_truth(sp, question, x, y, mode):
     """The truth model ``p(s)`` of a question's relation for a target at (x, y) in ``mode``.
 
-    Takes scalars, not a state row: a row view per particle cost more than the softmax itself.
+    The compiled counterpart of :meth:`~harps.core.domain.softmax.RelationModel.probability`
+    (which the tests check it against). Takes scalars, not a state row: a row view per particle
+    cost more than the softmax itself.
     """
     rel = sp.question_relation[question]
     if rel == ON_ROAD:
@@ -191,20 +209,16 @@ def relation_truth(sp, question, x, y, mode):
     u = (x - sp.frames[k, 0]) / sp.frames[k, 2]
     v = (y - sp.frames[k, 1]) / sp.frames[k, 2]
     if rel == NEAR:
-        return class_probability(sp.near[k], sp.near_counts[k], 0, u, v)
-    inside = class_probability(sp.classes[k], sp.class_counts[k], 0, u, v)
-    if rel == INSIDE:
-        return inside
-    return (1.0 - inside) * compass_probability(sp.frames[k, 3], rel - 2, u, v)
+        return _relation_in_frame(rel, sp.near[k], sp.near_counts[k], sp.frames[k, 3], u, v)
+    return _relation_in_frame(rel, sp.classes[k], sp.class_counts[k], sp.frames[k, 3], u, v)
 
 
-@njit(cache=True, nogil=True)
+@refcount_free
 def relation_truths(sp, question, states, out):
     """:func:`relation_truth` for every row of ``states``, into ``out``.
 
-    The per-particle loop makes no calls: in numba a call that takes arrays or tuples of
-    arrays pays reference counting on each of them, which cost more than the softmax (about
-    85 ns per particle against 20).
+    Compiled without reference counting: numba would otherwise count the codebook's arrays on
+    every particle, which cost more than the softmax (about 85 ns per particle against 20).
     """
     n = states.shape[0]
     rel = sp.question_relation[question]
@@ -219,34 +233,10 @@ def relation_truths(sp, question, states, out):
     steep = sp.frames[k, 3]
     weights = sp.near[k] if rel == NEAR else sp.classes[k]
     count = sp.near_counts[k] if rel == NEAR else sp.class_counts[k]
-    direction = rel - 2
     for i in range(n):
         u = (states[i, TARGET_X] - cx) / scale
         v = (states[i, TARGET_Y] - cy) / scale
-        top = -np.inf
-        for j in range(count):
-            z = weights[j, 0] * u + weights[j, 1] * v + weights[j, 2]
-            top = max(top, z)
-        total = 0.0
-        interior = 0.0
-        for j in range(count):
-            e = np.exp(weights[j, 0] * u + weights[j, 1] * v + weights[j, 2] - top)
-            total += e
-            if j == 0:
-                interior = e
-        inside = interior / total
-        if rel == NEAR or rel == INSIDE:
-            out[i] = inside
-        else:
-            a = steep * v
-            b = steep * u
-            m = max(abs(a), abs(b))
-            north = np.exp(a - m)
-            south = np.exp(-a - m)
-            east = np.exp(b - m)
-            west = np.exp(-b - m)
-            mine = north if direction == 0 else south if direction == 1 else east if direction == 2 else west
-            out[i] = (1.0 - inside) * mine / (north + south + east + west)
+        out[i] = _relation_in_frame(rel, weights, count, steep, u, v)
 
 
 @njit(cache=True, nogil=True)

@@ -134,6 +134,17 @@ def point_in_polygon(x, y, vertices, n):
     return inside
 
 
+def distance_to_polygon(x: float, y: float, polygon: np.ndarray) -> float:
+    """Distance from (x, y) to the polygon's area: 0 inside, else to the nearest edge."""
+    if point_in_polygon(float(x), float(y), polygon, len(polygon)):
+        return 0.0
+    a = polygon
+    b = np.roll(polygon, -1, axis=0)
+    edge = b - a
+    t = np.clip(((x - a[:, 0]) * edge[:, 0] + (y - a[:, 1]) * edge[:, 1]) / np.einsum("ij,ij->i", edge, edge), 0.0, 1.0)
+    return float(np.min(np.hypot(a[:, 0] + t * edge[:, 0] - x, a[:, 1] + t * edge[:, 1] - y)))
+
+
 @njit(cache=True, nogil=True)
 def points_in_polygon(points, vertices):
     """Containment of every row of ``points`` in one polygon."""

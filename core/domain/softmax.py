@@ -116,7 +116,7 @@ def relation_model(polygon: np.ndarray, steepness: float, near_margin: float, co
     return RelationModel(classes=classes, near=near, compass_steepness=float(compass_steepness))
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def class_probability(weights, n_classes, c, u, v):
     """``p(c | u, v)`` for a (C, 3) weight block in frame coordinates (stable softmax)."""
     top = -np.inf
@@ -134,7 +134,7 @@ def class_probability(weights, n_classes, c, u, v):
     return mine / total
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def compass_probability(steepness, direction, u, v):
     """The compass softmax: p(direction | u, v) with direction 0 north, 1 south, 2 east, 3 west."""
     a = steepness * v

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -69,9 +70,7 @@ def test_softmax_terms_and_their_edge_cases() -> None:
 
 
 def test_compass_heuristic_edges(frames) -> None:
-    from shapely.geometry import Polygon
-
-    square = Polygon([(0, 0), (100, 0), (100, 100), (0, 100)])
+    square = np.array([(0.0, 0.0), (100.0, 0.0), (100.0, 100.0), (0.0, 100.0)])
     assert compass_holds(_obs("inside", True, 0.5, (), 100.0, 50.0), square)  # the boundary counts as inside
     assert compass_holds(_obs("near", True, 0.5, (), 150.0, 50.0), square)  # exactly 0.5 sizes out
     assert not compass_holds(_obs("near", True, 0.5, (), 150.1, 50.0), square)

@@ -7,7 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from harps.core.domain.codebook import make_sketch
+from harps.core.domain.codebook import Codebook, make_sketch, relation_truth, relation_truths
+from harps.core.domain.dynamics import MODE, ROAD, STATE_DIM, TARGET_X, TARGET_Y
 from harps.core.domain.geometry import convex_hull, reduce_hull, signed_area
 from harps.core.domain.scenario import Area, SketchConfig
 from harps.core.domain.softmax import EAST, INSIDE, NEAR, NORTH, RELATIONS, SOUTH, WEST
@@ -105,3 +106,38 @@ def test_the_closing_vertex_is_never_repeated() -> None:
 def test_degenerate_sketches_are_refused_with_what_to_do(points: list, message: str) -> None:
     with pytest.raises(SketchError, match=message):
         make_sketch("Bad", np.array(points, dtype=float), CONFIG, AREA)
+
+
+REFERENCE_SKETCHES = {
+    # label: outline; thin (a river), square, large and off-centre, and a triangle
+    "River": [[100.0, 200.0], [124.0, 200.0], [124.0, 900.0], [100.0, 900.0]],
+    "Square": [[400.0, 400.0], [500.0, 400.0], [500.0, 500.0], [400.0, 500.0]],
+    "Valley": [[50.0, 50.0], [950.0, 80.0], [900.0, 950.0], [80.0, 900.0]],
+    "Shed": [[700.0, 100.0], [760.0, 110.0], [720.0, 170.0]],
+}
+
+
+def test_compiled_relation_kernels_match_the_numpy_reference() -> None:
+    """The kernels the planner and the filter run (one point, and every particle) against
+    ``RelationModel.probability`` on random points in and around each sketch, every relation."""
+    codebook = Codebook()
+    for label, outline in REFERENCE_SKETCHES.items():
+        codebook = codebook.add(make_sketch(label, outline, CONFIG, AREA))
+    sp = codebook.semantic_params()
+    rng = np.random.default_rng(11)
+    states = np.zeros((4000, STATE_DIM))
+    states[:, TARGET_X] = rng.uniform(-200.0, 1200.0, len(states))
+    states[:, TARGET_Y] = rng.uniform(-200.0, 1200.0, len(states))
+    states[:, MODE] = rng.integers(0, 3, len(states))
+    points = np.ascontiguousarray(states[:, [TARGET_X, TARGET_Y]])
+    compiled = np.empty(len(states))
+    for q, question in enumerate(codebook.questions()):
+        if question.label is None:  # the mode question: an indicator of road mode
+            expected = (states[:, MODE] == ROAD).astype(float)
+        else:
+            expected = codebook.find(question.label).relations.probability(RELATIONS.index(question.relation), points)
+        relation_truths(sp, q, states, compiled)
+        np.testing.assert_allclose(compiled, expected, rtol=1e-12, atol=1e-15, err_msg=question.render())
+        for i in range(0, len(states), 97):
+            one = relation_truth(sp, q, states[i, TARGET_X], states[i, TARGET_Y], states[i, MODE])
+            assert one == pytest.approx(expected[i], rel=1e-12, abs=1e-15)

@@ -57,7 +57,7 @@ async def test_sketch_by_map_cursor(tmp_path: Path) -> None:
         command = app.query_one(CommandLine)
         assert app.focused is command and command.value == "done "
         await type_line(pilot, "Field")
-        assert app.live.labels == ("Field",) and app.live.draft == []
+        assert app.live.labels == ("Field",) and app.live.draft == ()
     f = frames(app)
     assert f["harps/command"]["text"].str.startswith("v ").sum() == 3
     assert f["harps/sketch"]["vertices"].iloc[0]

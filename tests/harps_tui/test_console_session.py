@@ -31,14 +31,14 @@ def test_sketches_by_line_and_by_vertices_statements_and_cameras_are_logged(tmp_
     assert live.execute("sketch Pond 215,330 300,300 330,230 240,190").ok
     for line in ("v 110 610", "v 270 640", "v 999 999", "undo", "v 300 560", "v 120 470"):
         assert live.execute(line).ok
-    assert live.draft == [(110.0, 610.0), (270.0, 640.0), (300.0, 560.0), (120.0, 470.0)]
+    assert live.draft == ((110.0, 610.0), (270.0, 640.0), (300.0, 560.0), (120.0, 470.0))
     reply = live.execute("done Woods slow")
-    assert reply.ok and "walking speed x0.5" in reply.message and live.draft == []
+    assert reply.ok and "walking speed x0.5" in reply.message and live.draft == ()
     assert live.labels == ("Pond", "Woods")
     assert live.execute("target is not north of pond").ok
     bad = live.execute("target is nrth of pond")
     assert not bad.ok and "did you mean: north" in bad.message
-    assert live.execute("cam 3").ok and live.camera == 3 and live.camera_name == "Farm"
+    assert live.execute("cam 3").ok and live.camera == 3 and live.camera_name() == "Farm"
     live.run_for(5)
     live.close()
     frames = load_session(tmp_path / "c.mcap")
@@ -65,7 +65,7 @@ def test_drafting_mistakes_and_the_mode_are_explained(tmp_path: Path) -> None:
     assert "statements are not part of 'active' mode" in live.execute("target is on the road").message
     assert "no question is waiting" in live.execute("y").message
     assert "encloses" in live.execute("sketch Dot 1,1 2,1 1,2").message  # too small: refused by the codebook
-    assert live.execute("v 1 1").ok and live.execute("cancel").ok and live.draft == []
+    assert live.execute("v 1 1").ok and live.execute("cancel").ok and live.draft == ()
     robot = console(tmp_path / "r", mode="robot")
     assert "sketches are not part of 'robot' mode" in robot.execute("sketch Pond 215,330 300,300 330,230").message
     live.close()
