@@ -45,14 +45,34 @@ def observations(frames: dict[str, pd.DataFrame]) -> list[Observation]:
     """The Yes/No answers and the statements of a loaded session, in time order (answers first at a tie)."""
     out: list[Observation] = []
     answers = frames["harps/answer"]
-    for t, row in zip(answers.index, answers.itertuples(index=False)):
+    for t, row in zip(answers.index, answers.itertuples(index=False), strict=False):
         if row.answer in ("yes", "no"):
-            out.append(Observation(float(t), row.relation, row.label, row.answer == "yes", float(row.truth_probability),
-                                   tuple(row.label_probabilities), float(row.target_x), float(row.target_y)))
+            out.append(
+                Observation(
+                    float(t),
+                    row.relation,
+                    row.label,
+                    row.answer == "yes",
+                    float(row.truth_probability),
+                    tuple(row.label_probabilities),
+                    float(row.target_x),
+                    float(row.target_y),
+                )
+            )
     statements = frames["harps/statement"]
-    for t, row in zip(statements.index, statements.itertuples(index=False)):
-        out.append(Observation(float(t), row.relation, row.label, not bool(row.negated), float(row.truth_probability),
-                               tuple(row.label_probabilities), float(row.target_x), float(row.target_y)))
+    for t, row in zip(statements.index, statements.itertuples(index=False), strict=False):
+        out.append(
+            Observation(
+                float(t),
+                row.relation,
+                row.label,
+                not bool(row.negated),
+                float(row.truth_probability),
+                tuple(row.label_probabilities),
+                float(row.target_x),
+                float(row.target_y),
+            )
+        )
     out.sort(key=lambda o: o.t)  # stable: answers before statements at the same time
     return out
 
@@ -65,10 +85,7 @@ def softmax_term(obs: Observation) -> float | None:
     no label probabilities): ``p_max`` = 1.
     """
     p_o = obs.truth_probability if obs.positive else 1.0 - obs.truth_probability
-    if obs.label_probabilities:
-        p_max = max(p if obs.positive else 1.0 - p for p in obs.label_probabilities)
-    else:
-        p_max = 1.0
+    p_max = max(p if obs.positive else 1.0 - p for p in obs.label_probabilities) if obs.label_probabilities else 1.0
     return None if p_max <= 0.0 else p_o / p_max
 
 

@@ -7,6 +7,7 @@ says whether the events agree with it and ``mismatch`` names the fields that do 
 
 from __future__ import annotations
 
+import contextlib
 import math
 from collections.abc import Iterable, Mapping
 from pathlib import Path
@@ -28,10 +29,36 @@ CAMERA_KEY = "harps/camera"
 SURVEY_KEY = "harps/survey"
 
 COLUMNS: tuple[str, ...] = (
-    "session", "file", "scenario", "seed", "mode", "human", "planner", "cut", "reason", "captured",
-    "time_to_capture_s", "duration_s", "decisions", "questions", "answers", "nulls", "availability", "statements",
-    "sketches", "sketch_rate_per_min", "view_rate_per_min", "observations", "softmax_accuracy", "compass_accuracy",
-    "rtlx", "mdmt_trust", "mdmt_reliable", "mdmt_capable", "consistent", "mismatch",
+    "session",
+    "file",
+    "scenario",
+    "seed",
+    "mode",
+    "human",
+    "planner",
+    "cut",
+    "reason",
+    "captured",
+    "time_to_capture_s",
+    "duration_s",
+    "decisions",
+    "questions",
+    "answers",
+    "nulls",
+    "availability",
+    "statements",
+    "sketches",
+    "sketch_rate_per_min",
+    "view_rate_per_min",
+    "observations",
+    "softmax_accuracy",
+    "compass_accuracy",
+    "rtlx",
+    "mdmt_trust",
+    "mdmt_reliable",
+    "mdmt_capable",
+    "consistent",
+    "mismatch",
 )
 """The metrics table's columns, in order (``analyze`` adds ``error``)."""
 INT_COLUMNS = ("seed", "decisions", "questions", "answers", "nulls", "statements", "sketches", "observations")
@@ -133,8 +160,12 @@ def trial_metrics(frames: dict[str, pd.DataFrame]) -> dict[str, Any]:
     questions = len(frames["harps/question"])
     answered = int(answers.isin(("yes", "no")).sum())
     counted: dict[str, Any] = {
-        "captured": captured, "time_to_capture_s": ttc, "decisions": len(frames["harps/decision"]),
-        "questions": questions, "answers": answered, "statements": len(frames["harps/statement"]),
+        "captured": captured,
+        "time_to_capture_s": ttc,
+        "decisions": len(frames["harps/decision"]),
+        "questions": questions,
+        "answers": answered,
+        "statements": len(frames["harps/statement"]),
         "sketches": len(frames["harps/sketch"]),
     }
     minutes = duration / 60.0 if duration > 0 else math.nan  # NaN (no time logged) compares False too
@@ -146,15 +177,27 @@ def trial_metrics(frames: dict[str, pd.DataFrame]) -> dict[str, Any]:
     obs = observations(frames)
     mismatch = _check_end(end.iloc[-1], counted) if len(end) else []
     return {
-        "session": meta["session"], "file": meta["file"], "scenario": meta.get("scenario"), "seed": meta.get("seed"),
-        "mode": meta.get("mode"), "human": meta.get("human"), "planner": meta.get("planner"), "cut": bool(meta["cut"]),
-        "reason": reason, **counted, "duration_s": duration, "nulls": int((answers == "null").sum()),
+        "session": meta["session"],
+        "file": meta["file"],
+        "scenario": meta.get("scenario"),
+        "seed": meta.get("seed"),
+        "mode": meta.get("mode"),
+        "human": meta.get("human"),
+        "planner": meta.get("planner"),
+        "cut": bool(meta["cut"]),
+        "reason": reason,
+        **counted,
+        "duration_s": duration,
+        "nulls": int((answers == "null").sum()),
         "availability": answered / questions if questions else math.nan,
         "sketch_rate_per_min": per_minute(counted["sketches"]),
-        "view_rate_per_min": views, "observations": len(obs),
-        "softmax_accuracy": softmax_accuracy(obs), "compass_accuracy": compass_accuracy(obs, frames["harps/sketch"]),
+        "view_rate_per_min": views,
+        "observations": len(obs),
+        "softmax_accuracy": softmax_accuracy(obs),
+        "compass_accuracy": compass_accuracy(obs, frames["harps/sketch"]),
         **_survey_scores(frames),
-        "consistent": (not mismatch) if len(end) else None, "mismatch": ",".join(mismatch) if len(end) else None,
+        "consistent": (not mismatch) if len(end) else None,
+        "mismatch": ",".join(mismatch) if len(end) else None,
     }
 
 
@@ -162,7 +205,7 @@ def _survey_scores(frames: dict[str, pd.DataFrame]) -> dict[str, float]:
     survey = frames.get(SURVEY_KEY)
     if survey is None or survey.empty:
         return score_values([])
-    return score_values(zip(survey["instrument"], survey["scale"], survey["value"]))
+    return score_values(zip(survey["instrument"], survey["scale"], survey["value"], strict=False))
 
 
 def outcome(metrics: dict[str, Any]) -> str:
@@ -193,10 +236,9 @@ def typed_table(table: pd.DataFrame) -> pd.DataFrame:
     end, an unreadable file's row) is <NA> instead of turning the whole column into floats or objects."""
     for names, dtype in ((INT_COLUMNS, "Int64"), (BOOL_COLUMNS, "boolean")):
         for name in names:
-            try:
+            # e.g. a seed that is not a number in a hand-made log: keep the column as it is
+            with contextlib.suppress(TypeError, ValueError):
                 table[name] = table[name].astype(dtype)
-            except (TypeError, ValueError):
-                pass  # e.g. a seed that is not a number in a hand-made log: keep it as it is
     return table
 
 
@@ -212,8 +254,11 @@ def summary(table: pd.DataFrame) -> dict[str, Any]:
     captured = good["captured"].astype(bool) if n else pd.Series([], dtype=bool)
     ttc = good.loc[captured, "time_to_capture_s"].astype(float) if n else pd.Series([], dtype=float)
     return {
-        "n": n, "captured": int(captured.sum()), "capture_rate": float(captured.mean()) if n else math.nan,
+        "n": n,
+        "captured": int(captured.sum()),
+        "capture_rate": float(captured.mean()) if n else math.nan,
         "mean_time_to_capture_s": float(ttc.mean()) if len(ttc) else math.nan,
         "median_time_to_capture_s": float(np.median(ttc)) if len(ttc) else math.nan,
-        "cut": int(good["cut"].astype(bool).sum()) if n else 0, "errors": errors,
+        "cut": int(good["cut"].astype(bool).sum()) if n else 0,
+        "errors": errors,
     }

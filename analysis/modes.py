@@ -23,8 +23,24 @@ MODE_ORDER = ("active", "passive", "both", "robot")
 CONTROL = "robot"
 
 MODE_COLUMNS: tuple[str, ...] = (
-    "mode", "n", "cut", "captured", "capture_rate", "ci_low", "ci_high", "ttc_mean_s", "ttc_sd_s", "rtlx_mean", "rtlx_se",
-    "rtlx_n", "trust_mean", "trust_se", "trust_n", "p_binomial_vs_robot", "p_fisher_vs_robot", "p_ttc_vs_robot",
+    "mode",
+    "n",
+    "cut",
+    "captured",
+    "capture_rate",
+    "ci_low",
+    "ci_high",
+    "ttc_mean_s",
+    "ttc_sd_s",
+    "rtlx_mean",
+    "rtlx_se",
+    "rtlx_n",
+    "trust_mean",
+    "trust_se",
+    "trust_n",
+    "p_binomial_vs_robot",
+    "p_fisher_vs_robot",
+    "p_ttc_vs_robot",
 )
 
 
@@ -58,7 +74,7 @@ def mode_table(trials: pd.DataFrame) -> pd.DataFrame:
     """
     good = trials[trials["error"].isna()] if "error" in trials else trials
     good = good[good["mode"].notna()]
-    good = good.assign(condition=[condition(m, h) for m, h in zip(good["mode"], good["human"])])
+    good = good.assign(condition=[condition(m, h) for m, h in zip(good["mode"], good["human"], strict=False)])
     cut = good["cut"].astype(bool)
     cut_counts = good[cut]["condition"].value_counts()
     good = good[~cut]
@@ -75,13 +91,24 @@ def mode_table(trials: pd.DataFrame) -> pd.DataFrame:
         rtlx = _mean_se(group["rtlx"])
         trust = _mean_se(group["mdmt_trust"])
         row: dict[str, Any] = {
-            "mode": mode, "n": len(group), "cut": int(cut_counts.get(mode, 0)), "captured": int(captured.sum()), "capture_rate": float(captured.mean()),
-            "ci_low": low, "ci_high": high,
+            "mode": mode,
+            "n": len(group),
+            "cut": int(cut_counts.get(mode, 0)),
+            "captured": int(captured.sum()),
+            "capture_rate": float(captured.mean()),
+            "ci_low": low,
+            "ci_high": high,
             "ttc_mean_s": float(ttc.mean()) if len(ttc) else math.nan,
             "ttc_sd_s": float(np.std(ttc, ddof=1)) if len(ttc) > 1 else math.nan,
-            "rtlx_mean": rtlx[0], "rtlx_se": rtlx[1], "rtlx_n": rtlx[2],
-            "trust_mean": trust[0], "trust_se": trust[1], "trust_n": trust[2],
-            "p_binomial_vs_robot": math.nan, "p_fisher_vs_robot": math.nan, "p_ttc_vs_robot": math.nan,
+            "rtlx_mean": rtlx[0],
+            "rtlx_se": rtlx[1],
+            "rtlx_n": rtlx[2],
+            "trust_mean": trust[0],
+            "trust_se": trust[1],
+            "trust_n": trust[2],
+            "p_binomial_vs_robot": math.nan,
+            "p_fisher_vs_robot": math.nan,
+            "p_ttc_vs_robot": math.nan,
         }
         if mode != CONTROL and len(control_captured):
             test = compare(mode, captured, CONTROL, control_captured, paired=False)

@@ -75,14 +75,27 @@ def run_notebook(path: str | Path, *, write: bool = False) -> list[dict[str, Any
         if printed:
             outputs.append({"output_type": "stream", "name": "stdout", "text": printed.splitlines(keepends=True)})
         if value is not None:
-            outputs.append({"output_type": "execute_result", "execution_count": count, "metadata": {},
-                            "data": {"text/plain": repr(value).splitlines(keepends=True)}})
+            outputs.append(
+                {
+                    "output_type": "execute_result",
+                    "execution_count": count,
+                    "metadata": {},
+                    "data": {"text/plain": repr(value).splitlines(keepends=True)},
+                }
+            )
         for png in _figures_as_png():
-            outputs.append({"output_type": "display_data", "metadata": {}, "data": {"image/png": png,
-                                                                                   "text/plain": ["<Figure>"]}})
+            outputs.append(
+                {"output_type": "display_data", "metadata": {}, "data": {"image/png": png, "text/plain": ["<Figure>"]}}
+            )
         cell["outputs"], cell["execution_count"] = outputs, count
-        results.append({"cell": index, "printed": printed, "value": value, "figures": sum(
-            1 for o in outputs if o["output_type"] == "display_data")})
+        results.append(
+            {
+                "cell": index,
+                "printed": printed,
+                "value": value,
+                "figures": sum(1 for o in outputs if o["output_type"] == "display_data"),
+            }
+        )
     if write:
         path.write_text(json.dumps(notebook, indent=1, ensure_ascii=False) + "\n", encoding="utf-8")
     return results

@@ -94,13 +94,28 @@ def plot_trajectory(frames: dict[str, pd.DataFrame], scenario: Scenario | str | 
         ax.plot(drone["x"], drone["y"], color="#1f5fbf", linewidth=1.4, label="drone", zorder=6)
         ax.plot(drone["x"].iloc[0], drone["y"].iloc[0], "o", color="#1f5fbf", markersize=5, zorder=7)
     if len(truth):
-        ax.plot(truth["target_x"], truth["target_y"], color="#c62828", linewidth=1.2, linestyle=":", label="target (true)",
-                zorder=6)
+        ax.plot(
+            truth["target_x"],
+            truth["target_y"],
+            color="#c62828",
+            linewidth=1.2,
+            linestyle=":",
+            label="target (true)",
+            zorder=6,
+        )
         ax.plot(truth["target_x"].iloc[0], truth["target_y"].iloc[0], "o", color="#c62828", markersize=5, zorder=7)
     if m["captured"] and len(truth):
         at = truth.loc[truth.index <= m["time_to_capture_s"]].iloc[-1]
-        ax.plot(at["target_x"], at["target_y"], "*", color="#2e7d32", markersize=16, markeredgecolor="black",
-                label=f"capture ({m['time_to_capture_s']:.0f} s)", zorder=8)
+        ax.plot(
+            at["target_x"],
+            at["target_y"],
+            "*",
+            color="#2e7d32",
+            markersize=16,
+            markeredgecolor="black",
+            label=f"capture ({m['time_to_capture_s']:.0f} s)",
+            zorder=8,
+        )
     ax.set_aspect("equal")
     ax.set_xlabel("x east (m)")
     ax.set_ylabel("y north (m)")
@@ -129,8 +144,11 @@ def plot_belief_spread(frames: dict[str, pd.DataFrame], path: str | Path) -> Pat
     for i, t in enumerate(frames["harps/decision"].index):
         ax.axvline(float(t), color="#b0b0b0", linewidth=0.6, zorder=0, label="decision" if i == 0 else None)
     answers = frames["harps/answer"]
-    styles = {"yes": ("^", "#2e7d32", "answer yes"), "no": ("v", "#c62828", "answer no"),
-              "null": ("x", "#757575", "no answer")}
+    styles = {
+        "yes": ("^", "#2e7d32", "answer yes"),
+        "no": ("v", "#c62828", "answer no"),
+        "null": ("x", "#757575", "no answer"),
+    }
     for value, (marker, color, label) in styles.items():
         ts = answers.index[answers["answer"] == value].to_numpy(dtype=float)
         if len(ts):

@@ -110,9 +110,14 @@ def analyze(paths: list[str | Path], out_dir: Path | None = None) -> tuple[pd.Da
         except (KeyError, ValueError, TypeError, AttributeError, IndexError) as exc:
             # A readable file whose messages lack what the metrics need (another harps version's
             # log, a hand-edited one): one bad file must not stop a study's worth of analysis.
-            rows.append({"session": file.stem, "file": str(file),
-                         "error": f"{file}: read, but its metrics cannot be computed ({type(exc).__name__}: {exc}); "
-                                  "was it written by another version of harps?"})
+            rows.append(
+                {
+                    "session": file.stem,
+                    "file": str(file),
+                    "error": f"{file}: read, but its metrics cannot be computed ({type(exc).__name__}: {exc}); "
+                    "was it written by another version of harps?",
+                }
+            )
             continue
         rows.append({**metrics, "error": None})
         if out is not None:
@@ -126,7 +131,7 @@ def analyze(paths: list[str | Path], out_dir: Path | None = None) -> tuple[pd.Da
 
 
 def _plot(frames: dict[str, pd.DataFrame], out: Path, stem: str, maps: dict[str, Any]) -> None:
-    """Both PNGs of one trial (imported here: matplotlib takes about half a second to import, and only plots need it)."""
+    """Both PNGs of one trial (imported here: matplotlib takes half a second to import, and only plots need it)."""
     from harps.analysis.plots import load_map, plot_belief_spread, plot_trajectory
 
     name = str(frames["session"]["scenario"].iloc[0])
@@ -163,24 +168,49 @@ def _number(value: Any, digits: int = 2) -> str:
 def _render(table: pd.DataFrame, stats: dict[str, Any]) -> Table:
     """The rich table: one row per trial, cut trials in yellow with [cut], unreadable files in red."""
     view = Table(title="harps analyze", title_style="bold")
-    for name, justify in (("session", "left"), ("outcome", "left"), ("mode", "left"), ("planner", "left"),
-                          ("dec", "right"), ("q", "right"), ("ans", "right"), ("avail", "right"), ("stmt", "right"),
-                          ("sk", "right"), ("softmax", "right"), ("compass", "right"), ("ok", "center")):
+    for name, justify in (
+        ("session", "left"),
+        ("outcome", "left"),
+        ("mode", "left"),
+        ("planner", "left"),
+        ("dec", "right"),
+        ("q", "right"),
+        ("ans", "right"),
+        ("avail", "right"),
+        ("stmt", "right"),
+        ("sk", "right"),
+        ("softmax", "right"),
+        ("compass", "right"),
+        ("ok", "center"),
+    ):
         view.add_column(name, justify=justify)  # type: ignore[arg-type]
     for row in table.to_dict(orient="records"):
         if _plain(row["error"]) is not None:
             view.add_row(Text(str(row["session"])), Text("unreadable (see below)"), style="red")
             continue
         ok = {True: "yes", False: "NO"}.get(_plain(row["consistent"]), "-")
-        cells = [str(row["session"]), outcome(row), _number(row["mode"]), _number(row["planner"]),
-                 _number(row["decisions"]), _number(row["questions"]), _number(row["answers"]),
-                 _number(row["availability"]), _number(row["statements"]), _number(row["sketches"]),
-                 _number(row["softmax_accuracy"]), _number(row["compass_accuracy"]), ok]
+        cells = [
+            str(row["session"]),
+            outcome(row),
+            _number(row["mode"]),
+            _number(row["planner"]),
+            _number(row["decisions"]),
+            _number(row["questions"]),
+            _number(row["answers"]),
+            _number(row["availability"]),
+            _number(row["statements"]),
+            _number(row["sketches"]),
+            _number(row["softmax_accuracy"]),
+            _number(row["compass_accuracy"]),
+            ok,
+        ]
         view.add_row(*(Text(c) for c in cells), style="yellow" if row["cut"] else None)
     rate = _number(stats["capture_rate"])
     mean = _number(stats["mean_time_to_capture_s"], 0)
-    view.caption = (f"{stats['n']} trials, {stats['captured']} captured (rate {rate}, mean time to capture {mean} s), "
-                    f"{stats['cut']} cut, {stats['errors']} unreadable")
+    view.caption = (
+        f"{stats['n']} trials, {stats['captured']} captured (rate {rate}, mean time to capture {mean} s), "
+        f"{stats['cut']} cut, {stats['errors']} unreadable"
+    )
     return view
 
 
@@ -245,8 +275,12 @@ def run_analyze(args: argparse.Namespace) -> int:
     if args.out:
         console.print(f"wrote {Path(args.out) / TABLE_FILE} and the plots", style="dim", highlight=False)
     if args.json:
-        line = {"trials": rows_as_json(table), "summary": {k: _plain(v) for k, v in stats.items()},
-                "modes": None if modes is None else rows_as_json(modes), "out": str(args.out) if args.out else None}
+        line = {
+            "trials": rows_as_json(table),
+            "summary": {k: _plain(v) for k, v in stats.items()},
+            "modes": None if modes is None else rows_as_json(modes),
+            "out": str(args.out) if args.out else None,
+        }
         sys.stdout.write(json.dumps(line) + "\n")
         sys.stdout.flush()
     return EXIT_FAILURE if stats["errors"] else EXIT_OK

@@ -41,6 +41,7 @@ not truncated; ``footer`` says whether the footer was read.
 from __future__ import annotations
 
 import base64
+import contextlib
 import json
 import struct
 import typing
@@ -82,7 +83,12 @@ except ImportError:  # pragma: no cover - zstandard is a dependency of mcap's wr
     _ZstdError = McapError  # type: ignore[assignment,misc]
 
 _READ_ERRORS: tuple[type[BaseException], ...] = (
-    McapError, struct.error, EOFError, _ZstdError, UnicodeDecodeError, ValueError,
+    McapError,
+    struct.error,
+    EOFError,
+    _ZstdError,
+    UnicodeDecodeError,
+    ValueError,
 )
 """What reading past a cut (or into a damaged record) raises: end of file inside a record, a
 short length field, a short compressed chunk, a garbled string or length."""
@@ -102,7 +108,9 @@ def _open_checked(path: Path) -> BinaryIO:
     if not path.exists():
         raise SessionLogError(f"{path}: no such file; give the path of a session log (.mcap) that harps wrote")
     if path.is_dir():
-        raise SessionLogError(f"{path}: is a folder, not a session log; give a .mcap file (harps analyze takes folders)")
+        raise SessionLogError(
+            f"{path}: is a folder, not a session log; give a .mcap file (harps analyze takes folders)"
+        )
     try:
         handle = open(path, "rb")  # noqa: SIM115 - closed by the caller
     except OSError as exc:
@@ -111,9 +119,12 @@ def _open_checked(path: Path) -> BinaryIO:
     if magic != MCAP_MAGIC:
         handle.close()
         if not magic:
-            raise SessionLogError(f"{path}: the file is empty; the session wrote nothing to it, so there is nothing to analyse")
+            raise SessionLogError(
+                f"{path}: the file is empty; the session wrote nothing to it, so there is nothing to analyse"
+            )
         raise SessionLogError(
-            f"{path}: not an MCAP file (it does not start with the MCAP magic bytes); give a .mcap session log that harps wrote"
+            f"{path}: not an MCAP file (it does not start with the MCAP magic bytes); "
+            "give a .mcap session log that harps wrote"
         )
     return handle
 
@@ -204,7 +215,10 @@ def _grid_payload(message: Message) -> dict[str, Any]:
     values = np.frombuffer(base64.b64decode(grid["data"]), dtype="<f4")
     rows = len(values) // columns if columns else 0
     return {
-        "t": _stamp(grid), "columns": columns, "rows": rows, "cell_m": float(grid["cell_size"]["x"]),
+        "t": _stamp(grid),
+        "columns": columns,
+        "rows": rows,
+        "cell_m": float(grid["cell_size"]["x"]),
         "probabilities": values[: rows * columns].reshape(rows, columns),
     }
 
@@ -272,18 +286,19 @@ def _frame(rows: list[dict[str, Any]], dtypes: dict[str, str | None], session: s
         times = frame.pop("t").astype("float64") if "t" in frame else np.full(len(frame), np.nan)
         frame.index = pd.Index(times, name="t")
     else:
-        frame = pd.DataFrame({name: pd.Series([], dtype=dtype or "object") for name, dtype in dtypes.items()},
-                             index=pd.Index([], dtype="float64", name="t"))
+        frame = pd.DataFrame(
+            {name: pd.Series([], dtype=dtype or "object") for name, dtype in dtypes.items()},
+            index=pd.Index([], dtype="float64", name="t"),
+        )
     for name, dtype in dtypes.items():
         if name not in frame or dtype in (None, "str") or frame[name].dtype == dtype:
             continue
         column = frame[name]
         if dtype != "float64" and column.isna().any():
             continue  # an int or flag column with gaps (a field older logs lack): leave it as read
-        try:
+        # a value the schema did not promise: keep the column as read rather than fail
+        with contextlib.suppress(TypeError, ValueError):
             frame[name] = column.astype(dtype)
-        except (TypeError, ValueError):
-            pass  # a value the schema did not promise: keep the column as read rather than fail
     frame["session"] = session
     frame.attrs.update(session=session, cut=cut)
     return frame
@@ -292,14 +307,14 @@ def _frame(rows: list[dict[str, Any]], dtypes: dict[str, str | None], session: s
 def _metadata_fields(raw: dict[str, str] | None) -> dict[str, Any]:
     """The ``harps.session`` metadata: ``seed`` and ``start_ns`` as ints, ``config`` and ``versions``
     as dicts parsed from their JSON; every other field stays the string the recorder wrote."""
-    out: dict[str, Any] = dict.fromkeys(("scenario", "scenario_name", "seed", "mode", "human", "planner", "config", "versions", "start_ns"))
+    out: dict[str, Any] = dict.fromkeys(
+        ("scenario", "scenario_name", "seed", "mode", "human", "planner", "config", "versions", "start_ns")
+    )
     for name, value in (raw or {}).items():
         out[name] = value
         if name in _JSON_INT_FIELDS or name in _JSON_DICT_FIELDS:
-            try:
+            with contextlib.suppress(ValueError):  # not JSON after all: keep the text rather than lose it
                 out[name] = json.loads(value)
-            except ValueError:
-                pass  # not JSON after all: keep the text rather than lose it
     return out
 
 
@@ -336,14 +351,27 @@ def load_session(path: str | Path) -> dict[str, pd.DataFrame]:
 
     # Console topics (camera, command, survey) only when the file has their channel.
     channel_topics = {c.topic for c in scan.channels.values()}
-    topics = set(scan.rows) | {k.TOPIC for k in EVENT_TYPES} | (channel_topics & set(_EVENT_DTYPES)) | {GRID_TOPIC, LOG_TOPIC}
+    topics = (
+        set(scan.rows)
+        | {k.TOPIC for k in EVENT_TYPES}
+        | (channel_topics & set(_EVENT_DTYPES))
+        | {GRID_TOPIC, LOG_TOPIC}
+    )
     frames: dict[str, pd.DataFrame] = {}
     for topic in sorted(topics):
         frames[frame_key(topic)] = _frame(scan.rows.get(topic, []), _channel_dtypes(scan, topic), session, cut)
     last_t = max((float(f.index.max()) for k, f in frames.items() if k.startswith("harps/") and len(f)), default=np.nan)
     info: dict[str, Any] = {
-        "file": str(file), "session": session, "cut": cut, "truncated": truncated, "ended": ended, "footer": scan.footer,
-        "cut_reason": reason, "messages": scan.messages, "skipped_messages": scan.skipped, "last_t": last_t,
+        "file": str(file),
+        "session": session,
+        "cut": cut,
+        "truncated": truncated,
+        "ended": ended,
+        "footer": scan.footer,
+        "cut_reason": reason,
+        "messages": scan.messages,
+        "skipped_messages": scan.skipped,
+        "last_t": last_t,
         "topics": sorted(c.topic for c in scan.channels.values()),
         **_metadata_fields(scan.metadata),
     }

@@ -62,8 +62,14 @@ def mcnemar_exact(a_only: int, b_only: int) -> float:
     return float(stats.binomtest(a_only, n, 0.5).pvalue)
 
 
-def compare(name_a: str, captured_a: Sequence[bool], name_b: str, captured_b: Sequence[bool], *,
-            paired: bool) -> Comparison:
+def compare(
+    name_a: str,
+    captured_a: Sequence[bool] | np.ndarray,
+    name_b: str,
+    captured_b: Sequence[bool] | np.ndarray,
+    *,
+    paired: bool,
+) -> Comparison:
     """Compare arm a with arm b. ``paired``: element i of both is the same trial seed."""
     a = np.asarray(captured_a, dtype=bool)
     b = np.asarray(captured_b, dtype=bool)
@@ -78,8 +84,19 @@ def compare(name_a: str, captured_a: Sequence[bool], name_b: str, captured_b: Se
             raise ValueError(f"paired arms need the same trials: {name_a} has {len(a)}, {name_b} {len(b)}")
         a_only = int(np.sum(a & ~b))
         b_only = int(np.sum(~a & b))
-        return Comparison(name_a, name_b, len(a), len(b), rate_a, rate_b, "mcnemar", mcnemar_exact(a_only, b_only),
-                          p_binomial, a_only, b_only)
+        return Comparison(
+            name_a,
+            name_b,
+            len(a),
+            len(b),
+            rate_a,
+            rate_b,
+            "mcnemar",
+            mcnemar_exact(a_only, b_only),
+            p_binomial,
+            a_only,
+            b_only,
+        )
     table = [[int(a.sum()), int((~a).sum())], [int(b.sum()), int((~b).sum())]]
     p = float(stats.fisher_exact(table).pvalue) if len(a) and len(b) else math.nan
     return Comparison(name_a, name_b, len(a), len(b), rate_a, rate_b, "fisher", p, p_binomial)
@@ -102,7 +119,7 @@ def cochran_armitage(successes: Sequence[int], trials: Sequence[int], scores: Se
     return z, float(2.0 * stats.norm.sf(abs(z)))
 
 
-def mann_whitney(times_a: Sequence[float], times_b: Sequence[float]) -> float:
+def mann_whitney(times_a: Sequence[float] | np.ndarray, times_b: Sequence[float] | np.ndarray) -> float:
     """Two-sided Mann-Whitney U p-value of two samples of capture times (nan if either is empty)."""
     if len(times_a) == 0 or len(times_b) == 0:
         return math.nan

@@ -26,8 +26,21 @@ from harps.analysis.statistics import (
 )
 from harps.core.studies.catalogue import Study
 
-TRIAL_COLUMNS = ("arm", "trial", "seed", "captured", "time_to_capture_s", "duration_s", "decisions", "questions",
-                 "answers", "statements", "sketches", "wall_s", "file")
+TRIAL_COLUMNS = (
+    "arm",
+    "trial",
+    "seed",
+    "captured",
+    "time_to_capture_s",
+    "duration_s",
+    "decisions",
+    "questions",
+    "answers",
+    "statements",
+    "sketches",
+    "wall_s",
+    "file",
+)
 
 
 def trials_table(results: list[dict[str, Any]]) -> pd.DataFrame:
@@ -52,21 +65,28 @@ def arm_table(study: Study, trials: pd.DataFrame) -> pd.DataFrame:
         k = int(t["captured"].sum()) if n else 0
         lo, hi = wilson_interval(k, n)
         ttc = t.loc[t["captured"].astype(bool), "time_to_capture_s"] if n else pd.Series(dtype=float)
-        rows.append({
-            "arm": arm.name, **{f"param_{p}": v for p, v in arm.params.items()},
-            "trials": n, "captured": k, "capture_rate": k / n if n else math.nan, "ci_low": lo, "ci_high": hi,
-            "ttc_mean_s": float(ttc.mean()) if len(ttc) else math.nan,
-            "ttc_median_s": float(ttc.median()) if len(ttc) else math.nan,
-            "questions_mean": float(t["questions"].mean()) if n else math.nan,
-            "sketches_mean": float(t["sketches"].mean()) if n else math.nan,
-            "paper_rate": study.paper.get(arm.name, math.nan),
-        })
+        rows.append(
+            {
+                "arm": arm.name,
+                **{f"param_{p}": v for p, v in arm.params.items()},
+                "trials": n,
+                "captured": k,
+                "capture_rate": k / n if n else math.nan,
+                "ci_low": lo,
+                "ci_high": hi,
+                "ttc_mean_s": float(ttc.mean()) if len(ttc) else math.nan,
+                "ttc_median_s": float(ttc.median()) if len(ttc) else math.nan,
+                "questions_mean": float(t["questions"].mean()) if n else math.nan,
+                "sketches_mean": float(t["sketches"].mean()) if n else math.nan,
+                "paper_rate": study.paper.get(arm.name, math.nan),
+            }
+        )
     return pd.DataFrame(rows)
 
 
 def comparisons(study: Study, trials: pd.DataFrame) -> list[tuple[Comparison, float]]:
     """Every arm against the control over the seeds both played: (capture comparison, Mann-Whitney p of TTC)."""
-    out = []
+    out: list[tuple[Comparison, float]] = []
     if not len(trials):
         return out
     control = trials[trials["arm"] == study.control].set_index("seed")
@@ -137,7 +157,14 @@ def _heatmap(study: Study, arms: pd.DataFrame, path: Path) -> None:
     for i in range(len(trues)):
         for j in range(len(assumed)):
             if np.isfinite(matrix[i, j]):
-                ax.text(j, i, f"{matrix[i, j]:.2f}", ha="center", va="center", color="white" if matrix[i, j] < 0.6 else "black")
+                ax.text(
+                    j,
+                    i,
+                    f"{matrix[i, j]:.2f}",
+                    ha="center",
+                    va="center",
+                    color="white" if matrix[i, j] < 0.6 else "black",
+                )
     ax.set_xticks(range(len(assumed)), [f"{v:g}" for v in assumed])
     ax.set_yticks(range(len(trues)), [f"{v:g}" for v in trues])
     ax.set_xlabel(f"assumed {study.name}")
@@ -157,8 +184,7 @@ def _curve(study: Study, arms: pd.DataFrame, path: Path) -> None:
     fig = Figure(figsize=(6.0, 4.0))
     ax = fig.subplots()
     rate, err = _rate_and_errors(on)
-    ax.errorbar(x, rate, yerr=err,
-                marker="o", capsize=3, color="#4c78a8", label="capture rate (95% Wilson)")
+    ax.errorbar(x, rate, yerr=err, marker="o", capsize=3, color="#4c78a8", label="capture rate (95% Wilson)")
     off = arms[arms[key].isna()]
     if len(off):
         ax.axhline(float(off["capture_rate"].iloc[0]), color="#e45756", linestyle="--", label=str(off["arm"].iloc[0]))
@@ -174,8 +200,10 @@ def _curve(study: Study, arms: pd.DataFrame, path: Path) -> None:
 def _times(study: Study, trials: pd.DataFrame, path: Path) -> None:
     fig = Figure(figsize=(max(5.0, 0.9 * len(study.arms)), 4.0))
     ax = fig.subplots()
-    data = [trials[(trials["arm"] == a.name) & trials["captured"].astype(bool)]["time_to_capture_s"].dropna().to_numpy()
-            for a in study.arms]
+    data = [
+        trials[(trials["arm"] == a.name) & trials["captured"].astype(bool)]["time_to_capture_s"].dropna().to_numpy()
+        for a in study.arms
+    ]
     labels = [a.name for a in study.arms]
     ax.boxplot([d if len(d) else [np.nan] for d in data], tick_labels=labels)
     ax.tick_params(axis="x", rotation=30 if len(labels) > 4 else 0)
@@ -217,35 +245,70 @@ def write_report(study: Study, results: list[dict[str, Any]], out_dir: Path, com
         drawer(study, arms, out_dir / "capture.png")
         _times(study, trials, out_dir / "times.png")
         plots = ["capture.png", "times.png"]
-    lines = [f"# harps study {study.name}", "", study.description, "", f"Command: `{command}`", "",
-             "| arm | trials | captured | capture rate | 95% interval | mean TTC (s) | median TTC (s) | paper |",
-             "|---|---|---|---|---|---|---|---|"]
+    lines = [
+        f"# harps study {study.name}",
+        "",
+        study.description,
+        "",
+        f"Command: `{command}`",
+        "",
+        "| arm | trials | captured | capture rate | 95% interval | mean TTC (s) | median TTC (s) | paper |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
     for _, a in arms.iterrows():
-        lines.append(f"| {a['arm']} | {a['trials']} | {a['captured']} | {_fmt(a['capture_rate'])} | "
-                     f"{_fmt(a['ci_low'])} to {_fmt(a['ci_high'])} | {_fmt(a['ttc_mean_s'], 0)} | {_fmt(a['ttc_median_s'], 0)} | "
-                     f"{_fmt(a['paper_rate'])} |")
+        lines.append(
+            f"| {a['arm']} | {a['trials']} | {a['captured']} | {_fmt(a['capture_rate'])} | "
+            f"{_fmt(a['ci_low'])} to {_fmt(a['ci_high'])} | {_fmt(a['ttc_mean_s'], 0)} | "
+            f"{_fmt(a['ttc_median_s'], 0)} | "
+            f"{_fmt(a['paper_rate'])} |"
+        )
     if tests:
-        lines += ["", f"Each arm against `{study.control}` over the same seeds: McNemar's exact test on the discordant "
-                  "trials (captured by one arm only), the paper's binomial test, and Mann-Whitney on the times to capture.",
-                  "", "| arm | rate | control rate | only arm | only control | McNemar p | binomial p | TTC p |",
-                  "|---|---|---|---|---|---|---|---|"]
+        lines += [
+            "",
+            f"Each arm against `{study.control}` over the same seeds: McNemar's exact test on the discordant "
+            "trials (captured by one arm only), the paper's binomial test, and Mann-Whitney on the times to capture.",
+            "",
+            "| arm | rate | control rate | only arm | only control | McNemar p | binomial p | TTC p |",
+            "|---|---|---|---|---|---|---|---|",
+        ]
         for c, p_ttc in tests:
-            lines.append(f"| {c.a} | {_fmt(c.rate_a)} | {_fmt(c.rate_b)} | {c.a_only} | {c.b_only} | {_p(c.p)} | "
-                         f"{_p(c.p_binomial)} | {_p(p_ttc)} |")
+            lines.append(
+                f"| {c.a} | {_fmt(c.rate_a)} | {_fmt(c.rate_b)} | {c.a_only} | {c.b_only} | {_p(c.p)} | "
+                f"{_p(c.p_binomial)} | {_p(p_ttc)} |"
+            )
     if trend_result is not None:
         what, z, p = trend_result
         direction = "rises" if z > 0 else "falls"
-        lines += ["", f"Trend (Cochran-Armitage over {what}): z = {z:.2f}, p = {_p(p)}: the capture rate {direction} "
-                  f"with {what}{'' if p < 0.05 else ' (not significantly)'}."]
+        lines += [
+            "",
+            f"Trend (Cochran-Armitage over {what}): z = {z:.2f}, p = {_p(p)}: the capture rate {direction} "
+            f"with {what}{'' if p < 0.05 else ' (not significantly)'}.",
+        ]
     lines += [""] + [f"![{p}]({p})" for p in plots]
     (out_dir / "report.md").write_text("\n".join(lines) + "\n")
     return {
         "study": study.name,
-        "arms": [{k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in row.items()}
-                 for row in arms.to_dict(orient="records")],
-        "comparisons": [{"arm": c.a, "control": c.b, "rate": c.rate_a, "control_rate": c.rate_b, "test": c.test,
-                         "p": c.p, "p_binomial": c.p_binomial, "arm_only": c.a_only, "control_only": c.b_only,
-                         "p_time_to_capture": None if not math.isfinite(t) else t} for c, t in tests],
-        "trend": None if trend_result is None else {"over": trend_result[0], "z": trend_result[1], "p": trend_result[2]},
+        "arms": [
+            {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in row.items()}
+            for row in arms.to_dict(orient="records")
+        ],
+        "comparisons": [
+            {
+                "arm": c.a,
+                "control": c.b,
+                "rate": c.rate_a,
+                "control_rate": c.rate_b,
+                "test": c.test,
+                "p": c.p,
+                "p_binomial": c.p_binomial,
+                "arm_only": c.a_only,
+                "control_only": c.b_only,
+                "p_time_to_capture": None if not math.isfinite(t) else t,
+            }
+            for c, t in tests
+        ],
+        "trend": None
+        if trend_result is None
+        else {"over": trend_result[0], "z": trend_result[1], "p": trend_result[2]},
         "report": str(out_dir / "report.md"),
     }

@@ -25,22 +25,24 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository root: the test helpers live in tests/
 
-from tests.pseudo_terminal import PseudoTerminal  # noqa: E402 - needs the path above
+from tests.pseudo_terminal import PseudoTerminal
 
 
 def harps(logs: str, *extra: str) -> list[str]:
     return [sys.executable, "-m", "harps", "--seed", "1", "--log-dir", logs, *extra]
 
 
-async def _map_build(frames: int) -> dict[str, float]:
+async def _map_build(frames: int) -> dict[str, Any]:
     from harps.app import create_app
     from harps.core.mission.session import SessionConfig
     from harps.core.mission.trial import TrialSpec
+    from harps.widgets import MapView
 
     with tempfile.TemporaryDirectory() as tmp:
         spec = TrialSpec(seed=1, session=SessionConfig(human="operator"))
@@ -50,7 +52,7 @@ async def _map_build(frames: int) -> dict[str, float]:
             app.live.execute("sketch Pond 215,330 300,300 330,230 240,190")
             app.step_seconds(30)
             await pilot.pause()
-            view = app.query_one("#map")
+            view = app.query_one(MapView)
             app.map_build_ms.clear()
             for _ in range(frames):
                 view._keys = []  # forget the previous frame: every row is drawn and turned into a strip
@@ -68,19 +70,35 @@ async def _map_build(frames: int) -> dict[str, float]:
             cached = list(app.map_build_ms)
             size = view.canvas_size
         app.live.close()
-    return {"map_cells": f"{size.width}x{size.height}", "full_median_ms": statistics.median(full),
-            "full_p95_ms": float(np.percentile(full, 95)), "fresh_heat_median_ms": statistics.median(fresh),
-            "fresh_heat_p95_ms": float(np.percentile(fresh, 95)), "cached_heat_median_ms": statistics.median(cached)}
+    return {
+        "map_cells": f"{size.width}x{size.height}",
+        "full_median_ms": statistics.median(full),
+        "full_p95_ms": float(np.percentile(full, 95)),
+        "fresh_heat_median_ms": statistics.median(fresh),
+        "fresh_heat_p95_ms": float(np.percentile(fresh, 95)),
+        "cached_heat_median_ms": statistics.median(cached),
+    }
 
 
-def _keypress(keys: int, sims: int) -> dict[str, float]:
+def _keypress(keys: int, sims: int) -> dict[str, Any]:
     """Time keys in sessions at 16x with a heavy planner; a new session when one ends."""
     latencies: list[float] = []
     seed = 1
     while len(latencies) < keys:
         with tempfile.TemporaryDirectory() as tmp:
-            argv = [sys.executable, "-m", "harps", "--seed", str(seed), "--log-dir", tmp, "--speed", "16",
-                    "--sims", str(sims)]
+            argv = [
+                sys.executable,
+                "-m",
+                "harps",
+                "--seed",
+                str(seed),
+                "--log-dir",
+                tmp,
+                "--speed",
+                "16",
+                "--sims",
+                str(sims),
+            ]
             term = PseudoTerminal(argv, tmp, 160, 50)
             try:
                 if not term.wait_for(b"fly to", 180):
@@ -101,11 +119,16 @@ def _keypress(keys: int, sims: int) -> dict[str, float]:
             finally:
                 term.close()
         seed += 1
-    return {"keys": keys, "sims": sims, "median_ms": statistics.median(latencies),
-            "p95_ms": float(np.percentile(latencies, 95)), "max_ms": max(latencies)}
+    return {
+        "keys": keys,
+        "sims": sims,
+        "median_ms": statistics.median(latencies),
+        "p95_ms": float(np.percentile(latencies, 95)),
+        "max_ms": max(latencies),
+    }
 
 
-def _steady(seconds: float, columns: int, rows: int) -> dict[str, float]:
+def _steady(seconds: float, columns: int, rows: int) -> dict[str, Any]:
     with tempfile.TemporaryDirectory() as tmp:
         term = PseudoTerminal(harps(tmp), tmp, columns, rows)
         try:
@@ -124,23 +147,36 @@ def main() -> None:
     parser.add_argument("--seconds", type=float, default=30.0, help="steady-output window per size (default 30)")
     parser.add_argument("--keys", type=int, default=30, help="keypresses timed (default 30)")
     parser.add_argument("--frames", type=int, default=50, help="map frames timed (default 50)")
-    parser.add_argument("--sims", type=int, default=20000,
-                        help="simulations per decision in the keypress test (default 20000: the planner is busy "
-                             "nearly all the time at 16x)")
+    parser.add_argument(
+        "--sims",
+        type=int,
+        default=20000,
+        help="simulations per decision in the keypress test (default 20000: the planner is busy "
+        "nearly all the time at 16x)",
+    )
     args = parser.parse_args()
     keys = _keypress(args.keys, args.sims)
-    print(f"keypress to screen while the planner runs (16x, {keys['sims']} simulations per decision): median {keys['median_ms']:.0f} ms, p95 "
-          f"{keys['p95_ms']:.0f} ms, max {keys['max_ms']:.0f} ms over {keys['keys']} keys   [target <= 100 ms]")
+    print(
+        f"keypress to screen while the planner runs (16x, {keys['sims']} simulations per decision): "
+        f"median {keys['median_ms']:.0f} ms, p95 "
+        f"{keys['p95_ms']:.0f} ms, max {keys['max_ms']:.0f} ms over {keys['keys']} keys   [target <= 100 ms]"
+    )
     for columns, rows in ((160, 50), (80, 24)):
         out = _steady(args.seconds, columns, rows)
-        print(f"steady output at 1x, heatmap on, {out['size']}: {out['kb_per_s']:.1f} KB/s over {out['seconds']:.0f} s"
-              "   [target <= 100 KB/s]")
+        print(
+            f"steady output at 1x, heatmap on, {out['size']}: {out['kb_per_s']:.1f} KB/s over {out['seconds']:.0f} s"
+            "   [target <= 100 KB/s]"
+        )
     # In process, last: a Textual app run here changes the environment its children would inherit.
     build = asyncio.run(_map_build(args.frames))
-    print(f"map frame build at 160x50 ({build['map_cells']} map cells), every row redrawn: median "
-          f"{build['full_median_ms']:.1f} ms (p95 {build['full_p95_ms']:.1f})   [target <= 25 ms]")
-    print(f"  as in a live session (changed rows only): fresh heatmap {build['fresh_heat_median_ms']:.1f} ms "
-          f"(p95 {build['fresh_heat_p95_ms']:.1f}), cached heatmap {build['cached_heat_median_ms']:.1f} ms")
+    print(
+        f"map frame build at 160x50 ({build['map_cells']} map cells), every row redrawn: median "
+        f"{build['full_median_ms']:.1f} ms (p95 {build['full_p95_ms']:.1f})   [target <= 25 ms]"
+    )
+    print(
+        f"  as in a live session (changed rows only): fresh heatmap {build['fresh_heat_median_ms']:.1f} ms "
+        f"(p95 {build['fresh_heat_p95_ms']:.1f}), cached heatmap {build['cached_heat_median_ms']:.1f} ms"
+    )
 
 
 if __name__ == "__main__":

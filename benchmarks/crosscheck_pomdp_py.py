@@ -82,7 +82,7 @@ class _Indexed:
         return self.index
 
     def __eq__(self, other: object) -> bool:
-        return type(other) is type(self) and other.index == self.index  # type: ignore[attr-defined]
+        return isinstance(other, type(self)) and other.index == self.index
 
     def __repr__(self) -> str:
         return self.name
@@ -139,7 +139,9 @@ class TigerState(pomdp_py.State):
         return self.name
 
 
-TIGER_LEFT, TIGER_RIGHT, TIGER_DONE = (TigerState(i, n) for i, n in enumerate(("tiger-left", "tiger-right", "terminal")))
+TIGER_LEFT, TIGER_RIGHT, TIGER_DONE = (
+    TigerState(i, n) for i, n in enumerate(("tiger-left", "tiger-right", "terminal"))
+)
 LISTEN, OPEN_LEFT, OPEN_RIGHT = (NamedAction(i, n) for i, n in enumerate(("listen", "open-left", "open-right")))
 HEAR_LEFT, HEAR_RIGHT, NOTHING = (NamedObservation(i, n) for i, n in enumerate(("hear-left", "hear-right", "nothing")))
 TIGER_ACTIONS = [LISTEN, OPEN_LEFT, OPEN_RIGHT]
@@ -348,7 +350,13 @@ class Problem:
 
 PROBLEMS: dict[str, Problem] = {
     "tiger": Problem(
-        "tiger", TigerTransition(), TigerObservation(), TigerReward(), tiger_legal, tiger_initial_belief, tiger_initial_state
+        "tiger",
+        TigerTransition(),
+        TigerObservation(),
+        TigerReward(),
+        tiger_legal,
+        tiger_initial_belief,
+        tiger_initial_state,
     ),
     "rocksample": Problem(
         "rocksample",
@@ -386,8 +394,9 @@ class EpisodeResult:
     actions: list[str] = field(default_factory=list)
 
 
-def update_belief(planner: pomdp_py.POMCP, agent: pomdp_py.Agent, problem: Problem, action: NamedAction,
-                  observation: NamedObservation) -> tuple[bool, bool]:
+def update_belief(
+    planner: pomdp_py.POMCP, agent: pomdp_py.Agent, problem: Problem, action: NamedAction, observation: NamedObservation
+) -> tuple[bool, bool]:
     """pomdp-py's POMCP belief update; returns (reinvigorated, deprived).
 
     ``particle_reinvigoration`` prints a line whenever it tops the node's particles up, which
@@ -405,8 +414,9 @@ def update_belief(planner: pomdp_py.POMCP, agent: pomdp_py.Agent, problem: Probl
         return True, True
 
 
-def filter_particles(prior: pomdp_py.Particles, action: NamedAction, observation: NamedObservation,
-                     problem: Problem) -> pomdp_py.Particles:
+def filter_particles(
+    prior: pomdp_py.Particles, action: NamedAction, observation: NamedObservation, problem: Problem
+) -> pomdp_py.Particles:
     """Fallback belief update for particle deprivation.
 
     First pomdp-py's own ``update_particles_belief`` (one pass of rejection filtering over the

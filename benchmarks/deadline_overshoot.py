@@ -29,7 +29,9 @@ def measure(searches: int) -> list[dict]:
     model = RockSample()
     rows = []
     for deadline in DEADLINES_S:
-        planner = POMCP(model, PlannerConfig(simulations=None, time_limit_s=deadline, exploration=20.0, reuse_tree=False))
+        planner = POMCP(
+            model, PlannerConfig(simulations=None, time_limit_s=deadline, exploration=20.0, reuse_tree=False)
+        )
         planner.warm_up()
         over, sims = [], []
         for seed in range(searches):

@@ -54,7 +54,9 @@ def main() -> None:
     for name, values in times.items():
         values.sort()
         p10, p90 = values[len(values) // 10], values[9 * len(values) // 10]
-        print(f"{name:8s} median {1e3 * statistics.median(values):6.3f} ms   p10-p90 {1e3 * p10:6.3f}-{1e3 * p90:6.3f} ms")
+        print(
+            f"{name:8s} median {1e3 * statistics.median(values):6.3f} ms   p10-p90 {1e3 * p10:6.3f}-{1e3 * p90:6.3f} ms"
+        )
 
 
 if __name__ == "__main__":

@@ -28,7 +28,9 @@ class ComparingDecisionMaker(DecisionMaker):
     """The session's decision maker, which also keeps two blind plans for every forecast."""
 
     def __init__(self, base: DecisionMaker, seed: int) -> None:
-        super().__init__(base.config, "predictive", base.min_branch_probability, base.min_branch_simulations, base.rollout)
+        super().__init__(
+            base.config, "predictive", base.min_branch_probability, base.min_branch_simulations, base.rollout
+        )
         self._blind = DecisionMaker(base.config, "blind", rollout=base.rollout)
         self._rngs = [np.random.default_rng([seed, 1]), np.random.default_rng([seed, 2])]
         self.blind_plans: list[Plan] = []
@@ -54,8 +56,12 @@ def main() -> None:
     args = parser.parse_args()
     scenario = load_scenario("default")
     config = SessionConfig(human=args.human, search=harps_search(simulations=args.sims, action_selection=args.select))
-    keys = ("predicted = blind, move", "blind = blind, move", "predicted = blind, move and question",
-            "blind = blind, move and question")
+    keys = (
+        "predicted = blind, move",
+        "blind = blind, move",
+        "predicted = blind, move and question",
+        "blind = blind, move and question",
+    )
     counts = dict.fromkeys(keys, 0)
     n = 0
     for seed in range(1, args.seeds + 1):

@@ -48,12 +48,19 @@ def write_log(path: Path, seconds: int, decision_every: int, grid: int, seed: in
     """A plausible session log of ``seconds`` simulated seconds (see the module docstring)."""
     rng = np.random.default_rng(seed)
     scenario = load_scenario("default")
-    meta = {"scenario": "default", "scenario_name": scenario.name, "seed": seed, "mode": "both", "human": "sim",
-            "planner": "predictive", "config": {"simulations": 1000, "grid_cells": grid}, "versions": versions(),
-            "start_ns": str(START_NS)}
+    meta = {
+        "scenario": "default",
+        "scenario_name": scenario.name,
+        "seed": seed,
+        "mode": "both",
+        "human": "sim",
+        "planner": "predictive",
+        "config": {"simulations": 1000, "grid_cells": grid},
+        "versions": versions(),
+        "start_ns": str(START_NS),
+    }
     decisions = questions = answers = statements = 0
-    with Recorder(path, meta, start_ns=START_NS,
-                  roads=(scenario.node_array, scenario.edge_array)) as rec:
+    with Recorder(path, meta, start_ns=START_NS, roads=(scenario.node_array, scenario.edge_array)) as rec:
         rec.write(TrialStarted(0.0, "both", "predictive", seed, "default", "sim"))
         for i, (label, (cx, cy)) in enumerate(SKETCHES.items()):
             square = _square(cx, cy, 40.0)
@@ -64,11 +71,28 @@ def write_log(path: Path, seconds: int, decision_every: int, grid: int, seed: in
             tx, ty = 500 + 200 * math.cos(t / 90), 500 + 200 * math.sin(t / 90)
             rec.write(DroneState(float(t), x, y, (t * 3) % 360.0, 15.0, t // decision_every, 0, 600.0 - t))
             rec.write(Truth(float(t), tx, ty, "road", 0))
-            rec.write(BeliefSummary(float(t), tx + 5, ty - 5, 900.0, 10.0, 800.0, 41.0, 4000.0, 0.7, "second", 0, False))
+            rec.write(
+                BeliefSummary(float(t), tx + 5, ty - 5, 900.0, 10.0, 800.0, 41.0, 4000.0, 0.7, "second", 0, False)
+            )
             if t % decision_every == 0:
-                rec.write(Decision(float(t), decisions, decisions, decisions + 1, 3, "Is the target North of Pond?",
-                                   "search", 1000, 0.012, 9, 3.2, [f"fly {k}: 3.{k} ({100 - k})" for k in range(5)],
-                                   [3, 7, 11, 15, 19], 3))
+                rec.write(
+                    Decision(
+                        float(t),
+                        decisions,
+                        decisions,
+                        decisions + 1,
+                        3,
+                        "Is the target North of Pond?",
+                        "search",
+                        1000,
+                        0.012,
+                        9,
+                        3.2,
+                        [f"fly {k}: 3.{k} ({100 - k})" for k in range(5)],
+                        [3, 7, 11, 15, 19],
+                        3,
+                    )
+                )
                 probs = rng.random(grid * grid).astype(np.float32)
                 rec.write(BeliefGrid(float(t), grid, grid, 1000.0 / grid, (probs / probs.sum()).tolist()))
                 rec.write(BeliefSummary(float(t), tx, ty, 900.0, 10.0, 800.0, 41.0, 4000.0, 0.7, "arrival", 0, False))
@@ -78,18 +102,45 @@ def write_log(path: Path, seconds: int, decision_every: int, grid: int, seed: in
                     questions += 1
                     pending = (3, decisions - 1, float(t))
             if pending is not None and t - pending[2] >= 3:
-                rec.write(AnswerGiven(float(t), pending[0], "Is the target North of Pond?", "yes", t - pending[2],
-                                      "north", "Pond", 0.4, [0.0, 0.1, 0.4, 0.1, 0.3, 0.1], tx, ty))
+                rec.write(
+                    AnswerGiven(
+                        float(t),
+                        pending[0],
+                        "Is the target North of Pond?",
+                        "yes",
+                        t - pending[2],
+                        "north",
+                        "Pond",
+                        0.4,
+                        [0.0, 0.1, 0.4, 0.1, 0.3, 0.1],
+                        tx,
+                        ty,
+                    )
+                )
                 rec.write(BeliefSummary(float(t), tx, ty, 900.0, 10.0, 800.0, 41.0, 4000.0, 0.7, "answer", 0, False))
                 answers += 1
                 pending = None
             if t % 40 == 0:
-                rec.write(StatementMade(float(t), "The target is near Woods", "near", "Woods", False, False, "sim",
-                                        0.2, [0.0, 0.2, 0.1, 0.4, 0.3, 0.2], tx, ty))
+                rec.write(
+                    StatementMade(
+                        float(t),
+                        "The target is near Woods",
+                        "near",
+                        "Woods",
+                        False,
+                        False,
+                        "sim",
+                        0.2,
+                        [0.0, 0.2, 0.1, 0.4, 0.3, 0.2],
+                        tx,
+                        ty,
+                    )
+                )
                 rec.write(BeliefSummary(float(t), tx, ty, 900.0, 10.0, 800.0, 41.0, 4000.0, 0.7, "statement", 0, False))
                 statements += 1
-        rec.write(TrialEnded(float(seconds), "timeout", False, None, decisions, questions, answers, statements,
-                             len(SKETCHES)))
+        rec.write(
+            TrialEnded(float(seconds), "timeout", False, None, decisions, questions, answers, statements, len(SKETCHES))
+        )
     return path
 
 
@@ -113,10 +164,14 @@ def main() -> None:
             load_session(path)
             times.append(time.perf_counter() - start)
         size = path.stat().st_size
-    print(f"{args.seconds} simulated s, {messages} messages ({messages / args.seconds:.1f} per simulated s), "
-          f"{size / 1024:.0f} KiB, grid {args.grid}x{args.grid} every {args.decision_every} s")
-    print(f"load_session: median {statistics.median(times) * 1000:.0f} ms over {args.repeats} "
-          f"(min {min(times) * 1000:.0f} ms, max {max(times) * 1000:.0f} ms)")
+    print(
+        f"{args.seconds} simulated s, {messages} messages ({messages / args.seconds:.1f} per simulated s), "
+        f"{size / 1024:.0f} KiB, grid {args.grid}x{args.grid} every {args.decision_every} s"
+    )
+    print(
+        f"load_session: median {statistics.median(times) * 1000:.0f} ms over {args.repeats} "
+        f"(min {min(times) * 1000:.0f} ms, max {max(times) * 1000:.0f} ms)"
+    )
 
 
 if __name__ == "__main__":

@@ -13,9 +13,11 @@ heatmap is recomputed at most every ``heat_interval_s`` wall seconds.
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import signal
 import time
 from collections import deque
+from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
@@ -29,6 +31,7 @@ from textual.events import Resize
 from textual.geometry import Size
 from textual.message import Message
 from textual.screen import Screen
+from textual.timer import Timer
 
 from harps.camera_render import camera_view, drone_view, render_view, target_in_view
 from harps.canvas import Terrain
@@ -47,7 +50,7 @@ TICK_S = 0.1
 MAX_BATCH = 8
 """Most simulated seconds one worker batch steps (a fast clock catches up in batches)."""
 HEAT_INTERVAL_S = 2.0
-"""Default wall seconds between heatmap recomputations (DESIGN section 6: 1-2 Hz at most)."""
+"""Default wall seconds between heatmap recomputations: a full repaint is 20-70 KB, so 1-2 Hz at most over SSH."""
 COMPACT_WIDTH, COMPACT_HEIGHT = 120, 36
 """Below either, the compact layout (80x24 must work)."""
 
@@ -83,8 +86,14 @@ class HarpsApp(App[None]):
         Binding("question_mark", "help", "help", show=False),
     ]
 
-    def __init__(self, live: ConsoleSession, *, clock: Literal["wall", "manual"] = "wall",
-                 heat_interval_s: float = HEAT_INTERVAL_S, show_wall_times: bool = True) -> None:
+    def __init__(
+        self,
+        live: ConsoleSession,
+        *,
+        clock: Literal["wall", "manual"] = "wall",
+        heat_interval_s: float = HEAT_INTERVAL_S,
+        show_wall_times: bool = True,
+    ) -> None:
         super().__init__()
         self.live = live
         self.clock = clock
@@ -101,7 +110,7 @@ class HarpsApp(App[None]):
         self._ended_shown = False
         self._queued: deque[str] = deque()
         self._draining = False
-        self._timer = None
+        self._timer: Timer | None = None
         self.map_build_ms: list[float] = []
         """Wall milliseconds of each map frame built (for the benchmark)."""
 
@@ -120,8 +129,12 @@ class HarpsApp(App[None]):
         yield CommandLine(lambda: self.live.labels, id="command")
 
     def on_mount(self) -> None:
-        for widget_id, title in (("#map", "map (N up)"), ("#telemetry", "telemetry"), ("#question", "question"),
-                                 ("#feed", "events")):
+        for widget_id, title in (
+            ("#map", "map (N up)"),
+            ("#telemetry", "telemetry"),
+            ("#question", "question"),
+            ("#feed", "events"),
+        ):
             set_titles(self.query_one(widget_id), title)
         self._apply_layout()
         self.query_one(CommandLine).focus()
@@ -129,10 +142,9 @@ class HarpsApp(App[None]):
             self._timer = self.set_interval(TICK_S, self._tick)
             loop = asyncio.get_running_loop()
             for sig in (signal.SIGHUP, signal.SIGTERM):
-                try:
+                # not the main thread, or no signals here
+                with contextlib.suppress(NotImplementedError, RuntimeError, ValueError):
                     loop.add_signal_handler(sig, self._hang_up)
-                except (NotImplementedError, RuntimeError, ValueError):  # not the main thread, or no signals here
-                    pass
         self.refresh_views()
 
     def on_resize(self, event: Resize) -> None:
@@ -148,10 +160,12 @@ class HarpsApp(App[None]):
         compact = size.width < COMPACT_WIDTH or size.height < COMPACT_HEIGHT
         self.main_screen.set_class(compact, "-compact")
 
-    def get_system_commands(self, screen: Screen):
+    def get_system_commands(self, screen: Screen) -> Iterable[SystemCommand]:
         yield from super().get_system_commands(screen)
         yield SystemCommand("Pause or resume", "Stop or restart the simulation clock", self.action_toggle_pause)
-        yield SystemCommand("Toggle heatmap", "Show or hide the robot's belief on the map", lambda: self.run_line("heatmap"))
+        yield SystemCommand(
+            "Toggle heatmap", "Show or hide the robot's belief on the map", lambda: self.run_line("heatmap")
+        )
         yield SystemCommand("Help", "Commands and keys", self.action_help)
         yield SystemCommand("Drone camera", "Show the drone's own camera", lambda: self.run_line("cam 0"))
         yield SystemCommand("Quit session", "End the trial and finish the log", self.action_quit_session)
@@ -240,11 +254,16 @@ class HarpsApp(App[None]):
         d = s.drone
         destination = None
         if s.decision is not None and s.action_end is not None:
-            destination = tuple(live.scenario.roads.nodes[s.decision.destination])
+            x, y = live.scenario.roads.nodes[s.decision.destination]
+            destination = (x, y)
         state = MapState(
-            drone=(d.x, d.y, d.heading_deg), trail=list(s.trail), destination=destination,
-            sketches=list(s.sketches), draft=list(s.draft),
-            heat=heat, cursor=view.cursor if view.has_focus else None,
+            drone=(d.x, d.y, d.heading_deg),
+            trail=list(s.trail),
+            destination=destination,
+            sketches=list(s.sketches),
+            draft=list(s.draft),
+            heat=heat,
+            cursor=view.cursor if view.has_focus else None,
         )
         canvas = self.painter.frame(size.width, size.height, state)
         view.show(canvas)
@@ -263,14 +282,20 @@ class HarpsApp(App[None]):
         live = self.live
         view = self.query_one("#camera", CanvasView)
         d = s.drone
-        pose = (drone_view(d.x, d.y, d.heading_deg, live.scenario.sensor) if s.camera == 0
-                else camera_view(live.scenario.cameras[s.camera - 1]))
+        pose = (
+            drone_view(d.x, d.y, d.heading_deg, live.scenario.sensor)
+            if s.camera == 0
+            else camera_view(live.scenario.cameras[s.camera - 1])
+        )
         target = None if s.truth is None else (s.truth.target_x, s.truth.target_y)
         size = view.canvas_size
         view.show(render_view(self.terrain, pose, size.width, size.height, target))
         seen = target_in_view(pose, target)
-        set_titles(view, f"cam {s.camera}: {live.camera_name(s.camera)}",
-                   "" if seen is None else f"TARGET in view, {seen:.0f} m")
+        set_titles(
+            view,
+            f"cam {s.camera}: {live.camera_name(s.camera)}",
+            "" if seen is None else f"TARGET in view, {seen:.0f} m",
+        )
 
     def on_canvas_view_resized(self, message: CanvasView.Resized) -> None:
         if message.view.id == "camera":
@@ -408,14 +433,26 @@ class HarpsApp(App[None]):
         if answers:
             self.live.answer_survey(answers)
             s = scores(answers)
-            self.notify(f"Thank you. Workload (RTLX) {s['rtlx']:.1f}; trust (MDMT) {s['mdmt_trust']:.1f}. "
-                        f"Log: {self.live.log_path}. Ctrl+Q quits.", timeout=30, markup=False)
+            self.notify(
+                f"Thank you. Workload (RTLX) {s['rtlx']:.1f}; trust (MDMT) {s['mdmt_trust']:.1f}. "
+                f"Log: {self.live.log_path}. Ctrl+Q quits.",
+                timeout=30,
+                markup=False,
+            )
         self.refresh_views()
 
 
-def create_app(scenario: Scenario, spec: TrialSpec, log_path: str | Path, *, clock: Literal["wall", "manual"] = "wall",
-               speed: float = 1.0, start_ns: int | None = None, heat_interval_s: float = HEAT_INTERVAL_S,
-               show_wall_times: bool = True) -> HarpsApp:
+def create_app(
+    scenario: Scenario,
+    spec: TrialSpec,
+    log_path: str | Path,
+    *,
+    clock: Literal["wall", "manual"] = "wall",
+    speed: float = 1.0,
+    start_ns: int | None = None,
+    heat_interval_s: float = HEAT_INTERVAL_S,
+    show_wall_times: bool = True,
+) -> HarpsApp:
     """The console for a new session of ``spec`` logged to ``log_path``."""
     live = ConsoleSession(scenario, spec, log_path, start_ns=start_ns, speed=speed)
     return HarpsApp(live, clock=clock, heat_interval_s=heat_interval_s, show_wall_times=show_wall_times)

@@ -90,8 +90,8 @@ def render_view(terrain: Terrain, view: View, columns: int, rows: int, target: t
         gy = view.y + d * np.cos(bearings)[None, :]
         region, road, inside = terrain.lookup(gx, gy)
         textures = np.array(terrain.textures + [" "], dtype="<U1")
-        sub = canvas.chars[horizon + 1:]
-        fg = canvas.fg[horizon + 1:]
+        sub = canvas.chars[horizon + 1 :]
+        fg = canvas.fg[horizon + 1 :]
         sub[:] = "."
         fg[:] = DIM
         has = (region >= 0) & inside

@@ -66,8 +66,11 @@ class Canvas:
     @classmethod
     def blank(cls, columns: int, rows: int, char: str = " ") -> Canvas:
         shape = (max(rows, 0), max(columns, 0))
-        return cls(np.full(shape, char, dtype="<U1"), np.full(shape, DEFAULT, dtype=np.int16),
-                   np.full(shape, DEFAULT, dtype=np.int16))
+        return cls(
+            np.full(shape, char, dtype="<U1"),
+            np.full(shape, DEFAULT, dtype=np.int16),
+            np.full(shape, DEFAULT, dtype=np.int16),
+        )
 
     @property
     def rows(self) -> int:

@@ -1,4 +1,4 @@
-"""The ``harps`` command line (DESIGN section 4).
+"""The ``harps`` command line: the subcommands, their options and their exit codes.
 
 Exit codes: 0 success, 2 bad input (a message on stderr says what was wrong and what to do),
 1 a failure of the run itself. ``--json`` prints one JSON object as the last stdout line.
@@ -22,7 +22,6 @@ from harps.core.errors import HarpsError
 
 EXIT_OK, EXIT_FAILURE, EXIT_USAGE = 0, 1, 2
 
-MODES = ("both", "active", "passive", "robot")
 
 class UsageError(HarpsError):
     """A mistake in the command line: reported in one line with exit code 2."""
@@ -47,7 +46,9 @@ _positive_int = _typed(int, lambda v: v >= 1, "a whole number of at least 1")
 _non_negative_int = _typed(int, lambda v: v >= 0, "a whole number of at least 0")
 _positive_float = _typed(float, lambda v: math.isfinite(v) and v > 0, "a positive number")
 _probability = _typed(float, lambda v: 0.0 <= v <= 1.0, "a number between 0 and 1")
-_clock_speed = _typed(float, lambda v: math.isfinite(v) and 0 < v <= MAX_SPEED, f"a speed above 0 and at most {MAX_SPEED:g}")
+_clock_speed = _typed(
+    float, lambda v: math.isfinite(v) and 0 < v <= MAX_SPEED, f"a speed above 0 and at most {MAX_SPEED:g}"
+)
 
 
 def _version() -> str:
@@ -65,7 +66,16 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The parser of every subcommand of the contract."""
+    """The parser of every subcommand of the contract; the defaults shown are the configurations' own."""
+    from harps.core.mission.modes import MODES
+    from harps.core.mission.session import SessionConfig
+    from harps.core.sim.human import SimulatedHumanConfig
+    from harps.core.studies.bench import PROBLEMS, BenchSettings
+
+    modes = tuple(reversed(MODES))  # both first: the default
+    mission, human, bench_defaults = SessionConfig(), SimulatedHumanConfig(), BenchSettings()
+    sims_help = f"simulations per decision (default {mission.simulations})"
+    particles_help = f"belief particles (default {mission.particles})"
     parser = _Parser(prog="harps", description="Human-assisted robotic search: planner, console, studies.")
     parser.add_argument("--version", action="version", version=f"harps {_version()}")
     sub = parser.add_subparsers(dest="command", parser_class=_Parser, metavar="COMMAND")
@@ -73,13 +83,17 @@ def build_parser() -> argparse.ArgumentParser:
     tui = sub.add_parser("tui", help="the operator console (default)")
     tui.add_argument("--scenario", metavar="PATH", help="scenario TOML file (default: the embedded scenario)")
     tui.add_argument("--seed", type=_non_negative_int, default=None, help="random seed")
-    tui.add_argument("--mode", choices=MODES, default="both", help="what the operator may do")
-    tui.add_argument("--speed", type=_clock_speed, default=1.0,
-                     help=f"simulated seconds per wall second (default 1, at most {MAX_SPEED:g})")
+    tui.add_argument("--mode", choices=modes, default="both", help="what the operator may do")
+    tui.add_argument(
+        "--speed",
+        type=_clock_speed,
+        default=1.0,
+        help=f"simulated seconds per wall second (default 1, at most {MAX_SPEED:g})",
+    )
     tui.add_argument("--log-dir", metavar="DIR", default="logs", help="folder for the session log")
     tui.add_argument("--planner", choices=("predictive", "blind"), default="predictive", help="default predictive")
-    tui.add_argument("--sims", type=_positive_int, default=None, help="simulations per decision (default 2000)")
-    tui.add_argument("--particles", type=_positive_int, default=None, help="belief particles (default 10000)")
+    tui.add_argument("--sims", type=_positive_int, default=None, help=sims_help)
+    tui.add_argument("--particles", type=_positive_int, default=None, help=particles_help)
 
     replay = sub.add_parser("replay", help="play back a logged session")
     replay.add_argument("session", metavar="SESSION.mcap")
@@ -89,33 +103,58 @@ def build_parser() -> argparse.ArgumentParser:
     script = sub.add_parser("script", help="a keyboard-driven trial from a script, headless")
     script.add_argument("script", metavar="SCRIPT", help="the script file (format: harps_tui/script.py, examples/)")
     script.add_argument("--out", metavar="FILE.mcap", help="log file (default logs/script-<name>-seed<N>.mcap)")
-    script.add_argument("--seed", type=_non_negative_int, default=None, help="session seed (default: the script's, else 0)")
+    script.add_argument(
+        "--seed", type=_non_negative_int, default=None, help="session seed (default: the script's, else 0)"
+    )
     script.add_argument("--json", action="store_true", help="print the summary as one JSON line")
 
     sim = sub.add_parser("sim", help="one headless trial with a simulated human")
     sim.add_argument("--seed", type=_non_negative_int, default=0, help="session seed (default 0)")
-    sim.add_argument("--human", choices=("sim", "none"), default="sim", help="simulated operator, or none (default sim)")
-    sim.add_argument("--mode", choices=MODES, default="both", help="what the human may do (default both)")
-    sim.add_argument("--accuracy", type=_probability, default=None, help="the simulated human's true accuracy (default 0.9)")
-    sim.add_argument("--availability", type=_probability, default=None, help="its true availability (default 0.9)")
-    sim.add_argument("--assumed-accuracy", type=_probability, default=None,
-                     help="the accuracy the robot assumes (default: the scenario's)")
-    sim.add_argument("--sketch-interval", type=_positive_float, default=None, help="mean seconds between sketches (default 60)")
+    sim.add_argument(
+        "--human", choices=("sim", "none"), default="sim", help="simulated operator, or none (default sim)"
+    )
+    sim.add_argument("--mode", choices=modes, default="both", help="what the human may do (default both)")
+    sim.add_argument(
+        "--accuracy",
+        type=_probability,
+        default=None,
+        help=f"the simulated human's true accuracy (default {human.accuracy:g})",
+    )
+    sim.add_argument(
+        "--availability",
+        type=_probability,
+        default=None,
+        help=f"its true availability (default {human.availability:g})",
+    )
+    sim.add_argument(
+        "--assumed-accuracy",
+        type=_probability,
+        default=None,
+        help="the accuracy the robot assumes (default: the scenario's)",
+    )
+    sim.add_argument(
+        "--sketch-interval",
+        type=_positive_float,
+        default=None,
+        help=f"mean seconds between sketches (default {human.sketch_interval_s:g})",
+    )
     sim.add_argument("--planner", choices=("predictive", "blind"), default="predictive", help="default predictive")
-    sim.add_argument("--sims", type=_positive_int, default=None, help="simulations per decision (default 2000)")
-    sim.add_argument("--particles", type=_positive_int, default=None, help="belief particles (default 10000)")
+    sim.add_argument("--sims", type=_positive_int, default=None, help=sims_help)
+    sim.add_argument("--particles", type=_positive_int, default=None, help=particles_help)
     sim.add_argument("--scenario", metavar="PATH", help="scenario TOML file or embedded name (default: default)")
     sim.add_argument("--out", metavar="FILE.mcap", help="log file (default logs/sim-seed<N>-<settings hash>.mcap)")
     sim.add_argument("--json", action="store_true", help="print the summary as one JSON line")
 
     study = sub.add_parser("study", help="a batch study over many trials")
-    study.add_argument("name", metavar="NAME", help="human, predictive, accuracy, availability, sketch-rate, modes, sketch-count")
+    study.add_argument(
+        "name", metavar="NAME", help="human, predictive, accuracy, availability, sketch-rate, modes, sketch-count"
+    )
     study.add_argument("--trials", type=_positive_int, default=None, help="trials per arm (default: the study's)")
     study.add_argument("--workers", type=_positive_int, default=None, help="local processes (default: one per core)")
     study.add_argument("--scheduler", metavar="ADDRESS", help="run on a Dask cluster, e.g. tcp://host:8786")
     study.add_argument("--out", metavar="DIR", help="results folder (default logs/studies)")
-    study.add_argument("--sims", type=_positive_int, default=None, help="simulations per decision (default 2000)")
-    study.add_argument("--particles", type=_positive_int, default=None, help="belief particles (default 10000)")
+    study.add_argument("--sims", type=_positive_int, default=None, help=sims_help)
+    study.add_argument("--particles", type=_positive_int, default=None, help=particles_help)
     study.add_argument("--seed", type=_positive_int, default=1, help="seed of each arm's first trial (default 1)")
     study.add_argument("--json", action="store_true", help="print the figures as one JSON line")
 
@@ -125,13 +164,31 @@ def build_parser() -> argparse.ArgumentParser:
     analyze.add_argument("--json", action="store_true")
 
     bench = sub.add_parser("bench", help="planner and filter benchmark on whole episodes")
+    bench.add_argument("--problem", choices=PROBLEMS, default="harps", help="problem (default harps)")
     bench.add_argument(
-        "--problem", choices=("harps", "rocksample", "tiger"), default="harps", help="problem (default harps)"
+        "--sims",
+        type=_positive_int,
+        default=bench_defaults.simulations,
+        help=f"simulations per decision (default {bench_defaults.simulations})",
     )
-    bench.add_argument("--sims", type=_positive_int, default=1000, help="simulations per decision (default 1000)")
-    bench.add_argument("--episodes", type=_positive_int, default=10, help="episodes to play (default 10)")
-    bench.add_argument("--particles", type=_positive_int, default=10_000, help="belief particles (default 10000)")
-    bench.add_argument("--seed", type=_non_negative_int, default=0, help="episode e uses seed + e (default 0)")
+    bench.add_argument(
+        "--episodes",
+        type=_positive_int,
+        default=bench_defaults.episodes,
+        help=f"episodes to play (default {bench_defaults.episodes})",
+    )
+    bench.add_argument(
+        "--particles",
+        type=_positive_int,
+        default=bench_defaults.particles,
+        help=f"belief particles (default {bench_defaults.particles})",
+    )
+    bench.add_argument(
+        "--seed",
+        type=_non_negative_int,
+        default=bench_defaults.seed,
+        help=f"episode e uses seed + e (default {bench_defaults.seed})",
+    )
     bench.add_argument("--exploration", type=_positive_float, default=None, help="UCB1 constant (default per problem)")
     bench.add_argument("--backup", choices=("mean", "max"), default=None, help="value backup (default per problem)")
     bench.add_argument("--json", action="store_true", help="print the figures as one JSON line")

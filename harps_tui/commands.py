@@ -107,16 +107,49 @@ class ViewCommand:
     action: str
 
 
-Command = (SketchCommand | VertexCommand | DoneCommand | UndoCommand | CancelCommand | StatementCommand
-           | AnswerCommand | CameraCommand | ClockCommand | ViewCommand)
+Command = (
+    SketchCommand
+    | VertexCommand
+    | DoneCommand
+    | UndoCommand
+    | CancelCommand
+    | StatementCommand
+    | AnswerCommand
+    | CameraCommand
+    | ClockCommand
+    | ViewCommand
+)
 
 ANSWER_WORDS: dict[str, int] = {
-    "y": YES, "yes": YES, "n": NO, "no": NO, "d": NULL, "dk": NULL, "don't know": NULL, "dont know": NULL,
+    "y": YES,
+    "yes": YES,
+    "n": NO,
+    "no": NO,
+    "d": NULL,
+    "dk": NULL,
+    "don't know": NULL,
+    "dont know": NULL,
 }
 MAX_SPEED = 64.0
 """Fastest clock: simulated seconds per wall second."""
-VERBS = ("sketch", "v", "done", "undo", "cancel", "target is", "y", "n", "d", "cam", "pause", "resume", "speed",
-         "heatmap", "help", "quit")
+VERBS = (
+    "sketch",
+    "v",
+    "done",
+    "undo",
+    "cancel",
+    "target is",
+    "y",
+    "n",
+    "d",
+    "cam",
+    "pause",
+    "resume",
+    "speed",
+    "heatmap",
+    "help",
+    "quit",
+)
 """First words of the commands, for completion and for "did you mean"."""
 _POINT = re.compile(r"^\(?(-?[0-9]*\.?[0-9]+)\s*,\s*(-?[0-9]*\.?[0-9]+)\)?$")
 SKETCH_EXAMPLE = "sketch Pond 120,340 180,360 200,300 [slow|fast|impassable|speed=0.5]"
@@ -168,7 +201,9 @@ def _parse_sketch(rest: str) -> SketchCommand:
         else:
             tail.append(w)
     if len(tail) > 1:
-        raise CommandError(f"after the vertices only one of slow, fast, impassable or speed=F may follow, got {' '.join(tail)!r}")
+        raise CommandError(
+            f"after the vertices only one of slow, fast, impassable or speed=F may follow, got {' '.join(tail)!r}"
+        )
     speed = None
     if tail:
         try:
@@ -234,8 +269,14 @@ def parse_command(text: str, labels: tuple[str, ...], cameras: int) -> Command:
     if verb == "speed":
         return _parse_speed(rest)
     simple: dict[str, Command] = {
-        "undo": UndoCommand(), "cancel": CancelCommand(), "pause": ClockCommand("pause"), "resume": ClockCommand("resume"),
-        "heatmap": ViewCommand("heatmap"), "help": ViewCommand("help"), "?": ViewCommand("help"), "quit": ViewCommand("quit"),
+        "undo": UndoCommand(),
+        "cancel": CancelCommand(),
+        "pause": ClockCommand("pause"),
+        "resume": ClockCommand("resume"),
+        "heatmap": ViewCommand("heatmap"),
+        "help": ViewCommand("help"),
+        "?": ViewCommand("help"),
+        "quit": ViewCommand("quit"),
     }
     if verb in simple:
         if rest:
@@ -257,19 +298,31 @@ def complete(text: str, labels: tuple[str, ...]) -> str | None:
     if not text or text.endswith("  "):
         return None
     lower = text.casefold()
-    for verb in ("sketch", "done", "undo", "cancel", "pause", "resume", "speed", "heatmap", "help", "quit", "cam",
-                 "target is"):
+    for verb in (
+        "sketch",
+        "done",
+        "undo",
+        "cancel",
+        "pause",
+        "resume",
+        "speed",
+        "heatmap",
+        "help",
+        "quit",
+        "cam",
+        "target is",
+    ):
         if len(lower) >= 2 and verb.startswith(lower) and verb != lower:
-            return text + verb[len(lower):]
+            return text + verb[len(lower) :]
     m = re.match(r"^(the )?target is (not |probably |not probably |probably not )?", lower)
     if m:
-        rest = lower[m.end():]
+        rest = lower[m.end() :]
         for phrase in _RELATION_PHRASES:
             if phrase.startswith(rest) and phrase != rest and rest:
-                return text + phrase[len(rest):]
+                return text + phrase[len(rest) :]
         for phrase in _RELATION_PHRASES[:6]:
             if rest.startswith(phrase + " "):
-                typed = rest[len(phrase) + 1:]
+                typed = rest[len(phrase) + 1 :]
                 return _complete_label(text, typed, labels)
         return None
     if lower.startswith("done "):
@@ -280,5 +333,5 @@ def complete(text: str, labels: tuple[str, ...]) -> str | None:
 def _complete_label(text: str, typed: str, labels: tuple[str, ...]) -> str | None:
     for label in labels:
         if label.casefold().startswith(typed) and label.casefold() != typed:
-            return text + label[len(typed):]
+            return text + label[len(typed) :]
     return None

@@ -1,9 +1,10 @@
 """A console session: the trial, its log, and what the operator's screen shows, without any UI.
 
 :class:`ConsoleSession` is shared by the live console (:mod:`harps.app`), ``harps script``
-and the tests. It owns the :class:`~harps.core.mission.session.Session` and its :class:`~harps.core.mission.recording.Recorder`
-and keeps the operator-side state: the sketch being drawn, the camera shown, the clock (paused,
-speed), the event feed, the drone's path and the latest telemetry. Every operator action arrives
+and the tests. It owns the :class:`~harps.core.mission.session.Session` and its
+:class:`~harps.core.mission.recording.Recorder` and keeps the operator-side state: the sketch
+being drawn, the camera shown, the clock (paused, speed), the event feed, the drone's path and
+the latest telemetry. Every operator action arrives
 as one line of text (:func:`harps.commands.parse_command`); map shortcuts are turned into the
 same lines, so every action is logged on ``/harps/command`` with what the console replied.
 
@@ -82,8 +83,15 @@ class Reply:
     """The line failed because of an error in harps itself, not because of what was typed."""
 
 
-_TRIAL_COMMANDS = (SketchCommand, VertexCommand, DoneCommand, UndoCommand, CancelCommand, StatementCommand,
-                   AnswerCommand)
+_TRIAL_COMMANDS = (
+    SketchCommand,
+    VertexCommand,
+    DoneCommand,
+    UndoCommand,
+    CancelCommand,
+    StatementCommand,
+    AnswerCommand,
+)
 """Commands that change what the robot is told: refused once the trial is over."""
 
 
@@ -146,7 +154,7 @@ class ConsoleView:
 
 
 def default_console_log(log_dir: str | Path, seed: int, start_ns: int) -> Path:
-    """``<dir>/session-<UTC start>-seed<N>.mcap`` (DESIGN section 5: start time + seed)."""
+    """``<dir>/session-<UTC start>-seed<N>.mcap``: start time and seed name the session."""
     stamp = time.strftime("%Y%m%dT%H%M%SZ", time.gmtime(start_ns / 1e9))
     return Path(log_dir) / f"session-{stamp}-seed{seed}.mcap"
 
@@ -154,8 +162,15 @@ def default_console_log(log_dir: str | Path, seed: int, start_ns: int) -> Path:
 class ConsoleSession:
     """A trial with an operator at the console, logged to ``log_path``."""
 
-    def __init__(self, scenario: Scenario, spec: TrialSpec, log_path: str | Path, *, start_ns: int | None = None,
-                 speed: float = 1.0) -> None:
+    def __init__(
+        self,
+        scenario: Scenario,
+        spec: TrialSpec,
+        log_path: str | Path,
+        *,
+        start_ns: int | None = None,
+        speed: float = 1.0,
+    ) -> None:
         if spec.session.human != "operator":
             spec = replace(spec, session=replace(spec.session, human="operator"))
         self.scenario = scenario
@@ -164,8 +179,13 @@ class ConsoleSession:
         self.session = Session(scenario, spec.session, seed=spec.seed)
         self.start_ns = time.time_ns() if start_ns is None else int(start_ns)
         self.log_path = Path(log_path)
-        self.recorder = Recorder(self.log_path, session_metadata(spec, scenario), self.start_ns,
-                                 roads=(scenario.node_array, scenario.edge_array), console=True)
+        self.recorder = Recorder(
+            self.log_path,
+            session_metadata(spec, scenario),
+            self.start_ns,
+            roads=(scenario.node_array, scenario.edge_array),
+            console=True,
+        )
         self.lock = threading.RLock()
         # Operator-side state: changed only with the lock held, read by the screen only through the view.
         self._draft: list[tuple[float, float]] = []
@@ -176,8 +196,9 @@ class ConsoleSession:
         self._feed: deque[FeedLine] = deque(maxlen=FEED_LINES)
         self._trail: deque[tuple[float, float]] = deque(maxlen=TRAIL_POINTS)
         x, y = scenario.roads.nodes[scenario.drone.start_node]
-        self._drone = DroneState(0.0, float(x), float(y), 0.0, 0.0, scenario.drone.start_node, 0,
-                                 float(scenario.drone.flight_time_s))
+        self._drone = DroneState(
+            0.0, float(x), float(y), 0.0, 0.0, scenario.drone.start_node, 0, float(scenario.drone.flight_time_s)
+        )
         self._truth: Truth | None = None
         self._belief: BeliefSummary | None = None
         self._decision: Decision | None = None
@@ -270,12 +291,27 @@ class ConsoleSession:
         s = self.session
         b = s.belief
         self._view = ConsoleView(
-            t=s.time, action_end=s.action_end, pending=s.pending_question, labels=s.codebook.labels,
-            sketches=tuple((sk.label, sk.vertices) for sk in s.codebook.sketches), finished=s.finished, ended=s.ended,
-            xy=b.states[:, [TARGET_X, TARGET_Y]], weights=b.weights.copy(), draft=tuple(self._draft),
-            camera=self._camera, paused=self._paused, speed=self._speed, heatmap=self._heatmap,
-            feed=tuple(self._feed), trail=tuple(self._trail), drone=self._drone, truth=self._truth,
-            belief=self._belief, decision=self._decision, survey_done=self._survey_done,
+            t=s.time,
+            action_end=s.action_end,
+            pending=s.pending_question,
+            labels=s.codebook.labels,
+            sketches=tuple((sk.label, sk.vertices) for sk in s.codebook.sketches),
+            finished=s.finished,
+            ended=s.ended,
+            xy=b.states[:, [TARGET_X, TARGET_Y]],
+            weights=b.weights.copy(),
+            draft=tuple(self._draft),
+            camera=self._camera,
+            paused=self._paused,
+            speed=self._speed,
+            heatmap=self._heatmap,
+            feed=tuple(self._feed),
+            trail=tuple(self._trail),
+            drone=self._drone,
+            truth=self._truth,
+            belief=self._belief,
+            decision=self._decision,
+            survey_done=self._survey_done,
         )
 
     # -- the clock -----------------------------------------------------------------------------
@@ -308,8 +344,10 @@ class ConsoleSession:
             except HarpsError as exc:  # a refusal: the message says what to do instead
                 reply, events = Reply(False, str(exc)), []
             except Exception as exc:  # a bug: say so, and keep the trial (and its log) going
-                reply, events = Reply(False, f"internal error, please report it ({type(exc).__name__}: {exc})",
-                                      bug=True), []
+                reply, events = (
+                    Reply(False, f"internal error, please report it ({type(exc).__name__}: {exc})", bug=True),
+                    [],
+                )
             self._log(CommandEntered(self.t, text, reply.ok, reply.message))
             if not reply.ok:
                 self._feed_line("error", f"{text}: {reply.message}")
@@ -376,7 +414,9 @@ class ConsoleSession:
             raise SessionError(f"vertex {x:g}, {y:g} is off the map (0..{area.width:g} x 0..{area.height:g})")
 
     def _sketch(self, label: str, points: list[tuple[float, float]], speed: float | None) -> tuple[str, list[Event]]:
-        sketch = make_sketch(label, np.asarray(points, dtype=np.float64), self.scenario.sketch, self.scenario.area, speed)
+        sketch = make_sketch(
+            label, np.asarray(points, dtype=np.float64), self.scenario.sketch, self.scenario.area, speed
+        )
         events = self.session.submit_sketch(sketch)
         self._draft.clear()
         meta = "" if speed is None else f", walking speed x{speed:g}"
@@ -435,6 +475,9 @@ class ConsoleSession:
         elif isinstance(event, SketchAdded):
             self._feed_line("sketch", f"sketch {event.label} added (codebook v{event.codebook_version})", event.t)
         elif isinstance(event, TrialEnded):
-            text = {"capture": f"TARGET CAPTURED at {event.t:.0f} s", "timeout": f"flight time over at {event.t:.0f} s",
-                    "stopped": f"session stopped at {event.t:.0f} s"}[event.reason]
+            text = {
+                "capture": f"TARGET CAPTURED at {event.t:.0f} s",
+                "timeout": f"flight time over at {event.t:.0f} s",
+                "stopped": f"session stopped at {event.t:.0f} s",
+            }[event.reason]
             self._feed_line("end", text, event.t)

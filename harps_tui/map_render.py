@@ -64,7 +64,9 @@ class Projection:
     def cell(self, x: float, y: float) -> tuple[int, int]:
         """(column, row) of map point (x, y); row 0 is the north edge."""
         oc, orow = self._offset
-        return int(math.floor(oc + x / self.m_per_column)), int(math.floor(orow + (self.area.height - y) / self.m_per_row))
+        return int(math.floor(oc + x / self.m_per_column)), int(
+            math.floor(orow + (self.area.height - y) / self.m_per_row)
+        )
 
     def point(self, column: int, row: int) -> tuple[float, float]:
         """Map point at the centre of a cell."""
@@ -201,10 +203,12 @@ class MapPainter:
         return canvas
 
 
-def _polygon(canvas: Canvas, proj: Projection, points: list[tuple[float, float]], fg: int, vertex: str,
-             closed: bool = True) -> None:
+def _polygon(
+    canvas: Canvas, proj: Projection, points: list[tuple[float, float]], fg: int, vertex: str, closed: bool = True
+) -> None:
     cells = [proj.cell(x, y) for x, y in points]
-    pairs = list(zip(cells, cells[1:] + cells[:1])) if closed and len(cells) > 2 else list(zip(cells, cells[1:]))
+    ends = cells[1:] + cells[:1] if closed and len(cells) > 2 else cells[1:]  # closed: the last joins the first
+    pairs = list(zip(cells, ends, strict=False))
     for a, b in pairs:
         for c, r in _line_cells(a, b):
             canvas.put(c, r, "·", fg)
@@ -239,6 +243,7 @@ def heat_cells(proj: Projection, xy: np.ndarray, weights: np.ndarray) -> np.ndar
     oc, orow = proj._offset
     cols = oc + xy[:, 0] / proj.m_per_column
     rows = orow + (proj.area.height - xy[:, 1]) / proj.m_per_row
-    hist, _, _ = np.histogram2d(rows, cols, bins=[proj.rows, proj.columns], range=[[0, proj.rows], [0, proj.columns]],
-                                weights=weights)
+    hist, _, _ = np.histogram2d(
+        rows, cols, bins=[proj.rows, proj.columns], range=[[0, proj.rows], [0, proj.columns]], weights=weights
+    )
     return hist

@@ -10,8 +10,15 @@ from rich.text import Text
 
 from harps.live import ConsoleSession, ConsoleView
 
-FEED_STYLES = {"robot": "bold cyan", "operator": "green", "answer": "cyan", "sketch": "yellow", "error": "red",
-               "info": "dim", "end": "bold magenta"}
+FEED_STYLES = {
+    "robot": "bold cyan",
+    "operator": "green",
+    "answer": "cyan",
+    "sketch": "yellow",
+    "error": "red",
+    "info": "dim",
+    "end": "bold magenta",
+}
 
 
 def status_text(live: ConsoleSession, view: ConsoleView) -> Text:
@@ -51,8 +58,10 @@ def telemetry_text(view: ConsoleView, *, compact: bool = False, wall_times: bool
     if decision is not None:
         text.append(f"action: fly to {decision.destination}{eta and ' (' + eta.strip() + ')'}\n", style="bold")
         timing = f", {decision.elapsed_s * 1000:.0f} ms" if wall_times else ""
-        text.append(f"planner: {decision.simulations} sims, {decision.source}{timing}, depth {decision.tree_depth}\n",
-                    style="dim")
+        text.append(
+            f"planner: {decision.simulations} sims, {decision.source}{timing}, depth {decision.tree_depth}\n",
+            style="dim",
+        )
         for i, line in enumerate(decision.top_actions[:top], start=1):
             text.append(f" {i}. {line}\n")
     else:

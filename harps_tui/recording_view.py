@@ -62,8 +62,9 @@ def _last(frame: pd.DataFrame, t: float) -> pd.Series | None:
 class Recording:
     """A session log for replay."""
 
-    def __init__(self, path: str | Path, frames: dict[str, pd.DataFrame] | None = None,
-                 scenario: Scenario | None = None) -> None:
+    def __init__(
+        self, path: str | Path, frames: dict[str, pd.DataFrame] | None = None, scenario: Scenario | None = None
+    ) -> None:
         self.path = Path(path)
         self.frames = frames if frames is not None else load_session(self.path)
         info = self.frames["session"].iloc[0]
@@ -96,7 +97,10 @@ class Recording:
             i = int(index)
         except (TypeError, ValueError):
             return None
-        return tuple(nodes[i]) if 0 <= i < len(nodes) else None  # type: ignore[return-value]
+        if not 0 <= i < len(nodes):
+            return None
+        x, y = nodes[i]
+        return x, y
 
     # -- the timeline --------------------------------------------------------------------------
 
@@ -110,10 +114,18 @@ class Recording:
         if len(drone):
             seen = drone["reading"] >= 1
             starts = seen & ~seen.shift(1, fill_value=False)
-            out += [Moment(t, "detection", "the drone's sensor sees the target") for t in drone.index[starts & (drone["reading"] == 1)]]
+            out += [
+                Moment(t, "detection", "the drone's sensor sees the target")
+                for t in drone.index[starts & (drone["reading"] == 1)]
+            ]
         for t, row in f["harps/trial/end"].iterrows():
-            out.append(Moment(t, "capture" if row.captured else "end",
-                              f"target captured at {t:.0f} s" if row.captured else f"trial ended ({row.reason})"))
+            out.append(
+                Moment(
+                    t,
+                    "capture" if row.captured else "end",
+                    f"target captured at {t:.0f} s" if row.captured else f"trial ended ({row.reason})",
+                )
+            )
         return sorted(out, key=lambda m: (m.t, EVENT_KINDS.index(m.kind)))
 
     def next_moment(self, t: float, current: int | None = None) -> int | None:
@@ -166,11 +178,11 @@ class Recording:
 
     def trail(self, t: float) -> list[tuple[float, float]]:
         d = _upto(self.frames["harps/drone"], t)
-        return list(zip(d["x"].astype(float), d["y"].astype(float)))
+        return list(zip(d["x"].astype(float), d["y"].astype(float), strict=False))
 
     def target_path(self, t: float) -> list[tuple[float, float]]:
         truth = _upto(self.frames["harps/truth"], t)
-        return list(zip(truth["target_x"].astype(float), truth["target_y"].astype(float)))
+        return list(zip(truth["target_x"].astype(float), truth["target_y"].astype(float), strict=False))
 
     def sketches(self, t: float) -> list[tuple[str, np.ndarray]]:
         s = _upto(self.frames["harps/sketch"], t)

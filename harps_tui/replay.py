@@ -17,7 +17,8 @@ from rich.text import Text
 from textual.app import App, ComposeResult
 from textual.binding import Binding
 from textual.containers import Horizontal, Vertical
-from textual.events import Click
+from textual.events import Click, Resize
+from textual.timer import Timer
 
 from harps.analysis.session_log import SessionLogError
 from harps.camera_render import camera_view, drone_view, render_view, target_in_view
@@ -95,7 +96,7 @@ class ReplayApp(App[None]):
         self.camera = 1 if recording.scenario.cameras else 0
         self.terrain = Terrain(recording.scenario)
         self.painter = MapPainter(recording.scenario, self.terrain)
-        self._timer = None
+        self._timer: Timer | None = None
         self._moment: int | None = None
         """Index of the moment last jumped to (so moments in one second are each reached)."""
 
@@ -112,13 +113,19 @@ class ReplayApp(App[None]):
 
     def on_mount(self) -> None:
         self.screen_stack[0].add_class("-replay")
-        for widget_id, title in (("#map", "map (N up)"), ("#telemetry", "what the robot knew"),
-                                 ("#history", "questions, answers, statements (accuracy)"), ("#timeline", "timeline")):
+        for widget_id, title in (
+            ("#map", "map (N up)"),
+            ("#telemetry", "what the robot knew"),
+            ("#history", "questions, answers, statements (accuracy)"),
+            ("#timeline", "timeline"),
+        ):
             set_titles(self.query_one(widget_id), title)
         notes = []
         if self.recording.cut:
-            notes.append(f"CUT FILE (recovered): it ends at {self.recording.duration:.0f} s without its end record: "
-                         f"{self.recording.cut_reason}")
+            notes.append(
+                f"CUT FILE (recovered): it ends at {self.recording.duration:.0f} s without its end record: "
+                f"{self.recording.cut_reason}"
+            )
         if self.recording.scenario_problem:
             notes.append(f"MAP: the embedded valley is shown, because {self.recording.scenario_problem}")
         notice = self.query_one("#notice", Panel)
@@ -128,7 +135,7 @@ class ReplayApp(App[None]):
             self._timer = self.set_interval(TICK_S, self._tick)
         self.redraw()
 
-    def on_resize(self, event) -> None:
+    def on_resize(self, event: Resize) -> None:
         compact = event.size.width < 120 or event.size.height < 36
         self.screen_stack[0].set_class(compact, "-compact")
         self.call_after_refresh(self.redraw)
@@ -223,12 +230,19 @@ class ReplayApp(App[None]):
             grid = r.grid(t)
             heat = None if grid is None else grid_cells(proj, *grid)
         state = MapState(
-            drone=pose, trail=r.trail(t), destination=destination, sketches=r.sketches(t), heat=heat,
+            drone=pose,
+            trail=r.trail(t),
+            destination=destination,
+            sketches=r.sketches(t),
+            heat=heat,
             target_path=r.target_path(t) if self.show_truth else [],
             target=(float(truth.target_x), float(truth.target_y)) if self.show_truth and truth is not None else None,
         )
         view.show(self.painter.frame(size.width, size.height, state))
-        set_titles(view, subtitle=proj.scale_bar() + ("  ◆ target (truth)" if self.show_truth else "  belief at the last decision"))
+        set_titles(
+            view,
+            subtitle=proj.scale_bar() + ("  ◆ target (truth)" if self.show_truth else "  belief at the last decision"),
+        )
 
     def _draw_camera(self) -> None:
         r, t = self.recording, self.t
@@ -260,10 +274,14 @@ class ReplayApp(App[None]):
         d = r.drone(t)
         if d is not None:
             text.append(f"drone {d.x:.0f}, {d.y:.0f} m  hdg {d.heading_deg:03.0f}°  {d.speed:.1f} m/s\n")
-            text.append(f"flight left {d.flight_time_left_s:.0f} s  sensor {['-', 'DETECTED', 'CAPTURED'][int(d.reading)]}\n")
+            text.append(
+                f"flight left {d.flight_time_left_s:.0f} s  sensor {['-', 'DETECTED', 'CAPTURED'][int(d.reading)]}\n"
+            )
         decision = r.decision(t)
         if decision is not None:
-            text.append(f"decision {decision['index']}: fly to {decision.destination} ({decision.source})\n", style="bold")
+            text.append(
+                f"decision {decision['index']}: fly to {decision.destination} ({decision.source})\n", style="bold"
+            )
             for i, line in enumerate(list(decision.top_actions)[:2], start=1):
                 text.append(f" {i}. {line}\n")
         b = r.belief(t)
@@ -294,8 +312,9 @@ class ReplayApp(App[None]):
         self.exit()
 
 
-def create_replay(path: str | Path, *, clock: Literal["wall", "manual"] = "wall", speed: float = 1.0,
-                  scenario: Scenario | None = None) -> ReplayApp:
+def create_replay(
+    path: str | Path, *, clock: Literal["wall", "manual"] = "wall", speed: float = 1.0, scenario: Scenario | None = None
+) -> ReplayApp:
     """The replay console for ``path``; :class:`SessionLogError` if it is not a session log."""
     return ReplayApp(Recording(path, scenario=scenario), clock=clock, speed=speed)
 

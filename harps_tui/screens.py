@@ -17,7 +17,10 @@ COMMAND_HELP: tuple[tuple[str, str], ...] = (
     ("v X Y", "add a vertex to the sketch being drawn"),
     ("done LABEL [slow|fast|impassable|speed=F]", "finish that sketch under a label"),
     ("undo / cancel", "drop the last vertex / the whole draft"),
-    ("target is [not] [probably] north of|south of|east of|west of|inside|near LABEL", "tell the robot where the target is"),
+    (
+        "target is [not] [probably] north of|south of|east of|west of|inside|near LABEL",
+        "tell the robot where the target is",
+    ),
     ("target is [not] on the road / target is off the road", "tell the robot how the target moves"),
     ("y / n / d", "answer the robot's question: yes, no, don't know"),
     ("cam N", "show camera N (0 = the drone's camera)"),
@@ -87,12 +90,17 @@ class ResultScreen(ModalScreen[None]):
         if self.captured:
             headline = Text(f"TARGET CAPTURED after {self.t:.0f} s", style="bold green")
         else:
-            why = {"timeout": "the flight time ran out", "stopped": "the session was stopped"}.get(self.reason, self.reason)
+            why = {"timeout": "the flight time ran out", "stopped": "the session was stopped"}.get(
+                self.reason, self.reason
+            )
             headline = Text(f"Not captured: {why} ({self.t:.0f} s)", style="bold red")
         with Vertical():
             yield Static(headline)
-            yield Static(Text(f"\nLog: {self.log_path}\n\nPress Enter for the short questionnaire "
-                              "(workload and trust, 14 items)."))
+            yield Static(
+                Text(
+                    f"\nLog: {self.log_path}\n\nPress Enter for the short questionnaire (workload and trust, 14 items)."
+                )
+            )
 
     def action_dismiss(self) -> None:  # type: ignore[override]
         self.dismiss(None)
@@ -130,7 +138,8 @@ class SurveyScreen(Screen[list[tuple[SurveyItem, float | None]]]):
         item = self.item
         title = "Workload (RTLX)" if item.instrument == "rtlx" else "Trust in the robot (MDMT)"
         self.query_one("#survey-title", Static).update(
-            Text(f"{title}: item {len(self.answers) + 1} of {len(SURVEY_ITEMS)}", style="bold"))
+            Text(f"{title}: item {len(self.answers) + 1} of {len(SURVEY_ITEMS)}", style="bold")
+        )
         scale = f"0 = {item.low} ... {SCALE_MAX} = {item.high}" + ("; na = not applicable" if item.allows_na else "")
         self.query_one("#survey-item", Static).update(Text(f"\n{item.text}\n{scale}\n"))
         self.query_one("#survey-input", Input).placeholder = f"0-{SCALE_MAX}" + (" or na" if item.allows_na else "")

@@ -32,12 +32,19 @@ import math
 import shlex
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from harps.core.errors import HarpsError
+from harps.core.mission.modes import Mode, as_mode
 from harps.core.mission.session import SessionConfig
 from harps.core.mission.trial import TrialSpec
+
+if TYPE_CHECKING:  # the app imports Textual, which only running a script needs
+    from textual.pilot import Pilot
+
+    from harps.app import HarpsApp
 
 POLICIES = ("yes", "no", "dontknow", "truth", "never")
 SCRIPT_SIZE = (160, 50)
@@ -63,7 +70,7 @@ class Script:
 
     steps: list[Step]
     seed: int | None = None
-    mode: str = "both"
+    mode: Mode = "both"
     path: str = "<script>"
 
 
@@ -112,7 +119,10 @@ def parse_script(text: str, path: str = "<script>") -> Script:
                     raise ScriptError(f"line {number}: seed must be a whole number, got {step.args[0]!r}")
                 script.seed = int(step.args[0])
             else:
-                script.mode = step.args[0]
+                try:
+                    script.mode = as_mode(step.args[0])
+                except HarpsError as exc:
+                    raise ScriptError(f"line {number}: {exc}") from None
             continue
         started = True
         if verb == "type":
@@ -139,9 +149,13 @@ def parse_script(text: str, path: str = "<script>") -> Script:
                 _number(value, step, key)
         elif verb == "survey":
             if len(step.args) != 14:
-                raise ScriptError(f"line {number}: 'survey' takes the 14 answers (6 RTLX, 8 MDMT), got {len(step.args)}")
+                raise ScriptError(
+                    f"line {number}: 'survey' takes the 14 answers (6 RTLX, 8 MDMT), got {len(step.args)}"
+                )
         else:
-            raise ScriptError(f"line {number}: unknown instruction {verb!r}; use type, keys, wait, until, answer or survey")
+            raise ScriptError(
+                f"line {number}: unknown instruction {verb!r}; use type, keys, wait, until, answer or survey"
+            )
         script.steps.append(step)
     return script
 
@@ -149,19 +163,19 @@ def parse_script(text: str, path: str = "<script>") -> Script:
 class ScriptRunner:
     """Runs a script against a headless console."""
 
-    def __init__(self, script: Script, app, seed: int) -> None:
+    def __init__(self, script: Script, app: HarpsApp, seed: int) -> None:
         self.script = script
         self.app = app
         self.policy = AnswerPolicy()
         self.rng = np.random.default_rng([seed, 0x5C])
 
-    async def run(self, pilot) -> None:
+    async def run(self, pilot: Pilot[object]) -> None:
         await pilot.pause()
         for step in self.script.steps:
             await getattr(self, f"_do_{step.verb}")(pilot, step)
         await pilot.pause()
 
-    async def _type(self, pilot, text: str) -> None:
+    async def _type(self, pilot: Pilot[object], text: str) -> None:
         from harps.widgets import CommandLine
 
         command = self.app.query_one(CommandLine)
@@ -171,7 +185,7 @@ class ScriptRunner:
         command.value = ""
         await self._send_keys(pilot, [*text, "enter"])
 
-    async def _send_keys(self, pilot, keys: list[str]) -> None:
+    async def _send_keys(self, pilot: Pilot[object], keys: list[str]) -> None:
         """Press the keys in order and wait until the console has handled them.
 
         Pilot.press waits for idle after every key (about 0.1 s each). The clock is manual, so
@@ -184,30 +198,32 @@ class ScriptRunner:
 
         for key in keys:
             printable = len(key) == 1
-            event = events.Key(key if not printable or key.isalnum() else _character_to_key(key), key if printable else None)
+            event = events.Key(
+                key if not printable or key.isalnum() else _character_to_key(key), key if printable else None
+            )
             self.app.post_message(event)
             if not (printable and isinstance(self.app.focused, Input)):
                 await pilot.pause()
         await pilot.pause()
 
-    async def _do_type(self, pilot, step: Step) -> None:
+    async def _do_type(self, pilot: Pilot[object], step: Step) -> None:
         await self._type(pilot, step.args[0])
 
-    async def _do_keys(self, pilot, step: Step) -> None:
+    async def _do_keys(self, pilot: Pilot[object], step: Step) -> None:
         await self._send_keys(pilot, list(step.args))
 
-    async def _do_wait(self, pilot, step: Step) -> None:
+    async def _do_wait(self, pilot: Pilot[object], step: Step) -> None:
         await self._run_for(pilot, float(step.args[0]))
 
-    async def _do_until(self, pilot, step: Step) -> None:
+    async def _do_until(self, pilot: Pilot[object], step: Step) -> None:
         limit = float(step.args[1]) if len(step.args) == 2 else float("inf")
         await self._run_for(pilot, limit)
 
-    async def _do_answer(self, pilot, step: Step) -> None:
+    async def _do_answer(self, pilot: Pilot[object], step: Step) -> None:
         options = dict(o.split("=", 1) for o in step.args[1:])
         self.policy = AnswerPolicy(step.args[0], float(options.get("delay", 2.0)), float(options.get("accuracy", 1.0)))
 
-    async def _do_survey(self, pilot, step: Step) -> None:
+    async def _do_survey(self, pilot: Pilot[object], step: Step) -> None:
         from harps.screens import SurveyScreen
 
         if not self.app.live.finished:
@@ -220,7 +236,7 @@ class ScriptRunner:
         if not self.app.live.survey_done:
             raise ScriptError(f"line {step.line}: the survey refused an answer; use 0-7 (na only for MDMT items)")
 
-    async def _run_for(self, pilot, seconds: float) -> None:
+    async def _run_for(self, pilot: Pilot[object], seconds: float) -> None:
         live = self.app.live
         end = live.t + seconds
         while not live.finished and live.t < end - 1e-9:
@@ -228,7 +244,7 @@ class ScriptRunner:
             await self._maybe_answer(pilot)
         await pilot.pause()
 
-    async def _maybe_answer(self, pilot) -> None:
+    async def _maybe_answer(self, pilot: Pilot[object]) -> None:
         policy, live = self.policy, self.app.live
         pending = live.pending
         if pending is None or policy.kind == "never":
@@ -271,7 +287,7 @@ def run_script(args: argparse.Namespace, usage_error: type[Exception]) -> tuple[
         raise usage_error(f"harps script: {args.script}: {exc}") from None
     seed = args.seed if args.seed is not None else (script.seed if script.seed is not None else 0)
     try:
-        spec = TrialSpec(seed=seed, session=SessionConfig(mode=script.mode, human="operator"))  # type: ignore[arg-type]
+        spec = TrialSpec(seed=seed, session=SessionConfig(mode=script.mode, human="operator"))
         scenario = spec.load()
     except (HarpsError, OSError) as exc:
         raise usage_error(f"harps script: {args.script}: {exc}") from None
@@ -282,7 +298,7 @@ def run_script(args: argparse.Namespace, usage_error: type[Exception]) -> tuple[
     runner = ScriptRunner(script, app, seed)
     failure: list[BaseException] = []
 
-    async def autopilot(pilot) -> None:
+    async def autopilot(pilot: Pilot[object]) -> None:
         try:
             await runner.run(pilot)
         except BaseException as exc:
@@ -301,4 +317,3 @@ def run_script(args: argparse.Namespace, usage_error: type[Exception]) -> tuple[
         raise failure[0]
     summary = {**app.live.session.summary(), "file": str(path), "survey": app.live.survey_done}
     return summary, 0
-

@@ -54,8 +54,9 @@ def run_sim(args: argparse.Namespace, usage_error: type[Exception]) -> tuple[dic
         config = session_config(args)
     except HarpsError as exc:
         raise usage_error(f"harps sim: {exc}") from None
-    spec = TrialSpec(seed=args.seed, session=config, scenario=args.scenario or "default",
-                     assumed_accuracy=args.assumed_accuracy)
+    spec = TrialSpec(
+        seed=args.seed, session=config, scenario=args.scenario or "default", assumed_accuracy=args.assumed_accuracy
+    )
     try:
         scenario = spec.load()
     except (HarpsError, OSError) as exc:
@@ -68,11 +69,17 @@ def run_sim(args: argparse.Namespace, usage_error: type[Exception]) -> tuple[dic
     received: list[int] = []
     previous = {s: signal.signal(s, lambda signum, _frame: received.append(signum)) for s in _STOP_SIGNALS}
     try:
-        with Progress(TextColumn("harps sim"), BarColumn(), TextColumn("{task.completed:.0f}/{task.total:.0f} simulated s"),
-                      console=err, transient=True) as progress:
+        with Progress(
+            TextColumn("harps sim"),
+            BarColumn(),
+            TextColumn("{task.completed:.0f}/{task.total:.0f} simulated s"),
+            console=err,
+            transient=True,
+        ) as progress:
             task = progress.add_task("trial", total=float(scenario.drone.flight_time_s))
-            summary = run_trial(spec, path, on_second=lambda t: progress.update(task, completed=t),
-                                should_stop=lambda: bool(received))
+            summary = run_trial(
+                spec, path, on_second=lambda t: progress.update(task, completed=t), should_stop=lambda: bool(received)
+            )
     finally:
         for s, handler in previous.items():
             signal.signal(s, handler)

@@ -34,8 +34,12 @@ DEFAULT_OUT = Path("logs") / "studies"
 
 def _command_line(args: argparse.Namespace) -> str:
     parts = ["harps study", args.name]
-    for flag, value in (("--trials", args.trials), ("--sims", args.sims), ("--particles", args.particles),
-                        ("--seed", args.seed if args.seed != 1 else None)):
+    for flag, value in (
+        ("--trials", args.trials),
+        ("--sims", args.sims),
+        ("--particles", args.particles),
+        ("--seed", args.seed if args.seed != 1 else None),
+    ):
         if value is not None:
             parts.append(f"{flag} {value}")
     return " ".join(parts)
@@ -53,35 +57,63 @@ def run_study(args: argparse.Namespace, usage_error: type[Exception]) -> int:
     tasks = study_tasks(study, trials, where, first_seed=args.seed)
     finished = sum(read_result(t) is not None for t in tasks)
     err = Console(stderr=True)
-    err.print(f"harps study {study.name}: {len(study.arms)} arms x {trials} trials = {len(tasks)} "
-              f"({finished} already done) into {where}", style="dim")
+    err.print(
+        f"harps study {study.name}: {len(study.arms)} arms x {trials} trials = {len(tasks)} "
+        f"({finished} already done) into {where}",
+        style="dim",
+    )
     t0 = time.perf_counter()
-    with Progress(TextColumn(f"study {study.name}"), BarColumn(), MofNCompleteColumn(), TextColumn("trials"),
-                  TimeElapsedColumn(), TextColumn("left"), TimeRemainingColumn(), console=err, transient=False) as progress:
+    with Progress(
+        TextColumn(f"study {study.name}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("trials"),
+        TimeElapsedColumn(),
+        TextColumn("left"),
+        TimeRemainingColumn(),
+        console=err,
+        transient=False,
+    ) as progress:
         bar = progress.add_task("trials", total=len(tasks), completed=finished)
-        results, failures = run_tasks(tasks, workers=args.workers, scheduler=args.scheduler,
-                                      on_done=lambda _task, _result: progress.advance(bar))
+        results, failures = run_tasks(
+            tasks, workers=args.workers, scheduler=args.scheduler, on_done=lambda _task, _result: progress.advance(bar)
+        )
     elapsed = time.perf_counter() - t0
     ran = len(tasks) - finished - len(failures)
     report = write_report(study, results, where, _command_line(args))
-    report.update({"trials_per_arm": trials, "ran": ran, "resumed": finished, "failed": len(failures),
-                   "elapsed_s": elapsed, "trials_per_hour": ran / elapsed * 3600 if ran and elapsed > 0 else None,
-                   "out": str(where)})
+    report.update(
+        {
+            "trials_per_arm": trials,
+            "ran": ran,
+            "resumed": finished,
+            "failed": len(failures),
+            "elapsed_s": elapsed,
+            "trials_per_hour": ran / elapsed * 3600 if ran and elapsed > 0 else None,
+            "out": str(where),
+        }
+    )
     table = Table(title=f"harps study {study.name} ({trials} trials per arm)")
     for column in ("arm", "trials", "captured", "rate", "95% interval", "mean TTC", "paper"):
         table.add_column(column, justify="left" if column == "arm" else "right")
     for arm in report["arms"]:
         rate = arm["capture_rate"]
-        table.add_row(arm["arm"], str(arm["trials"]), str(arm["captured"]), "-" if rate is None else f"{rate:.2f}",
-                      "-" if arm["ci_low"] is None else f"{arm['ci_low']:.2f}-{arm['ci_high']:.2f}",
-                      "-" if arm["ttc_mean_s"] is None else f"{arm['ttc_mean_s']:.0f} s",
-                      "-" if arm["paper_rate"] is None else f"{arm['paper_rate']:.2f}")
+        table.add_row(
+            arm["arm"],
+            str(arm["trials"]),
+            str(arm["captured"]),
+            "-" if rate is None else f"{rate:.2f}",
+            "-" if arm["ci_low"] is None else f"{arm['ci_low']:.2f}-{arm['ci_high']:.2f}",
+            "-" if arm["ttc_mean_s"] is None else f"{arm['ttc_mean_s']:.0f} s",
+            "-" if arm["paper_rate"] is None else f"{arm['paper_rate']:.2f}",
+        )
     out_console = Console()
     out_console.print(table)
     for c in report["comparisons"]:
-        out_console.print(f"{c['arm']} vs {c['control']}: {c['rate']:.2f} vs {c['control_rate']:.2f}, "
-                          f"McNemar p = {c['p']:.2g} ({c['arm_only']} vs {c['control_only']} discordant), "
-                          f"binomial p = {c['p_binomial']:.2g}")
+        out_console.print(
+            f"{c['arm']} vs {c['control']}: {c['rate']:.2f} vs {c['control_rate']:.2f}, "
+            f"McNemar p = {c['p']:.2g} ({c['arm_only']} vs {c['control_only']} discordant), "
+            f"binomial p = {c['p_binomial']:.2g}"
+        )
     if report["trend"]:
         tr = report["trend"]
         out_console.print(f"trend over {tr['over']}: z = {tr['z']:.2f}, p = {tr['p']:.2g}")

@@ -18,7 +18,8 @@ def console_spec(args: argparse.Namespace, usage_error: type[Exception]) -> Tria
     seed = args.seed if args.seed is not None else secrets.randbelow(1_000_000)
     try:
         config = SessionConfig(mode=args.mode, human="operator", planner=args.planner).with_budget(
-            simulations=args.sims, particles=args.particles)
+            simulations=args.sims, particles=args.particles
+        )
     except HarpsError as exc:
         raise usage_error(f"harps tui: {exc}") from None
     return TrialSpec(seed=seed, session=config, scenario=args.scenario or "default")
@@ -41,6 +42,6 @@ def run_tui(args: argparse.Namespace, usage_error: type[Exception]) -> int:
     finally:
         app.live.close()
     ended = app.live.ended
-    outcome = "no result" if ended is None else ("captured at %.0f s" % ended.t if ended.captured else ended.reason)
+    outcome = "no result" if ended is None else (f"captured at {ended.t:.0f} s" if ended.captured else ended.reason)
     sys.stderr.write(f"harps: session seed {spec.seed}: {outcome}; log {path}\n")
     return 0

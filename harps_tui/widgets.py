@@ -3,13 +3,14 @@ panel, the event feed and the command line with completion and history.
 
 The map and the camera draw a :class:`~harps.canvas.Canvas`; each row becomes one cached
 :class:`~textual.strip.Strip` and only rows that changed are refreshed, which keeps the terminal
-output of a steady session small (DESIGN section 6: bandwidth is the limit over SSH). Text
+output of a steady session small (over SSH, bandwidth is the limit). Text
 that comes from the operator or the scenario (labels, statements) goes into ``Text`` objects and
 segments, never through markup, so ``[red]`` in a label is shown as typed.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 from rich.segment import Segment
@@ -34,8 +35,9 @@ def _style(fg: int, bg: int) -> Style:
     key = (fg, bg)
     style = _STYLES.get(key)
     if style is None:
-        style = _STYLES[key] = Style(color=None if fg == DEFAULT else PALETTE[fg],
-                                     bgcolor=None if bg == DEFAULT else PALETTE[bg])
+        style = _STYLES[key] = Style(
+            color=None if fg == DEFAULT else PALETTE[fg], bgcolor=None if bg == DEFAULT else PALETTE[bg]
+        )
     return style
 
 
@@ -95,7 +97,7 @@ class CanvasView(Widget):
             if changed:
                 fresh = canvas_strips(Canvas(canvas.chars[changed], canvas.fg[changed], canvas.bg[changed]))
                 width = self.size.width
-                for r, strip in zip(changed, fresh):
+                for r, strip in zip(changed, fresh, strict=False):
                     self._strips[r] = strip
                     self.refresh(Region(0, r, width, 1))
                 self._keys = keys
@@ -204,7 +206,7 @@ class MapView(CanvasView, can_focus=True):
 class CommandSuggester(Suggester):
     """Inline completion of commands, statements and labels (right arrow accepts)."""
 
-    def __init__(self, labels: callable) -> None:  # type: ignore[valid-type]
+    def __init__(self, labels: Callable[[], tuple[str, ...]]) -> None:
         super().__init__(use_cache=False, case_sensitive=True)
         self._labels = labels
 
@@ -224,10 +226,14 @@ class CommandLine(Input):
     class Leave(Message):
         """Esc: move focus to the map."""
 
-    def __init__(self, labels: callable, *, id: str | None = None) -> None:  # type: ignore[valid-type]
+    def __init__(self, labels: Callable[[], tuple[str, ...]], *, id: str | None = None) -> None:
         # select_on_focus off: coming back from the map must not let the next key replace the line.
-        super().__init__(placeholder="type a command (help lists them); Esc: map keys", suggester=CommandSuggester(labels),
-                         id=id, select_on_focus=False)
+        super().__init__(
+            placeholder="type a command (help lists them); Esc: map keys",
+            suggester=CommandSuggester(labels),
+            id=id,
+            select_on_focus=False,
+        )
         self.history: list[str] = []
         self._recall: int | None = None
 

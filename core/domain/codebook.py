@@ -81,7 +81,9 @@ def parse_speed(word: str) -> float | None:
         if value <= MAX_SPEED_FACTOR:
             return value
         raise SketchError(f"speed={value:g} is too fast: use a factor between 0 and {MAX_SPEED_FACTOR:g}")
-    raise SketchError(f"unknown sketch metadata {word!r}: use slow, fast, impassable or speed=X (0 to {MAX_SPEED_FACTOR:g})")
+    raise SketchError(
+        f"unknown sketch metadata {word!r}: use slow, fast, impassable or speed=X (0 to {MAX_SPEED_FACTOR:g})"
+    )
 
 
 @dataclass(frozen=True)
@@ -181,7 +183,9 @@ class SemanticParams(NamedTuple):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _relation_in_frame(relation, weights, n_classes, compass_steepness, u, v):
+def _relation_in_frame(
+    relation: int, weights: np.ndarray, n_classes: int, compass_steepness: float, u: float, v: float
+) -> float:
     """``p(relation | u, v)`` for a sketch's relation at frame point (u, v) (not the mode relation).
 
     Inside and Near are the interior class of their softmax model (``weights``: the polygon's, or
@@ -189,13 +193,13 @@ def _relation_in_frame(relation, weights, n_classes, compass_steepness, u, v):
     softmax. Inlined into its callers, so the per-particle loop below makes no calls.
     """
     inside = class_probability(weights, n_classes, 0, u, v)
-    if relation == INSIDE or relation == NEAR:
+    if relation == INSIDE or relation == NEAR:  # noqa: SIM109 - two comparisons compile simpler than a tuple test
         return inside
     return (1.0 - inside) * compass_probability(compass_steepness, relation - FIRST_COMPASS, u, v)
 
 
 @njit(cache=True, nogil=True)
-def relation_truth(sp, question, x, y, mode):
+def relation_truth(sp: SemanticParams, question: int, x: float, y: float, mode: float) -> float:
     """The truth model ``p(s)`` of a question's relation for a target at (x, y) in ``mode``.
 
     The compiled counterpart of :meth:`~harps.core.domain.softmax.RelationModel.probability`
@@ -214,7 +218,7 @@ def relation_truth(sp, question, x, y, mode):
 
 
 @refcount_free
-def relation_truths(sp, question, states, out):
+def relation_truths(sp: SemanticParams, question: int, states: np.ndarray, out: np.ndarray) -> None:
     """:func:`relation_truth` for every row of ``states``, into ``out``.
 
     Compiled without reference counting: numba would otherwise count the codebook's arrays on
@@ -240,7 +244,7 @@ def relation_truths(sp, question, states, out):
 
 
 @njit(cache=True, nogil=True)
-def state_truth(sp, question, s):
+def state_truth(sp: SemanticParams, question: int, s: np.ndarray) -> float:
     """:func:`relation_truth` for the target of state vector ``s``."""
     return relation_truth(sp, question, s[TARGET_X], s[TARGET_Y], s[MODE])
 

@@ -63,7 +63,7 @@ def _convert(tp: Any, value: Any, source: str, where: str) -> Any:
         if not isinstance(value, str):
             raise ConfigError(source, where, f"expected a string, got {value!r}")
         return value
-    if dataclasses.is_dataclass(tp):
+    if isinstance(tp, type) and dataclasses.is_dataclass(tp):
         if not isinstance(value, dict):
             raise ConfigError(source, where, f"expected a table, got {value!r}")
         return from_table(tp, value, source, where)
@@ -75,11 +75,11 @@ def _convert(tp: Any, value: Any, source: str, where: str) -> Any:
             return tuple(_convert(args[0], v, source, f"{where}[{i}]") for i, v in enumerate(value))
         if len(value) != len(args):
             raise ConfigError(source, where, f"expected an array of {len(args)} values, got {value!r}")
-        return tuple(_convert(a, v, source, f"{where}[{i}]") for i, (a, v) in enumerate(zip(args, value)))
+        return tuple(_convert(a, v, source, f"{where}[{i}]") for i, (a, v) in enumerate(zip(args, value, strict=True)))
     if origin is typing.Union or str(origin) == "<class 'types.UnionType'>":
-        args = [a for a in typing.get_args(tp) if a is not type(None)]
-        if len(args) == 1:
-            return _convert(args[0], value, source, where)
+        options = [a for a in typing.get_args(tp) if a is not type(None)]
+        if len(options) == 1:
+            return _convert(options[0], value, source, where)
     raise TypeError(f"unsupported configuration field type {tp!r} at {where}")
 
 
@@ -92,9 +92,7 @@ def from_table(cls: type[T], table: dict[str, Any], source: str, where: str = ""
         if key not in fields:
             near = difflib.get_close_matches(key, list(fields), n=1)
             hint = f" (did you mean {near[0]!r}?)" if near else ""
-            raise ConfigError(
-                source, _join(where, key), f"unknown key{hint}; expected one of: {', '.join(fields)}"
-            )
+            raise ConfigError(source, _join(where, key), f"unknown key{hint}; expected one of: {', '.join(fields)}")
         values[key] = _convert(hints[key], value, source, _join(where, key))
     for name, f in fields.items():
         if name not in values and f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:

@@ -94,13 +94,24 @@ def motion_params(
     vertices, sizes, boxes, fac = region_arrays(polygons, factors)
     t = target
     return MotionParams(
-        nodes=roads.nodes, adj_start=roads.adj_start, adj=roads.adj, edges=roads.edges,
-        region_vertices=vertices, region_sizes=sizes, region_boxes=boxes, region_factors=fac,
-        road_speed_mean=float(t.road_speed_mean), road_speed_sd=float(t.road_speed_sd),
-        foot_speed_mean=float(t.foot_speed_mean), foot_speed_sd=float(t.foot_speed_sd),
-        min_speed=float(t.min_speed), leave_road_per_s=float(t.leave_road_per_s),
-        foot_goal_min=float(t.foot_goal_min_m), foot_goal_max=float(t.foot_goal_max_m),
-        width=float(area.width), height=float(area.height),
+        nodes=roads.nodes,
+        adj_start=roads.adj_start,
+        adj=roads.adj,
+        edges=roads.edges,
+        region_vertices=vertices,
+        region_sizes=sizes,
+        region_boxes=boxes,
+        region_factors=fac,
+        road_speed_mean=float(t.road_speed_mean),
+        road_speed_sd=float(t.road_speed_sd),
+        foot_speed_mean=float(t.foot_speed_mean),
+        foot_speed_sd=float(t.foot_speed_sd),
+        min_speed=float(t.min_speed),
+        leave_road_per_s=float(t.leave_road_per_s),
+        foot_goal_min=float(t.foot_goal_min_m),
+        foot_goal_max=float(t.foot_goal_max_m),
+        width=float(area.width),
+        height=float(area.height),
     )
 
 
@@ -111,7 +122,9 @@ def start_drone(states: np.ndarray, node: int, roads: RoadMap) -> None:
     states[:, DRONE_X], states[:, DRONE_Y] = roads.nodes[node]
 
 
-def region_arrays(polygons: Sequence[np.ndarray], factors: Sequence[float]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def region_arrays(
+    polygons: Sequence[np.ndarray], factors: Sequence[float]
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Pack polygons and their speed factors for :class:`MotionParams` (empty arrays when none)."""
     count = len(polygons)
     width = max((len(p) for p in polygons), default=1)
@@ -127,7 +140,7 @@ def region_arrays(polygons: Sequence[np.ndarray], factors: Sequence[float]) -> t
 
 
 @njit(cache=True, nogil=True)
-def speed_factor(mp, x, y):
+def speed_factor(mp: MotionParams, x: float, y: float) -> float:
     """The smallest walking speed factor of the regions containing (x, y); 1 outside all of them."""
     factor = 1.0
     for r in range(mp.region_sizes.shape[0]):
@@ -140,7 +153,7 @@ def speed_factor(mp, x, y):
 
 
 @njit(cache=True, nogil=True)
-def _enters_barrier(mp, x0, y0, x1, y1):
+def _enters_barrier(mp: MotionParams, x0: float, y0: float, x1: float, y1: float) -> bool:
     """True when (x1, y1) lies in an impassable region that (x0, y0) is not in."""
     blocked = False
     for r in range(mp.region_sizes.shape[0]):
@@ -156,12 +169,12 @@ def _enters_barrier(mp, x0, y0, x1, y1):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _draw_speed(mean, sd, lo, rng):
+def _draw_speed(mean: float, sd: float, lo: float, rng: np.random.Generator) -> float:
     return max(lo, mean + sd * rng.standard_normal())
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _pick_goal(mp, s, rng):
+def _pick_goal(mp: MotionParams, s: np.ndarray, rng: np.random.Generator) -> bool:
     """Set an off-road walking goal around the target; False when every try fell in a barrier or off the map."""
     x = s[TARGET_X]
     y = s[TARGET_Y]
@@ -178,7 +191,7 @@ def _pick_goal(mp, s, rng):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _next_road(mp, s, rng):
+def _next_road(mp: MotionParams, s: np.ndarray, rng: np.random.Generator) -> None:
     """At intersection EDGE_TO: pick the next road at random, not back the way it came unless a dead end."""
     here = int(s[EDGE_TO])
     came = int(s[EDGE_FROM])
@@ -207,7 +220,7 @@ def _next_road(mp, s, rng):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _drive(mp, s, distance, rng):
+def _drive(mp: MotionParams, s: np.ndarray, distance: float, rng: np.random.Generator) -> None:
     """Drive ``distance`` metres along the roads, turning at intersections."""
     legs = 0
     arrived = False
@@ -230,7 +243,7 @@ def _drive(mp, s, distance, rng):
 
 
 @njit(cache=True, nogil=True)
-def nearest_road_point(mp, x, y):
+def nearest_road_point(mp: MotionParams, x: float, y: float) -> tuple[float, float, int]:
     """The closest point on any road to (x, y): (px, py, edge index)."""
     best = np.inf
     bx = x
@@ -257,7 +270,7 @@ def nearest_road_point(mp, x, y):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _walk(mp, s, dt, rng):
+def _walk(mp: MotionParams, s: np.ndarray, dt: float, rng: np.random.Generator) -> None:
     """Walk towards the goal for ``dt`` seconds; switch phase on arrival."""
     x = s[TARGET_X]
     y = s[TARGET_Y]
@@ -296,7 +309,7 @@ def _walk(mp, s, dt, rng):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def move_target(mp, s, dt, rng):
+def move_target(mp: MotionParams, s: np.ndarray, dt: float, rng: np.random.Generator) -> None:
     """Advance the target in state ``s`` by ``dt`` seconds (at most one second: the sub-step)."""
     walking = s[MODE] != ROAD
     if not walking:
@@ -314,14 +327,18 @@ def move_target(mp, s, dt, rng):
 
 
 @refcount_free
-def move_targets(mp, states, dt, rng):
+def move_targets(mp: MotionParams, states: np.ndarray, dt: float, rng: np.random.Generator) -> None:
     """:func:`move_target` for every row of ``states`` (the filter's prediction step)."""
     for i in range(states.shape[0]):
         move_target(mp, states[i], dt, rng)
 
 
 def sample_road_targets(
-    mp: MotionParams, n: int, rng: np.random.Generator, avoid: tuple[float, float] | None = None, min_distance: float = 0.0
+    mp: MotionParams,
+    n: int,
+    rng: np.random.Generator,
+    avoid: tuple[float, float] | None = None,
+    min_distance: float = 0.0,
 ) -> np.ndarray:
     """``n`` target states on the roads, uniform by length, driving in a random direction.
 

@@ -25,6 +25,7 @@ from harps.core.domain.dynamics import (
     ZONES_CAPTURED,
     ZONES_DETECTED,
     ZONES_NONE,
+    MotionParams,
     move_target,
 )
 from harps.core.domain.scenario import SensorConfig
@@ -32,7 +33,9 @@ from harps.core.domain.sensors import ZONE_CAPTURED, ZONE_DETECTED, view_zone
 from harps.core.pomdp.kernel import refcount_free
 
 # Columns of a flight record row (one row per simulated sub-step).
-REC_TIME, REC_DRONE_X, REC_DRONE_Y, REC_HEADING_X, REC_HEADING_Y, REC_TARGET_X, REC_TARGET_Y, REC_ZONE, REC_MODE = range(9)
+REC_TIME, REC_DRONE_X, REC_DRONE_Y, REC_HEADING_X, REC_HEADING_Y, REC_TARGET_X, REC_TARGET_Y, REC_ZONE, REC_MODE = (
+    range(9)
+)
 RECORD_COLUMNS = 9
 
 
@@ -51,8 +54,12 @@ class SensorParams(NamedTuple):
 
 def sensor_params(sensor: SensorConfig) -> SensorParams:
     """Sensor parameters from the scenario's values."""
-    return SensorParams(math.cos(math.radians(sensor.cone_deg / 2.0)), float(sensor.capture_m), float(sensor.detect_m),
-                        float(sensor.accuracy))
+    return SensorParams(
+        math.cos(math.radians(sensor.cone_deg / 2.0)),
+        float(sensor.capture_m),
+        float(sensor.detect_m),
+        float(sensor.accuracy),
+    )
 
 
 @dataclass(frozen=True)
@@ -78,12 +85,18 @@ class FlightObservation:
         return int(len(self.times))
 
     @classmethod
-    def from_record(cls, destination: int, record: np.ndarray, readings: np.ndarray, captured: bool,
-                    timed_out: bool) -> FlightObservation:
+    def from_record(
+        cls, destination: int, record: np.ndarray, readings: np.ndarray, captured: bool, timed_out: bool
+    ) -> FlightObservation:
         """The robot's part of a flight record (the ``REC_*`` columns other than the target's)."""
-        return cls(int(destination), record[:, REC_TIME].copy(),
-                   record[:, [REC_DRONE_X, REC_DRONE_Y, REC_HEADING_X, REC_HEADING_Y]].copy(),
-                   np.asarray(readings, dtype=np.int64), bool(captured), bool(timed_out))
+        return cls(
+            int(destination),
+            record[:, REC_TIME].copy(),
+            record[:, [REC_DRONE_X, REC_DRONE_Y, REC_HEADING_X, REC_HEADING_Y]].copy(),
+            np.asarray(readings, dtype=np.int64),
+            bool(captured),
+            bool(timed_out),
+        )
 
 
 def no_record() -> np.ndarray:
@@ -92,7 +105,17 @@ def no_record() -> np.ndarray:
 
 
 @refcount_free
-def fly(mp, sensor, flight_time, nodes, s, dest, speed, rng, record):
+def fly(
+    mp: MotionParams,
+    sensor: SensorParams,
+    flight_time: float,
+    nodes: np.ndarray,
+    s: np.ndarray,
+    dest: int,
+    speed: float,
+    rng: np.random.Generator,
+    record: np.ndarray,
+) -> tuple[bool, bool, float, int]:
     """Fly the drone in ``s`` to node ``dest`` at ``speed``, moving the target every second.
 
     Writes the zone counts of the flight into ``s`` and, when ``record`` has rows, one row per
@@ -122,8 +145,17 @@ def fly(mp, sensor, flight_time, nodes, s, dest, speed, rng, record):
         travelled = min(speed * elapsed, length)
         s[DRONE_X] = x0 + hx * travelled
         s[DRONE_Y] = y0 + hy * travelled
-        zone = view_zone(s[DRONE_X], s[DRONE_Y], hx, hy, s[TARGET_X], s[TARGET_Y],
-                         sensor.cos_half_cone, sensor.capture_m, sensor.detect_m)
+        zone = view_zone(
+            s[DRONE_X],
+            s[DRONE_Y],
+            hx,
+            hy,
+            s[TARGET_X],
+            s[TARGET_Y],
+            sensor.cos_half_cone,
+            sensor.capture_m,
+            sensor.detect_m,
+        )
         if steps < record.shape[0]:
             row = record[steps]
             row[REC_TIME] = s[TIME]

@@ -1,8 +1,8 @@
 """Plane geometry for sketches and terrain: convex hulls, hull reduction, polygon checks, containment.
 
 Polygons are (n, 2) float64 arrays of vertices in order, counter-clockwise, never repeating
-the first vertex at the end (the original research code closed its polygons by repeating
-it, which gave the softmax model a degenerate zero-length edge).
+the first vertex at the end: a repeated closing vertex would give the softmax model a
+degenerate zero-length edge.
 """
 
 from __future__ import annotations
@@ -75,7 +75,7 @@ def deflection_angles(polygon: np.ndarray) -> np.ndarray:
 
 
 def reduce_hull(hull: np.ndarray, target: int) -> np.ndarray:
-    """Sequential convex hull reduction (paper, Algorithm 1): drop the vertex of least deflection until ``target`` remain.
+    """Sequential convex hull reduction (paper, Algorithm 1): drop the least deflected vertex until ``target`` remain.
 
     A hull with ``target`` vertices or fewer is returned unchanged. Removing vertices of a
     convex polygon keeps it convex; ties go to the lowest index, so the result is deterministic.
@@ -118,7 +118,7 @@ def bearing_deg(dx: float, dy: float) -> float:
 
 
 @njit(cache=True, nogil=True)
-def point_in_polygon(x, y, vertices, n):
+def point_in_polygon(x: float, y: float, vertices: np.ndarray, n: int) -> bool:
     """Even-odd ray casting for the first ``n`` rows of ``vertices``; works for non-convex polygons."""
     inside = False
     j = n - 1
@@ -127,9 +127,8 @@ def point_in_polygon(x, y, vertices, n):
         yi = vertices[i, 1]
         xj = vertices[j, 0]
         yj = vertices[j, 1]
-        if (yi > y) != (yj > y):
-            if x < (xj - xi) * (y - yi) / (yj - yi) + xi:
-                inside = not inside
+        if (yi > y) != (yj > y) and x < (xj - xi) * (y - yi) / (yj - yi) + xi:
+            inside = not inside
         j = i
     return inside
 
@@ -146,7 +145,7 @@ def distance_to_polygon(x: float, y: float, polygon: np.ndarray) -> float:
 
 
 @njit(cache=True, nogil=True)
-def points_in_polygon(points, vertices):
+def points_in_polygon(points: np.ndarray, vertices: np.ndarray) -> np.ndarray:
     """Containment of every row of ``points`` in one polygon."""
     out = np.empty(points.shape[0], dtype=np.bool_)
     n = vertices.shape[0]

@@ -117,13 +117,15 @@ class HarpsParams(NamedTuple):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def draw_drone_speed(p, rng):
+def draw_drone_speed(p: HarpsParams, rng: np.random.Generator) -> float:
     """A macro-action's flight speed."""
     return max(p.drone_min_speed, p.drone_speed_mean + p.drone_speed_sd * rng.standard_normal())
 
 
 @refcount_free
-def _gen(p, s, a, rng, sp):
+def _gen(
+    p: HarpsParams, s: np.ndarray, a: int, rng: np.random.Generator, sp: np.ndarray
+) -> tuple[int, float, bool, float]:
     move = a // p.slots
     q = a % p.slots
     dest = p.moves[int(s[DRONE_NODE]), move]
@@ -133,7 +135,9 @@ def _gen(p, s, a, rng, sp):
         reward = p.question_reward
         question = p.offered[q - 1]
         if question >= 0:
-            answer = sample_answer(state_truth(p.semantic, question, s), p.assumed_accuracy, p.assumed_availability, rng)
+            answer = sample_answer(
+                state_truth(p.semantic, question, s), p.assumed_accuracy, p.assumed_availability, rng
+            )
     if dest < 0:  # an illegal move slot: the planner never takes it; stay put for a second
         sp[TIME] += 1.0
         return N_READINGS * answer, reward, sp[TIME] >= p.flight_time, 1.0
@@ -141,31 +145,40 @@ def _gen(p, s, a, rng, sp):
         p.motion, p.sensor, p.flight_time, p.motion.nodes, sp, dest, draw_drone_speed(p, rng), rng, p.record
     )
     if captured:
-        return ZONE_CAPTURED + N_READINGS * answer, reward + p.capture_reward * np.exp(p.log_discount * elapsed), True, elapsed
+        return (
+            ZONE_CAPTURED + N_READINGS * answer,
+            reward + p.capture_reward * np.exp(p.log_discount * elapsed),
+            True,
+            elapsed,
+        )
     reading = sample_flight_reading(sp[ZONES_NONE], sp[ZONES_DETECTED], sp[ZONES_CAPTURED], p.sensor.accuracy, rng)
     return reading + N_READINGS * answer, reward, timed_out, max(elapsed, 1e-6)
 
 
 @refcount_free
-def answer_likelihood(p, s, q, answer):
+def answer_likelihood(p: HarpsParams, s: np.ndarray, q: int, answer: int) -> float:
     """``P(answer | s)`` for question slot ``q`` (slot 0: only Null is possible)."""
     if q == 0 or p.offered[q - 1] < 0:
         return 1.0 if answer == NULL else 0.0
-    return answer_probability(answer, state_truth(p.semantic, p.offered[q - 1], s), p.assumed_accuracy, p.assumed_availability)
+    return answer_probability(
+        answer, state_truth(p.semantic, p.offered[q - 1], s), p.assumed_accuracy, p.assumed_availability
+    )
 
 
 @refcount_free
-def _obs_prob(p, s, a, sp, o):
+def _obs_prob(p: HarpsParams, s: np.ndarray, a: int, sp: np.ndarray, o: int) -> float:
     reading = o % N_READINGS
     answer = o // N_READINGS
     pa = answer_likelihood(p, s, a % p.slots, answer)
     if pa == 0.0:
         return 0.0
-    return pa * flight_reading_probability(reading, sp[ZONES_NONE], sp[ZONES_DETECTED], sp[ZONES_CAPTURED], p.sensor.accuracy)
+    return pa * flight_reading_probability(
+        reading, sp[ZONES_NONE], sp[ZONES_DETECTED], sp[ZONES_CAPTURED], p.sensor.accuracy
+    )
 
 
 @refcount_free
-def _legal(p, s, mask):
+def _legal(p: HarpsParams, s: np.ndarray, mask: np.ndarray) -> int:
     node = int(s[DRONE_NODE])
     count = 0
     for a in range(mask.shape[0]):
@@ -178,7 +191,7 @@ def _legal(p, s, mask):
 
 
 @refcount_free
-def random_move_rollout(p, s, mask, rng):
+def random_move_rollout(p: HarpsParams, s: np.ndarray, mask: np.ndarray, rng: np.random.Generator) -> int:
     """Rollout policy: a random destination, no question (questions only cost in a rollout)."""
     node = int(s[DRONE_NODE])
     count = 0
@@ -193,7 +206,7 @@ _GREEDY_EXPLORE = 0.25  # the chance a greedy rollout step is random: it keeps t
 
 
 @refcount_free
-def toward_target_rollout(p, s, mask, rng):
+def toward_target_rollout(p: HarpsParams, s: np.ndarray, mask: np.ndarray, rng: np.random.Generator) -> int:
     """Rollout policy: usually the move ending nearest the simulated target, sometimes a random one; no question.
 
     A rollout knows its sampled state, so flying at the target estimates the value of a belief
@@ -245,9 +258,7 @@ class HarpsModel(GenerativeModel):
 
     name = "harps"
     state_dim = STATE_DIM
-    observation_names = tuple(
-        f"{r}/{a}" for a in ("yes", "no", "null") for r in ("none", "detected", "captured")
-    )
+    observation_names = tuple(f"{r}/{a}" for a in ("yes", "no", "null") for r in ("none", "detected", "captured"))
 
     def __init__(
         self,
@@ -284,8 +295,13 @@ class HarpsModel(GenerativeModel):
         """The operator as the robot models it (the scenario's assumed accuracy and availability)."""
         if motion is None:
             regions = [s for s in self.codebook.sketches if s.speed_factor is not None]
-            motion = motion_params(self.roads, sc.target, sc.area, [s.vertices for s in regions],
-                                   [float(s.speed_factor) for s in regions if s.speed_factor is not None])
+            motion = motion_params(
+                self.roads,
+                sc.target,
+                sc.area,
+                [s.vertices for s in regions],
+                [float(s.speed_factor) for s in regions if s.speed_factor is not None],
+            )
         self.motion = motion
         self.sensor = sensor_params(sc.sensor)
         slots = np.full(self.top_k, -1, dtype=np.int64)
@@ -318,13 +334,27 @@ class HarpsModel(GenerativeModel):
 
     def with_offered(self, offered: tuple[int, ...]) -> HarpsModel:
         """The same model offering other questions (a new version)."""
-        return HarpsModel(self.scenario, self.codebook, offered, questions_enabled=self.questions_enabled,
-                          version=self.version + 1, roads=self.roads, motion=self.motion, semantic=self.params.semantic)
+        return HarpsModel(
+            self.scenario,
+            self.codebook,
+            offered,
+            questions_enabled=self.questions_enabled,
+            version=self.version + 1,
+            roads=self.roads,
+            motion=self.motion,
+            semantic=self.params.semantic,
+        )
 
     def with_codebook(self, codebook: Codebook) -> HarpsModel:
         """The model after the codebook changed (a new version, no questions offered yet)."""
-        return HarpsModel(self.scenario, codebook, (), questions_enabled=self.questions_enabled, version=self.version + 1,
-                          roads=self.roads)
+        return HarpsModel(
+            self.scenario,
+            codebook,
+            (),
+            questions_enabled=self.questions_enabled,
+            version=self.version + 1,
+            roads=self.roads,
+        )
 
     def action(self, move_slot: int, question_slot: int = 0) -> int:
         """The action index of a (move slot, question slot) pair."""
@@ -346,8 +376,13 @@ class HarpsModel(GenerativeModel):
 
     def sample_initial(self, n: int, rng: np.random.Generator) -> np.ndarray:
         node = self.scenario.drone.start_node
-        states = sample_road_targets(self.motion, n, rng, avoid=self.scenario.roads.nodes[node],
-                                     min_distance=self.scenario.target.min_start_distance_m)
+        states = sample_road_targets(
+            self.motion,
+            n,
+            rng,
+            avoid=self.scenario.roads.nodes[node],
+            min_distance=self.scenario.target.min_start_distance_m,
+        )
         start_drone(states, node, self.roads)
         return states
 
@@ -374,7 +409,9 @@ class HarpsModel(GenerativeModel):
         fresh[:, keep] = predicted[0, keep]
         return fresh
 
-    def reinvigorate(self, predicted: np.ndarray, action: int, observation: int, rng: np.random.Generator) -> np.ndarray:
+    def reinvigorate(
+        self, predicted: np.ndarray, action: int, observation: int, rng: np.random.Generator
+    ) -> np.ndarray:
         """:meth:`prior_targets` (the HARPS prior does not depend on the action or the observation)."""
         return self.prior_targets(predicted, rng)
 

@@ -104,8 +104,11 @@ def _surviving(
     if not np.any(going_on):
         return None
     weights = belief.weights[going_on]
-    return (np.ascontiguousarray(belief.states[going_on]), np.ascontiguousarray(prediction.next_states[going_on]),
-            weights / weights.sum())
+    return (
+        np.ascontiguousarray(belief.states[going_on]),
+        np.ascontiguousarray(prediction.next_states[going_on]),
+        weights / weights.sum(),
+    )
 
 
 def forecast_beliefs(
@@ -127,7 +130,9 @@ def forecast_beliefs(
     return out
 
 
-def blind_belief(model: HarpsModel, belief: ParticleBelief, action: int, rng: np.random.Generator) -> ParticleBelief | None:
+def blind_belief(
+    model: HarpsModel, belief: ParticleBelief, action: int, rng: np.random.Generator
+) -> ParticleBelief | None:
     """The dynamics-only prediction of ``belief`` through ``action`` (None if every particle ends the trial)."""
     surviving = _surviving(model, belief, action, rng)
     return None if surviving is None else ParticleBelief(surviving[1], surviving[2])
@@ -140,8 +145,14 @@ class DecisionMaker:
     belief is not the belief a kept subtree was grown for.
     """
 
-    def __init__(self, config: PlannerConfig, kind: Literal["predictive", "blind"] = "predictive",
-                 min_branch_probability: float = 0.02, min_branch_simulations: int = 50, rollout: Any | None = None) -> None:
+    def __init__(
+        self,
+        config: PlannerConfig,
+        kind: Literal["predictive", "blind"] = "predictive",
+        min_branch_probability: float = 0.02,
+        min_branch_simulations: int = 50,
+        rollout: Any | None = None,
+    ) -> None:
         if kind not in ("predictive", "blind"):
             raise SettingError(f"planner kind must be 'predictive' or 'blind', got {kind!r}")
         if not 0.0 <= min_branch_probability < 1.0:
@@ -161,7 +172,9 @@ class DecisionMaker:
             raise SettingError("the HARPS planner counts its budget in simulations: set PlannerConfig.simulations")
         return int(self.config.simulations)
 
-    def _search(self, model: HarpsModel, belief: ParticleBelief, rng: np.random.Generator, simulations: int) -> tuple[int, SearchInfo, HarpsModel]:
+    def _search(
+        self, model: HarpsModel, belief: ParticleBelief, rng: np.random.Generator, simulations: int
+    ) -> tuple[int, SearchInfo, HarpsModel]:
         model = offer_questions(model, belief)
         if self._planner is None:
             self._planner = POMCP(model, self.config, rollout=self.rollout)
@@ -183,8 +196,9 @@ class DecisionMaker:
             if predicted is None:
                 return Forecast(version, {}, 0)
             a, info, chosen = self._search(model, predicted, rng, self.simulations)
-            return Forecast(version, {None: Plan(a, info, chosen, "blind")}, info.simulations, info.elapsed_s,
-                            info.model_steps)
+            return Forecast(
+                version, {None: Plan(a, info, chosen, "blind")}, info.simulations, info.elapsed_s, info.model_steps
+            )
         branches = forecast_beliefs(model, belief, action, rng, self.min_branch_probability)
         total = sum(p for _, p, _ in branches)
         plans: dict[int | None, Plan] = {}

@@ -12,14 +12,14 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from harps.core.domain.codebook import relation_truths
+from harps.core.domain.codebook import SemanticParams, relation_truths
 from harps.core.domain.model import HarpsModel
 from harps.core.domain.sensors import agreement
 from harps.core.pomdp.belief import ParticleBelief, systematic_indices
 
 
 @njit(cache=True, nogil=True)
-def _entropy3(a, b, c):
+def _entropy3(a: float, b: float, c: float) -> float:
     h = 0.0
     if a > 0.0:
         h -= a * np.log(a)
@@ -31,7 +31,14 @@ def _entropy3(a, b, c):
 
 
 @njit(cache=True, nogil=True)
-def question_gains(semantic, states, weights, questions, accuracy, availability):
+def question_gains(
+    semantic: SemanticParams,
+    states: np.ndarray,
+    weights: np.ndarray,
+    questions: np.ndarray,
+    accuracy: float,
+    availability: float,
+) -> np.ndarray:
     """Expected information gain (nats) of each question id in ``questions`` under weighted ``states``."""
     out = np.empty(questions.shape[0])
     null = 1.0 - availability
@@ -52,7 +59,9 @@ def question_gains(semantic, states, weights, questions, accuracy, availability)
 
 def information_gains(model: HarpsModel, belief: ParticleBelief, questions: np.ndarray | None = None) -> np.ndarray:
     """Gain of every question of the model's codebook (or of ``questions``), in nats."""
-    qids = np.arange(len(model.questions), dtype=np.int64) if questions is None else np.asarray(questions, dtype=np.int64)
+    qids = (
+        np.arange(len(model.questions), dtype=np.int64) if questions is None else np.asarray(questions, dtype=np.int64)
+    )
     n = min(belief.n, model.scenario.questions.gain_particles)
     if n < belief.n:
         # A deterministic systematic subsample: the same belief always offers the same questions.

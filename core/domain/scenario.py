@@ -61,7 +61,7 @@ class Region:
     color: str = "green"
     """Display colour (a Rich colour name or #rrggbb)."""
     foot_speed: float = 1.0
-    """True factor on the target's foot speed inside (0 = impassable, 0.5 = slow); the robot must learn it from sketches."""
+    """True factor on the target's foot speed inside (0 = impassable, 0.5 = slow); the robot learns it from sketches."""
 
 
 @dataclass(frozen=True)
@@ -261,7 +261,12 @@ def validate(s: Scenario) -> None:
     nodes, edges = s.roads.nodes, s.roads.edges
     _check(len(nodes) >= 2, src, "roads.nodes", f"expected at least 2 intersections, got {len(nodes)}")
     for i, p in enumerate(nodes):
-        _check(_inside(p, s.area), src, f"roads.nodes[{i}]", f"{p} lies outside the {s.area.width:g} x {s.area.height:g} m area")
+        _check(
+            _inside(p, s.area),
+            src,
+            f"roads.nodes[{i}]",
+            f"{p} lies outside the {s.area.width:g} x {s.area.height:g} m area",
+        )
     _check(len(edges) >= 1, src, "roads.edges", "expected at least one road")
     seen: set[tuple[int, int]] = set()
     for i, (a, b) in enumerate(edges):
@@ -278,8 +283,12 @@ def validate(s: Scenario) -> None:
     for a, b in edges:
         adjacency[a].append(b)
         adjacency[b].append(a)
-    _check(0 <= s.drone.start_node < len(nodes), src, "drone.start_node",
-           f"node {s.drone.start_node} does not exist (nodes are 0..{len(nodes) - 1})")
+    _check(
+        0 <= s.drone.start_node < len(nodes),
+        src,
+        "drone.start_node",
+        f"node {s.drone.start_node} does not exist (nodes are 0..{len(nodes) - 1})",
+    )
     reached = {s.drone.start_node}
     frontier = [s.drone.start_node]
     while frontier:
@@ -288,7 +297,9 @@ def validate(s: Scenario) -> None:
                 reached.add(nxt)
                 frontier.append(nxt)
     missing = sorted(set(range(len(nodes))) - reached)
-    _check(not missing, src, "roads.edges", f"the road network is not connected: nodes {missing[:10]} cannot be reached")
+    _check(
+        not missing, src, "roads.edges", f"the road network is not connected: nodes {missing[:10]} cannot be reached"
+    )
     names: set[str] = set()
     for i, r in enumerate(s.regions):
         key = f"regions[{i}]"
@@ -299,8 +310,12 @@ def validate(s: Scenario) -> None:
         for j, p in enumerate(r.polygon):
             _check(_inside(p, s.area), src, f"{key}.polygon[{j}]", f"{p} lies outside the area")
         poly = Polygon(r.polygon)
-        _check(poly.is_valid and poly.area > 0, src, f"{key}.polygon",
-               "the outline crosses itself or encloses no area; list the vertices in order around the region")
+        _check(
+            poly.is_valid and poly.area > 0,
+            src,
+            f"{key}.polygon",
+            "the outline crosses itself or encloses no area; list the vertices in order around the region",
+        )
         _check(len(r.texture) == 1, src, f"{key}.texture", f"expected one character, got {r.texture!r}")
         _check(r.foot_speed >= 0, src, f"{key}.foot_speed", f"expected a factor of at least 0, got {r.foot_speed:g}")
     for i, c in enumerate(s.cameras):
@@ -311,11 +326,17 @@ def validate(s: Scenario) -> None:
     d, t, se, h = s.drone, s.target, s.sensor, s.human
     _check(d.speed_mean > 0 and d.speed_sd >= 0 and d.min_speed > 0, src, "drone", "speeds must be positive")
     _check(d.flight_time_s > 0, src, "drone.flight_time_s", "expected a positive flight time")
-    _check(t.road_speed_mean > 0 and t.foot_speed_mean > 0 and t.min_speed > 0, src, "target", "speeds must be positive")
+    _check(
+        t.road_speed_mean > 0 and t.foot_speed_mean > 0 and t.min_speed > 0, src, "target", "speeds must be positive"
+    )
     _check(t.road_speed_sd >= 0 and t.foot_speed_sd >= 0, src, "target", "speed deviations must be at least 0")
     _check_range(t.leave_road_per_s, 0.0, 1.0, src, "target.leave_road_per_s", "a probability")
-    _check(0 < t.foot_goal_min_m <= t.foot_goal_max_m, src, "target.foot_goal_min_m",
-           "expected 0 < foot_goal_min_m <= foot_goal_max_m")
+    _check(
+        0 < t.foot_goal_min_m <= t.foot_goal_max_m,
+        src,
+        "target.foot_goal_min_m",
+        "expected 0 < foot_goal_min_m <= foot_goal_max_m",
+    )
     _check_range(se.cone_deg, 1.0, 180.0, src, "sensor.cone_deg", "a cone width in degrees")
     _check(0 < se.capture_m < se.detect_m, src, "sensor.capture_m", "expected 0 < capture_m < detect_m")
     _check_range(se.accuracy, 1.0 / 3.0, 1.0, src, "sensor.accuracy", "a reading accuracy")

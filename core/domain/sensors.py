@@ -28,7 +28,17 @@ ANSWER_NAMES = ("yes", "no", "null")
 
 
 @njit(cache=True, nogil=True)
-def view_zone(x, y, hx, hy, tx, ty, cos_half_cone, capture_m, detect_m):
+def view_zone(
+    x: float,
+    y: float,
+    hx: float,
+    hy: float,
+    tx: float,
+    ty: float,
+    cos_half_cone: float,
+    capture_m: float,
+    detect_m: float,
+) -> int:
     """The target's zone seen from (x, y) looking along the unit vector (hx, hy)."""
     dx = tx - x
     dy = ty - y
@@ -42,13 +52,13 @@ def view_zone(x, y, hx, hy, tx, ty, cos_half_cone, capture_m, detect_m):
 
 
 @njit(cache=True, nogil=True)
-def reading_probability(reading, zone, accuracy):
+def reading_probability(reading: int, zone: int, accuracy: float) -> float:
     """``P(reading | zone)``: the accuracy on the diagonal, half the rest elsewhere."""
     return accuracy if reading == zone else 0.5 * (1.0 - accuracy)
 
 
 @njit(cache=True, nogil=True, inline="always")
-def sample_reading(zone, accuracy, rng):
+def sample_reading(zone: int, accuracy: float, rng: np.random.Generator) -> int:
     """A noisy reading of ``zone``."""
     u = rng.random()
     if u < accuracy:
@@ -58,7 +68,9 @@ def sample_reading(zone, accuracy, rng):
 
 
 @njit(cache=True, nogil=True)
-def flight_reading_probability(reading, n_none, n_detected, n_captured, accuracy):
+def flight_reading_probability(
+    reading: int, n_none: float, n_detected: float, n_captured: float, accuracy: float
+) -> float:
     """``P(max reading over a flight = reading)`` given the zone of each of its seconds (as counts).
 
     Readings are independent per second, so ``P(max <= k) = prod_t P(reading_t <= k | zone_t)``.
@@ -74,7 +86,9 @@ def flight_reading_probability(reading, n_none, n_detected, n_captured, accuracy
 
 
 @njit(cache=True, nogil=True, inline="always")
-def sample_flight_reading(n_none, n_detected, n_captured, accuracy, rng):
+def sample_flight_reading(
+    n_none: float, n_detected: float, n_captured: float, accuracy: float, rng: np.random.Generator
+) -> int:
     """The highest reading of a flight, drawn in one step from the zone counts."""
     c = 0.5 * (1.0 - accuracy)
     at_most_none = accuracy**n_none * c ** (n_detected + n_captured)
@@ -88,13 +102,13 @@ def sample_flight_reading(n_none, n_detected, n_captured, accuracy, rng):
 
 
 @njit(cache=True, nogil=True)
-def agreement(truth, accuracy):
+def agreement(truth: float, accuracy: float) -> float:
     """Probability that a human says the relation holds: ``eta * p + (1 - eta) * (1 - p)``."""
     return accuracy * truth + (1.0 - accuracy) * (1.0 - truth)
 
 
 @njit(cache=True, nogil=True)
-def answer_probability(answer, truth, accuracy, availability):
+def answer_probability(answer: int, truth: float, accuracy: float, availability: float) -> float:
     """``P(answer | s)`` for Yes, No, Null given the relation's truth model value ``p(s)``."""
     if answer == NULL:
         return 1.0 - availability
@@ -103,7 +117,7 @@ def answer_probability(answer, truth, accuracy, availability):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def sample_answer(truth, accuracy, availability, rng):
+def sample_answer(truth: float, accuracy: float, availability: float, rng: np.random.Generator) -> int:
     """Yes, No or Null for a question whose relation has truth model value ``truth``."""
     u = rng.random()
     if u >= availability:

@@ -8,8 +8,8 @@ classes tile the plane along the polygon.
 
 The model lives in coordinates centred on the polygon's centroid and scaled by the square
 root of its area, so its steepness ``k`` is per sketch size: the same shape gives the same
-probabilities wherever it is drawn and however large (the original code worked in map
-coordinates, so large or far-away sketches got sharper or flatter models).
+probabilities wherever it is drawn and however large (in map coordinates, large or far-away
+sketches would get sharper or flatter models).
 
 Relations: Inside is the interior class and Near the interior class of a second model on the
 polygon inflated by a margin proportional to its size. The compass relations are the exterior
@@ -107,7 +107,9 @@ class RelationModel:
         raise ValueError(f"unknown relation id {relation}")
 
 
-def relation_model(polygon: np.ndarray, steepness: float, near_margin: float, compass_steepness: float) -> RelationModel:
+def relation_model(
+    polygon: np.ndarray, steepness: float, near_margin: float, compass_steepness: float
+) -> RelationModel:
     """Relations of a convex polygon; ``near_margin`` is the inflation as a fraction of the sketch size."""
     centre = centroid(polygon)
     scale = math.sqrt(signed_area(polygon))
@@ -117,7 +119,7 @@ def relation_model(polygon: np.ndarray, steepness: float, near_margin: float, co
 
 
 @njit(cache=True, nogil=True, inline="always")
-def class_probability(weights, n_classes, c, u, v):
+def class_probability(weights: np.ndarray, n_classes: int, c: int, u: float, v: float) -> float:
     """``p(c | u, v)`` for a (C, 3) weight block in frame coordinates (stable softmax)."""
     top = -np.inf
     for j in range(n_classes):
@@ -135,7 +137,7 @@ def class_probability(weights, n_classes, c, u, v):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def compass_probability(steepness, direction, u, v):
+def compass_probability(steepness: float, direction: int, u: float, v: float) -> float:
     """The compass softmax: p(direction | u, v) with direction 0 north, 1 south, 2 east, 3 west."""
     a = steepness * v
     b = steepness * u

@@ -105,13 +105,13 @@ def parse_statement(text: str, labels: tuple[str, ...] | list[str]) -> Statement
     i = 0
     if lower[:1] == ["the"]:
         i = 1
-    if lower[i:i + 1] != ["target"]:
+    if lower[i : i + 1] != ["target"]:
         raise StatementError("a statement starts with 'Target is', e.g. 'Target is north of Pond'")
     i += 1
     negated = False
-    if lower[i:i + 1] == ["is"]:
+    if lower[i : i + 1] == ["is"]:
         i += 1
-    elif lower[i:i + 1] in (["isn't"], ["isnt"]):
+    elif lower[i : i + 1] in (["isn't"], ["isnt"]):
         i += 1
         negated = True
     else:
@@ -127,7 +127,9 @@ def parse_statement(text: str, labels: tuple[str, ...] | list[str]) -> Statement
         i += 1
     rest = tuple(lower[i:])
     if not rest:
-        raise StatementError(f"say where the target is, e.g. 'north of <label>'; relations: {', '.join(_relation_words())}")
+        raise StatementError(
+            f"say where the target is, e.g. 'north of <label>'; relations: {', '.join(_relation_words())}"
+        )
     if rest in MODE_PHRASES:
         on_road = MODE_PHRASES[rest]
         return Statement("road", None, negated=(negated == on_road), hedged=hedged)
@@ -136,13 +138,13 @@ def parse_statement(text: str, labels: tuple[str, ...] | list[str]) -> Statement
     if not matches:
         raise StatementError(f"unknown relation {words[i]!r}; did you mean: {_suggest(rest[0], _relation_words())}?")
     for phrase in matches:  # longest alias first; the first one followed by a known label wins
-        label_text = " ".join(words[i + len(phrase):])
+        label_text = " ".join(words[i + len(phrase) :])
         if not label_text:
             continue
         key = normalise_label(label_text).casefold()
         if key in by_label:
             return Statement(RELATION_ALIASES[phrase], by_label[key], negated=negated, hedged=hedged)
-    label_text = " ".join(words[i + len(matches[0]):])
+    label_text = " ".join(words[i + len(matches[0]) :])
     if not label_text:
         raise StatementError(f"name a sketch after {' '.join(matches[0])!r}, e.g. 'Target is north of Pond'")
     if not by_label:

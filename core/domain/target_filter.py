@@ -20,7 +20,7 @@ from collections.abc import Callable
 import numpy as np
 from numba import njit
 
-from harps.core.domain.codebook import relation_truths
+from harps.core.domain.codebook import SemanticParams, relation_truths
 from harps.core.domain.dynamics import (
     DRONE_NODE,
     DRONE_X,
@@ -31,9 +31,10 @@ from harps.core.domain.dynamics import (
     ZONES_CAPTURED,
     ZONES_DETECTED,
     ZONES_NONE,
+    MotionParams,
     move_target,
 )
-from harps.core.domain.flight import FlightObservation
+from harps.core.domain.flight import FlightObservation, SensorParams
 from harps.core.domain.model import HarpsModel
 from harps.core.domain.sensors import (
     ZONE_CAPTURED,
@@ -47,7 +48,21 @@ from harps.core.pomdp.kernel import refcount_free
 
 
 @refcount_free
-def predict_and_weigh(mp, sensor, states, dt, time, x, y, hx, hy, reading, survived, rng, lik):
+def predict_and_weigh(
+    mp: MotionParams,
+    sensor: SensorParams,
+    states: np.ndarray,
+    dt: float,
+    time: float,
+    x: float,
+    y: float,
+    hx: float,
+    hy: float,
+    reading: int,
+    survived: bool,
+    rng: np.random.Generator,
+    lik: np.ndarray,
+) -> None:
     """Move every particle's target by ``dt``, set the drone pose and time, and fill ``lik`` with P(reading | particle).
 
     With ``survived`` the trial went on after this second, so no particle's target was in the
@@ -59,7 +74,9 @@ def predict_and_weigh(mp, sensor, states, dt, time, x, y, hx, hy, reading, survi
         s[TIME] = time
         s[DRONE_X] = x
         s[DRONE_Y] = y
-        zone = view_zone(x, y, hx, hy, s[TARGET_X], s[TARGET_Y], sensor.cos_half_cone, sensor.capture_m, sensor.detect_m)
+        zone = view_zone(
+            x, y, hx, hy, s[TARGET_X], s[TARGET_Y], sensor.cos_half_cone, sensor.capture_m, sensor.detect_m
+        )
         if survived and zone == ZONE_CAPTURED:
             lik[i] = 0.0
         else:
@@ -67,10 +84,30 @@ def predict_and_weigh(mp, sensor, states, dt, time, x, y, hx, hy, reading, survi
 
 
 @njit(cache=True, nogil=True)
-def reading_likelihoods(sensor, states, x, y, hx, hy, reading, survived, lik):
+def reading_likelihoods(
+    sensor: SensorParams,
+    states: np.ndarray,
+    x: float,
+    y: float,
+    hx: float,
+    hy: float,
+    reading: int,
+    survived: bool,
+    lik: np.ndarray,
+) -> None:
     """P(reading | particle) without moving anything (for reinvigorated candidates); ``survived`` as above."""
     for i in range(states.shape[0]):
-        zone = view_zone(x, y, hx, hy, states[i, TARGET_X], states[i, TARGET_Y], sensor.cos_half_cone, sensor.capture_m, sensor.detect_m)
+        zone = view_zone(
+            x,
+            y,
+            hx,
+            hy,
+            states[i, TARGET_X],
+            states[i, TARGET_Y],
+            sensor.cos_half_cone,
+            sensor.capture_m,
+            sensor.detect_m,
+        )
         if survived and zone == ZONE_CAPTURED:
             lik[i] = 0.0
         else:
@@ -78,7 +115,15 @@ def reading_likelihoods(sensor, states, x, y, hx, hy, reading, survived, lik):
 
 
 @njit(cache=True, nogil=True)
-def answer_likelihoods(semantic, states, question, answer, accuracy, availability, lik):
+def answer_likelihoods(
+    semantic: SemanticParams,
+    states: np.ndarray,
+    question: int,
+    answer: int,
+    accuracy: float,
+    availability: float,
+    lik: np.ndarray,
+) -> None:
     """P(answer | particle) for a question (Yes, No or Null)."""
     relation_truths(semantic, question, states, lik)
     for i in range(states.shape[0]):
@@ -86,7 +131,9 @@ def answer_likelihoods(semantic, states, question, answer, accuracy, availabilit
 
 
 @njit(cache=True, nogil=True)
-def statement_likelihoods(semantic, states, question, holds, accuracy, lik):
+def statement_likelihoods(
+    semantic: SemanticParams, states: np.ndarray, question: int, holds: bool, accuracy: float, lik: np.ndarray
+) -> None:
     """P(statement | particle): the operator says the question's relation holds (or not)."""
     relation_truths(semantic, question, states, lik)
     for i in range(states.shape[0]):
@@ -138,8 +185,21 @@ class TargetFilter:
         states = belief.states.copy()
         lik = np.empty(belief.n)
         x, y, hx, hy = (float(v) for v in pose)
-        predict_and_weigh(model.motion, model.sensor, states, float(dt), float(time), x, y, hx, hy, int(reading),
-                          bool(survived), rng, lik)
+        predict_and_weigh(
+            model.motion,
+            model.sensor,
+            states,
+            float(dt),
+            float(time),
+            x,
+            y,
+            hx,
+            hy,
+            int(reading),
+            bool(survived),
+            rng,
+            lik,
+        )
 
         def score(fresh: np.ndarray) -> np.ndarray:
             out = np.empty(len(fresh))
@@ -158,8 +218,9 @@ class TargetFilter:
         for k in range(flight.steps):
             t = float(flight.times[k])
             survived = not (k == last and flight.captured)
-            belief, report = self.observe_second(model, belief, t - previous, t, flight.poses[k], int(flight.readings[k]),
-                                                 rng, survived=survived)
+            belief, report = self.observe_second(
+                model, belief, t - previous, t, flight.poses[k], int(flight.readings[k]), rng, survived=survived
+            )
             previous = t
             reports.append(report)
         if not flight.captured and not flight.timed_out:
@@ -188,7 +249,12 @@ class TargetFilter:
         return self._posterior(model, belief, belief.states, score(belief.states), rng, score)
 
     def fuse_statement(
-        self, model: HarpsModel, belief: ParticleBelief, question: int, holds: bool, hedged: bool,
+        self,
+        model: HarpsModel,
+        belief: ParticleBelief,
+        question: int,
+        holds: bool,
+        hedged: bool,
         rng: np.random.Generator,
     ) -> tuple[ParticleBelief, UpdateReport]:
         """A volunteered statement that the question's relation holds (or not), perhaps hedged ("probably")."""

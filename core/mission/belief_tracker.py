@@ -37,8 +37,9 @@ class BeliefTracker:
     def second(self, model: HarpsModel, second: Second, *, survived: bool) -> BeliefSummary:
         """One simulated second of a flight: the targets move and the reading is fused."""
         t0 = time.perf_counter()
-        self.belief, report = self.filter.observe_second(model, self.belief, second.dt, second.t, second.pose,
-                                                         second.reading, self.rng, survived=survived)
+        self.belief, report = self.filter.observe_second(
+            model, self.belief, second.dt, second.t, second.pose, second.reading, self.rng, survived=survived
+        )
         self.second_s.append(time.perf_counter() - t0)
         return self.summary(second.t, "second", report)
 
@@ -65,8 +66,16 @@ class BeliefTracker:
         cov = (centred * b.weights[:, None]).T @ centred
         p_road = min(1.0, float(b.weights[b.states[:, MODE] == ROAD].sum()))  # the sum may round above 1
         return BeliefSummary(
-            t, float(mean[0]), float(mean[1]), float(cov[0, 0]), float(cov[0, 1]), float(cov[1, 1]),
-            float(math.sqrt(max(cov[0, 0] + cov[1, 1], 0.0))), b.ess(), p_road, update,
+            t,
+            float(mean[0]),
+            float(mean[1]),
+            float(cov[0, 0]),
+            float(cov[0, 1]),
+            float(cov[1, 1]),
+            float(math.sqrt(max(cov[0, 0] + cov[1, 1], 0.0))),
+            b.ess(),
+            p_road,
+            update,
             0 if report is None else int(report.reinvigorated),
             False if report is None else bool(report.observation_discarded),
         )
@@ -74,6 +83,11 @@ class BeliefTracker:
     def grid(self, t: float) -> BeliefGrid:
         """The belief as a ``grid_cells`` x ``grid_cells`` heatmap of the area."""
         n, area = self.grid_cells, self.area
-        hist, _, _ = np.histogram2d(self.belief.states[:, TARGET_X], self.belief.states[:, TARGET_Y], bins=n,
-                                    range=[[0.0, area.width], [0.0, area.height]], weights=self.belief.weights)
+        hist, _, _ = np.histogram2d(
+            self.belief.states[:, TARGET_X],
+            self.belief.states[:, TARGET_Y],
+            bins=n,
+            range=[[0.0, area.width], [0.0, area.height]],
+            weights=self.belief.weights,
+        )
         return BeliefGrid(t, n, n, float(area.width / n), [float(v) for v in hist.T.ravel()])

@@ -7,7 +7,13 @@ from typing import NamedTuple
 
 import numpy as np
 
+from harps.core.domain.model import HarpsModel
 from harps.core.domain.predictive import DecisionMaker, Forecast, Plan
+from harps.core.mission.events import Decision
+from harps.core.pomdp.belief import ParticleBelief
+
+TOP_ACTIONS = 5
+"""Ranked actions a decision event lists (why the robot does what it does)."""
 
 
 class Search(NamedTuple):
@@ -17,12 +23,6 @@ class Search(NamedTuple):
     model_steps: int
     seconds: float
     """Wall-clock seconds."""
-from harps.core.domain.model import HarpsModel
-from harps.core.mission.events import Decision
-from harps.core.pomdp.belief import ParticleBelief
-
-TOP_ACTIONS = 5
-"""Ranked actions a decision event lists (why the robot does what it does)."""
 
 
 class Decisions:
@@ -69,8 +69,18 @@ def decision_event(t: float, index: int, node: int, plan: Plan, codebook_version
     parts = model.parts(plan.action, node)
     top = [f"{model.describe(a, node)}: {v:.1f} ({n})" for a, n, v in info.ranked_actions()[:TOP_ACTIONS]]
     return Decision(
-        t, index, node, parts.destination, -1 if parts.question_id is None else int(parts.question_id),
-        "" if parts.question is None else parts.question.render(), plan.source, int(info.simulations),
-        float(info.elapsed_s), int(info.tree_depth), float(info.values[plan.action]), top,
-        [int(q) for q in model.offered], codebook_version,
+        t,
+        index,
+        node,
+        parts.destination,
+        -1 if parts.question_id is None else int(parts.question_id),
+        "" if parts.question is None else parts.question.render(),
+        plan.source,
+        int(info.simulations),
+        float(info.elapsed_s),
+        int(info.tree_depth),
+        float(info.values[plan.action]),
+        top,
+        [int(q) for q in model.offered],
+        codebook_version,
     )

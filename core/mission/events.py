@@ -1,10 +1,11 @@
 """What a session emits: one frozen dataclass per kind of event, each logged on its own topic.
 
-The session (:mod:`harps.core.mission.session`) produces these; the recorder (:mod:`harps.core.mission.recording`) writes
-each as a flat JSON message on ``TOPIC``; the analysis reads them back by the same names. Every
-event carries ``t``, simulated seconds since the trial started. Fields are plain numbers,
-strings, booleans and flat lists so a message decodes straight into a pandas row. The table of
-topics and fields is ``docs/topics.md``; ``tests/core/test_recording.py`` keeps it in step.
+The session (:mod:`harps.core.mission.session`) produces these; the recorder
+(:mod:`harps.core.mission.recording`) writes each as a flat JSON message on ``TOPIC``; the
+analysis reads them back by the same names. Every event carries ``t``, simulated seconds since
+the trial started. Fields are plain numbers, strings, booleans and flat lists so a message
+decodes straight into a pandas row. The table of topics and fields is ``docs/topics.md``;
+``tests/core/test_recording.py`` keeps it in step.
 """
 
 from __future__ import annotations
@@ -308,8 +309,17 @@ class SurveyAnswered(Event):
 
 
 EVENT_TYPES: tuple[type[Event], ...] = (
-    TrialStarted, TrialEnded, DroneState, Truth, BeliefSummary, Decision, QuestionAsked, AnswerGiven,
-    StatementMade, SketchAdded, BeliefGrid,
+    TrialStarted,
+    TrialEnded,
+    DroneState,
+    Truth,
+    BeliefSummary,
+    Decision,
+    QuestionAsked,
+    AnswerGiven,
+    StatementMade,
+    SketchAdded,
+    BeliefGrid,
 )
 """Every event a session emits, for the recorder's channel registration and the docs check."""
 CONSOLE_EVENT_TYPES: tuple[type[Event], ...] = (CommandEntered, CameraSwitched, SurveyAnswered)

@@ -64,7 +64,12 @@ class FlightCursor:
         second = Second(
             t=t,
             dt=t - self.time,
-            pose=(float(row[REC_DRONE_X]), float(row[REC_DRONE_Y]), float(row[REC_HEADING_X]), float(row[REC_HEADING_Y])),
+            pose=(
+                float(row[REC_DRONE_X]),
+                float(row[REC_DRONE_Y]),
+                float(row[REC_HEADING_X]),
+                float(row[REC_HEADING_Y]),
+            ),
             reading=int(self.flight.readings[self.index]),
             last=self.index == len(self.flight.record) - 1,
             target=(float(row[REC_TARGET_X]), float(row[REC_TARGET_Y]), int(row[REC_MODE])),

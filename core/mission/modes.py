@@ -12,7 +12,9 @@ both        yes       yes                 yes
 
 from __future__ import annotations
 
-from typing import Literal, NamedTuple
+from typing import Literal, NamedTuple, cast
+
+from harps.core.errors import SettingError
 
 Mode = Literal["robot", "active", "passive", "both"]
 
@@ -38,3 +40,10 @@ MODES: dict[str, Permissions] = {
 
 NOBODY = Permissions(False, False, False)
 """What a mission without a human permits, whatever its mode."""
+
+
+def as_mode(text: str) -> Mode:
+    """``text`` as a mode, or :class:`~harps.core.errors.SettingError` listing the modes."""
+    if text not in MODES:
+        raise SettingError(f"unknown mode {text!r}: use one of {', '.join(MODES)}")
+    return cast(Mode, text)

@@ -97,44 +97,98 @@ _COLOR_SCHEMA = _object({k: {"type": "number"} for k in "rgba"})
 
 FOXGLOVE_SCHEMAS: dict[str, dict[str, Any]] = {
     "foxglove.LocationFix": {
-        "title": "foxglove.LocationFix", **_object({
-            "timestamp": _TIME_SCHEMA, "frame_id": {"type": "string"},
-            "latitude": {"type": "number"}, "longitude": {"type": "number"}, "altitude": {"type": "number"},
-            "position_covariance": {"type": "array", "items": {"type": "number"}, "minItems": 9, "maxItems": 9},
-            "position_covariance_type": {"type": "integer"},
-        }),
+        "title": "foxglove.LocationFix",
+        **_object(
+            {
+                "timestamp": _TIME_SCHEMA,
+                "frame_id": {"type": "string"},
+                "latitude": {"type": "number"},
+                "longitude": {"type": "number"},
+                "altitude": {"type": "number"},
+                "position_covariance": {"type": "array", "items": {"type": "number"}, "minItems": 9, "maxItems": 9},
+                "position_covariance_type": {"type": "integer"},
+            }
+        ),
     },
     "foxglove.Grid": {
-        "title": "foxglove.Grid", **_object({
-            "timestamp": _TIME_SCHEMA, "frame_id": {"type": "string"}, "pose": _POSE_SCHEMA,
-            "column_count": {"type": "integer"}, "cell_size": _object({"x": {"type": "number"}, "y": {"type": "number"}}),
-            "row_stride": {"type": "integer"}, "cell_stride": {"type": "integer"},
-            "fields": {"type": "array", "items": _object({
-                "name": {"type": "string"}, "offset": {"type": "integer"}, "type": {"type": "integer"}})},
-            "data": {"type": "string", "contentEncoding": "base64"},
-        }),
+        "title": "foxglove.Grid",
+        **_object(
+            {
+                "timestamp": _TIME_SCHEMA,
+                "frame_id": {"type": "string"},
+                "pose": _POSE_SCHEMA,
+                "column_count": {"type": "integer"},
+                "cell_size": _object({"x": {"type": "number"}, "y": {"type": "number"}}),
+                "row_stride": {"type": "integer"},
+                "cell_stride": {"type": "integer"},
+                "fields": {
+                    "type": "array",
+                    "items": _object(
+                        {"name": {"type": "string"}, "offset": {"type": "integer"}, "type": {"type": "integer"}}
+                    ),
+                },
+                "data": {"type": "string", "contentEncoding": "base64"},
+            }
+        ),
     },
     "foxglove.SceneUpdate": {
-        "title": "foxglove.SceneUpdate", **_object({
-            "deletions": {"type": "array"},
-            "entities": {"type": "array", "items": _object({
-                "timestamp": _TIME_SCHEMA, "frame_id": {"type": "string"}, "id": {"type": "string"},
-                "lifetime": _TIME_SCHEMA, "frame_locked": {"type": "boolean"},
-                "lines": {"type": "array", "items": _object({
-                    "type": {"type": "integer"}, "pose": _POSE_SCHEMA, "thickness": {"type": "number"},
-                    "scale_invariant": {"type": "boolean"}, "points": {"type": "array", "items": _VEC_SCHEMA},
-                    "color": _COLOR_SCHEMA})},
-                "texts": {"type": "array", "items": _object({
-                    "pose": _POSE_SCHEMA, "billboard": {"type": "boolean"}, "font_size": {"type": "number"},
-                    "scale_invariant": {"type": "boolean"}, "color": _COLOR_SCHEMA, "text": {"type": "string"}})},
-            })},
-        }),
+        "title": "foxglove.SceneUpdate",
+        **_object(
+            {
+                "deletions": {"type": "array"},
+                "entities": {
+                    "type": "array",
+                    "items": _object(
+                        {
+                            "timestamp": _TIME_SCHEMA,
+                            "frame_id": {"type": "string"},
+                            "id": {"type": "string"},
+                            "lifetime": _TIME_SCHEMA,
+                            "frame_locked": {"type": "boolean"},
+                            "lines": {
+                                "type": "array",
+                                "items": _object(
+                                    {
+                                        "type": {"type": "integer"},
+                                        "pose": _POSE_SCHEMA,
+                                        "thickness": {"type": "number"},
+                                        "scale_invariant": {"type": "boolean"},
+                                        "points": {"type": "array", "items": _VEC_SCHEMA},
+                                        "color": _COLOR_SCHEMA,
+                                    }
+                                ),
+                            },
+                            "texts": {
+                                "type": "array",
+                                "items": _object(
+                                    {
+                                        "pose": _POSE_SCHEMA,
+                                        "billboard": {"type": "boolean"},
+                                        "font_size": {"type": "number"},
+                                        "scale_invariant": {"type": "boolean"},
+                                        "color": _COLOR_SCHEMA,
+                                        "text": {"type": "string"},
+                                    }
+                                ),
+                            },
+                        }
+                    ),
+                },
+            }
+        ),
     },
     "foxglove.Log": {
-        "title": "foxglove.Log", **_object({
-            "timestamp": _TIME_SCHEMA, "level": {"type": "integer"}, "message": {"type": "string"},
-            "name": {"type": "string"}, "file": {"type": "string"}, "line": {"type": "integer"},
-        }),
+        "title": "foxglove.Log",
+        **_object(
+            {
+                "timestamp": _TIME_SCHEMA,
+                "level": {"type": "integer"},
+                "message": {"type": "string"},
+                "name": {"type": "string"},
+                "file": {"type": "string"},
+                "line": {"type": "integer"},
+            }
+        ),
     },
 }
 """The parts of Foxglove's well-known JSON schemas our messages use."""
@@ -148,8 +202,13 @@ def location_fix(t: float, x: float, y: float) -> dict[str, Any]:
     lat = lat0 + y / _METRES_PER_DEG_LAT
     lon = lon0 + x / (_METRES_PER_DEG_LAT * math.cos(math.radians(lat0)))
     return {
-        "timestamp": _time(t), "frame_id": "map", "latitude": lat, "longitude": lon, "altitude": 0.0,
-        "position_covariance": [0.0] * 9, "position_covariance_type": 0,
+        "timestamp": _time(t),
+        "frame_id": "map",
+        "latitude": lat,
+        "longitude": lon,
+        "altitude": 0.0,
+        "position_covariance": [0.0] * 9,
+        "position_covariance_type": 0,
     }
 
 
@@ -157,30 +216,62 @@ def belief_grid(event: BeliefGrid) -> dict[str, Any]:
     """The belief heatmap as a ``foxglove.Grid`` (float32 probabilities, rows from the south edge)."""
     data = np.asarray(event.values, dtype="<f4").tobytes()
     return {
-        "timestamp": _time(event.t), "frame_id": "map", "pose": _IDENTITY_POSE,
-        "column_count": event.columns, "cell_size": {"x": event.cell_m, "y": event.cell_m},
-        "row_stride": 4 * event.columns, "cell_stride": 4,
+        "timestamp": _time(event.t),
+        "frame_id": "map",
+        "pose": _IDENTITY_POSE,
+        "column_count": event.columns,
+        "cell_size": {"x": event.cell_m, "y": event.cell_m},
+        "row_stride": 4 * event.columns,
+        "cell_stride": 4,
         "fields": [{"name": "probability", "offset": 0, "type": 7}],  # 7 = FLOAT32
         "data": base64.b64encode(data).decode("ascii"),
     }
 
 
-def _polyline(entity_id: str, t: float, flat: list[float], color: tuple[float, float, float], label: str = "") -> dict[str, Any]:
+def _polyline(
+    entity_id: str, t: float, flat: list[float], color: tuple[float, float, float], label: str = ""
+) -> dict[str, Any]:
     points = [_vec(flat[i], flat[i + 1]) for i in range(0, len(flat), 2)]
     texts = []
     if label and points:
         cx = sum(p["x"] for p in points) / len(points)
         cy = sum(p["y"] for p in points) / len(points)
-        texts.append({"pose": {**_IDENTITY_POSE, "position": _vec(cx, cy)}, "billboard": True, "font_size": 14.0,
-                      "scale_invariant": True, "color": {"r": 1.0, "g": 1.0, "b": 1.0, "a": 1.0}, "text": label})
+        texts.append(
+            {
+                "pose": {**_IDENTITY_POSE, "position": _vec(cx, cy)},
+                "billboard": True,
+                "font_size": 14.0,
+                "scale_invariant": True,
+                "color": {"r": 1.0, "g": 1.0, "b": 1.0, "a": 1.0},
+                "text": label,
+            }
+        )
     return {
-        "timestamp": _time(t), "frame_id": "map", "id": entity_id, "lifetime": {"sec": 0, "nsec": 0},
-        "frame_locked": False, "metadata": [],
+        "timestamp": _time(t),
+        "frame_id": "map",
+        "id": entity_id,
+        "lifetime": {"sec": 0, "nsec": 0},
+        "frame_locked": False,
+        "metadata": [],
         # Foxglove's schema requires every primitive list, even the ones an entity does not use.
-        "arrows": [], "cubes": [], "spheres": [], "cylinders": [], "triangles": [], "models": [],
-        "lines": [{"type": 1 if label else 0, "pose": _IDENTITY_POSE, "thickness": 2.0, "scale_invariant": True,
-                   "points": points, "color": {"r": color[0], "g": color[1], "b": color[2], "a": 1.0},
-                   "colors": [], "indices": []}],
+        "arrows": [],
+        "cubes": [],
+        "spheres": [],
+        "cylinders": [],
+        "triangles": [],
+        "models": [],
+        "lines": [
+            {
+                "type": 1 if label else 0,
+                "pose": _IDENTITY_POSE,
+                "thickness": 2.0,
+                "scale_invariant": True,
+                "points": points,
+                "color": {"r": color[0], "g": color[1], "b": color[2], "a": 1.0},
+                "colors": [],
+                "indices": [],
+            }
+        ],
         "texts": texts,
     }
 
@@ -191,7 +282,8 @@ def _log_line(event: Event) -> str | None:
     name = type(event).__name__
     if name == "Decision":
         ask = f", asks {m['question']!r}" if m["question"] else ""
-        return f"decision {m['index']}: fly {m['node']} -> {m['destination']}{ask} ({m['source']}, {m['simulations']} sims)"
+        how = f"{m['source']}, {m['simulations']} sims"
+        return f"decision {m['index']}: fly {m['node']} -> {m['destination']}{ask} ({how})"
     if name == "AnswerGiven":
         return f"answer to {m['text']!r}: {m['answer']} after {m['latency_s']:.1f} s"
     if name == "StatementMade":
@@ -259,7 +351,7 @@ class Recorder:
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._file = _UnbufferedFile(self.path)
-        self._writer = Writer(self._file, chunk_size=chunk_size)
+        self._writer = Writer(self._file, chunk_size=chunk_size)  # type: ignore[arg-type]  # a file-like object
         self._writer.start(profile=PROFILE, library="harps")
         self._start_ns = int(start_ns)
         self._channels: dict[str, int] = {}
@@ -271,12 +363,18 @@ class Recorder:
             schemas[name] = self._writer.register_schema(name, "jsonschema", json.dumps(schema).encode())
         for kind in EVENT_TYPES + (CONSOLE_EVENT_TYPES if console else ()):
             if kind.SCHEMA not in schemas:
-                schemas[kind.SCHEMA] = self._writer.register_schema(kind.SCHEMA, "jsonschema", json.dumps(event_schema(kind)).encode())
-            self._channels.setdefault(kind.TOPIC, self._writer.register_channel(kind.TOPIC, "json", schemas[kind.SCHEMA]))
+                schemas[kind.SCHEMA] = self._writer.register_schema(
+                    kind.SCHEMA, "jsonschema", json.dumps(event_schema(kind)).encode()
+                )
+            self._channels.setdefault(
+                kind.TOPIC, self._writer.register_channel(kind.TOPIC, "json", schemas[kind.SCHEMA])
+            )
         for topic, schema_name in FOXGLOVE_TOPICS.items():
             self._channels[topic] = self._writer.register_channel(topic, "json", schemas[schema_name])
         record = {"start_ns": str(self._start_ns), **metadata}
-        self._writer.add_metadata(METADATA_NAME, {k: v if isinstance(v, str) else json.dumps(v) for k, v in record.items()})
+        self._writer.add_metadata(
+            METADATA_NAME, {k: v if isinstance(v, str) else json.dumps(v) for k, v in record.items()}
+        )
 
     @property
     def closed(self) -> bool:
@@ -285,8 +383,13 @@ class Recorder:
 
     def _add(self, topic: str, t: float, payload: dict[str, Any]) -> None:
         stamp = self._start_ns + int(round(t * 1e9))
-        self._writer.add_message(self._channels[topic], log_time=stamp, data=json.dumps(payload).encode(),
-                                 publish_time=stamp, sequence=self._sequence)
+        self._writer.add_message(
+            self._channels[topic],
+            log_time=stamp,
+            data=json.dumps(payload).encode(),
+            publish_time=stamp,
+            sequence=self._sequence,
+        )
         self._sequence += 1
 
     def write(self, event: Event) -> None:
@@ -301,8 +404,10 @@ class Recorder:
             self._add("/drone/fix", event.t, location_fix(event.t, event.x, event.y))
         elif isinstance(event, TrialStarted) and self._roads is not None:
             nodes, edges = self._roads
-            entities = [_polyline(f"road-{i}", event.t, [*nodes[a], *nodes[b]], (0.6, 0.6, 0.6))
-                        for i, (a, b) in enumerate(edges)]
+            entities = [
+                _polyline(f"road-{i}", event.t, [*nodes[a], *nodes[b]], (0.6, 0.6, 0.6))
+                for i, (a, b) in enumerate(edges)
+            ]
             self._add("/scene", event.t, {"deletions": [], "entities": entities})
         elif isinstance(event, SketchAdded):
             entity = _polyline(f"sketch-{event.label}", event.t, event.vertices, (1.0, 0.8, 0.2), event.label)
@@ -310,8 +415,18 @@ class Recorder:
         line = _log_line(event)
         if line is not None:
             level = 3 if isinstance(event, TrialEnded) and not event.captured else 2  # WARNING / INFO
-            self._add("/log", event.t, {"timestamp": _time(event.t), "level": level, "message": line,
-                                        "name": "harps.session", "file": "", "line": 0})
+            self._add(
+                "/log",
+                event.t,
+                {
+                    "timestamp": _time(event.t),
+                    "level": level,
+                    "message": line,
+                    "name": "harps.session",
+                    "file": "",
+                    "line": 0,
+                },
+            )
 
     def close(self) -> None:
         """Finish the file (summary and index). Safe to call twice."""

@@ -135,14 +135,21 @@ class Session:
         allowed = NOBODY if c.human == "none" else MODES[c.mode]
         self.may_sketch, self.asks, self.tells = allowed
         self.world = World(scenario, self.streams["world"])
-        self.human = (SimulatedHuman(scenario, c.human_model, self.streams["human"])
-                      if c.human == "sim" and any(allowed) else None)
+        self.human = (
+            SimulatedHuman(scenario, c.human_model, self.streams["human"])
+            if c.human == "sim" and any(allowed)
+            else None
+        )
         self.codebook = Codebook()
         self.model = HarpsModel(scenario, self.codebook, questions_enabled=self.asks)
         belief = ParticleBelief.from_model(self.model, c.particles, self.streams["filter"])
         self.tracker = BeliefTracker(belief, self.streams["filter"], scenario.area, c.grid_cells)
-        maker = DecisionMaker(c.search, kind=c.planner, min_branch_probability=c.min_branch_probability,
-                              rollout=ROLLOUT_POLICIES[c.rollout])
+        maker = DecisionMaker(
+            c.search,
+            kind=c.planner,
+            min_branch_probability=c.min_branch_probability,
+            rollout=ROLLOUT_POLICIES[c.rollout],
+        )
         self.planning = Decisions(maker, self.streams["planner"])
         self.desk = QuestionDesk()
         self.tally = Tally()
@@ -208,8 +215,10 @@ class Session:
             return []
         self._started = True
         c = self.config
-        return [TrialStarted(0.0, c.mode, c.planner, self.seed, self.scenario.name, c.human),
-                self.tracker.summary(0.0, "start", None)]
+        return [
+            TrialStarted(0.0, c.mode, c.planner, self.seed, self.scenario.name, c.human),
+            self.tracker.summary(0.0, "start", None),
+        ]
 
     def step(self) -> list[Event]:
         """Advance one simulated second; the events it produced (none once the trial is over)."""
@@ -262,8 +271,10 @@ class Session:
         node = self.world.drone_node
         plan = self.planning.next_plan(self.model, self.belief, self.codebook.version)
         self.model = plan.model
-        events: list[Event] = [self.tracker.grid(t), decision_event(t, self.tally.decisions, node, plan,
-                                                                    self.codebook.version)]
+        events: list[Event] = [
+            self.tracker.grid(t),
+            decision_event(t, self.tally.decisions, node, plan, self.codebook.version),
+        ]
         parts = plan.model.parts(plan.action, node)
         text = "" if parts.question is None else parts.question.render()
         self.desk.start_action(t, parts.question_id, text)
@@ -339,8 +350,21 @@ class Session:
         q = self.codebook.questions()[p.question_id]
         truths = [] if q.label is None else self._label_truths(q.label)
         x, y, _ = self._target_now()
-        events: list[Event] = [AnswerGiven(t, p.question_id, p.text, ANSWER_NAMES[answer], t - p.asked_t, q.relation,
-                                           q.label or "", self._truth(p.question_id), truths, x, y)]
+        events: list[Event] = [
+            AnswerGiven(
+                t,
+                p.question_id,
+                p.text,
+                ANSWER_NAMES[answer],
+                t - p.asked_t,
+                q.relation,
+                q.label or "",
+                self._truth(p.question_id),
+                truths,
+                x,
+                y,
+            )
+        ]
         if answer in (YES, NO):
             self.tally.answers += 1
             # The answer is about the codebook it was asked under; a sketch since then renumbers nothing.
@@ -353,8 +377,19 @@ class Session:
         x, y, _ = self._target_now()
         self.tally.statements += 1
         return [
-            StatementMade(t, statement.render(), statement.relation, statement.label or "", statement.negated,
-                          statement.hedged, source, self._truth(qid), truths, x, y),
+            StatementMade(
+                t,
+                statement.render(),
+                statement.relation,
+                statement.label or "",
+                statement.negated,
+                statement.hedged,
+                source,
+                self._truth(qid),
+                truths,
+                x,
+                y,
+            ),
             self.tracker.statement(self.model, t, qid, statement.holds, statement.hedged),
         ]
 
@@ -362,14 +397,23 @@ class Session:
         self.codebook = self.codebook.add(sketch)
         self.model = self.model.with_codebook(self.codebook)
         self.tally.sketches += 1
-        return [SketchAdded(t, sketch.label, [float(v) for v in sketch.points.ravel()],
-                            [float(v) for v in sketch.hull.ravel()], [float(v) for v in sketch.vertices.ravel()],
-                            sketch.speed_factor, self.codebook.version, source)]
+        return [
+            SketchAdded(
+                t,
+                sketch.label,
+                [float(v) for v in sketch.points.ravel()],
+                [float(v) for v in sketch.hull.ravel()],
+                [float(v) for v in sketch.vertices.ravel()],
+                sketch.speed_factor,
+                self.codebook.version,
+                source,
+            )
+        ]
 
     # -- operator input (the console) --------------------------------------------------------
 
     def submit_sketch(self, sketch: Sketch, source: str = "operator") -> list[Event]:
-        """A sketch from ``source``; :class:`SessionError` when the mode forbids it, SketchError when the label is taken."""
+        """A sketch from ``source``; SessionError when the mode forbids it, SketchError when its label is taken."""
         if not self.may_sketch:
             raise SessionError(f"sketches are not part of {self.config.mode!r} mode")
         return self._take_sketch(sketch, self.time, source)
@@ -393,6 +437,7 @@ class Session:
     def _end(self, reason: str, t: float) -> TrialEnded:
         captured = reason == "capture"
         n = self.tally
-        self.ended = TrialEnded(t, reason, captured, t if captured else None, n.decisions, n.questions, n.answers,
-                                n.statements, n.sketches)
+        self.ended = TrialEnded(
+            t, reason, captured, t if captured else None, n.decisions, n.questions, n.answers, n.statements, n.sketches
+        )
         return self.ended

@@ -46,17 +46,34 @@ RTLX_ITEMS: tuple[SurveyItem, ...] = (
     SurveyItem("rtlx", "mental", "Mental demand: how mentally demanding was the task?", "very low", "very high"),
     SurveyItem("rtlx", "physical", "Physical demand: how physically demanding was the task?", "very low", "very high"),
     SurveyItem("rtlx", "temporal", "Temporal demand: how hurried or rushed was the pace?", "very low", "very high"),
-    SurveyItem("rtlx", "performance", "Performance: how successful were you in what you were asked to do?",
-               "perfect", "failure"),
-    SurveyItem("rtlx", "effort", "Effort: how hard did you have to work for your level of performance?", "very low",
-               "very high"),
-    SurveyItem("rtlx", "frustration", "Frustration: how insecure, discouraged, irritated or stressed were you?",
-               "very low", "very high"),
+    SurveyItem(
+        "rtlx",
+        "performance",
+        "Performance: how successful were you in what you were asked to do?",
+        "perfect",
+        "failure",
+    ),
+    SurveyItem(
+        "rtlx",
+        "effort",
+        "Effort: how hard did you have to work for your level of performance?",
+        "very low",
+        "very high",
+    ),
+    SurveyItem(
+        "rtlx",
+        "frustration",
+        "Frustration: how insecure, discouraged, irritated or stressed were you?",
+        "very low",
+        "very high",
+    ),
 )
 MDMT_ITEMS: tuple[SurveyItem, ...] = tuple(
     SurveyItem("mdmt", factor, f"How {word} was the robot?", "not at all", "very", allows_na=True)
-    for factor, words in (("reliable", ("reliable", "predictable", "dependable", "consistent")),
-                          ("capable", ("capable", "skilled", "competent", "meticulous")))
+    for factor, words in (
+        ("reliable", ("reliable", "predictable", "dependable", "consistent")),
+        ("capable", ("capable", "skilled", "competent", "meticulous")),
+    )
     for word in words
 )
 SURVEY_ITEMS: tuple[SurveyItem, ...] = RTLX_ITEMS + MDMT_ITEMS
@@ -85,11 +102,15 @@ def score_values(rows: Iterable[tuple[str, str, float | None]]) -> dict[str, flo
     each factor's answered items; ``mdmt_trust``: the paper's capacity trust, the mean of all
     answered MDMT items. NaN where nothing was answered.
     """
+
     def mean(values: list[float]) -> float:
         return sum(values) / len(values) if values else math.nan
 
-    answered = [(instrument, scale, float(v)) for instrument, scale, v in rows
-                if v is not None and not (isinstance(v, float) and math.isnan(v))]
+    answered = [
+        (instrument, scale, float(v))
+        for instrument, scale, v in rows
+        if v is not None and not (isinstance(v, float) and math.isnan(v))
+    ]
     out = {"rtlx": mean([v for i, _, v in answered if i == "rtlx"])}
     for factor in ("reliable", "capable"):
         out[f"mdmt_{factor}"] = mean([v for i, sc, v in answered if i == "mdmt" and sc == factor])

@@ -54,11 +54,18 @@ class TrialSpec:
 def session_metadata(spec: TrialSpec, scenario: Scenario) -> dict[str, Any]:
     """The log's metadata record for a session of ``spec`` (scenario, seed, configuration, versions)."""
     return {
-        "scenario": spec.scenario, "scenario_name": scenario.name, "seed": str(spec.seed),
-        "mode": spec.session.mode, "human": spec.session.human, "planner": spec.session.planner,
-        "config": {**spec.session.to_dict(), "assumed_accuracy": scenario.human.assumed_accuracy,
-                   "assumed_availability": scenario.human.assumed_availability,
-                   "flight_time_s": scenario.drone.flight_time_s},
+        "scenario": spec.scenario,
+        "scenario_name": scenario.name,
+        "seed": str(spec.seed),
+        "mode": spec.session.mode,
+        "human": spec.session.human,
+        "planner": spec.session.planner,
+        "config": {
+            **spec.session.to_dict(),
+            "assumed_accuracy": scenario.human.assumed_accuracy,
+            "assumed_availability": scenario.human.assumed_availability,
+            "flight_time_s": scenario.drone.flight_time_s,
+        },
         "versions": versions(),
     }
 
@@ -78,7 +85,9 @@ def run_trial(
     scenario = spec.load()
     session = Session(scenario, spec.session, seed=spec.seed)
     t0 = time.perf_counter()
-    with Recorder(path, session_metadata(spec, scenario), time.time_ns(), roads=(scenario.node_array, scenario.edge_array)) as log:
+    with Recorder(
+        path, session_metadata(spec, scenario), time.time_ns(), roads=(scenario.node_array, scenario.edge_array)
+    ) as log:
         while not session.finished:
             if should_stop is not None and should_stop():
                 for event in session.stop():

@@ -106,7 +106,7 @@ class UpdateReport:
 
 
 @njit(cache=True, nogil=True)
-def systematic_indices(weights, u0, count):
+def systematic_indices(weights: np.ndarray, u0: float, count: int) -> np.ndarray:
     """Systematic resampling: ``count`` indices from non-negative weights and one draw ``u0`` in [0, 1).
 
     Pointer k sits at (u0 + k) / count of the total weight and picks the particle whose

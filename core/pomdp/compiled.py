@@ -90,6 +90,10 @@ class CompiledFunction:
         """Compile (or load from numba's cache) now rather than at first use."""
         self.__wrapper_address__()
 
+    def __call__(self, *args: Any) -> Any:
+        """Call the function from Python (compiled code calls it through its address instead)."""
+        return self.dispatcher(*args)
+
     def __repr__(self) -> str:
         return f"CompiledFunction({self.dispatcher.py_func.__qualname__}, {self.signature})"
 

@@ -10,7 +10,9 @@ disagree about the model.
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numba import njit
@@ -20,7 +22,7 @@ from harps.core.pomdp.kernel import refcount_free
 
 
 @njit(cache=True)
-def uniform_legal_rollout(params, state, mask, rng):
+def uniform_legal_rollout(params: Any, state: np.ndarray, mask: np.ndarray, rng: np.random.Generator) -> int:
     """Rollout policy: an action drawn uniformly from the legal ones."""
     count = 0
     for a in range(mask.shape[0]):
@@ -38,13 +40,24 @@ def uniform_legal_rollout(params, state, mask, rng):
 
 
 @njit(cache=True)
-def zero_leaf_value(params, state):
+def zero_leaf_value(params: Any, state: np.ndarray) -> float:
     """Leaf value estimate: nothing is known beyond the horizon."""
     return 0.0
 
 
 @refcount_free
-def propagate(gen, params, states, action, rng, next_states, observations, rewards, terminal, durations):
+def propagate(
+    gen: Callable[..., Any],
+    params: Any,
+    states: np.ndarray,
+    action: int,
+    rng: np.random.Generator,
+    next_states: np.ndarray,
+    observations: np.ndarray,
+    rewards: np.ndarray,
+    terminal: np.ndarray,
+    durations: np.ndarray,
+) -> None:
     """Apply one generative step to every row of ``states`` (in place into the output arrays)."""
     for i in range(states.shape[0]):
         o, r, t, d = gen(params, states[i], action, rng, next_states[i])
@@ -55,14 +68,22 @@ def propagate(gen, params, states, action, rng, next_states, observations, rewar
 
 
 @refcount_free
-def likelihoods(obs_prob, params, states, action, next_states, obs, out):
+def likelihoods(
+    obs_prob: Callable[..., Any],
+    params: Any,
+    states: np.ndarray,
+    action: int,
+    next_states: np.ndarray,
+    obs: int,
+    out: np.ndarray,
+) -> None:
     """``out[i] = p(obs | states[i], action, next_states[i])``."""
     for i in range(states.shape[0]):
         out[i] = obs_prob(params, states[i], action, next_states[i], obs)
 
 
 @njit(cache=True, nogil=True)
-def legal_mask(legal, params, state, mask):
+def legal_mask(legal: Callable[..., Any], params: Any, state: np.ndarray, mask: np.ndarray) -> int:
     """Fill ``mask`` with the legal actions of ``state``; return their number."""
     return legal(params, state, mask)
 
@@ -162,9 +183,7 @@ class GenerativeModel(ABC):
         if arr.ndim == 1:
             arr = arr.reshape(1, -1)
         if arr.ndim != 2 or arr.shape[1] != self.state_dim:
-            raise ValueError(
-                f"{self.name}: states must have shape (n, {self.state_dim}); got {np.shape(states)}"
-            )
+            raise ValueError(f"{self.name}: states must have shape (n, {self.state_dim}); got {np.shape(states)}")
         return arr
 
     def check_action(self, action: int) -> int:
@@ -186,7 +205,9 @@ class GenerativeModel(ABC):
             durations=np.empty(n, dtype=np.float64),
         )
         k = self.kernels
-        propagate(k.gen, k.params, arr, a, rng, out.next_states, out.observations, out.rewards, out.terminal, out.durations)
+        propagate(
+            k.gen, k.params, arr, a, rng, out.next_states, out.observations, out.rewards, out.terminal, out.durations
+        )
         return out
 
     def step(self, state: np.ndarray, action: int, rng: np.random.Generator) -> Step:

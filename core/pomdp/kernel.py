@@ -27,4 +27,4 @@ from numba import njit
 
 def refcount_free(func: Callable[..., Any]) -> Any:
     """``njit(cache=True, nogil=True)`` without reference counting, for kernels that never allocate."""
-    return njit(cache=True, nogil=True, _nrt=False)(func)
+    return njit(cache=True, nogil=True, _nrt=False)(func)  # type: ignore[call-overload]  # _nrt is private

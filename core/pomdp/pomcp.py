@@ -286,7 +286,8 @@ class POMCP:
             raise SettingError(f"planner: time_limit_s must be positive, got {limit}")
         if belief.states.shape[1] != self.model.state_dim:
             raise ValueError(
-                f"planner: belief states have {belief.states.shape[1]} columns, the model expects {self.model.state_dim}"
+                f"planner: belief states have {belief.states.shape[1]} columns; "
+                f"the model expects {self.model.state_dim}"
             )
         start = time.perf_counter()
         deadline = None if limit is None else start + limit
@@ -347,7 +348,9 @@ class POMCP:
             raise self._no_decision(reason, done)
         if not np.all(np.isfinite(values[visits > 0])):
             self._searched = None
-            raise ValueError(f"{self.model.name}: the search produced non-finite action values (NaN or infinite rewards?)")
+            raise ValueError(
+                f"{self.model.name}: the search produced non-finite action values (NaN or infinite rewards?)"
+            )
         action = self._choose(visits, values)
         return action, SearchInfo(
             action=action,

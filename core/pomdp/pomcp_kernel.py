@@ -21,6 +21,9 @@ Model functions are first-class function arguments (see :mod:`harps.core.pomdp.c
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import Any
+
 import numpy as np
 from numba import njit
 
@@ -30,7 +33,17 @@ N_STATS = 4
 
 
 @njit(cache=True, nogil=True)
-def _select_ucb(node, n_actions, mask, v_visits, v_first_q, q_visits, q_value, exploration, rng):
+def _select_ucb(
+    node: int,
+    n_actions: int,
+    mask: np.ndarray,
+    v_visits: np.ndarray,
+    v_first_q: np.ndarray,
+    q_visits: np.ndarray,
+    q_value: np.ndarray,
+    exploration: float,
+    rng: np.random.Generator,
+) -> int:
     """UCB1 over the legal actions of ``node``; untried actions first; ties broken at random."""
     first = v_first_q[node]
     chosen = -1
@@ -65,7 +78,7 @@ def _select_ucb(node, n_actions, mask, v_visits, v_first_q, q_visits, q_value, e
 
 
 @njit(cache=True, nogil=True)
-def _best_value(node, n_actions, v_first_q, q_visits, q_value):
+def _best_value(node: int, n_actions: int, v_first_q: np.ndarray, q_visits: np.ndarray, q_value: np.ndarray) -> float:
     """The highest value among the tried actions of an expanded node."""
     first = v_first_q[node]
     best = -np.inf
@@ -76,7 +89,21 @@ def _best_value(node, n_actions, v_first_q, q_visits, q_value):
 
 
 @njit(cache=True, nogil=True)
-def _rollout(gen, legal, rollout, leaf, params, state, spare, mask, depth, max_depth, log_gamma, rng, stats):
+def _rollout(
+    gen: Callable[..., Any],
+    legal: Callable[..., Any],
+    rollout: Callable[..., Any],
+    leaf: Callable[..., Any],
+    params: Any,
+    state: np.ndarray,
+    spare: np.ndarray,
+    mask: np.ndarray,
+    depth: int,
+    max_depth: int,
+    log_gamma: float,
+    rng: np.random.Generator,
+    stats: np.ndarray,
+) -> float:
     """Discounted return of the rollout policy from ``state`` at ``depth`` until terminal or max depth."""
     total = 0.0
     discount = 1.0
@@ -107,31 +134,31 @@ def _rollout(gen, legal, rollout, leaf, params, state, spare, mask, depth, max_d
 
 @njit(cache=True, nogil=True)
 def search(
-    gen,
-    legal,
-    rollout,
-    leaf,
-    params,
-    root_states,
-    root_cumulative,
-    n_actions,
-    v_visits,
-    v_first_q,
-    v_obs,
-    v_sibling,
-    q_visits,
-    q_value,
-    q_child,
-    sizes,
-    n_sims,
-    max_depth,
-    log_gamma,
-    exploration,
-    max_backup,
-    rng,
-    stats,
-    root_legal,
-):
+    gen: Callable[..., Any],
+    legal: Callable[..., Any],
+    rollout: Callable[..., Any],
+    leaf: Callable[..., Any],
+    params: Any,
+    root_states: np.ndarray,
+    root_cumulative: np.ndarray,
+    n_actions: int,
+    v_visits: np.ndarray,
+    v_first_q: np.ndarray,
+    v_obs: np.ndarray,
+    v_sibling: np.ndarray,
+    q_visits: np.ndarray,
+    q_value: np.ndarray,
+    q_child: np.ndarray,
+    sizes: np.ndarray,
+    n_sims: int,
+    max_depth: int,
+    log_gamma: float,
+    exploration: float,
+    max_backup: bool,
+    rng: np.random.Generator,
+    stats: np.ndarray,
+    root_legal: np.ndarray,
+) -> int:
     """Run up to ``n_sims`` POMCP simulations from root particles; return how many ran.
 
     ``root_legal`` accumulates the actions legal in at least one root state simulated here.
@@ -162,7 +189,9 @@ def search(
                 tail = leaf(params, cur)
                 break
             if depth > 0 and v_visits[node] == 0:
-                tail = _rollout(gen, legal, rollout, leaf, params, cur, nxt, mask, depth, max_depth, log_gamma, rng, stats)
+                tail = _rollout(
+                    gen, legal, rollout, leaf, params, cur, nxt, mask, depth, max_depth, log_gamma, rng, stats
+                )
                 break
             if legal(params, cur, mask) == 0:
                 break
@@ -226,10 +255,23 @@ def search(
 
 @njit(cache=True, nogil=True)
 def copy_subtree(
-    v_visits, v_first_q, v_obs, v_sibling, q_visits, q_value, q_child,
-    root, n_actions,
-    nv_visits, nv_first_q, nv_obs, nv_sibling, nq_visits, nq_value, nq_child,
-):
+    v_visits: np.ndarray,
+    v_first_q: np.ndarray,
+    v_obs: np.ndarray,
+    v_sibling: np.ndarray,
+    q_visits: np.ndarray,
+    q_value: np.ndarray,
+    q_child: np.ndarray,
+    root: int,
+    n_actions: int,
+    nv_visits: np.ndarray,
+    nv_first_q: np.ndarray,
+    nv_obs: np.ndarray,
+    nv_sibling: np.ndarray,
+    nq_visits: np.ndarray,
+    nq_value: np.ndarray,
+    nq_child: np.ndarray,
+) -> tuple[int, int]:
     """Copy the subtree below belief node ``root`` into the (empty) ``nv_*``/``nq_*`` arrays.
 
     ``root`` becomes node 0. Nodes are numbered in breadth-first order and child lists keep
@@ -275,7 +317,15 @@ def copy_subtree(
 
 
 @njit(cache=True, nogil=True)
-def find_child(v_first_q, v_obs, v_sibling, q_child, node, action, obs):
+def find_child(
+    v_first_q: np.ndarray,
+    v_obs: np.ndarray,
+    v_sibling: np.ndarray,
+    q_child: np.ndarray,
+    node: int,
+    action: int,
+    obs: int,
+) -> int:
     """The belief node reached from ``node`` by ``action`` then ``obs``, or -1."""
     first = v_first_q[node]
     if first < 0:

@@ -19,4 +19,4 @@ def spawn_streams(seed: int, names: tuple[str, ...] = STREAMS) -> dict[str, np.r
     if seed < 0:
         raise SettingError(f"seed must be a non-negative integer, got {seed}")
     children = np.random.SeedSequence(seed).spawn(len(names))
-    return {name: np.random.default_rng(child) for name, child in zip(names, children)}
+    return {name: np.random.default_rng(child) for name, child in zip(names, children, strict=False)}

@@ -82,8 +82,15 @@ class SimulatedHumanConfig:
             raise SettingError(f"simulated human: answer_latency_s must be non-negative, got {self.answer_latency_s}")
 
 
-def sketch_points(region: Region, extra_vertices_mean: float, angular_noise_deg: float, radial_noise: float,
-                  width: float, height: float, rng: np.random.Generator) -> np.ndarray:
+def sketch_points(
+    region: Region,
+    extra_vertices_mean: float,
+    angular_noise_deg: float,
+    radial_noise: float,
+    width: float,
+    height: float,
+    rng: np.random.Generator,
+) -> np.ndarray:
     """Noisy points around a landmark's outline: 3 + Poisson(mean) of them, clipped to the map.
 
     Points sit at evenly spaced fractions of the outline's convex hull perimeter (random phase),
@@ -138,8 +145,15 @@ class SimulatedHuman:
                 break
             if codebook.find(region.name) is not None:
                 continue
-            points = sketch_points(region, c.extra_vertices_mean, c.angular_noise_deg, c.radial_noise,
-                                   s.area.width, s.area.height, self.rng)
+            points = sketch_points(
+                region,
+                c.extra_vertices_mean,
+                c.angular_noise_deg,
+                c.radial_noise,
+                s.area.width,
+                s.area.height,
+                self.rng,
+            )
             factor = None if region.foot_speed == 1.0 else float(region.foot_speed)
             try:
                 sketch = make_sketch(region.name, points, s.sketch, s.area, factor)
@@ -165,8 +179,14 @@ class SimulatedHuman:
         latency = 0.0 if answer == NULL else float(self.rng.exponential(self.config.answer_latency_s))
         return answer, latency
 
-    def statement(self, t: float, codebook: Codebook, target: tuple[float, float], on_road: bool,
-                  label_truths: Callable[[str], Sequence[float]]) -> Statement | None:
+    def statement(
+        self,
+        t: float,
+        codebook: Codebook,
+        target: tuple[float, float],
+        on_road: bool,
+        label_truths: Callable[[str], Sequence[float]],
+    ) -> Statement | None:
         """The statement due by time ``t``, if one is.
 
         ``label_truths(label)`` gives a sketch's six relation models at the true target

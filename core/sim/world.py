@@ -33,8 +33,13 @@ from harps.core.domain.sensors import sample_reading
 def true_motion_params(scenario: Scenario) -> MotionParams:
     """The target's true dynamics: walking speed scaled by the true terrain."""
     regions = [r for r in scenario.regions if r.foot_speed != 1.0]
-    return motion_params(RoadMap.of(scenario), scenario.target, scenario.area,
-                         [np.asarray(r.polygon, dtype=np.float64) for r in regions], [r.foot_speed for r in regions])
+    return motion_params(
+        RoadMap.of(scenario),
+        scenario.target,
+        scenario.area,
+        [np.asarray(r.polygon, dtype=np.float64) for r in regions],
+        [r.foot_speed for r in regions],
+    )
 
 
 @dataclass(frozen=True)
@@ -59,7 +64,9 @@ class Flight:
     @property
     def observation(self) -> FlightObservation:
         """What the robot observes of this flight (no truth about the target)."""
-        return FlightObservation.from_record(self.destination, self.record, self.readings, self.captured, self.timed_out)
+        return FlightObservation.from_record(
+            self.destination, self.record, self.readings, self.captured, self.timed_out
+        )
 
 
 class World:
@@ -72,8 +79,9 @@ class World:
         self.motion = true_motion_params(scenario)
         self.sensor = sensor_params(scenario.sensor)
         node = scenario.drone.start_node
-        state = sample_road_targets(self.motion, 1, rng, avoid=scenario.roads.nodes[node],
-                                    min_distance=scenario.target.min_start_distance_m)
+        state = sample_road_targets(
+            self.motion, 1, rng, avoid=scenario.roads.nodes[node], min_distance=scenario.target.min_start_distance_m
+        )
         start_drone(state, node, self.roads)
         self.state = state[0]
         self._buffer = np.zeros((self.roads.flight_steps(scenario.drone.min_speed), RECORD_COLUMNS))
@@ -104,10 +112,18 @@ class World:
         d = self.scenario.drone
         speed = max(d.min_speed, d.speed_mean + d.speed_sd * self.rng.standard_normal())
         captured, timed_out, elapsed, steps = fly(
-            self.motion, self.sensor, float(d.flight_time_s), self.motion.nodes, self.state, int(destination),
-            float(speed), self.rng, self._buffer,
+            self.motion,
+            self.sensor,
+            float(d.flight_time_s),
+            self.motion.nodes,
+            self.state,
+            int(destination),
+            float(speed),
+            self.rng,
+            self._buffer,
         )
         record = self._buffer[:steps].copy()
-        readings = np.array([sample_reading(int(z), self.sensor.accuracy, self.rng) for z in record[:, REC_ZONE]],
-                            dtype=np.int64)
+        readings = np.array(
+            [sample_reading(int(z), self.sensor.accuracy, self.rng) for z in record[:, REC_ZONE]], dtype=np.int64
+        )
         return Flight(int(destination), float(speed), record, readings, bool(captured), bool(timed_out), float(elapsed))

@@ -16,9 +16,9 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 
@@ -56,7 +56,7 @@ class BenchSettings:
     """Episode e uses seed + e."""
     exploration: float | None = None
     """UCB1 exploration constant; None for the problem's default."""
-    backup: str | None = None
+    backup: Literal["mean", "max"] | None = None
     """Value backup, "mean" or "max"; None for the problem's default."""
     max_depth: int | None = None
     """Maximum simulation depth in actions; None for the problem's default."""
@@ -96,8 +96,9 @@ class BenchResult:
         return asdict(self)
 
 
-HARPS_MISSION = SessionConfig(mode="active", rollout="random",
-                              human_model=SimulatedHumanConfig(sketch_interval_s=None, statement_interval_s=None))
+HARPS_MISSION = SessionConfig(
+    mode="active", rollout="random", human_model=SimulatedHumanConfig(sketch_interval_s=None, statement_interval_s=None)
+)
 """The HARPS bench's mission: the operator answers (true accuracy and availability 0.9) and does
 nothing else; the three sketches of :data:`BENCH_SKETCHES` are made before the start. Random
 rollouts, so the speed figures stay comparable with the generic problems'."""
@@ -105,8 +106,11 @@ rollouts, so the speed figures stay comparable with the generic problems'."""
 DEFAULT_PLANNERS: dict[str, dict[str, Any]] = {
     "tiger": {"exploration": 110.0, "backup": "max", "max_depth": 90},
     "rocksample": {"exploration": 20.0, "backup": "mean", "max_depth": 90},
-    "harps": {"exploration": HARPS_MISSION.search.exploration, "backup": HARPS_MISSION.search.backup,
-              "max_depth": HARPS_MISSION.search.max_depth},
+    "harps": {
+        "exploration": HARPS_MISSION.search.exploration,
+        "backup": HARPS_MISSION.search.backup,
+        "max_depth": HARPS_MISSION.search.max_depth,
+    },
 }
 """Planner settings per problem when none are given (why: README, Benchmarks). The Tiger
 constant is its reward span; RockSample's is the span of a sample's reward. Tiger uses max
@@ -122,9 +126,16 @@ PROBLEMS = ("harps", "tiger", "rocksample")
 
 def bench_sketches(scenario: Scenario) -> list[Sketch]:
     """The sketches of :data:`BENCH_SKETCHES`, made from the true outlines of ``scenario``'s landmarks."""
-    return [make_sketch(label, np.asarray(scenario.region(label).polygon, dtype=np.float64), scenario.sketch,
-                        scenario.area, None if meta is None else parse_speed(meta))
-            for label, meta in BENCH_SKETCHES]
+    return [
+        make_sketch(
+            label,
+            np.asarray(scenario.region(label).polygon, dtype=np.float64),
+            scenario.sketch,
+            scenario.area,
+            None if meta is None else parse_speed(meta),
+        )
+        for label, meta in BENCH_SKETCHES
+    ]
 
 
 def bench_model(scenario: Scenario | None = None) -> HarpsModel:
@@ -142,7 +153,7 @@ class EpisodeFigures:
 
     discounted_return: float
     """The episode's discounted return."""
-    searches: list[tuple[int, int, float]]
+    searches: Sequence[tuple[int, int, float]]
     """(simulations, model steps, wall seconds) of every planning step."""
     update_s: list[float]
     """Wall-clock seconds of every belief update (HARPS: of every simulated second)."""
@@ -152,10 +163,11 @@ class EpisodeFigures:
 
 def _planner_config(settings: BenchSettings) -> PlannerConfig:
     defaults = DEFAULT_PLANNERS[settings.problem]
+    backup: Literal["mean", "max"] = defaults["backup"] if settings.backup is None else settings.backup
     return PlannerConfig(
         simulations=settings.simulations,
         exploration=defaults["exploration"] if settings.exploration is None else settings.exploration,
-        backup=defaults["backup"] if settings.backup is None else settings.backup,
+        backup=backup,
         max_depth=defaults["max_depth"] if settings.max_depth is None else settings.max_depth,
     )
 
@@ -164,9 +176,16 @@ def harps_bench_session(settings: BenchSettings, seed: int, scenario: Scenario |
     """The mission one HARPS benchmark episode plays (see :data:`HARPS_MISSION`), sketches made."""
     scenario = scenario or load_scenario("default")
     search = _planner_config(settings)
-    config = dataclasses.replace(HARPS_MISSION, particles=settings.particles, search=harps_search(
-        simulations=search.simulations, exploration=search.exploration, backup=search.backup,
-        max_depth=search.max_depth))
+    config = dataclasses.replace(
+        HARPS_MISSION,
+        particles=settings.particles,
+        search=harps_search(
+            simulations=search.simulations,
+            exploration=search.exploration,
+            backup=search.backup,
+            max_depth=search.max_depth,
+        ),
+    )
     session = Session(scenario, config, seed=seed)
     for sketch in bench_sketches(scenario):
         session.submit_sketch(sketch, source="bench")
@@ -190,8 +209,12 @@ def _play_harps(settings: BenchSettings, seed: int, scenario: Scenario) -> Episo
     session = harps_bench_session(settings, seed, scenario)
     events: list[Event] = []
     session.run(events.append)
-    return EpisodeFigures(mission_return(events, scenario), [tuple(s) for s in session.planning.searches],
-                          list(session.tracker.second_s), session.tally.decisions)
+    return EpisodeFigures(
+        mission_return(events, scenario),
+        list(session.planning.searches),
+        list(session.tracker.second_s),
+        session.tally.decisions,
+    )
 
 
 def _play_generic(model: GenerativeModel, planner: POMCP, settings: BenchSettings, seed: int) -> EpisodeFigures:
@@ -244,6 +267,7 @@ def run_bench(settings: BenchSettings, progress: Callable[[int, int], None] | No
 
         def play(seed: int) -> EpisodeFigures:
             return _play_generic(model, planner, settings, seed)
+
     returns: list[float] = []
     search_s: list[float] = []
     update_s: list[float] = []
@@ -273,6 +297,10 @@ def run_bench(settings: BenchSettings, progress: Callable[[int, int], None] | No
         decisions=decisions,
         simulations=sims,
         warmup_s=warmup,
-        settings={**asdict(settings), "exploration": config.exploration, "backup": config.backup,
-                  "max_depth": config.max_depth},
+        settings={
+            **asdict(settings),
+            "exploration": config.exploration,
+            "backup": config.backup,
+            "max_depth": config.max_depth,
+        },
     )

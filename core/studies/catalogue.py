@@ -8,11 +8,11 @@ against; ``layout`` says how the report draws it: bars, a true x assumed heatmap
 
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
+from harps.core.mission.modes import Mode
 from harps.core.mission.session import SessionConfig
 from harps.core.mission.trial import TrialSpec
 from harps.core.sim.human import SimulatedHumanConfig
@@ -72,27 +72,48 @@ class Study:
         raise KeyError(f"study {self.name!r} has no arm {name!r}; arms: {', '.join(a.name for a in self.arms)}")
 
 
-def _spec(settings: StudySettings, human: str = "sim", mode: str = "both", planner: str = "predictive",
-          human_model: SimulatedHumanConfig | None = None, **assumed: float) -> TrialSpec:
-    session = SessionConfig(mode=mode, human=human, planner=planner,  # type: ignore[arg-type]
-                            human_model=human_model or SimulatedHumanConfig())
+def _spec(
+    settings: StudySettings,
+    human: Literal["sim", "none"] = "sim",
+    mode: Mode = "both",
+    planner: Literal["predictive", "blind"] = "predictive",
+    human_model: SimulatedHumanConfig | None = None,
+    assumed_accuracy: float | None = None,
+    assumed_availability: float | None = None,
+) -> TrialSpec:
+    session = SessionConfig(mode=mode, human=human, planner=planner, human_model=human_model or SimulatedHumanConfig())
     session = session.with_budget(simulations=settings.simulations, particles=settings.particles)
-    return TrialSpec(seed=0, session=session, scenario=settings.scenario, **assumed)
+    return TrialSpec(
+        seed=0,
+        session=session,
+        scenario=settings.scenario,
+        assumed_accuracy=assumed_accuracy,
+        assumed_availability=assumed_availability,
+    )
 
 
 def _human(s: StudySettings) -> Study:
     return Study(
-        "human", "A simulated operator (accuracy = availability = 0.9) against the robot alone (paper Table I).",
+        "human",
+        "A simulated operator (accuracy = availability = 0.9) against the robot alone (paper Table I).",
         (Arm("human", _spec(s), {"human": "sim"}), Arm("none", _spec(s, human="none"), {"human": "none"})),
-        default_trials=250, control="none", paper={"human": 0.82, "none": 0.63},
+        default_trials=250,
+        control="none",
+        paper={"human": 0.82, "none": 0.63},
     )
 
 
 def _predictive(s: StudySettings) -> Study:
     return Study(
-        "predictive", "Predictive tree planning against the blind baseline, both with the simulated operator.",
-        (Arm("predictive", _spec(s), {"planner": "predictive"}), Arm("blind", _spec(s, planner="blind"), {"planner": "blind"})),
-        default_trials=100, control="blind", paper={"predictive": 0.85, "blind": 0.76},
+        "predictive",
+        "Predictive tree planning against the blind baseline, both with the simulated operator.",
+        (
+            Arm("predictive", _spec(s), {"planner": "predictive"}),
+            Arm("blind", _spec(s, planner="blind"), {"planner": "blind"}),
+        ),
+        default_trials=100,
+        control="blind",
+        paper={"predictive": 0.85, "blind": 0.76},
     )
 
 
@@ -100,38 +121,80 @@ def _grid(s: StudySettings, what: Literal["accuracy", "availability"]) -> Study:
     arms = [Arm("none", _spec(s, human="none"), {"true": None, "assumed": None})]
     for true in GRID:
         for assumed in GRID:
-            model = dataclasses.replace(SimulatedHumanConfig(), **{what: true})
-            arms.append(Arm(f"true{true:g}-assumed{assumed:g}", _spec(s, human_model=model, **{f"assumed_{what}": assumed}),
-                            {"true": true, "assumed": assumed}))
+            if what == "accuracy":
+                model = SimulatedHumanConfig(accuracy=true)
+                spec = _spec(s, human_model=model, assumed_accuracy=assumed)
+            else:
+                model = SimulatedHumanConfig(availability=true)
+                spec = _spec(s, human_model=model, assumed_availability=assumed)
+            arms.append(
+                Arm(
+                    f"true{true:g}-assumed{assumed:g}",
+                    spec,
+                    {"true": true, "assumed": assumed},
+                )
+            )
     return Study(
-        what, f"True x assumed operator {what} over {', '.join(f'{v:g}' for v in GRID)} (paper Fig. {5 if what == 'accuracy' else 6}); "
-        "the robot alone for reference.", tuple(arms), default_trials=50, control="none", layout="heatmap",
+        what,
+        f"True x assumed operator {what} over {', '.join(f'{v:g}' for v in GRID)} "
+        f"(paper Fig. {5 if what == 'accuracy' else 6}); "
+        "the robot alone for reference.",
+        tuple(arms),
+        default_trials=50,
+        control="none",
+        layout="heatmap",
     )
 
 
 def _sketch_rate(s: StudySettings) -> Study:
-    arms = [Arm(f"every{v:g}s", _spec(s, human_model=SimulatedHumanConfig(sketch_interval_s=v)), {"interval_s": v})
-            for v in SKETCH_INTERVALS]
-    arms.append(Arm("no-sketches", _spec(s, human_model=SimulatedHumanConfig(sketch_interval_s=None)), {"interval_s": None}))
-    return Study("sketch-rate", "Mean seconds between sketches, and none (paper Fig. 7).", tuple(arms), default_trials=50,
-                 control="no-sketches", layout="curve", x_label="mean seconds between sketches")
+    arms = [
+        Arm(f"every{v:g}s", _spec(s, human_model=SimulatedHumanConfig(sketch_interval_s=v)), {"interval_s": v})
+        for v in SKETCH_INTERVALS
+    ]
+    arms.append(
+        Arm("no-sketches", _spec(s, human_model=SimulatedHumanConfig(sketch_interval_s=None)), {"interval_s": None})
+    )
+    return Study(
+        "sketch-rate",
+        "Mean seconds between sketches, and none (paper Fig. 7).",
+        tuple(arms),
+        default_trials=50,
+        control="no-sketches",
+        layout="curve",
+        x_label="mean seconds between sketches",
+    )
 
 
 def _modes(s: StudySettings) -> Study:
     arms = tuple(Arm(m, _spec(s, mode=m), {"mode": m}) for m in ("robot", "active", "passive", "both"))
-    return Study("modes", "What the operator may do: nothing, answer, volunteer, or both (paper section VI's modes).",
-                 arms, default_trials=50, control="robot")
+    return Study(
+        "modes",
+        "What the operator may do: nothing, answer, volunteer, or both (paper section VI's modes).",
+        arms,
+        default_trials=50,
+        control="robot",
+    )
 
 
 def _sketch_count(s: StudySettings) -> Study:
     arms = tuple(
-        Arm(f"{k}-sketches", _spec(s, human_model=SimulatedHumanConfig(sketch_interval_s=15.0, max_sketches=k, extra_areas=True)),
-            {"sketches": k})
+        Arm(
+            f"{k}-sketches",
+            _spec(s, human_model=SimulatedHumanConfig(sketch_interval_s=15.0, max_sketches=k, extra_areas=True)),
+            {"sketches": k},
+        )
         for k in SKETCH_COUNTS
     )
-    return Study("sketch-count", "1 to 14 sketches, one every 15 s on average (the paper's H2: its planner fell as "
-                 "sketches multiplied the action space; ours offers the top-K questions only).", arms, default_trials=30,
-                 control="1-sketches", layout="curve", x_label="sketches drawn")
+    return Study(
+        "sketch-count",
+        "1 to 14 sketches, one every 15 s on average (the paper's H2: its planner fell as "
+        "sketches multiplied the action space; ours offers the top-K questions only).",
+        arms,
+        default_trials=30,
+        control="1-sketches",
+        layout="curve",
+        x_label="sketches drawn",
+    )
 
 
 STUDIES: dict[str, Callable[[StudySettings], Study]] = {

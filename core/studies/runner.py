@@ -63,7 +63,9 @@ def study_tasks(study: Study, trials: int, out_dir: Path, first_seed: int = 1) -
         for i in range(trials):
             seed = first_seed + i
             spec = dataclasses.replace(arm.spec, seed=seed)
-            tasks.append(TrialTask(study.name, arm.name, dict(arm.params), i, spec, out_dir / arm.name / f"seed{seed}.mcap"))
+            tasks.append(
+                TrialTask(study.name, arm.name, dict(arm.params), i, spec, out_dir / arm.name / f"seed{seed}.mcap")
+            )
     return tasks
 
 
@@ -164,8 +166,10 @@ def _on_dask(scheduler: str, tasks: list[TrialTask], todo: list[int]) -> Iterato
     except ImportError:
         raise RuntimeError("--scheduler needs Dask's distributed package: pip install 'harps[dask]'") from None
     with Client(scheduler) as client:
-        futures = {client.submit(run_task, tasks[i], pure=False, key=f"harps-{tasks[i].study}-{tasks[i].arm}-{i}"): i
-                   for i in todo}
+        futures = {
+            client.submit(run_task, tasks[i], pure=False, key=f"harps-{tasks[i].study}-{tasks[i].arm}-{i}"): i
+            for i in todo
+        }
         for future in dask_completed(list(futures)):
             i = futures[future]
             if future.status == "finished":

@@ -25,7 +25,14 @@ def test_counts_capture_and_rates(frames) -> None:
     m = trial_metrics(frames)
     assert (m["session"], m["seed"], m["mode"], m["human"], m["planner"]) == ("trial", 7, "both", "sim", "predictive")
     assert m["captured"] and m["time_to_capture_s"] == 42.0 and m["duration_s"] == 42.0 and m["reason"] == "capture"
-    assert (m["decisions"], m["questions"], m["answers"], m["nulls"], m["statements"], m["sketches"]) == (2, 4, 3, 1, 4, 2)
+    assert (m["decisions"], m["questions"], m["answers"], m["nulls"], m["statements"], m["sketches"]) == (
+        2,
+        4,
+        3,
+        1,
+        4,
+        2,
+    )
     assert m["availability"] == 3 / 4  # four questions, one answered Null
     assert m["sketch_rate_per_min"] == pytest.approx(2 / (42 / 60), rel=1e-12)
     assert math.isnan(m["view_rate_per_min"])  # the log has no camera topic
@@ -58,7 +65,9 @@ def test_compass_accuracy_by_hand(frames) -> None:
     assert trial_metrics(frames)["compass_accuracy"] == pytest.approx(5 / 6, abs=1e-12)
 
 
-def _obs(relation: str, positive: bool, tp: float, lp: tuple[float, ...], x: float = 0.0, y: float = 0.0) -> Observation:
+def _obs(
+    relation: str, positive: bool, tp: float, lp: tuple[float, ...], x: float = 0.0, y: float = 0.0
+) -> Observation:
     return Observation(0.0, relation, "Pond", positive, tp, lp, x, y)
 
 
@@ -115,7 +124,14 @@ def test_the_table_and_its_summary(tmp_path: Path, frames) -> None:
     assert list(table["session"]) == ["trial", "timeout"]
     assert table["decisions"].dtype == "Int64" and table["captured"].dtype == "boolean"
     stats = summary(table)
-    assert stats == {"n": 2, "captured": 1, "capture_rate": 0.5, "mean_time_to_capture_s": 42.0,
-                     "median_time_to_capture_s": 42.0, "cut": 0, "errors": 0}
+    assert stats == {
+        "n": 2,
+        "captured": 1,
+        "capture_rate": 0.5,
+        "mean_time_to_capture_s": 42.0,
+        "median_time_to_capture_s": 42.0,
+        "cut": 0,
+        "errors": 0,
+    }
     empty = summary(table.iloc[:0])
     assert empty["n"] == 0 and math.isnan(empty["capture_rate"]) and math.isnan(empty["mean_time_to_capture_s"])

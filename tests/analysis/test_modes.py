@@ -14,30 +14,31 @@ from scipy import stats
 from harps.analysis.modes import mode_table, wants_mode_table
 from harps.analysis.report import analyze
 from harps.cli import main
+from harps.core.mission.modes import Mode
 from harps.core.mission.session import SessionConfig
 from harps.core.mission.survey import SURVEY_ITEMS
 from harps.core.mission.trial import TrialSpec
 from harps.live import ConsoleSession
 
-QUICK = dict(simulations=200, particles=2000)
+QUICK = {"simulations": 200, "particles": 2000}
 
 
-def _session(folder: Path, mode: str, seed: int, survey: list[float | None] | None) -> None:
-    spec = TrialSpec(seed=seed, session=SessionConfig(mode=mode, human="operator").with_budget(**QUICK))  # type: ignore[arg-type]
+def _session(folder: Path, mode: Mode, seed: int, survey: list[float | None] | None) -> None:
+    spec = TrialSpec(seed=seed, session=SessionConfig(mode=mode, human="operator").with_budget(**QUICK))
     live = ConsoleSession(spec.load(), spec, folder / f"{mode}-{seed}.mcap", start_ns=0)
     if mode != "robot":
         live.execute("sketch Pond 215,330 300,300 330,230 240,190")
     live.run_for(120)
     if survey is not None:
-        live.answer_survey(list(zip(SURVEY_ITEMS, survey)))
+        live.answer_survey(list(zip(SURVEY_ITEMS, survey, strict=False)))
     live.close()
 
 
 @pytest.fixture(scope="module")
 def folder(tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp("modes")
-    low = [1.0] * 6 + [5.0, 5.0, 5.0, None, 4.0, 4.0, 4.0, 4.0]
-    high = [4.0] * 6 + [2.0] * 8
+    low: list[float | None] = [*([1.0] * 6), 5.0, 5.0, 5.0, None, 4.0, 4.0, 4.0, 4.0]
+    high: list[float | None] = [*([4.0] * 6), *([2.0] * 8)]
     for seed in (1, 2):
         _session(out, "active", seed, low if seed == 1 else high)
         _session(out, "both", seed, low)
@@ -54,7 +55,9 @@ def test_sessions_group_by_mode_with_the_papers_figures(folder: Path) -> None:
     active = table[table["mode"] == "active"]
     assert modes.loc["active", "capture_rate"] == active["captured"].astype(bool).mean()
     # workload: RTLX means 1 and 4 -> 2.5 +- 1.5; trust: (5*3 + 4*4)/7 and 2 -> mean and s.e.
-    assert modes.loc["active", "rtlx_mean"] == pytest.approx(2.5) and modes.loc["active", "rtlx_se"] == pytest.approx(1.5)
+    assert modes.loc["active", "rtlx_mean"] == pytest.approx(2.5) and modes.loc["active", "rtlx_se"] == pytest.approx(
+        1.5
+    )
     trust = [31 / 7, 2.0]
     assert modes.loc["active", "trust_mean"] == pytest.approx(sum(trust) / 2)
     assert modes.loc["active", "trust_se"] == pytest.approx(abs(trust[0] - trust[1]) / 2)
@@ -92,12 +95,18 @@ def test_conditions_keep_simulated_humans_and_robots_alone_apart_and_cut_session
 
     assert condition("both", "operator") == "both" and condition("both", "none") == "robot"
     assert condition("active", "sim") == "active (sim)" and condition("robot", "operator") == "robot"
-    table = pd.DataFrame({
-        "mode": ["both", "both", "both", "robot", "both"], "human": ["operator", "sim", "none", "operator", "operator"],
-        "captured": [True, True, False, False, False], "time_to_capture_s": [100.0, 90.0, math.nan, math.nan, math.nan],
-        "cut": [False, False, False, False, True], "rtlx": [2.0, math.nan, math.nan, math.nan, 5.0],
-        "mdmt_trust": [4.0, math.nan, math.nan, math.nan, 1.0], "error": [None] * 5,
-    })
+    table = pd.DataFrame(
+        {
+            "mode": ["both", "both", "both", "robot", "both"],
+            "human": ["operator", "sim", "none", "operator", "operator"],
+            "captured": [True, True, False, False, False],
+            "time_to_capture_s": [100.0, 90.0, math.nan, math.nan, math.nan],
+            "cut": [False, False, False, False, True],
+            "rtlx": [2.0, math.nan, math.nan, math.nan, 5.0],
+            "mdmt_trust": [4.0, math.nan, math.nan, math.nan, 1.0],
+            "error": [None] * 5,
+        }
+    )
     modes = mode_table(table).set_index("mode")
     assert list(modes.index) == ["both", "both (sim)", "robot"]
     assert modes.loc["both", "n"] == 1 and modes.loc["both", "cut"] == 1 and modes.loc["both", "rtlx_mean"] == 2.0

@@ -22,8 +22,11 @@ def test_the_analysis_notebook_runs(tmp_path: Path, monkeypatch: pytest.MonkeyPa
     assert "12 session logs" in printed
     assert "cut: True" in printed and "McNemar p =" in printed
     assert sum(r["figures"] for r in results) == 3
-    rates = next(r["value"] for r in results if getattr(r["value"], "index", None) is not None
-                 and list(r["value"].index) == ["none", "sim"])
+    rates = next(
+        r["value"]
+        for r in results
+        if getattr(r["value"], "index", None) is not None and list(r["value"].index) == ["none", "sim"]
+    )
     assert rates["trials"].tolist() == [6, 6]
     assert NOTEBOOK.read_text() == copy.read_text()  # running without --write changes nothing
 
@@ -36,10 +39,16 @@ def test_the_stored_notebook_shows_an_executed_run() -> None:
 
 
 def test_a_failing_cell_is_named(tmp_path: Path) -> None:
-    notebook = {"cells": [{"cell_type": "markdown", "source": ["# x"]},
-                          {"cell_type": "code", "source": ["a = 1\n"]},
-                          {"cell_type": "code", "source": ["a / 0\n"]}], "metadata": {}, "nbformat": 4,
-                "nbformat_minor": 5}
+    notebook = {
+        "cells": [
+            {"cell_type": "markdown", "source": ["# x"]},
+            {"cell_type": "code", "source": ["a = 1\n"]},
+            {"cell_type": "code", "source": ["a / 0\n"]},
+        ],
+        "metadata": {},
+        "nbformat": 4,
+        "nbformat_minor": 5,
+    }
     path = tmp_path / "bad.ipynb"
     path.write_text(json.dumps(notebook))
     with pytest.raises(NotebookError, match=r"cell 2 \(code cell 2\) raised ZeroDivisionError"):

@@ -66,7 +66,9 @@ def test_analyze_without_out_writes_nothing(logs: Path) -> None:
     assert len(table) == 1 and sorted(p.name for p in logs.rglob("*")) == before
 
 
-@pytest.mark.parametrize("given, fragment", [("missing.mcap", "no such file or folder"), ("empty", "no .mcap session logs")])
+@pytest.mark.parametrize(
+    "given, fragment", [("missing.mcap", "no such file or folder"), ("empty", "no .mcap session logs")]
+)
 def test_usage_mistakes_raise(tmp_path: Path, given: str, fragment: str) -> None:
     (tmp_path / "empty").mkdir()
     with pytest.raises(AnalyzeInputError, match=fragment):
@@ -85,8 +87,9 @@ def test_run_analyze_exit_2_for_an_out_that_is_a_file(logs: Path, capsys: pytest
     assert "is a file" in capsys.readouterr().err
 
 
-def test_run_analyze_json_last_line_and_exit_1_for_an_unreadable_file(logs: Path, tmp_path: Path,
-                                                                      capsys: pytest.CaptureFixture[str]) -> None:
+def test_run_analyze_json_last_line_and_exit_1_for_an_unreadable_file(
+    logs: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     out = tmp_path / "out"
     assert run_analyze(_args(logs, out=out, json_line=True)) == 1
     captured = capsys.readouterr()

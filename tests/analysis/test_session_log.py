@@ -9,7 +9,6 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-from mcap.reader import make_reader
 from mcap.writer import Writer
 
 from harps.analysis.session_log import SessionLogError, frame_key, load_session
@@ -23,6 +22,7 @@ from tests.analysis.logs import (
     write_events,
     write_trial,
 )
+from tests.mcap_summary import summary_of
 
 TOPIC_KEYS = {frame_key(kind.TOPIC) for kind in EVENT_TYPES} | {"log", "session"}
 
@@ -100,8 +100,7 @@ def test_log_lines_are_flat(trial) -> None:
 
 def _chunk_end_t(full: Path, readable_bytes: int) -> float:
     """The latest simulated time in the chunks of ``full`` that lie wholly within its first ``readable_bytes``."""
-    with open(full, "rb") as f:
-        chunks = make_reader(f).get_summary().chunk_indexes
+    chunks = summary_of(full).chunk_indexes
     ends = [c.message_end_time for c in chunks if c.chunk_start_offset + c.chunk_length <= readable_bytes]
     return (max(ends) - START_NS) / 1e9
 
@@ -121,8 +120,7 @@ def test_a_file_truncated_to_60_percent_reads_every_whole_chunk(tmp_path: Path) 
     expected = _chunk_end_t(full, at)
     assert frames["harps/drone"].index.max() == expected
     # only the chunk the cut falls in is lost: the data resumes there, one simulated second on
-    with open(full, "rb") as f:
-        chunks = make_reader(f).get_summary().chunk_indexes
+    chunks = summary_of(full).chunk_indexes
     (straddling,) = [c for c in chunks if c.chunk_start_offset < at < c.chunk_start_offset + c.chunk_length]
     assert (straddling.message_start_time - START_NS) / 1e9 in (expected, expected + 1.0)
     assert expected > 100.0
@@ -143,16 +141,14 @@ def test_a_file_copied_while_the_session_runs_has_no_footer_and_loses_at_most_th
     assert row["cut"] and row["truncated"] and not row["footer"] and not row["ended"]
     last = frames["harps/drone"].index.max()
     assert last == _chunk_end_t(live, snapshot.stat().st_size)
-    with open(live, "rb") as f:
-        spans = [(c.message_end_time - c.message_start_time) / 1e9 for c in make_reader(f).get_summary().chunk_indexes]
+    spans = [(c.message_end_time - c.message_start_time) / 1e9 for c in summary_of(live).chunk_indexes]
     assert 300 - last <= max(spans) + 1.0  # within one chunk of the end
     assert row["seed"] == 7  # the metadata record comes before the first chunk
 
 
 def test_a_damaged_chunk_ends_the_reading_there(tmp_path: Path) -> None:
     full = write_events(tmp_path / "full.mcap", long_events(300))
-    with open(full, "rb") as f:
-        chunks = make_reader(f).get_summary().chunk_indexes
+    chunks = summary_of(full).chunk_indexes
     third = chunks[2]
     data = bytearray(full.read_bytes())
     middle = third.chunk_start_offset + third.chunk_length // 2
@@ -200,12 +196,19 @@ def test_a_camera_channel_appears_as_its_own_frame(tmp_path: Path) -> None:
     with open(path, "wb") as f:
         writer = Writer(f)
         writer.start(profile="harps", library="test")
-        schema = writer.register_schema("harps.Camera", "jsonschema", json.dumps(
-            {"type": "object", "properties": {"t": {"type": "number"}, "camera": {"type": "string"}}}).encode())
+        schema = writer.register_schema(
+            "harps.Camera",
+            "jsonschema",
+            json.dumps(
+                {"type": "object", "properties": {"t": {"type": "number"}, "camera": {"type": "string"}}}
+            ).encode(),
+        )
         channel = writer.register_channel("/harps/camera", "json", schema)
         writer.add_metadata("harps.session", {"scenario": "default", "seed": "1"})
         for t, name in ((2.0, "bridge"), (5.5, "town")):
-            writer.add_message(channel, START_NS + int(t * 1e9), json.dumps({"t": t, "camera": name}).encode(), START_NS)
+            writer.add_message(
+                channel, START_NS + int(t * 1e9), json.dumps({"t": t, "camera": name}).encode(), START_NS
+            )
         writer.finish()
     frames = load_session(path)
     camera = frames["harps/camera"]

@@ -13,9 +13,22 @@ from harps.core.studies.catalogue import make_study
 
 
 def result(arm: str, params: dict, seed: int, captured: bool, ttc: float = 100.0) -> dict:
-    return {"arm": arm, "params": params, "trial": seed - 1, "seed": seed, "captured": captured,
-            "time_to_capture_s": ttc if captured else None, "duration_s": ttc if captured else 600.0, "decisions": 10,
-            "questions": 3, "answers": 2, "statements": 1, "sketches": 2, "wall_s": 1.0, "file": f"{arm}/seed{seed}.mcap"}
+    return {
+        "arm": arm,
+        "params": params,
+        "trial": seed - 1,
+        "seed": seed,
+        "captured": captured,
+        "time_to_capture_s": ttc if captured else None,
+        "duration_s": ttc if captured else 600.0,
+        "decisions": 10,
+        "questions": 3,
+        "answers": 2,
+        "statements": 1,
+        "sketches": 2,
+        "wall_s": 1.0,
+        "file": f"{arm}/seed{seed}.mcap",
+    }
 
 
 def test_human_study_report_numbers(tmp_path: Path) -> None:

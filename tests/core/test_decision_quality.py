@@ -69,18 +69,16 @@ def test_tiger_listens_until_confident_and_plays_well() -> None:
     low, high = threshold_policy_value(2), threshold_policy_value(3)
     print(f"tiger: mean discounted return {mean:.2f} +- {sem:.2f}; good range [{low:.2f}, {high:.2f}]")
     assert low - 3 * sem <= mean <= high + 3 * sem
-    confidences = np.array(confidences)
-    assert len(confidences) == 300
-    assert np.mean(confidences < 0.9) <= 0.02
-    assert np.median(confidences) >= 0.96
+    beliefs = np.array(confidences)
+    assert len(beliefs) == 300
+    assert np.mean(beliefs < 0.9) <= 0.02
+    assert np.median(beliefs) >= 0.96
 
 
 def _rocksample_returns(simulations: int, episodes: int = 30) -> np.ndarray:
     rs = RockSample()
     planner = POMCP(rs, PlannerConfig(simulations=simulations, exploration=20.0, max_depth=90))
-    return np.array(
-        [run_episode(rs, planner, seed=s, particles=2000).discounted_return for s in range(episodes)]
-    )
+    return np.array([run_episode(rs, planner, seed=s, particles=2000).discounted_return for s in range(episodes)])
 
 
 @pytest.mark.slow

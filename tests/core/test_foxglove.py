@@ -41,7 +41,7 @@ def test_every_foxglove_message_validates_against_the_published_schema(logs: lis
         with path.open("rb") as f:
             for schema, channel, message in make_reader(f).iter_messages(topics=list(TOPICS)):
                 name = TOPICS[channel.topic]
-                assert schema.name == f"foxglove.{name}", (path.name, channel.topic)
+                assert schema is not None and schema.name == f"foxglove.{name}", (path.name, channel.topic)
                 payload = json.loads(message.data)
                 reference = published(name)
                 jsonschema.validate(payload, reference)

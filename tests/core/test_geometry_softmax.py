@@ -50,7 +50,9 @@ def regular_polygon(sides: int, across: float, centre: tuple[float, float], rota
 @pytest.mark.parametrize("across", [20.0, 80.0, 500.0])
 @pytest.mark.parametrize("centre", [(260.0, 260.0), (500.0, 500.0), (740.0, 700.0)])
 @pytest.mark.parametrize("rotation", [0.0, math.pi / 4, math.pi / 6])
-def test_answer_regions_make_sense_anywhere_at_any_size(sides: int, across: float, centre: tuple, rotation: float) -> None:
+def test_answer_regions_make_sense_anywhere_at_any_size(
+    sides: int, across: float, centre: tuple, rotation: float
+) -> None:
     poly = regular_polygon(sides, across, centre, rotation)
     sketch = make_sketch("Shape", poly, SketchConfig(vertices=sides), AREA)
     model = sketch.relations
@@ -135,7 +137,9 @@ def test_compiled_relation_kernels_match_the_numpy_reference() -> None:
         if question.label is None:  # the mode question: an indicator of road mode
             expected = (states[:, MODE] == ROAD).astype(float)
         else:
-            expected = codebook.find(question.label).relations.probability(RELATIONS.index(question.relation), points)
+            sketch = codebook.find(question.label)
+            assert sketch is not None
+            expected = sketch.relations.probability(RELATIONS.index(question.relation), points)
         relation_truths(sp, q, states, compiled)
         np.testing.assert_allclose(compiled, expected, rtol=1e-12, atol=1e-15, err_msg=question.render())
         for i in range(0, len(states), 97):

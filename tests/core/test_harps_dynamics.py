@@ -54,7 +54,9 @@ def speeds_by_mode(model: HarpsModel, seconds: int, rng: np.random.Generator) ->
         same_road = before[:, EDGE_TO] == states[:, EDGE_TO]
         one_turn = ~same_road & (states[:, EDGE_FROM] == before[:, EDGE_TO])
         corner = nodes[before[:, EDGE_TO].astype(int)]
-        via = np.hypot(*(corner - before[:, [TARGET_X, TARGET_Y]]).T) + np.hypot(*(states[:, [TARGET_X, TARGET_Y]] - corner).T)
+        via = np.hypot(*(corner - before[:, [TARGET_X, TARGET_Y]]).T) + np.hypot(
+            *(states[:, [TARGET_X, TARGET_Y]] - corner).T
+        )
         driven = np.where(same_road, step, via)
         on_road = (before[:, MODE] == ROAD) & (states[:, MODE] == ROAD) & (same_road | one_turn)
         stayed_foot = (before[:, MODE] == FOOT) & (states[:, MODE] == FOOT)
@@ -131,7 +133,9 @@ def test_sensor_zones_and_confusion() -> None:
     cos_half = np.cos(np.radians(15.0))
     assert view_zone(0, 0, 1, 0, 60, 0, cos_half, 75, 150) == ZONE_CAPTURED
     assert view_zone(0, 0, 1, 0, 100, 10, cos_half, 75, 150) == ZONE_DETECTED
-    assert view_zone(0, 0, 1, 0, 60, 20, cos_half, 75, 150) == ZONE_NONE  # 18 degrees off the heading: outside the 30 degree cone
+    assert (
+        view_zone(0, 0, 1, 0, 60, 20, cos_half, 75, 150) == ZONE_NONE
+    )  # 18 degrees off the heading: outside the 30 degree cone
     assert view_zone(0, 0, 1, 0, -60, 0, cos_half, 75, 150) == ZONE_NONE  # behind
     assert view_zone(0, 0, 1, 0, 200, 0, cos_half, 75, 150) == ZONE_NONE  # too far
     rng = np.random.default_rng(2)
@@ -155,8 +159,9 @@ def test_capture_is_detected_mid_flight_and_the_target_moves_all_the_way(scenari
     s[7], s[8] = 20, 19  # EDGE_FROM, EDGE_TO: heading west too, slowly
     crawl = model.motion._replace(leave_road_per_s=0.0, road_speed_mean=1.0, road_speed_sd=0.0)
     record = np.zeros((100, RECORD_COLUMNS))
-    captured, timed_out, elapsed, steps = fly(crawl, sensor, 600.0,
-                                              model.motion.nodes, s, 19, 15.0, np.random.default_rng(1), record)
+    captured, timed_out, elapsed, steps = fly(
+        crawl, sensor, 600.0, model.motion.nodes, s, 19, 15.0, np.random.default_rng(1), record
+    )
     assert captured and not timed_out
     # the drone starts 90 m east of the target, flies west at 15 m/s, the target at 1 m/s:
     # inside 75 m after about (90 - 75) / 14 = 1.1 s, i.e. at the second sub-step
@@ -167,8 +172,9 @@ def test_capture_is_detected_mid_flight_and_the_target_moves_all_the_way(scenari
     s[MODE], s[7], s[8], s[SPEED] = ROAD, 41, 40, 20.0
     before = (s[TARGET_X], s[TARGET_Y])
     steady = model.motion._replace(leave_road_per_s=0.0, road_speed_sd=0.0)
-    captured, timed_out, elapsed, steps = fly(steady, sensor, 600.0,
-                                              model.motion.nodes, s, 19, 15.0, np.random.default_rng(1), record)
+    captured, timed_out, elapsed, steps = fly(
+        steady, sensor, 600.0, model.motion.nodes, s, 19, 15.0, np.random.default_rng(1), record
+    )
     assert not captured and not timed_out
     assert elapsed == pytest.approx(100.0 / 15.0)
     assert steps == 7  # six whole seconds and a partial one
@@ -183,7 +189,16 @@ def test_flight_respects_the_flight_time(scenario) -> None:
     s = model.sample_initial(1, np.random.default_rng(0))[0]
     s[TARGET_X], s[TARGET_Y], s[SPEED] = 900.0, 900.0, 0.5
     s[TIME] = 598.5
-    captured, timed_out, elapsed, _ = fly(model.motion, model.sensor, 600.0, model.motion.nodes, s, 19, 15.0,
-                                          np.random.default_rng(1), np.zeros((0, RECORD_COLUMNS)))
+    captured, timed_out, elapsed, _ = fly(
+        model.motion,
+        model.sensor,
+        600.0,
+        model.motion.nodes,
+        s,
+        19,
+        15.0,
+        np.random.default_rng(1),
+        np.zeros((0, RECORD_COLUMNS)),
+    )
     assert timed_out and not captured
     assert elapsed == pytest.approx(1.5) and s[TIME] == pytest.approx(600.0)

@@ -83,7 +83,9 @@ def test_belief_concentrates_inside_after_consistent_answers(codebook: Codebook)
     rng = np.random.default_rng(2)
     belief = ParticleBelief.from_model(m, 10_000, rng)
     tracker = TargetFilter()
-    town = codebook.find("Town").vertices
+    sketch = codebook.find("Town")
+    assert sketch is not None
+    town = sketch.vertices
     inside_q = codebook.question_id(Question("inside", "Town"))
 
     def p_inside(b: ParticleBelief) -> float:
@@ -186,8 +188,9 @@ def test_the_greedy_rollout_flies_at_the_simulated_target_three_times_in_four() 
     target = model.scenario.roads.nodes[int(moves[-1])]  # put the target on the last move's destination
     state[TARGET_X], state[TARGET_Y] = target
     rng = np.random.default_rng(1)
-    picks = np.array([toward_target_rollout(model.params, state, np.ones(model.n_actions, dtype=np.bool_), rng)
-                      for _ in range(4000)])
+    picks = np.array(
+        [toward_target_rollout(model.params, state, np.ones(model.n_actions, dtype=np.bool_), rng) for _ in range(4000)]
+    )
     assert np.all(picks % model.slots == 0)  # rollouts never ask
     share = np.mean(picks // model.slots == len(moves) - 1)
     assert share == pytest.approx(0.75 + 0.25 / len(moves), abs=0.02)

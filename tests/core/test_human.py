@@ -22,7 +22,7 @@ def scenario():
 
 def test_statements_come_at_exponential_intervals_with_the_configured_mean(scenario) -> None:
     human = SimulatedHuman(scenario, SimulatedHumanConfig(statement_interval_s=30.0), np.random.default_rng(11))
-    times = []
+    times: list[float] = []
     t = 0.0
     while len(times) < 2000:
         t += 1.0
@@ -49,10 +49,13 @@ def test_answers_follow_the_true_accuracy_and_availability(scenario) -> None:
 
 
 def test_statements_are_correct_with_the_true_accuracy(scenario) -> None:
-    human = SimulatedHuman(scenario, SimulatedHumanConfig(accuracy=0.7, statement_interval_s=1.0,
-                                                          mode_statement_probability=1.0), np.random.default_rng(2))
-    said = [human.statement(float(t), Codebook(), (0.0, 0.0), True, lambda label: [0.0] * 6) for t in range(1, 20_001)]
-    said = [s for s in said if s is not None]
+    human = SimulatedHuman(
+        scenario,
+        SimulatedHumanConfig(accuracy=0.7, statement_interval_s=1.0, mode_statement_probability=1.0),
+        np.random.default_rng(2),
+    )
+    heard = [human.statement(float(t), Codebook(), (0.0, 0.0), True, lambda label: [0.0] * 6) for t in range(1, 20_001)]
+    said = [s for s in heard if s is not None]
     assert len(said) > 5000 and all(s.relation == "road" for s in said)
     assert np.mean([s.holds for s in said]) == pytest.approx(0.7, abs=0.02)  # the target is on a road
 
@@ -61,9 +64,13 @@ def test_a_statement_is_about_the_nearest_sketch_and_its_most_true_relation(scen
     cb = Codebook()
     for label in ("Pond", "Lake"):
         cb = cb.add(make_sketch(label, scenario.region(label).polygon, scenario.sketch, scenario.area))
-    human = SimulatedHuman(scenario, SimulatedHumanConfig(accuracy=1.0, statement_interval_s=1.0,
-                                                          mode_statement_probability=0.0, hedge_probability=0.0),
-                           np.random.default_rng(3))
+    human = SimulatedHuman(
+        scenario,
+        SimulatedHumanConfig(
+            accuracy=1.0, statement_interval_s=1.0, mode_statement_probability=0.0, hedge_probability=0.0
+        ),
+        np.random.default_rng(3),
+    )
     truths = {"Pond": [0.0, 0.1, 0.0, 0.9, 0.0, 0.0], "Lake": [0.0, 0.0, 0.0, 0.0, 0.0, 1.0]}
     said = None
     t = 0.0
@@ -114,8 +121,9 @@ def test_no_sketch_interval_means_no_sketches(scenario) -> None:
     assert all(human.sketch(float(t), Codebook()) is None for t in range(1000))
 
 
-@pytest.mark.parametrize("field, value", [("accuracy", 1.2), ("availability", -0.1), ("sketch_interval_s", 0.0),
-                                          ("answer_latency_s", -1.0)])
+@pytest.mark.parametrize(
+    "field, value", [("accuracy", 1.2), ("availability", -0.1), ("sketch_interval_s", 0.0), ("answer_latency_s", -1.0)]
+)
 def test_bad_settings_are_refused(field, value) -> None:
     with pytest.raises(SettingError, match=field):
         SimulatedHumanConfig(**{field: value})

@@ -57,6 +57,8 @@ def test_the_filter_kernel_leaves_every_reference_count_as_it_was() -> None:
     arrays = (*model.motion[:8], states, lik)
     before = [sys.getrefcount(a) for a in arrays]
     for second in range(200):  # long enough that many targets walk, turn and return
-        predict_and_weigh(model.motion, model.sensor, states, 1.0, float(second), 500.0, 500.0, 1.0, 0.0, 0, True, rng, lik)
+        predict_and_weigh(
+            model.motion, model.sensor, states, 1.0, float(second), 500.0, 500.0, 1.0, 0.0, 0, True, rng, lik
+        )
     assert [sys.getrefcount(a) for a in arrays] == before
     assert np.all(np.isfinite(states)) and np.all(lik >= 0.0)

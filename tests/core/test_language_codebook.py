@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import string
 from importlib import resources
 from pathlib import Path
@@ -46,8 +47,12 @@ def test_questions_are_mode_then_relations_by_sketch_and_stable() -> None:
     qs = b.questions()
     assert qs[0] == Question("road") and qs[0].render() == "Is the target on a road?"
     assert [q.render() for q in qs[1:]] == [
-        "Is the target inside Pond?", "Is the target near Pond?", "Is the target North of Pond?",
-        "Is the target South of Pond?", "Is the target East of Pond?", "Is the target West of Pond?",
+        "Is the target inside Pond?",
+        "Is the target near Pond?",
+        "Is the target North of Pond?",
+        "Is the target South of Pond?",
+        "Is the target East of Pond?",
+        "Is the target West of Pond?",
     ]
     c = b.add(sketch("Barn", 100))
     assert c.questions()[: len(qs)] == qs  # adding a sketch renumbers nothing
@@ -131,20 +136,41 @@ def test_render_then_parse_round_trips(statement: Statement) -> None:
 @settings(max_examples=500, deadline=None)
 @given(st.text(max_size=60), st.lists(label_text, max_size=3))
 def test_random_text_raises_only_the_parse_error(text: str, labels: list[str]) -> None:
-    try:
+    with contextlib.suppress(StatementError):
         parse_statement(text, labels)
-    except StatementError:
-        pass
 
 
 @settings(max_examples=200, deadline=None)
-@given(st.lists(st.sampled_from(["target", "is", "not", "probably", "north", "of", "in", "near", "to", "the",
-                                 "road", "on", "off", "Pond", "n", "close", "isn't", "."]), max_size=8))
+@given(
+    st.lists(
+        st.sampled_from(
+            [
+                "target",
+                "is",
+                "not",
+                "probably",
+                "north",
+                "of",
+                "in",
+                "near",
+                "to",
+                "the",
+                "road",
+                "on",
+                "off",
+                "Pond",
+                "n",
+                "close",
+                "isn't",
+                ".",
+            ]
+        ),
+        max_size=8,
+    )
+)
 def test_grammar_words_in_any_order_raise_only_the_parse_error(words: list[str]) -> None:
-    try:
+    with contextlib.suppress(StatementError):
         parse_statement(" ".join(words), ["Pond"])
-    except StatementError:
-        pass
 
 
 def test_embedded_scenarios_meet_the_brief() -> None:
@@ -158,8 +184,11 @@ def test_embedded_scenarios_meet_the_brief() -> None:
     river = default.region("River")
     from shapely.geometry import LineString, Polygon
 
-    bridges = [e for e in default.roads.edges
-               if LineString([default.roads.nodes[e[0]], default.roads.nodes[e[1]]]).intersects(Polygon(river.polygon))]
+    bridges = [
+        e
+        for e in default.roads.edges
+        if LineString([default.roads.nodes[e[0]], default.roads.nodes[e[1]]]).intersects(Polygon(river.polygon))
+    ]
     assert len(bridges) >= 2
     assert len(load_scenario("small").roads.nodes) == 9
 
@@ -176,14 +205,23 @@ SMALL_TEXT = (resources.files("harps.core.domain") / "scenarios" / "small.toml")
 @pytest.mark.parametrize(
     ("edit", "key", "message"),
     [
-        (lambda t: t.replace("[drone]\nstart_node = 0", "[drone]\nstart_node = 99"), "drone.start_node", "does not exist"),
+        (
+            lambda t: t.replace("[drone]\nstart_node = 0", "[drone]\nstart_node = 99"),
+            "drone.start_node",
+            "does not exist",
+        ),
         (lambda t: t.replace("[0, 1], [1, 2],", "[0, 1], [1, 77],"), "roads.edges[1]", "node 77 does not exist"),
         (lambda t: t.replace("[target]\n", "[target]\nsped = 3\n"), "target.sped", "unknown key"),
         (lambda t: t.replace("foot_speed = 0.0", 'foot_speed = "slow"'), "regions[0].foot_speed", "expected a number"),
         (lambda t: t.replace("[350, 350],\n]", "[350, 350], [390, 390],\n]"), "roads.edges", "not connected"),
         (lambda t: t.replace('name = "Woods"', 'name = "pond"'), "regions[1].name", "used twice"),
-        (lambda t: t.replace("[[90, 240], [160, 240], [160, 310], [90, 310]]", "[[90, 240], [160, 310], [160, 240], [90, 310]]"),
-         "regions[0].polygon", "crosses itself"),
+        (
+            lambda t: t.replace(
+                "[[90, 240], [160, 240], [160, 310], [90, 310]]", "[[90, 240], [160, 310], [160, 240], [90, 310]]"
+            ),
+            "regions[0].polygon",
+            "crosses itself",
+        ),
         (lambda t: t + "\n[sensor]\naccuracy = 1.5\n", "sensor.accuracy", "between"),
         (lambda t: t.replace("[area]", "[area"), "", "not valid TOML"),
     ],

@@ -231,19 +231,31 @@ def test_belief_of_the_wrong_model_is_refused() -> None:
         POMCP(Tiger()).plan(_belief(RockSample()), np.random.default_rng(0))
 
 
+def _last_search(planner: POMCP) -> _Tree:
+    tree = planner._searched
+    assert tree is not None, "the planner kept no tree"
+    return tree
+
+
+def _kept(planner: POMCP) -> _Tree:
+    tree = planner._kept
+    assert tree is not None, "advance() kept no subtree"
+    return tree
+
+
 def test_tree_reuse_carries_the_subtree_over() -> None:
     """After advance(a, o) the next search starts from the old child's statistics, exactly."""
     tiger = Tiger()
     planner = POMCP(tiger, PlannerConfig(simulations=500))
     belief = _belief(tiger)
     planner.plan(belief, np.random.default_rng(0))
-    old = planner._searched
+    old = _last_search(planner)
     child = old.child(LISTEN, HEAR_LEFT)
     first = old.v_first_q[child]
     expected_visits = old.q_visits[first : first + 3].copy()
     expected_values = old.q_value[first : first + 3].copy()
     assert planner.advance(LISTEN, HEAR_LEFT)
-    copied = planner._kept
+    copied = _kept(planner)
     np.testing.assert_array_equal(copied.q_visits[:3], expected_visits)
     np.testing.assert_array_equal(copied.q_value[:3], expected_values)
     assert copied.v_visits[0] == old.v_visits[child] and copied.sizes[0] < old.sizes[0]
@@ -255,7 +267,7 @@ def test_tree_reuse_carries_the_subtree_over() -> None:
 def _canonical(tree: _Tree, node: int = 0) -> tuple:
     """The subtree below ``node`` as nested tuples: visits, and per action (visits, value, children by obs)."""
     first = int(tree.v_first_q[node])
-    actions = ()
+    actions: tuple = ()
     if first >= 0:
         rows = []
         for a in range(tree.n_actions):
@@ -274,7 +286,7 @@ def test_subtree_copy_is_the_same_tree_node_for_node() -> None:
     rs = RockSample()
     planner = POMCP(rs, PlannerConfig(simulations=3000, exploration=20))
     planner.plan(_belief(rs), np.random.default_rng(2))
-    tree = planner._searched
+    tree = _last_search(planner)
     assert _canonical(tree.subtree(0)) == _canonical(tree)
     first = int(tree.v_first_q[0])
     for a in np.flatnonzero(tree.q_visits[first : first + rs.n_actions]):
@@ -289,7 +301,7 @@ def test_continuing_on_a_copy_or_a_grown_tree_changes_nothing() -> None:
     belief = _belief(rs, 500)
     planner = POMCP(rs, PlannerConfig(simulations=800, exploration=20))
     planner.plan(belief, np.random.default_rng(3))
-    original = planner._searched
+    original = _last_search(planner)
     results = []
     for kept in (original, original.subtree(0)):
         planner._kept = kept
@@ -297,8 +309,8 @@ def test_continuing_on_a_copy_or_a_grown_tree_changes_nothing() -> None:
     np.testing.assert_array_equal(results[0].visits, results[1].visits)
     np.testing.assert_array_equal(results[0].values, results[1].values)
     grown = []
-    for kept in (None, _Tree(rs.n_actions, 2)):
-        planner._kept = kept
+    for start in (None, _Tree(rs.n_actions, 2)):
+        planner._kept = start
         grown.append(planner.plan(belief, np.random.default_rng(5))[1])
     np.testing.assert_array_equal(grown[0].values, grown[1].values)
     assert grown[0].model_steps == grown[1].model_steps
@@ -308,13 +320,13 @@ def test_advancing_twice_follows_the_history() -> None:
     tiger = Tiger()
     planner = POMCP(tiger, PlannerConfig(simulations=2000))
     planner.plan(_belief(tiger), np.random.default_rng(0))
-    after_left = dict(_canonical(planner._searched)[1][LISTEN][2])[HEAR_LEFT]
+    after_left = dict(_canonical(_last_search(planner))[1][LISTEN][2])[HEAR_LEFT]
     grandchild = dict(after_left[1][LISTEN][2])[HEAR_RIGHT]
     assert planner.advance(LISTEN, HEAR_LEFT)
-    assert _canonical(planner._kept) == after_left
+    assert _canonical(_kept(planner)) == after_left
     planner._searched = planner._kept  # advance again without a search in between
     assert planner.advance(LISTEN, HEAR_RIGHT)
-    assert _canonical(planner._kept) == grandchild
+    assert _canonical(_kept(planner)) == grandchild
     _, info = planner.plan(_belief(tiger), np.random.default_rng(1), simulations=1)
     assert info.reused_simulations == grandchild[0] > 0
 
@@ -352,7 +364,7 @@ def test_whole_episodes_replay_bit_identically() -> None:
     assert [(d.action, d.observation, d.reward) for d in first.decisions] == [
         (d.action, d.observation, d.reward) for d in second.decisions
     ]
-    for a, b in zip(first.decisions, second.decisions):
+    for a, b in zip(first.decisions, second.decisions, strict=False):
         np.testing.assert_array_equal(a.info.values, b.info.values)
         assert a.info.model_steps == b.info.model_steps and a.info.reused_simulations == b.info.reused_simulations
     assert [d.action for d in other.decisions] != [d.action for d in first.decisions]

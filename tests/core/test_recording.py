@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from mcap.exceptions import McapError
 from mcap.reader import make_reader
 from mcap.records import Message
 from mcap.stream_reader import StreamReader
@@ -48,11 +49,59 @@ SAMPLES = [
     DroneState(1.0, 10.0, 20.0, 90.0, 15.0, 3, 1, 599.0),
     Truth(1.0, 100.0, 200.0, "road", 0),
     BeliefSummary(1.0, 1.0, 2.0, 3.0, 0.5, 4.0, 2.6, 900.0, 0.8, "second", 0, False),
-    Decision(1.0, 0, 2, 3, 7, "Is the target North of Pond?", "search", 100, 0.01, 3, 12.5, ["fly to 3: 12.5 (40)"], [0, 7], 1),
+    Decision(
+        1.0,
+        0,
+        2,
+        3,
+        7,
+        "Is the target North of Pond?",
+        "search",
+        100,
+        0.01,
+        3,
+        12.5,
+        ["fly to 3: 12.5 (40)"],
+        [0, 7],
+        1,
+    ),
     QuestionAsked(1.0, 7, "Is the target North of Pond?", 0),
-    AnswerGiven(3.0, 7, "Is the target North of Pond?", "yes", 2.0, "north", "Pond", 0.9, [0.0, 0.1, 0.9, 0.0, 0.1, 0.0], 1.0, 2.0),
-    StatementMade(4.0, "Target is North of Pond", "north", "Pond", False, False, "sim", 0.9, [0.0, 0.1, 0.9, 0.0, 0.1, 0.0], 1.0, 2.0),
-    SketchAdded(5.0, "Pond", [0.0, 0.0, 10.0, 0.0, 5.0, 8.0], [0.0, 0.0, 10.0, 0.0, 5.0, 8.0], [0.0, 0.0, 10.0, 0.0, 5.0, 8.0], 0.0, 1, "sim"),
+    AnswerGiven(
+        3.0,
+        7,
+        "Is the target North of Pond?",
+        "yes",
+        2.0,
+        "north",
+        "Pond",
+        0.9,
+        [0.0, 0.1, 0.9, 0.0, 0.1, 0.0],
+        1.0,
+        2.0,
+    ),
+    StatementMade(
+        4.0,
+        "Target is North of Pond",
+        "north",
+        "Pond",
+        False,
+        False,
+        "sim",
+        0.9,
+        [0.0, 0.1, 0.9, 0.0, 0.1, 0.0],
+        1.0,
+        2.0,
+    ),
+    SketchAdded(
+        5.0,
+        "Pond",
+        [0.0, 0.0, 10.0, 0.0, 5.0, 8.0],
+        [0.0, 0.0, 10.0, 0.0, 5.0, 8.0],
+        [0.0, 0.0, 10.0, 0.0, 5.0, 8.0],
+        0.0,
+        1,
+        "sim",
+    ),
     BeliefGrid(5.0, 2, 2, 500.0, [0.1, 0.2, 0.3, 0.4]),
     CommandEntered(5.0, "cam 3", True, "camera 3: Farm"),
     CameraSwitched(5.0, 3, "Farm"),
@@ -63,8 +112,14 @@ SAMPLES = [
 
 def record(path: Path, events: list, chunk_size: int = 4 * 1024, close: bool = True) -> Recorder:
     roads = (np.array([[0.0, 0.0], [100.0, 0.0], [100.0, 100.0]]), np.array([[0, 1], [1, 2]]))
-    rec = Recorder(path, {"seed": 7, "scenario": "default", "config": {"mode": "both"}}, 1_700_000_000_000_000_000,
-                   roads=roads, chunk_size=chunk_size, console=True)
+    rec = Recorder(
+        path,
+        {"seed": 7, "scenario": "default", "config": {"mode": "both"}},
+        1_700_000_000_000_000_000,
+        roads=roads,
+        chunk_size=chunk_size,
+        console=True,
+    )
     for e in events:
         rec.write(e)
     if close:
@@ -104,15 +159,18 @@ def test_round_trip_every_topic_and_payload(tmp_path: Path) -> None:
     record(path, SAMPLES)
     with path.open("rb") as f:
         reader = make_reader(f)
-        got = [(c.topic, s.name, json.loads(m.data), m.log_time) for s, c, m in reader.iter_messages()]
+        got = [(c.topic, s.name if s else "", json.loads(m.data), m.log_time) for s, c, m in reader.iter_messages()]
         meta = list(reader.iter_metadata())
         summary = reader.get_summary()
+        assert summary is not None
     assert {t for t, *_ in got} == set(documented_topics())
     harps = [(t, d) for t, s, d, _ in got if s.startswith("harps.")]
     assert harps == [(e.TOPIC, json.loads(json.dumps(e.message()))) for e in SAMPLES if not isinstance(e, BeliefGrid)]
     grid = next(d for t, _, d, _ in got if t == "/belief/grid")
     values = np.frombuffer(__import__("base64").b64decode(grid["data"]), dtype="<f4")
-    assert grid["column_count"] == 2 and grid["row_stride"] == 8 and values.tolist() == pytest.approx([0.1, 0.2, 0.3, 0.4])
+    assert (
+        grid["column_count"] == 2 and grid["row_stride"] == 8 and values.tolist() == pytest.approx([0.1, 0.2, 0.3, 0.4])
+    )
     stamps = {t: ts for t, _, d, ts in got if t == "/harps/answer"}
     assert stamps["/harps/answer"] == 1_700_000_000_000_000_000 + 3_000_000_000  # wall start + simulated time
     assert meta[0].name == METADATA_NAME and json.loads(meta[0].metadata["config"]) == {"mode": "both"}
@@ -122,8 +180,14 @@ def test_round_trip_every_topic_and_payload(tmp_path: Path) -> None:
 
 
 def test_messages_match_their_generated_schemas(tmp_path: Path) -> None:
-    kinds = {"number": (int, float), "integer": (int,), "string": (str,), "boolean": (bool,), "array": (list,),
-             "null": (type(None),)}
+    kinds = {
+        "number": (int, float),
+        "integer": (int,),
+        "string": (str,),
+        "boolean": (bool,),
+        "array": (list,),
+        "null": (type(None),),
+    }
     for e in SAMPLES:
         if isinstance(e, BeliefGrid):
             continue
@@ -151,7 +215,7 @@ def test_chunks_stay_within_the_limit_and_a_cut_file_reads_up_to_the_cut(tmp_pat
     cut = tmp_path / "cut.mcap"
     shutil.copy(path, cut)
     rec.close()
-    with pytest.raises(Exception), cut.open("rb") as f:
+    with pytest.raises(McapError), cut.open("rb") as f:
         list(make_reader(f).iter_messages())  # the seeking reader needs the summary a cut file lacks
     times = []
     with cut.open("rb") as f:
@@ -166,5 +230,6 @@ def test_chunks_stay_within_the_limit_and_a_cut_file_reads_up_to_the_cut(tmp_pat
     assert times and max(times) >= 600 - 25  # at most the open chunk (about 20 s of these messages) is lost
     with path.open("rb") as f:
         summary = make_reader(f).get_summary()
+    assert summary is not None and summary.statistics is not None
     assert summary.statistics.chunk_count > 10
     assert all(ci.chunk_length <= MAX_CHUNK_BYTES for ci in summary.chunk_indexes)

@@ -26,7 +26,7 @@ from harps.core.mission.events import (
 from harps.core.mission.session import Session, SessionConfig
 from harps.core.sim.human import SimulatedHumanConfig
 
-FAST = dict(simulations=100, particles=1000)
+FAST = {"simulations": 100, "particles": 1000}
 BUSY_HUMAN = SimulatedHumanConfig(sketch_interval_s=12.0, statement_interval_s=10.0)
 
 
@@ -69,13 +69,19 @@ def test_the_flight_time_limit_ends_the_trial(scenario) -> None:
     assert max(e.t for e in events) == pytest.approx(40.0)
     drone = of(events, DroneState)
     assert drone[-1].flight_time_left_s == pytest.approx(0.0)
-    assert [round(d.t - c.t, 6) for c, d in zip(drone, drone[1:])] == [1.0] * (len(drone) - 1) or all(
-        0 < d.t - c.t <= 1.0 + 1e-9 for c, d in zip(drone, drone[1:]))
+    assert [round(d.t - c.t, 6) for c, d in zip(drone, drone[1:], strict=False)] == [1.0] * (len(drone) - 1) or all(
+        0 < d.t - c.t <= 1.0 + 1e-9 for c, d in zip(drone, drone[1:], strict=False)
+    )
 
 
 @pytest.mark.parametrize(
     "mode, sketches, questions, statements",
-    [("robot", False, False, False), ("active", True, True, False), ("passive", True, False, True), ("both", True, True, True)],
+    [
+        ("robot", False, False, False),
+        ("active", True, True, False),
+        ("passive", True, False, True),
+        ("both", True, True, True),
+    ],
 )
 def test_modes_restrict_what_the_human_may_do(scenario, mode, sketches, questions, statements) -> None:
     events = play(short(scenario, 150.0), 4, mode=mode, human_model=BUSY_HUMAN)
@@ -85,7 +91,10 @@ def test_modes_restrict_what_the_human_may_do(scenario, mode, sketches, question
     assert all(d.question_id == -1 for d in of(events, Decision)) == (not questions)
     end = events[-1]
     assert (end.sketches, end.questions, end.statements) == (
-        len(of(events, SketchAdded)), len(of(events, QuestionAsked)), len(of(events, StatementMade)))
+        len(of(events, SketchAdded)),
+        len(of(events, QuestionAsked)),
+        len(of(events, StatementMade)),
+    )
     assert end.answers == sum(a.answer in ("yes", "no") for a in of(events, AnswerGiven))
     assert len(of(events, AnswerGiven)) == len(of(events, QuestionAsked))  # every question gets an answer or a Null
 

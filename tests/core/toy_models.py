@@ -53,13 +53,17 @@ class Chain(GenerativeModel):
     n_actions = 1
     reward_range = (0.0, 1.0)
 
-    def __init__(self, length: int = 3, reward: float = 1.0, duration: float = 2.0, discount: float = 0.9,
-                 legal: bool = True) -> None:
+    def __init__(
+        self, length: int = 3, reward: float = 1.0, duration: float = 2.0, discount: float = 0.9, legal: bool = True
+    ) -> None:
         self.discount = discount
         self._kernels = ModelKernels.build(
             (float(length), float(reward), float(duration)),
-            _chain_gen, _chain_obs_prob, _one_action if legal else _no_action,
-            uniform_legal_rollout, zero_leaf_value,
+            _chain_gen,
+            _chain_obs_prob,
+            _one_action if legal else _no_action,
+            uniform_legal_rollout,
+            zero_leaf_value,
         )
 
     @property
@@ -87,7 +91,11 @@ class DeadEnd(Chain):
         self.discount = 0.9
         self._kernels = ModelKernels.build(
             (10.0, 1.0, 1.0, float(dead_at)),
-            _chain_gen, _chain_obs_prob, _alive_before_end, uniform_legal_rollout, zero_leaf_value,
+            _chain_gen,
+            _chain_obs_prob,
+            _alive_before_end,
+            uniform_legal_rollout,
+            zero_leaf_value,
         )
 
 

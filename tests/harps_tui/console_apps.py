@@ -4,24 +4,33 @@ from __future__ import annotations
 
 import dataclasses
 from pathlib import Path
+from typing import Literal
 
 from harps.app import HarpsApp, create_app
+from harps.core.mission.modes import Mode
 from harps.core.mission.session import SessionConfig
 from harps.core.mission.trial import TrialSpec, run_trial
 from harps.live import ConsoleSession
 
-QUICK = dict(simulations=300, particles=2000)
+QUICK = {"simulations": 300, "particles": 2000}
 """A small planning budget: the tests are about the console, not play quality."""
 
 
-def console_app(log: Path, *, seed: int = 1, mode: str = "both", flight_time_s: float | None = None,
-                clock: str = "manual", speed: float = 1.0) -> HarpsApp:
+def console_app(
+    log: Path,
+    *,
+    seed: int = 1,
+    mode: Mode = "both",
+    flight_time_s: float | None = None,
+    clock: Literal["wall", "manual"] = "manual",
+    speed: float = 1.0,
+) -> HarpsApp:
     """The default scenario's console on a manual clock, wall-clock figures hidden, log start 0."""
-    spec = TrialSpec(seed=seed, session=SessionConfig(mode=mode, human="operator").with_budget(**QUICK))  # type: ignore[arg-type]
+    spec = TrialSpec(seed=seed, session=SessionConfig(mode=mode, human="operator").with_budget(**QUICK))
     scenario = spec.load()
     if flight_time_s is not None:
         scenario = dataclasses.replace(scenario, drone=dataclasses.replace(scenario.drone, flight_time_s=flight_time_s))
-    return create_app(scenario, spec, log, clock=clock, speed=speed, start_ns=0, show_wall_times=False)  # type: ignore[arg-type]
+    return create_app(scenario, spec, log, clock=clock, speed=speed, start_ns=0, show_wall_times=False)
 
 
 async def type_line(pilot, text: str) -> None:

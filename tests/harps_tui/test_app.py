@@ -7,6 +7,8 @@ import asyncio
 import threading
 from pathlib import Path
 
+from textual.widgets import Input
+
 from harps.analysis.session_log import load_session
 from harps.screens import HelpScreen, ResultScreen, SurveyScreen
 from harps.widgets import CommandLine, MapView
@@ -55,9 +57,9 @@ async def test_sketch_by_map_cursor(tmp_path: Path) -> None:
         assert app.live.draft[0] == tuple(round(v) for v in proj.point(*start))
         await pilot.press("enter")  # finish: the command line asks for the label
         command = app.query_one(CommandLine)
-        assert app.focused is command and command.value == "done "
+        assert isinstance(app.focused, CommandLine) and command.value == "done "
         await type_line(pilot, "Field")
-        assert app.live.labels == ("Field",) and app.live.draft == ()
+        assert app.live.labels == ("Field",) and not app.live.draft
     f = frames(app)
     assert f["harps/command"]["text"].str.startswith("v ").sum() == 3
     assert f["harps/sketch"]["vertices"].iloc[0]
@@ -157,7 +159,7 @@ async def test_end_of_trial_result_then_survey_with_a_mistake(tmp_path: Path) ->
         for value in ["3", "1", "9"]:  # 9 is out of range: refused, kept for correcting
             await type_line(pilot, value)
         assert len(app.screen.answers) == 2 and "between 0 and 7" in str(app.screen.query_one("#survey-error").render())
-        app.screen.query_one("#survey-input").value = ""
+        app.screen.query_one("#survey-input", Input).value = ""
         for value in ["4", "2", "3", "2", "5", "5", "6", "na", "5", "5", "4", "na"]:
             await type_line(pilot, value)
         assert app.live.survey_done and not isinstance(app.screen, SurveyScreen)
@@ -226,7 +228,7 @@ async def test_lines_typed_during_a_step_queue_in_order_and_a_refused_one_comes_
         for line in (POND, "target is nort of Pond", "target is not north of Pond"):
             command.value = line
             await pilot.press("enter")
-        assert command.value == "" and app.live.labels == ()  # queued, the console did not wait
+        assert command.value == "" and not app.live.labels  # queued, the console did not wait
         release.set()
         holder.join()
         for _ in range(50):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import json
 import subprocess
 import sys
@@ -10,18 +11,31 @@ import pytest
 
 from harps.cli import COMMANDS, EXIT_USAGE, build_parser, main
 
-BENCH_KEYS = {"sims_per_s", "steps_per_s", "decision_ms_median", "update_ms_mean", "return_mean", "return_sem", "episodes"}
+BENCH_KEYS = {
+    "sims_per_s",
+    "steps_per_s",
+    "decision_ms_median",
+    "update_ms_mean",
+    "return_mean",
+    "return_sem",
+    "episodes",
+}
 
 
 def test_every_subcommand_has_a_handler() -> None:
     parser = build_parser()
     subcommands = next(a for a in parser._actions if a.dest == "command").choices
-    assert set(subcommands) == set(COMMANDS)
+    assert subcommands is not None and set(subcommands) == set(COMMANDS)
 
 
 def test_no_subcommand_means_the_console_with_its_options(monkeypatch) -> None:
-    seen = []
-    monkeypatch.setitem(COMMANDS, "tui", lambda args: seen.append(args) or 0)
+    seen: list[argparse.Namespace] = []
+
+    def console(args: argparse.Namespace) -> int:
+        seen.append(args)
+        return 0
+
+    monkeypatch.setitem(COMMANDS, "tui", console)
     assert main([]) == 0 and main(["--seed", "4", "--mode", "active"]) == 0
     assert (seen[0].command, seen[0].seed, seen[0].mode) == ("tui", None, "both")
     assert (seen[1].seed, seen[1].mode, seen[1].log_dir) == (4, "active", "logs")
@@ -29,9 +43,30 @@ def test_no_subcommand_means_the_console_with_its_options(monkeypatch) -> None:
 
 def test_parser_knows_every_contract_option() -> None:
     parser = build_parser()
-    args = parser.parse_args(["sim", "--seed", "3", "--human", "none", "--accuracy", "0.9", "--availability", "0.8",
-                              "--assumed-accuracy", "0.7", "--sketch-interval", "30", "--planner", "blind",
-                              "--sims", "500", "--out", "a.mcap", "--json"])
+    args = parser.parse_args(
+        [
+            "sim",
+            "--seed",
+            "3",
+            "--human",
+            "none",
+            "--accuracy",
+            "0.9",
+            "--availability",
+            "0.8",
+            "--assumed-accuracy",
+            "0.7",
+            "--sketch-interval",
+            "30",
+            "--planner",
+            "blind",
+            "--sims",
+            "500",
+            "--out",
+            "a.mcap",
+            "--json",
+        ]
+    )
     assert (args.seed, args.human, args.planner, args.sims, args.assumed_accuracy) == (3, "none", "blind", 500, 0.7)
     args = parser.parse_args(["tui", "--mode", "robot", "--speed", "2", "--log-dir", "d", "--seed", "1"])
     assert (args.mode, args.speed, args.log_dir) == ("robot", 2.0, "d")
@@ -76,5 +111,7 @@ def test_bench_json_is_the_last_line(capsys) -> None:
 
 
 def test_python_dash_m_is_the_same_entry_point() -> None:
-    done = subprocess.run([sys.executable, "-m", "harps", "replay", "x.mcap"], capture_output=True, text=True, timeout=120)
+    done = subprocess.run(
+        [sys.executable, "-m", "harps", "replay", "x.mcap"], capture_output=True, text=True, timeout=120
+    )
     assert done.returncode == EXIT_USAGE and "harps replay: x.mcap: no such file" in done.stderr

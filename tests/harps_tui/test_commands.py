@@ -30,7 +30,8 @@ def parse(text: str):
 
 def test_sketch_in_one_line_with_and_without_metadata() -> None:
     assert parse("sketch Pond 120,340 180,360 200,300") == SketchCommand(
-        "Pond", ((120.0, 340.0), (180.0, 360.0), (200.0, 300.0)), None)
+        "Pond", ((120.0, 340.0), (180.0, 360.0), (200.0, 300.0)), None
+    )
     cmd = parse("sketch Big Lake (10,20) 30,40 50,10 speed=0.25")
     assert cmd == SketchCommand("Big Lake", ((10.0, 20.0), (30.0, 40.0), (50.0, 10.0)), 0.25)
     assert parse("sketch Marsh 1,1 9,1 5,9 impassable").speed_factor == 0.0
@@ -38,7 +39,8 @@ def test_sketch_in_one_line_with_and_without_metadata() -> None:
 
 def test_a_space_after_the_comma_is_still_a_vertex() -> None:
     assert parse("sketch Pond 150, 300 200 ,300 250 , 200") == SketchCommand(
-        "Pond", ((150.0, 300.0), (200.0, 300.0), (250.0, 200.0)), None)
+        "Pond", ((150.0, 300.0), (200.0, 300.0), (250.0, 200.0)), None
+    )
 
 
 def test_vertex_done_undo_cancel() -> None:
@@ -62,30 +64,33 @@ def test_statements_answers_cameras_clock_and_views() -> None:
     assert isinstance(parse("  Y "), AnswerCommand)
 
 
-@pytest.mark.parametrize(("text", "message"), [
-    ("", "type a command"),
-    ("sketch Pond", "a label then vertices"),
-    ("sketch 1,2 3,4 5,6", "a label then vertices"),
-    ("sketch Pond 1,2 3,4", "at least 3 vertices, got 2"),
-    ("sketch Pond 1,2 3,4 5,6 muddy", "unknown sketch metadata 'muddy'"),
-    ("sketch Pond 1,2 3,4 5,6 slow wet", "only one of slow"),
-    ("v 12", "'v X Y'"),
-    ("v a b", "expected a number"),
-    ("done", "name the landmark"),
-    ("target is nrth of Pond", "did you mean: north"),
-    ("target is north of Pnd", "Pond"),
-    ("cam 8", "no camera 8: the scenario has cameras 1 to 7"),
-    ("cam x", "which camera"),
-    ("speed 0", "above 0"),
-    ("speed 1000", "at most 64"),
-    ("speed nan", "finite"),
-    ("pause now", "takes nothing after it"),
-    ("cam ²", "which camera"),
-    ("cam " + "9" * 5000, "which camera"),
-    ("sketch Pond 150;300 200,300 250,200", "'150;300' is not a vertex"),
-    ("sketch Pond 10.,20 30,40 50,10", "'10.,20' is not a vertex"),
-    ("skech Pond 1,1 2,2 3,1", "unknown command 'skech'; did you mean: sketch"),
-])
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("", "type a command"),
+        ("sketch Pond", "a label then vertices"),
+        ("sketch 1,2 3,4 5,6", "a label then vertices"),
+        ("sketch Pond 1,2 3,4", "at least 3 vertices, got 2"),
+        ("sketch Pond 1,2 3,4 5,6 muddy", "unknown sketch metadata 'muddy'"),
+        ("sketch Pond 1,2 3,4 5,6 slow wet", "only one of slow"),
+        ("v 12", "'v X Y'"),
+        ("v a b", "expected a number"),
+        ("done", "name the landmark"),
+        ("target is nrth of Pond", "did you mean: north"),
+        ("target is north of Pnd", "Pond"),
+        ("cam 8", "no camera 8: the scenario has cameras 1 to 7"),
+        ("cam x", "which camera"),
+        ("speed 0", "above 0"),
+        ("speed 1000", "at most 64"),
+        ("speed nan", "finite"),
+        ("pause now", "takes nothing after it"),
+        ("cam ²", "which camera"),
+        ("cam " + "9" * 5000, "which camera"),
+        ("sketch Pond 150;300 200,300 250,200", "'150;300' is not a vertex"),
+        ("sketch Pond 10.,20 30,40 50,10", "'10.,20' is not a vertex"),
+        ("skech Pond 1,1 2,2 3,1", "unknown command 'skech'; did you mean: sketch"),
+    ],
+)
 def test_mistakes_say_what_to_type(text: str, message: str) -> None:
     with pytest.raises(CommandError) as err:
         parse(text)

@@ -8,6 +8,7 @@ from pathlib import Path
 import pytest
 
 from harps.analysis.session_log import load_session
+from harps.core.mission.modes import Mode
 from harps.core.mission.session import SessionConfig
 from harps.core.mission.survey import (
     MDMT_ITEMS,
@@ -21,7 +22,7 @@ from harps.core.mission.trial import TrialSpec
 from harps.live import ConsoleSession, default_console_log
 
 
-def console(tmp_path: Path, mode: str = "both", seed: int = 3, particles: int = 2000) -> ConsoleSession:
+def console(tmp_path: Path, mode: Mode = "both", seed: int = 3, particles: int = 2000) -> ConsoleSession:
     spec = TrialSpec(seed=seed, session=SessionConfig(mode=mode, human="operator").with_budget(300, particles))
     return ConsoleSession(spec.load(), spec, tmp_path / "c.mcap", start_ns=0)
 
@@ -33,7 +34,7 @@ def test_sketches_by_line_and_by_vertices_statements_and_cameras_are_logged(tmp_
         assert live.execute(line).ok
     assert live.draft == ((110.0, 610.0), (270.0, 640.0), (300.0, 560.0), (120.0, 470.0))
     reply = live.execute("done Woods slow")
-    assert reply.ok and "walking speed x0.5" in reply.message and live.draft == ()
+    assert reply.ok and "walking speed x0.5" in reply.message and not live.draft
     assert live.labels == ("Pond", "Woods")
     assert live.execute("target is not north of pond").ok
     bad = live.execute("target is nrth of pond")
@@ -110,10 +111,11 @@ def test_survey_items_ratings_and_scores(tmp_path: Path) -> None:
         parse_rating("na", RTLX_ITEMS[0])
     with pytest.raises(RatingError, match="between 0 and 7"):
         parse_rating("9", MDMT_ITEMS[0])
-    values = [3, 1, 4, 2, 3, 2, 5, 5, 6, None, 5, 5, 4, None]
-    answers = list(zip(SURVEY_ITEMS, values))
-    assert scores(answers) == pytest.approx({"rtlx": 2.5, "mdmt_reliable": 16 / 3, "mdmt_capable": 14 / 3,
-                                             "mdmt_trust": 30 / 6})
+    values: list[float | None] = [3, 1, 4, 2, 3, 2, 5, 5, 6, None, 5, 5, 4, None]
+    answers = list(zip(SURVEY_ITEMS, values, strict=True))
+    assert scores(answers) == pytest.approx(
+        {"rtlx": 2.5, "mdmt_reliable": 16 / 3, "mdmt_capable": 14 / 3, "mdmt_trust": 30 / 6}
+    )
     live = console(tmp_path)
     live.answer_survey(answers)
     live.close()
@@ -155,5 +157,5 @@ def test_the_screen_never_sees_the_clock_run_ahead_while_a_worker_steps(tmp_path
     stop.set()
     thread.join()
     live.close()
-    assert all(b >= a for a, b in zip(seen, seen[1:])), "the published time went backwards"
+    assert all(b >= a for a, b in zip(seen, seen[1:], strict=False)), "the published time went backwards"
     assert seen[-1] > 20

@@ -36,5 +36,6 @@ def test_typed_sketch_and_statement_survive_a_hangup(tmp_path: Path) -> None:
     assert frames["harps/sketch"]["label"].tolist() == ["Pond"]
     assert frames["harps/statement"]["text"].tolist() == ["Target is not North of Pond"]
     assert {"sketch Pond 215,330 300,300 330,230 240,190", "target is not north of Pond"} <= set(
-        frames["harps/command"]["text"])
+        frames["harps/command"]["text"]
+    )
     assert frames["harps/drone"].index.max() > 0  # the clock ran

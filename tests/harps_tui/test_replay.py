@@ -13,7 +13,7 @@ from harps.core.mission.session import SessionConfig
 from harps.core.mission.trial import TrialSpec, run_trial
 from harps.recording_view import Recording
 from harps.replay import ReplayApp, Timeline, create_replay
-from harps.widgets import CanvasView
+from harps.widgets import CanvasView, Panel
 from tests.harps_tui.console_apps import QUICK, sample_logs
 
 
@@ -46,7 +46,8 @@ def test_the_recording_at_any_second(logs: dict[str, Path]) -> None:
     assert r.drone(t) is not None and len(r.trail(t)) <= len(r.trail(r.duration))
     assert all(s[1].shape[1] == 2 for s in r.sketches(r.duration))
     assert r.next_moment(0.0) == 0  # at the start, moments at t = 0 count
-    assert r.moments[r.previous_moment(r.duration)].t < r.duration
+    last = r.previous_moment(r.duration)
+    assert last is not None and r.moments[last].t < r.duration
 
 
 def test_every_moment_is_reached_in_order_even_several_in_one_second(logs: dict[str, Path]) -> None:
@@ -67,10 +68,13 @@ def test_a_question_asked_again_in_the_second_it_timed_out_is_waiting(logs: dict
     import pandas as pd
 
     frames = dict(Recording(logs["sim"]).frames)
-    frames["harps/question"] = pd.DataFrame({"question_id": [7, 7], "text": ["Q?", "Q?"], "decision": [0, 1]},
-                                            index=pd.Index([10.0, 20.0], name="t"))
-    frames["harps/answer"] = pd.DataFrame({"question_id": [7], "answer": ["null"], "text": ["Q?"], "truth_probability": [0.5]},
-                                          index=pd.Index([20.0], name="t"))  # the first asking timed out at 20
+    frames["harps/question"] = pd.DataFrame(
+        {"question_id": [7, 7], "text": ["Q?", "Q?"], "decision": [0, 1]}, index=pd.Index([10.0, 20.0], name="t")
+    )
+    frames["harps/answer"] = pd.DataFrame(
+        {"question_id": [7], "answer": ["null"], "text": ["Q?"], "truth_probability": [0.5]},
+        index=pd.Index([20.0], name="t"),
+    )  # the first asking timed out at 20
     r = Recording(logs["sim"], frames=frames)
     assert r.pending_question(15.0) == "Q?" and r.pending_question(20.0) == "Q?" and r.pending_question(5.0) is None
 
@@ -130,7 +134,7 @@ async def test_a_cut_file_plays_to_the_cut_with_a_notice(logs: dict[str, Path]) 
     app = create_replay(logs["cut"], clock="manual")
     async with app.run_test(size=(120, 40)) as pilot:
         await pilot.pause()
-        notice = str(app.query_one("#notice").text)
+        notice = str(app.query_one("#notice", Panel).text)
         assert "CUT FILE (recovered)" in notice
         full = Recording(logs["sim"])
         assert 0 < app.recording.duration < full.duration

@@ -15,24 +15,27 @@ from harps.script import ScriptError, parse_script
 EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "operator.harps"
 
 
-@pytest.mark.parametrize(("text", "message"), [
-    ("wait", "line 1: 'wait S' takes one non-negative number"),
-    ("wait -3", "non-negative"),
-    ("type", "line 1: 'type' needs the text"),
-    ("keys", "needs at least one key name"),
-    ("until 30", "write 'until end'"),
-    ("answer sometimes", "answer policy must be one of yes, no, dontknow, truth, never"),
-    ("answer truth accuracy", "unknown answer option"),
-    ("answer truth delay=soon", "delay must be a number"),
-    ("survey 1 2 3", "takes the 14 answers"),
-    ("wait 1\nseed 4", "line 2: 'seed' must come before"),
-    ("seed four", "seed must be a whole number"),
-    ("# a comment\n\njump 3", "line 3: unknown instruction 'jump'"),
-    ('keys "', "line 1: No closing quotation"),
-    ("wait nan", "finite"),
-    ("answer yes delay=inf", "finite"),
-    ("seed ²", "whole number"),
-])
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("wait", "line 1: 'wait S' takes one non-negative number"),
+        ("wait -3", "non-negative"),
+        ("type", "line 1: 'type' needs the text"),
+        ("keys", "needs at least one key name"),
+        ("until 30", "write 'until end'"),
+        ("answer sometimes", "answer policy must be one of yes, no, dontknow, truth, never"),
+        ("answer truth accuracy", "unknown answer option"),
+        ("answer truth delay=soon", "delay must be a number"),
+        ("survey 1 2 3", "takes the 14 answers"),
+        ("wait 1\nseed 4", "line 2: 'seed' must come before"),
+        ("seed four", "seed must be a whole number"),
+        ("# a comment\n\njump 3", "line 3: unknown instruction 'jump'"),
+        ('keys "', "line 1: No closing quotation"),
+        ("wait nan", "finite"),
+        ("answer yes delay=inf", "finite"),
+        ("seed ²", "whole number"),
+    ],
+)
 def test_script_mistakes_name_the_line(text: str, message: str) -> None:
     with pytest.raises(ScriptError) as err:
         parse_script(text)

@@ -14,6 +14,7 @@ import pytest
 from mcap.reader import make_reader
 
 from harps.cli import EXIT_USAGE, main
+from tests.mcap_summary import summary_of
 
 SUMMARY_KEYS = {"captured", "time_to_capture_s", "decisions", "questions", "answers", "sketches", "seed", "file"}
 QUICK = ["--sims", "100", "--particles", "1000"]
@@ -33,10 +34,21 @@ def test_sim_prints_the_same_summary_twice_and_logs_it(tmp_path: Path, capsys) -
     assert first == second and set(first) >= SUMMARY_KEYS and first["file"] == str(out) and first["seed"] == 4
     with out.open("rb") as f:
         reader = make_reader(f)
-        topics = {c.topic for c in reader.get_summary().channels.values()}
+        summary = reader.get_summary()
+        assert summary is not None
+        topics = {c.topic for c in summary.channels.values()}
         messages = [(c.topic, json.loads(m.data)) for _, c, m in reader.iter_messages()]
-    assert {"/harps/trial/start", "/harps/trial/end", "/harps/drone", "/harps/truth", "/harps/decision", "/belief/grid",
-            "/drone/fix", "/scene", "/log"} <= topics
+    assert {
+        "/harps/trial/start",
+        "/harps/trial/end",
+        "/harps/drone",
+        "/harps/truth",
+        "/harps/decision",
+        "/belief/grid",
+        "/drone/fix",
+        "/scene",
+        "/log",
+    } <= topics
     end = [d for t, d in messages if t == "/harps/trial/end"]
     assert len(end) == 1 and end[0]["captured"] == first["captured"] and end[0]["decisions"] == first["decisions"]
     assert sum(t == "/harps/decision" for t, _ in messages) == first["decisions"]
@@ -63,8 +75,26 @@ def test_bad_sim_input_exits_2_with_a_message(tmp_path: Path, capsys) -> None:
 @pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGHUP])
 def test_sigterm_and_sighup_finish_the_log(tmp_path: Path, signum: int) -> None:
     out = tmp_path / "stopped.mcap"
-    proc = subprocess.Popen([sys.executable, "-m", "harps", "sim", "--seed", "2", "--human", "none", "--sims", "3000",
-                             "--out", str(out), "--json"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "harps",
+            "sim",
+            "--seed",
+            "2",
+            "--human",
+            "none",
+            "--sims",
+            "3000",
+            "--out",
+            str(out),
+            "--json",
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline and (not out.exists() or out.stat().st_size < 20_000):
         time.sleep(0.05)  # until the trial is well under way
@@ -90,9 +120,10 @@ def test_analyze_reproduces_the_sim_summary(tmp_path: Path, capsys) -> None:
     if summary["captured"]:
         assert row["time_to_capture_s"] == pytest.approx(summary["time_to_capture_s"], abs=1e-6)
     assert row["cut"] is False and row["consistent"] is True
-    with out.open("rb") as f:
-        channels = {c.topic for c in make_reader(f).get_summary().channels.values()}
-    documented = set(re.findall(r"^\| `(/[^`]+)` \|", (Path(__file__).resolve().parents[2] / "docs" / "topics.md").read_text(), re.M))
+    channels = {c.topic for c in summary_of(out).channels.values()}
+    documented = set(
+        re.findall(r"^\| `(/[^`]+)` \|", (Path(__file__).resolve().parents[2] / "docs" / "topics.md").read_text(), re.M)
+    )
     console_only = {"/harps/command", "/harps/camera", "/harps/survey"}
     assert console_only <= documented
     assert channels == documented - console_only  # every other documented topic is in the file, even if empty

@@ -54,4 +54,6 @@ def test_survey_screen(snap_compare, tmp_path: Path) -> None:
         app.screen.query_one("#survey-input").cursor_blink = False
         await pilot.pause()
 
-    assert snap_compare(console_app(tmp_path / "d.mcap", flight_time_s=20), terminal_size=(100, 30), run_before=run_before)
+    assert snap_compare(
+        console_app(tmp_path / "d.mcap", flight_time_s=20), terminal_size=(100, 30), run_before=run_before
+    )

@@ -44,8 +44,25 @@ def test_unknown_study_exits_2_listing_the_studies(capsys) -> None:
 async def test_a_study_trial_replays_and_the_folder_analyses(tmp_path: Path, capsys) -> None:
     from harps.replay import create_replay
 
-    assert main(["study", "modes", "--trials", "1", "--sims", "30", "--particles", "300", "--workers", "1",
-                 "--out", str(tmp_path)]) == 0
+    assert (
+        main(
+            [
+                "study",
+                "modes",
+                "--trials",
+                "1",
+                "--sims",
+                "30",
+                "--particles",
+                "300",
+                "--workers",
+                "1",
+                "--out",
+                str(tmp_path),
+            ]
+        )
+        == 0
+    )
     capsys.readouterr()
     logs = sorted((tmp_path / "modes").rglob("*.mcap"))
     assert len(logs) == 4  # one trial per mode

@@ -12,6 +12,7 @@ with efficiency ``(1 + 2 ** (-d / d0)) / 2`` at distance d (d0: half-efficiency 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numba import njit
@@ -66,7 +67,7 @@ class RockSampleConfig:
 
 
 @njit(cache=True)
-def _efficiency(params, x, y, rock):
+def _efficiency(params: Any, x: int, y: int, rock: int) -> float:
     rocks = params[1]
     half = params[3]
     dx = float(rocks[rock, 0] - x)
@@ -75,7 +76,9 @@ def _efficiency(params, x, y, rock):
 
 
 @njit(cache=True)
-def _gen(params, s, a, rng, sp):
+def _gen(
+    params: Any, s: np.ndarray, a: int, rng: np.random.Generator, sp: np.ndarray
+) -> tuple[int, float, bool, float]:
     size, rocks, grid, half, r_exit, r_good, r_bad = params
     x = int(s[0])
     y = int(s[1])
@@ -117,7 +120,7 @@ def _gen(params, s, a, rng, sp):
 
 
 @njit(cache=True)
-def _obs_prob(params, s, a, sp, o):
+def _obs_prob(params: Any, s: np.ndarray, a: int, sp: np.ndarray, o: int) -> float:
     if a < FIRST_CHECK:
         return 1.0 if o == OBS_NONE else 0.0
     if o == OBS_NONE:
@@ -131,7 +134,7 @@ def _obs_prob(params, s, a, sp, o):
 
 
 @njit(cache=True)
-def _legal(params, s, mask):
+def _legal(params: Any, s: np.ndarray, mask: np.ndarray) -> int:
     size = params[0]
     grid = params[2]
     x = int(s[0])

@@ -8,6 +8,7 @@ Actions: 0 listen, 1 open left, 2 open right. Observations: 0 hear left, 1 hear 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numba import njit
@@ -42,7 +43,9 @@ class TigerConfig:
 
 
 @njit(cache=True)
-def _gen(params, s, a, rng, sp):
+def _gen(
+    params: Any, s: np.ndarray, a: int, rng: np.random.Generator, sp: np.ndarray
+) -> tuple[int, float, bool, float]:
     accuracy, r_listen, r_tiger, r_treasure = params
     tiger = int(s[0])
     if a == LISTEN:
@@ -54,7 +57,7 @@ def _gen(params, s, a, rng, sp):
 
 
 @njit(cache=True)
-def _obs_prob(params, s, a, sp, o):
+def _obs_prob(params: Any, s: np.ndarray, a: int, sp: np.ndarray, o: int) -> float:
     accuracy = params[0]
     if a != LISTEN:
         return 1.0 if o == NOTHING else 0.0
@@ -66,7 +69,7 @@ def _obs_prob(params, s, a, sp, o):
 
 
 @njit(cache=True)
-def _legal(params, s, mask):
+def _legal(params: Any, s: np.ndarray, mask: np.ndarray) -> int:
     mask[:] = True
     return mask.shape[0]
 
@@ -99,7 +102,7 @@ class Tiger(GenerativeModel):
 
 
 @njit(cache=True)
-def fully_observed_rollout(params, s, mask, rng):
+def fully_observed_rollout(params: Any, s: np.ndarray, mask: np.ndarray, rng: np.random.Generator) -> int:
     """Rollout that opens the tiger-free door of the simulated state (a fully observable policy).
 
     Its value is the MDP value, an optimistic leaf estimate (as POMDPs.jl's ``FORollout``):
