@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
-import ast
 import re
 from pathlib import Path
+
+import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -28,27 +29,17 @@ def test_readme_has_exactly_two_setup_commands_and_ci_runs_the_test_one() -> Non
     assert install in ci, f"CI must install the way the README says: {install}"
 
 
-def test_core_never_imports_textual() -> None:
-    for path in (ROOT / "core").rglob("*.py"):
-        tree = ast.parse(path.read_text())
-        for node in ast.walk(tree):
-            names = []
-            if isinstance(node, ast.Import):
-                names = [a.name for a in node.names]
-            elif isinstance(node, ast.ImportFrom) and node.module:
-                names = [node.module]
-            assert not any(n.split(".")[0] in ("textual", "harps_tui") for n in names), path
-
-
 def test_logs_folder_contents_are_ignored() -> None:
     ignore = (ROOT / ".gitignore").read_text().splitlines()
     assert "logs/*" in ignore and "!logs/README.md" in ignore
     assert (ROOT / "logs" / "README.md").exists()
 
 
-def test_readme_python_examples_run() -> None:
-    text = (ROOT / "README.md").read_text()
+@pytest.mark.parametrize("document", ["README.md", "docs/topics.md"])
+def test_python_examples_in_the_docs_run(document: str) -> None:
+    text = (ROOT / document).read_text()
     blocks = re.findall(r"```python\n(.*?)```", text, re.S)
-    assert blocks
+    assert blocks, f"{document} has no Python example"
     for block in blocks:
-        exec(compile(block, "README.md", "exec"), {})
+        assert "import core" not in block and "from core" not in block and "from analysis" not in block
+        exec(compile(block, document, "exec"), {})

@@ -1,0 +1,128 @@
+"""The import rules of the layers: each part of the core imports only the layers above it.
+
+Read from the sources (every import, module level or inside a function), so a forbidden import
+fails here before it can become a cycle or a leak of the truth into the robot's model.
+"""
+
+from __future__ import annotations
+
+import ast
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+FOLDERS = {"core": "harps.core", "analysis": "harps.analysis", "harps_tui": "harps"}
+"""Source folder -> the import name it installs as (pyproject.toml's package-dir)."""
+
+AGENT_MODEL = ("model", "target_filter", "questions", "predictive")
+"""The robot's own model and belief in harps.core.domain: the simulated truth must not read them."""
+
+LAYERS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
+    # layer: (harps modules it may import, third-party packages it may import)
+    "harps.core": ((), ()),  # the package itself: its __init__ imports nothing
+    "harps.core.errors": ((), ()),
+    "harps.core.pomdp": (("harps.core.errors", "harps.core.pomdp"), ("numpy", "numba")),
+    "harps.core.domain": (
+        ("harps.core.errors", "harps.core.pomdp", "harps.core.domain"),
+        ("numpy", "numba", "scipy", "shapely"),
+    ),
+    "harps.core.sim": (
+        ("harps.core.errors", "harps.core.pomdp", "harps.core.domain", "harps.core.sim"),
+        ("numpy", "numba"),
+    ),
+    "harps.core.mission": (
+        ("harps.core.errors", "harps.core.pomdp", "harps.core.domain", "harps.core.sim", "harps.core.mission"),
+        ("numpy", "numba", "mcap"),
+    ),
+    "harps.core.studies": (("harps.core",), ("numpy", "numba", "distributed")),
+    "harps.analysis": (
+        ("harps.core", "harps.analysis"),
+        ("numpy", "pandas", "scipy", "mcap", "zstandard", "matplotlib", "rich"),
+    ),
+}
+
+
+def _module_name(path: Path) -> str:
+    rel = path.relative_to(ROOT)
+    parts = [FOLDERS[rel.parts[0]], *rel.parts[1:]]
+    parts[-1] = parts[-1].removesuffix(".py")
+    if parts[-1] == "__init__":
+        parts.pop()
+    return ".".join(parts)
+
+
+def _imports(path: Path) -> list[str]:
+    names = []
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            names.extend(a.name for a in node.names)
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            names.append(node.module)
+    return names
+
+
+def _layer(module: str) -> str:
+    return max((layer for layer in LAYERS if module == layer or module.startswith(layer + ".")), key=len)
+
+
+def _within(name: str, prefixes: tuple[str, ...]) -> bool:
+    return any(name == p or name.startswith(p + ".") for p in prefixes)
+
+
+def violations(module: str, imports: list[str]) -> list[str]:
+    """What ``module`` may not import of ``imports``, by the rules of its layer."""
+    layer = _layer(module)
+    harps_allowed, packages_allowed = LAYERS[layer]
+    found = []
+    for name in imports:
+        top = name.split(".")[0]
+        if name == "__future__" or top in sys.stdlib_module_names:
+            continue
+        if top != "harps":
+            if top not in packages_allowed:
+                found.append(f"{module} ({layer}) imports the package {top}")
+        elif not _within(name, harps_allowed):
+            found.append(f"{module} ({layer}) imports {name}")
+        elif layer == "harps.core.sim" and _within(name, tuple(f"harps.core.domain.{m}" for m in AGENT_MODEL)):
+            found.append(f"{module}: the simulated truth imports the robot's model ({name})")
+    return found
+
+
+SOURCES = sorted(p for folder in ("core", "analysis") for p in (ROOT / folder).rglob("*.py"))
+
+
+@pytest.mark.parametrize("path", SOURCES, ids=lambda p: str(p.relative_to(ROOT)))
+def test_each_module_imports_only_what_its_layer_may(path: Path) -> None:
+    assert violations(_module_name(path), _imports(path)) == []
+
+
+def test_the_rules_see_every_layer_and_no_source_is_left_out() -> None:
+    layers = {_layer(_module_name(p)) for p in SOURCES}
+    assert layers == set(LAYERS)
+    subfolders = {p.relative_to(ROOT / "core").parts[0] for p in (ROOT / "core").rglob("*.py")}
+    assert subfolders == {"__init__.py", "errors.py", "pomdp", "domain", "sim", "mission", "studies"}
+
+
+@pytest.mark.parametrize(
+    "module, name",
+    [
+        ("harps.core.pomdp.belief", "harps.core.domain.model"),  # the engine knows no HARPS
+        ("harps.core.pomdp.pomcp", "pandas"),
+        ("harps.core.domain.model", "harps.core.mission.session"),  # upwards
+        ("harps.core.sim.world", "harps.core.domain.model"),  # the truth reads the robot's model
+        ("harps.core.sim.world", "harps.core.domain.target_filter"),
+        ("harps.core.mission.session", "harps.core.studies.bench"),
+        ("harps.core.mission.session", "textual"),  # the core never imports Textual
+        ("harps.analysis.metrics", "harps.app"),  # nor does the analysis import the console
+        ("harps.core.errors", "harps.core.pomdp"),
+    ],
+)
+def test_a_forbidden_import_is_caught(module: str, name: str) -> None:
+    assert violations(module, [name])
+
+
+def test_allowed_imports_pass() -> None:
+    assert violations("harps.core.sim.world", ["harps.core.domain.flight", "numpy", "math"]) == []
+    assert violations("harps.core.studies.bench", ["harps.core.mission.session", "harps.core.domain.model"]) == []
