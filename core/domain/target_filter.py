@@ -47,6 +47,29 @@ from harps.core.pomdp.belief import FilterConfig, ParticleBelief, UpdateReport, 
 from harps.core.pomdp.kernel import refcount_free
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _reading_likelihood(
+    sensor: SensorParams,
+    x: float,
+    y: float,
+    hx: float,
+    hy: float,
+    tx: float,
+    ty: float,
+    reading: int,
+    survived: bool,
+) -> float:
+    """P(reading | the target at (tx, ty)) for the drone at (x, y) looking along (hx, hy).
+
+    With ``survived`` the trial went on after this second, so the target was not in the capture
+    zone (a capture would have ended it): a particle there gets likelihood 0.
+    """
+    zone = view_zone(x, y, hx, hy, tx, ty, sensor.cos_half_cone, sensor.capture_m, sensor.detect_m)
+    if survived and zone == ZONE_CAPTURED:
+        return 0.0
+    return reading_probability(reading, zone, sensor.accuracy)
+
+
 @refcount_free
 def predict_and_weigh(
     mp: MotionParams,
@@ -63,24 +86,15 @@ def predict_and_weigh(
     rng: np.random.Generator,
     lik: np.ndarray,
 ) -> None:
-    """Move every particle's target by ``dt``, set the drone pose and time, and fill ``lik`` with P(reading | particle).
-
-    With ``survived`` the trial went on after this second, so no particle's target was in the
-    capture zone (a capture would have ended it): those get likelihood 0.
-    """
+    """Move every particle's target by ``dt``, set the drone pose and time, and fill ``lik`` with
+    P(reading | particle) (see :func:`_reading_likelihood` for ``survived``)."""
     for i in range(states.shape[0]):
         s = states[i]
         move_target(mp, s, dt, rng)
         s[TIME] = time
         s[DRONE_X] = x
         s[DRONE_Y] = y
-        zone = view_zone(
-            x, y, hx, hy, s[TARGET_X], s[TARGET_Y], sensor.cos_half_cone, sensor.capture_m, sensor.detect_m
-        )
-        if survived and zone == ZONE_CAPTURED:
-            lik[i] = 0.0
-        else:
-            lik[i] = reading_probability(reading, zone, sensor.accuracy)
+        lik[i] = _reading_likelihood(sensor, x, y, hx, hy, s[TARGET_X], s[TARGET_Y], reading, survived)
 
 
 @njit(cache=True, nogil=True)
@@ -97,21 +111,7 @@ def reading_likelihoods(
 ) -> None:
     """P(reading | particle) without moving anything (for reinvigorated candidates); ``survived`` as above."""
     for i in range(states.shape[0]):
-        zone = view_zone(
-            x,
-            y,
-            hx,
-            hy,
-            states[i, TARGET_X],
-            states[i, TARGET_Y],
-            sensor.cos_half_cone,
-            sensor.capture_m,
-            sensor.detect_m,
-        )
-        if survived and zone == ZONE_CAPTURED:
-            lik[i] = 0.0
-        else:
-            lik[i] = reading_probability(reading, zone, sensor.accuracy)
+        lik[i] = _reading_likelihood(sensor, x, y, hx, hy, states[i, TARGET_X], states[i, TARGET_Y], reading, survived)
 
 
 @njit(cache=True, nogil=True)
