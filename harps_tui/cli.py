@@ -191,6 +191,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     bench.add_argument("--exploration", type=_positive_float, default=None, help="UCB1 constant (default per problem)")
     bench.add_argument("--backup", choices=("mean", "max"), default=None, help="value backup (default per problem)")
+    bench.add_argument(
+        "--planner",
+        choices=("predictive", "blind"),
+        default=bench_defaults.planner,
+        help=f"HARPS: plan per likely observation, or once per decision (default {bench_defaults.planner})",
+    )
     bench.add_argument("--json", action="store_true", help="print the figures as one JSON line")
     return parser
 
@@ -214,6 +220,7 @@ def run_bench_command(args: argparse.Namespace) -> int:
         seed=args.seed,
         exploration=args.exploration,
         backup=args.backup,
+        planner=args.planner,
     )
     err = Console(stderr=True)
     with Progress(
@@ -236,7 +243,7 @@ def run_bench_command(args: argparse.Namespace) -> int:
         ("particles", f"{settings.particles}"),
         ("sims/s", f"{result.sims_per_s:,.0f}"),
         ("model steps/s", f"{result.steps_per_s:,.0f}"),
-        ("median decision time", f"{result.decision_ms_median:.2f} ms"),
+        ("median planning step", f"{result.decision_ms_median:.2f} ms"),
         ("mean belief update", f"{result.update_ms_mean:.3f} ms"),
         ("mean discounted return", f"{result.return_mean:.2f} ± {sem} (s.e.)"),
         ("JIT warm-up", f"{result.warmup_s:.2f} s"),

@@ -60,6 +60,9 @@ class BenchSettings:
     """Value backup, "mean" or "max"; None for the problem's default."""
     max_depth: int | None = None
     """Maximum simulation depth in actions; None for the problem's default."""
+    planner: Literal["predictive", "blind"] = "predictive"
+    """HARPS: plan during each action per likely observation (as trials do), or once on the
+    dynamics alone (one search per decision, as Tiger and RockSample)."""
 
 
 @dataclass(frozen=True)
@@ -178,6 +181,7 @@ def harps_bench_session(settings: BenchSettings, seed: int, scenario: Scenario |
     search = _planner_config(settings)
     config = dataclasses.replace(
         HARPS_MISSION,
+        planner=settings.planner,
         particles=settings.particles,
         search=harps_search(
             simulations=search.simulations,
