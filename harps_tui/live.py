@@ -279,13 +279,6 @@ class ConsoleSession:
         index = self._view.camera if camera is None else camera
         return "Drone camera" if index == 0 else self.scenario.cameras[index - 1].name
 
-    def question(self) -> tuple[str, float | None] | None:
-        """(text, simulated seconds left to answer) of the pending question, or None."""
-        view = self._view
-        if view.pending is None:
-            return None
-        return view.pending[1], None if view.action_end is None else max(0.0, view.action_end - view.t)
-
     def _publish(self) -> None:
         """Take the screen's view of the session (call with the lock held)."""
         s = self.session

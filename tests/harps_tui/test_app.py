@@ -96,15 +96,15 @@ async def test_question_answered_by_key_and_one_left_to_time_out(tmp_path: Path)
         await pilot.press("escape")
         for _ in range(120):
             app.step_seconds(1)
-            if app.live.question() is not None:
+            if app.live.pending is not None:
                 break
         await pilot.pause()
         assert "ROBOT ASKS" in str(app.query_one("#question").render())
         await pilot.press("y")
-        assert app.live.question() is None
+        assert app.live.pending is None
         for _ in range(120):  # the next question is not answered: it becomes Null when the action ends
             app.step_seconds(1)
-            if app.live.question() is not None:
+            if app.live.pending is not None:
                 break
         asked = app.live.session.pending_question
         while app.live.session.pending_question == asked:

@@ -79,10 +79,10 @@ def test_questions_are_answered_or_time_out_as_null(tmp_path: Path) -> None:
     answered = timed_out = 0
     for _ in range(200):
         live.advance()
-        q = live.question()
-        if q is not None and answered < 2:
-            text, left = q
-            assert text.startswith("Is the target") and left is not None and left >= 0
+        view = live.view
+        if view.pending is not None and answered < 2:
+            assert view.pending[1].startswith("Is the target")
+            assert view.action_end is not None and view.action_end >= view.t
             assert live.execute("n").ok
             answered += 1
         if live.finished:
@@ -150,10 +150,10 @@ def test_the_screen_never_sees_the_clock_run_ahead_while_a_worker_steps(tmp_path
     thread.start()
     seen = [live.t]
     while thread.is_alive():
-        seen.append(live.t)
-        question = live.question()
-        if question is not None and question[1] is not None:
-            assert question[1] >= 0
+        view = live.view  # one snapshot: its clock and its action's end belong together
+        seen.append(view.t)
+        if view.pending is not None and view.action_end is not None:
+            assert view.action_end >= view.t
     stop.set()
     thread.join()
     live.close()
