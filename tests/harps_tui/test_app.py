@@ -65,6 +65,32 @@ async def test_sketch_by_map_cursor(tmp_path: Path) -> None:
     assert f["harps/sketch"]["vertices"].iloc[0]
 
 
+async def test_a_bug_is_shown_as_an_internal_error_not_a_refusal(tmp_path: Path, monkeypatch) -> None:
+    """Only a HarpsError is a refusal; any other exception is reported as a bug, and the trial goes on."""
+    app = console_app(tmp_path / "bug.mcap")
+
+    def broken(command: object) -> tuple[str, list]:
+        raise ZeroDivisionError("a bug")
+
+    async with app.run_test(size=(160, 50)) as pilot:
+        await type_line(pilot, "target is nort of Pond")  # a refusal first: a warning, as ever
+        monkeypatch.setattr(app.live, "_carry_out", broken)
+        command = app.query_one(CommandLine)
+        command.value = ""
+        await type_line(pilot, "cam 2")
+        notes = list(app._notifications)
+        assert notes[0].severity == "warning" and notes[0].title == "target is nort of Pond"
+        assert notes[-1].severity == "error" and notes[-1].title == "internal error"
+        assert "ZeroDivisionError: a bug" in notes[-1].message and "please report" in notes[-1].message
+        monkeypatch.undo()
+        command.value = ""
+        await type_line(pilot, "cam 3")  # the console still works
+        assert app.live.camera == 3 and not app.live.finished
+    cmds = frames(app)["harps/command"]
+    assert cmds["accepted"].tolist() == [False, False, True]
+    assert "internal error" in cmds["reply"].tolist()[1]
+
+
 async def test_statement_accepted_and_rejected_keeps_the_text(tmp_path: Path) -> None:
     app = console_app(tmp_path / "s.mcap")
     async with app.run_test(size=(160, 50)) as pilot:
@@ -240,3 +266,32 @@ async def test_lines_typed_during_a_step_queue_in_order_and_a_refused_one_comes_
     f = frames(app)
     assert f["harps/command"]["text"].tolist() == [POND, "target is nort of Pond", "target is not north of Pond"]
     assert f["harps/command"]["accepted"].tolist() == [True, False, True]
+
+
+async def test_map_keys_reach_the_app_as_typed_messages(tmp_path: Path) -> None:
+    """Map shortcuts are Message classes, not in-band strings: the sequence the app receives."""
+    app = console_app(tmp_path / "keys.mcap")
+    posted: list[object] = []
+    map_messages = (MapView.AddVertex, MapView.TogglePause, MapView.RunLine, MapView.ToCommandLine, MapView.Finish)
+
+    def hook(message: object) -> None:  # called at every node a message bubbles through
+        if isinstance(message, map_messages) and all(message is not m for m in posted):
+            posted.append(message)
+
+    async with app.run_test(size=(160, 50), message_hook=hook) as pilot:
+        await pilot.press("escape")
+        for key in ("space", "p", "h", "p", "colon"):
+            await pilot.press(key)
+        await pilot.pause()
+        assert isinstance(app.focused, CommandLine)
+        assert app.live.draft and not app.live.paused  # a vertex, and paused then resumed
+    kinds = [type(m) for m in posted]
+    assert kinds == [
+        MapView.AddVertex,
+        MapView.TogglePause,
+        MapView.RunLine,
+        MapView.TogglePause,
+        MapView.ToCommandLine,
+    ]
+    texts = frames(app)["harps/command"]["text"].tolist()
+    assert texts[1:] == ["pause", "heatmap", "resume"] and texts[0].startswith("v ")
