@@ -345,6 +345,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except UsageError as exc:
         sys.stderr.write(f"{exc}\n")
         return EXIT_USAGE
+    except HarpsError as exc:  # a refusal a subcommand did not word itself: still the user's input
+        sys.stderr.write(f"harps {command}: {exc}\n")
+        return EXIT_USAGE
     except KeyboardInterrupt:
         sys.stderr.write(f"harps {command}: interrupted\n")
         return EXIT_FAILURE

@@ -10,6 +10,7 @@ import sys
 import pytest
 
 from harps.cli import COMMANDS, EXIT_USAGE, build_parser, main
+from harps.core.errors import SettingError
 
 BENCH_KEYS = {
     "sims_per_s",
@@ -115,3 +116,12 @@ def test_python_dash_m_is_the_same_entry_point() -> None:
         [sys.executable, "-m", "harps", "replay", "x.mcap"], capture_output=True, text=True, timeout=120
     )
     assert done.returncode == EXIT_USAGE and "harps replay: x.mcap: no such file" in done.stderr
+
+
+def test_a_refusal_from_inside_a_command_is_one_line_and_exit_2(monkeypatch, capsys) -> None:
+    def refuse(args: argparse.Namespace) -> int:
+        raise SettingError("planner: simulations must be at least 1, got 0")
+
+    monkeypatch.setitem(COMMANDS, "bench", refuse)
+    assert main(["bench"]) == EXIT_USAGE
+    assert capsys.readouterr().err == "harps bench: planner: simulations must be at least 1, got 0\n"
