@@ -60,6 +60,8 @@ def _imports(path: Path) -> list[str]:
             names.extend(a.name for a in node.names)
         elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
             names.append(node.module)
+            # `from harps.core.domain import model` imports a module by its last name
+            names.extend(f"{node.module}.{a.name}" for a in node.names if node.module.startswith("harps"))
     return names
 
 
@@ -121,6 +123,16 @@ def test_the_rules_see_every_layer_and_no_source_is_left_out() -> None:
 )
 def test_a_forbidden_import_is_caught(module: str, name: str) -> None:
     assert violations(module, [name])
+
+
+def test_an_import_of_a_module_by_name_is_seen(tmp_path: Path) -> None:
+    source = tmp_path / "m.py"
+    source.write_text(
+        "from harps.core.domain import model\n\ndef f():\n    import harps.core.domain.target_filter as t\n"
+    )
+    names = _imports(source)
+    assert "harps.core.domain.model" in names and "harps.core.domain.target_filter" in names
+    assert violations("harps.core.sim.world", names)
 
 
 def test_allowed_imports_pass() -> None:
