@@ -59,6 +59,9 @@ COMPACT_WIDTH, COMPACT_HEIGHT = 120, 36
 class Stepped(Message):
     """Worker to screen: a batch of simulated seconds is done."""
 
+    left: int
+    """Seconds of the batch not stepped (lines were waiting, or the clock stopped): the clock keeps them."""
+
 
 @dataclass
 class LineDone(Message):
@@ -73,6 +76,11 @@ class LineDone(Message):
 @dataclass
 class Drained(Message):
     """Worker to screen: every queued line is done."""
+
+
+@dataclass
+class Closed(Message):
+    """Worker to screen: the lines typed before quitting are done, and the session and its log are closed."""
 
 
 class HarpsApp(App[None]):
@@ -110,6 +118,7 @@ class HarpsApp(App[None]):
         self._ended_shown = False
         self._queued: deque[str] = deque()
         self._draining = False
+        self._quitting = False
         self._timer: Timer | None = None
         self.map_build_ms: list[float] = []
         """Wall milliseconds of each map frame built (for the benchmark)."""
@@ -187,17 +196,22 @@ class HarpsApp(App[None]):
             self.run_worker(lambda: self._advance(min(n, MAX_BATCH)), thread=True, group="clock", exit_on_error=True)
 
     def _advance(self, n: int) -> None:
-        """Worker thread: step ``n`` simulated seconds, then tell the screen."""
+        """Worker thread: step ``n`` simulated seconds, then tell the screen.
+
+        The batch stops early when the clock is paused or lines are waiting: the lock is not fair,
+        so a typed answer could otherwise wait behind several seconds and miss its question.
+        """
+        done = 0
         try:
-            for _ in range(n):
-                if self.live.finished or self.live.paused:  # pause stops a batch under way too
-                    break
+            while done < n and not (self.live.finished or self.live.paused or self._queued):
                 self.live.advance()
+                done += 1
         finally:
-            self.post_message(Stepped())  # thread-safe; dropped if the app has closed meanwhile
+            self.post_message(Stepped(n - done))  # thread-safe; dropped if the app has closed meanwhile
 
     def on_stepped(self, message: Stepped) -> None:
         self._stepping = False
+        self._budget += message.left
         self.refresh_views()
 
     def step_seconds(self, seconds: int = 1) -> None:
@@ -208,9 +222,7 @@ class HarpsApp(App[None]):
 
     def _hang_up(self) -> None:
         """SIGHUP / SIGTERM (an SSH drop): finish the log and leave."""
-        self.live.close()
-        self._stop_timer()
-        self.exit()
+        self.action_quit_session()
 
     def _stop_timer(self) -> None:
         if self._timer is not None:
@@ -337,18 +349,26 @@ class HarpsApp(App[None]):
         return self._show_reply(text, reply, queued=False)
 
     def _drain_lines(self) -> None:
-        """Worker thread: carry out queued lines in order; the screen shows each reply as it comes."""
+        """Worker thread: carry out queued lines in order; the screen shows each reply as it comes.
+
+        After a quit, the lines typed before it are carried out (and logged) first, then the
+        session and its log are closed.
+        """
         while self._queued:
             text = self._queued.popleft()
             self.post_message(LineDone(text, self.live.execute(text)))
-        self.post_message(Drained())
+        if self._quitting:
+            self.live.close()
+            self.post_message(Closed())
+        else:
+            self.post_message(Drained())
 
     def on_line_done(self, message: LineDone) -> None:
         self._show_reply(message.text, message.reply, queued=True)
 
     def on_drained(self, message: Drained) -> None:
         self._draining = False
-        if self._queued:  # lines typed after the worker found the queue empty
+        if self._queued or self._quitting:  # lines typed, or a quit, after the worker found the queue empty
             self._draining = True
             self.run_worker(self._drain_lines, thread=True, group="commands", exit_on_error=True)
 
@@ -409,11 +429,19 @@ class HarpsApp(App[None]):
             self.push_screen(HelpScreen())
 
     def action_toggle_pause(self) -> None:
-        self.run_line("resume" if self.live.paused else "pause")
+        self.run_line("toggle")  # decided when carried out: two presses during a step pause and resume
 
     def action_quit_session(self) -> None:
-        self.live.close()
+        """End the trial and leave, once the lines typed before are done (a worker closes the log)."""
         self._stop_timer()
+        if self._quitting:
+            return
+        self._quitting = True
+        if not self._draining:
+            self._draining = True
+            self.run_worker(self._drain_lines, thread=True, group="commands", exit_on_error=True)
+
+    def on_closed(self, message: Closed) -> None:
         self.exit()
 
     # -- the end -------------------------------------------------------------------------------

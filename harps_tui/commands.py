@@ -96,7 +96,7 @@ class ClockCommand:
     """pause, resume, or a new speed."""
 
     action: str
-    """"pause", "resume" or "speed"."""
+    """"pause", "resume", "toggle" (pause if running, else resume: the map's p key) or "speed"."""
     speed: float = 1.0
 
 
@@ -145,6 +145,7 @@ VERBS = (
     "cam",
     "pause",
     "resume",
+    "toggle",
     "speed",
     "heatmap",
     "help",
@@ -273,6 +274,7 @@ def parse_command(text: str, labels: tuple[str, ...], cameras: int) -> Command:
         "cancel": CancelCommand(),
         "pause": ClockCommand("pause"),
         "resume": ClockCommand("resume"),
+        "toggle": ClockCommand("toggle"),
         "heatmap": ViewCommand("heatmap"),
         "help": ViewCommand("help"),
         "?": ViewCommand("help"),

@@ -93,6 +93,8 @@ _TRIAL_COMMANDS = (
     AnswerCommand,
 )
 """Commands that change what the robot is told: refused once the trial is over."""
+_DRAWING_COMMANDS = (SketchCommand, VertexCommand, DoneCommand, UndoCommand, CancelCommand)
+"""Commands that draw a sketch: refused at once in a mode without sketches."""
 
 
 @dataclass(frozen=True)
@@ -283,6 +285,9 @@ class ConsoleSession:
         """Take the screen's view of the session (call with the lock held)."""
         s = self.session
         b = s.belief
+        xy, weights = b.states[:, [TARGET_X, TARGET_Y]], b.weights.copy()  # copies: the screen's own
+        xy.setflags(write=False)
+        weights.setflags(write=False)
         self._view = ConsoleView(
             t=s.time,
             action_end=s.action_end,
@@ -291,8 +296,8 @@ class ConsoleSession:
             sketches=tuple((sk.label, sk.vertices) for sk in s.codebook.sketches),
             finished=s.finished,
             ended=s.ended,
-            xy=b.states[:, [TARGET_X, TARGET_Y]],
-            weights=b.weights.copy(),
+            xy=xy,
+            weights=weights,
             draft=tuple(self._draft),
             camera=self._camera,
             paused=self._paused,
@@ -352,6 +357,8 @@ class ConsoleSession:
         """What ``command`` does: (the reply, the session's events). Raises with what to do instead."""
         if isinstance(command, _TRIAL_COMMANDS) and self.session.finished:
             raise SessionError("the trial is over: sketches, statements and answers no longer reach the robot")
+        if isinstance(command, _DRAWING_COMMANDS) and not self.session.may_sketch:
+            raise SessionError(f"sketches are not part of {self.config.mode!r} mode")
         if isinstance(command, SketchCommand):
             return self._sketch(command.label, list(command.points), command.speed_factor)
         if isinstance(command, VertexCommand):

@@ -24,7 +24,7 @@ COMMAND_HELP: tuple[tuple[str, str], ...] = (
     ("target is [not] on the road / target is off the road", "tell the robot how the target moves"),
     ("y / n / d", "answer the robot's question: yes, no, don't know"),
     ("cam N", "show camera N (0 = the drone's camera)"),
-    ("pause / resume / speed X", "the simulation clock (X simulated seconds per second)"),
+    ("pause / resume / toggle / speed X", "the simulation clock (X simulated seconds per second)"),
     ("heatmap", "show or hide the robot's belief on the map"),
     ("help / quit", "this screen / end the session (the log is kept)"),
 )

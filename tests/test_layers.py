@@ -53,15 +53,50 @@ def _module_name(path: Path) -> str:
     return ".".join(parts)
 
 
+def _folder(module: str) -> Path | None:
+    """The source folder of a harps package, or None when ``module`` is not one."""
+    for folder, name in FOLDERS.items():
+        if module == name or module.startswith(name + "."):
+            path = (
+                ROOT / folder / Path(*module.removeprefix(name).strip(".").split("."))
+                if module != name
+                else ROOT / folder
+            )
+            return path if path.is_dir() else None
+    return None
+
+
 def _imports(path: Path) -> list[str]:
+    """Every module the source file ``path`` imports (see :func:`_imports_of`)."""
+    module = _module_name(path)
+    return _imports_of(path.read_text(), module, module if path.name == "__init__.py" else module.rpartition(".")[0])
+
+
+def _imports_of(source: str, module: str, package: str) -> list[str]:
+    """Every module ``source`` (module ``module`` of ``package``) imports, absolute: relative imports
+    resolved, ``from package import module`` named as the module, ``importlib.import_module("...")``
+    included."""
     names: list[str] = []
-    for node in ast.walk(ast.parse(path.read_text())):
+    for node in ast.walk(ast.parse(source)):
         if isinstance(node, ast.Import):
             names.extend(a.name for a in node.names)
-        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
-            names.append(node.module)
-            # `from harps.core.domain import model` imports a module by its last name
-            names.extend(f"{node.module}.{a.name}" for a in node.names if node.module.startswith("harps"))
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                parts = package.split(".")
+                base = ".".join(parts[: len(parts) - node.level + 1] + ([node.module] if node.module else []))
+            if base.startswith("harps") and _folder(base) is not None:
+                names.extend(f"{base}.{a.name}" for a in node.names)  # a submodule, or a name the package exports
+            else:
+                names.append(base)
+        elif (
+            isinstance(node, ast.Call)
+            and ast.unparse(node.func) in ("importlib.import_module", "import_module", "__import__")
+            and node.args
+            and isinstance(node.args[0], ast.Constant)
+            and isinstance(node.args[0].value, str)
+        ):
+            names.append(node.args[0].value)
     return names
 
 
@@ -125,14 +160,27 @@ def test_a_forbidden_import_is_caught(module: str, name: str) -> None:
     assert violations(module, [name])
 
 
-def test_an_import_of_a_module_by_name_is_seen(tmp_path: Path) -> None:
-    source = tmp_path / "m.py"
-    source.write_text(
-        "from harps.core.domain import model\n\ndef f():\n    import harps.core.domain.target_filter as t\n"
+def test_every_way_of_importing_is_seen() -> None:
+    """By package, inside a function, relative, and by importlib: all are named in full."""
+    text = (
+        "import importlib\nfrom harps.core.domain import model\nfrom ..domain import questions\n"
+        "from . import human\nfrom harps.core import errors\n"
+        "def f():\n    import harps.core.domain.target_filter as t\n"
+        "    return importlib.import_module('harps.core.domain.predictive')\n"
     )
-    names = _imports(source)
-    assert "harps.core.domain.model" in names and "harps.core.domain.target_filter" in names
-    assert violations("harps.core.sim.world", names)
+    names = _imports_of(text, "harps.core.sim.probe", "harps.core.sim")
+    for name in (
+        "harps.core.domain.model",
+        "harps.core.domain.questions",
+        "harps.core.sim.human",
+        "harps.core.errors",
+        "harps.core.domain.target_filter",
+        "harps.core.domain.predictive",
+    ):
+        assert name in names, name
+    assert "harps.core" not in names  # the package a module is taken from is not itself imported
+    found = violations("harps.core.sim.probe", names)
+    assert len(found) == 4 and all("the robot's model" in f for f in found)
 
 
 def test_allowed_imports_pass() -> None:

@@ -118,7 +118,7 @@ def make_sketch(
 ) -> Sketch:
     """Points -> hull -> reduced polygon -> relation model; :class:`SketchError` for degenerate input."""
     text = check_label(label)
-    pts = np.asarray(points, dtype=np.float64)
+    pts = np.array(points, dtype=np.float64)  # a copy: it is made read-only below
     if pts.ndim != 2 or pts.shape[1] != 2 or len(pts) == 0:
         raise SketchError("a sketch is a list of (x, y) points: give at least 3")
     if not np.all(np.isfinite(pts)):
@@ -143,6 +143,8 @@ def make_sketch(
             "draw around the whole landmark"
         )
     model = relation_model(vertices, config.steepness, config.near_margin, config.compass_steepness)
+    for array in (pts, hull, vertices):  # a sketch is immutable: the console and the log share its arrays
+        array.setflags(write=False)
     return Sketch(label=text, points=pts, hull=hull, vertices=vertices, speed_factor=speed_factor, relations=model)
 
 
@@ -288,8 +290,11 @@ class Codebook:
         return tuple(out)
 
     def relation_question_ids(self, label: str) -> list[int]:
-        """Question ids of the six relations of the sketch called ``label``, in ``RELATIONS`` order."""
-        index = next(i for i, sk in enumerate(self.sketches) if sk.label == label)
+        """Question ids of the six relations of the sketch called ``label`` (any case), in ``RELATIONS`` order."""
+        sketch = self.find(label)
+        if sketch is None:
+            raise SketchError(f"no sketch called {label!r}; sketches: {', '.join(self.labels) or 'none yet'}")
+        index = self.sketches.index(sketch)
         return [1 + len(RELATIONS) * index + r for r in range(len(RELATIONS))]
 
     def question_id(self, question: Question) -> int:

@@ -2,7 +2,7 @@
 
 Actions are ``move_slot * (1 + K) + question_slot``: ``move_slot`` indexes the drone's
 destinations from its current node (neighbours, then neighbours of neighbours; see
-:func:`harps.core.domain.dynamics.drone_moves`), ``question_slot`` 0 asks nothing and 1..K ask one of the K
+:func:`harps.core.domain.roadmap.drone_moves`), ``question_slot`` 0 asks nothing and 1..K ask one of the K
 questions offered for this decision (the top K by expected information gain; see
 :mod:`harps.core.domain.questions`). The action space therefore has a fixed size however many sketches
 exist, which is what keeps planning from collapsing as sketches multiply (the paper's H2).

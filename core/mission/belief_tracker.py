@@ -18,7 +18,7 @@ from harps.core.domain.model import HarpsModel
 from harps.core.domain.scenario import Area
 from harps.core.domain.target_filter import TargetFilter
 from harps.core.mission.events import BeliefGrid, BeliefSummary
-from harps.core.mission.flight_cursor import Second
+from harps.core.mission.flight_cursor import ObservedSecond
 from harps.core.pomdp.belief import ParticleBelief, UpdateReport
 
 
@@ -34,7 +34,7 @@ class BeliefTracker:
         self.second_s: list[float] = []
         """Wall-clock seconds of each per-second update (for ``harps bench``)."""
 
-    def second(self, model: HarpsModel, second: Second, *, survived: bool) -> BeliefSummary:
+    def second(self, model: HarpsModel, second: ObservedSecond, *, survived: bool) -> BeliefSummary:
         """One simulated second of a flight: the targets move and the reading is fused."""
         t0 = time.perf_counter()
         self.belief, report = self.filter.observe_second(

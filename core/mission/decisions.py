@@ -35,8 +35,6 @@ class Decisions:
         """The plans made during the action under way (or the last one)."""
         self.observation: int | None = None
         """The observation the last action ended with, once it has."""
-        self.forecast_simulations = 0
-        """Simulations spent planning ahead, over the mission."""
         self.searches: list[Search] = []
         """Every planning step of the mission, in order (for ``harps bench``)."""
 
@@ -54,7 +52,6 @@ class Decisions:
     def plan_ahead(self, plan: Plan, belief: ParticleBelief) -> None:
         """While ``plan``'s action flies, plan the decision after it."""
         self.forecast = self.maker.forecast(plan.model, belief, plan.action, self.rng)
-        self.forecast_simulations += self.forecast.simulations
         f = self.forecast
         self.searches.append(Search(int(f.simulations), int(f.model_steps), float(f.elapsed_s)))
 

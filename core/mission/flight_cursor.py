@@ -2,29 +2,22 @@
 
 The world computes a whole flight when it starts; the mission steps through it second by
 second, so the operator and the filter see it unfold. :class:`FlightCursor` is that position.
+Each sub-step comes in two parts that never mix: what the robot observed (its own pose and its
+sensor's reading, from the flight's :class:`~harps.core.domain.flight.FlightObservation`) and
+the truth about the target (for the log and the console only).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-from harps.core.domain.flight import (
-    REC_DRONE_X,
-    REC_DRONE_Y,
-    REC_HEADING_X,
-    REC_HEADING_Y,
-    REC_MODE,
-    REC_TARGET_X,
-    REC_TARGET_Y,
-    REC_TIME,
-    REC_ZONE,
-)
+from harps.core.domain.flight import REC_MODE, REC_TARGET_X, REC_TARGET_Y, REC_ZONE
 from harps.core.sim.world import Flight
 
 
 @dataclass(frozen=True)
-class Second:
-    """One sub-step of a flight: what the drone did and read, and where the target truly was."""
+class ObservedSecond:
+    """What the robot observed during one sub-step of a flight."""
 
     t: float
     """Simulated time at its end."""
@@ -36,6 +29,14 @@ class Second:
     """The sensor's reading."""
     last: bool
     """The flight's last sub-step."""
+
+
+@dataclass(frozen=True)
+class Second:
+    """One sub-step of a flight: the robot's observation and the target's truth."""
+
+    observed: ObservedSecond
+    """What the robot observed."""
     target: tuple[float, float, int]
     """The true target: x, y and mode."""
     zone: int
@@ -47,6 +48,7 @@ class FlightCursor:
 
     def __init__(self, flight: Flight, start_t: float) -> None:
         self.flight = flight
+        self.observation = flight.observation
         self.index = 0
         """Sub-steps taken so far."""
         self.time = float(start_t)
@@ -55,25 +57,17 @@ class FlightCursor:
     @property
     def end_t(self) -> float:
         """Simulated time at which the flight ends."""
-        return float(self.flight.record[-1, REC_TIME])
+        return float(self.observation.times[-1])
 
     def next(self) -> Second:
         """Take the next sub-step."""
-        row = self.flight.record[self.index]
-        t = float(row[REC_TIME])
+        k, seen = self.index, self.observation
+        t = float(seen.times[k])
+        x, y, hx, hy = (float(v) for v in seen.poses[k])
+        observed = ObservedSecond(t, t - self.time, (x, y, hx, hy), int(seen.readings[k]), k == seen.steps - 1)
+        row = self.flight.record[k]
         second = Second(
-            t=t,
-            dt=t - self.time,
-            pose=(
-                float(row[REC_DRONE_X]),
-                float(row[REC_DRONE_Y]),
-                float(row[REC_HEADING_X]),
-                float(row[REC_HEADING_Y]),
-            ),
-            reading=int(self.flight.readings[self.index]),
-            last=self.index == len(self.flight.record) - 1,
-            target=(float(row[REC_TARGET_X]), float(row[REC_TARGET_Y]), int(row[REC_MODE])),
-            zone=int(row[REC_ZONE]),
+            observed, (float(row[REC_TARGET_X]), float(row[REC_TARGET_Y]), int(row[REC_MODE])), int(row[REC_ZONE])
         )
         self.index += 1
         self.time = t

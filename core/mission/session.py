@@ -297,13 +297,14 @@ class Session:
         cursor = self._cursor
         assert cursor is not None
         flight = cursor.flight
-        s = cursor.next()
+        second = cursor.next()
+        s = second.observed  # the filter gets what the robot observed, never the truth
         belief_event = self.tracker.second(self.model, s, survived=not (s.last and flight.captured))
         x, y, hx, hy = s.pose
         left = float(self.scenario.drone.flight_time_s) - s.t
         events: list[Event] = [
             DroneState(s.t, x, y, bearing_deg(hx, hy), flight.speed, flight.destination, s.reading, left),
-            Truth(s.t, s.target[0], s.target[1], MODE_NAMES[s.target[2]], s.zone),
+            Truth(s.t, second.target[0], second.target[1], MODE_NAMES[second.target[2]], second.zone),
             belief_event,
         ]
         if s.last and (flight.captured or flight.timed_out):
@@ -419,7 +420,8 @@ class Session:
         return self._take_sketch(sketch, self.time, source)
 
     def submit_statement(self, statement: Statement) -> list[Event]:
-        """An operator's statement; :class:`SessionError` when the mode forbids statements."""
+        """An operator's statement; SessionError when the mode forbids statements, SketchError when
+        it names no sketch of the codebook."""
         if not self.tells:
             raise SessionError(f"statements are not part of {self.config.mode!r} mode")
         return self._take_statement(statement, self.time, "operator")

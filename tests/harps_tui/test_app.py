@@ -294,4 +294,36 @@ async def test_map_keys_reach_the_app_as_typed_messages(tmp_path: Path) -> None:
         MapView.ToCommandLine,
     ]
     texts = frames(app)["harps/command"]["text"].tolist()
-    assert texts[1:] == ["pause", "heatmap", "resume"] and texts[0].startswith("v ")
+    assert texts[1:] == ["toggle", "heatmap", "toggle"] and texts[0].startswith("v ")
+
+
+async def test_quitting_during_a_step_carries_out_the_lines_typed_before_it(tmp_path: Path) -> None:
+    app = console_app(tmp_path / "q.mcap")
+    async with app.run_test(size=(160, 50)) as pilot:
+        release = threading.Event()
+        held = threading.Event()
+
+        def step_in_progress() -> None:
+            with app.live.lock:
+                held.set()
+                release.wait(30)
+
+        holder = threading.Thread(target=step_in_progress)
+        holder.start()
+        held.wait(5)
+        command = app.query_one(CommandLine)
+        for line in (POND, "target is not north of Pond"):
+            command.value = line
+            await pilot.press("enter")
+        await pilot.press("ctrl+q")  # the UI does not wait for the step
+        assert app.is_running and not app.live.recorder.closed
+        release.set()
+        holder.join()
+        for _ in range(100):
+            await pilot.pause(0.05)
+            if not app.is_running:
+                break
+        assert app.live.recorder.closed and app.live.ended is not None and app.live.ended.reason == "stopped"
+    f = frames(app)
+    assert f["harps/command"]["text"].tolist() == [POND, "target is not north of Pond"]
+    assert f["harps/command"]["accepted"].tolist() == [True, True] and len(f["harps/statement"]) == 1

@@ -69,6 +69,8 @@ def test_drafting_mistakes_and_the_mode_are_explained(tmp_path: Path) -> None:
     assert live.execute("v 1 1").ok and live.execute("cancel").ok and live.draft == ()
     robot = console(tmp_path / "r", mode="robot")
     assert "sketches are not part of 'robot' mode" in robot.execute("sketch Pond 215,330 300,300 330,230").message
+    assert "sketches are not part of 'robot' mode" in robot.execute("sketch Dot 1,1 2,1 1,2").message  # mode first
+    assert "sketches are not part of 'robot' mode" in robot.execute("v 10 10").message  # at the first vertex
     live.close()
     robot.close()
 
