@@ -197,10 +197,9 @@ class ConsoleSession:
         self._heatmap = True
         self._feed: deque[FeedLine] = deque(maxlen=FEED_LINES)
         self._trail: deque[tuple[float, float]] = deque(maxlen=TRAIL_POINTS)
-        x, y = scenario.roads.nodes[scenario.drone.start_node]
-        self._drone = DroneState(
-            0.0, float(x), float(y), 0.0, 0.0, scenario.drone.start_node, 0, float(scenario.drone.flight_time_s)
-        )
+        start = self.session.world.start_node
+        x, y = scenario.roads.nodes[start]
+        self._drone = DroneState(0.0, float(x), float(y), 0.0, 0.0, start, 0, float(scenario.drone.flight_time_s))
         self._truth: Truth | None = None
         self._belief: BeliefSummary | None = None
         self._decision: Decision | None = None

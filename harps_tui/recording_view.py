@@ -90,6 +90,14 @@ class Recording:
             self.scenario_problem = f"its scenario {name!r} cannot be loaded ({exc}); give it with --scenario"
             return load_scenario("default")
 
+    @property
+    def start_node(self) -> int:
+        """The drone's start: logged at the trial's start (older logs: the scenario's fixed start, or 0)."""
+        start = self.frames.get("harps/trial/start")
+        if start is not None and len(start) and "start_node" in start and not pd.isna(start["start_node"].iloc[0]):
+            return int(start["start_node"].iloc[0])
+        return int(self.scenario.drone.start_node or 0)
+
     def node(self, index: Any) -> tuple[float, float] | None:
         """The map position of road node ``index``, or None when the map has no such node."""
         nodes = self.scenario.roads.nodes

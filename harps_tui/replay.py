@@ -265,7 +265,7 @@ class ReplayApp(App[None]):
         d = r.drone(self.t)
         if d is not None:
             return float(d.x), float(d.y), float(d.heading_deg)
-        x, y = r.node(r.scenario.drone.start_node) or (0.0, 0.0)
+        x, y = r.node(r.start_node) or (0.0, 0.0)
         return x, y, 0.0
 
     def _telemetry(self) -> Text:

@@ -19,6 +19,7 @@ from harps.core.domain.dynamics import (
     DRONE_X,
     DRONE_Y,
     MODE,
+    STATE_DIM,
     TARGET_X,
     TARGET_Y,
     TIME,
@@ -27,6 +28,7 @@ from harps.core.domain.dynamics import (
     ZONES_NONE,
     MotionParams,
     move_target,
+    place_target,
 )
 from harps.core.domain.scenario import SensorConfig
 from harps.core.domain.sensors import ZONE_CAPTURED, ZONE_DETECTED, view_zone
@@ -104,6 +106,11 @@ def no_record() -> np.ndarray:
     return np.zeros((0, RECORD_COLUMNS))
 
 
+def no_path() -> np.ndarray:
+    """An empty target path: :func:`fly` then moves the target by the dynamics."""
+    return np.zeros((0, STATE_DIM))
+
+
 @refcount_free
 def fly(
     mp: MotionParams,
@@ -115,9 +122,12 @@ def fly(
     speed: float,
     rng: np.random.Generator,
     record: np.ndarray,
+    path: np.ndarray,
 ) -> tuple[bool, bool, float, int]:
-    """Fly the drone in ``s`` to node ``dest`` at ``speed``, moving the target every second.
+    """Fly the drone in ``s`` to node ``dest`` at ``speed``, the target moving every sub-step.
 
+    The target moves by the dynamics ``mp`` with ``rng`` (the robot's model) or, when ``path``
+    has rows, along that precomputed path (the truth: :func:`~harps.core.domain.dynamics.simulate_target`).
     Writes the zone counts of the flight into ``s`` and, when ``record`` has rows, one row per
     sub-step (columns ``REC_*``). Stops at a capture or when the flight time runs out.
     Returns ``(captured, timed_out, elapsed seconds, sub-steps)``.
@@ -139,9 +149,12 @@ def fly(
     done = not duration > 0.0
     while not done:
         dt = min(1.0, duration - elapsed, flight_time - s[TIME])
-        move_target(mp, s, dt, rng)
         elapsed += dt
         s[TIME] += dt
+        if path.shape[0] > 0:
+            place_target(path, s, s[TIME])
+        else:
+            move_target(mp, s, dt, rng)
         travelled = min(speed * elapsed, length)
         s[DRONE_X] = x0 + hx * travelled
         s[DRONE_Y] = y0 + hy * travelled

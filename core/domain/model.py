@@ -48,7 +48,7 @@ from harps.core.domain.dynamics import (
     speed_factor,
     start_drone,
 )
-from harps.core.domain.flight import SensorParams, fly, no_record, sensor_params
+from harps.core.domain.flight import SensorParams, fly, no_path, no_record, sensor_params
 from harps.core.domain.roadmap import RoadMap
 from harps.core.domain.scenario import Scenario
 from harps.core.domain.sensors import (
@@ -114,6 +114,8 @@ class HarpsParams(NamedTuple):
     """The operator's availability as the robot assumes it."""
     record: np.ndarray
     """Empty: the planner keeps no per-second flight rows."""
+    path: np.ndarray
+    """Empty: the planner's targets move by the modelled dynamics, not along a known path."""
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -142,7 +144,7 @@ def _gen(
         sp[TIME] += 1.0
         return N_READINGS * answer, reward, sp[TIME] >= p.flight_time, 1.0
     captured, timed_out, elapsed, _steps = fly(
-        p.motion, p.sensor, p.flight_time, p.motion.nodes, sp, dest, draw_drone_speed(p, rng), rng, p.record
+        p.motion, p.sensor, p.flight_time, p.motion.nodes, sp, dest, draw_drone_speed(p, rng), rng, p.record, p.path
     )
     if captured:
         return (
@@ -254,6 +256,8 @@ class HarpsModel(GenerativeModel):
 
     ``roads``, ``motion`` and ``semantic`` let a new version share what did not change (the road
     map always; the dynamics and the likelihood models while the codebook is the same).
+    ``start_node`` is the trial's start (a scenario may draw it per trial); by default the scenario's,
+    or node 0 when the scenario draws it.
     """
 
     name = "harps"
@@ -271,6 +275,7 @@ class HarpsModel(GenerativeModel):
         roads: RoadMap | None = None,
         motion: MotionParams | None = None,
         semantic: SemanticParams | None = None,
+        start_node: int | None = None,
     ) -> None:
         self.scenario = sc = scenario
         self.codebook = codebook or Codebook()
@@ -286,6 +291,9 @@ class HarpsModel(GenerativeModel):
                 raise ValueError(f"harps: question {q} does not exist (0..{len(self.questions) - 1})")
         self.offered = offered
         self.roads = roads or RoadMap.of(sc)
+        self.start_node = int(start_node if start_node is not None else sc.drone.start_node or 0)
+        """Where the drone started this trial: the robot knows it (the initial belief keeps the
+        target at least ``target.min_start_distance_m`` from it)."""
         self.moves = self.roads.moves
         self.slots = 1 + self.top_k
         self.n_actions = self.moves.shape[1] * self.slots
@@ -325,6 +333,7 @@ class HarpsModel(GenerativeModel):
             assumed_accuracy=self.human.accuracy,
             assumed_availability=self.human.availability,
             record=no_record(),
+            path=no_path(),
         )
         self._kernels = ModelKernels.build(self.params, _gen, _obs_prob, _legal, random_move_rollout, zero_leaf_value)
 
@@ -343,6 +352,7 @@ class HarpsModel(GenerativeModel):
             roads=self.roads,
             motion=self.motion,
             semantic=self.params.semantic,
+            start_node=self.start_node,
         )
 
     def with_codebook(self, codebook: Codebook) -> HarpsModel:
@@ -354,6 +364,7 @@ class HarpsModel(GenerativeModel):
             questions_enabled=self.questions_enabled,
             version=self.version + 1,
             roads=self.roads,
+            start_node=self.start_node,
         )
 
     def action(self, move_slot: int, question_slot: int = 0) -> int:
@@ -375,7 +386,7 @@ class HarpsModel(GenerativeModel):
         return text if p.question is None else f'{text}, ask "{p.question.render()}"'
 
     def sample_initial(self, n: int, rng: np.random.Generator) -> np.ndarray:
-        node = self.scenario.drone.start_node
+        node = self.start_node
         states = sample_road_targets(
             self.motion,
             n,

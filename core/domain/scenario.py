@@ -84,8 +84,9 @@ class Camera:
 class DroneConfig:
     """The robot: a drone flying between road intersections."""
 
-    start_node: int = 0
-    """Intersection where every trial starts."""
+    start_node: int | None = None
+    """Intersection where every trial starts. Leave it out (the default) and each trial draws its
+    start from its seed, uniformly over the intersections, as the paper's trials did."""
     speed_mean: float = 15.0
     """Mean flight speed of a macro-action, m/s (the speed of each action is drawn anew)."""
     speed_sd: float = 1.0
@@ -278,19 +279,20 @@ def validate(s: Scenario) -> None:
         _check(pair not in seen, src, key, f"road [{a}, {b}] is listed twice")
         _check(math.dist(nodes[a], nodes[b]) > 1.0, src, key, f"nodes {a} and {b} are less than 1 m apart")
         seen.add(pair)
-    # connectivity: every intersection reachable from the drone's start
+    # connectivity: every intersection reachable from every other (any may be the drone's start)
     adjacency: dict[int, list[int]] = {i: [] for i in range(len(nodes))}
     for a, b in edges:
         adjacency[a].append(b)
         adjacency[b].append(a)
+    start = s.drone.start_node
     _check(
-        0 <= s.drone.start_node < len(nodes),
+        start is None or 0 <= start < len(nodes),
         src,
         "drone.start_node",
-        f"node {s.drone.start_node} does not exist (nodes are 0..{len(nodes) - 1})",
+        f"node {start} does not exist (nodes are 0..{len(nodes) - 1}); leave the key out for a random start",
     )
-    reached = {s.drone.start_node}
-    frontier = [s.drone.start_node]
+    reached = {0}
+    frontier = [0]
     while frontier:
         for nxt in adjacency[frontier.pop()]:
             if nxt not in reached:

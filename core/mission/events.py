@@ -47,6 +47,8 @@ class TrialStarted(Event):
     is what :func:`harps.core.domain.scenario.load_scenario` takes."""
     human: str
     """"sim", "none" or "operator"."""
+    start_node: int
+    """The intersection the drone starts at (drawn per trial unless the scenario fixes it)."""
 
 
 @dataclass(frozen=True)

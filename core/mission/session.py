@@ -57,7 +57,7 @@ from harps.core.pomdp.belief import ParticleBelief
 from harps.core.pomdp.pomcp import PlannerConfig
 from harps.core.pomdp.seeding import spawn_streams
 from harps.core.sim.human import SimulatedHuman, SimulatedHumanConfig
-from harps.core.sim.world import World
+from harps.core.sim.world import World, WorldStreams
 
 
 @dataclass(frozen=True)
@@ -134,14 +134,14 @@ class Session:
         self.streams = spawn_streams(self.seed)
         allowed = NOBODY if c.human == "none" else MODES[c.mode]
         self.may_sketch, self.asks, self.tells = allowed
-        self.world = World(scenario, self.streams["world"])
+        self.world = World(scenario, WorldStreams.of(self.streams))
         self.human = (
             SimulatedHuman(scenario, c.human_model, self.streams["human"])
             if c.human == "sim" and any(allowed)
             else None
         )
         self.codebook = Codebook()
-        self.model = HarpsModel(scenario, self.codebook, questions_enabled=self.asks)
+        self.model = HarpsModel(scenario, self.codebook, questions_enabled=self.asks, start_node=self.world.start_node)
         belief = ParticleBelief.from_model(self.model, c.particles, self.streams["filter"])
         self.tracker = BeliefTracker(belief, self.streams["filter"], scenario.area, c.grid_cells)
         maker = DecisionMaker(
@@ -216,7 +216,7 @@ class Session:
         self._started = True
         c = self.config
         return [
-            TrialStarted(0.0, c.mode, c.planner, self.seed, self.scenario.name, c.human),
+            TrialStarted(0.0, c.mode, c.planner, self.seed, self.scenario.name, c.human, self.world.start_node),
             self.tracker.summary(0.0, "start", None),
         ]
 

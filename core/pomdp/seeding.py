@@ -10,8 +10,12 @@ import numpy as np
 
 from harps.core.errors import SettingError
 
-STREAMS: tuple[str, ...] = ("world", "human", "filter", "planner")
-"""The named streams of a session, in spawn order (never reorder: it would change every run)."""
+STREAMS: tuple[str, ...] = ("world", "human", "filter", "planner", "target", "drone", "sensor")
+"""The named streams of a session, in spawn order (never reorder: it would change every run).
+
+The true world draws from four of them, so that what the robot does cannot change the target's
+path: "world" picks the drone's start, "target" moves the target, "drone" draws each flight's
+speed and "sensor" each reading's noise."""
 
 
 def spawn_streams(seed: int, names: tuple[str, ...] = STREAMS) -> dict[str, np.random.Generator]:

@@ -23,7 +23,7 @@ from harps.core.domain.dynamics import (
     TIME,
     move_targets,
 )
-from harps.core.domain.flight import RECORD_COLUMNS, fly, sensor_params
+from harps.core.domain.flight import RECORD_COLUMNS, fly, no_path, sensor_params
 from harps.core.domain.geometry import points_in_polygon
 from harps.core.domain.model import HarpsModel
 from harps.core.domain.scenario import SensorConfig, load_scenario
@@ -149,9 +149,8 @@ def test_sensor_zones_and_confusion() -> None:
 
 
 def test_capture_is_detected_mid_flight_and_the_target_moves_all_the_way(scenario) -> None:
-    model = HarpsModel(scenario)
+    model = HarpsModel(scenario, start_node=20)  # (520, 520); node 19 is (420, 520), across the middle bridge
     sensor = sensor_params(SensorConfig(cone_deg=30, capture_m=75, detect_m=150, accuracy=0.98))
-    assert scenario.drone.start_node == 20  # (520, 520); node 19 is (420, 520), across the middle bridge
     s = model.sample_initial(1, np.random.default_rng(0))[0]
     # the target crawls west along the bridge road towards node 19, 90 m ahead; the drone flies to 19
     s[TARGET_X], s[TARGET_Y] = 430.0, 520.0
@@ -160,7 +159,7 @@ def test_capture_is_detected_mid_flight_and_the_target_moves_all_the_way(scenari
     crawl = model.motion._replace(leave_road_per_s=0.0, road_speed_mean=1.0, road_speed_sd=0.0)
     record = np.zeros((100, RECORD_COLUMNS))
     captured, timed_out, elapsed, steps = fly(
-        crawl, sensor, 600.0, model.motion.nodes, s, 19, 15.0, np.random.default_rng(1), record
+        crawl, sensor, 600.0, model.motion.nodes, s, 19, 15.0, np.random.default_rng(1), record, no_path()
     )
     assert captured and not timed_out
     # the drone starts 90 m east of the target, flies west at 15 m/s, the target at 1 m/s:
@@ -173,7 +172,7 @@ def test_capture_is_detected_mid_flight_and_the_target_moves_all_the_way(scenari
     before = (s[TARGET_X], s[TARGET_Y])
     steady = model.motion._replace(leave_road_per_s=0.0, road_speed_sd=0.0)
     captured, timed_out, elapsed, steps = fly(
-        steady, sensor, 600.0, model.motion.nodes, s, 19, 15.0, np.random.default_rng(1), record
+        steady, sensor, 600.0, model.motion.nodes, s, 19, 15.0, np.random.default_rng(1), record, no_path()
     )
     assert not captured and not timed_out
     assert elapsed == pytest.approx(100.0 / 15.0)
@@ -185,7 +184,7 @@ def test_capture_is_detected_mid_flight_and_the_target_moves_all_the_way(scenari
 
 
 def test_flight_respects_the_flight_time(scenario) -> None:
-    model = HarpsModel(scenario)
+    model = HarpsModel(scenario, start_node=20)
     s = model.sample_initial(1, np.random.default_rng(0))[0]
     s[TARGET_X], s[TARGET_Y], s[SPEED] = 900.0, 900.0, 0.5
     s[TIME] = 598.5
@@ -199,6 +198,7 @@ def test_flight_respects_the_flight_time(scenario) -> None:
         15.0,
         np.random.default_rng(1),
         np.zeros((0, RECORD_COLUMNS)),
+        no_path(),
     )
     assert timed_out and not captured
     assert elapsed == pytest.approx(1.5) and s[TIME] == pytest.approx(600.0)

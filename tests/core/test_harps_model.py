@@ -22,7 +22,7 @@ from harps.core.domain.sensors import NO, NULL, YES
 from harps.core.domain.target_filter import TargetFilter
 from harps.core.pomdp.belief import ParticleBelief
 from harps.core.pomdp.pomcp import POMCP, PlannerConfig
-from harps.core.sim.world import World
+from harps.core.sim.world import World, WorldStreams
 
 SC = load_scenario("default")
 
@@ -79,7 +79,7 @@ def test_no_question_means_a_null_answer_and_no_cost(codebook: Codebook) -> None
 
 
 def test_belief_concentrates_inside_after_consistent_answers(codebook: Codebook) -> None:
-    m = HarpsModel(SC, codebook)
+    m = HarpsModel(SC, codebook, start_node=20)  # the drone starts on the middle bridge
     rng = np.random.default_rng(2)
     belief = ParticleBelief.from_model(m, 10_000, rng)
     tracker = TargetFilter()
@@ -151,9 +151,9 @@ def test_information_gain_prefers_informative_questions(codebook: Codebook) -> N
 
 
 def test_world_and_planner_play_a_trial(codebook: Codebook) -> None:
-    m = HarpsModel(SC, codebook)
     rngs = [np.random.default_rng(k) for k in range(3)]
-    world = World(SC, rngs[0])
+    world = World(SC, WorldStreams(*(np.random.default_rng([0, k]) for k in range(4))))
+    m = HarpsModel(SC, codebook, start_node=world.start_node)
     belief = ParticleBelief.from_model(m, 2000, rngs[1])
     tracker = TargetFilter()
     planner = POMCP(m, PlannerConfig(simulations=200, exploration=100.0, max_depth=10))

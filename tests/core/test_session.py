@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import dataclasses
 
+import numpy as np
 import pytest
 
 from harps.core.domain.codebook import make_sketch
+from harps.core.domain.dynamics import MODE_NAMES
 from harps.core.domain.scenario import load_scenario
 from harps.core.domain.sensors import YES
 from harps.core.domain.statements import Statement
@@ -51,7 +53,7 @@ def of(events: list, kind: type) -> list:
 
 
 def test_capture_ends_the_trial_at_the_capture_second(scenario) -> None:
-    events = play(scenario, 1, human="none")
+    events = play(scenario, 4, human="none")  # a seed the robot alone captures on, quickly
     end = events[-1]
     assert isinstance(events[0], TrialStarted) and isinstance(end, TrialEnded)
     assert end.reason == "capture" and end.captured and end.time_to_capture_s == end.t
@@ -181,3 +183,23 @@ def test_the_session_clock_is_the_last_second_stepped(scenario) -> None:
         events = session.step()
         assert session.time == of(events, DroneState)[-1].t
     assert session.time == pytest.approx(5.0, abs=1.0)
+
+
+def test_the_target_path_of_a_seed_does_not_depend_on_what_the_robot_does(scenario) -> None:
+    """Paired arms meet the same target: its path comes from its own stream, second by second."""
+    a = Session(scenario, SessionConfig(human="none").with_budget(**FAST), seed=11)
+    b = Session(scenario, SessionConfig(human="none", planner="blind", rollout="random").with_budget(30, 500), seed=11)
+    ea: list = []
+    eb: list = []
+    a.run(ea.append)
+    b.run(eb.append)
+    assert [d.destination for d in of(ea, Decision)] != [d.destination for d in of(eb, Decision)]  # flew apart
+    assert a.world.start_node == b.world.start_node
+    np.testing.assert_array_equal(a.world.path, b.world.path)
+    for events, other in ((ea, b.world), (eb, a.world)):  # every truth one logged is on the other's path
+        truths = of(events, Truth)
+        assert len(truths) > 20
+        for truth in truths:
+            x, y, mode = other.target_at(truth.t)
+            assert (x, y) == pytest.approx((truth.target_x, truth.target_y), abs=1e-9)
+            assert MODE_NAMES[mode] == truth.mode
