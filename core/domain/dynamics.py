@@ -334,25 +334,29 @@ def move_targets(mp: MotionParams, states: np.ndarray, dt: float, rng: np.random
 
 
 @refcount_free
-def simulate_target(mp: MotionParams, s: np.ndarray, rng: np.random.Generator, path: np.ndarray) -> None:
-    """The target's path on the whole-second grid: ``path[k]`` is its state after ``k`` seconds from ``s``.
+def simulate_target(mp: MotionParams, s: np.ndarray, rng: np.random.Generator, path: np.ndarray, rows: int) -> None:
+    """The target's path on the whole-second grid: ``path[k]`` is its state after ``k`` seconds
+    from ``s``, for the first ``rows`` rows.
 
     This is how the simulated world moves the true target: second by second from the trial's
-    start, with its own random stream, so the path does not depend on what the robot does.
+    start, with its own random stream, so the path does not depend on what the robot does. The
+    planner draws such a path per simulated particle, so that every action it compares meets the
+    same future target.
     """
     for j in range(s.shape[0]):  # element by element: a slice copy would allocate
         path[0, j] = s[j]
-    for k in range(1, path.shape[0]):
+    for k in range(1, rows):
         for j in range(s.shape[0]):
             path[k, j] = path[k - 1, j]
         move_target(mp, path[k], 1.0, rng)
 
 
 @njit(cache=True, nogil=True, inline="always")
-def place_target(path: np.ndarray, s: np.ndarray, t: float) -> None:
-    """Write the target of ``path`` at time ``t`` into ``s``: position interpolated between the
-    seconds around ``t``, the rest (mode, road, speed, goal) of the second it is moving in."""
-    last = path.shape[0] - 1
+def place_target(path: np.ndarray, rows: int, s: np.ndarray, t: float) -> None:
+    """Write the target of ``path`` (its first ``rows`` rows) ``t`` seconds after its start into
+    ``s``: position interpolated between the seconds around ``t``, the rest (mode, road, speed,
+    goal) of the second it is moving in."""
+    last = rows - 1
     k = min(int(math.floor(t)), last)
     f = t - k if k < last else 0.0
     after = k + 1 if f > 0.0 else k

@@ -123,11 +123,14 @@ def fly(
     rng: np.random.Generator,
     record: np.ndarray,
     path: np.ndarray,
+    path_start: float,
+    path_rows: int,
 ) -> tuple[bool, bool, float, int]:
     """Fly the drone in ``s`` to node ``dest`` at ``speed``, the target moving every sub-step.
 
-    The target moves by the dynamics ``mp`` with ``rng`` (the robot's model) or, when ``path``
-    has rows, along that precomputed path (the truth: :func:`~harps.core.domain.dynamics.simulate_target`).
+    The target moves along ``path`` (its first ``path_rows`` rows, from simulated time
+    ``path_start``; see :func:`~harps.core.domain.dynamics.simulate_target`) while the path lasts,
+    and by the dynamics ``mp`` with ``rng`` after it or without one (``path_rows`` 0).
     Writes the zone counts of the flight into ``s`` and, when ``record`` has rows, one row per
     sub-step (columns ``REC_*``). Stops at a capture or when the flight time runs out.
     Returns ``(captured, timed_out, elapsed seconds, sub-steps)``.
@@ -151,8 +154,9 @@ def fly(
         dt = min(1.0, duration - elapsed, flight_time - s[TIME])
         elapsed += dt
         s[TIME] += dt
-        if path.shape[0] > 0:
-            place_target(path, s, s[TIME])
+        along = s[TIME] - path_start
+        if along <= path_rows - 1:
+            place_target(path, path_rows, s, along)
         else:
             move_target(mp, s, dt, rng)
         travelled = min(speed * elapsed, length)

@@ -45,10 +45,11 @@ from harps.core.domain.dynamics import (
     MotionParams,
     motion_params,
     sample_road_targets,
+    simulate_target,
     speed_factor,
     start_drone,
 )
-from harps.core.domain.flight import SensorParams, fly, no_path, no_record, sensor_params
+from harps.core.domain.flight import SensorParams, fly, no_record, sensor_params
 from harps.core.domain.roadmap import RoadMap
 from harps.core.domain.scenario import Scenario
 from harps.core.domain.sensors import (
@@ -60,6 +61,7 @@ from harps.core.domain.sensors import (
     sample_answer,
     sample_flight_reading,
 )
+from harps.core.pomdp.belief import ParticleBelief
 from harps.core.pomdp.compiled import ModelKernels
 from harps.core.pomdp.generative import GenerativeModel, zero_leaf_value
 from harps.core.pomdp.kernel import refcount_free
@@ -115,7 +117,10 @@ class HarpsParams(NamedTuple):
     record: np.ndarray
     """Empty: the planner keeps no per-second flight rows."""
     path: np.ndarray
-    """Empty: the planner's targets move by the modelled dynamics, not along a known path."""
+    """(PATH_SECONDS + 1, STATE_DIM) scratch: the target's path drawn for the particle being
+    simulated (see :func:`_exogenous`), shared by every action tried from it."""
+    path_state: np.ndarray
+    """(2,) scratch: rows of ``path`` in use (0: none, the target moves by the dynamics), and its start time."""
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -144,8 +149,9 @@ def _gen(
         sp[TIME] += 1.0
         return N_READINGS * answer, reward, sp[TIME] >= p.flight_time, 1.0
     captured, timed_out, elapsed, _steps = fly(
-        p.motion, p.sensor, p.flight_time, p.motion.nodes, sp, dest, draw_drone_speed(p, rng), rng, p.record, p.path
-    )
+        p.motion, p.sensor, p.flight_time, p.motion.nodes, sp, dest, draw_drone_speed(p, rng), rng, p.record,
+        p.path, p.path_state[1], int(p.path_state[0]),
+    )  # fmt: skip
     if captured:
         return (
             ZONE_CAPTURED + N_READINGS * answer,
@@ -155,6 +161,28 @@ def _gen(
         )
     reading = sample_flight_reading(sp[ZONES_NONE], sp[ZONES_DETECTED], sp[ZONES_CAPTURED], p.sensor.accuracy, rng)
     return reading + N_READINGS * answer, reward, timed_out, max(elapsed, 1e-6)
+
+
+PATH_SECONDS = 200
+"""How far ahead the planner draws a simulated target's path (about its search horizon); a
+simulation that runs longer moves the target by the dynamics from there on."""
+
+
+@refcount_free
+def _exogenous(p: HarpsParams, s: np.ndarray, rng: np.random.Generator, active: bool) -> None:
+    """Draw the path of the target of ``s`` for the next :data:`PATH_SECONDS` (or forget it).
+
+    Where the target drives does not depend on the drone, so every action the planner tries from
+    one particle can meet the same future target: the actions are compared on common random
+    numbers, and their values separate far sooner than on independent futures.
+    """
+    if not active:
+        p.path_state[0] = 0.0
+        return
+    rows = min(p.path.shape[0], int(p.flight_time - s[TIME]) + 2)
+    simulate_target(p.motion, s, rng, p.path, rows)
+    p.path_state[0] = float(rows)
+    p.path_state[1] = s[TIME]
 
 
 @refcount_free
@@ -207,13 +235,9 @@ def random_move_rollout(p: HarpsParams, s: np.ndarray, mask: np.ndarray, rng: np
 _GREEDY_EXPLORE = 0.25  # the chance a greedy rollout step is random: it keeps the rollouts' spread
 
 
-@refcount_free
-def toward_target_rollout(p: HarpsParams, s: np.ndarray, mask: np.ndarray, rng: np.random.Generator) -> int:
-    """Rollout policy: usually the move ending nearest the simulated target, sometimes a random one; no question.
-
-    A rollout knows its sampled state, so flying at the target estimates the value of a belief
-    node far better than a random walk does (capture needs the target ahead within 75 m).
-    """
+@njit(cache=True, nogil=True, inline="always")
+def _nearest_target_move(p: HarpsParams, s: np.ndarray) -> tuple[int, int]:
+    """(the move slot ending nearest the simulated target, the number of moves) from the drone's node."""
     node = int(s[DRONE_NODE])
     count = 0
     best = 0
@@ -229,6 +253,17 @@ def toward_target_rollout(p: HarpsParams, s: np.ndarray, mask: np.ndarray, rng: 
         if d < best_d:
             best_d = d
             best = m
+    return best, count
+
+
+@refcount_free
+def toward_target_rollout(p: HarpsParams, s: np.ndarray, mask: np.ndarray, rng: np.random.Generator) -> int:
+    """Rollout policy: usually the move ending nearest the simulated target, sometimes a random one; no question.
+
+    A rollout knows its sampled state, so flying at the target estimates the value of a belief
+    node far better than a random walk does (capture needs the target ahead within 75 m).
+    """
+    best, count = _nearest_target_move(p, s)
     if rng.random() < _GREEDY_EXPLORE:
         k = min(int(rng.random() * count), count - 1)
         return k * p.slots
@@ -297,6 +332,7 @@ class HarpsModel(GenerativeModel):
         self.moves = self.roads.moves
         self.slots = 1 + self.top_k
         self.n_actions = self.moves.shape[1] * self.slots
+        self.action_groups = np.arange(self.n_actions, dtype=np.int64) // self.slots  # the move of each action
         self.discount = sc.reward.discount_per_s
         self.reward_range = (min(sc.reward.question, sc.reward.no_question), sc.reward.capture)
         self.human = HumanSensor.assumed(sc.human)
@@ -333,9 +369,12 @@ class HarpsModel(GenerativeModel):
             assumed_accuracy=self.human.accuracy,
             assumed_availability=self.human.availability,
             record=no_record(),
-            path=no_path(),
+            path=np.zeros((PATH_SECONDS + 1, STATE_DIM)),
+            path_state=np.zeros(2),
         )
-        self._kernels = ModelKernels.build(self.params, _gen, _obs_prob, _legal, random_move_rollout, zero_leaf_value)
+        self._kernels = ModelKernels.build(
+            self.params, _gen, _obs_prob, _legal, random_move_rollout, zero_leaf_value, _exogenous
+        )
 
     @property
     def kernels(self) -> ModelKernels:
@@ -370,6 +409,13 @@ class HarpsModel(GenerativeModel):
     def action(self, move_slot: int, question_slot: int = 0) -> int:
         """The action index of a (move slot, question slot) pair."""
         return int(move_slot) * self.slots + int(question_slot)
+
+    def flight_to(self, node: int, destination: int) -> int:
+        """The action that flies from ``node`` to ``destination`` and asks nothing."""
+        slots = np.flatnonzero(self.moves[int(node)] == int(destination))
+        if len(slots) == 0:
+            raise ValueError(f"harps: node {destination} is not a move from node {node}")
+        return self.action(int(slots[0]))
 
     def parts(self, action: int, node: int) -> ActionParts:
         """Destination and question of ``action`` taken at ``node``."""
@@ -425,6 +471,13 @@ class HarpsModel(GenerativeModel):
     ) -> np.ndarray:
         """:meth:`prior_targets` (the HARPS prior does not depend on the action or the observation)."""
         return self.prior_targets(predicted, rng)
+
+    def node_mass(self, belief: ParticleBelief, radius_m: float) -> np.ndarray:
+        """The belief within ``radius_m`` of each intersection, (n,)."""
+        xy = belief.states[:, [TARGET_X, TARGET_Y]]
+        nodes = self.roads.nodes
+        d2 = ((xy[:, None, :] - nodes[None, :, :]) ** 2).sum(axis=2)  # (particles, nodes)
+        return (belief.weights[:, None] * (d2 <= radius_m**2)).sum(axis=0)
 
     def speed_factor_at(self, x: float, y: float) -> float:
         """The modelled walking speed factor at a point."""

@@ -28,14 +28,22 @@ from harps.core.errors import SettingError
 from harps.core.pomdp.belief import ParticleBelief
 from harps.core.pomdp.pomcp import POMCP, PlannerConfig, SearchInfo
 
-PlanSource = Literal["search", "predicted", "blind"]
+PlanSource = Literal["search", "predicted", "blind", "random", "heuristic", "clairvoyant"]
 
-HARPS_SEARCH = PlannerConfig(simulations=2000, exploration=100.0, max_depth=20, reuse_tree=False)
+HARPS_SEARCH = PlannerConfig(
+    simulations=2000, exploration=100.0, max_depth=20, reuse_tree=False, root_sweep=True, tree_depth=1
+)
 """The robot's search settings unless told otherwise. 2000 simulations per decision (split over
 the forecast observations when predictive); depth 20 actions, about 200 simulated seconds,
 where the per-second discount 0.99 has fallen to 0.13; an exploration constant on the capture
-reward's scale; no kept tree, because every search starts from a forecast belief that a kept
-subtree was not grown for."""
+reward's scale (it picks the question under a move); no kept tree, because every search starts
+from a forecast belief that a kept subtree was not grown for.
+
+Root sweeps over the moves and a tree one action deep: every particle drawn is simulated once
+under every move, each meeting the same future target (common random numbers, see the model's
+exogenous hook), and continued by the rollout. On the tuning seeds (1-200) that captured 0.86
+of the targets alone against 0.825 for a full UCB1 tree, at less planning time; deeper trees
+(2) and a rollout that searches before it chases did worse (0.75, 0.83)."""
 
 
 def harps_search(**changes: Any) -> PlannerConfig:
@@ -104,6 +112,8 @@ def _surviving(
     if not np.any(going_on):
         return None
     weights = belief.weights[going_on]
+    if not weights.sum() > 0.0:  # only weightless particles go on: the belief expects the trial to end
+        return None
     return (
         np.ascontiguousarray(belief.states[going_on]),
         np.ascontiguousarray(prediction.next_states[going_on]),

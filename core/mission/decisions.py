@@ -10,7 +10,9 @@ import numpy as np
 from harps.core.domain.model import HarpsModel
 from harps.core.domain.predictive import DecisionMaker, Forecast, Plan
 from harps.core.mission.events import Decision
+from harps.core.mission.policies import Baseline
 from harps.core.pomdp.belief import ParticleBelief
+from harps.core.pomdp.pomcp import SearchInfo
 
 TOP_ACTIONS = 5
 """Ranked actions a decision event lists (why the robot does what it does)."""
@@ -26,11 +28,13 @@ class Search(NamedTuple):
 
 
 class Decisions:
-    """The plans of one mission, made with one :class:`~harps.core.domain.predictive.DecisionMaker`."""
+    """The plans of one mission, made with one :class:`~harps.core.domain.predictive.DecisionMaker`,
+    or by a baseline policy (:mod:`harps.core.mission.policies`), which plans nothing ahead."""
 
-    def __init__(self, maker: DecisionMaker, rng: np.random.Generator) -> None:
+    def __init__(self, maker: DecisionMaker, rng: np.random.Generator, baseline: Baseline | None = None) -> None:
         self.maker = maker
         self.rng = rng
+        self.baseline = baseline
         self.forecast: Forecast | None = None
         """The plans made during the action under way (or the last one)."""
         self.observation: int | None = None
@@ -38,8 +42,12 @@ class Decisions:
         self.searches: list[Search] = []
         """Every planning step of the mission, in order (for ``harps bench``)."""
 
-    def next_plan(self, model: HarpsModel, belief: ParticleBelief, codebook_version: int) -> Plan:
-        """The plan to act on now: the forecast's for the observation that came, else a new search."""
+    def next_plan(self, model: HarpsModel, belief: ParticleBelief, codebook_version: int, node: int) -> Plan:
+        """The plan to act on now at ``node``: the baseline's move; or the forecast's plan for the
+        observation that came, else a new search."""
+        if self.baseline is not None:
+            action = model.flight_to(node, self.baseline.choose(model, belief, node))
+            return Plan(action, SearchInfo.unsearched(action, model.n_actions), model, self.baseline.name)
         plan = None
         if self.forecast is not None and self.observation is not None:
             plan = self.forecast.plan_for(self.observation, codebook_version)
@@ -50,7 +58,9 @@ class Decisions:
         return plan
 
     def plan_ahead(self, plan: Plan, belief: ParticleBelief) -> None:
-        """While ``plan``'s action flies, plan the decision after it."""
+        """While ``plan``'s action flies, plan the decision after it (a baseline plans nothing ahead)."""
+        if self.baseline is not None:
+            return
         self.forecast = self.maker.forecast(plan.model, belief, plan.action, self.rng)
         f = self.forecast
         self.searches.append(Search(int(f.simulations), int(f.model_steps), float(f.elapsed_s)))
@@ -76,7 +86,7 @@ def decision_event(t: float, index: int, node: int, plan: Plan, codebook_version
         int(info.simulations),
         float(info.elapsed_s),
         int(info.tree_depth),
-        float(info.values[plan.action]),
+        float(info.values[plan.action]) if info.simulations else 0.0,  # no search, no value estimate
         top,
         [int(q) for q in model.offered],
         codebook_version,

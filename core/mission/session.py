@@ -53,6 +53,7 @@ from harps.core.mission.events import (
 )
 from harps.core.mission.flight_cursor import FlightCursor
 from harps.core.mission.modes import MODES, NOBODY, Mode
+from harps.core.mission.policies import POLICIES, PolicyName, make_baseline
 from harps.core.pomdp.belief import ParticleBelief
 from harps.core.pomdp.pomcp import PlannerConfig
 from harps.core.pomdp.seeding import spawn_streams
@@ -70,6 +71,9 @@ class SessionConfig:
     """Who the human is: the simulated operator, nobody, or a person at the console."""
     planner: Literal["predictive", "blind"] = "predictive"
     """Plan the next decision during the action per possible observation, or on the dynamics alone."""
+    policy: PolicyName = "pomcp"
+    """Who decides: the POMCP planner, or a baseline (random, heuristic, clairvoyant; see
+    :mod:`harps.core.mission.policies`). Baselines ask no questions."""
     search: PlannerConfig = HARPS_SEARCH
     """How each search runs: simulations per decision, depth, exploration, backup, action selection."""
     rollout: Literal["greedy", "random"] = "greedy"
@@ -90,6 +94,8 @@ class SessionConfig:
             raise SettingError(f"mode must be one of {', '.join(MODES)}, got {self.mode!r}")
         if self.human not in ("sim", "none", "operator"):
             raise SettingError(f"human must be sim, none or operator, got {self.human!r}")
+        if self.policy not in POLICIES:
+            raise SettingError(f"policy must be one of {', '.join(POLICIES)}, got {self.policy!r}")
         if self.rollout not in ROLLOUT_POLICIES:
             raise SettingError(f"rollout must be one of {', '.join(ROLLOUT_POLICIES)}, got {self.rollout!r}")
         if self.search.simulations is None:
@@ -150,7 +156,8 @@ class Session:
             min_branch_probability=c.min_branch_probability,
             rollout=ROLLOUT_POLICIES[c.rollout],
         )
-        self.planning = Decisions(maker, self.streams["planner"])
+        baseline = None if c.policy == "pomcp" else make_baseline(c.policy, self.streams["planner"], self.world)
+        self.planning = Decisions(maker, self.streams["planner"], baseline)
         self.desk = QuestionDesk()
         self.tally = Tally()
         self._cursor: FlightCursor | None = None
@@ -269,7 +276,7 @@ class Session:
     def _decide(self) -> list[Event]:
         t = self.time
         node = self.world.drone_node
-        plan = self.planning.next_plan(self.model, self.belief, self.codebook.version)
+        plan = self.planning.next_plan(self.model, self.belief, self.codebook.version, node)
         self.model = plan.model
         events: list[Event] = [
             self.tracker.grid(t),

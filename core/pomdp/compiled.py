@@ -20,7 +20,15 @@ name            arguments                                                  retur
 ``legal``       params, state, mask (written: True = legal)                number of legal
 ``rollout``     params, state, legal mask, rng                             action
 ``leaf_value``  params, state                                              value estimate
+``exogenous``   params, state, rng, active                                 nothing
 ==============  =========================================================  ===================
+
+``exogenous`` lets a model draw, once per simulation, the randomness that no action changes
+(HARPS: where the target will drive), into scratch arrays of its ``params`` that ``gen`` then
+reads: called with ``active`` True for each particle the planner simulates from, and with
+False when the search ends, after which ``gen`` draws that randomness afresh as usual. Every
+action simulated from the particle then meets the same future, which compares actions on common
+random numbers. A model's kernels therefore serve one search at a time.
 """
 
 from __future__ import annotations
@@ -61,6 +69,11 @@ def legal_signature(params_type: types.Type) -> Signature:
 def rollout_signature(params_type: types.Type) -> Signature:
     """Signature of a rollout policy choosing an action given the legal mask."""
     return types.int64(params_type, STATE, MASK, RNG)
+
+
+def exogenous_signature(params_type: types.Type) -> Signature:
+    """Signature of the exogenous-noise hook (see the module docstring)."""
+    return types.void(params_type, STATE, RNG, types.boolean)
 
 
 def leaf_value_signature(params_type: types.Type) -> Signature:
@@ -114,6 +127,8 @@ class ModelKernels:
     """Default rollout policy of the model (the planner may use another)."""
     leaf_value: CompiledFunction
     """Value estimate where the search stops at maximum depth."""
+    exogenous: CompiledFunction
+    """Draws (or forgets) a simulation's action-independent randomness (see the module docstring)."""
 
     @classmethod
     def build(
@@ -124,8 +139,12 @@ class ModelKernels:
         legal: Any,
         rollout: Any,
         leaf_value: Any,
+        exogenous: Any = None,
     ) -> ModelKernels:
-        """Fix each dispatcher to the signature implied by the type of ``params``."""
+        """Fix each dispatcher to the signature implied by the type of ``params`` (``exogenous``:
+        None for a model without action-independent randomness to share)."""
+        from harps.core.pomdp.generative import no_exogenous  # the default hook lives with the others
+
         ptype = numba.typeof(params)
         return cls(
             params=params,
@@ -134,6 +153,7 @@ class ModelKernels:
             legal=CompiledFunction(legal, legal_signature(ptype)),
             rollout=CompiledFunction(rollout, rollout_signature(ptype)),
             leaf_value=CompiledFunction(leaf_value, leaf_value_signature(ptype)),
+            exogenous=CompiledFunction(no_exogenous if exogenous is None else exogenous, exogenous_signature(ptype)),
         )
 
     def with_policy(self, rollout: Any | None = None, leaf_value: Any | None = None) -> ModelKernels:
@@ -148,9 +168,10 @@ class ModelKernels:
             leaf_value=(
                 self.leaf_value if leaf_value is None else CompiledFunction(leaf_value, leaf_value_signature(ptype))
             ),
+            exogenous=self.exogenous,
         )
 
     def compile(self) -> None:
         """Compile or load every function now (JIT warm-up outside any timed region)."""
-        for fn in (self.gen, self.obs_prob, self.legal, self.rollout, self.leaf_value):
+        for fn in (self.gen, self.obs_prob, self.legal, self.rollout, self.leaf_value, self.exogenous):
             fn.compile()

@@ -45,6 +45,11 @@ def zero_leaf_value(params: Any, state: np.ndarray) -> float:
     return 0.0
 
 
+@njit(cache=True)
+def no_exogenous(params: Any, state: np.ndarray, rng: np.random.Generator, active: bool) -> None:
+    """Exogenous-noise hook of a model that has nothing to share between actions."""
+
+
 @refcount_free
 def propagate(
     gen: Callable[..., Any],
@@ -144,6 +149,10 @@ class GenerativeModel(ABC):
     """Smallest and largest single-step reward: a scale for the UCB exploration constant."""
     version: int = 0
     """Model version: a changed model (a new sketch, say) is a new object with a higher version."""
+    action_groups: np.ndarray | None = None
+    """Group of each action (length ``n_actions``), or None: every action its own group. Actions
+    that share a group are variants of one choice (HARPS: one move, with or without a question);
+    the planner chooses the group first (see ``PlannerConfig.root_sweep``)."""
 
     @property
     @abstractmethod

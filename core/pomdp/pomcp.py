@@ -36,6 +36,7 @@ from harps.core.pomdp.pomcp_kernel import (
     STAT_TREE_DEPTH,
     copy_subtree,
     find_child,
+    release_exogenous,
     search,
 )
 
@@ -61,6 +62,13 @@ class PlannerConfig:
     """Value backup: "mean" (POMCP's Monte Carlo returns) or "max" (Bellman-style, see pomcp_kernel)."""
     batch_time_s: float = 0.005
     """Target duration of one compiled batch: the latency of the deadline and cancel checks."""
+    tree_depth: int | None = None
+    """Grow the tree at most this many actions deep (None: as deep as ``max_depth``); below it every
+    simulation continues with the rollout policy. 1 is a rollout policy improvement over the moves."""
+    root_sweep: bool = False
+    """Simulate each root particle once under every group of root actions (the model's
+    ``action_groups``; every action its own group without them), instead of letting UCB1 pick:
+    the groups are then compared on the same particles, which separates close values far sooner."""
 
     def __post_init__(self) -> None:
         if self.simulations is None and self.time_limit_s is None:
@@ -77,6 +85,10 @@ class PlannerConfig:
             raise SettingError(f"planner: action_selection must be 'value' or 'visits', got {self.action_selection!r}")
         if self.backup not in ("mean", "max"):
             raise SettingError(f"planner: backup must be 'mean' or 'max', got {self.backup!r}")
+        if self.root_sweep and self.action_selection == "visits":
+            raise SettingError("planner: a root sweep visits every group equally: choose by value, not visits")
+        if self.tree_depth is not None and self.tree_depth < 1:
+            raise SettingError(f"planner: tree_depth must be at least 1, got {self.tree_depth}")
         if not self.batch_time_s > 0:
             raise SettingError(f"planner: batch_time_s must be positive, got {self.batch_time_s}")
 
@@ -107,6 +119,23 @@ class SearchInfo:
     """Simulations inherited at the root from the previous decision's tree."""
     tree_nodes: int
     """Belief nodes in the tree."""
+
+    @classmethod
+    def unsearched(cls, action: int, n_actions: int) -> SearchInfo:
+        """The figures of a decision made without a search (a baseline policy's)."""
+        return cls(
+            action,
+            0,
+            0,
+            0.0,
+            0,
+            0,
+            np.zeros(n_actions, dtype=np.int64),
+            np.full(n_actions, np.nan),
+            "simulations",
+            0,
+            0,
+        )
 
     def ranked_actions(self) -> list[tuple[int, int, float]]:
         """(action, visits, value) of the tried root actions, best value first."""
@@ -224,6 +253,9 @@ class POMCP:
         lo, hi = model.reward_range
         self.exploration = float(self.config.exploration if self.config.exploration is not None else hi - lo)
         self._log_gamma = math.log(model.discount)
+        groups = model.action_groups
+        self._groups = np.arange(model.n_actions, dtype=np.int64) if groups is None else np.asarray(groups, np.int64)
+        self._n_groups = int(self._groups.max()) + 1 if len(self._groups) else 0
         self.reset()
 
     def reset(self) -> None:
@@ -298,6 +330,7 @@ class POMCP:
         self.reset()
         reused = int(tree.v_visits[0])
         stats = np.zeros(N_STATS, dtype=np.int64)
+        sweep_state = np.array([0, self._n_groups], dtype=np.int64)
         root_legal = np.zeros(n_actions, dtype=np.bool_)
         states = np.ascontiguousarray(belief.states, dtype=np.float64)
         cumulative = np.cumsum(belief.weights)
@@ -323,11 +356,12 @@ class POMCP:
             if sims is not None:
                 batch = min(batch, sims - done)
             ran = search(
-                k.gen, k.legal, k.rollout, k.leaf_value, k.params, states, cumulative, n_actions,
+                k.gen, k.legal, k.rollout, k.leaf_value, k.exogenous, k.params, states, cumulative, n_actions,
                 tree.v_visits, tree.v_first_q, tree.v_obs, tree.v_sibling,
                 tree.q_visits, tree.q_value, tree.q_child, tree.sizes,
                 batch, self.config.max_depth, self._log_gamma, self.exploration, self.config.backup == "max",
-                rng, stats, root_legal,
+                rng, stats, root_legal, self._groups, self._n_groups, self.config.root_sweep, sweep_state,
+                self.config.max_depth if self.config.tree_depth is None else self.config.tree_depth,
             )  # fmt: skip
             full = ran < batch  # stopped early: the arrays could not hold another simulation
             if ran > 0:
@@ -335,6 +369,7 @@ class POMCP:
                 batch = max(1, int(self.config.batch_time_s / per_sim_s))
             if full:
                 tree.grow()
+        release_exogenous(k.exogenous, k.params, states[0], rng)
         elapsed = time.perf_counter() - start
         if self.config.reuse_tree:
             self._searched = tree
@@ -367,7 +402,23 @@ class POMCP:
         )
 
     def _choose(self, visits: np.ndarray, values: np.ndarray) -> int:
+        """The root action: first the best group of actions, then the best action in it.
+
+        A group's value is the visit-weighted mean of its actions' values (UCB1 within a group
+        visits its best action most), its visits their sum; without groups each action is one.
+        """
         tried = np.flatnonzero(visits > 0)
+        if self._n_groups < len(visits):
+            groups = self._groups[tried]
+            group_visits = np.bincount(groups, weights=visits[tried], minlength=self._n_groups)
+            group_sums = np.bincount(groups, weights=visits[tried] * values[tried], minlength=self._n_groups)
+            seen = np.flatnonzero(group_visits > 0)
+            score = (
+                group_visits[seen]
+                if self.config.action_selection == "visits"
+                else (group_sums[seen] / group_visits[seen])
+            )
+            tried = tried[groups == seen[int(np.argmax(score))]]
         if self.config.action_selection == "visits":
             return int(tried[np.argmax(visits[tried])])
         return int(tried[np.argmax(values[tried])])

@@ -45,7 +45,21 @@ def _select_ucb(
     rng: np.random.Generator,
 ) -> int:
     """UCB1 over the legal actions of ``node``; untried actions first; ties broken at random."""
-    first = v_first_q[node]
+    return _ucb(v_first_q[node], n_actions, mask, v_visits[node], q_visits, q_value, exploration, rng)
+
+
+@njit(cache=True, nogil=True)
+def _ucb(
+    first: int,
+    n_actions: int,
+    mask: np.ndarray,
+    visits: int,
+    q_visits: np.ndarray,
+    q_value: np.ndarray,
+    exploration: float,
+    rng: np.random.Generator,
+) -> int:
+    """UCB1 over the actions in ``mask`` of the block at ``first``, ``visits`` the block's count."""
     chosen = -1
     ties = 0
     for a in range(n_actions):
@@ -55,7 +69,7 @@ def _select_ucb(
                 chosen = a
     if chosen >= 0:
         return chosen
-    log_n = np.log(max(v_visits[node], 1))
+    log_n = np.log(max(visits, 1))
     best = -np.inf
     for a in range(n_actions):
         if not mask[a]:
@@ -75,6 +89,35 @@ def _select_ucb(
             if mask[a]:
                 return a
     return chosen
+
+
+@njit(cache=True, nogil=True)
+def _sweep_action(
+    start: int,
+    n_groups: int,
+    root_group: np.ndarray,
+    n_actions: int,
+    mask: np.ndarray,
+    group_mask: np.ndarray,
+    first: int,
+    q_visits: np.ndarray,
+    q_value: np.ndarray,
+    exploration: float,
+    rng: np.random.Generator,
+) -> int:
+    """The root action of the first group from ``start`` on with a legal action (UCB1 within the
+    group), or -1 when no group is left."""
+    for g in range(start, n_groups):
+        visits = 0
+        legal_here = False
+        for a in range(n_actions):
+            group_mask[a] = mask[a] and root_group[a] == g
+            if group_mask[a]:
+                legal_here = True
+                visits += q_visits[first + a]
+        if legal_here:
+            return _ucb(first, n_actions, group_mask, visits, q_visits, q_value, exploration, rng)
+    return -1
 
 
 @njit(cache=True, nogil=True)
@@ -133,11 +176,18 @@ def _rollout(
 
 
 @njit(cache=True, nogil=True)
+def release_exogenous(exogenous: Callable[..., Any], params: Any, state: np.ndarray, rng: np.random.Generator) -> None:
+    """The search is over: the model forgets the shared randomness of its last particle."""
+    exogenous(params, state, rng, False)
+
+
+@njit(cache=True, nogil=True)
 def search(
     gen: Callable[..., Any],
     legal: Callable[..., Any],
     rollout: Callable[..., Any],
     leaf: Callable[..., Any],
+    exogenous: Callable[..., Any],
     params: Any,
     root_states: np.ndarray,
     root_cumulative: np.ndarray,
@@ -158,10 +208,21 @@ def search(
     rng: np.random.Generator,
     stats: np.ndarray,
     root_legal: np.ndarray,
+    root_group: np.ndarray,
+    n_groups: int,
+    sweep: bool,
+    sweep_state: np.ndarray,
+    tree_depth: int,
 ) -> int:
     """Run up to ``n_sims`` POMCP simulations from root particles; return how many ran.
 
     ``root_legal`` accumulates the actions legal in at least one root state simulated here.
+    With ``sweep``, each root particle is simulated once under every group of root actions
+    (``root_group[a]``: the group of action ``a``; UCB picks the action within the group), so
+    the groups are compared on the same particles: common random numbers for the decision that
+    matters. Without it, UCB1 picks among all root actions as usual. ``sweep_state`` holds the
+    sweep's particle and next group between calls, so a search split into batches sweeps whole.
+    The tree grows at most ``tree_depth`` levels; below that every simulation rolls out.
     """
     dim = root_states.shape[1]
     cur = np.empty(dim)
@@ -171,24 +232,34 @@ def search(
     path_q = np.empty(max_depth, dtype=np.int64)
     path_r = np.empty(max_depth)
     path_discount = np.empty(max_depth)
+    group_mask = np.zeros(n_actions, dtype=np.bool_)
     total_weight = root_cumulative[-1]
     last = root_states.shape[0] - 1
+    particle = sweep_state[0]
+    next_group = sweep_state[1]  # the group a sweep simulates next; n_groups: draw a new particle first
     done = 0
     while done < n_sims:
         # One simulation adds at most one belief node and expands at most one node.
         if sizes[0] + 1 > v_visits.shape[0] or sizes[1] + n_actions > q_visits.shape[0]:
             break
-        i = np.searchsorted(root_cumulative, rng.random() * total_weight, side="right")
-        cur[:] = root_states[min(i, last)]
+        fresh = not sweep or next_group >= n_groups
+        if fresh:
+            i = np.searchsorted(root_cumulative, rng.random() * total_weight, side="right")
+            particle = min(i, last)
+            next_group = 0
+        cur[:] = root_states[particle]
+        if fresh:  # the action-independent future of this particle, shared by the actions tried from it
+            exogenous(params, cur, rng, True)
         node = 0
         depth = 0
         leaf_node = 0
         tail = 0.0
+        swept = False
         while True:
             if depth >= max_depth:
                 tail = leaf(params, cur)
                 break
-            if depth > 0 and v_visits[node] == 0:
+            if depth > 0 and (v_visits[node] == 0 or depth >= tree_depth):
                 tail = _rollout(
                     gen, legal, rollout, leaf, params, cur, nxt, mask, depth, max_depth, log_gamma, rng, stats
                 )
@@ -206,7 +277,18 @@ def search(
                     q_value[first + a] = 0.0
                     q_child[first + a] = -1
                 sizes[1] += n_actions
-            a = _select_ucb(node, n_actions, mask, v_visits, v_first_q, q_visits, q_value, exploration, rng)
+            if depth == 0 and sweep:
+                a = _sweep_action(
+                    next_group, n_groups, root_group, n_actions, mask, group_mask, v_first_q[0], q_visits, q_value,
+                    exploration, rng,
+                )  # fmt: skip
+                if a < 0:  # no group left with a legal action: the sweep of this particle is over
+                    next_group = n_groups
+                    swept = True
+                    break
+                next_group = root_group[a] + 1
+            else:
+                a = _select_ucb(node, n_actions, mask, v_visits, v_first_q, q_visits, q_value, exploration, rng)
             nxt[:] = cur
             o, r, terminal, duration = gen(params, cur, a, rng, nxt)
             stats[STAT_STEPS] += 1
@@ -233,6 +315,8 @@ def search(
             node = child
             leaf_node = child
             cur, nxt = nxt, cur
+        if swept:
+            continue
         if depth > stats[STAT_TREE_DEPTH]:
             stats[STAT_TREE_DEPTH] = depth
         if depth > stats[STAT_DEPTH]:
@@ -250,6 +334,8 @@ def search(
             v_visits[path_v[j]] += 1
         stats[STAT_SIMS] += 1
         done += 1
+    sweep_state[0] = particle
+    sweep_state[1] = next_group
     return done
 
 

@@ -118,7 +118,7 @@ class World:
         self.state = state[0]
         self.path = np.zeros((int(math.ceil(scenario.drone.flight_time_s)) + 1, STATE_DIM))
         """The target's true state at every whole second of the flight time (row k: after k seconds)."""
-        simulate_target(self.motion, self.state, streams.target, self.path)
+        simulate_target(self.motion, self.state, streams.target, self.path, len(self.path))
         self._buffer = np.zeros((self.roads.flight_steps(scenario.drone.min_speed), RECORD_COLUMNS))
 
     @property
@@ -139,7 +139,7 @@ class World:
     def target_at(self, t: float) -> tuple[float, float, int]:
         """The target's true position and mode at simulated time ``t`` (past or future)."""
         s = np.zeros(STATE_DIM)
-        place_target(self.path, s, float(min(max(t, 0.0), len(self.path) - 1)))
+        place_target(self.path, len(self.path), s, float(min(max(t, 0.0), len(self.path) - 1)))
         return float(s[TARGET_X]), float(s[TARGET_Y]), int(s[MODE])
 
     def moves(self) -> np.ndarray:
@@ -154,7 +154,7 @@ class World:
         speed = max(d.min_speed, d.speed_mean + d.speed_sd * self.streams.drone.standard_normal())
         captured, timed_out, elapsed, steps = fly(
             self.motion, self.sensor, float(d.flight_time_s), self.motion.nodes, self.state, int(destination),
-            float(speed), self.streams.target, self._buffer, self.path,
+            float(speed), self.streams.target, self._buffer, self.path, 0.0, len(self.path),
         )  # fmt: skip
         record = self._buffer[:steps].copy()
         readings = np.array(

@@ -159,7 +159,7 @@ def test_capture_is_detected_mid_flight_and_the_target_moves_all_the_way(scenari
     crawl = model.motion._replace(leave_road_per_s=0.0, road_speed_mean=1.0, road_speed_sd=0.0)
     record = np.zeros((100, RECORD_COLUMNS))
     captured, timed_out, elapsed, steps = fly(
-        crawl, sensor, 600.0, model.motion.nodes, s, 19, 15.0, np.random.default_rng(1), record, no_path()
+        crawl, sensor, 600.0, model.motion.nodes, s, 19, 15.0, np.random.default_rng(1), record, no_path(), 0.0, 0
     )
     assert captured and not timed_out
     # the drone starts 90 m east of the target, flies west at 15 m/s, the target at 1 m/s:
@@ -172,7 +172,7 @@ def test_capture_is_detected_mid_flight_and_the_target_moves_all_the_way(scenari
     before = (s[TARGET_X], s[TARGET_Y])
     steady = model.motion._replace(leave_road_per_s=0.0, road_speed_sd=0.0)
     captured, timed_out, elapsed, steps = fly(
-        steady, sensor, 600.0, model.motion.nodes, s, 19, 15.0, np.random.default_rng(1), record, no_path()
+        steady, sensor, 600.0, model.motion.nodes, s, 19, 15.0, np.random.default_rng(1), record, no_path(), 0.0, 0
     )
     assert not captured and not timed_out
     assert elapsed == pytest.approx(100.0 / 15.0)
@@ -199,6 +199,8 @@ def test_flight_respects_the_flight_time(scenario) -> None:
         np.random.default_rng(1),
         np.zeros((0, RECORD_COLUMNS)),
         no_path(),
+        0.0,
+        0,
     )
     assert timed_out and not captured
     assert elapsed == pytest.approx(1.5) and s[TIME] == pytest.approx(600.0)

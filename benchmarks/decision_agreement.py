@@ -1,0 +1,91 @@
+"""Can the search separate the robot's moves? Two independent searches of each decision, compared.
+
+Run: ``python benchmarks/decision_agreement.py [--seeds 20] [--first-seed 1] [--sims 2000] [--human none|sim]``.
+Plays trials as a study does; at every decision two more searches are made from the same belief
+and model, with the same budget and settings but their own random streams. The figure is how
+often the two choose the same move (the destination) and the same action (move and question).
+Two searches that agree rarely are choosing by their own noise: the decision is a draw.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import time
+
+import numpy as np
+
+from harps.core.domain.predictive import DecisionMaker, harps_search
+from harps.core.domain.scenario import load_scenario
+from harps.core.mission.session import Session, SessionConfig
+from harps.core.pomdp.pomcp import PlannerConfig
+
+
+def agreement(config: SessionConfig, seeds: range) -> dict[str, float]:
+    """The agreement figures over the decisions of ``seeds``."""
+    scenario = load_scenario("default")
+    same_move = same_action = decisions = 0
+    started = time.perf_counter()
+    for seed in seeds:
+        session = Session(scenario, config, seed=seed)
+        maker = session.planning.maker
+        twins = [DecisionMaker(maker.config, maker.kind, maker.min_branch_probability, rollout=maker.rollout)
+                 for _ in range(2)]  # fmt: skip
+        rngs = [np.random.default_rng([seed, 0xA6, k]) for k in range(2)]
+        while not session.finished:
+            if session.action_end is None:  # between actions: this step decides
+                node = session.world.drone_node
+                plans = [m.plan_now(session.model, session.belief, r) for m, r in zip(twins, rngs, strict=True)]
+                parts = [p.model.parts(p.action, node) for p in plans]
+                decisions += 1
+                same_move += parts[0].destination == parts[1].destination
+                same_action += (parts[0].destination, parts[0].question_id) == (
+                    parts[1].destination,
+                    parts[1].question_id,
+                )
+            session.step()
+    return {
+        "decisions": decisions,
+        "same_move": same_move / decisions,
+        "same_action": same_action / decisions,
+        "seconds": time.perf_counter() - started,
+    }
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, default=20)
+    parser.add_argument("--first-seed", type=int, default=1)
+    parser.add_argument("--sims", type=int, default=None, help="simulations per decision (default: the mission's)")
+    parser.add_argument("--human", choices=("none", "sim"), default="none")
+    parser.add_argument(
+        "--set",
+        nargs="*",
+        default=[],
+        metavar="FIELD=VALUE",
+        help="PlannerConfig fields to change, e.g. exploration=30 action_selection=visits",
+    )
+    args = parser.parse_args()
+    changes: dict[str, object] = {}
+    for item in args.set:
+        key, _, value = item.partition("=")
+        kind = {f.name: f.type for f in dataclasses.fields(PlannerConfig)}.get(key)
+        if kind is None:
+            parser.error(f"no PlannerConfig field {key!r}")
+        changes[key] = json.loads(value) if value[:1] in "0123456789-[{tfn" else value
+    if args.sims is not None:
+        changes["simulations"] = args.sims
+    config = SessionConfig(human=args.human, search=harps_search(**changes))
+    result = agreement(config, range(args.first_seed, args.first_seed + args.seeds))
+    print(
+        f"{result['decisions']} decisions over {args.seeds} trials (seeds {args.first_seed}-"
+        f"{args.first_seed + args.seeds - 1}, human {args.human}, search {config.search}):"
+    )
+    print(f"  two searches choose the same move:   {result['same_move']:.3f}")
+    print(f"  ... the same move and question:      {result['same_action']:.3f}")
+    print(f"  ({result['seconds']:.0f} s)")
+
+
+if __name__ == "__main__":
+    main()
