@@ -36,6 +36,7 @@ COLUMNS: tuple[str, ...] = (
     "mode",
     "human",
     "planner",
+    "policy",
     "cut",
     "reason",
     "captured",
@@ -105,6 +106,8 @@ def _meta(frames: dict[str, pd.DataFrame]) -> dict[str, Any]:
         for name in ("seed", "mode", "human", "planner"):
             if meta.get(name) is None:
                 meta[name] = first[name]
+        policy = first.get("policy")
+        meta["policy"] = "pomcp" if policy is None or pd.isna(policy) else policy  # logs from before baselines
     return meta
 
 
@@ -184,6 +187,7 @@ def trial_metrics(frames: dict[str, pd.DataFrame]) -> dict[str, Any]:
         "mode": meta.get("mode"),
         "human": meta.get("human"),
         "planner": meta.get("planner"),
+        "policy": meta.get("policy", "pomcp"),
         "cut": bool(meta["cut"]),
         "reason": reason,
         **counted,

@@ -52,10 +52,13 @@ def _mean_se(values: pd.Series) -> tuple[float, float, int]:
     return float(v.mean()), se, len(v)
 
 
-def condition(mode: Any, human: Any) -> str:
+def condition(mode: Any, human: Any, policy: Any = "pomcp") -> str:
     """The column a trial belongs to: its mode for a person at the console; "robot" for the robot
     alone whatever the mode says (``harps sim --human none`` logs mode "both"); "<mode> (sim)" for
-    the simulated operator, so simulated and human-subject trials never pool."""
+    the simulated operator, so simulated and human-subject trials never pool; "<policy> (baseline)"
+    for a baseline policy, which is no robot planning."""
+    if isinstance(policy, str) and policy != "pomcp":
+        return f"{policy} (baseline)"
     if mode == CONTROL or human == "none":
         return CONTROL
     return str(mode) if human in ("operator", None) or pd.isna(human) else f"{mode} ({human})"
@@ -74,7 +77,10 @@ def mode_table(trials: pd.DataFrame) -> pd.DataFrame:
     """
     good = trials[trials["error"].isna()] if "error" in trials else trials
     good = good[good["mode"].notna()]
-    good = good.assign(condition=[condition(m, h) for m, h in zip(good["mode"], good["human"], strict=False)])
+    policies = good["policy"] if "policy" in good else pd.Series("pomcp", index=good.index)
+    good = good.assign(
+        condition=[condition(m, h, p) for m, h, p in zip(good["mode"], good["human"], policies, strict=True)]
+    )
     cut = good["cut"].astype(bool)
     cut_counts = good[cut]["condition"].value_counts()
     good = good[~cut]

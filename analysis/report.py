@@ -193,7 +193,7 @@ def _render(table: pd.DataFrame, stats: dict[str, Any]) -> Table:
             str(row["session"]),
             outcome(row),
             _number(row["mode"]),
-            _number(row["planner"]),
+            _number(row["planner"] if row.get("policy") in (None, "pomcp") else row["policy"]),  # a baseline's name
             _number(row["decisions"]),
             _number(row["questions"]),
             _number(row["answers"]),

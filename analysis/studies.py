@@ -105,11 +105,27 @@ def comparisons(study: Study, trials: pd.DataFrame) -> list[tuple[Comparison, fl
     return out
 
 
+def _varied(arms: pd.DataFrame) -> str:
+    """The column of what a study's own arms vary (the baselines' ``param_policy`` is not it)."""
+    return next(c for c in arms.columns if c.startswith("param_") and c != "param_policy")
+
+
+def _own(arms: pd.DataFrame) -> pd.DataFrame:
+    """The study's own arms, without the baseline policies."""
+    return arms[arms["param_policy"].isna()] if "param_policy" in arms else arms
+
+
+def _baselines(arms: pd.DataFrame) -> pd.DataFrame:
+    """The baseline arms (random, heuristic, clairvoyant)."""
+    return arms[arms["param_policy"].notna()] if "param_policy" in arms else arms.iloc[:0]
+
+
 def trend(study: Study, arms: pd.DataFrame) -> tuple[str, float, float] | None:
     """For curve studies: (what varies, Cochran-Armitage z, p) over the arms with a numeric x."""
     if study.layout != "curve":
         return None
-    key = next(c for c in arms.columns if c.startswith("param_"))
+    arms = _own(arms)
+    key = _varied(arms)
     usable = arms[arms[key].notna() & (arms["trials"] > 0)]
     if len(usable) < 2:
         return None
@@ -145,7 +161,8 @@ def _bars(study: Study, arms: pd.DataFrame, path: Path) -> None:
 
 
 def _heatmap(study: Study, arms: pd.DataFrame, path: Path) -> None:
-    grid = arms[arms["param_true"].notna()]
+    grid = _own(arms)
+    grid = grid[grid["param_true"].notna()]
     trues = sorted(grid["param_true"].unique())
     assumed = sorted(grid["param_assumed"].unique())
     matrix = np.full((len(trues), len(assumed)), np.nan)
@@ -178,7 +195,9 @@ def _heatmap(study: Study, arms: pd.DataFrame, path: Path) -> None:
 
 
 def _curve(study: Study, arms: pd.DataFrame, path: Path) -> None:
-    key = next(c for c in arms.columns if c.startswith("param_"))
+    baselines = _baselines(arms)
+    arms = _own(arms)
+    key = _varied(arms)
     on = arms[arms[key].notna()]
     x = on[key].astype(float).to_numpy()
     fig = Figure(figsize=(6.0, 4.0))
@@ -188,6 +207,8 @@ def _curve(study: Study, arms: pd.DataFrame, path: Path) -> None:
     off = arms[arms[key].isna()]
     if len(off):
         ax.axhline(float(off["capture_rate"].iloc[0]), color="#e45756", linestyle="--", label=str(off["arm"].iloc[0]))
+    for (_, row), style in zip(baselines.iterrows(), (":", "-.", (0, (1, 3))), strict=False):
+        ax.axhline(float(row["capture_rate"]), color="#7f7f7f", linestyle=style, label=f"{row['arm']} (baseline)")
     ax.set_ylim(0, 1.05)
     ax.set_xlabel(study.x_label or key.removeprefix("param_"))
     ax.set_ylabel("capture rate")

@@ -61,7 +61,7 @@ def write_log(path: Path, seconds: int, decision_every: int, grid: int, seed: in
     }
     decisions = questions = answers = statements = 0
     with Recorder(path, meta, start_ns=START_NS, roads=(scenario.node_array, scenario.edge_array)) as rec:
-        rec.write(TrialStarted(0.0, "both", "predictive", seed, "default", "sim", 20))
+        rec.write(TrialStarted(0.0, "both", "predictive", seed, "default", "sim", 20, "pomcp"))
         for i, (label, (cx, cy)) in enumerate(SKETCHES.items()):
             square = _square(cx, cy, 40.0)
             rec.write(SketchAdded(float(i), label, square * 2, square, square, None, i + 1, "sim"))

@@ -68,9 +68,11 @@ class _Parser(argparse.ArgumentParser):
 def build_parser() -> argparse.ArgumentParser:
     """The parser of every subcommand of the contract; the defaults shown are the configurations' own."""
     from harps.core.mission.modes import MODES
+    from harps.core.mission.policies import POLICIES
     from harps.core.mission.session import SessionConfig
     from harps.core.sim.human import SimulatedHumanConfig
     from harps.core.studies.bench import PROBLEMS, BenchSettings
+    from harps.core.studies.catalogue import EVALUATION_FIRST_SEED, TUNING_SEEDS
 
     modes = tuple(reversed(MODES))  # both first: the default
     mission, human, bench_defaults = SessionConfig(), SimulatedHumanConfig(), BenchSettings()
@@ -139,6 +141,12 @@ def build_parser() -> argparse.ArgumentParser:
         help=f"mean seconds between sketches (default {human.sketch_interval_s:g})",
     )
     sim.add_argument("--planner", choices=("predictive", "blind"), default="predictive", help="default predictive")
+    sim.add_argument(
+        "--policy",
+        choices=POLICIES,
+        default="pomcp",
+        help="who decides: the planner (pomcp, the default) or a baseline",
+    )
     sim.add_argument("--sims", type=_positive_int, default=None, help=sims_help)
     sim.add_argument("--particles", type=_positive_int, default=None, help=particles_help)
     sim.add_argument("--scenario", metavar="PATH", help="scenario TOML file or embedded name (default: default)")
@@ -155,7 +163,13 @@ def build_parser() -> argparse.ArgumentParser:
     study.add_argument("--out", metavar="DIR", help="results folder (default logs/studies)")
     study.add_argument("--sims", type=_positive_int, default=None, help=sims_help)
     study.add_argument("--particles", type=_positive_int, default=None, help=particles_help)
-    study.add_argument("--seed", type=_positive_int, default=1, help="seed of each arm's first trial (default 1)")
+    study.add_argument(
+        "--seed",
+        type=_positive_int,
+        default=EVALUATION_FIRST_SEED,
+        help=f"seed of each arm's first trial (default {EVALUATION_FIRST_SEED}: the held-out seeds; "
+        f"settings were tuned on {TUNING_SEEDS.start}-{TUNING_SEEDS.stop - 1})",
+    )
     study.add_argument("--json", action="store_true", help="print the figures as one JSON line")
 
     analyze = sub.add_parser("analyze", help="metrics and plots from session logs")
@@ -279,7 +293,11 @@ def _print_summary(title: str, summary: dict, as_json: bool) -> None:
     ttc = summary["time_to_capture_s"]
     rows = [
         ("result", f"captured at {ttc:.1f} s" if summary["captured"] else f"not captured ({summary['reason']})"),
-        ("mode / human / planner", f"{summary['mode']} / {summary['human']} / {summary['planner']}"),
+        (
+            "mode / human / planner",
+            f"{summary['mode']} / {summary['human']} / "
+            + (summary["planner"] if summary.get("policy", "pomcp") == "pomcp" else f"{summary['policy']} (baseline)"),
+        ),
         ("decisions", str(summary["decisions"])),
         ("questions / answers", f"{summary['questions']} / {summary['answers']}"),
         ("statements / sketches", f"{summary['statements']} / {summary['sketches']}"),

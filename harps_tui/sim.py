@@ -37,7 +37,9 @@ def session_config(args: argparse.Namespace) -> SessionConfig:
     if args.sketch_interval is not None:
         changes["sketch_interval_s"] = args.sketch_interval
     human_model = dataclasses.replace(human_model, **changes)
-    config = SessionConfig(mode=args.mode, human=args.human, planner=args.planner, human_model=human_model)
+    config = SessionConfig(
+        mode=args.mode, human=args.human, planner=args.planner, policy=args.policy, human_model=human_model
+    )
     return config.with_budget(simulations=args.sims, particles=args.particles)
 
 

@@ -49,6 +49,8 @@ class TrialStarted(Event):
     """"sim", "none" or "operator"."""
     start_node: int
     """The intersection the drone starts at (drawn per trial unless the scenario fixes it)."""
+    policy: str
+    """Who decides: "pomcp" (the planner) or a baseline: "random", "heuristic", "clairvoyant"."""
 
 
 @dataclass(frozen=True)

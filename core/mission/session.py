@@ -223,7 +223,9 @@ class Session:
         self._started = True
         c = self.config
         return [
-            TrialStarted(0.0, c.mode, c.planner, self.seed, self.scenario.name, c.human, self.world.start_node),
+            TrialStarted(
+                0.0, c.mode, c.planner, self.seed, self.scenario.name, c.human, self.world.start_node, c.policy
+            ),
             self.tracker.summary(0.0, "start", None),
         ]
 
@@ -269,6 +271,7 @@ class Session:
             "mode": self.config.mode,
             "human": self.config.human,
             "planner": self.config.planner,
+            "policy": self.config.policy,
         }
 
     # -- decisions ---------------------------------------------------------------------------

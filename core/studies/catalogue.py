@@ -8,14 +8,21 @@ against; ``layout`` says how the report draws it: bars, a true x assumed heatmap
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
 from harps.core.mission.modes import Mode
+from harps.core.mission.policies import PolicyName
 from harps.core.mission.session import SessionConfig
 from harps.core.mission.trial import TrialSpec
 from harps.core.sim.human import SimulatedHumanConfig
+
+TUNING_SEEDS = range(1, 10_000)
+"""Seeds every setting was chosen on (the planner's defaults, the rollout, the budget)."""
+EVALUATION_FIRST_SEED = 10_001
+"""Where studies start by default: every reported figure is on seeds no setting was tuned on."""
 
 GRID = (0.3, 0.5, 0.7, 0.9, 0.95)
 """True and assumed accuracy / availability values of the paper's grids."""
@@ -80,8 +87,11 @@ def _spec(
     human_model: SimulatedHumanConfig | None = None,
     assumed_accuracy: float | None = None,
     assumed_availability: float | None = None,
+    policy: PolicyName = "pomcp",
 ) -> TrialSpec:
-    session = SessionConfig(mode=mode, human=human, planner=planner, human_model=human_model or SimulatedHumanConfig())
+    session = SessionConfig(
+        mode=mode, human=human, planner=planner, policy=policy, human_model=human_model or SimulatedHumanConfig()
+    )
     session = session.with_budget(simulations=settings.simulations, particles=settings.particles)
     return TrialSpec(
         seed=0,
@@ -197,6 +207,17 @@ def _sketch_count(s: StudySettings) -> Study:
     )
 
 
+BASELINES: tuple[PolicyName, ...] = ("random", "heuristic", "clairvoyant")
+"""The baseline arms every study carries, the robot alone: a random walk, a belief follower, and
+a clairvoyant that knows the target's path (an upper bound; :mod:`harps.core.mission.policies`)."""
+
+
+def with_baselines(study: Study, settings: StudySettings) -> Study:
+    """``study`` with an arm for each baseline policy (``params`` {"policy": name})."""
+    extra = tuple(Arm(name, _spec(settings, human="none", policy=name), {"policy": name}) for name in BASELINES)
+    return dataclasses.replace(study, arms=study.arms + extra)
+
+
 STUDIES: dict[str, Callable[[StudySettings], Study]] = {
     "human": _human,
     "predictive": _predictive,
@@ -215,4 +236,5 @@ def make_study(name: str, settings: StudySettings | None = None) -> Study:
         build = STUDIES[name]
     except KeyError:
         raise KeyError(f"no study called {name!r}; studies: {', '.join(STUDIES)}") from None
-    return build(settings or StudySettings())
+    settings = settings or StudySettings()
+    return with_baselines(build(settings), settings)

@@ -24,7 +24,7 @@ from pathlib import Path
 from typing import Any
 
 from harps.core.mission.trial import TrialSpec, run_trial
-from harps.core.studies.catalogue import Study
+from harps.core.studies.catalogue import EVALUATION_FIRST_SEED, Study
 
 RESULT_SUFFIX = ".json"
 
@@ -56,7 +56,7 @@ class TrialFailure:
     error: str
 
 
-def study_tasks(study: Study, trials: int, out_dir: Path, first_seed: int = 1) -> list[TrialTask]:
+def study_tasks(study: Study, trials: int, out_dir: Path, first_seed: int = EVALUATION_FIRST_SEED) -> list[TrialTask]:
     """Every trial of the study, arm by arm; trial i of every arm has seed ``first_seed + i``."""
     tasks = []
     for arm in study.arms:

@@ -53,7 +53,7 @@ def _q(t: float, qid: int, text: str, decision: int) -> QuestionAsked:
 def trial_events(end: TrialEnded | None = None) -> list[Event]:
     """The hand-made captured trial (see the tests for what each observation contributes)."""
     events: list[Event] = [
-        TrialStarted(0.0, "both", "predictive", 7, "default", "sim", 20),
+        TrialStarted(0.0, "both", "predictive", 7, "default", "sim", 20, "pomcp"),
         SketchAdded(0.0, "Pond", POND * 2, POND, POND, None, 1, "sim"),
         Decision(
             0.0,
@@ -208,7 +208,7 @@ def write_trial(path: Path, end: TrialEnded | None = None, metadata: dict[str, A
 
 def long_events(seconds: int) -> list[Event]:
     """A trial of ``seconds`` simulated seconds: drone, truth and belief every second, then a timeout."""
-    events: list[Event] = [TrialStarted(0.0, "robot", "blind", 3, "default", "none", 20)]
+    events: list[Event] = [TrialStarted(0.0, "robot", "blind", 3, "default", "none", 20, "pomcp")]
     for t in range(1, seconds + 1):
         events.append(DroneState(float(t), 2.0 * t, 300.0, 90.0, 15.0, 1, 0, 600.0 - t))
         events.append(Truth(float(t), 500.0, 2.0 * t, "foot", 0))

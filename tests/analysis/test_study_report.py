@@ -57,7 +57,7 @@ def test_sketch_count_trend_and_accuracy_heatmap(tmp_path: Path) -> None:
     assert report["trend"]["over"] == "sketches" and report["trend"]["z"] > 0  # rates rise with the count
     assert (tmp_path / "counts" / "capture.png").stat().st_size > 0
     accuracy = make_study("accuracy")
-    results = [result(a.name, a.params, s, (a.params["true"] or 0.0) >= 0.7) for a in accuracy.arms for s in (1, 2)]
+    results = [result(a.name, a.params, s, (a.params.get("true") or 0.0) >= 0.7) for a in accuracy.arms for s in (1, 2)]
     report = write_report(accuracy, results, tmp_path / "acc", "harps study accuracy")
     table = arm_table(accuracy, trials_table(results))
     assert table.loc[table["arm"] == "true0.9-assumed0.3", "capture_rate"].item() == 1.0

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from harps.core.studies.catalogue import GRID, STUDIES, StudySettings, make_study
+from harps.core.studies.catalogue import BASELINES, GRID, STUDIES, StudySettings, make_study
 from harps.core.studies.runner import read_result, run_tasks, study_tasks
 
 TINY = StudySettings(simulations=30, particles=300, scenario="small")
@@ -28,18 +28,28 @@ def test_every_study_builds_with_unique_arms_and_a_control(name) -> None:
 
 def test_the_grids_and_the_sketch_counts_are_the_papers() -> None:
     accuracy = make_study("accuracy")
-    cells = [(a.params["true"], a.params["assumed"]) for a in accuracy.arms if a.params["true"] is not None]
+    cells = [(a.params["true"], a.params["assumed"]) for a in accuracy.arms if a.params.get("true") is not None]
     assert sorted(cells) == sorted((t, s) for t in GRID for s in GRID)
     cell = accuracy.arm("true0.3-assumed0.9")
     assert cell.spec.session.human_model.accuracy == 0.3 and cell.spec.assumed_accuracy == 0.9
     availability = make_study("availability").arm("true0.5-assumed0.95")
     assert availability.spec.session.human_model.availability == 0.5 and availability.spec.assumed_availability == 0.95
     counts = make_study("sketch-count")
-    assert [a.spec.session.human_model.max_sketches for a in counts.arms] == list(range(1, 15))
+    own = [a for a in counts.arms if "policy" not in a.params]
+    assert [a.spec.session.human_model.max_sketches for a in own] == list(range(1, 15))
     assert make_study("human").arm("none").spec.session.human == "none"
     assert make_study("predictive").arm("blind").spec.session.planner == "blind"
     with pytest.raises(KeyError, match="studies: human"):
         make_study("nosuch")
+
+
+@pytest.mark.parametrize("name", sorted(STUDIES))
+def test_every_study_carries_the_baselines_robot_alone(name: str) -> None:
+    study = make_study(name)
+    for policy in BASELINES:
+        arm = study.arm(policy)
+        assert arm.params == {"policy": policy}
+        assert arm.spec.session.policy == policy and arm.spec.session.human == "none"
 
 
 def test_trials_share_seeds_across_arms(tmp_path: Path) -> None:
@@ -47,7 +57,7 @@ def test_trials_share_seeds_across_arms(tmp_path: Path) -> None:
     by_arm: dict[str, list[int]] = {}
     for t in tasks:
         by_arm.setdefault(t.arm, []).append(t.spec.seed)
-    assert set(by_arm) == {"robot", "active", "passive", "both"}
+    assert set(by_arm) == {"robot", "active", "passive", "both", *BASELINES}
     assert all(seeds == [5, 6, 7] for seeds in by_arm.values())
     assert tasks[0].log == tmp_path / "robot" / "seed5.mcap" and tasks[0].result_path.suffix == ".json"
 
@@ -56,7 +66,7 @@ def test_a_study_resumes_where_it_stopped(tmp_path: Path) -> None:
     tasks = study_tasks(make_study("human", TINY), 2, tmp_path)
     ran: list[str] = []
     first, failures = run_tasks(tasks, workers=1, on_done=lambda t, r: ran.append(t.log.name))
-    assert not failures and len(first) == 4 and len(ran) == 4
+    assert not failures and len(first) == len(tasks) == 10 and len(ran) == 10  # 2 arms and 3 baselines
     assert all(t.log.exists() and read_result(t) is not None for t in tasks)
     ran.clear()
     again, _ = run_tasks(tasks, workers=1, on_done=lambda t, r: ran.append(t.log.name))

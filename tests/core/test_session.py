@@ -186,9 +186,10 @@ def test_the_session_clock_is_the_last_second_stepped(scenario) -> None:
 
 
 def test_the_target_path_of_a_seed_does_not_depend_on_what_the_robot_does(scenario) -> None:
-    """Paired arms meet the same target: its path comes from its own stream, second by second."""
+    """Paired arms meet the same target: its path comes from its own stream, second by second.
+    (Two policies: the planner and a random walk.)"""
     a = Session(scenario, SessionConfig(human="none").with_budget(**FAST), seed=11)
-    b = Session(scenario, SessionConfig(human="none", planner="blind", rollout="random").with_budget(30, 500), seed=11)
+    b = Session(scenario, SessionConfig(human="none", policy="random"), seed=11)
     ea: list = []
     eb: list = []
     a.run(ea.append)

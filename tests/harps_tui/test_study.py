@@ -65,7 +65,7 @@ async def test_a_study_trial_replays_and_the_folder_analyses(tmp_path: Path, cap
     )
     capsys.readouterr()
     logs = sorted((tmp_path / "modes").rglob("*.mcap"))
-    assert len(logs) == 4  # one trial per mode
+    assert len(logs) == 7  # one trial per mode, and one per baseline
     app = create_replay(logs[0], clock="manual")
     async with app.run_test(size=(120, 40)) as pilot:
         await pilot.press("end")
@@ -73,4 +73,7 @@ async def test_a_study_trial_replays_and_the_folder_analyses(tmp_path: Path, cap
     assert main(["analyze", str(tmp_path / "modes"), "--json"]) == 0
     line = last_json(capsys.readouterr().out)
     # simulated operators get their own columns; they never pool with console sessions
-    assert [row["mode"] for row in line["modes"]] == ["active (sim)", "passive (sim)", "both (sim)", "robot"]
+    assert [row["mode"] for row in line["modes"]] == [
+        "active (sim)", "passive (sim)", "both (sim)", "robot",
+        "clairvoyant (baseline)", "heuristic (baseline)", "random (baseline)",
+    ]  # fmt: skip
