@@ -124,3 +124,35 @@ def mann_whitney(times_a: Sequence[float] | np.ndarray, times_b: Sequence[float]
     if len(times_a) == 0 or len(times_b) == 0:
         return math.nan
     return float(stats.mannwhitneyu(times_a, times_b, alternative="two-sided").pvalue)
+
+
+def gap_closure(
+    planner: Sequence[bool] | np.ndarray,
+    floor: Sequence[bool] | np.ndarray,
+    bound: Sequence[bool] | np.ndarray,
+    *,
+    resamples: int = 10_000,
+    confidence: float = 0.95,
+    seed: int = 0,
+) -> tuple[float, float, float]:
+    """How much of the gap from ``floor`` (the random walk) to ``bound`` (the clairvoyant) the
+    planner closes, in capture rate: (planner - floor) / (bound - floor), with a percentile
+    bootstrap interval that resamples seeds (element i of all three is the same seed).
+
+    (nan, nan, nan) when the arms are empty or the gap is zero; resamples with no gap are left out.
+    """
+    a, f, b = (np.asarray(x, dtype=float) for x in (planner, floor, bound))
+    if not (len(a) == len(f) == len(b)):
+        raise ValueError(f"paired arms need the same trials: {len(a)}, {len(f)} and {len(b)}")
+    gap = b.mean() - f.mean() if len(a) else 0.0
+    if not gap > 0:
+        return math.nan, math.nan, math.nan
+    estimate = float((a.mean() - f.mean()) / gap)
+    rng = np.random.default_rng(seed)
+    picks = rng.integers(0, len(a), size=(resamples, len(a)))
+    gaps = b[picks].mean(axis=1) - f[picks].mean(axis=1)
+    kept = gaps > 0
+    ratios = (a[picks].mean(axis=1)[kept] - f[picks].mean(axis=1)[kept]) / gaps[kept]
+    tail = (1.0 - confidence) / 2.0 * 100.0
+    lo, hi = np.percentile(ratios, [tail, 100.0 - tail])
+    return estimate, float(lo), float(hi)

@@ -10,6 +10,7 @@ true x assumed heatmap, or a curve, plus the times to capture per arm.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -21,6 +22,7 @@ from harps.analysis.statistics import (
     Comparison,
     cochran_armitage,
     compare,
+    gap_closure,
     mann_whitney,
     wilson_interval,
 )
@@ -85,14 +87,16 @@ def arm_table(study: Study, trials: pd.DataFrame) -> pd.DataFrame:
 
 
 def comparisons(study: Study, trials: pd.DataFrame) -> list[tuple[Comparison, float]]:
-    """Every arm against the control over the seeds both played: (capture comparison, Mann-Whitney p of TTC)."""
+    """Every arm against its control (the study's, or the arm's own) over the seeds both played:
+    (capture comparison, Mann-Whitney p of TTC)."""
     out: list[tuple[Comparison, float]] = []
     if not len(trials):
         return out
-    control = trials[trials["arm"] == study.control].set_index("seed")
     for arm in study.arms:
-        if arm.name == study.control:
+        against = study.control_of(arm)
+        if arm.name == against:
             continue
+        control = trials[trials["arm"] == against].set_index("seed")
         mine = trials[trials["arm"] == arm.name].set_index("seed")
         seeds = sorted(set(mine.index) & set(control.index))
         if not seeds:
@@ -101,8 +105,47 @@ def comparisons(study: Study, trials: pd.DataFrame) -> list[tuple[Comparison, fl
         b = control.loc[seeds, "captured"].astype(bool).to_numpy()
         ttc_a = mine.loc[seeds][a]["time_to_capture_s"].dropna().to_numpy()
         ttc_b = control.loc[seeds][b]["time_to_capture_s"].dropna().to_numpy()
-        out.append((compare(arm.name, a, study.control, b, paired=True), mann_whitney(ttc_a, ttc_b)))
+        out.append((compare(arm.name, a, against, b, paired=True), mann_whitney(ttc_a, ttc_b)))
     return out
+
+
+@dataclass(frozen=True)
+class BaselineFigures:
+    """The robot alone against the baselines, over the seeds all of them played."""
+
+    alone: str
+    """The arm of the robot alone with its planner."""
+    trials: int
+    rates: dict[str, float]
+    """Capture rate of the robot alone and of each baseline."""
+    gap: tuple[float, float, float]
+    """(alone - random) / (clairvoyant - random) with its 95% bootstrap interval (:func:`gap_closure`)."""
+    above_bound: tuple[str, ...]
+    """Arms that captured more often than the clairvoyant on the seeds both played (then it is no bound)."""
+
+
+def baseline_figures(study: Study, trials: pd.DataFrame) -> BaselineFigures | None:
+    """How the study's robot alone stands between the random walk and the clairvoyant bound;
+    None when the study has no robot-alone arm or lacks those baselines' trials."""
+    names = {"random", "clairvoyant"}
+    if study.alone is None or not len(trials) or not names <= set(trials["arm"]):
+        return None
+    by_arm = {a: t.set_index("seed")["captured"].astype(bool) for a, t in trials.groupby("arm")}
+    if study.alone not in by_arm:
+        return None
+    playing = [study.alone, *(name for name in ("random", "heuristic", "clairvoyant") if name in by_arm)]
+    seeds = sorted(set.intersection(*(set(by_arm[a].index) for a in playing)))
+    if not seeds:
+        return None
+    rates = {a: float(by_arm[a].loc[seeds].mean()) for a in playing}
+    gap = gap_closure(*(by_arm[a].loc[seeds].to_numpy() for a in (study.alone, "random", "clairvoyant")))
+    bound = by_arm["clairvoyant"]
+    above = []
+    for arm, captured in by_arm.items():
+        shared = sorted(set(captured.index) & set(bound.index))
+        if arm != "clairvoyant" and shared and captured.loc[shared].mean() > bound.loc[shared].mean():
+            above.append(arm)
+    return BaselineFigures(study.alone, len(seeds), rates, gap, tuple(sorted(above)))
 
 
 def _varied(arms: pd.DataFrame) -> str:
@@ -245,6 +288,11 @@ def _fmt(v: Any, digits: int = 2) -> str:
     return str(v)
 
 
+def _finite(v: float) -> float | None:
+    """``v``, or None where JSON would need NaN."""
+    return v if math.isfinite(v) else None
+
+
 def _p(p: float) -> str:
     if not math.isfinite(p):
         return "-"
@@ -257,6 +305,7 @@ def write_report(study: Study, results: list[dict[str, Any]], out_dir: Path, com
     trials = trials_table(results)
     arms = arm_table(study, trials)
     tests = comparisons(study, trials)
+    figures = baseline_figures(study, trials)
     trend_result = trend(study, arms)
     trials.to_csv(out_dir / "trials.csv", index=False)
     arms.to_csv(out_dir / "arms.csv", index=False)
@@ -286,17 +335,32 @@ def write_report(study: Study, results: list[dict[str, Any]], out_dir: Path, com
     if tests:
         lines += [
             "",
-            f"Each arm against `{study.control}` over the same seeds: McNemar's exact test on the discordant "
+            "Each arm against its control over the same seeds: McNemar's exact test on the discordant "
             "trials (captured by one arm only), the paper's binomial test, and Mann-Whitney on the times to capture.",
             "",
-            "| arm | rate | control rate | only arm | only control | McNemar p | binomial p | TTC p |",
-            "|---|---|---|---|---|---|---|---|",
+            "| arm | control | rate | control rate | only arm | only control | McNemar p | binomial p | TTC p |",
+            "|---|---|---|---|---|---|---|---|---|",
         ]
         for c, p_ttc in tests:
             lines.append(
-                f"| {c.a} | {_fmt(c.rate_a)} | {_fmt(c.rate_b)} | {c.a_only} | {c.b_only} | {_p(c.p)} | "
+                f"| {c.a} | {c.b} | {_fmt(c.rate_a)} | {_fmt(c.rate_b)} | {c.a_only} | {c.b_only} | {_p(c.p)} | "
                 f"{_p(c.p_binomial)} | {_p(p_ttc)} |"
             )
+    if figures is not None:
+        lo, hi = figures.gap[1], figures.gap[2]
+        rates = figures.rates
+        lines += [
+            "",
+            f"The robot alone (`{figures.alone}`, {_fmt(rates[figures.alone])}) closes "
+            f"{_fmt(figures.gap[0])} (95% bootstrap interval {_fmt(lo)} to {_fmt(hi)}) of the gap between the "
+            f"random walk ({_fmt(rates['random'])}) and the clairvoyant bound ({_fmt(rates['clairvoyant'])}), "
+            f"over the {figures.trials} seeds all of them played."
+            + (f" The belief heuristic captured {_fmt(rates['heuristic'])}." if "heuristic" in rates else ""),
+            "",
+            "The clairvoyant is an upper bound on these seeds: no arm captured more often."
+            if not figures.above_bound
+            else f"**The clairvoyant is no bound here**: {', '.join(figures.above_bound)} captured more often.",
+        ]
     if trend_result is not None:
         what, z, p = trend_result
         direction = "rises" if z > 0 else "falls"
@@ -328,6 +392,16 @@ def write_report(study: Study, results: list[dict[str, Any]], out_dir: Path, com
             }
             for c, t in tests
         ],
+        "baselines": None
+        if figures is None
+        else {
+            "alone": figures.alone,
+            "trials": figures.trials,
+            "rates": figures.rates,
+            "gap_closure": _finite(figures.gap[0]),
+            "gap_closure_ci": [_finite(figures.gap[1]), _finite(figures.gap[2])],
+            "above_bound": list(figures.above_bound),
+        },
         "trend": None
         if trend_result is None
         else {"over": trend_result[0], "z": trend_result[1], "p": trend_result[2]},

@@ -7,11 +7,13 @@ Run: ``python benchmarks/console.py [--seconds 30] [--keys 30]``.
   drawn over the cached terrain, and the strips; every row redrawn (the worst case), then
   as a live session does it (only changed rows become new strips), with and without a fresh
   heatmap.
-- **Keypress to screen**: ``harps`` runs in a real pseudo-terminal at 16x speed with 20,000
-  simulations per decision, so the planner searches in its worker thread nearly all the time.
+- **Keypress to screen**: ``harps`` runs in a real pseudo-terminal at 1x, planning for as long as
+  each action takes (its default), so the planner searches in its thread nearly all the time.
   The script types one ``Q`` (a letter the console never draws otherwise) and times until a
   ``Q`` comes back on the terminal, then clears the line (ctrl+U) and waits a moment before the
   next key. When a trial ends, the next seed starts.
+- **Planning per decision**: from each of those sessions' logs, the simulations behind every
+  decision made after an action of 5 s or more, against the batch budget.
 - **Steady output**: ``harps`` at its defaults (1x, heatmap on) in a pseudo-terminal at 160x50
   and at 80x24; bytes written per second after the first 5 s.
 """
@@ -31,6 +33,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository root: the test helpers live in tests/
 
+from harps.core.mission.session import SessionConfig
 from tests.pseudo_terminal import PseudoTerminal
 
 
@@ -80,25 +83,26 @@ async def _map_build(frames: int) -> dict[str, Any]:
     }
 
 
-def _keypress(keys: int, sims: int) -> dict[str, Any]:
-    """Time keys in sessions at 16x with a heavy planner; a new session when one ends."""
+def _planning_per_decision(log: Path) -> list[tuple[float, int, int, str]]:
+    """(length of the action planned during, simulations of the plan acted on, of the whole
+    forecast, source) of every decision after the first."""
+    from harps.analysis.session_log import load_session
+
+    decisions = load_session(log)["harps/decision"]
+    t = decisions.index.to_numpy(dtype=float)
+    sims, forecast, source = (decisions[c].tolist() for c in ("simulations", "forecast_simulations", "source"))
+    return [(float(t[k] - t[k - 1]), int(sims[k]), int(forecast[k]), str(source[k])) for k in range(1, len(t))]
+
+
+def _keypress(keys: int, speed: float, sims: int | None) -> dict[str, Any]:
+    """Time keys in live sessions (a new one when a trial ends); read each log's planning figures."""
     latencies: list[float] = []
+    planned: list[tuple[float, int, int, str]] = []
     seed = 1
     while len(latencies) < keys:
         with tempfile.TemporaryDirectory() as tmp:
-            argv = [
-                sys.executable,
-                "-m",
-                "harps",
-                "--seed",
-                str(seed),
-                "--log-dir",
-                tmp,
-                "--speed",
-                "16",
-                "--sims",
-                str(sims),
-            ]
+            argv = [sys.executable, "-m", "harps", "--seed", str(seed), "--log-dir", tmp, "--speed", f"{speed:g}"]
+            argv += [] if sims is None else ["--sims", str(sims)]
             term = PseudoTerminal(argv, tmp, 160, 50)
             try:
                 if not term.wait_for(b"fly to", 180):
@@ -118,14 +122,28 @@ def _keypress(keys: int, sims: int) -> dict[str, Any]:
                     term.write(b"\x15")  # ctrl+U: clear the line again
             finally:
                 term.close()
+            planned += _planning_per_decision(next(Path(tmp).glob("session-*.mcap")))
         seed += 1
+    acted = [n for length, n, _, source in planned if length >= 5.0 and source != "search"]
+    forecasts = [n for length, _, n, source in planned if length >= 5.0 and source != "search"]
     return {
         "keys": keys,
+        "speed": speed,
         "sims": sims,
         "median_ms": statistics.median(latencies),
         "p95_ms": float(np.percentile(latencies, 95)),
         "max_ms": max(latencies),
+        "decisions": len(planned),
+        "long_decisions": len(acted),
+        "acted": _spread(acted),
+        "forecast": _spread(forecasts),
     }
+
+
+def _spread(values: list[int]) -> dict[str, float]:
+    if not values:
+        return {"median": 0.0, "p10": 0.0, "min": 0.0}
+    return {"median": statistics.median(values), "p10": float(np.percentile(values, 10)), "min": min(values)}
 
 
 def _steady(seconds: float, columns: int, rows: int) -> dict[str, Any]:
@@ -147,20 +165,30 @@ def main() -> None:
     parser.add_argument("--seconds", type=float, default=30.0, help="steady-output window per size (default 30)")
     parser.add_argument("--keys", type=int, default=30, help="keypresses timed (default 30)")
     parser.add_argument("--frames", type=int, default=50, help="map frames timed (default 50)")
+    parser.add_argument("--speed", type=float, default=1.0, help="clock speed of the keypress test (default 1)")
     parser.add_argument(
         "--sims",
         type=int,
-        default=20000,
-        help="simulations per decision in the keypress test (default 20000: the planner is busy "
-        "nearly all the time at 16x)",
+        default=None,
+        help="cap of simulations per decision in the keypress test (default none: the console plans for "
+        "as long as each action takes, so the planner runs nearly all the time)",
     )
     args = parser.parse_args()
-    keys = _keypress(args.keys, args.sims)
+    keys = _keypress(args.keys, args.speed, args.sims)
+    floor = SessionConfig().simulations
     print(
-        f"keypress to screen while the planner runs (16x, {keys['sims']} simulations per decision): "
+        f"keypress to screen while the planner runs ({keys['speed']:g}x, "
+        f"{'anytime' if keys['sims'] is None else 'at most ' + str(keys['sims'])} simulations per decision): "
         f"median {keys['median_ms']:.0f} ms, p95 "
-        f"{keys['p95_ms']:.0f} ms, max {keys['max_ms']:.0f} ms over {keys['keys']} keys   [target <= 100 ms]"
+        f"{keys['p95_ms']:.0f} ms, max {keys['max_ms']:.0f} ms over {keys['keys']} keys   [target <= 50 ms]"
     )
+    for what, figures in (("the plan acted on", keys["acted"]), ("the whole forecast", keys["forecast"])):
+        print(
+            f"planning per decision after an action of 5 s or more ({keys['long_decisions']} of {keys['decisions']}"
+            f" decisions), {what}: median {figures['median']:,.0f} simulations ({figures['median'] / floor:.0f}x"
+            f" the batch budget), p10 {figures['p10']:,.0f} ({figures['p10'] / floor:.0f}x), min "
+            f"{figures['min']:,.0f} ({figures['min'] / floor:.0f}x)   [target >= 50x]"
+        )
     for columns, rows in ((160, 50), (80, 24)):
         out = _steady(args.seconds, columns, rows)
         print(

@@ -36,7 +36,8 @@ def main() -> None:
         (cb.question_id(Question("north", "Town")), YES),
         (cb.question_id(Question("near", "Woods")), NO),
     ]
-    node = model.scenario.roads.nodes[model.scenario.drone.start_node]
+    start = model.scenario.drone.start_node
+    node = model.scenario.roads.nodes[0 if start is None else start]  # the default valley draws its start: use node 0
     pose = (node[0], node[1], 1.0, 0.0)
     belief = ParticleBelief.from_model(model, args.particles, rng)
     times: dict[str, list[float]] = {"second": [], "answers": [], "step": []}

@@ -17,7 +17,7 @@ import argparse
 import numpy as np
 
 from harps.core.domain.model import HarpsModel
-from harps.core.domain.predictive import DecisionMaker, Forecast, Plan, harps_search
+from harps.core.domain.predictive import Allowance, DecisionMaker, Forecast, Plan, harps_search
 from harps.core.domain.scenario import load_scenario
 from harps.core.mission.events import Decision
 from harps.core.mission.session import Session, SessionConfig
@@ -35,8 +35,15 @@ class ComparingDecisionMaker(DecisionMaker):
         self._rngs = [np.random.default_rng([seed, 1]), np.random.default_rng([seed, 2])]
         self.blind_plans: list[Plan] = []
 
-    def forecast(self, model: HarpsModel, belief: ParticleBelief, action: int, rng: np.random.Generator) -> Forecast:
-        result = super().forecast(model, belief, action, rng)
+    def forecast(
+        self,
+        model: HarpsModel,
+        belief: ParticleBelief,
+        action: int,
+        rng: np.random.Generator,
+        allowance: Allowance | None = None,
+    ) -> Forecast:
+        result = super().forecast(model, belief, action, rng, allowance)
         plans = [self._blind.forecast(model, belief, action, r).plans.get(None) for r in self._rngs]
         self.blind_plans = [p for p in plans if p is not None]
         return result

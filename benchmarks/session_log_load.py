@@ -91,6 +91,7 @@ def write_log(path: Path, seconds: int, decision_every: int, grid: int, seed: in
                         [f"fly {k}: 3.{k} ({100 - k})" for k in range(5)],
                         [3, 7, 11, 15, 19],
                         3,
+                        1000,
                     )
                 )
                 probs = rng.random(grid * grid).astype(np.float32)

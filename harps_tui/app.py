@@ -480,7 +480,15 @@ def create_app(
     start_ns: int | None = None,
     heat_interval_s: float = HEAT_INTERVAL_S,
     show_wall_times: bool = True,
+    sims_cap: int | None = None,
 ) -> HarpsApp:
-    """The console for a new session of ``spec`` logged to ``log_path``."""
-    live = ConsoleSession(scenario, spec, log_path, start_ns=start_ns, speed=speed)
+    """The console for a new session of ``spec`` logged to ``log_path``.
+
+    On the wall clock the robot plans ahead for as long as each action takes (the session's
+    simulation budget is the floor, ``sims_cap`` the cap); on the manual clock (tests) it plans
+    with the simulation budget alone, so the run is deterministic.
+    """
+    live = ConsoleSession(
+        scenario, spec, log_path, start_ns=start_ns, speed=speed, anytime=clock == "wall", sims_cap=sims_cap
+    )
     return HarpsApp(live, clock=clock, heat_interval_s=heat_interval_s, show_wall_times=show_wall_times)

@@ -94,7 +94,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     tui.add_argument("--log-dir", metavar="DIR", default="logs", help="folder for the session log")
     tui.add_argument("--planner", choices=("predictive", "blind"), default="predictive", help="default predictive")
-    tui.add_argument("--sims", type=_positive_int, default=None, help=sims_help)
+    tui.add_argument(
+        "--sims",
+        type=_positive_int,
+        default=None,
+        help=f"at most this many simulations per decision (default: as many as the action's wall time allows,"
+        f" at least {mission.simulations})",
+    )
     tui.add_argument("--particles", type=_positive_int, default=None, help=particles_help)
 
     replay = sub.add_parser("replay", help="play back a logged session")

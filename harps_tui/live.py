@@ -45,6 +45,7 @@ from harps.core.domain.codebook import make_sketch
 from harps.core.domain.dynamics import TARGET_X, TARGET_Y
 from harps.core.domain.scenario import Scenario
 from harps.core.errors import HarpsError, SessionError
+from harps.core.mission.decisions import Anytime
 from harps.core.mission.events import (
     AnswerGiven,
     BeliefSummary,
@@ -172,18 +173,30 @@ class ConsoleSession:
         *,
         start_ns: int | None = None,
         speed: float = 1.0,
+        anytime: bool = False,
+        sims_cap: int | None = None,
     ) -> None:
+        """``anytime``: the robot plans ahead for as long as each action takes on the wall clock
+        (the live console; the session's simulation budget is the floor, ``sims_cap`` the cap).
+        Off, it plans with the simulation budget alone, so a scripted trial is deterministic."""
         if spec.session.human != "operator":
             spec = replace(spec, session=replace(spec.session, human="operator"))
         self.scenario = scenario
         self.spec = spec
         self.config: SessionConfig = spec.session
-        self.session = Session(scenario, spec.session, seed=spec.seed)
+        planning = Anytime(lambda: 1.0 / self._speed, cap=sims_cap) if anytime else None
+        self.session = Session(scenario, spec.session, seed=spec.seed, anytime=planning)
         self.start_ns = time.time_ns() if start_ns is None else int(start_ns)
         self.log_path = Path(log_path)
+        metadata = session_metadata(spec, scenario)
+        metadata["config"]["planning"] = (
+            {"budget": "wall clock", "floor": spec.session.simulations, "cap": sims_cap, "margin_s": planning.margin_s}
+            if planning is not None
+            else {"budget": "simulations", "simulations": spec.session.simulations}
+        )
         self.recorder = Recorder(
             self.log_path,
-            session_metadata(spec, scenario),
+            metadata,
             self.start_ns,
             roads=(scenario.node_array, scenario.edge_array),
             console=True,

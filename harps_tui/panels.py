@@ -37,6 +37,11 @@ def status_text(live: ConsoleSession, view: ConsoleView) -> Text:
     return text
 
 
+def _duration(seconds: float) -> str:
+    """A planning time: milliseconds below a second, else seconds."""
+    return f"{seconds * 1000:.0f} ms" if seconds < 1.0 else f"{seconds:.1f} s"
+
+
 def telemetry_text(view: ConsoleView, *, compact: bool = False, wall_times: bool = True, top: int = 3) -> Text:
     """Time, flight, action, planner figures (with the ``top`` actions) and the belief."""
     d = view.drone
@@ -49,7 +54,7 @@ def telemetry_text(view: ConsoleView, *, compact: bool = False, wall_times: bool
         text.append(f"t {view.t:.0f} s  flight left {d.flight_time_left_s:.0f} s\n")
         text.append(f"drone {d.x:.0f},{d.y:.0f} {d.heading_deg:03.0f}° {d.speed:.1f} m/s\n")
         if decision is not None:
-            text.append(f"fly to {decision.destination}{eta}  {decision.simulations} sims\n", style="bold")
+            text.append(f"fly to {decision.destination}{eta}  {decision.simulations:,} sims\n", style="bold")
         if b is not None:
             text.append(f"ESS {b.ess:.0f}  P(road) {b.p_road:.2f}  ±{b.spread_m:.0f} m")
         return text
@@ -57,9 +62,12 @@ def telemetry_text(view: ConsoleView, *, compact: bool = False, wall_times: bool
     text.append(f"drone {d.x:.0f}, {d.y:.0f} m  hdg {d.heading_deg:03.0f}°  {d.speed:.1f} m/s\n")
     if decision is not None:
         text.append(f"action: fly to {decision.destination}{eta and ' (' + eta.strip() + ')'}\n", style="bold")
-        timing = f", {decision.elapsed_s * 1000:.0f} ms" if wall_times else ""
+        timing = f", {_duration(decision.elapsed_s)}" if wall_times else ""
+        # A predicted plan is one of the forecast's searches: show what the whole forecast spent too.
+        spent = decision.forecast_simulations
+        sims = f"{decision.simulations:,}" + (f" of {spent:,}" if spent > decision.simulations else "")
         text.append(
-            f"planner: {decision.simulations} sims, {decision.source}{timing}, depth {decision.tree_depth}\n",
+            f"planner: {sims} sims, {decision.source}{timing}, depth {decision.tree_depth}\n",
             style="dim",
         )
         for i, line in enumerate(decision.top_actions[:top], start=1):

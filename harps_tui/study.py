@@ -114,6 +114,16 @@ def run_study(args: argparse.Namespace, usage_error: type[Exception]) -> int:
             f"McNemar p = {c['p']:.2g} ({c['arm_only']} vs {c['control_only']} discordant), "
             f"binomial p = {c['p_binomial']:.2g}"
         )
+    if report["baselines"]:
+        b = report["baselines"]
+        gap, (lo, hi) = b["gap_closure"], b["gap_closure_ci"]
+        closes = "no gap to close" if gap is None else f"{gap:.2f} (95% CI {lo:.2f}-{hi:.2f})"
+        out_console.print(
+            f"{b['alone']} closes {closes} of the gap from random "
+            f"({b['rates']['random']:.2f}) to clairvoyant ({b['rates']['clairvoyant']:.2f}) over {b['trials']} seeds"
+            + (f"; arms above the bound: {', '.join(b['above_bound'])}" if b["above_bound"] else ""),
+            markup=False,
+        )
     if report["trend"]:
         tr = report["trend"]
         out_console.print(f"trend over {tr['over']}: z = {tr['z']:.2f}, p = {tr['p']:.2g}")

@@ -14,12 +14,16 @@ from harps.live import default_console_log
 
 
 def console_spec(args: argparse.Namespace, usage_error: type[Exception]) -> TrialSpec:
-    """The session the command line asks for (a person at the console is the human)."""
+    """The session the command line asks for (a person at the console is the human).
+
+    The console plans for as long as each action takes; its simulation budget is the floor of
+    that: the batch budget, or ``--sims`` when that is lower (``--sims`` caps the planning).
+    """
     seed = args.seed if args.seed is not None else secrets.randbelow(1_000_000)
     try:
-        config = SessionConfig(mode=args.mode, human="operator", planner=args.planner).with_budget(
-            simulations=args.sims, particles=args.particles
-        )
+        config = SessionConfig(mode=args.mode, human="operator", planner=args.planner)
+        floor = None if args.sims is None else min(args.sims, config.simulations)
+        config = config.with_budget(simulations=floor, particles=args.particles)
     except HarpsError as exc:
         raise usage_error(f"harps tui: {exc}") from None
     return TrialSpec(seed=seed, session=config, scenario=args.scenario or "default")
@@ -36,7 +40,7 @@ def run_tui(args: argparse.Namespace, usage_error: type[Exception]) -> int:
         raise usage_error(f"harps tui: {exc}") from None
     start_ns = time.time_ns()
     path = default_console_log(args.log_dir, spec.seed, start_ns)
-    app = create_app(scenario, spec, path, speed=args.speed, start_ns=start_ns)
+    app = create_app(scenario, spec, path, speed=args.speed, start_ns=start_ns, sims_cap=args.sims)
     try:
         app.run()
     finally:

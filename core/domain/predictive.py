@@ -8,8 +8,10 @@ simulation budget in proportion to p(o | b, a). When the real observation arrive
 at once from the matching plan. The blind baseline plans once, on the dynamics-only prediction
 (every weight unchanged), and takes that plan whatever the observation.
 
-Budgets are counted in simulations, so a batch trial is deterministic for its seed; the console
-runs the same forecast in a worker thread while the clock runs. Each search also chooses the
+Budgets are counted in simulations, so a batch trial is deterministic for its seed. The live
+console plans anytime instead (an :class:`Allowance`): the forecast runs in a thread of its own
+for the wall-clock time the action takes, each observation's search until its share of that
+time is spent (:data:`TIME_SHARE_POWER`), never below its share of the simulation budget. Each search also chooses the
 questions to offer from its own forecast belief (top-K by information gain), so a plan carries
 the model version its action belongs to.
 """
@@ -17,7 +19,9 @@ the model version its action belongs to.
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass
+import threading
+import time
+from dataclasses import dataclass, field
 from typing import Any, Literal
 
 import numpy as np
@@ -46,6 +50,13 @@ of the targets alone against 0.825 for a full UCB1 tree, at less planning time; 
 (2) and a rollout that searches before it chases did worse (0.75, 0.83)."""
 
 
+TIME_SHARE_POWER = 2.0 / 3.0
+"""An anytime forecast gives observation o's search a share of the time in proportion to
+p(o | b, a) ** (2/3). If a search's error falls as 1 / sqrt(simulations), the expected error
+sum_o p(o) / sqrt(n_o) over a fixed total is least at n_o proportional to p(o) ** (2/3): the
+likely observation still gets most of the time, and a less likely one is not starved."""
+
+
 def harps_search(**changes: Any) -> PlannerConfig:
     """:data:`HARPS_SEARCH` with some fields changed, e.g. ``harps_search(simulations=300)``."""
     return dataclasses.replace(HARPS_SEARCH, **changes)
@@ -67,6 +78,9 @@ class Plan:
     """The observation a predicted plan was made for."""
     probability: float = 1.0
     """p(observation | belief, action) of a predicted plan's forecast."""
+    forecast_simulations: int | None = None
+    """Simulations of the whole forecast a predicted or blind plan is part of (every observation's
+    search); None for a plan made now."""
 
 
 @dataclass(frozen=True)
@@ -91,6 +105,21 @@ class Forecast:
         if None in self.plans:
             return self.plans[None]
         return self.plans.get(int(observation))
+
+
+@dataclass(frozen=True)
+class Allowance:
+    """Wall-clock time to plan the next decision in (anytime planning, the live console).
+
+    The simulation budget stays the floor of every search; the time and ``cap`` bound it above.
+    """
+
+    seconds: float
+    """Wall-clock seconds for the whole forecast (every observation's search)."""
+    cap: int | None = None
+    """At most this many simulations per search (the decision's); None for no cap."""
+    stop: threading.Event = field(default_factory=threading.Event)
+    """Set to end the forecast early (the action ended sooner): each search stops at its floor."""
 
 
 def offer_questions(model: HarpsModel, belief: ParticleBelief) -> HarpsModel:
@@ -183,14 +212,32 @@ class DecisionMaker:
         return int(self.config.simulations)
 
     def _search(
-        self, model: HarpsModel, belief: ParticleBelief, rng: np.random.Generator, simulations: int
+        self,
+        model: HarpsModel,
+        belief: ParticleBelief,
+        rng: np.random.Generator,
+        simulations: int,
+        allowance: Allowance | None = None,
+        until: float = 0.0,
     ) -> tuple[int, SearchInfo, HarpsModel]:
+        """One search of ``simulations``; with an ``allowance``, of at least that many, until the
+        ``perf_counter`` time ``until`` (or the allowance's stop), at most its cap."""
         model = offer_questions(model, belief)
         if self._planner is None:
             self._planner = POMCP(model, self.config, rollout=self.rollout)
         else:
             self._planner.set_model(model)
-        action, info = self._planner.plan(belief, rng, simulations=simulations)
+        if allowance is None:
+            action, info = self._planner.plan(belief, rng, simulations=simulations)
+        else:
+            action, info = self._planner.plan(
+                belief,
+                rng,
+                simulations=allowance.cap,
+                time_limit_s=max(until - time.perf_counter(), 1e-9),
+                cancel=allowance.stop,
+                min_simulations=simulations,
+            )
         return action, info, model
 
     def plan_now(self, model: HarpsModel, belief: ParticleBelief, rng: np.random.Generator) -> Plan:
@@ -198,27 +245,42 @@ class DecisionMaker:
         action, info, chosen = self._search(model, belief, rng, self.simulations)
         return Plan(action, info, chosen, "search")
 
-    def forecast(self, model: HarpsModel, belief: ParticleBelief, action: int, rng: np.random.Generator) -> Forecast:
-        """Plans for the decision after ``action``, made while it executes."""
+    def forecast(
+        self,
+        model: HarpsModel,
+        belief: ParticleBelief,
+        action: int,
+        rng: np.random.Generator,
+        allowance: Allowance | None = None,
+    ) -> Forecast:
+        """Plans for the decision after ``action``, made while it executes: with the simulation
+        budget (each observation's search a share in proportion to p(o | b, a)), or anytime within
+        an ``allowance`` (each search until its share of the time, see :data:`TIME_SHARE_POWER`,
+        is spent, and never below its share of the budget)."""
+        start = time.perf_counter()
+        seconds = 0.0 if allowance is None else max(0.0, allowance.seconds)
         version = model.codebook.version
         if self.kind == "blind":
             predicted = blind_belief(model, belief, action, rng)
             if predicted is None:
                 return Forecast(version, {}, 0)
-            a, info, chosen = self._search(model, predicted, rng, self.simulations)
-            return Forecast(
-                version, {None: Plan(a, info, chosen, "blind")}, info.simulations, info.elapsed_s, info.model_steps
-            )
+            a, info, chosen = self._search(model, predicted, rng, self.simulations, allowance, start + seconds)
+            plan = Plan(a, info, chosen, "blind", forecast_simulations=info.simulations)
+            return Forecast(version, {None: plan}, info.simulations, info.elapsed_s, info.model_steps)
         branches = forecast_beliefs(model, belief, action, rng, self.min_branch_probability)
         total = sum(p for _, p, _ in branches)
+        weight = sum(p**TIME_SHARE_POWER for _, p, _ in branches)
         plans: dict[int | None, Plan] = {}
         spent = steps = 0
-        seconds = 0.0
+        elapsed = 0.0
+        share = 0.0
         for o, p, predicted in branches:
             budget = max(self.min_branch_simulations, int(round(self.simulations * p / total)))
-            a, info, chosen = self._search(model, predicted, rng, budget)
+            share += p**TIME_SHARE_POWER / weight  # a search that ends early (its cap) leaves its time to the next
+            a, info, chosen = self._search(model, predicted, rng, budget, allowance, start + seconds * share)
             plans[o] = Plan(a, info, chosen, "predicted", observation=o, probability=p)
             spent += info.simulations
             steps += info.model_steps
-            seconds += info.elapsed_s
-        return Forecast(version, plans, spent, seconds, steps)
+            elapsed += info.elapsed_s
+        plans = {o: dataclasses.replace(plan, forecast_simulations=spent) for o, plan in plans.items()}
+        return Forecast(version, plans, spent, elapsed, steps)

@@ -3,12 +3,15 @@ the observation that came, or plan now; then plan the next decision while the ac
 
 from __future__ import annotations
 
+import threading
+from collections.abc import Callable
+from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
 
 from harps.core.domain.model import HarpsModel
-from harps.core.domain.predictive import DecisionMaker, Forecast, Plan
+from harps.core.domain.predictive import Allowance, DecisionMaker, Forecast, Plan
 from harps.core.mission.events import Decision
 from harps.core.mission.policies import Baseline
 from harps.core.pomdp.belief import ParticleBelief
@@ -27,14 +30,74 @@ class Search(NamedTuple):
     """Wall-clock seconds."""
 
 
+@dataclass(frozen=True)
+class Anytime:
+    """Plan ahead for as long as the action takes in wall-clock time (the live console).
+
+    The forecast then runs in a thread of its own while the clock steps the flight; the
+    simulation budget is every search's floor, so a short action costs no quality. Batch trials
+    and scripts never use this: their budgets are simulations, which keeps them deterministic.
+    """
+
+    wall_seconds_per_second: Callable[[], float]
+    """Wall-clock seconds one simulated second takes now (1 / clock speed)."""
+    margin_s: float = 0.5
+    """Planning ends this much before the action does, so the next decision never waits for it."""
+    cap: int | None = None
+    """At most this many simulations per decision; None for no cap."""
+
+    def seconds_for(self, action_s: float) -> float:
+        """Wall-clock seconds to plan during an action of ``action_s`` simulated seconds."""
+        return max(0.0, action_s * self.wall_seconds_per_second() - self.margin_s)
+
+
+class _Ahead:
+    """A forecast being made in its own thread; :meth:`result` stops it at its floor and waits."""
+
+    def __init__(self, work: Callable[[Allowance], Forecast], allowance: Allowance) -> None:
+        self.allowance = allowance
+        self._forecast: Forecast | None = None
+        self._error: BaseException | None = None
+        self._thread = threading.Thread(target=self._run, args=(work,), name="harps-plan-ahead", daemon=True)
+        self._thread.start()
+
+    def _run(self, work: Callable[[Allowance], Forecast]) -> None:
+        try:
+            self._forecast = work(self.allowance)
+        except BaseException as exc:  # handed to the session's thread by result()
+            self._error = exc
+
+    def finish(self) -> None:
+        """Tell the searches still running to end at their floors, and wait for them."""
+        self.allowance.stop.set()
+        self._thread.join()
+
+    def result(self) -> Forecast:
+        """The forecast, once finished; the thread's error raises here."""
+        self.finish()
+        if self._error is not None:
+            raise self._error
+        assert self._forecast is not None
+        return self._forecast
+
+
 class Decisions:
     """The plans of one mission, made with one :class:`~harps.core.domain.predictive.DecisionMaker`,
     or by a baseline policy (:mod:`harps.core.mission.policies`), which plans nothing ahead."""
 
-    def __init__(self, maker: DecisionMaker, rng: np.random.Generator, baseline: Baseline | None = None) -> None:
+    def __init__(
+        self,
+        maker: DecisionMaker,
+        rng: np.random.Generator,
+        baseline: Baseline | None = None,
+        anytime: Anytime | None = None,
+    ) -> None:
         self.maker = maker
         self.rng = rng
         self.baseline = baseline
+        self.anytime = anytime
+        """Plan ahead in wall-clock time (see :class:`Anytime`); None plans with the simulation budget."""
+        self._ahead: _Ahead | None = None
         self.forecast: Forecast | None = None
         """The plans made during the action under way (or the last one)."""
         self.observation: int | None = None
@@ -49,6 +112,7 @@ class Decisions:
             action = model.flight_to(node, self.baseline.choose(model, belief, node))
             return Plan(action, SearchInfo.unsearched(action, model.n_actions), model, self.baseline.name)
         plan = None
+        self._collect()
         if self.forecast is not None and self.observation is not None:
             plan = self.forecast.plan_for(self.observation, codebook_version)
         if plan is None:
@@ -57,13 +121,37 @@ class Decisions:
             self.searches.append(Search(int(info.simulations), int(info.model_steps), float(info.elapsed_s)))
         return plan
 
-    def plan_ahead(self, plan: Plan, belief: ParticleBelief) -> None:
-        """While ``plan``'s action flies, plan the decision after it (a baseline plans nothing ahead)."""
+    def plan_ahead(self, plan: Plan, belief: ParticleBelief, action_s: float) -> None:
+        """While ``plan``'s action (``action_s`` simulated seconds long) flies, plan the decision
+        after it: now, with the simulation budget, or in a thread for the action's wall-clock time
+        (see :class:`Anytime`). A baseline plans nothing ahead."""
         if self.baseline is not None:
             return
-        self.forecast = self.maker.forecast(plan.model, belief, plan.action, self.rng)
-        f = self.forecast
+        self.forecast = None
+        maker, model, action, rng = self.maker, plan.model, plan.action, self.rng
+        if self.anytime is None:
+            self._record(maker.forecast(model, belief, action, rng))
+            return
+        allowance = Allowance(self.anytime.seconds_for(action_s), self.anytime.cap)
+        # The thread owns the planner, its stream and the model's search scratch until _collect:
+        # the session touches none of them during a flight (its filter and fusing use neither).
+        self._ahead = _Ahead(lambda a: maker.forecast(model, belief, action, rng, a), allowance)
+
+    def _collect(self) -> None:
+        """The forecast of a plan-ahead thread, once the action has ended."""
+        if self._ahead is not None:
+            ahead, self._ahead = self._ahead, None
+            self._record(ahead.result())
+
+    def _record(self, forecast: Forecast) -> None:
+        self.forecast = f = forecast
         self.searches.append(Search(int(f.simulations), int(f.model_steps), float(f.elapsed_s)))
+
+    def stop(self) -> None:
+        """The trial is over: end a forecast still being made and wait for its thread."""
+        if self._ahead is not None:
+            ahead, self._ahead = self._ahead, None
+            ahead.finish()  # a search error no longer matters: nothing will act on its plan
 
     def observed(self, observation: int) -> None:
         """The action ended with ``observation``."""
@@ -90,4 +178,5 @@ def decision_event(t: float, index: int, node: int, plan: Plan, codebook_version
         top,
         [int(q) for q in model.offered],
         codebook_version,
+        int(info.simulations if plan.forecast_simulations is None else plan.forecast_simulations),
     )

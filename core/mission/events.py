@@ -165,6 +165,10 @@ class Decision(Event):
     offered: list[int]
     """Question ids offered to the planner at this decision."""
     codebook_version: int
+    forecast_simulations: int
+    """Simulations of the whole forecast a predicted or blind plan came from (every observation's
+    search, made during the previous action); equal to ``simulations`` for a plan made now, 0 for
+    a baseline's."""
 
 
 @dataclass(frozen=True)

@@ -26,6 +26,7 @@ from harps.core.pomdp.belief import ParticleBelief
 from harps.core.sim.world import World
 
 PolicyName = Literal["pomcp", "random", "heuristic", "clairvoyant"]
+BaselineName = Literal["random", "heuristic", "clairvoyant"]
 POLICIES: tuple[str, ...] = ("pomcp", "random", "heuristic", "clairvoyant")
 """Every policy a mission can fly: the planner, then the baselines."""
 
@@ -33,7 +34,7 @@ POLICIES: tuple[str, ...] = ("pomcp", "random", "heuristic", "clairvoyant")
 class Baseline(Protocol):
     """A policy that picks the next move without a search."""
 
-    name: str
+    name: BaselineName
 
     def choose(self, model: HarpsModel, belief: ParticleBelief, node: int) -> int:
         """The destination node to fly to from ``node``."""
@@ -43,7 +44,7 @@ class Baseline(Protocol):
 class RandomPolicy:
     """A uniformly random move."""
 
-    name = "random"
+    name: BaselineName = "random"
 
     def __init__(self, rng: np.random.Generator) -> None:
         self.rng = rng
@@ -56,7 +57,7 @@ class RandomPolicy:
 class HeuristicPolicy:
     """Toward the intersection with the most belief within ``radius_m`` (ties: the lower node id)."""
 
-    name = "heuristic"
+    name: BaselineName = "heuristic"
 
     def __init__(self, radius_m: float) -> None:
         self.radius_m = float(radius_m)
@@ -75,7 +76,7 @@ class HeuristicPolicy:
 class ClairvoyantPolicy:
     """The earliest capture within ``depth`` moves, knowing the target's path and the next speeds."""
 
-    name = "clairvoyant"
+    name: BaselineName = "clairvoyant"
 
     def __init__(self, world: World, depth: int = 3) -> None:
         self.world = world

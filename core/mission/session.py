@@ -39,7 +39,7 @@ from harps.core.domain.statements import Statement
 from harps.core.errors import SessionError, SettingError
 from harps.core.mission.asking import QuestionDesk
 from harps.core.mission.belief_tracker import BeliefTracker
-from harps.core.mission.decisions import Decisions, decision_event
+from harps.core.mission.decisions import Anytime, Decisions, decision_event
 from harps.core.mission.events import (
     AnswerGiven,
     DroneState,
@@ -133,7 +133,11 @@ class Tally:
 class Session:
     """One trial: the true world, the simulated or real human, the filter and the planner."""
 
-    def __init__(self, scenario: Scenario, config: SessionConfig | None = None, seed: int = 0) -> None:
+    def __init__(
+        self, scenario: Scenario, config: SessionConfig | None = None, seed: int = 0, anytime: Anytime | None = None
+    ) -> None:
+        """``anytime``: plan ahead in wall-clock time (the live console; see
+        :class:`~harps.core.mission.decisions.Anytime`); None keeps to the simulation budget."""
         self.scenario = scenario
         self.config = c = config or SessionConfig()
         self.seed = int(seed)
@@ -157,7 +161,7 @@ class Session:
             rollout=ROLLOUT_POLICIES[c.rollout],
         )
         baseline = None if c.policy == "pomcp" else make_baseline(c.policy, self.streams["planner"], self.world)
-        self.planning = Decisions(maker, self.streams["planner"], baseline)
+        self.planning = Decisions(maker, self.streams["planner"], baseline, anytime)
         self.desk = QuestionDesk()
         self.tally = Tally()
         self._cursor: FlightCursor | None = None
@@ -298,7 +302,8 @@ class Session:
         self._cursor = FlightCursor(self.world.fly_to(parts.destination), t)
         if reply is not None:
             self.desk.schedule(reply[0], reply[1], self._cursor.end_t)
-        self.planning.plan_ahead(plan, self.belief)  # the next decision, planned while this action flies
+        # The next decision, planned while this action flies.
+        self.planning.plan_ahead(plan, self.belief, self._cursor.end_t - t)
         return events
 
     # -- one second of a flight --------------------------------------------------------------
@@ -447,6 +452,7 @@ class Session:
     # -- the end -----------------------------------------------------------------------------
 
     def _end(self, reason: str, t: float) -> TrialEnded:
+        self.planning.stop()
         captured = reason == "capture"
         n = self.tally
         self.ended = TrialEnded(

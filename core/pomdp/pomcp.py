@@ -3,7 +3,9 @@
 ``POMCP.plan(belief, rng)`` returns ``(action, SearchInfo)``. The search runs compiled (see
 :mod:`harps.core.pomdp.pomcp_kernel`) in short batches; between batches the driver checks the wall-clock
 deadline and the cancel event, and grows the tree arrays. A budget is a number of
-simulations, a deadline, or both (whichever ends first). Discounting is per unit of action
+simulations, a deadline, or both (whichever ends first), and may have a floor of simulations that
+neither the deadline nor the cancel event cuts short (an anytime search that is never worse
+than a fixed budget). Discounting is per unit of action
 duration (semi-MDP): a step of duration d is discounted by ``gamma ** d``.
 
 When no action can be chosen, ``plan`` raises a :class:`NoDecisionError` subclass saying why.
@@ -301,12 +303,14 @@ class POMCP:
         simulations: int | None | Literal["config"] = "config",
         time_limit_s: float | None | Literal["config"] = "config",
         cancel: threading.Event | None = None,
+        min_simulations: int = 0,
     ) -> tuple[int, SearchInfo]:
         """Search from ``belief`` and return the chosen action with the search figures.
 
         ``simulations`` and ``time_limit_s`` override the configured budget for this call.
         Setting ``cancel`` stops the search at the next batch boundary; the best action so
-        far is returned if any simulation finished.
+        far is returned if any simulation finished. The deadline and ``cancel`` take effect only
+        once ``min_simulations`` have run (a floor, capped by ``simulations``).
         """
         sims = self.config.simulations if simulations == "config" else simulations
         limit = self.config.time_limit_s if time_limit_s == "config" else time_limit_s
@@ -316,6 +320,9 @@ class POMCP:
             raise SettingError(f"planner: simulations must be at least 1, got {sims}")
         if limit is not None and not limit > 0:
             raise SettingError(f"planner: time_limit_s must be positive, got {limit}")
+        if min_simulations < 0:
+            raise SettingError(f"planner: min_simulations must be non-negative, got {min_simulations}")
+        floor = int(min_simulations) if sims is None else min(int(min_simulations), sims)
         if belief.states.shape[1] != self.model.state_dim:
             raise ValueError(
                 f"planner: belief states have {belief.states.shape[1]} columns; "
@@ -338,21 +345,22 @@ class POMCP:
         batch = 1  # the first batch times one simulation: a slow model cannot overrun a deadline
         reason: Literal["simulations", "deadline", "cancelled"] = "simulations"
         while True:
-            if cancel is not None and cancel.is_set():
-                reason = "cancelled"
-                break
             done = int(stats[STAT_SIMS])
             if sims is not None and done >= sims:
                 reason = "simulations"
                 break
             now = time.perf_counter()
-            if deadline is not None:
-                left = deadline - now
-                if left <= 0:
+            if done >= floor:  # below the floor, neither the deadline nor cancel stops the search
+                if cancel is not None and cancel.is_set():
+                    reason = "cancelled"
+                    break
+                if deadline is not None and now >= deadline:
                     reason = "deadline"
                     break
-                if per_sim_s > 0:
-                    batch = min(batch, max(1, int(left / per_sim_s)))
+            if deadline is not None and now < deadline and per_sim_s > 0:
+                batch = min(batch, max(1, int((deadline - now) / per_sim_s)))
+            if done < floor:  # the floor ends on a batch boundary: it is the same search as that budget
+                batch = min(batch, floor - done)
             if sims is not None:
                 batch = min(batch, sims - done)
             ran = search(

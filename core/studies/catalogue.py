@@ -52,6 +52,8 @@ class Arm:
     """The trial template; the seed is set per trial."""
     params: dict[str, Any] = field(default_factory=dict)
     """The values that define the arm (for tables and plots), e.g. {"true": 0.7, "assumed": 0.9}."""
+    control: str | None = None
+    """The arm this one is tested against; None for the study's control."""
 
 
 @dataclass(frozen=True)
@@ -70,6 +72,13 @@ class Study:
     """For curves: what the arms vary."""
     paper: dict[str, float] = field(default_factory=dict)
     """The paper's capture rates per arm, where it reports them."""
+    alone: str | None = None
+    """The arm of the robot alone with its planner, which the baselines are measured against
+    (None when the study has none: the baselines are then tested against ``control``)."""
+
+    def control_of(self, arm: Arm) -> str:
+        """The name of the arm ``arm`` is tested against."""
+        return arm.control or self.control
 
     def arm(self, name: str) -> Arm:
         """The arm called ``name``."""
@@ -110,20 +119,29 @@ def _human(s: StudySettings) -> Study:
         default_trials=250,
         control="none",
         paper={"human": 0.82, "none": 0.63},
+        alone="none",
     )
 
 
 def _predictive(s: StudySettings) -> Study:
     return Study(
         "predictive",
-        "Predictive tree planning against the blind baseline, both with the simulated operator.",
+        "Predictive tree planning against the blind baseline, with the simulated operator and with the robot alone.",
         (
-            Arm("predictive", _spec(s), {"planner": "predictive"}),
-            Arm("blind", _spec(s, planner="blind"), {"planner": "blind"}),
+            Arm("predictive", _spec(s), {"planner": "predictive", "human": "sim"}),
+            Arm("blind", _spec(s, planner="blind"), {"planner": "blind", "human": "sim"}),
+            Arm(
+                "predictive-alone",
+                _spec(s, human="none"),
+                {"planner": "predictive", "human": "none"},
+                control="blind-alone",
+            ),
+            Arm("blind-alone", _spec(s, human="none", planner="blind"), {"planner": "blind", "human": "none"}),
         ),
-        default_trials=100,
+        default_trials=250,
         control="blind",
         paper={"predictive": 0.85, "blind": 0.76},
+        alone="predictive-alone",
     )
 
 
@@ -153,6 +171,7 @@ def _grid(s: StudySettings, what: Literal["accuracy", "availability"]) -> Study:
         default_trials=50,
         control="none",
         layout="heatmap",
+        alone="none",
     )
 
 
@@ -183,6 +202,7 @@ def _modes(s: StudySettings) -> Study:
         arms,
         default_trials=50,
         control="robot",
+        alone="robot",
     )
 
 
@@ -213,8 +233,12 @@ a clairvoyant that knows the target's path (an upper bound; :mod:`harps.core.mis
 
 
 def with_baselines(study: Study, settings: StudySettings) -> Study:
-    """``study`` with an arm for each baseline policy (``params`` {"policy": name})."""
-    extra = tuple(Arm(name, _spec(settings, human="none", policy=name), {"policy": name}) for name in BASELINES)
+    """``study`` with an arm for each baseline policy (``params`` {"policy": name}), each tested
+    against the study's robot alone where it has one."""
+    extra = tuple(
+        Arm(name, _spec(settings, human="none", policy=name), {"policy": name}, control=study.alone)
+        for name in BASELINES
+    )
     return dataclasses.replace(study, arms=study.arms + extra)
 
 

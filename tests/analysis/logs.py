@@ -70,6 +70,7 @@ def trial_events(end: TrialEnded | None = None) -> list[Event]:
             ["fly to 1: 2.5 (60)"],
             [2, 3],
             1,
+            100,
         ),
         BeliefGrid(0.0, 2, 2, 500.0, [0.1, 0.2, 0.3, 0.4]),
     ]
@@ -156,6 +157,7 @@ def trial_events(end: TrialEnded | None = None) -> list[Event]:
                 ["fly to 2: 4.0 (50)"],
                 [0, 1],
                 2,
+                400,
             ),
             BeliefGrid(20.0, 2, 2, 500.0, [0.4, 0.3, 0.2, 0.1]),
         ],

@@ -11,6 +11,7 @@ from scipy import stats
 from harps.analysis.statistics import (
     cochran_armitage,
     compare,
+    gap_closure,
     mann_whitney,
     mcnemar_exact,
     wilson_interval,
@@ -69,3 +70,21 @@ def test_wilson_interval_contains_the_rate_at_the_ends() -> None:
         assert hi == 1.0 and lo < 1.0
         lo, hi = wilson_interval(0, n)
         assert lo == 0.0 and hi > 0.0
+
+
+def test_gap_closure_and_its_interval() -> None:
+    """60 of 100 for the random walk, 100 for the bound, 84 for the planner: 0.6 of the gap; the
+    bootstrap interval holds the estimate and is as wide as the binomial noise of 100 trials."""
+    floor = np.zeros(100, dtype=bool)
+    floor[:60] = True
+    bound = np.ones(100, dtype=bool)
+    planner = np.zeros(100, dtype=bool)
+    planner[:84] = True
+    estimate, lo, hi = gap_closure(planner, floor, bound)
+    assert estimate == pytest.approx(0.6)
+    assert lo < 0.6 < hi and 0.1 < hi - lo < 0.5
+    assert gap_closure(planner, floor, bound, seed=1) != (estimate, lo, hi)  # another resampling
+    same = np.ones(10, dtype=bool)
+    assert all(np.isnan(v) for v in gap_closure(same, same, same))  # no gap: no figure
+    with pytest.raises(ValueError, match="same trials"):
+        gap_closure(planner, floor, bound[:50])

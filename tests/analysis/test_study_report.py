@@ -63,3 +63,33 @@ def test_sketch_count_trend_and_accuracy_heatmap(tmp_path: Path) -> None:
     assert table.loc[table["arm"] == "true0.9-assumed0.3", "capture_rate"].item() == 1.0
     assert table.loc[table["arm"] == "true0.3-assumed0.9", "capture_rate"].item() == 0.0
     assert (tmp_path / "acc" / "capture.png").stat().st_size > 0 and report["trend"] is None
+
+
+def test_baselines_are_tested_against_the_robot_alone_and_the_gap_is_reported(tmp_path: Path) -> None:
+    """20 seeds: random captures 10, the heuristic 14, the robot alone 16, the clairvoyant 20
+    (0.6 of the gap closed); the baselines' McNemar tests are against the robot alone."""
+    study = make_study("human")
+    counts = {"human": 18, "none": 16, "random": 10, "heuristic": 14, "clairvoyant": 20}
+    results = [
+        result(arm, {"policy": arm} if arm in ("random", "heuristic", "clairvoyant") else {}, s, s <= k)
+        for arm, k in counts.items()
+        for s in range(1, 21)
+    ]
+    report = write_report(study, results, tmp_path, "harps study human --trials 20")
+    against = {c["arm"]: (c["control"], c["arm_only"], c["control_only"]) for c in report["comparisons"]}
+    assert against == {
+        "human": ("none", 2, 0),
+        "random": ("none", 0, 6),
+        "heuristic": ("none", 0, 2),
+        "clairvoyant": ("none", 4, 0),
+    }
+    b = report["baselines"]
+    assert b["alone"] == "none" and b["trials"] == 20 and b["above_bound"] == []
+    assert b["gap_closure"] == pytest.approx(0.6) and b["gap_closure_ci"][0] < 0.6 < b["gap_closure_ci"][1]
+    assert "closes 0.60" in (tmp_path / "report.md").read_text()
+    # A "bound" that one arm beats is called out.
+    beaten = [r for r in results if r["arm"] != "clairvoyant"]
+    beaten += [result("clairvoyant", {"policy": "clairvoyant"}, s, s <= 17) for s in range(1, 21)]
+    report = write_report(study, beaten, tmp_path / "beaten", "harps study human --trials 20")
+    assert report["baselines"]["above_bound"] == ["human"]
+    assert "no bound here" in (tmp_path / "beaten" / "report.md").read_text()

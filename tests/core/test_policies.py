@@ -9,7 +9,7 @@ from harps.core.domain.dynamics import TARGET_X, TARGET_Y
 from harps.core.domain.model import HarpsModel
 from harps.core.domain.scenario import load_scenario
 from harps.core.mission.events import Decision
-from harps.core.mission.policies import HeuristicPolicy, RandomPolicy
+from harps.core.mission.policies import HeuristicPolicy, PolicyName, RandomPolicy
 from harps.core.mission.session import Session, SessionConfig
 from harps.core.pomdp.belief import ParticleBelief
 
@@ -46,7 +46,7 @@ def test_the_heuristic_flies_toward_the_densest_intersection() -> None:
 
 
 @pytest.mark.parametrize("policy", ["random", "heuristic", "clairvoyant"])
-def test_a_baseline_flies_a_whole_trial_asking_nothing(policy: str) -> None:
+def test_a_baseline_flies_a_whole_trial_asking_nothing(policy: PolicyName) -> None:
     events: list = []
     Session(SC, SessionConfig(policy=policy, human="sim"), seed=3).run(events.append)
     decisions = [e for e in events if isinstance(e, Decision)]

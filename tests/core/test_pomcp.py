@@ -163,6 +163,28 @@ def test_cancel_before_start_raises_typed_error() -> None:
         POMCP(tiger).plan(_belief(tiger), np.random.default_rng(0), cancel=cancel)
 
 
+def test_a_floor_of_simulations_outlasts_the_deadline_and_cancel() -> None:
+    """An anytime search with a floor: a past deadline or a set cancel event stops it only once the
+    floor has run, and the floor is the same search as a fixed budget of that many simulations."""
+    rs = RockSample()
+    belief = _belief(rs, 1000)
+    cancel = threading.Event()
+    cancel.set()
+    planner = POMCP(rs, PlannerConfig(simulations=None, time_limit_s=1e-9, exploration=20))
+    _, late = planner.plan(belief, np.random.default_rng(5), min_simulations=700)
+    _, stopped = planner.plan(belief, np.random.default_rng(5), cancel=cancel, min_simulations=700)
+    fixed = POMCP(rs, PlannerConfig(simulations=700, exploration=20)).plan(belief, np.random.default_rng(5))[1]
+    for info, reason in ((late, "deadline"), (stopped, "cancelled")):
+        assert info.simulations == 700 and info.stop_reason == reason
+        np.testing.assert_array_equal(info.visits, fixed.visits)
+    capped = POMCP(rs, PlannerConfig(simulations=300, exploration=20)).plan(
+        belief, np.random.default_rng(5), min_simulations=700
+    )[1]
+    assert capped.simulations == 300 and capped.stop_reason == "simulations"  # the cap wins over the floor
+    with pytest.raises(SettingError, match="min_simulations"):
+        planner.plan(belief, np.random.default_rng(5), min_simulations=-1)
+
+
 def test_no_legal_action_raises_typed_error() -> None:
     dead = Chain(legal=False)
     with pytest.raises(NoLegalActionError, match="no legal action"):

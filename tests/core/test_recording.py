@@ -64,6 +64,7 @@ SAMPLES = [
         ["fly to 3: 12.5 (40)"],
         [0, 7],
         1,
+        100,
     ),
     QuestionAsked(1.0, 7, "Is the target North of Pond?", 0),
     AnswerGiven(

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import threading
 
 import numpy as np
 import pytest
@@ -13,6 +14,7 @@ from harps.core.domain.scenario import load_scenario
 from harps.core.domain.sensors import YES
 from harps.core.domain.statements import Statement
 from harps.core.errors import SessionError, SketchError
+from harps.core.mission.decisions import Anytime
 from harps.core.mission.events import (
     AnswerGiven,
     BeliefSummary,
@@ -204,3 +206,46 @@ def test_the_target_path_of_a_seed_does_not_depend_on_what_the_robot_does(scenar
             x, y, mode = other.target_at(truth.t)
             assert (x, y) == pytest.approx((truth.target_x, truth.target_y), abs=1e-9)
             assert MODE_NAMES[mode] == truth.mode
+
+
+def _anytime_trial(scenario, anytime: Anytime, seed: int = 4) -> tuple[list, Session]:
+    session = Session(
+        short(scenario, 60.0), SessionConfig(human="none").with_budget(**FAST), seed=seed, anytime=anytime
+    )
+    events: list = []
+    session.run(events.append)
+    return events, session
+
+
+def test_anytime_planning_searches_past_the_budget_for_the_actions_wall_time(scenario) -> None:
+    """0.05 wall seconds per simulated second: a 5 s action gives its forecast 0.25 s, far more
+    than 100 simulations take; every search keeps the budget as its floor, and no planning thread
+    outlives the trial."""
+    events, session = _anytime_trial(scenario, Anytime(lambda: 0.05, margin_s=0.0))
+    predicted = [d for d in of(events, Decision) if d.source == "predicted"]
+    assert predicted and max(d.simulations for d in predicted) > 10 * FAST["simulations"]
+    forecasts = session.planning.searches[1:]  # the first is the plan made at the start
+    assert all(s.simulations >= FAST["simulations"] * 0.5 for s in forecasts)
+    assert not [t for t in threading.enumerate() if t.name == "harps-plan-ahead"]
+
+
+def test_anytime_planning_obeys_its_cap_and_stops_at_its_floor_when_the_action_ends(scenario) -> None:
+    capped, _ = _anytime_trial(scenario, Anytime(lambda: 0.05, margin_s=0.0, cap=150))
+    assert all(d.simulations <= 150 for d in of(capped, Decision))
+    # An hour of wall time per simulated second: each forecast runs until the action ends, then
+    # stops at its floor; the trial is not held up for its allowance.
+    events, session = _anytime_trial(scenario, Anytime(lambda: 3600.0))
+    assert isinstance(events[-1], TrialEnded) and len(session.planning.searches) > 2
+    assert max(s.seconds for s in session.planning.searches) < 60.0
+
+
+def test_an_error_in_the_planning_thread_reaches_the_session(scenario, monkeypatch) -> None:
+    session = Session(scenario, SessionConfig(human="none").with_budget(**FAST), seed=1, anytime=Anytime(lambda: 0.01))
+
+    def broken(*args, **kwargs):
+        raise RuntimeError("planner bug")
+
+    monkeypatch.setattr(session.planning.maker, "forecast", broken)
+    with pytest.raises(RuntimeError, match="planner bug"):
+        for _ in range(200):
+            session.step()

@@ -11,6 +11,7 @@ import pytest
 
 from harps.cli import COMMANDS, EXIT_USAGE, build_parser, main
 from harps.core.errors import SettingError
+from harps.core.mission.session import SessionConfig
 
 BENCH_KEYS = {
     "sims_per_s",
@@ -125,3 +126,16 @@ def test_a_refusal_from_inside_a_command_is_one_line_and_exit_2(monkeypatch, cap
     monkeypatch.setitem(COMMANDS, "bench", refuse)
     assert main(["bench"]) == EXIT_USAGE
     assert capsys.readouterr().err == "harps bench: planner: simulations must be at least 1, got 0\n"
+
+
+def test_the_consoles_sims_cap_its_planning_and_lower_its_floor() -> None:
+    """The console plans for as long as each action takes: the batch budget is its floor, and
+    ``--sims`` caps it (and is the floor too when it is lower than the batch budget)."""
+    from harps.tui import console_spec
+
+    parser = build_parser()
+    default = SessionConfig().simulations
+    for sims, floor in ((None, default), (500, 500), (50 * default, default)):
+        argv = ["tui", "--seed", "1"] + ([] if sims is None else ["--sims", str(sims)])
+        spec = console_spec(parser.parse_args(argv), ValueError)
+        assert spec.session.simulations == floor

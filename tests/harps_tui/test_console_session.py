@@ -161,3 +161,16 @@ def test_the_screen_never_sees_the_clock_run_ahead_while_a_worker_steps(tmp_path
     live.close()
     assert all(b >= a for a, b in zip(seen, seen[1:], strict=False)), "the published time went backwards"
     assert seen[-1] > 20
+
+
+def test_the_log_says_how_the_console_planned(tmp_path: Path) -> None:
+    """Anytime planning (the live console) is recorded with its floor and cap; a scripted console
+    plans with the simulation budget and says so."""
+    spec = TrialSpec(seed=3, session=SessionConfig(human="operator").with_budget(300, 2000))
+    for anytime, expected in (
+        (True, {"budget": "wall clock", "floor": 300, "cap": 5000, "margin_s": 0.5}),
+        (False, {"budget": "simulations", "simulations": 300}),
+    ):
+        path = tmp_path / f"{anytime}.mcap"
+        ConsoleSession(spec.load(), spec, path, start_ns=0, anytime=anytime, sims_cap=5000).close()
+        assert load_session(path)["session"]["config"].iloc[0]["planning"] == expected
