@@ -41,6 +41,8 @@ TRIAL_COLUMNS = (
     "statements",
     "sketches",
     "wall_s",
+    "simulations",
+    "planning_s",
     "file",
 )
 
@@ -56,6 +58,15 @@ def trials_table(results: list[dict[str, Any]]) -> pd.DataFrame:
     if len(table):
         table["time_to_capture_s"] = pd.to_numeric(table["time_to_capture_s"], errors="coerce")
     return table
+
+
+def _rate(trials: pd.DataFrame) -> float:
+    """Planner simulations per wall second over the trials' searches (nan without any)."""
+    if not len(trials) or "planning_s" not in trials:
+        return math.nan
+    seconds = pd.to_numeric(trials["planning_s"], errors="coerce").sum()
+    sims = pd.to_numeric(trials["simulations"], errors="coerce").sum()
+    return float(sims / seconds) if seconds > 0 else math.nan
 
 
 def arm_table(study: Study, trials: pd.DataFrame) -> pd.DataFrame:
@@ -80,6 +91,8 @@ def arm_table(study: Study, trials: pd.DataFrame) -> pd.DataFrame:
                 "ttc_median_s": float(ttc.median()) if len(ttc) else math.nan,
                 "questions_mean": float(t["questions"].mean()) if n else math.nan,
                 "sketches_mean": float(t["sketches"].mean()) if n else math.nan,
+                "wall_mean_s": float(t["wall_s"].mean()) if n else math.nan,
+                "sims_per_s": _rate(t),
                 "paper_rate": study.paper.get(arm.name, math.nan),
             }
         )
@@ -392,6 +405,7 @@ def write_report(study: Study, results: list[dict[str, Any]], out_dir: Path, com
             }
             for c, t in tests
         ],
+        "sims_per_s": _finite(_rate(trials)),
         "baselines": None
         if figures is None
         else {

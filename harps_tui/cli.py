@@ -146,7 +146,12 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help=f"mean seconds between sketches (default {human.sketch_interval_s:g})",
     )
-    sim.add_argument("--planner", choices=("predictive", "blind"), default="predictive", help="default predictive")
+    sim.add_argument(
+        "--planner",
+        choices=("predictive", "blind", "replan"),
+        default="predictive",
+        help="default predictive (replan: plan after each action, as if that took no time; a bound)",
+    )
     sim.add_argument(
         "--policy",
         choices=POLICIES,

@@ -85,7 +85,8 @@ def run_sim(args: argparse.Namespace, usage_error: type[Exception]) -> tuple[dic
     finally:
         for s, handler in previous.items():
             signal.signal(s, handler)
-    summary.pop("wall_s")  # the summary is the same for the same trial: no wall-clock figures in it
+    for timing in ("wall_s", "planning_s"):  # the same summary for the same trial: no wall-clock figures in it
+        summary.pop(timing)
     if received:
         err.print(f"harps sim: {signal.Signals(received[0]).name} received: trial stopped, log finished")
         return summary, 128 + received[0]

@@ -127,6 +127,8 @@ def run_study(args: argparse.Namespace, usage_error: type[Exception]) -> int:
     if report["trend"]:
         tr = report["trend"]
         out_console.print(f"trend over {tr['over']}: z = {tr['z']:.2f}, p = {tr['p']:.2g}")
+    if report["sims_per_s"]:
+        out_console.print(f"planner: {report['sims_per_s']:,.0f} simulations/s over every search of the study")
     rate = f", {report['trials_per_hour']:.0f} trials/hour" if report["trials_per_hour"] else ""
     out_console.print(f"{ran} trials run in {elapsed:.0f} s{rate}; {finished} resumed; report: {report['report']}")
     for failure in failures:

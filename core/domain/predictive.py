@@ -33,6 +33,11 @@ from harps.core.pomdp.belief import ParticleBelief
 from harps.core.pomdp.pomcp import POMCP, PlannerConfig, SearchInfo
 
 PlanSource = Literal["search", "predicted", "blind", "random", "heuristic", "clairvoyant"]
+PlannerKind = Literal["predictive", "blind", "replan"]
+"""How the next decision is planned: during the action, per forecast observation ("predictive") or
+on the dynamics alone ("blind"); or after the action, from the belief its observation updated,
+as if that took no time ("replan": the bound on what planning for the observation can gain,
+for studies; a live robot would stand still while it planned)."""
 
 HARPS_SEARCH = PlannerConfig(
     simulations=2000, exploration=100.0, max_depth=20, reuse_tree=False, root_sweep=True, tree_depth=1
@@ -180,20 +185,20 @@ def blind_belief(
 class DecisionMaker:
     """Plans now or forecasts during an action, with one POMCP configuration.
 
-    ``kind`` is "predictive" or "blind". Every search starts from a fresh tree: a forecast
+    ``kind`` is a :data:`PlannerKind`. Every search starts from a fresh tree: a forecast
     belief is not the belief a kept subtree was grown for.
     """
 
     def __init__(
         self,
         config: PlannerConfig,
-        kind: Literal["predictive", "blind"] = "predictive",
+        kind: PlannerKind = "predictive",
         min_branch_probability: float = 0.02,
         min_branch_simulations: int = 50,
         rollout: Any | None = None,
     ) -> None:
-        if kind not in ("predictive", "blind"):
-            raise SettingError(f"planner kind must be 'predictive' or 'blind', got {kind!r}")
+        if kind not in ("predictive", "blind", "replan"):
+            raise SettingError(f"planner kind must be 'predictive', 'blind' or 'replan', got {kind!r}")
         if not 0.0 <= min_branch_probability < 1.0:
             raise SettingError(f"min_branch_probability must lie in [0, 1), got {min_branch_probability}")
         self.config = config
@@ -260,6 +265,8 @@ class DecisionMaker:
         start = time.perf_counter()
         seconds = 0.0 if allowance is None else max(0.0, allowance.seconds)
         version = model.codebook.version
+        if self.kind == "replan":  # no plan ahead: the decision is searched once its observation is in
+            return Forecast(version, {}, 0)
         if self.kind == "blind":
             predicted = blind_belief(model, belief, action, rng)
             if predicted is None:

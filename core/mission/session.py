@@ -32,7 +32,7 @@ from harps.core.domain.codebook import Codebook, Sketch, relation_truth
 from harps.core.domain.dynamics import MODE_NAMES, ROAD
 from harps.core.domain.geometry import bearing_deg
 from harps.core.domain.model import ROLLOUT_POLICIES, HarpsModel, observation
-from harps.core.domain.predictive import HARPS_SEARCH, DecisionMaker
+from harps.core.domain.predictive import HARPS_SEARCH, DecisionMaker, PlannerKind
 from harps.core.domain.scenario import Scenario
 from harps.core.domain.sensors import ANSWER_NAMES, NO, NULL, YES
 from harps.core.domain.statements import Statement
@@ -69,8 +69,10 @@ class SessionConfig:
     """robot, active, passive or both (see :mod:`harps.core.mission.modes`)."""
     human: Literal["sim", "none", "operator"] = "sim"
     """Who the human is: the simulated operator, nobody, or a person at the console."""
-    planner: Literal["predictive", "blind"] = "predictive"
-    """Plan the next decision during the action per possible observation, or on the dynamics alone."""
+    planner: PlannerKind = "predictive"
+    """Plan the next decision during the action per possible observation, or on the dynamics alone;
+    or "replan": after the action, from the updated belief, as if planning took no time (a bound
+    for studies, see :data:`~harps.core.domain.predictive.PlannerKind`)."""
     policy: PolicyName = "pomcp"
     """Who decides: the POMCP planner, or a baseline (random, heuristic, clairvoyant; see
     :mod:`harps.core.mission.policies`). Baselines ask no questions."""

@@ -77,7 +77,8 @@ def run_trial(
     on_second: Callable[[float], None] | None = None,
     should_stop: Callable[[], bool] | None = None,
 ) -> dict[str, Any]:
-    """Play the trial, log it to ``path`` (MCAP) and return its summary (with ``file``).
+    """Play the trial, log it to ``path`` (MCAP) and return its summary with ``file``, ``wall_s``
+    and the planner's effort: ``simulations`` and ``planning_s`` (wall seconds) over every search.
 
     ``on_second(t)`` is told the simulated time after every step (progress bars); when
     ``should_stop()`` turns true the trial ends as "stopped" and the log is finished.
@@ -97,4 +98,11 @@ def run_trial(
                 log.write(event)
             if on_second is not None:
                 on_second(session.time)
-    return {**session.summary(), "file": str(path), "wall_s": time.perf_counter() - t0}
+    searches = session.planning.searches
+    return {
+        **session.summary(),
+        "file": str(path),
+        "wall_s": time.perf_counter() - t0,
+        "simulations": sum(s.simulations for s in searches),
+        "planning_s": sum(s.seconds for s in searches),
+    }

@@ -13,6 +13,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
+from harps.core.domain.predictive import PlannerKind
 from harps.core.mission.modes import Mode
 from harps.core.mission.policies import PolicyName
 from harps.core.mission.session import SessionConfig
@@ -92,7 +93,7 @@ def _spec(
     settings: StudySettings,
     human: Literal["sim", "none"] = "sim",
     mode: Mode = "both",
-    planner: Literal["predictive", "blind"] = "predictive",
+    planner: PlannerKind = "predictive",
     human_model: SimulatedHumanConfig | None = None,
     assumed_accuracy: float | None = None,
     assumed_availability: float | None = None,
@@ -126,7 +127,8 @@ def _human(s: StudySettings) -> Study:
 def _predictive(s: StudySettings) -> Study:
     return Study(
         "predictive",
-        "Predictive tree planning against the blind baseline, with the simulated operator and with the robot alone.",
+        "Predictive tree planning against the blind baseline, with the simulated operator and with the robot "
+        "alone; and, alone, the bound of re-planning once the observation is in, as if that took no time.",
         (
             Arm("predictive", _spec(s), {"planner": "predictive", "human": "sim"}),
             Arm("blind", _spec(s, planner="blind"), {"planner": "blind", "human": "sim"}),
@@ -137,6 +139,12 @@ def _predictive(s: StudySettings) -> Study:
                 control="blind-alone",
             ),
             Arm("blind-alone", _spec(s, human="none", planner="blind"), {"planner": "blind", "human": "none"}),
+            Arm(
+                "replan-alone",
+                _spec(s, human="none", planner="replan"),
+                {"planner": "replan", "human": "none"},
+                control="blind-alone",
+            ),
         ),
         default_trials=250,
         control="blind",

@@ -14,7 +14,7 @@ TINY = StudySettings(simulations=30, particles=300, scenario="small")
 
 def strip(results: list[dict]) -> list[dict]:
     """What must not depend on where or when a trial ran."""
-    return [{k: v for k, v in r.items() if k not in ("wall_s", "file")} for r in results]
+    return [{k: v for k, v in r.items() if k not in ("wall_s", "planning_s", "file")} for r in results]
 
 
 @pytest.mark.parametrize("name", sorted(STUDIES))

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import threading
+import time
 
 import numpy as np
 import pytest
@@ -149,6 +150,9 @@ def test_blind_and_predictive_plans_are_labelled(scenario) -> None:
         sources = [d.source for d in of(play(sc, 3, planner=planner, human="none"), Decision)]
         assert sources[0] == "search"
         assert later in sources[1:] and set(sources) <= {"search", later}
+    # Re-planning plans nothing ahead: every decision is searched once its observation is in.
+    replanned = of(play(sc, 3, planner="replan", human="none"), Decision)
+    assert len(replanned) > 1 and {d.source for d in replanned} == {"search"}
 
 
 def test_every_update_is_summarised_and_finite(scenario) -> None:
@@ -208,12 +212,16 @@ def test_the_target_path_of_a_seed_does_not_depend_on_what_the_robot_does(scenar
             assert MODE_NAMES[mode] == truth.mode
 
 
-def _anytime_trial(scenario, anytime: Anytime, seed: int = 4) -> tuple[list, Session]:
+def _anytime_trial(scenario, anytime: Anytime, seed: int = 4, wall_s_per_step: float = 0.0) -> tuple[list, Session]:
+    """A 60 s trial; ``wall_s_per_step`` paces it as the console's clock does (the forecast
+    thread plans while the session waits)."""
     session = Session(
         short(scenario, 60.0), SessionConfig(human="none").with_budget(**FAST), seed=seed, anytime=anytime
     )
     events: list = []
-    session.run(events.append)
+    while not session.finished:
+        events += session.step()
+        time.sleep(wall_s_per_step)
     return events, session
 
 
@@ -221,7 +229,7 @@ def test_anytime_planning_searches_past_the_budget_for_the_actions_wall_time(sce
     """0.05 wall seconds per simulated second: a 5 s action gives its forecast 0.25 s, far more
     than 100 simulations take; every search keeps the budget as its floor, and no planning thread
     outlives the trial."""
-    events, session = _anytime_trial(scenario, Anytime(lambda: 0.05, margin_s=0.0))
+    events, session = _anytime_trial(scenario, Anytime(lambda: 0.05, margin_s=0.0), wall_s_per_step=0.05)
     predicted = [d for d in of(events, Decision) if d.source == "predicted"]
     assert predicted and max(d.simulations for d in predicted) > 10 * FAST["simulations"]
     forecasts = session.planning.searches[1:]  # the first is the plan made at the start
