@@ -67,6 +67,7 @@ class _Parser(argparse.ArgumentParser):
 
 def build_parser() -> argparse.ArgumentParser:
     """The parser of every subcommand of the contract; the defaults shown are the configurations' own."""
+    from harps.core.domain.predictive import LIVE_PLANNER, PLANNERS
     from harps.core.mission.modes import MODES
     from harps.core.mission.policies import POLICIES
     from harps.core.mission.session import SessionConfig
@@ -93,7 +94,12 @@ def build_parser() -> argparse.ArgumentParser:
         help=f"simulated seconds per wall second (default 1, at most {MAX_SPEED:g})",
     )
     tui.add_argument("--log-dir", metavar="DIR", default="logs", help="folder for the session log")
-    tui.add_argument("--planner", choices=("predictive", "blind"), default="predictive", help="default predictive")
+    tui.add_argument(
+        "--planner",
+        choices=PLANNERS,
+        default=LIVE_PLANNER,
+        help=f"default {LIVE_PLANNER}: plan the next decision while the action flies, for as long as it takes",
+    )
     tui.add_argument(
         "--sims",
         type=_positive_int,
@@ -148,9 +154,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sim.add_argument(
         "--planner",
-        choices=("predictive", "blind", "replan"),
-        default="predictive",
-        help="default predictive (replan: plan after each action, as if that took no time; a bound)",
+        choices=PLANNERS,
+        default=mission.planner,
+        help=f"default {mission.planner}: plan once the action has ended, with the whole budget",
     )
     sim.add_argument(
         "--policy",

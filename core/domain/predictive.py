@@ -34,10 +34,19 @@ from harps.core.pomdp.pomcp import POMCP, PlannerConfig, SearchInfo
 
 PlanSource = Literal["search", "predicted", "blind", "random", "heuristic", "clairvoyant"]
 PlannerKind = Literal["predictive", "blind", "replan"]
-"""How the next decision is planned: during the action, per forecast observation ("predictive") or
-on the dynamics alone ("blind"); or after the action, from the belief its observation updated,
-as if that took no time ("replan": the bound on what planning for the observation can gain,
-for studies; a live robot would stand still while it planned)."""
+"""How the next decision is planned: during the action, per forecast observation ("predictive",
+the paper's) or on the dynamics alone ("blind"); or when the action has ended, from the belief
+its observation updated, with the whole budget ("replan"). A forecast splits its budget over the
+likely observations, so the plan acted on after a rare one (a sighting) has the fewest
+simulations; re-planning gives every decision the whole budget, at the cost of planning while
+the drone waits at the intersection (about 15 ms for 2000 simulations, which the simulated clock
+does not charge)."""
+PLANNERS: tuple[str, ...] = ("predictive", "blind", "replan")
+"""Every :data:`PlannerKind`, in the order the command line lists them."""
+LIVE_PLANNER: PlannerKind = "predictive"
+"""The live console's planner: it plans the next decision while the action flies, for as long as
+the action takes on the wall clock, so the plan acted on has tens to hundreds of times the batch
+budget whatever the observation (batch trials re-plan instead: see :data:`PlannerKind`)."""
 
 HARPS_SEARCH = PlannerConfig(
     simulations=2000, exploration=100.0, max_depth=20, reuse_tree=False, root_sweep=True, tree_depth=1
@@ -197,8 +206,8 @@ class DecisionMaker:
         min_branch_simulations: int = 50,
         rollout: Any | None = None,
     ) -> None:
-        if kind not in ("predictive", "blind", "replan"):
-            raise SettingError(f"planner kind must be 'predictive', 'blind' or 'replan', got {kind!r}")
+        if kind not in PLANNERS:
+            raise SettingError(f"planner kind must be one of {', '.join(PLANNERS)}, got {kind!r}")
         if not 0.0 <= min_branch_probability < 1.0:
             raise SettingError(f"min_branch_probability must lie in [0, 1), got {min_branch_probability}")
         self.config = config

@@ -4,9 +4,10 @@ Each decision the planner picks a move and perhaps a question; the drone flies i
 per-second filter fuses its sensor readings, and whatever the human does meanwhile (answers,
 volunteered statements, new sketches) is fused the second it happens. A new sketch gives a new
 codebook and model version at once; the planner sees its questions from the next decision on.
-While an action executes, the next decision is planned ahead
-(:mod:`harps.core.domain.predictive`), and the robot acts at once from the plan for the
-observation that came. Capture or the flight-time limit ends the trial.
+The next decision is planned when the action has ended, from the belief its observation
+updated; or, with the planner "predictive" (the live console's), while the action executes, for
+each likely observation (:mod:`harps.core.domain.predictive`), and the robot acts at once from
+the plan for the observation that came. Capture or the flight-time limit ends the trial.
 
 The session does no I/O and knows no UI: :meth:`Session.step` advances one simulated second and
 returns the events of that second (:mod:`harps.core.mission.events`), which the recorder logs
@@ -69,10 +70,13 @@ class SessionConfig:
     """robot, active, passive or both (see :mod:`harps.core.mission.modes`)."""
     human: Literal["sim", "none", "operator"] = "sim"
     """Who the human is: the simulated operator, nobody, or a person at the console."""
-    planner: PlannerKind = "predictive"
-    """Plan the next decision during the action per possible observation, or on the dynamics alone;
-    or "replan": after the action, from the updated belief, as if planning took no time (a bound
-    for studies, see :data:`~harps.core.domain.predictive.PlannerKind`)."""
+    planner: PlannerKind = "replan"
+    """Plan the next decision once the action has ended, from the updated belief ("replan"); or
+    during the action, per possible observation ("predictive", the paper's and the live console's,
+    which plans for as long as the action flies) or on the dynamics alone ("blind"). See
+    :data:`~harps.core.domain.predictive.PlannerKind`. "replan" was chosen on the tuning seeds:
+    0.88 of the targets alone against 0.86 predictive (seeds 1-200), 0.99 against 0.96 with the
+    simulated operator (seeds 1-100), at about half the planning time."""
     policy: PolicyName = "pomcp"
     """Who decides: the POMCP planner, or a baseline (random, heuristic, clairvoyant; see
     :mod:`harps.core.mission.policies`). Baselines ask no questions."""

@@ -93,7 +93,7 @@ def _spec(
     settings: StudySettings,
     human: Literal["sim", "none"] = "sim",
     mode: Mode = "both",
-    planner: PlannerKind = "predictive",
+    planner: PlannerKind = SessionConfig.planner,
     human_model: SimulatedHumanConfig | None = None,
     assumed_accuracy: float | None = None,
     assumed_availability: float | None = None,
@@ -127,29 +127,35 @@ def _human(s: StudySettings) -> Study:
 def _predictive(s: StudySettings) -> Study:
     return Study(
         "predictive",
-        "Predictive tree planning against the blind baseline, with the simulated operator and with the robot "
-        "alone; and, alone, the bound of re-planning once the observation is in, as if that took no time.",
+        "The paper's predictive tree planning against its blind baseline, with the simulated operator and "
+        "with the robot alone; and re-planning once the observation is in (the default) against predictive.",
         (
-            Arm("predictive", _spec(s), {"planner": "predictive", "human": "sim"}),
+            Arm("predictive", _spec(s, planner="predictive"), {"planner": "predictive", "human": "sim"}),
             Arm("blind", _spec(s, planner="blind"), {"planner": "blind", "human": "sim"}),
             Arm(
                 "predictive-alone",
-                _spec(s, human="none"),
+                _spec(s, human="none", planner="predictive"),
                 {"planner": "predictive", "human": "none"},
                 control="blind-alone",
             ),
             Arm("blind-alone", _spec(s, human="none", planner="blind"), {"planner": "blind", "human": "none"}),
             Arm(
+                "replan",
+                _spec(s, planner="replan"),
+                {"planner": "replan", "human": "sim"},
+                control="predictive",
+            ),
+            Arm(
                 "replan-alone",
                 _spec(s, human="none", planner="replan"),
                 {"planner": "replan", "human": "none"},
-                control="blind-alone",
+                control="predictive-alone",
             ),
         ),
         default_trials=250,
         control="blind",
         paper={"predictive": 0.85, "blind": 0.76},
-        alone="predictive-alone",
+        alone="replan-alone",
     )
 
 

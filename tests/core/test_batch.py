@@ -38,7 +38,18 @@ def test_the_grids_and_the_sketch_counts_are_the_papers() -> None:
     own = [a for a in counts.arms if "policy" not in a.params]
     assert [a.spec.session.human_model.max_sketches for a in own] == list(range(1, 15))
     assert make_study("human").arm("none").spec.session.human == "none"
-    assert make_study("predictive").arm("blind").spec.session.planner == "blind"
+    predictive = make_study("predictive")
+    planners = {a.name: a.spec.session.planner for a in predictive.arms if "policy" not in a.params}
+    assert planners == {
+        "predictive": "predictive",
+        "blind": "blind",
+        "predictive-alone": "predictive",
+        "blind-alone": "blind",
+        "replan": "replan",
+        "replan-alone": "replan",
+    }
+    assert predictive.control_of(predictive.arm("replan")) == "predictive"
+    assert make_study("human").arm("human").spec.session.planner == "replan"  # the default, chosen on tuning seeds
     with pytest.raises(KeyError, match="studies: human"):
         make_study("nosuch")
 

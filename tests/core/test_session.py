@@ -216,7 +216,10 @@ def _anytime_trial(scenario, anytime: Anytime, seed: int = 4, wall_s_per_step: f
     """A 60 s trial; ``wall_s_per_step`` paces it as the console's clock does (the forecast
     thread plans while the session waits)."""
     session = Session(
-        short(scenario, 60.0), SessionConfig(human="none").with_budget(**FAST), seed=seed, anytime=anytime
+        short(scenario, 60.0),
+        SessionConfig(human="none", planner="predictive").with_budget(**FAST),
+        seed=seed,
+        anytime=anytime,
     )
     events: list = []
     while not session.finished:
@@ -248,7 +251,8 @@ def test_anytime_planning_obeys_its_cap_and_stops_at_its_floor_when_the_action_e
 
 
 def test_an_error_in_the_planning_thread_reaches_the_session(scenario, monkeypatch) -> None:
-    session = Session(scenario, SessionConfig(human="none").with_budget(**FAST), seed=1, anytime=Anytime(lambda: 0.01))
+    config = SessionConfig(human="none", planner="predictive").with_budget(**FAST)
+    session = Session(scenario, config, seed=1, anytime=Anytime(lambda: 0.01))
 
     def broken(*args, **kwargs):
         raise RuntimeError("planner bug")

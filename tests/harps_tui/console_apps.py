@@ -7,6 +7,7 @@ from pathlib import Path
 from typing import Literal
 
 from harps.app import HarpsApp, create_app
+from harps.core.domain.predictive import LIVE_PLANNER
 from harps.core.mission.modes import Mode
 from harps.core.mission.session import SessionConfig
 from harps.core.mission.trial import TrialSpec, run_trial
@@ -26,7 +27,8 @@ def console_app(
     speed: float = 1.0,
 ) -> HarpsApp:
     """The default scenario's console on a manual clock, wall-clock figures hidden, log start 0."""
-    spec = TrialSpec(seed=seed, session=SessionConfig(mode=mode, human="operator").with_budget(**QUICK))
+    session = SessionConfig(mode=mode, human="operator", planner=LIVE_PLANNER).with_budget(**QUICK)
+    spec = TrialSpec(seed=seed, session=session)
     scenario = spec.load()
     if flight_time_s is not None:
         scenario = dataclasses.replace(scenario, drone=dataclasses.replace(scenario.drone, flight_time_s=flight_time_s))
