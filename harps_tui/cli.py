@@ -224,7 +224,7 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--backup", choices=("mean", "max"), default=None, help="value backup (default per problem)")
     bench.add_argument(
         "--planner",
-        choices=("predictive", "blind"),
+        choices=PLANNERS,
         default=bench_defaults.planner,
         help=f"HARPS: plan per likely observation, or once per decision (default {bench_defaults.planner})",
     )

@@ -39,7 +39,7 @@ the paper's) or on the dynamics alone ("blind"); or when the action has ended, f
 its observation updated, with the whole budget ("replan"). A forecast splits its budget over the
 likely observations, so the plan acted on after a rare one (a sighting) has the fewest
 simulations; re-planning gives every decision the whole budget, at the cost of planning while
-the drone waits at the intersection (about 15 ms for 2000 simulations, which the simulated clock
+the drone waits at the intersection (about 12 ms for 2000 simulations, which the simulated clock
 does not charge)."""
 PLANNERS: tuple[str, ...] = ("predictive", "blind", "replan")
 """Every :data:`PlannerKind`, in the order the command line lists them."""

@@ -24,7 +24,7 @@ import numpy as np
 
 from harps.core.domain.codebook import Codebook, Sketch, make_sketch, parse_speed
 from harps.core.domain.model import HarpsModel
-from harps.core.domain.predictive import harps_search
+from harps.core.domain.predictive import PlannerKind, harps_search
 from harps.core.domain.scenario import Scenario, load_scenario
 from harps.core.errors import SettingError
 from harps.core.mission.events import Decision, Event, TrialEnded
@@ -60,9 +60,10 @@ class BenchSettings:
     """Value backup, "mean" or "max"; None for the problem's default."""
     max_depth: int | None = None
     """Maximum simulation depth in actions; None for the problem's default."""
-    planner: Literal["predictive", "blind"] = "predictive"
-    """HARPS: plan during each action per likely observation (as trials do), or once on the
-    dynamics alone (one search per decision, as Tiger and RockSample)."""
+    planner: PlannerKind = "predictive"
+    """HARPS: plan during each action per likely observation (the paper's, and the figure kept
+    comparable across versions), once on the dynamics alone, or when each action ends (as trials
+    do; both one search per decision, as Tiger and RockSample)."""
 
 
 @dataclass(frozen=True)
