@@ -145,7 +145,8 @@ class Decisions:
 
     def _record(self, forecast: Forecast) -> None:
         self.forecast = f = forecast
-        self.searches.append(Search(int(f.simulations), int(f.model_steps), float(f.elapsed_s)))
+        if f.simulations > 0:  # a forecast that searched nothing (re-planning makes none) is no planning step
+            self.searches.append(Search(int(f.simulations), int(f.model_steps), float(f.elapsed_s)))
 
     def stop(self) -> None:
         """The trial is over: end a forecast still being made and wait for its thread."""
