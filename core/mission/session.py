@@ -76,7 +76,7 @@ class SessionConfig:
     which plans for as long as the action flies) or on the dynamics alone ("blind"). See
     :data:`~harps.core.domain.predictive.PlannerKind`. "replan" was chosen on the tuning seeds:
     0.88 of the targets alone against 0.86 predictive (seeds 1-200), 0.99 against 0.96 with the
-    simulated operator (seeds 1-100), at about half the planning time."""
+    simulated operator (seeds 1-100), and a trial takes about half the wall time."""
     policy: PolicyName = "pomcp"
     """Who decides: the POMCP planner, or a baseline (random, heuristic, clairvoyant; see
     :mod:`harps.core.mission.policies`). Baselines ask no questions."""
