@@ -271,11 +271,11 @@ class DecisionMaker:
         budget (each observation's search a share in proportion to p(o | b, a)), or anytime within
         an ``allowance`` (each search until its share of the time, see :data:`TIME_SHARE_POWER`,
         is spent, and never below its share of the budget)."""
-        start = time.perf_counter()
-        seconds = 0.0 if allowance is None else max(0.0, allowance.seconds)
         version = model.codebook.version
         if self.kind == "replan":  # no plan ahead: the decision is searched once its observation is in
             return Forecast(version, {}, 0)
+        start = time.perf_counter()
+        seconds = 0.0 if allowance is None else max(0.0, allowance.seconds)
         if self.kind == "blind":
             predicted = blind_belief(model, belief, action, rng)
             if predicted is None:

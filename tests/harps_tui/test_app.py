@@ -236,27 +236,38 @@ async def test_wide_characters_in_a_label_keep_the_map_rows_aligned(tmp_path: Pa
         assert "Big 池塘🌲 Café" in row  # the accent composed into one cell
 
 
+class StepInProgress:
+    """A thread holding the session's lock, as the clock's worker does while it plans, until released."""
+
+    def __init__(self, app) -> None:
+        self._release = threading.Event()
+        held = threading.Event()
+
+        def hold() -> None:
+            with app.live.lock:
+                held.set()
+                self._release.wait(30)
+
+        self._thread = threading.Thread(target=hold)
+        self._thread.start()
+        held.wait(5)
+
+    def release(self) -> None:
+        """End the step and wait for its thread."""
+        self._release.set()
+        self._thread.join()
+
+
 async def test_lines_typed_during_a_step_queue_in_order_and_a_refused_one_comes_back(tmp_path: Path) -> None:
     app = console_app(tmp_path / "s.mcap")
     async with app.run_test(size=(160, 50)) as pilot:
-        release = threading.Event()
-        held = threading.Event()
-
-        def step_in_progress() -> None:  # what the clock's worker does while it plans
-            with app.live.lock:
-                held.set()
-                release.wait(30)
-
-        holder = threading.Thread(target=step_in_progress)
-        holder.start()
-        held.wait(5)
+        step = StepInProgress(app)
         command = app.query_one(CommandLine)
         for line in (POND, "target is nort of Pond", "target is not north of Pond"):
             command.value = line
             await pilot.press("enter")
         assert command.value == "" and not app.live.labels  # queued, the console did not wait
-        release.set()
-        holder.join()
+        step.release()
         for _ in range(50):
             await pilot.pause(0.05)
             if not app._draining:
@@ -300,25 +311,14 @@ async def test_map_keys_reach_the_app_as_typed_messages(tmp_path: Path) -> None:
 async def test_quitting_during_a_step_carries_out_the_lines_typed_before_it(tmp_path: Path) -> None:
     app = console_app(tmp_path / "q.mcap")
     async with app.run_test(size=(160, 50)) as pilot:
-        release = threading.Event()
-        held = threading.Event()
-
-        def step_in_progress() -> None:
-            with app.live.lock:
-                held.set()
-                release.wait(30)
-
-        holder = threading.Thread(target=step_in_progress)
-        holder.start()
-        held.wait(5)
+        step = StepInProgress(app)
         command = app.query_one(CommandLine)
         for line in (POND, "target is not north of Pond"):
             command.value = line
             await pilot.press("enter")
         await pilot.press("ctrl+q")  # the UI does not wait for the step
         assert app.is_running and not app.live.recorder.closed
-        release.set()
-        holder.join()
+        step.release()
         for _ in range(100):
             await pilot.pause(0.05)
             if not app.is_running:
