@@ -1,6 +1,7 @@
 """Can the search separate the robot's moves? Two independent searches of each decision, compared.
 
-Run: ``python benchmarks/decision_agreement.py [--seeds 20] [--first-seed 1] [--sims 2000] [--human none|sim]``.
+Run: ``python benchmarks/decision_agreement.py [--seeds 20] [--first-seed 1] [--sims 2000] [--human none|sim]
+[--default-move none|heuristic] [--set default_z=3]``.
 Plays trials as a study does; at every decision two more searches are made from the same belief
 and model, with the same budget and settings but their own random streams. The figure is how
 often the two choose the same move (the destination) and the same action (move and question).
@@ -30,8 +31,8 @@ def agreement(config: SessionConfig, seeds: range) -> dict[str, float]:
     for seed in seeds:
         session = Session(scenario, config, seed=seed)
         maker = session.planning.maker
-        twins = [DecisionMaker(maker.config, maker.kind, maker.min_branch_probability, rollout=maker.rollout)
-                 for _ in range(2)]  # fmt: skip
+        twins = [DecisionMaker(maker.config, maker.kind, maker.min_branch_probability, rollout=maker.rollout,
+                               default=maker.default) for _ in range(2)]  # fmt: skip
         rngs = [np.random.default_rng([seed, 0xA6, k]) for k in range(2)]
         while not session.finished:
             if session.action_end is None:  # between actions: this step decides
@@ -60,6 +61,12 @@ def main() -> None:
     parser.add_argument("--sims", type=int, default=None, help="simulations per decision (default: the mission's)")
     parser.add_argument("--human", choices=("none", "sim"), default="none")
     parser.add_argument(
+        "--default-move",
+        choices=("none", "heuristic"),
+        default="none",
+        help="a move each search keeps unless it finds a better one (SessionConfig.default_move)",
+    )
+    parser.add_argument(
         "--set",
         nargs="*",
         default=[],
@@ -76,11 +83,12 @@ def main() -> None:
         changes[key] = json.loads(value) if value[:1] in "0123456789-[{tfn" else value
     if args.sims is not None:
         changes["simulations"] = args.sims
-    config = SessionConfig(human=args.human, search=harps_search(**changes))
+    config = SessionConfig(human=args.human, search=harps_search(**changes), default_move=args.default_move)
     result = agreement(config, range(args.first_seed, args.first_seed + args.seeds))
     print(
         f"{result['decisions']} decisions over {args.seeds} trials (seeds {args.first_seed}-"
-        f"{args.first_seed + args.seeds - 1}, human {args.human}, search {config.search}):"
+        f"{args.first_seed + args.seeds - 1}, human {args.human}, default move {args.default_move},"
+        f" search {config.search}):"
     )
     print(f"  two searches choose the same move:   {result['same_move']:.3f}")
     print(f"  ... the same move and question:      {result['same_action']:.3f}")

@@ -472,6 +472,19 @@ class HarpsModel(GenerativeModel):
         """:meth:`prior_targets` (the HARPS prior does not depend on the action or the observation)."""
         return self.prior_targets(predicted, rng)
 
+    def densest_move(self, belief: ParticleBelief, node: int, radius_m: float) -> int:
+        """The destination from ``node`` ending nearest the intersection with the most belief
+        within ``radius_m`` (ties: the lower node id): a simple belief follower's move."""
+        goal = self.roads.nodes[int(np.argmax(self.node_mass(belief, radius_m)))]
+        moves = self.roads.destinations(node)
+        distances = np.hypot(*(self.roads.nodes[moves] - goal).T)
+        return int(moves[int(np.argmin(distances))])
+
+    def move_action(self, node: int, destination: int) -> int:
+        """The action at ``node`` that flies to ``destination`` and asks nothing."""
+        (slot,) = np.flatnonzero(self.moves[int(node)] == int(destination))
+        return int(slot) * self.slots
+
     def node_mass(self, belief: ParticleBelief, radius_m: float) -> np.ndarray:
         """The belief within ``radius_m`` of each intersection, (n,)."""
         xy = belief.states[:, [TARGET_X, TARGET_Y]]

@@ -26,6 +26,7 @@ from typing import Any, Literal
 
 import numpy as np
 
+from harps.core.domain.dynamics import DRONE_NODE
 from harps.core.domain.model import HarpsModel
 from harps.core.domain.questions import select_questions
 from harps.core.errors import SettingError
@@ -205,6 +206,7 @@ class DecisionMaker:
         min_branch_probability: float = 0.02,
         min_branch_simulations: int = 50,
         rollout: Any | None = None,
+        default: Literal["heuristic"] | None = None,
     ) -> None:
         if kind not in PLANNERS:
             raise SettingError(f"planner kind must be one of {', '.join(PLANNERS)}, got {kind!r}")
@@ -216,6 +218,9 @@ class DecisionMaker:
         self.min_branch_simulations = max(1, int(min_branch_simulations))
         self.rollout = rollout
         """A rollout policy replacing the model's (see :class:`harps.core.pomdp.pomcp.POMCP`); None keeps it."""
+        self.default = default
+        """The move a search keeps unless it finds a better one (see ``PlannerConfig.default_z``):
+        "heuristic", toward the belief's densest place (:meth:`HarpsModel.densest_move`); None: none."""
         self._planner: POMCP | None = None
 
     @property
@@ -241,8 +246,12 @@ class DecisionMaker:
             self._planner = POMCP(model, self.config, rollout=self.rollout)
         else:
             self._planner.set_model(model)
+        default = None
+        if self.default == "heuristic":
+            node = int(belief.states[0, DRONE_NODE])
+            default = model.move_action(node, model.densest_move(belief, node, model.scenario.sensor.detect_m))
         if allowance is None:
-            action, info = self._planner.plan(belief, rng, simulations=simulations)
+            action, info = self._planner.plan(belief, rng, simulations=simulations, default_action=default)
         else:
             action, info = self._planner.plan(
                 belief,
@@ -251,6 +260,7 @@ class DecisionMaker:
                 time_limit_s=max(until - time.perf_counter(), 1e-9),
                 cancel=allowance.stop,
                 min_simulations=simulations,
+                default_action=default,
             )
         return action, info, model
 

@@ -62,15 +62,8 @@ class HeuristicPolicy:
     def __init__(self, radius_m: float) -> None:
         self.radius_m = float(radius_m)
 
-    def densest_node(self, model: HarpsModel, belief: ParticleBelief) -> int:
-        """The intersection with the most belief within the radius."""
-        return int(np.argmax(model.node_mass(belief, self.radius_m)))
-
     def choose(self, model: HarpsModel, belief: ParticleBelief, node: int) -> int:
-        goal = model.roads.nodes[self.densest_node(model, belief)]
-        moves = model.roads.destinations(node)
-        distances = np.hypot(*(model.roads.nodes[moves] - goal).T)
-        return int(moves[int(np.argmin(distances))])
+        return model.densest_move(belief, node, self.radius_m)
 
 
 class ClairvoyantPolicy:

@@ -86,6 +86,12 @@ class SessionConfig:
     """Rollout policy: fly at the simulated target (mostly), or random moves. Measured on seeds 1-60 at
     1000 simulations: greedy captured 0.93 with the simulated operator and 0.75 without, random 0.88
     and 0.77 (2000 simulations, greedy: 0.95 and 0.78)."""
+    default_move: Literal["none", "heuristic"] = "none"
+    """A move each search keeps unless it finds a better one by ``search.default_z`` paired
+    standard errors: "heuristic", toward the belief's densest place. It makes two searches of one
+    belief agree on the move far more often (0.81 against 0.24 at z = 3, tuning seeds 1-10), but
+    captured fewer targets on the tuning seeds in every setting tried (alone, seeds 1-200:
+    163-172 against 176; with the simulated operator, seeds 1-200: 193 against 197), so it is off."""
     particles: int = 10_000
     """Belief particles."""
     min_branch_probability: float = 0.02
@@ -104,6 +110,8 @@ class SessionConfig:
             raise SettingError(f"policy must be one of {', '.join(POLICIES)}, got {self.policy!r}")
         if self.rollout not in ROLLOUT_POLICIES:
             raise SettingError(f"rollout must be one of {', '.join(ROLLOUT_POLICIES)}, got {self.rollout!r}")
+        if self.default_move not in ("none", "heuristic"):
+            raise SettingError(f"default_move must be none or heuristic, got {self.default_move!r}")
         if self.search.simulations is None:
             raise SettingError("a mission counts its planning budget in simulations: set search.simulations")
         if self.particles < 1 or self.grid_cells < 1:
@@ -165,6 +173,7 @@ class Session:
             kind=c.planner,
             min_branch_probability=c.min_branch_probability,
             rollout=ROLLOUT_POLICIES[c.rollout],
+            default=None if c.default_move == "none" else c.default_move,
         )
         baseline = None if c.policy == "pomcp" else make_baseline(c.policy, self.streams["planner"], self.world)
         self.planning = Decisions(maker, self.streams["planner"], baseline, anytime)

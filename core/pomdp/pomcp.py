@@ -71,6 +71,11 @@ class PlannerConfig:
     """Simulate each root particle once under every group of root actions (the model's
     ``action_groups``; every action its own group without them), instead of letting UCB1 pick:
     the groups are then compared on the same particles, which separates close values far sooner."""
+    default_z: float = 2.0
+    """With a root sweep and a ``default_action`` given to :meth:`POMCP.plan`: keep the default's
+    group unless another group's mean return, paired particle by particle with the default's, is
+    higher by more than this many standard errors of the difference (a search that cannot tell
+    the groups apart then keeps the default, rather than choosing by its own noise)."""
 
     def __post_init__(self) -> None:
         if self.simulations is None and self.time_limit_s is None:
@@ -93,6 +98,8 @@ class PlannerConfig:
             raise SettingError(f"planner: tree_depth must be at least 1, got {self.tree_depth}")
         if not self.batch_time_s > 0:
             raise SettingError(f"planner: batch_time_s must be positive, got {self.batch_time_s}")
+        if not self.default_z >= 0:
+            raise SettingError(f"planner: default_z must be non-negative, got {self.default_z}")
 
 
 @dataclass(frozen=True)
@@ -304,6 +311,7 @@ class POMCP:
         time_limit_s: float | None | Literal["config"] = "config",
         cancel: threading.Event | None = None,
         min_simulations: int = 0,
+        default_action: int | None = None,
     ) -> tuple[int, SearchInfo]:
         """Search from ``belief`` and return the chosen action with the search figures.
 
@@ -311,6 +319,9 @@ class POMCP:
         Setting ``cancel`` stops the search at the next batch boundary; the best action so
         far is returned if any simulation finished. The deadline and ``cancel`` take effect only
         once ``min_simulations`` have run (a floor, capped by ``simulations``).
+        With a root sweep, ``default_action`` (a prior choice, such as a heuristic's) is kept
+        unless the search finds a group better by ``default_z`` paired standard errors; without
+        a sweep it is ignored.
         """
         sims = self.config.simulations if simulations == "config" else simulations
         limit = self.config.time_limit_s if time_limit_s == "config" else time_limit_s
@@ -337,7 +348,11 @@ class POMCP:
         self.reset()
         reused = int(tree.v_visits[0])
         stats = np.zeros(N_STATS, dtype=np.int64)
-        sweep_state = np.array([0, self._n_groups], dtype=np.int64)
+        sweep_state = np.array([0, self._n_groups, 0], dtype=np.int64)
+        # Paired returns only for a default to test; a sweep row holds at least one simulation.
+        paired = self.config.root_sweep and default_action is not None
+        sweep_rows = min(sims or 4096, 4096) + 1 if paired else 0
+        sweep_returns = np.full((sweep_rows, max(self._n_groups, 1)), np.nan)
         root_legal = np.zeros(n_actions, dtype=np.bool_)
         states = np.ascontiguousarray(belief.states, dtype=np.float64)
         cumulative = np.cumsum(belief.weights)
@@ -370,12 +385,15 @@ class POMCP:
                 batch, self.config.max_depth, self._log_gamma, self.exploration, self.config.backup == "max",
                 rng, stats, root_legal, self._groups, self._n_groups, self.config.root_sweep, sweep_state,
                 self.config.max_depth if self.config.tree_depth is None else self.config.tree_depth,
+                sweep_returns,
             )  # fmt: skip
-            full = ran < batch  # stopped early: the arrays could not hold another simulation
+            full = ran < batch  # stopped early: the tree or the sweep rows could not hold another simulation
             if ran > 0:
                 per_sim_s = (time.perf_counter() - now) / ran
                 batch = max(1, int(self.config.batch_time_s / per_sim_s))
-            if full:
+            if full and paired and sweep_state[2] >= sweep_returns.shape[0]:
+                sweep_returns = np.concatenate([sweep_returns, np.full_like(sweep_returns, np.nan)])
+            elif full:
                 tree.grow()
         release_exogenous(k.exogenous, k.params, states[0], rng)
         elapsed = time.perf_counter() - start
@@ -394,7 +412,10 @@ class POMCP:
             raise ValueError(
                 f"{self.model.name}: the search produced non-finite action values (NaN or infinite rewards?)"
             )
-        action = self._choose(visits, values)
+        kept = None
+        if paired:
+            kept = self._default_group(int(default_action), sweep_returns[: sweep_state[2]], root_legal)
+        action = self._choose(visits, values, kept)
         return action, SearchInfo(
             action=action,
             simulations=int(stats[STAT_SIMS]),
@@ -409,14 +430,42 @@ class POMCP:
             tree_nodes=int(tree.sizes[0]),
         )
 
-    def _choose(self, visits: np.ndarray, values: np.ndarray) -> int:
-        """The root action: first the best group of actions, then the best action in it.
+    def _default_group(self, default_action: int, returns: np.ndarray, root_legal: np.ndarray) -> int | None:
+        """The group to choose given a default action: the default's, unless the group of the best
+        mean return beats it by more than ``default_z`` standard errors of the paired difference.
+        None when the default was not legal or no particle tried it (the search alone decides)."""
+        if not 0 <= default_action < len(root_legal) or not root_legal[default_action]:
+            return None
+        home = int(self._groups[default_action])
+        base = returns[:, home]
+        if returns.shape[0] == 0 or not np.any(np.isfinite(base)):
+            return None
+        best, best_mean = home, -np.inf
+        for g in range(self._n_groups):
+            if g == home:
+                continue
+            both = np.isfinite(base) & np.isfinite(returns[:, g])
+            n = int(both.sum())
+            if n < 2:
+                continue
+            diff = returns[both, g] - base[both]
+            mean = float(diff.mean())
+            spread = float(diff.std(ddof=1)) / np.sqrt(n)
+            if mean > self.config.default_z * spread and mean > best_mean:
+                best, best_mean = g, mean
+        return best
+
+    def _choose(self, visits: np.ndarray, values: np.ndarray, group: int | None = None) -> int:
+        """The root action: first the best group of actions (or ``group`` when given), then the
+        best action in it.
 
         A group's value is the visit-weighted mean of its actions' values (UCB1 within a group
         visits its best action most), its visits their sum; without groups each action is one.
         """
         tried = np.flatnonzero(visits > 0)
-        if self._n_groups < len(visits):
+        if group is not None and np.any(self._groups[tried] == group):
+            tried = tried[self._groups[tried] == group]
+        elif self._n_groups < len(visits):
             groups = self._groups[tried]
             group_visits = np.bincount(groups, weights=visits[tried], minlength=self._n_groups)
             group_sums = np.bincount(groups, weights=visits[tried] * values[tried], minlength=self._n_groups)

@@ -213,6 +213,7 @@ def search(
     sweep: bool,
     sweep_state: np.ndarray,
     tree_depth: int,
+    sweep_returns: np.ndarray,
 ) -> int:
     """Run up to ``n_sims`` POMCP simulations from root particles; return how many ran.
 
@@ -221,7 +222,11 @@ def search(
     (``root_group[a]``: the group of action ``a``; UCB picks the action within the group), so
     the groups are compared on the same particles: common random numbers for the decision that
     matters. Without it, UCB1 picks among all root actions as usual. ``sweep_state`` holds the
-    sweep's particle and next group between calls, so a search split into batches sweeps whole.
+    sweep's particle and next group between calls, so a search split into batches sweeps whole,
+    and the number of particles swept so far. Row ``i`` of ``sweep_returns`` receives the return
+    of the ``i``-th particle swept under each group (left as it was for a group it could not
+    take): the paired samples behind a comparison of two groups. The search stops early when the
+    rows run out, as when the tree is full; with no rows at all it records nothing.
     The tree grows at most ``tree_depth`` levels; below that every simulation rolls out.
     """
     dim = root_states.shape[1]
@@ -237,12 +242,18 @@ def search(
     last = root_states.shape[0] - 1
     particle = sweep_state[0]
     next_group = sweep_state[1]  # the group a sweep simulates next; n_groups: draw a new particle first
+    rows = sweep_state[2]
+    record = sweep and sweep_returns.shape[0] > 0
     done = 0
     while done < n_sims:
         # One simulation adds at most one belief node and expands at most one node.
         if sizes[0] + 1 > v_visits.shape[0] or sizes[1] + n_actions > q_visits.shape[0]:
             break
         fresh = not sweep or next_group >= n_groups
+        if record and fresh:
+            if rows >= sweep_returns.shape[0]:
+                break
+            rows += 1
         if fresh:
             i = np.searchsorted(root_cumulative, rng.random() * total_weight, side="right")
             particle = min(i, last)
@@ -332,10 +343,13 @@ def search(
             q_visits[q] += 1
             q_value[q] += (value - q_value[q]) / q_visits[q]
             v_visits[path_v[j]] += 1
+        if record and depth > 0:
+            sweep_returns[rows - 1, root_group[path_q[0] - v_first_q[0]]] = value
         stats[STAT_SIMS] += 1
         done += 1
     sweep_state[0] = particle
     sweep_state[1] = next_group
+    sweep_state[2] = rows
     return done
 
 

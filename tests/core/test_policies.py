@@ -7,7 +7,9 @@ import pytest
 
 from harps.core.domain.dynamics import TARGET_X, TARGET_Y
 from harps.core.domain.model import HarpsModel
+from harps.core.domain.predictive import harps_search
 from harps.core.domain.scenario import load_scenario
+from harps.core.errors import SettingError
 from harps.core.mission.events import Decision
 from harps.core.mission.policies import HeuristicPolicy, PolicyName, RandomPolicy
 from harps.core.mission.session import Session, SessionConfig
@@ -38,7 +40,7 @@ def test_the_heuristic_flies_toward_the_densest_intersection() -> None:
     states[:600, TARGET_X], states[:600, TARGET_Y] = nodes[far]
     belief = ParticleBelief.uniform(states)
     policy = HeuristicPolicy(150.0)
-    assert policy.densest_node(model, belief) == far
+    assert int(np.argmax(model.node_mass(belief, 150.0))) == far
     dest = policy.choose(model, belief, 20)
     moves = model.roads.destinations(20)
     distances = {int(m): float(np.hypot(*(model.roads.nodes[m] - model.roads.nodes[far]))) for m in moves}
@@ -61,3 +63,25 @@ def test_the_clairvoyant_bound_captures_every_target_of_these_seeds_soon() -> No
         assert ended.captured, seed
         times.append(ended.t)
     assert max(times) < 120.0
+
+
+def test_a_search_with_the_heuristic_as_default_keeps_it_unless_it_finds_better() -> None:
+    """An unreachable threshold keeps the heuristic's move at every decision; the question under
+    it is still the search's (the operator is asked as usual)."""
+    config = SessionConfig(human="sim", default_move="heuristic", search=harps_search(simulations=300, default_z=1e9))
+    session = Session(SC, config, seed=3)
+    heuristic = HeuristicPolicy(SC.sensor.detect_m)
+    checked = asked = 0
+    while not session.finished and checked < 12:
+        if session.action_end is None:
+            node = session.world.drone_node
+            expected = heuristic.choose(session.model, session.belief, node)
+            plan = session.planning.maker.plan_now(session.model, session.belief, np.random.default_rng(checked))
+            parts = plan.model.parts(plan.action, node)
+            assert parts.destination == expected
+            asked += parts.question_id is not None
+            checked += 1
+        session.step()
+    assert checked == 12 and asked > 0
+    with pytest.raises(SettingError, match="default_move"):
+        SessionConfig(default_move="nearest")  # type: ignore[arg-type]

@@ -26,7 +26,7 @@ from harps.core.pomdp.problems.tiger import (
     NOTHING,
     Tiger,
 )
-from tests.core.toy_models import Chain, DeadEnd, Fork, constant_leaf
+from tests.core.toy_models import Bandit, Chain, DeadEnd, Fork, constant_leaf
 
 
 def _belief(model, n: int = 200, seed: int = 0) -> ParticleBelief:
@@ -390,3 +390,33 @@ def test_whole_episodes_replay_bit_identically() -> None:
         np.testing.assert_array_equal(a.info.values, b.info.values)
         assert a.info.model_steps == b.info.model_steps and a.info.reused_simulations == b.info.reused_simulations
     assert [d.action for d in other.decisions] != [d.action for d in first.decisions]
+
+
+def test_a_default_action_is_kept_unless_the_sweep_finds_better() -> None:
+    """Tied arms: a sweep given a default keeps it; without one it picks by its own noise. An arm
+    better by 0.5 (sd 1, about 333 paired samples each, so ~6 standard errors) overrides it."""
+    config = PlannerConfig(simulations=1000, root_sweep=True, exploration=1.0, default_z=2.0)
+    tied = Bandit((0.0, 0.0, 0.0))
+    picks: dict[str, list[int]] = {"default": [], "none": []}
+    for seed in range(40):
+        for key, default in (("default", 2), ("none", None)):
+            action, _ = POMCP(tied, config).plan(_belief(tied), np.random.default_rng(seed), default_action=default)
+            picks[key].append(action)
+    # a false override needs a 2-standard-error excess on one of two arms: p about 0.045 a search
+    assert picks["default"].count(2) >= 34
+    assert picks["none"].count(2) <= 24  # about a third by chance (binomial 40, 1/3: sd 3)
+    better = Bandit((0.0, 0.5, 0.0))
+    for seed in range(10):
+        action, info = POMCP(better, config).plan(_belief(better), np.random.default_rng(seed), default_action=2)
+        assert action == 1 and info.visits.sum() == 1000
+    # without a sweep there are no paired samples: the default is ignored
+    plain = PlannerConfig(simulations=1000, exploration=1.0)
+    assert POMCP(better, plain).plan(_belief(better), np.random.default_rng(0), default_action=2)[0] == 1
+
+
+def test_a_sweep_grows_its_paired_returns_past_the_first_allocation() -> None:
+    """A sweep of 30,000 simulations outgrows the rows allocated up front; the default still holds."""
+    tied = Bandit((0.0, 0.0, 0.0))
+    config = PlannerConfig(simulations=30_000, root_sweep=True, exploration=1.0, default_z=3.0)
+    action, info = POMCP(tied, config).plan(_belief(tied), np.random.default_rng(5), default_action=0)
+    assert action == 0 and info.simulations == 30_000

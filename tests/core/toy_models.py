@@ -141,3 +141,38 @@ class Fork(GenerativeModel):
 
     def sample_initial(self, n: int, rng: np.random.Generator) -> np.ndarray:
         return np.zeros((n, 1))
+
+
+@njit(cache=True)
+def _bandit_gen(params, s, a, rng, sp):
+    sp[0] = 1.0
+    return 0, params[a] + params[3] * rng.standard_normal(), True, 1.0
+
+
+@njit(cache=True)
+def _three_actions(params, s, mask):
+    mask[:] = True
+    return 3
+
+
+class Bandit(GenerativeModel):
+    """Three one-step arms paying ``means[a]`` plus normal noise of ``sd``; the episode ends."""
+
+    name = "bandit"
+    state_dim = 1
+    n_actions = 3
+    reward_range = (0.0, 1.0)
+    discount = 0.9
+
+    def __init__(self, means: tuple[float, float, float], sd: float = 1.0) -> None:
+        self._kernels = ModelKernels.build(
+            (*map(float, means), float(sd)), _bandit_gen, _chain_obs_prob, _three_actions, uniform_legal_rollout,
+            zero_leaf_value,
+        )  # fmt: skip
+
+    @property
+    def kernels(self) -> ModelKernels:
+        return self._kernels
+
+    def sample_initial(self, n: int, rng: np.random.Generator) -> np.ndarray:
+        return np.zeros((n, 1))
