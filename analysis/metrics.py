@@ -45,7 +45,9 @@ COLUMNS: tuple[str, ...] = (
     "decisions",
     "questions",
     "answers",
-    "nulls",
+    "dont_know",
+    "no_answer",
+    "unavailable",
     "availability",
     "statements",
     "sketches",
@@ -62,7 +64,18 @@ COLUMNS: tuple[str, ...] = (
     "mismatch",
 )
 """The metrics table's columns, in order (``analyze`` adds ``error``)."""
-INT_COLUMNS = ("seed", "decisions", "questions", "answers", "nulls", "statements", "sketches", "observations")
+INT_COLUMNS = (
+    "seed",
+    "decisions",
+    "questions",
+    "answers",
+    "dont_know",
+    "no_answer",
+    "unavailable",
+    "statements",
+    "sketches",
+    "observations",
+)
 BOOL_COLUMNS = ("cut", "captured", "consistent")
 
 
@@ -135,7 +148,9 @@ def trial_metrics(frames: dict[str, pd.DataFrame]) -> dict[str, Any]:
     - ``duration_s``: the time to capture if captured; for a timeout, the flight time from the
       session config (``flight_time_s``), else the last simulated time logged.
     - ``decisions``, ``questions``, ``statements``, ``sketches``: messages on those topics;
-      ``answers`` the Yes/No answers, ``nulls`` the Null ones; ``availability`` = answers /
+      ``answers`` the Yes/No answers; ``dont_know``, ``no_answer`` (the window closed first; a
+      log written before outcomes were told apart says "null") and ``unavailable`` count how the
+      other questions ended (:mod:`harps.core.mission.asking`); ``availability`` = answers /
       questions (NaN when nothing was asked).
     - ``sketch_rate_per_min``: sketches per minute of ``duration_s`` (the paper's sketches per
       scenario time); ``view_rate_per_min``: camera switches (``/harps/camera`` messages) per
@@ -192,7 +207,9 @@ def trial_metrics(frames: dict[str, pd.DataFrame]) -> dict[str, Any]:
         "reason": reason,
         **counted,
         "duration_s": duration,
-        "nulls": int((answers == "null").sum()),
+        "dont_know": int((answers == "dont_know").sum()),
+        "no_answer": int(answers.isin(["no_answer", "null"]).sum()),
+        "unavailable": int((answers == "unavailable").sum()),
         "availability": answered / questions if questions else math.nan,
         "sketch_rate_per_min": per_minute(counted["sketches"]),
         "view_rate_per_min": views,

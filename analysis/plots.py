@@ -147,7 +147,9 @@ def plot_belief_spread(frames: dict[str, pd.DataFrame], path: str | Path) -> Pat
     styles = {
         "yes": ("^", "#2e7d32", "answer yes"),
         "no": ("v", "#c62828", "answer no"),
-        "null": ("x", "#757575", "no answer"),
+        "dont_know": ("o", "#f9a825", "don't know"),
+        "no_answer": ("x", "#757575", "no answer in time"),
+        "unavailable": ("x", "#b0bec5", "operator unavailable"),
     }
     for value, (marker, color, label) in styles.items():
         ts = answers.index[answers["answer"] == value].to_numpy(dtype=float)

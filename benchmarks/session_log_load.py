@@ -99,7 +99,9 @@ def write_log(path: Path, seconds: int, decision_every: int, grid: int, seed: in
                 rec.write(BeliefSummary(float(t), tx, ty, 900.0, 10.0, 800.0, 41.0, 4000.0, 0.7, "arrival", 0, False))
                 decisions += 1
                 if decisions % 10:
-                    rec.write(QuestionAsked(float(t), 3, "Is the target North of Pond?", decisions - 1))
+                    rec.write(
+                        QuestionAsked(float(t), 3, "Is the target North of Pond?", decisions - 1, float(t) + 15.0)
+                    )
                     questions += 1
                     pending = (3, decisions - 1, float(t))
             if pending is not None and t - pending[2] >= 3:

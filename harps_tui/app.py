@@ -116,6 +116,8 @@ class HarpsApp(App[None]):
         self._heat_at = -1e9
         self._heat_shape: tuple[int, int] | None = None
         self._ended_shown = False
+        self._announced: tuple[int, str, float] | None = None
+        """The question last announced with the bell (a new one rings it again)."""
         self._queued: deque[str] = deque()
         self._draining = False
         self._quitting = False
@@ -238,7 +240,12 @@ class HarpsApp(App[None]):
         self.query_one("#status", Panel).show(status_text(live, view))
         compact = self.main_screen.has_class("-compact")
         self.query_one("#telemetry", Panel).show(telemetry_text(view, compact=compact, wall_times=self.show_wall_times))
-        self.query_one("#question", Panel).show(question_text(live, view))
+        question = self.query_one("#question", Panel)
+        question.show(question_text(live, view))
+        question.set_class(view.pending is not None, "-asking")
+        if view.pending is not None and view.pending != self._announced:
+            self.bell()  # a new question: the operator may be looking at the map or a camera
+        self._announced = view.pending
         feed = self.query_one("#feed", Panel)
         feed.show(feed_text(view, feed.size.height or 3))  # size is the content size, inside the border
         self.draw_camera(view)

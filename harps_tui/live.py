@@ -45,6 +45,7 @@ from harps.core.domain.codebook import make_sketch
 from harps.core.domain.dynamics import TARGET_X, TARGET_Y
 from harps.core.domain.scenario import Scenario
 from harps.core.errors import HarpsError, SessionError
+from harps.core.mission.asking import outcome_phrase
 from harps.core.mission.decisions import Anytime
 from harps.core.mission.events import (
     AnswerGiven,
@@ -118,6 +119,8 @@ class ConsoleView:
     """Simulated second the action under way ends, or None."""
     pending: tuple[int, str, float] | None
     """(question id, text, asked at) of the question waiting for an answer, or None."""
+    question_expires: float | None
+    """Simulated second the pending question's answer window closes, or None."""
     labels: tuple[str, ...]
     """Labels of the sketches in the codebook."""
     sketches: tuple[tuple[str, np.ndarray], ...]
@@ -304,6 +307,7 @@ class ConsoleSession:
             t=s.time,
             action_end=s.action_end,
             pending=s.pending_question,
+            question_expires=s.question_expires,
             labels=s.codebook.labels,
             sketches=tuple((sk.label, sk.vertices) for sk in s.codebook.sketches),
             finished=s.finished,
@@ -398,7 +402,7 @@ class ConsoleSession:
         if isinstance(command, AnswerCommand):
             events = self.session.submit_answer(command.answer)
             answered = next(e for e in events if isinstance(e, AnswerGiven))
-            return f"answered {answered.answer}", events
+            return f"answered: {outcome_phrase(answered.answer)}", events
         if isinstance(command, CameraCommand):
             self._camera = command.index
             name = self.camera_name(command.index)
@@ -480,8 +484,7 @@ class ConsoleSession:
         elif isinstance(event, QuestionAsked):
             self._feed_line("robot", f"robot asks: {event.text}", event.t)
         elif isinstance(event, AnswerGiven):
-            said = {"yes": "yes", "no": "no", "null": "no answer (null)"}[event.answer]
-            self._feed_line("answer", f"answer: {said}", event.t)
+            self._feed_line("answer", f"answer: {outcome_phrase(event.answer)}", event.t)
         elif isinstance(event, StatementMade):
             self._feed_line("operator", f"you said: {event.text}", event.t)
         elif isinstance(event, SketchAdded):

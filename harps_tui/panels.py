@@ -86,7 +86,7 @@ def question_text(live: ConsoleSession, view: ConsoleView) -> Text:
     if view.pending is None:
         return Text("No question pending.", style="dim")
     question = view.pending[1]
-    left = None if view.action_end is None else max(0.0, view.action_end - view.t)
+    left = None if view.question_expires is None else max(0.0, view.question_expires - view.t)
     text = Text()
     text.append("ROBOT ASKS: ", style="bold cyan")
     text.append(question + "\n", style="bold")

@@ -20,10 +20,11 @@ import pandas as pd
 from harps.analysis.session_log import load_session
 from harps.core.domain.scenario import Scenario, load_scenario
 from harps.core.errors import HarpsError
+from harps.core.mission.asking import outcome_phrase
 
 EVENT_KINDS = ("answer", "sketch", "statement", "question", "detection", "capture", "end")
 """Kinds of moment the replay can jump to, in the order they are taken within one second: a
-question that timed out is answered Null in the second the next one is asked, and a sketch comes
+question's window can close in the second the next question is asked, and a sketch comes
 before statements about it."""
 
 
@@ -115,7 +116,7 @@ class Recording:
     def _moments(self) -> list[Moment]:
         f = self.frames
         out = [Moment(t, "question", f"robot asks: {row.text}") for t, row in f["harps/question"].iterrows()]
-        out += [Moment(t, "answer", f"answer: {row.answer}") for t, row in f["harps/answer"].iterrows()]
+        out += [Moment(t, "answer", f"answer: {outcome_phrase(row.answer)}") for t, row in f["harps/answer"].iterrows()]
         out += [Moment(t, "statement", f"{row.source} said: {row.text}") for t, row in f["harps/statement"].iterrows()]
         out += [Moment(t, "sketch", f"sketch {row.label}") for t, row in f["harps/sketch"].iterrows()]
         drone = f["harps/drone"]
@@ -159,7 +160,7 @@ class Recording:
         for t, row in f["harps/answer"].iterrows():
             p = float(row.truth_probability)
             accuracy = {"yes": p, "no": 1.0 - p}.get(row.answer)
-            out.append(HistoryLine(t, "answer", f"{row.answer} to: {row.text}", accuracy))
+            out.append(HistoryLine(t, "answer", f"{outcome_phrase(row.answer)} to: {row.text}", accuracy))
         for t, row in f["harps/statement"].iterrows():
             p = float(row.truth_probability)
             out.append(HistoryLine(t, "statement", f"{row.source}: {row.text}", 1.0 - p if row.negated else p))
@@ -199,7 +200,7 @@ class Recording:
     def pending_question(self, t: float) -> str | None:
         """The question asked and not yet answered (or timed out) at ``t``.
 
-        Every asking gets exactly one answer (Null when none came), so the last question waits
+        Every asking gets exactly one answer (no_answer when none came), so the last question waits
         while it has been asked more often than answered; counting, rather than comparing times,
         stays right when a question times out in the very second it is asked again.
         """

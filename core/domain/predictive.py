@@ -238,10 +238,15 @@ class DecisionMaker:
         simulations: int,
         allowance: Allowance | None = None,
         until: float = 0.0,
+        may_ask: bool = True,
     ) -> tuple[int, SearchInfo, HarpsModel]:
         """One search of ``simulations``; with an ``allowance``, of at least that many, until the
-        ``perf_counter`` time ``until`` (or the allowance's stop), at most its cap."""
-        model = offer_questions(model, belief)
+        ``perf_counter`` time ``until`` (or the allowance's stop), at most its cap. Without
+        ``may_ask`` (a question is still open) the search compares the moves alone."""
+        if may_ask:
+            model = offer_questions(model, belief)
+        elif model.offered:
+            model = model.with_offered(())
         if self._planner is None:
             self._planner = POMCP(model, self.config, rollout=self.rollout)
         else:
@@ -264,9 +269,11 @@ class DecisionMaker:
             )
         return action, info, model
 
-    def plan_now(self, model: HarpsModel, belief: ParticleBelief, rng: np.random.Generator) -> Plan:
-        """Search from the current belief with the whole budget."""
-        action, info, chosen = self._search(model, belief, rng, self.simulations)
+    def plan_now(
+        self, model: HarpsModel, belief: ParticleBelief, rng: np.random.Generator, may_ask: bool = True
+    ) -> Plan:
+        """Search from the current belief with the whole budget (asking nothing without ``may_ask``)."""
+        action, info, chosen = self._search(model, belief, rng, self.simulations, may_ask=may_ask)
         return Plan(action, info, chosen, "search")
 
     def forecast(

@@ -189,6 +189,9 @@ class QuestionConfig:
     """Questions offered per decision: the ones of highest expected information gain."""
     gain_particles: int = 2000
     """Particles (drawn systematically from the belief) used to estimate information gain."""
+    answer_window_s: float = 15.0
+    """Simulated seconds a question stays open for its answer, across actions: the robot asks
+    no other question meanwhile, and an answer is read as being about the target when it was asked."""
 
 
 @dataclass(frozen=True)
@@ -350,6 +353,12 @@ def validate(s: Scenario) -> None:
     _check(s.sketch.near_margin > 0, src, "sketch.near_margin", "expected a positive fraction")
     _check(s.questions.top_k >= 0, src, "questions.top_k", "expected 0 or more questions")
     _check(s.questions.gain_particles >= 1, src, "questions.gain_particles", "expected at least 1 particle")
+    _check(
+        math.isfinite(s.questions.answer_window_s) and s.questions.answer_window_s >= 1.0,
+        src,
+        "questions.answer_window_s",
+        "expected at least 1 second",
+    )
 
 
 def scenario_from_table(table: dict, source: str) -> Scenario:

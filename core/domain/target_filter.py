@@ -233,12 +233,24 @@ class TargetFilter:
         states[:, DRONE_NODE] = node
         states[:, DRONE_X], states[:, DRONE_Y] = model.roads.nodes[int(node)]
         states[:, [ZONES_NONE, ZONES_DETECTED, ZONES_CAPTURED]] = 0.0
-        return ParticleBelief(states, belief.weights)
+        return ParticleBelief(states, belief.weights, belief.ancestors)
 
     def fuse_answer(
-        self, model: HarpsModel, belief: ParticleBelief, question: int, answer: int, rng: np.random.Generator
+        self,
+        model: HarpsModel,
+        belief: ParticleBelief,
+        question: int,
+        answer: int,
+        rng: np.random.Generator,
+        asked: np.ndarray | None = None,
     ) -> tuple[ParticleBelief, UpdateReport]:
-        """The operator's Yes, No or Null to a question (an id into the model's questions)."""
+        """The operator's Yes, No or Null to a question (an id into the model's questions).
+
+        ``asked``: the particles' states when the question was asked, the belief then tagged (see
+        :meth:`ParticleBelief.tagged`). The answer is about the target at that moment, so each
+        particle is judged where its ancestor was; a particle drawn fresh since has no ancestor
+        and is judged where it is now. Without ``asked``, every particle is judged where it is.
+        """
         sem, h = model.params.semantic, model.human
 
         def score(states: np.ndarray) -> np.ndarray:
@@ -246,7 +258,12 @@ class TargetFilter:
             answer_likelihoods(sem, states, int(question), int(answer), h.accuracy, h.availability, out)
             return out
 
-        return self._posterior(model, belief, belief.states, score(belief.states), rng, score)
+        judged = belief.states
+        if asked is not None and belief.ancestors is not None:
+            known = belief.ancestors >= 0
+            judged = belief.states.copy()
+            judged[known] = asked[belief.ancestors[known]]
+        return self._posterior(model, belief, belief.states, score(np.ascontiguousarray(judged)), rng, score)
 
     def fuse_statement(
         self,

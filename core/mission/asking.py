@@ -1,16 +1,52 @@
-"""The life of a question to the operator: asked with a decision, answered or not by the end of its action.
+"""The life of a question to the operator: asked with a decision, open for a set window.
 
-The robot asks at most one question per action. A simulated operator's answer is drawn when the
-question is asked and arrives after its latency; a person's arrives when they type it. A
-question still open when its action ends is closed as no answer (Null).
+The robot asks at most one question at a time. A question stays open for the scenario's
+``questions.answer_window_s`` simulated seconds, across the actions that follow, and the robot
+asks nothing else meanwhile. A simulated operator's reply is drawn when the question is asked
+and arrives after its latency; a person's arrives when they type it. An answer is about the
+target at the moment of asking: the desk keeps the particles as they were then, and the filter
+judges each particle where its ancestor stood.
+
+How a question ends (the :data:`OUTCOMES`): answered ``yes`` or ``no``; ``dont_know``, the
+operator said so; ``no_answer``, the window closed first; ``unavailable``, the simulated operator
+was not there to answer (a person at the console is never known to be unavailable: their silence
+is ``no_answer``). Only Yes and No carry information; the others are logged and fused as Null.
+
+The planner's model reads an answer as part of the observation of the action that asked it. The
+desk gives the action's observation a Yes or No only when it came before that action ended; a
+later answer is fused into the belief when it comes and reaches the planner through the belief.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Literal
 
-from harps.core.domain.sensors import NULL
+import numpy as np
+
+from harps.core.domain.sensors import NO, NULL, YES
+
+Outcome = Literal["yes", "no", "dont_know", "no_answer", "unavailable"]
+OUTCOMES: tuple[Outcome, ...] = ("yes", "no", "dont_know", "no_answer", "unavailable")
+"""How a question can end, in the order tables list them."""
+OUTCOME_PHRASES: dict[str, str] = {
+    "yes": "yes",
+    "no": "no",
+    "dont_know": "don't know",
+    "no_answer": "no answer in time",
+    "unavailable": "operator unavailable",
+}
+"""How the console, replay and reports say each outcome."""
+
+
+def outcome_phrase(outcome: str) -> str:
+    """How to say ``outcome`` to a person (an unknown one, from a foreign log, as it is)."""
+    return OUTCOME_PHRASES.get(outcome, outcome)
+
+
+OUTCOME_CODES: dict[Outcome, int] = {"yes": YES, "no": NO, "dont_know": NULL, "no_answer": NULL, "unavailable": NULL}
+"""The answer code each outcome gives the filter and the planner's observation."""
 
 
 @dataclass
@@ -21,48 +57,74 @@ class PendingQuestion:
     """Its id in the codebook's questions."""
     text: str
     """As the operator reads it."""
-    asked_t: float
+    asked_t: float = 0.0
     """Simulated time it was asked."""
-    answer: int | None = None
-    """The simulated operator's answer, drawn when asked (None for a person)."""
+    expires_t: float = math.inf
+    """Simulated time its window closes (set by :meth:`QuestionDesk.ask`)."""
+    asked_states: np.ndarray | None = None
+    """The belief's particles when it was asked (the belief was tagged then)."""
+    truth: float = math.nan
+    """The question's relation model at the true target when it was asked (for the accuracy metrics)."""
+    label_truths: list[float] = field(default_factory=list)
+    """The relation models of its sketch at the true target when it was asked ([] without a sketch)."""
+    target: tuple[float, float] = (math.nan, math.nan)
+    """The true target when it was asked."""
+    reply: Outcome | None = None
+    """The simulated operator's reply, drawn when asked (None for a person)."""
     due_t: float = math.inf
-    """When the simulated answer arrives."""
+    """When the simulated reply arrives (infinite when it never does)."""
 
 
 class QuestionDesk:
-    """The question under way (if any) and the answer part of the action's observation."""
+    """The open question (if any) and the answer part of the current action's observation."""
 
-    def __init__(self) -> None:
+    def __init__(self, window_s: float) -> None:
+        self.window_s = float(window_s)
         self.pending: PendingQuestion | None = None
         self.answer_code = NULL
-        """The answer the action's observation carries: Null unless a Yes or No came."""
+        """The answer the current action's observation carries: Null unless a Yes or No came during it."""
 
-    def start_action(self, t: float, question_id: int | None = None, text: str = "") -> None:
-        """A new action starts at ``t``, asking ``question_id`` or nothing; the last action's answer is forgotten."""
+    def start_action(self) -> None:
+        """A new action starts: the last action's answer is forgotten (an open question stays open)."""
         self.answer_code = NULL
-        if question_id is not None:
-            self.pending = PendingQuestion(int(question_id), text, float(t))
 
-    def schedule(self, answer: int, latency_s: float, action_end: float) -> None:
-        """The simulated operator will give ``answer`` after ``latency_s`` (at least a second, within the action)."""
+    def ask(self, t: float, question: PendingQuestion) -> PendingQuestion:
+        """Open ``question`` at ``t`` (its window set from ``t``); ValueError when one is open already."""
+        if self.pending is not None:
+            raise ValueError("a question is open already")
+        question.asked_t, question.expires_t = float(t), float(t) + self.window_s
+        self.pending = question
+        return question
+
+    def schedule(self, reply: Outcome, latency_s: float) -> None:
+        """The simulated operator gives ``reply`` after ``latency_s`` (at least a second); an
+        ``unavailable`` reply never arrives, and one due after the window is no answer."""
         p = self.pending
         if p is None:
             return
-        p.answer = int(answer)
-        p.due_t = min(p.asked_t + max(latency_s, 1.0), action_end) if answer != NULL else math.inf
+        p.reply = reply
+        p.due_t = math.inf if reply == "unavailable" else p.asked_t + max(latency_s, 1.0)
 
-    def due(self, t: float) -> int | None:
-        """The simulated answer that arrives by time ``t``, if one does."""
+    def due(self, t: float) -> Outcome | None:
+        """How the open question ends by time ``t``, if it does: the simulated reply once it has
+        arrived, or, once the window has closed, ``unavailable`` (a simulated operator who was not
+        there) or ``no_answer``."""
         p = self.pending
-        if p is not None and p.answer is not None and t >= p.due_t:
-            return p.answer
+        if p is None:
+            return None
+        if p.reply is not None and t >= p.due_t and p.due_t <= p.expires_t:
+            return p.reply
+        if t >= p.expires_t:
+            return "unavailable" if p.reply == "unavailable" else "no_answer"
         return None
 
-    def close(self, answer: int) -> PendingQuestion:
-        """The pending question gets ``answer`` (Yes, No or Null) and is closed."""
+    def close(self, outcome: Outcome) -> PendingQuestion:
+        """The open question ends with ``outcome``; a Yes or No joins the current action's observation."""
         p = self.pending
         if p is None:
             raise ValueError("no question is pending")
         self.pending = None
-        self.answer_code = int(answer)
+        code = OUTCOME_CODES[outcome]
+        if code != NULL:
+            self.answer_code = code
         return p

@@ -47,9 +47,12 @@ class BeliefTracker:
         """The drone reached ``node``."""
         self.belief = self.filter.arrive(model, self.belief, node)
 
-    def answer(self, model: HarpsModel, t: float, question: int, answer: int) -> BeliefSummary:
-        """The operator's Yes or No to ``question``."""
-        self.belief, report = self.filter.fuse_answer(model, self.belief, question, answer, self.rng)
+    def answer(
+        self, model: HarpsModel, t: float, question: int, answer: int, asked: np.ndarray | None = None
+    ) -> BeliefSummary:
+        """The operator's Yes or No to ``question``, about the particles ``asked`` when it was
+        asked (see :meth:`TargetFilter.fuse_answer`)."""
+        self.belief, report = self.filter.fuse_answer(model, self.belief, question, answer, self.rng, asked)
         return self.summary(t, "answer", report)
 
     def statement(self, model: HarpsModel, t: float, question: int, holds: bool, hedged: bool) -> BeliefSummary:

@@ -105,9 +105,12 @@ class Decisions:
         self.searches: list[Search] = []
         """Every planning step of the mission, in order (for ``harps bench``)."""
 
-    def next_plan(self, model: HarpsModel, belief: ParticleBelief, codebook_version: int, node: int) -> Plan:
+    def next_plan(
+        self, model: HarpsModel, belief: ParticleBelief, codebook_version: int, node: int, may_ask: bool = True
+    ) -> Plan:
         """The plan to act on now at ``node``: the baseline's move; or the forecast's plan for the
-        observation that came, else a new search."""
+        observation that came, else a new search (of the moves alone without ``may_ask``: a
+        question is still open; a forecast's plan may still ask, and the session drops it)."""
         if self.baseline is not None:
             action = model.flight_to(node, self.baseline.choose(model, belief, node))
             return Plan(action, SearchInfo.unsearched(action, model.n_actions), model, self.baseline.name)
@@ -116,7 +119,7 @@ class Decisions:
         if self.forecast is not None and self.observation is not None:
             plan = self.forecast.plan_for(self.observation, codebook_version)
         if plan is None:
-            plan = self.maker.plan_now(model, belief, self.rng)
+            plan = self.maker.plan_now(model, belief, self.rng, may_ask)
             info = plan.info
             self.searches.append(Search(int(info.simulations), int(info.model_steps), float(info.elapsed_s)))
         return plan
@@ -159,6 +162,22 @@ class Decisions:
         self.observation = int(observation)
 
 
+def _value(plan: Plan, node: int) -> float:
+    """The search's value of the action taken: of the move's best tried variant when the action
+    itself was not tried (a forecast's question dropped because one was still open); 0 without a search."""
+    info = plan.info
+    if not info.simulations:
+        return 0.0
+    value = float(info.values[plan.action])
+    if np.isfinite(value):
+        return value
+    groups = plan.model.action_groups
+    if groups is None:
+        return 0.0
+    tried = (groups == groups[plan.action]) & (info.visits > 0)
+    return float(np.max(info.values[tried])) if np.any(tried) else 0.0
+
+
 def decision_event(t: float, index: int, node: int, plan: Plan, codebook_version: int) -> Decision:
     """The log's record of a decision: the action, the search behind it and its best alternatives."""
     model, info = plan.model, plan.info
@@ -175,7 +194,7 @@ def decision_event(t: float, index: int, node: int, plan: Plan, codebook_version
         int(info.simulations),
         float(info.elapsed_s),
         int(info.tree_depth),
-        float(info.values[plan.action]) if info.simulations else 0.0,  # no search, no value estimate
+        _value(plan, node),
         top,
         [int(q) for q in model.offered],
         codebook_version,

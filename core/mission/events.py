@@ -182,6 +182,8 @@ class QuestionAsked(Event):
     text: str
     decision: int
     """The decision that asked it."""
+    expires_t: float
+    """Simulated second at which it stops waiting for an answer (the scenario's answer window)."""
 
 
 @dataclass(frozen=True)
@@ -195,20 +197,22 @@ class AnswerGiven(Event):
     text: str
     """The question."""
     answer: str
-    """yes, no or null."""
+    """How the question ended: yes, no, dont_know (the operator said so), no_answer (its window
+    closed first, or the trial ended) or unavailable (the simulated operator was not there)."""
     latency_s: float
-    """Simulated seconds from the question to the answer."""
+    """Simulated seconds from the question to the answer (or to the end of its window)."""
     relation: str
     label: str
     """The sketch asked about ("" for the mode question)."""
     truth_probability: float
-    """The question's relation model at the true target: for the accuracy metrics."""
+    """The question's relation model at the true target when it was asked (what the answer is
+    about): for the accuracy metrics."""
     label_probabilities: list[float]
     """All six relation models of the sketch (inside, near, north, south, east, west) at the
     true target, for the softmax accuracy's p_max; [] for the mode question."""
     target_x: float
     target_y: float
-    """The true target when the answer was given."""
+    """The true target when the question was asked."""
 
 
 @dataclass(frozen=True)

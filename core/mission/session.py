@@ -35,10 +35,10 @@ from harps.core.domain.geometry import bearing_deg
 from harps.core.domain.model import ROLLOUT_POLICIES, HarpsModel, observation
 from harps.core.domain.predictive import HARPS_SEARCH, DecisionMaker, PlannerKind
 from harps.core.domain.scenario import Scenario
-from harps.core.domain.sensors import ANSWER_NAMES, NO, NULL, YES
+from harps.core.domain.sensors import NO, NULL, YES
 from harps.core.domain.statements import Statement
 from harps.core.errors import SessionError, SettingError
-from harps.core.mission.asking import QuestionDesk
+from harps.core.mission.asking import OUTCOME_CODES, Outcome, PendingQuestion, QuestionDesk, outcome_phrase
 from harps.core.mission.belief_tracker import BeliefTracker
 from harps.core.mission.decisions import Anytime, Decisions, decision_event
 from harps.core.mission.events import (
@@ -177,7 +177,8 @@ class Session:
         )
         baseline = None if c.policy == "pomcp" else make_baseline(c.policy, self.streams["planner"], self.world)
         self.planning = Decisions(maker, self.streams["planner"], baseline, anytime)
-        self.desk = QuestionDesk()
+        self.desk = QuestionDesk(scenario.questions.answer_window_s)
+        self._last_question: tuple[str, float, Outcome] | None = None
         self.tally = Tally()
         self._cursor: FlightCursor | None = None
         self._started = False
@@ -200,8 +201,7 @@ class Session:
 
     @property
     def action_end(self) -> float | None:
-        """Simulated second at which the action under way ends (when an unanswered question
-        becomes Null); None between actions."""
+        """Simulated second at which the action under way ends; None between actions."""
         return None if self._cursor is None else self._cursor.end_t
 
     @property
@@ -214,6 +214,12 @@ class Session:
         """(question id, text, asked at) of the question awaiting an answer, or None."""
         p = self.desk.pending
         return None if p is None else (p.question_id, p.text, p.asked_t)
+
+    @property
+    def question_expires(self) -> float | None:
+        """Simulated second at which the open question's window closes (None when none is open)."""
+        p = self.desk.pending
+        return None if p is None else p.expires_t
 
     def question_truth(self, question_id: int) -> float:
         """The relation model of question ``question_id`` at the true target now (what a perfectly
@@ -298,25 +304,43 @@ class Session:
     def _decide(self) -> list[Event]:
         t = self.time
         node = self.world.drone_node
-        plan = self.planning.next_plan(self.model, self.belief, self.codebook.version, node)
+        plan = self.planning.next_plan(self.model, self.belief, self.codebook.version, node, self.desk.pending is None)
+        if self.desk.pending is not None and plan.model.parts(plan.action, node).question_id is not None:
+            # One question at a time: a forecast made while the question was open may still ask.
+            move = plan.model.move_action(node, plan.model.parts(plan.action, node).destination)
+            plan = replace(plan, action=move)
         self.model = plan.model
         events: list[Event] = [
             self.tracker.grid(t),
             decision_event(t, self.tally.decisions, node, plan, self.codebook.version),
         ]
         parts = plan.model.parts(plan.action, node)
-        text = "" if parts.question is None else parts.question.render()
-        self.desk.start_action(t, parts.question_id, text)
-        if parts.question_id is not None:
+        self.desk.start_action()
+        if parts.question_id is not None and self.desk.pending is None:
+            qid = int(parts.question_id)
+            q = self.codebook.questions()[qid]
+            text = q.render()
+            self.tracker.belief = self.belief.tagged()  # an answer is about the target as of now
+            x, y, _ = self._target_now()
+            truths = [] if q.label is None else self._label_truths(q.label)
+            asked = self.desk.ask(
+                t,
+                PendingQuestion(
+                    qid,
+                    text,
+                    asked_states=self.belief.states,
+                    truth=self._truth(qid),
+                    label_truths=truths,
+                    target=(x, y),
+                ),
+            )
             self.tally.questions += 1
-            events.append(QuestionAsked(t, int(parts.question_id), text, self.tally.decisions))
+            events.append(QuestionAsked(t, qid, text, self.tally.decisions, asked.expires_t))
+            if self.human is not None:
+                answer, latency = self.human.answer(asked.truth)  # judged on the target as asked
+                self.desk.schedule("unavailable" if answer == NULL else "yes" if answer == YES else "no", latency)
         self.tally.decisions += 1
-        reply = None
-        if parts.question_id is not None and self.human is not None:
-            reply = self.human.answer(self._truth(parts.question_id))  # judged on the target as asked
         self._cursor = FlightCursor(self.world.fly_to(parts.destination), t)
-        if reply is not None:
-            self.desk.schedule(reply[0], reply[1], self._cursor.end_t)
         # The next decision, planned while this action flies.
         self.planning.plan_ahead(plan, self.belief, self._cursor.end_t - t)
         return events
@@ -338,12 +362,12 @@ class Session:
             belief_event,
         ]
         if s.last and (flight.captured or flight.timed_out):
-            self._close_question(s.t, events)
+            if self.desk.pending is not None:  # the trial ends before the window: no answer came
+                events.extend(self._take_answer("no_answer", s.t))
             events.append(self._end("capture" if flight.captured else "timeout", s.t))
             return events
         events.extend(self._human_second(s.t))
         if s.last:
-            self._close_question(s.t, events)
             self.tracker.arrive(self.model, flight.destination)
             self.planning.observed(observation(int(flight.readings.max()), self.desk.answer_code))
             self._cursor = None
@@ -352,12 +376,12 @@ class Session:
     def _human_second(self, t: float) -> list[Event]:
         """What the simulated human does in this second."""
         events: list[Event] = []
-        h = self.human
-        if h is None:
-            return events
         due = self.desk.due(t)
         if due is not None:
             events.extend(self._take_answer(due, t))
+        h = self.human
+        if h is None:
+            return events
         if self.tells:
             x, y, mode = self._target_now()
             statement = h.statement(t, self.codebook, (x, y), mode == ROAD, self._label_truths)
@@ -369,37 +393,24 @@ class Session:
                 events.extend(self._take_sketch(sketch, t, "sim"))
         return events
 
-    def _close_question(self, t: float, events: list[Event]) -> None:
-        """At the end of the action: a question still unanswered is logged as Null."""
-        if self.desk.pending is not None:
-            events.extend(self._take_answer(NULL, t))
-
     # -- fusing what the human said ----------------------------------------------------------
 
-    def _take_answer(self, answer: int, t: float) -> list[Event]:
-        p = self.desk.close(answer)
+    def _take_answer(self, outcome: Outcome, t: float) -> list[Event]:
+        p = self.desk.close(outcome)
+        self._last_question = (p.text, t, outcome)
         q = self.codebook.questions()[p.question_id]
-        truths = [] if q.label is None else self._label_truths(q.label)
-        x, y, _ = self._target_now()
+        truth, truths, (x, y) = p.truth, p.label_truths, p.target
         events: list[Event] = [
             AnswerGiven(
-                t,
-                p.question_id,
-                p.text,
-                ANSWER_NAMES[answer],
-                t - p.asked_t,
-                q.relation,
-                q.label or "",
-                self._truth(p.question_id),
-                truths,
-                x,
-                y,
+                t, p.question_id, p.text, outcome, t - p.asked_t, q.relation, q.label or "", truth, truths, x, y
             )
-        ]
+        ]  # fmt: skip
+        answer = OUTCOME_CODES[outcome]
         if answer in (YES, NO):
             self.tally.answers += 1
-            # The answer is about the codebook it was asked under; a sketch since then renumbers nothing.
-            events.append(self.tracker.answer(self.model, t, p.question_id, answer))
+            # The answer is about the codebook it was asked under (a sketch since then renumbers
+            # nothing) and about the target when it was asked.
+            events.append(self.tracker.answer(self.model, t, p.question_id, answer, p.asked_states))
         return events
 
     def _take_statement(self, statement: Statement, t: float, source: str) -> list[Event]:
@@ -457,12 +468,21 @@ class Session:
         return self._take_statement(statement, self.time, "operator")
 
     def submit_answer(self, answer: int) -> list[Event]:
-        """The operator's Yes, No or Null to the pending question; :class:`SessionError` when none is pending."""
+        """The operator's Yes, No or don't know (Null) to the open question; :class:`SessionError`
+        when none is open."""
         if self.desk.pending is None:
-            raise SessionError("no question is waiting for an answer")
+            last = self._last_question
+            if last is None:
+                raise SessionError("no question is waiting for an answer")
+            text, closed_t, ended = last
+            raise SessionError(
+                f"no question is waiting for an answer: the last one ({text}) closed"
+                f" {max(0.0, self.time - closed_t):.0f} s ago ({outcome_phrase(ended)})"
+            )
         if answer not in (YES, NO, NULL):
             raise SessionError("answer yes, no or don't know")
-        return self._take_answer(int(answer), self.time)
+        outcome: Outcome = "yes" if answer == YES else "no" if answer == NO else "dont_know"
+        return self._take_answer(outcome, self.time)
 
     # -- the end -----------------------------------------------------------------------------
 

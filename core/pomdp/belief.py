@@ -31,6 +31,9 @@ class ParticleBelief:
     """One state per row."""
     weights: np.ndarray
     """Normalised, non-negative weights."""
+    ancestors: np.ndarray | None = None
+    """(n,) int64 when tracked (see :meth:`tagged`): the row, at the last tagging, of the particle
+    each one descends from; -1 for a particle drawn fresh since (depletion, reinvigoration)."""
 
     def __post_init__(self) -> None:
         if self.states.ndim != 2 or self.states.shape[0] == 0:
@@ -40,6 +43,19 @@ class ParticleBelief:
         total = float(self.weights.sum())
         if not np.isfinite(total) or abs(total - 1.0) > 1e-6 or bool(np.any(self.weights < 0)):
             raise BeliefError(f"weights must be non-negative and sum to 1 (sum {total})")
+        if self.ancestors is not None and self.ancestors.shape != self.weights.shape:
+            raise BeliefError(
+                f"ancestors of shape {self.ancestors.shape} do not match {self.states.shape[0]} particles"
+            )
+
+    def tagged(self) -> ParticleBelief:
+        """This belief with each particle's ancestor set to its own row: the updates that follow
+        keep track of which of these rows each later particle descends from."""
+        return ParticleBelief(self.states, self.weights, np.arange(self.n, dtype=np.int64))
+
+    def descended(self, rows: np.ndarray) -> np.ndarray | None:
+        """The ancestors of particles taken from ``rows`` of this belief (None when untracked)."""
+        return None if self.ancestors is None else self.ancestors[rows]
 
     @classmethod
     def uniform(cls, states: np.ndarray) -> ParticleBelief:
@@ -136,7 +152,7 @@ def systematic_resample(belief: ParticleBelief, rng: np.random.Generator, count:
     """``count`` (default: as many as now) equally weighted particles drawn systematically by weight."""
     n = belief.n if count is None else int(count)
     idx = systematic_indices(belief.weights, rng.random(), n)
-    return ParticleBelief(np.ascontiguousarray(belief.states[idx]), np.full(n, 1.0 / n))
+    return ParticleBelief(np.ascontiguousarray(belief.states[idx]), np.full(n, 1.0 / n), belief.descended(idx))
 
 
 def predict(model: GenerativeModel, belief: ParticleBelief, action: int, rng: np.random.Generator) -> np.ndarray:
@@ -200,7 +216,10 @@ def posterior(
             states, weights = fresh
             reinvigorated = int(len(states))
         total = float(weights.sum())
-    result = ParticleBelief(states, weights / total)
+    ancestors = belief.ancestors
+    if reinvigorated and ancestors is not None:
+        ancestors = np.full(len(states), -1, dtype=np.int64)
+    result = ParticleBelief(states, weights / total, ancestors)
     ess = result.ess()
     # Recovery may bring a different number of candidates: resample back to the belief's size.
     resampled = ess < config.resample_threshold * result.n or result.n != belief.n
@@ -229,8 +248,12 @@ def _mix_in(
     fresh, lik = proposals
     picks = systematic_indices(lik / lik.sum(), rng.random(), k)
     states = belief.states.copy()
-    states[rng.choice(belief.n, size=k, replace=False)] = fresh[picks]
-    return ParticleBelief(states, belief.weights), k
+    replaced = rng.choice(belief.n, size=k, replace=False)
+    states[replaced] = fresh[picks]
+    ancestors = None if belief.ancestors is None else belief.ancestors.copy()
+    if ancestors is not None:
+        ancestors[replaced] = -1
+    return ParticleBelief(states, belief.weights, ancestors), k
 
 
 class BootstrapFilter:

@@ -413,7 +413,7 @@ class POMCP:
                 f"{self.model.name}: the search produced non-finite action values (NaN or infinite rewards?)"
             )
         kept = None
-        if paired:
+        if paired and default_action is not None:
             kept = self._default_group(int(default_action), sweep_returns[: sweep_state[2]], root_legal)
         action = self._choose(visits, values, kept)
         return action, SearchInfo(

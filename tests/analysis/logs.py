@@ -47,7 +47,7 @@ CAPTURE_T = 42
 
 
 def _q(t: float, qid: int, text: str, decision: int) -> QuestionAsked:
-    return QuestionAsked(t, qid, text, decision)
+    return QuestionAsked(t, qid, text, decision, t + 15.0)
 
 
 def trial_events(end: TrialEnded | None = None) -> list[Event]:
@@ -162,7 +162,7 @@ def trial_events(end: TrialEnded | None = None) -> list[Event]:
             BeliefGrid(20.0, 2, 2, 500.0, [0.4, 0.3, 0.2, 0.1]),
         ],
         21: [_q(21.0, 0, "Is the target on a road?", 1)],
-        23: [AnswerGiven(23.0, 0, "Is the target on a road?", "null", 2.0, "road", "", 0.0, [], 140.0, 50.0)],
+        23: [AnswerGiven(23.0, 0, "Is the target on a road?", "no_answer", 2.0, "road", "", 0.0, [], 140.0, 50.0)],
         25: [_q(25.0, 0, "Is the target on a road?", 1)],
         30: [AnswerGiven(30.0, 0, "Is the target on a road?", "yes", 5.0, "road", "", 0.0, [], 140.0, 50.0)],
         35: [

@@ -25,7 +25,7 @@ def test_counts_capture_and_rates(frames) -> None:
     m = trial_metrics(frames)
     assert (m["session"], m["seed"], m["mode"], m["human"], m["planner"]) == ("trial", 7, "both", "sim", "predictive")
     assert m["captured"] and m["time_to_capture_s"] == 42.0 and m["duration_s"] == 42.0 and m["reason"] == "capture"
-    assert (m["decisions"], m["questions"], m["answers"], m["nulls"], m["statements"], m["sketches"]) == (
+    assert (m["decisions"], m["questions"], m["answers"], m["no_answer"], m["statements"], m["sketches"]) == (
         2,
         4,
         3,

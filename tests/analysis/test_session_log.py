@@ -61,7 +61,7 @@ def test_columns_get_the_schema_dtypes_and_lists_stay_lists(trial) -> None:
     answers = trial["harps/answer"]
     assert answers["label_probabilities"].dtype == object
     assert answers["label_probabilities"].iloc[0] == [0.1, 0.3, 0.6, 0.0, 0.2, 0.1]
-    assert list(answers["answer"]) == ["yes", "no", "null", "yes"]
+    assert list(answers["answer"]) == ["yes", "no", "no_answer", "yes"]
     sketch = trial["harps/sketch"]
     assert list(sketch["label"]) == ["Pond", "Barn"]
     assert np.isnan(sketch["speed_factor"].iloc[0]) and sketch["speed_factor"].iloc[1] == 0.5

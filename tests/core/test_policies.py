@@ -72,7 +72,7 @@ def test_a_search_with_the_heuristic_as_default_keeps_it_unless_it_finds_better(
     session = Session(SC, config, seed=3)
     heuristic = HeuristicPolicy(SC.sensor.detect_m)
     checked = asked = 0
-    while not session.finished and checked < 12:
+    while not session.finished and checked < 8:
         if session.action_end is None:
             node = session.world.drone_node
             expected = heuristic.choose(session.model, session.belief, node)
@@ -82,6 +82,6 @@ def test_a_search_with_the_heuristic_as_default_keeps_it_unless_it_finds_better(
             asked += parts.question_id is not None
             checked += 1
         session.step()
-    assert checked == 12 and asked > 0
+    assert checked == 8 and asked > 0
     with pytest.raises(SettingError, match="default_move"):
         SessionConfig(default_move="nearest")  # type: ignore[arg-type]

@@ -66,7 +66,7 @@ SAMPLES = [
         1,
         100,
     ),
-    QuestionAsked(1.0, 7, "Is the target North of Pond?", 0),
+    QuestionAsked(1.0, 7, "Is the target North of Pond?", 0, 16.0),
     AnswerGiven(
         3.0,
         7,

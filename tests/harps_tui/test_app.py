@@ -117,6 +117,8 @@ async def test_statement_accepted_and_rejected_keeps_the_text(tmp_path: Path) ->
 
 async def test_question_answered_by_key_and_one_left_to_time_out(tmp_path: Path) -> None:
     app = console_app(tmp_path / "s.mcap")
+    bells: list[float] = []
+    app.bell = lambda: bells.append(app.live.t)  # type: ignore[method-assign]
     async with app.run_test(size=(160, 50)) as pilot:
         await type_line(pilot, POND)
         await pilot.press("escape")
@@ -125,10 +127,19 @@ async def test_question_answered_by_key_and_one_left_to_time_out(tmp_path: Path)
             if app.live.pending is not None:
                 break
         await pilot.pause()
-        assert "ROBOT ASKS" in str(app.query_one("#question").render())
+        panel = app.query_one("#question")
+        assert "ROBOT ASKS" in str(panel.render()) and panel.has_class("-asking")
+        assert len(bells) == 1  # the question arrived with a bell
+        app.step_seconds(1)
+        assert len(bells) == 1  # ... once, not every redraw
+        window = app.live.scenario.questions.answer_window_s
+        pending = app.live.pending
+        assert pending is not None and app.live.view.question_expires == pending[2] + window
         await pilot.press("y")
         assert app.live.pending is None
-        for _ in range(120):  # the next question is not answered: it becomes Null when the action ends
+        app.refresh_views()
+        assert not panel.has_class("-asking")
+        for _ in range(120):  # the next question is not answered: its window closes with no answer
             app.step_seconds(1)
             if app.live.pending is not None:
                 break
@@ -137,7 +148,7 @@ async def test_question_answered_by_key_and_one_left_to_time_out(tmp_path: Path)
             app.step_seconds(1)
         await pilot.pause()
     answers = frames(app)["harps/answer"]
-    assert answers["answer"].tolist()[:2] == ["yes", "null"]
+    assert answers["answer"].tolist()[:2] == ["yes", "no_answer"]
 
 
 async def test_camera_switch_by_key_and_command_is_logged(tmp_path: Path) -> None:

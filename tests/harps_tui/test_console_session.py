@@ -84,7 +84,7 @@ def test_questions_are_answered_or_time_out_as_null(tmp_path: Path) -> None:
         view = live.view
         if view.pending is not None and answered < 2:
             assert view.pending[1].startswith("Is the target")
-            assert view.action_end is not None and view.action_end >= view.t
+            assert view.question_expires is not None and view.question_expires >= view.t
             assert live.execute("n").ok
             answered += 1
         if live.finished:
@@ -92,7 +92,7 @@ def test_questions_are_answered_or_time_out_as_null(tmp_path: Path) -> None:
     live.close()
     answers = load_session(tmp_path / "c.mcap")["harps/answer"]
     assert answers["answer"].tolist()[:2] == ["no", "no"]
-    timed_out = int((answers["answer"] == "null").sum())
+    timed_out = int((answers["answer"] == "no_answer").sum())
     assert len(answers) >= 3 and timed_out == len(answers) - 2  # the later questions were never answered
 
 
