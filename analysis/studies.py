@@ -398,7 +398,7 @@ def write_report(study: Study, results: list[dict[str, Any]], out_dir: Path, com
                 "control_rate": c.rate_b,
                 "test": c.test,
                 "p": c.p,
-                "p_binomial": c.p_binomial,
+                "p_binomial": _finite(c.p_binomial),
                 "arm_only": c.a_only,
                 "control_only": c.b_only,
                 "p_time_to_capture": None if not math.isfinite(t) else t,

@@ -21,9 +21,11 @@ Parsing needs only the codebook's labels (for statements) and never touches the 
 
 from __future__ import annotations
 
+import difflib
 import math
 import re
 from dataclasses import dataclass
+from typing import Literal
 
 from harps.core.domain.codebook import parse_speed
 from harps.core.domain.sensors import NO, NULL, YES
@@ -152,15 +154,16 @@ VERBS = (
     "quit",
 )
 """First words of the commands, for completion and for "did you mean"."""
-_POINT = re.compile(r"^\(?(-?[0-9]*\.?[0-9]+)\s*,\s*(-?[0-9]*\.?[0-9]+)\)?$")
+_NUMBER = r"[-+]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][-+]?[0-9]+)?"
+"""A number as every command writes it: decimal, with an optional exponent (no inf, nan or 1_000)."""
+_POINT = re.compile(rf"^\(?({_NUMBER})\s*,\s*({_NUMBER})\)?$")
 SKETCH_EXAMPLE = "sketch Pond 120,340 180,360 200,300 [slow|fast|impassable|speed=0.5]"
 
 
 def _number(word: str, what: str) -> float:
-    try:
-        value = float(word)
-    except ValueError:
-        raise CommandError(f"{what}: expected a number, got {word!r}") from None
+    if re.fullmatch(_NUMBER, word) is None:
+        raise CommandError(f"{what}: expected a number, got {word!r}")
+    value = float(word)
     if not math.isfinite(value):
         raise CommandError(f"{what}: expected a finite number, got {word!r}")
     return value
@@ -198,7 +201,7 @@ def _parse_sketch(rest: str) -> SketchCommand:
     for w in words[first_point:]:
         m = _POINT.match(w)
         if m and not tail:
-            points.append((float(m.group(1)), float(m.group(2))))
+            points.append((_number(m.group(1), "vertex x"), _number(m.group(2), "vertex y")))
         else:
             tail.append(w)
     if len(tail) > 1:
@@ -284,8 +287,31 @@ def parse_command(text: str, labels: tuple[str, ...], cameras: int) -> Command:
         if rest:
             raise CommandError(f"'{verb}' takes nothing after it")
         return simple[verb]
-    near = [v for v in VERBS if v.startswith(verb[:1])][:4] or list(VERBS[:6])
-    raise CommandError(f"unknown command {verb!r}; did you mean: {', '.join(near)}? ('help' lists them all)")
+    if any(word in _RELATION_WORDS for word in lower.split()):
+        raise CommandError(f"unknown command {verb!r}: a statement starts with 'target is', e.g. 'target is {lower}'")
+    # Only words of some length are close to anything: one-letter answers would match every short slip.
+    near = difflib.get_close_matches(verb, [v for v in VERBS if len(v) > 1], n=3, cutoff=0.7)
+    if near:
+        raise CommandError(f"unknown command {verb!r}; did you mean {' or '.join(repr(v) for v in near)}?")
+    raise CommandError(f"unknown command {verb!r} ('help' lists them all)")
+
+
+_RELATION_WORDS = frozenset(("north", "south", "east", "west", "inside", "in", "near", "on", "off", "road"))
+"""Words that say a line was meant as a statement without its 'target is'."""
+
+
+def line_kind(text: str) -> Literal["statement", "answer", "drawing", "other"]:
+    """What a line is meant to do, judged by its first word alone (before it is parsed), so a
+    mode that forbids it can say so even when the rest of the line is wrong too."""
+    line = " ".join(text.split()).casefold()
+    verb = line.partition(" ")[0]
+    if line in ANSWER_WORDS:
+        return "answer"
+    if verb in ("target", "the", "target's") or line.startswith("target"):
+        return "statement"
+    if verb in ("sketch", "v", "done", "undo", "cancel"):
+        return "drawing"
+    return "other"
 
 
 _RELATION_PHRASES = ("north of", "south of", "east of", "west of", "inside", "near", "on the road", "off the road")
@@ -295,7 +321,8 @@ def complete(text: str, labels: tuple[str, ...]) -> str | None:
     """The whole line ``text`` probably grows into (for the input's inline suggestion), or None.
 
     Completes command words, ``target is [not] <relation>`` phrases and sketch labels after a
-    relation or after ``done``. Matching ignores case; the suggestion keeps what was typed.
+    relation (never after ``done``, which needs a new label). Matching ignores case; the
+    suggestion keeps what was typed.
     """
     if not text or text.endswith("  "):
         return None
@@ -327,8 +354,6 @@ def complete(text: str, labels: tuple[str, ...]) -> str | None:
                 typed = rest[len(phrase) + 1 :]
                 return _complete_label(text, typed, labels)
         return None
-    if lower.startswith("done "):
-        return _complete_label(text, lower[5:], labels)
     return None
 
 

@@ -39,6 +39,7 @@ from harps.commands import (
     UndoCommand,
     VertexCommand,
     ViewCommand,
+    line_kind,
     parse_command,
 )
 from harps.core.domain.codebook import make_sketch
@@ -352,6 +353,7 @@ class ConsoleSession:
         """Parse and carry out one line; it and the reply are logged."""
         with self.lock:
             try:
+                self._check_mode(line_kind(text))
                 command = parse_command(text, self.labels, len(self.scenario.cameras))
                 message, events = self._carry_out(command)
                 reply = Reply(True, message, command)
@@ -368,6 +370,17 @@ class ConsoleSession:
             self._write(events)
             self._publish()
             return reply
+
+    def _check_mode(self, kind: str) -> None:
+        """Refuse, naming the mode, what this mode does not let the operator do (before the line is
+        parsed: a statement about an unknown sketch in robot mode is refused for the mode)."""
+        s, mode = self.session, self.config.mode
+        if kind == "drawing" and not s.may_sketch:
+            raise SessionError(f"sketches are not part of {mode!r} mode")
+        if kind == "statement" and not s.tells:
+            raise SessionError(f"statements are not part of {mode!r} mode: the robot takes no volunteered information")
+        if kind == "answer" and not s.asks:
+            raise SessionError(f"questions are not part of {mode!r} mode: the robot asks nothing to answer")
 
     def _carry_out(self, command: Command) -> tuple[str, list[Event]]:
         """What ``command`` does: (the reply, the session's events). Raises with what to do instead."""
@@ -409,6 +422,8 @@ class ConsoleSession:
             self._log(CameraSwitched(self.t, command.index, name))
             return f"camera {command.index}: {name}", []
         if isinstance(command, ClockCommand):
+            if self.session.finished:
+                raise SessionError("the trial is over: the clock has stopped for good")
             if command.action == "pause":
                 self._paused = True
             elif command.action == "resume":

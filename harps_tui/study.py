@@ -112,16 +112,25 @@ def run_study(args: argparse.Namespace, usage_error: type[Exception]) -> int:
         out_console.print(
             f"{c['arm']} vs {c['control']}: {c['rate']:.2f} vs {c['control_rate']:.2f}, "
             f"McNemar p = {c['p']:.2g} ({c['arm_only']} vs {c['control_only']} discordant), "
-            f"binomial p = {c['p_binomial']:.2g}"
+            + (
+                f"binomial p = {c['p_binomial']:.2g}"
+                if c["p_binomial"] is not None
+                else "no binomial test (the control's rate is 0 or 1)"
+            ),
+            markup=False,
         )
     if report["baselines"]:
         b = report["baselines"]
         gap, (lo, hi) = b["gap_closure"], b["gap_closure_ci"]
-        closes = "no gap to close" if gap is None else f"{gap:.2f} (95% CI {lo:.2f}-{hi:.2f})"
+        rates = f"random ({b['rates']['random']:.2f}) to clairvoyant ({b['rates']['clairvoyant']:.2f})"
+        closes = (
+            f"random and clairvoyant captured at the same rate: no gap to close ({b['trials']} seeds)"
+            if gap is None
+            else f"{b['alone']} closes {gap:.2f} (95% CI {lo:.2f}-{hi:.2f}) of the gap from {rates}"
+            f" over {b['trials']} seeds"
+        )
         out_console.print(
-            f"{b['alone']} closes {closes} of the gap from random "
-            f"({b['rates']['random']:.2f}) to clairvoyant ({b['rates']['clairvoyant']:.2f}) over {b['trials']} seeds"
-            + (f"; arms above the bound: {', '.join(b['above_bound'])}" if b["above_bound"] else ""),
+            closes + (f"; arms above the bound: {', '.join(b['above_bound'])}" if b["above_bound"] else ""),
             markup=False,
         )
     if report["trend"]:

@@ -83,10 +83,10 @@ class Statement:
 
 
 def _suggest(word: str, choices: list[str], n: int = 3) -> str:
-    """The choices nearest to ``word`` ignoring case (or the first few when none is near)."""
+    """The choices near ``word`` ignoring case, or "" when none is."""
     folded = {c.casefold(): c for c in choices}
-    near = difflib.get_close_matches(word.casefold(), list(folded), n=n, cutoff=0.5)
-    return ", ".join(folded[c] for c in near) if near else ", ".join(choices[:8])
+    near = difflib.get_close_matches(word.casefold(), list(folded), n=n, cutoff=0.6)
+    return ", ".join(folded[c] for c in near)
 
 
 def _relation_words() -> list[str]:
@@ -136,7 +136,9 @@ def parse_statement(text: str, labels: tuple[str, ...] | list[str]) -> Statement
     by_label = {normalise_label(label).casefold(): normalise_label(label) for label in labels}
     matches = sorted((k for k in RELATION_ALIASES if rest[: len(k)] == k), key=len, reverse=True)
     if not matches:
-        raise StatementError(f"unknown relation {words[i]!r}; did you mean: {_suggest(rest[0], _relation_words())}?")
+        near = _suggest(rest[0], _relation_words())
+        hint = f"did you mean: {near}?" if near else f"relations: {', '.join(_relation_words())}"
+        raise StatementError(f"unknown relation {words[i]!r}; {hint}")
     for phrase in matches:  # longest alias first; the first one followed by a known label wins
         label_text = " ".join(words[i + len(phrase) :])
         if not label_text:
@@ -149,6 +151,14 @@ def parse_statement(text: str, labels: tuple[str, ...] | list[str]) -> Statement
         raise StatementError(f"name a sketch after {' '.join(matches[0])!r}, e.g. 'Target is north of Pond'")
     if not by_label:
         raise StatementError(f"no sketch called {label_text!r}: there are no sketches yet; sketch the landmark first")
+    first, joined, second = label_text.partition(" and ")
+    if joined:
+        raise StatementError(
+            f"one statement at a time: say 'target is {' '.join(matches[0])} {first}', then the part after 'and'"
+        )
+    known = sorted(by_label.values(), key=str.casefold)
+    near = _suggest(label_text, known)
     raise StatementError(
-        f"no sketch called {label_text!r}; nearest: {_suggest(label_text, sorted(by_label.values(), key=str.casefold))}"
+        f"no sketch called {label_text!r}; "
+        + (f"nearest: {near}" if near else f"the sketches are {', '.join(known[:8])}")
     )

@@ -85,14 +85,12 @@ def parse_rating(text: str, item: SurveyItem) -> float | None:
     word = text.strip().casefold()
     if item.allows_na and word in ("na", "n/a", "not applicable", "-"):
         return None
-    try:
-        value = float(word)
-    except ValueError:
-        allowed = f"0 to {SCALE_MAX}" + (" or na" if item.allows_na else "")
-        raise RatingError(f"rate {item.scale} {allowed}, got {text!r}") from None
-    if not (math.isfinite(value) and 0 <= value <= SCALE_MAX):
-        raise RatingError(f"a rating lies between 0 and {SCALE_MAX}, got {text!r}")
-    return value
+    allowed = f"a whole number from 0 ({item.low}) to {SCALE_MAX} ({item.high})" + (
+        ", or na if it does not apply" if item.allows_na else ""
+    )
+    if not (word.isascii() and word.isdecimal() and 0 <= int(word) <= SCALE_MAX):
+        raise RatingError(f"{item.text} Answer {allowed}; got {text.strip()!r}")
+    return float(int(word))
 
 
 def score_values(rows: Iterable[tuple[str, str, float | None]]) -> dict[str, float]:

@@ -82,13 +82,21 @@ def test_statements_answers_cameras_clock_and_views() -> None:
         ("cam x", "which camera"),
         ("speed 0", "above 0"),
         ("speed 1000", "at most 64"),
-        ("speed nan", "finite"),
+        ("speed nan", "expected a number, got 'nan'"),
+        ("v inf 3", "expected a number, got 'inf'"),
+        ("v 1_000 3", "expected a number, got '1_000'"),
+        ("v 1e999 3", "expected a finite number"),
+        ("sketch Pond 1e999,1 2,2 3,3", "expected a finite number"),
         ("pause now", "takes nothing after it"),
         ("cam ²", "which camera"),
         ("cam " + "9" * 5000, "which camera"),
         ("sketch Pond 150;300 200,300 250,200", "'150;300' is not a vertex"),
-        ("sketch Pond 10.,20 30,40 50,10", "'10.,20' is not a vertex"),
-        ("skech Pond 1,1 2,2 3,1", "unknown command 'skech'; did you mean: sketch"),
+        ("sketch Pond 1..2,20 30,40 50,10", "'1..2,20' is not a vertex"),
+        ("skech Pond 1,1 2,2 3,1", "unknown command 'skech'; did you mean 'sketch'?"),
+        ("on the river", "a statement starts with 'target is', e.g. 'target is on the river'"),
+        ("xyzzy", "unknown command 'xyzzy' ('help' lists them all)"),
+        ("target is north of Pond and east of big Rock", "one statement at a time: say 'target is north of Pond'"),
+        ("target is north of Zebra", "no sketch called 'Zebra'; the sketches are"),
     ],
 )
 def test_mistakes_say_what_to_type(text: str, message: str) -> None:
@@ -97,11 +105,17 @@ def test_mistakes_say_what_to_type(text: str, message: str) -> None:
     assert message in str(err.value)
 
 
+def test_numbers_read_the_same_in_vertices_sketches_and_speeds() -> None:
+    assert parse("v 1e3 5.") == VertexCommand(1000.0, 5.0)
+    assert parse("sketch Pond 1e2,1 2.,2 .5,3").points == ((100.0, 1.0), (2.0, 2.0), (0.5, 3.0))
+    assert parse("speed 2e0") == ClockCommand("speed", 2.0)
+
+
 def test_completion_of_commands_relations_and_labels() -> None:
     assert complete("sk", LABELS) == "sketch"
     assert complete("target is no", LABELS) == "target is north of"
     assert complete("target is not so", LABELS) == "target is not south of"
     assert complete("Target is north of bi", LABELS) == "Target is north of big Rock"  # keeps what was typed
-    assert complete("done Po", LABELS) == "done Pond"
+    assert complete("done Po", LABELS) is None  # done needs a new label: offering a taken one misleads
     assert complete("target is on", LABELS) == "target is on the road"
     assert complete("zzz", LABELS) is None and complete("", LABELS) is None

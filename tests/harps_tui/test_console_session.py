@@ -109,10 +109,15 @@ def test_survey_items_ratings_and_scores(tmp_path: Path) -> None:
     assert len(RTLX_ITEMS) == 6 and len(MDMT_ITEMS) == 8
     assert {i.scale for i in MDMT_ITEMS} == {"reliable", "capable"}
     assert parse_rating("na", MDMT_ITEMS[0]) is None and parse_rating("6", RTLX_ITEMS[0]) == 6.0
-    with pytest.raises(RatingError, match="0 to 7, got 'na'"):
+    with pytest.raises(
+        RatingError, match=r"^Mental demand: .* whole number from 0 \(very low\) to 7 \(very high\); got 'na'"
+    ):
         parse_rating("na", RTLX_ITEMS[0])
-    with pytest.raises(RatingError, match="between 0 and 7"):
+    with pytest.raises(RatingError, match=r"to 7 \(very\), or na if it does not apply; got '9'"):
         parse_rating("9", MDMT_ITEMS[0])
+    for bad in ("3.5", "-1", "1e0", "７"):  # ratings are whole points of the scale; a fullwidth 7 is no ASCII digit
+        with pytest.raises(RatingError, match="whole number"):
+            parse_rating(bad, RTLX_ITEMS[1])
     values: list[float | None] = [3, 1, 4, 2, 3, 2, 5, 5, 6, None, 5, 5, 4, None]
     answers = list(zip(SURVEY_ITEMS, values, strict=True))
     assert scores(answers) == pytest.approx(
@@ -174,3 +179,30 @@ def test_the_log_says_how_the_console_planned(tmp_path: Path) -> None:
         path = tmp_path / f"{anytime}.mcap"
         ConsoleSession(spec.load(), spec, path, start_ns=0, anytime=anytime, sims_cap=5000).close()
         assert load_session(path)["session"]["config"].iloc[0]["planning"] == expected
+
+
+def test_a_mode_refuses_by_name_before_anything_else_is_checked(tmp_path: Path) -> None:
+    live = console(tmp_path, mode="robot")
+    refusals = {
+        "v 10 10": "sketches are not part of 'robot' mode",
+        "sketch A 10,10 50,10 50,50": "sketches are not part of 'robot' mode",
+        "target is north of Nowhere": "statements are not part of 'robot' mode",
+        "y": "questions are not part of 'robot' mode",
+    }
+    for line, message in refusals.items():
+        reply = live.execute(line)
+        assert not reply.ok and message in reply.message, (line, reply.message)
+    passive = console(tmp_path / "p", mode="passive")
+    assert "questions are not part of 'passive' mode" in passive.execute("d").message
+    live.close()
+    passive.close()
+
+
+def test_the_clock_commands_are_refused_once_the_trial_is_over(tmp_path: Path) -> None:
+    live = console(tmp_path)
+    live.run_for(2000)
+    assert live.finished
+    for line in ("resume", "pause", "speed 4"):
+        reply = live.execute(line)
+        assert not reply.ok and "the trial is over: the clock has stopped" in reply.message
+    live.close()

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 import pytest
@@ -77,3 +78,19 @@ async def test_a_study_trial_replays_and_the_folder_analyses(tmp_path: Path, cap
         "active (sim)", "passive (sim)", "both (sim)", "robot",
         "clairvoyant (baseline)", "heuristic (baseline)", "random (baseline)",
     ]  # fmt: skip
+
+
+def test_a_control_that_always_or_never_captured_gives_no_nan(tmp_path: Path, capsys) -> None:
+    """One trial per arm: every control's rate is 0 or 1, where the binomial test is undefined."""
+
+    def strict(constant: str) -> None:
+        raise AssertionError(f"{constant} in the JSON report")
+
+    quick = ["--trials", "1", "--sims", "30", "--particles", "300", "--workers", "1", "--out", str(tmp_path)]
+    assert main(["study", "human", *quick, "--json"]) == 0
+    report = json.loads(capsys.readouterr().out.strip().splitlines()[-1], parse_constant=strict)
+    assert all(c["p_binomial"] is None for c in report["comparisons"])
+    assert main(["study", "human", *quick]) == 0
+    out = " ".join(capsys.readouterr().out.split())  # the table wraps at the terminal's width
+    assert not re.search(r"\bnan\b", out) and "no binomial test (the control's rate is 0 or 1)" in out
+    assert "random and clairvoyant captured at the same rate: no gap to close" in out
