@@ -42,8 +42,8 @@ from harps.core.mission.trial import TrialSpec
 from harps.live import ConsoleSession, ConsoleView, Reply
 from harps.map_render import MapPainter, MapState, heat_cells
 from harps.panels import feed_text, question_text, status_text, telemetry_text
-from harps.screens import HelpScreen, ResultScreen, SurveyScreen
-from harps.widgets import CanvasView, CommandLine, MapView, Panel, set_titles
+from harps.screens import ConfirmQuitScreen, HelpScreen, ResultScreen, SurveyScreen
+from harps.widgets import CanvasView, CommandLine, MapView, Panel, TooSmall, apply_size_classes, set_titles
 
 TICK_S = 0.1
 """Wall seconds between clock ticks."""
@@ -51,8 +51,6 @@ MAX_BATCH = 8
 """Most simulated seconds one worker batch steps (a fast clock catches up in batches)."""
 HEAT_INTERVAL_S = 2.0
 """Default wall seconds between heatmap recomputations: a full repaint is 20-70 KB, so 1-2 Hz at most over SSH."""
-COMPACT_WIDTH, COMPACT_HEIGHT = 120, 36
-"""Below either, the compact layout (80x24 must work)."""
 
 
 @dataclass
@@ -89,7 +87,7 @@ class HarpsApp(App[None]):
     TITLE = "HARPS"
     CSS_PATH = "harps.tcss"
     BINDINGS = [
-        Binding("ctrl+q", "quit_session", "quit", priority=True),
+        Binding("ctrl+q,ctrl+c", "ask_to_quit", "quit", priority=True),
         Binding("f1", "help", "help"),
         Binding("question_mark", "help", "help", show=False),
     ]
@@ -138,6 +136,7 @@ class HarpsApp(App[None]):
         yield Panel(id="feed", wrap=False)
         yield Panel(id="reply")
         yield CommandLine(lambda: self.live.labels, id="command")
+        yield TooSmall(id="too-small")
 
     def on_mount(self) -> None:
         for widget_id, title in (
@@ -168,8 +167,8 @@ class HarpsApp(App[None]):
 
     def _apply_layout(self, size: Size | None = None) -> None:
         size = size or self.size  # during a resize event, self.size is still the old size
-        compact = size.width < COMPACT_WIDTH or size.height < COMPACT_HEIGHT
-        self.main_screen.set_class(compact, "-compact")
+        state = "The mission is over." if self.live.finished else "The mission keeps running; Ctrl+Q ends it."
+        apply_size_classes(self.main_screen, size, state)
 
     def get_system_commands(self, screen: Screen) -> Iterable[SystemCommand]:
         yield from super().get_system_commands(screen)
@@ -437,6 +436,16 @@ class HarpsApp(App[None]):
 
     def action_toggle_pause(self) -> None:
         self.run_line("toggle")  # decided when carried out: two presses during a step pause and resume
+
+    def action_ask_to_quit(self) -> None:
+        """Ctrl+Q or Ctrl+C: during a mission, ask first (a slip of the hand would end a trial);
+        once it is over, leave."""
+        if self._quitting or isinstance(self.screen, ConfirmQuitScreen):
+            return
+        if self.live.finished:
+            self.action_quit_session()
+            return
+        self.push_screen(ConfirmQuitScreen(), lambda end: self.action_quit_session() if end else None)
 
     def action_quit_session(self) -> None:
         """End the trial and leave, once the lines typed before are done (a worker closes the log)."""

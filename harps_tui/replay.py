@@ -27,7 +27,7 @@ from harps.core.domain.scenario import Scenario, load_scenario
 from harps.core.errors import HarpsError
 from harps.map_render import MapPainter, MapState, grid_cells
 from harps.recording_view import Recording
-from harps.widgets import CanvasView, Panel, set_titles
+from harps.widgets import CanvasView, Panel, TooSmall, apply_size_classes, set_titles
 
 SPEEDS = (0.25, 0.5, 1.0, 2.0, 4.0, 8.0, 16.0, 32.0, 64.0)
 TICK_S = 0.1
@@ -110,6 +110,7 @@ class ReplayApp(App[None]):
                 yield CanvasView(id="camera")
                 yield Panel(id="history", wrap=False)
         yield Timeline(self.recording, id="timeline")
+        yield TooSmall(id="too-small")
 
     def on_mount(self) -> None:
         self.screen_stack[0].add_class("-replay")
@@ -136,8 +137,7 @@ class ReplayApp(App[None]):
         self.redraw()
 
     def on_resize(self, event: Resize) -> None:
-        compact = event.size.width < 120 or event.size.height < 36
-        self.screen_stack[0].set_class(compact, "-compact")
+        apply_size_classes(self.screen_stack[0], event.size, "The replay keeps its place; q quits.")
         self.call_after_refresh(self.redraw)
 
     # -- time ----------------------------------------------------------------------------------

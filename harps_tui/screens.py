@@ -37,7 +37,7 @@ KEY_HELP: tuple[tuple[str, str], ...] = (
     ("y n d", "answer the question"),
     ("h / p", "heatmap on/off / pause or resume"),
     ("up / down (command line)", "recall earlier commands; right arrow accepts a completion"),
-    ("? / F1", "this help;  ctrl+p: command palette;  ctrl+q: quit"),
+    ("? / F1", "this help;  ctrl+p: command palette;  ctrl+q or ctrl+c: quit (asks first during a mission)"),
 )
 
 
@@ -71,6 +71,30 @@ class HelpScreen(ModalScreen[None]):
 
     def action_dismiss(self) -> None:  # type: ignore[override]
         self.dismiss(None)
+
+
+class ConfirmQuitScreen(ModalScreen[bool]):
+    """Ask before a key ends a running mission: y ends it, n or Esc keeps flying."""
+
+    BINDINGS = [
+        Binding("y,enter", "answer(True)", "end the mission"),
+        Binding("n,escape", "answer(False)", "keep flying"),
+    ]
+    DEFAULT_CSS = """
+    ConfirmQuitScreen { align: center middle; }
+    ConfirmQuitScreen > Vertical { width: 56; height: auto; border: heavy $warning; padding: 1 2;
+                                   background: $surface; }
+    """
+
+    def compose(self) -> ComposeResult:
+        with Vertical():
+            yield Static(Text("End the mission now?", style="bold"))
+            yield Static(
+                Text("\nThe trial is logged as stopped and the console closes.\n\n[y] end it    [n] / Esc keep flying")
+            )
+
+    def action_answer(self, end: bool) -> None:
+        self.dismiss(end)
 
 
 class ResultScreen(ModalScreen[None]):

@@ -291,3 +291,35 @@ class Panel(Widget):
         for line in lines:
             line.truncate(width, overflow="ellipsis")
         return Text("\n").join(lines)
+
+
+MIN_WIDTH, MIN_HEIGHT = 80, 24
+"""The smallest terminal the layouts are made for: below it a notice replaces them."""
+COMPACT_WIDTH, COMPACT_HEIGHT = 120, 36
+"""Below either, the compact layout."""
+
+
+class TooSmall(Panel):
+    """What the screen shows instead of its layout when the terminal is below :data:`MIN_WIDTH` x
+    :data:`MIN_HEIGHT` (a layout squeezed further drops keys and cuts figures)."""
+
+    def explain(self, size: Size, running: str) -> None:
+        self.show(
+            Text(
+                f"Terminal too small: {size.width}x{size.height}.\n"
+                f"HARPS needs at least {MIN_WIDTH}x{MIN_HEIGHT}: enlarge the window.\n{running}",
+                style="bold",
+                justify="center",
+            )
+        )
+
+
+def apply_size_classes(screen: Widget, size: Size, running: str = "") -> None:
+    """The layout classes for a terminal of ``size``: ``-compact`` below the full layout's size,
+    ``-too-small`` (with :class:`TooSmall`'s notice, ``running`` its last line) below the minimum."""
+    small = size.width < MIN_WIDTH or size.height < MIN_HEIGHT
+    screen.set_class(size.width < COMPACT_WIDTH or size.height < COMPACT_HEIGHT, "-compact")
+    screen.set_class(small, "-too-small")
+    if small:
+        for notice in screen.query(TooSmall):
+            notice.explain(size, running)

@@ -10,7 +10,7 @@ from pathlib import Path
 from textual.widgets import Input
 
 from harps.analysis.session_log import load_session
-from harps.screens import HelpScreen, ResultScreen, SurveyScreen
+from harps.screens import ConfirmQuitScreen, HelpScreen, ResultScreen, SurveyScreen
 from harps.widgets import CommandLine, MapView
 from tests.harps_tui.console_apps import console_app, type_line
 
@@ -195,7 +195,9 @@ async def test_end_of_trial_result_then_survey_with_a_mistake(tmp_path: Path) ->
         assert isinstance(app.screen, SurveyScreen)
         for value in ["3", "1", "9"]:  # 9 is out of range: refused, kept for correcting
             await type_line(pilot, value)
-        assert len(app.screen.answers) == 2 and "between 0 and 7" in str(app.screen.query_one("#survey-error").render())
+        assert len(app.screen.answers) == 2 and "whole number from 0 (very low) to 7 (very high)" in str(
+            app.screen.query_one("#survey-error").render()
+        )
         app.screen.query_one("#survey-input", Input).value = ""
         for value in ["4", "2", "3", "2", "5", "5", "6", "na", "5", "5", "4", "na"]:
             await type_line(pilot, value)
@@ -327,7 +329,7 @@ async def test_quitting_during_a_step_carries_out_the_lines_typed_before_it(tmp_
         for line in (POND, "target is not north of Pond"):
             command.value = line
             await pilot.press("enter")
-        await pilot.press("ctrl+q")  # the UI does not wait for the step
+        await pilot.press("ctrl+q", "y")  # the UI does not wait for the step
         assert app.is_running and not app.live.recorder.closed
         step.release()
         for _ in range(100):
@@ -338,3 +340,34 @@ async def test_quitting_during_a_step_carries_out_the_lines_typed_before_it(tmp_
     f = frames(app)
     assert f["harps/command"]["text"].tolist() == [POND, "target is not north of Pond"]
     assert f["harps/command"]["accepted"].tolist() == [True, True] and len(f["harps/statement"]) == 1
+
+
+async def test_the_quit_keys_ask_during_a_mission_and_not_after_it(tmp_path: Path) -> None:
+    app = console_app(tmp_path / "q.mcap")
+    async with app.run_test(size=(160, 50)) as pilot:
+        await type_line(pilot, POND)
+        for key in ("ctrl+c", "ctrl+q"):
+            await pilot.press(key)
+            assert isinstance(app.screen, ConfirmQuitScreen)
+            await pilot.press("n" if key == "ctrl+c" else "escape")
+            assert not isinstance(app.screen, ConfirmQuitScreen) and app.is_running
+        command = app.query_one(CommandLine)
+        assert command.has_focus and command.value == ""  # nothing typed is lost, focus is back
+        assert not app.live.recorder.closed
+        await pilot.press("ctrl+q", "y")
+        for _ in range(100):
+            await pilot.pause(0.05)
+            if not app.is_running:
+                break
+        assert not app.is_running and app.live.ended is not None and app.live.ended.reason == "stopped"
+    finished = console_app(tmp_path / "f.mcap", flight_time_s=5)
+    async with finished.run_test(size=(160, 50)) as pilot:
+        finished.step_seconds(10)
+        assert finished.live.finished
+        await pilot.pause()
+        await pilot.press("ctrl+q")  # over: no question asked
+        for _ in range(100):
+            await pilot.pause(0.05)
+            if not finished.is_running:
+                break
+        assert not finished.is_running

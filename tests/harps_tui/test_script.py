@@ -90,3 +90,13 @@ def test_the_example_script_runs_the_console_and_repeats_exactly(tmp_path: Path,
     assert all(row["accepted"] for row in a["harps/command"])
     assert [row["label"] for row in a["harps/sketch"]] == ["Pond", "Woods", "Field"]
     assert len(a["harps/survey"]) == 14
+
+
+def test_a_script_drives_the_quit_confirmation(tmp_path: Path, capsys) -> None:
+    script = tmp_path / "quit.harps"
+    script.write_text("seed 3\nwait 4\nkeys ctrl+q n\nwait 3\nkeys ctrl+c y\n")
+    assert main(["script", str(script), "--out", str(tmp_path / "q.mcap"), "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert summary["reason"] == "stopped"
+    end = load_session(tmp_path / "q.mcap")["harps/trial/end"]
+    assert end["reason"].tolist() == ["stopped"] and 7.0 <= float(end.index[0]) < 8.0  # the "n" kept it flying

@@ -27,6 +27,10 @@ def test_main_screen_80x24(snap_compare, tmp_path: Path) -> None:
     assert snap_compare(console_app(tmp_path / "a.mcap"), terminal_size=(80, 24), run_before=_steady)
 
 
+def test_below_80x24_a_notice_replaces_the_layout(snap_compare, tmp_path: Path) -> None:
+    assert snap_compare(console_app(tmp_path / "s.mcap"), terminal_size=(60, 20), run_before=_steady)
+
+
 def test_main_screen_160x50(snap_compare, tmp_path: Path) -> None:
     assert snap_compare(console_app(tmp_path / "b.mcap"), terminal_size=(160, 50), run_before=_steady)
 
