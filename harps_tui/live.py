@@ -67,6 +67,7 @@ from harps.core.mission.recording import Recorder
 from harps.core.mission.session import Session, SessionConfig
 from harps.core.mission.survey import SurveyItem
 from harps.core.mission.trial import TrialSpec, session_metadata
+from harps.core.mission.warmup import PlannerWarmup
 
 FEED_LINES = 200
 """Event feed lines kept for the screen."""
@@ -158,6 +159,8 @@ class ConsoleView:
     """The latest decision."""
     survey_done: bool
     """The end-of-trial questionnaire was saved."""
+    planner_compiling: bool = False
+    """The planner is still being compiled (a first start): the belief heuristic decides meanwhile."""
 
 
 def default_console_log(log_dir: str | Path, seed: int, start_ns: int) -> Path:
@@ -189,7 +192,10 @@ class ConsoleSession:
         self.spec = spec
         self.config: SessionConfig = spec.session
         planning = Anytime(lambda: 1.0 / self._speed, cap=sims_cap) if anytime else None
-        self.session = Session(scenario, spec.session, seed=spec.seed, anytime=planning)
+        # Live only: the planner compiles in a child process meanwhile (a scripted run stays exact).
+        self.warmup = PlannerWarmup() if anytime and spec.session.policy == "pomcp" else None
+        standby = None if self.warmup is None else self.warmup.busy
+        self.session = Session(scenario, spec.session, seed=spec.seed, anytime=planning, standby=standby)
         self.start_ns = time.time_ns() if start_ns is None else int(start_ns)
         self.log_path = Path(log_path)
         metadata = session_metadata(spec, scenario)
@@ -309,6 +315,7 @@ class ConsoleSession:
             action_end=s.action_end,
             pending=s.pending_question,
             question_expires=s.question_expires,
+            planner_compiling=s.planning.standby is not None and s.time > 0,
             labels=s.codebook.labels,
             sketches=tuple((sk.label, sk.vertices) for sk in s.codebook.sketches),
             finished=s.finished,
@@ -470,6 +477,8 @@ class ConsoleSession:
             self._write(self.session.stop())
             self._publish()
             self.recorder.close()
+            if self.warmup is not None:
+                self.warmup.stop()
 
     # -- events -> log and screen state (with the lock held) -----------------------------------
 

@@ -34,6 +34,8 @@ def status_text(live: ConsoleSession, view: ConsoleView) -> Text:
     text.append(clock, style="bold yellow" if view.paused else "bold green")
     if view.draft:
         text.append(f"  drawing: {len(view.draft)} vertices", style="dark_orange")
+    if view.planner_compiling:
+        text.append("  planner compiling (first start): flying to the likeliest place", style="bold magenta")
     return text
 
 

@@ -480,11 +480,6 @@ class HarpsModel(GenerativeModel):
         distances = np.hypot(*(self.roads.nodes[moves] - goal).T)
         return int(moves[int(np.argmin(distances))])
 
-    def move_action(self, node: int, destination: int) -> int:
-        """The action at ``node`` that flies to ``destination`` and asks nothing."""
-        (slot,) = np.flatnonzero(self.moves[int(node)] == int(destination))
-        return int(slot) * self.slots
-
     def node_mass(self, belief: ParticleBelief, radius_m: float) -> np.ndarray:
         """The belief within ``radius_m`` of each intersection, (n,)."""
         xy = belief.states[:, [TARGET_X, TARGET_Y]]

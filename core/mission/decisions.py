@@ -91,10 +91,14 @@ class Decisions:
         rng: np.random.Generator,
         baseline: Baseline | None = None,
         anytime: Anytime | None = None,
+        standby: Callable[[], bool] | None = None,
     ) -> None:
         self.maker = maker
         self.rng = rng
         self.baseline = baseline
+        self.standby = standby
+        """While this returns True the planner is not ready (still compiling, see
+        :mod:`harps.core.mission.warmup`) and the belief heuristic decides; None: always ready."""
         self.anytime = anytime
         """Plan ahead in wall-clock time (see :class:`Anytime`); None plans with the simulation budget."""
         self._ahead: _Ahead | None = None
@@ -114,6 +118,11 @@ class Decisions:
         if self.baseline is not None:
             action = model.flight_to(node, self.baseline.choose(model, belief, node))
             return Plan(action, SearchInfo.unsearched(action, model.n_actions), model, self.baseline.name)
+        if self.standby is not None:
+            if self.standby():
+                action = model.flight_to(node, model.densest_move(belief, node, model.scenario.sensor.detect_m))
+                return Plan(action, SearchInfo.unsearched(action, model.n_actions), model, "heuristic")
+            self.standby = None  # ready: it stays ready
         plan = None
         self._collect()
         if self.forecast is not None and self.observation is not None:
@@ -128,9 +137,9 @@ class Decisions:
         """While ``plan``'s action (``action_s`` simulated seconds long) flies, plan the decision
         after it: now, with the simulation budget, or in a thread for the action's wall-clock time
         (see :class:`Anytime`). A baseline plans nothing ahead."""
-        if self.baseline is not None:
-            return
         self.forecast = None
+        if self.baseline is not None or self.standby is not None:  # nothing ahead until the planner is ready
+            return
         maker, model, action, rng = self.maker, plan.model, plan.action, self.rng
         if self.anytime is None:
             self._record(maker.forecast(model, belief, action, rng))

@@ -148,10 +148,17 @@ class Session:
     """One trial: the true world, the simulated or real human, the filter and the planner."""
 
     def __init__(
-        self, scenario: Scenario, config: SessionConfig | None = None, seed: int = 0, anytime: Anytime | None = None
+        self,
+        scenario: Scenario,
+        config: SessionConfig | None = None,
+        seed: int = 0,
+        anytime: Anytime | None = None,
+        standby: Callable[[], bool] | None = None,
     ) -> None:
         """``anytime``: plan ahead in wall-clock time (the live console; see
-        :class:`~harps.core.mission.decisions.Anytime`); None keeps to the simulation budget."""
+        :class:`~harps.core.mission.decisions.Anytime`); None keeps to the simulation budget.
+        ``standby``: while it returns True the planner is not ready and the belief heuristic
+        decides (the live console's first start, see :mod:`harps.core.mission.warmup`)."""
         self.scenario = scenario
         self.config = c = config or SessionConfig()
         self.seed = int(seed)
@@ -176,7 +183,7 @@ class Session:
             default=None if c.default_move == "none" else c.default_move,
         )
         baseline = None if c.policy == "pomcp" else make_baseline(c.policy, self.streams["planner"], self.world)
-        self.planning = Decisions(maker, self.streams["planner"], baseline, anytime)
+        self.planning = Decisions(maker, self.streams["planner"], baseline, anytime, standby)
         self.desk = QuestionDesk(scenario.questions.answer_window_s)
         self._last_question: tuple[str, float, Outcome] | None = None
         self.tally = Tally()
@@ -307,7 +314,7 @@ class Session:
         plan = self.planning.next_plan(self.model, self.belief, self.codebook.version, node, self.desk.pending is None)
         if self.desk.pending is not None and plan.model.parts(plan.action, node).question_id is not None:
             # One question at a time: a forecast made while the question was open may still ask.
-            move = plan.model.move_action(node, plan.model.parts(plan.action, node).destination)
+            move = plan.model.flight_to(node, plan.model.parts(plan.action, node).destination)
             plan = replace(plan, action=move)
         self.model = plan.model
         events: list[Event] = [

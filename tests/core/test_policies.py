@@ -85,3 +85,26 @@ def test_a_search_with_the_heuristic_as_default_keeps_it_unless_it_finds_better(
     assert checked == 8 and asked > 0
     with pytest.raises(SettingError, match="default_move"):
         SessionConfig(default_move="nearest")  # type: ignore[arg-type]
+
+
+def test_while_the_planner_is_on_standby_the_heuristic_decides_then_the_planner() -> None:
+    """The live console's first start: until the standby check says ready, each decision is the
+    belief heuristic's (logged as such, nothing planned ahead); from then on the planner's."""
+    calls: list[int] = []
+
+    def busy() -> bool:
+        calls.append(1)
+        return len(calls) <= 2
+
+    config = SessionConfig(human="none", planner="predictive").with_budget(simulations=200, particles=2000)
+    session = Session(SC, config, seed=5, standby=busy)
+    heuristic = HeuristicPolicy(SC.sensor.detect_m)
+    decisions: list[Decision] = []
+    while not session.finished and len(decisions) < 5:
+        expected = heuristic.choose(session.model, session.belief, session.world.drone_node)
+        deciding = session.action_end is None
+        decisions.extend(e for e in session.step() if isinstance(e, Decision))
+        if deciding and len(decisions) <= 2:
+            assert decisions[-1].destination == expected and session.planning.forecast is None
+    assert [d.source for d in decisions] == ["heuristic", "heuristic", "search", "predicted", "predicted"]
+    assert len(calls) == 3  # asked until ready, never again
