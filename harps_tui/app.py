@@ -282,6 +282,7 @@ class HarpsApp(App[None]):
             draft=list(s.draft),
             heat=heat,
             cursor=view.cursor if view.has_focus else None,
+            target_path=list(s.target_path),  # empty until the trial is over
         )
         canvas = self.painter.frame(size.width, size.height, state)
         view.show(canvas)
@@ -467,23 +468,32 @@ class HarpsApp(App[None]):
             return
         self._ended_shown = True
         self._stop_timer()
-        e = self.live.ended
-        self.push_screen(ResultScreen(e.captured, e.t, e.reason, str(self.live.log_path)), lambda _: self._survey())
+        self._show_summary()
 
-    def _survey(self) -> None:
-        self.push_screen(SurveyScreen(), self._surveyed)
+    def _show_summary(self) -> None:
+        """The summary over the map (which shows the truth now): on to the questionnaire, or quit."""
+        live = self.live
+        assert live.ended is not None
+        screen = ResultScreen(live.ended, live.view.figures, str(live.log_path), live.survey_done)
+        self.push_screen(screen, self._after_summary)
+
+    def _after_summary(self, choice: str | None) -> None:
+        if choice == "survey":
+            self.push_screen(SurveyScreen(), self._surveyed)
+        elif choice == "quit":
+            self.action_quit_session()
 
     def _surveyed(self, answers: list | None) -> None:
         if answers:
             self.live.answer_survey(answers)
             s = scores(answers)
             self.notify(
-                f"Thank you. Workload (RTLX) {s['rtlx']:.1f}; trust (MDMT) {s['mdmt_trust']:.1f}. "
-                f"Log: {self.live.log_path}. Ctrl+Q quits.",
+                f"Thank you. Workload (RTLX) {s['rtlx']:.1f}; trust (MDMT) {s['mdmt_trust']:.1f}.",
                 timeout=30,
                 markup=False,
             )
         self.refresh_views()
+        self._show_summary()  # the summary stays until q
 
 
 def create_app(

@@ -19,6 +19,7 @@ deterministic.
 
 from __future__ import annotations
 
+import math
 import threading
 import time
 from collections import deque
@@ -46,7 +47,7 @@ from harps.core.domain.codebook import make_sketch
 from harps.core.domain.dynamics import TARGET_X, TARGET_Y
 from harps.core.domain.scenario import Scenario
 from harps.core.errors import HarpsError, SessionError
-from harps.core.mission.asking import outcome_phrase
+from harps.core.mission.asking import OUTCOMES, outcome_phrase
 from harps.core.mission.decisions import Anytime
 from harps.core.mission.events import (
     AnswerGiven,
@@ -112,6 +113,24 @@ class FeedLine:
 
 
 @dataclass(frozen=True)
+class MissionFigures:
+    """What the end-of-mission summary reports (counted as the events came)."""
+
+    questions: int = 0
+    """Questions the robot asked."""
+    outcomes: tuple[tuple[str, int], ...] = ()
+    """(outcome, count) of how they ended: yes, no, dont_know, no_answer (see ``asking``)."""
+    right_answers: int = 0
+    """Yes or No answers that agreed with the truth when asked (relation model above or below 0.5)."""
+    statements: int = 0
+    right_statements: int = 0
+    """Statements that agreed with the truth when made."""
+    sketches: int = 0
+    distance_m: float = 0.0
+    """How far the drone flew."""
+
+
+@dataclass(frozen=True)
 class ConsoleView:
     """What the screen may read of the session: one consistent snapshot, published under the lock."""
 
@@ -161,6 +180,10 @@ class ConsoleView:
     """The end-of-trial questionnaire was saved."""
     planner_compiling: bool = False
     """The planner is still being compiled (a first start): the belief heuristic decides meanwhile."""
+    figures: MissionFigures = MissionFigures()
+    """The mission's figures so far."""
+    target_path: tuple[tuple[float, float], ...] = ()
+    """The target's true path: empty until the trial is over (the operator never sees the truth before)."""
 
 
 def default_console_log(log_dir: str | Path, seed: int, start_ns: int) -> Path:
@@ -220,6 +243,10 @@ class ConsoleSession:
         self._heatmap = True
         self._feed: deque[FeedLine] = deque(maxlen=FEED_LINES)
         self._trail: deque[tuple[float, float]] = deque(maxlen=TRAIL_POINTS)
+        self._target_trail: deque[tuple[float, float]] = deque(maxlen=TRAIL_POINTS)
+        self._outcomes: dict[str, int] = {}
+        self._counts = {"questions": 0, "right_answers": 0, "statements": 0, "right_statements": 0, "sketches": 0}
+        self._distance = 0.0
         start = self.session.world.start_node
         x, y = scenario.roads.nodes[start]
         self._drone = DroneState(0.0, float(x), float(y), 0.0, 0.0, start, 0, float(scenario.drone.flight_time_s))
@@ -316,6 +343,8 @@ class ConsoleSession:
             pending=s.pending_question,
             question_expires=s.question_expires,
             planner_compiling=s.planning.standby is not None and s.time > 0,
+            figures=self._figures(),
+            target_path=tuple(self._target_trail) if s.finished else (),
             labels=s.codebook.labels,
             sketches=tuple((sk.label, sk.vertices) for sk in s.codebook.sketches),
             finished=s.finished,
@@ -480,6 +509,14 @@ class ConsoleSession:
             if self.warmup is not None:
                 self.warmup.stop()
 
+    def _figures(self) -> MissionFigures:
+        c = self._counts
+        ordered = tuple((o, self._outcomes[o]) for o in OUTCOMES if o in self._outcomes)
+        return MissionFigures(
+            c["questions"], ordered, c["right_answers"], c["statements"], c["right_statements"], c["sketches"],
+            self._distance,
+        )  # fmt: skip
+
     # -- events -> log and screen state (with the lock held) -----------------------------------
 
     def _log(self, event: Event) -> None:
@@ -497,21 +534,30 @@ class ConsoleSession:
 
     def _absorb(self, event: Event) -> None:
         if isinstance(event, DroneState):
+            self._distance += math.hypot(event.x - self._drone.x, event.y - self._drone.y)
             self._drone = event
             self._trail.append((event.x, event.y))
         elif isinstance(event, Truth):
             self._truth = event
+            self._target_trail.append((event.target_x, event.target_y))
         elif isinstance(event, BeliefSummary):
             self._belief = event
         elif isinstance(event, Decision):
             self._decision = event
         elif isinstance(event, QuestionAsked):
+            self._counts["questions"] += 1
             self._feed_line("robot", f"robot asks: {event.text}", event.t)
         elif isinstance(event, AnswerGiven):
+            self._outcomes[event.answer] = self._outcomes.get(event.answer, 0) + 1
+            p = event.truth_probability
+            self._counts["right_answers"] += (event.answer == "yes" and p > 0.5) or (event.answer == "no" and p < 0.5)
             self._feed_line("answer", f"answer: {outcome_phrase(event.answer)}", event.t)
         elif isinstance(event, StatementMade):
+            self._counts["statements"] += 1
+            self._counts["right_statements"] += (event.truth_probability > 0.5) != event.negated
             self._feed_line("operator", f"you said: {event.text}", event.t)
         elif isinstance(event, SketchAdded):
+            self._counts["sketches"] += 1
             self._feed_line("sketch", f"sketch {event.label} added (codebook v{event.codebook_version})", event.t)
         elif isinstance(event, TrialEnded):
             text = {

@@ -10,7 +10,10 @@ from textual.containers import Vertical, VerticalScroll
 from textual.screen import ModalScreen, Screen
 from textual.widgets import Input, Static
 
+from harps.core.mission.asking import outcome_phrase
+from harps.core.mission.events import TrialEnded
 from harps.core.mission.survey import SCALE_MAX, SURVEY_ITEMS, RatingError, SurveyItem, parse_rating
+from harps.live import MissionFigures
 
 COMMAND_HELP: tuple[tuple[str, str], ...] = (
     ("sketch LABEL x,y x,y x,y ... [slow|fast|impassable|speed=F]", "sketch a landmark from its vertices (metres)"),
@@ -97,37 +100,63 @@ class ConfirmQuitScreen(ModalScreen[bool]):
         self.dismiss(end)
 
 
-class ResultScreen(ModalScreen[None]):
-    """The trial's outcome; Enter goes on to the questionnaire."""
+class ResultScreen(ModalScreen[str]):
+    """The mission's outcome and figures, beside the map (which now shows the target's true path).
+    Enter goes on to the questionnaire (until it is done); q quits."""
 
-    BINDINGS = [Binding("enter,space", "dismiss", "questionnaire")]
+    BINDINGS = [Binding("enter,space", "questionnaire", "questionnaire"), Binding("q", "leave", "quit")]
     DEFAULT_CSS = """
-    ResultScreen { align: center middle; }
-    ResultScreen > Vertical { width: 60; height: auto; border: double $accent; padding: 1 2; background: $surface; }
+    ResultScreen { align: right middle; background: $background 20%; }
+    ResultScreen > Vertical { width: 50; height: auto; border: double $accent; padding: 0 1; background: $surface; }
     """
 
-    def __init__(self, captured: bool, t: float, reason: str, log_path: str) -> None:
+    def __init__(self, ended: TrialEnded, figures: MissionFigures, log_path: str, survey_done: bool = False) -> None:
         super().__init__()
-        self.captured, self.t, self.reason, self.log_path = captured, t, reason, log_path
+        self.ended, self.figures, self.log_path, self.survey_done = ended, figures, log_path, survey_done
 
     def compose(self) -> ComposeResult:
-        if self.captured:
-            headline = Text(f"TARGET CAPTURED after {self.t:.0f} s", style="bold green")
-        else:
-            why = {"timeout": "the flight time ran out", "stopped": "the session was stopped"}.get(
-                self.reason, self.reason
-            )
-            headline = Text(f"Not captured: {why} ({self.t:.0f} s)", style="bold red")
         with Vertical():
-            yield Static(headline)
-            yield Static(
-                Text(
-                    f"\nLog: {self.log_path}\n\nPress Enter for the short questionnaire (workload and trust, 14 items)."
-                )
-            )
+            yield Static(result_text(self.ended, self.figures, self.log_path, self.survey_done))
 
-    def action_dismiss(self) -> None:  # type: ignore[override]
-        self.dismiss(None)
+    def action_questionnaire(self) -> None:
+        if not self.survey_done:
+            self.dismiss("survey")
+
+    def action_leave(self) -> None:
+        self.dismiss("quit")
+
+
+def _share(right: int, of: int) -> str:
+    return f"{right} of {of} right ({100 * right / of:.0f}%)" if of else "none"
+
+
+def result_text(ended: TrialEnded, f: MissionFigures, log_path: str, survey_done: bool) -> Text:
+    """The summary: how the mission ended, what was flown, asked, answered and said, and how often
+    the operator was right (judged on the truth when each answer or statement was about)."""
+    text = Text()
+    if ended.captured:
+        text.append(f"TARGET CAPTURED after {ended.t:.0f} s\n", style="bold green")
+    else:
+        why = {"timeout": "the flight time ran out", "stopped": "the session was stopped"}.get(
+            ended.reason, ended.reason
+        )
+        text.append(f"Not captured: {why} ({ended.t:.0f} s)\n", style="bold red")
+    text.append("The map shows the target's true path ", style="dim")
+    text.append("•", style="bold magenta")
+    text.append(" over the drone's ·\n\n", style="dim")
+    text.append(f"flown      {f.distance_m:,.0f} m, {ended.decisions} decisions\n")
+    ends = ", ".join(f"{n} {outcome_phrase(o)}" for o, n in f.outcomes) or "none"
+    text.append(f"questions  {f.questions} asked: {ends}\n")
+    answered = sum(n for o, n in f.outcomes if o in ("yes", "no"))
+    text.append(f"answers    {_share(f.right_answers, answered)}\n")
+    text.append(f"statements {f.statements}, {_share(f.right_statements, f.statements)}\n")
+    text.append(f"sketches   {f.sketches}\n\n")
+    text.append(f"Log: {log_path}\n", style="dim")
+    if survey_done:
+        text.append("Questionnaire saved. [q] quit", style="bold")
+    else:
+        text.append("[Enter] questionnaire (14 items)   [q] quit", style="bold")
+    return text
 
 
 class SurveyScreen(Screen[list[tuple[SurveyItem, float | None]]]):

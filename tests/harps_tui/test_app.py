@@ -7,7 +7,7 @@ import asyncio
 import threading
 from pathlib import Path
 
-from textual.widgets import Input
+from textual.widgets import Input, Static
 
 from harps.analysis.session_log import load_session
 from harps.screens import ConfirmQuitScreen, HelpScreen, ResultScreen, SurveyScreen
@@ -201,7 +201,17 @@ async def test_end_of_trial_result_then_survey_with_a_mistake(tmp_path: Path) ->
         app.screen.query_one("#survey-input", Input).value = ""
         for value in ["4", "2", "3", "2", "5", "5", "6", "na", "5", "5", "4", "na"]:
             await type_line(pilot, value)
-        assert app.live.survey_done and not isinstance(app.screen, SurveyScreen)
+        assert app.live.survey_done and isinstance(app.screen, ResultScreen)  # the summary stays until q
+        summary = str(app.screen.query_one(Static).render())
+        assert "Questionnaire saved. [q] quit" in summary
+        await pilot.press("enter")  # the questionnaire is done: Enter does nothing now
+        assert isinstance(app.screen, ResultScreen)
+        await pilot.press("q")
+        for _ in range(100):
+            await pilot.pause(0.05)
+            if not app.is_running:
+                break
+        assert not app.is_running
     survey = frames(app)["harps/survey"]
     assert len(survey) == 14 and survey["value"].isna().sum() == 2
     assert survey["value"].tolist()[:3] == [3.0, 1.0, 4.0]
@@ -371,3 +381,31 @@ async def test_the_quit_keys_ask_during_a_mission_and_not_after_it(tmp_path: Pat
             if not finished.is_running:
                 break
         assert not finished.is_running
+
+
+async def test_the_summary_shows_the_truth_and_the_operators_figures(tmp_path: Path) -> None:
+    app = console_app(tmp_path / "s.mcap", flight_time_s=60)
+    async with app.run_test(size=(160, 50)) as pilot:
+        await type_line(pilot, POND)
+        await type_line(pilot, "target is not north of Pond")
+        answered = 0
+        while not app.live.finished:
+            assert app.live.view.target_path == ()  # the truth stays hidden during the mission
+            app.step_seconds(1)
+            if app.live.pending is not None and answered < 2:
+                await type_line(pilot, "y")
+                answered += 1
+        await pilot.pause()
+        assert isinstance(app.screen, ResultScreen)
+        view = app.live.view
+        f = view.figures
+        assert len(view.target_path) >= 50 and f.statements == 1 and f.sketches == 1 and f.distance_m > 100
+        assert f.questions == sum(n for _, n in f.outcomes) and ("yes", answered) in f.outcomes
+        text = " ".join(str(app.screen.query_one(Static).render()).split())
+        assert "Not captured: the flight time ran out (60 s)" in text or "TARGET CAPTURED" in text
+        assert f"questions {f.questions} asked: {answered} yes" in text and "statements 1, " in text
+        assert f"answers {f.right_answers} of {answered} right" in text
+    log = frames(app)
+    answers = log["harps/answer"]
+    right = ((answers["answer"] == "yes") & (answers["truth_probability"] > 0.5)).sum()
+    assert right == f.right_answers

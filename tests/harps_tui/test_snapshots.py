@@ -61,3 +61,14 @@ def test_survey_screen(snap_compare, tmp_path: Path) -> None:
     assert snap_compare(
         console_app(tmp_path / "d.mcap", flight_time_s=20), terminal_size=(100, 30), run_before=run_before
     )
+
+
+def test_end_of_mission_summary_over_the_truth(snap_compare, tmp_path: Path, monkeypatch) -> None:
+    async def run_before(pilot) -> None:
+        await _steady(pilot)
+        pilot.app.step_seconds(60)
+        await pilot.pause()
+
+    monkeypatch.chdir(tmp_path)  # the summary shows the log's path: a relative one is the same every run
+    app = console_app(Path("e.mcap"), flight_time_s=60)
+    assert snap_compare(app, terminal_size=(120, 40), run_before=run_before)
