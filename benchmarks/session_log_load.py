@@ -137,6 +137,7 @@ def write_log(path: Path, seconds: int, decision_every: int, grid: int, seed: in
                         [0.0, 0.2, 0.1, 0.4, 0.3, 0.2],
                         tx,
                         ty,
+                        0.5,
                     )
                 )
                 rec.write(BeliefSummary(float(t), tx, ty, 900.0, 10.0, 800.0, 41.0, 4000.0, 0.7, "statement", 0, False))

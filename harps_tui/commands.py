@@ -8,6 +8,7 @@ lines), so the live console, ``harps script`` and the tests share one parser:
 ``v X Y`` (or ``v X,Y``)                                add a vertex to the sketch being drawn
 ``done LABEL [slow|fast|impassable|speed=F]``           finish it under that label
 ``undo`` / ``cancel``                                   drop the last vertex / the whole draft
+``remove LABEL``                                        stop the robot asking about a sketch
 ``target is [not] [probably] <relation> <label>``       a statement (also ``target is on the road``)
 ``y`` / ``n`` / ``d``                                   answer the robot's question (d = don't know)
 ``cam N``                                               camera N (0 = the drone's own)
@@ -73,6 +74,13 @@ class CancelCommand:
 
 
 @dataclass(frozen=True)
+class RemoveCommand:
+    """Take a sketch out of the robot's questions (it stays on the map and in statements)."""
+
+    label: str
+
+
+@dataclass(frozen=True)
 class StatementCommand:
     """A statement about the target."""
 
@@ -115,6 +123,7 @@ Command = (
     | DoneCommand
     | UndoCommand
     | CancelCommand
+    | RemoveCommand
     | StatementCommand
     | AnswerCommand
     | CameraCommand
@@ -140,6 +149,7 @@ VERBS = (
     "done",
     "undo",
     "cancel",
+    "remove",
     "target is",
     "y",
     "n",
@@ -268,6 +278,10 @@ def parse_command(text: str, labels: tuple[str, ...], cameras: int) -> Command:
     if verb == "done":
         label, speed = _label_and_speed(rest.split(), "done Pond [slow]")
         return DoneCommand(label, speed)
+    if verb == "remove":
+        if not rest:
+            raise CommandError("say which sketch the robot should stop asking about, e.g. 'remove Pond'")
+        return RemoveCommand(rest)
     if verb in ("cam", "camera"):
         return _parse_camera(rest, cameras)
     if verb == "speed":
@@ -309,7 +323,7 @@ def line_kind(text: str) -> Literal["statement", "answer", "drawing", "other"]:
         return "answer"
     if verb in ("target", "the", "target's") or line.startswith("target"):
         return "statement"
-    if verb in ("sketch", "v", "done", "undo", "cancel"):
+    if verb in ("sketch", "v", "done", "undo", "cancel", "remove"):
         return "drawing"
     return "other"
 

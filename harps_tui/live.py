@@ -35,6 +35,7 @@ from harps.commands import (
     ClockCommand,
     Command,
     DoneCommand,
+    RemoveCommand,
     SketchCommand,
     StatementCommand,
     UndoCommand,
@@ -43,7 +44,7 @@ from harps.commands import (
     line_kind,
     parse_command,
 )
-from harps.core.domain.codebook import make_sketch
+from harps.core.domain.codebook import Sketch, make_sketch
 from harps.core.domain.dynamics import TARGET_X, TARGET_Y
 from harps.core.domain.scenario import Scenario
 from harps.core.errors import HarpsError, SessionError
@@ -59,6 +60,7 @@ from harps.core.mission.events import (
     Event,
     QuestionAsked,
     SketchAdded,
+    SketchRetired,
     StatementMade,
     SurveyAnswered,
     TrialEnded,
@@ -70,6 +72,8 @@ from harps.core.mission.survey import SurveyItem
 from harps.core.mission.trial import TrialSpec, session_metadata
 from harps.core.mission.warmup import PlannerWarmup
 
+CONTRADICTION = 0.05
+"""A statement the belief found less likely than this is sent with a warning that it contradicts it."""
 FEED_LINES = 200
 """Event feed lines kept for the screen."""
 TRAIL_POINTS = 2000
@@ -94,6 +98,7 @@ _TRIAL_COMMANDS = (
     DoneCommand,
     UndoCommand,
     CancelCommand,
+    RemoveCommand,
     StatementCommand,
     AnswerCommand,
 )
@@ -184,6 +189,30 @@ class ConsoleView:
     """The mission's figures so far."""
     target_path: tuple[tuple[float, float], ...] = ()
     """The target's true path: empty until the trial is over (the operator never sees the truth before)."""
+
+
+def sketch_changes(sketch: Sketch) -> str:
+    """What became of the drawn points, when the robot's polygon is not simply them: the convex
+    hull of a concave or crossing outline (points inside it dropped), and fewer vertices."""
+    drawn = len(sketch.points)
+    notes = []
+    if len(sketch.hull) < drawn:
+        notes.append(
+            f"drawn as its convex hull: {drawn - len(sketch.hull)} of your {drawn} points were inside it or repeated"
+        )
+    elif not _same_cycle(sketch.points, sketch.hull):
+        notes.append("your outline crossed itself: drawn as its convex hull")
+    if len(sketch.vertices) < len(sketch.hull):
+        notes.append(f"reduced from {len(sketch.hull)} to {len(sketch.vertices)} vertices")
+    return "; " + "; ".join(notes) if notes else ""
+
+
+def _same_cycle(points: np.ndarray, hull: np.ndarray) -> bool:
+    """The drawn points go round in the hull's order (either way, from any start)."""
+    order = [int(np.flatnonzero((hull == p).all(axis=1))[0]) for p in points]
+    n = len(order)
+    steps = {(order[(k + 1) % n] - order[k]) % n for k in range(n)}
+    return steps in ({1}, {n - 1})
 
 
 def default_console_log(log_dir: str | Path, seed: int, start_ns: int) -> Path:
@@ -447,7 +476,15 @@ class ConsoleSession:
             return f"sketch cancelled ({n} vertices dropped)", []
         if isinstance(command, StatementCommand):
             events = self.session.submit_statement(command.statement)
-            return f"told the robot: {command.statement.render()}", events
+            made = next(e for e in events if isinstance(e, StatementMade))
+            told = f"told the robot: {command.statement.render()}"
+            if made.belief_probability < CONTRADICTION:
+                told += f" (the robot thought this had probability {made.belief_probability:.2f}; sent anyway)"
+            return told, events
+        if isinstance(command, RemoveCommand):
+            events = self.session.submit_removal(command.label)
+            label = next(e for e in events if isinstance(e, SketchRetired)).label
+            return f"the robot no longer asks about {label!r} (your statements about it still count)", events
         if isinstance(command, AnswerCommand):
             events = self.session.submit_answer(command.answer)
             answered = next(e for e in events if isinstance(e, AnswerGiven))
@@ -487,7 +524,7 @@ class ConsoleSession:
         events = self.session.submit_sketch(sketch)
         self._draft.clear()
         meta = "" if speed is None else f", walking speed x{speed:g}"
-        return f"sketch {sketch.label!r} added ({len(sketch.vertices)} vertices{meta})", events
+        return f"sketch {sketch.label!r} added ({len(sketch.vertices)} vertices{meta}){sketch_changes(sketch)}", events
 
     def answer_survey(self, items: list[tuple[SurveyItem, float | None]]) -> None:
         """Log the end-of-trial questionnaire (each item and its value, None = not applicable)."""
@@ -556,6 +593,8 @@ class ConsoleSession:
             self._counts["statements"] += 1
             self._counts["right_statements"] += (event.truth_probability > 0.5) != event.negated
             self._feed_line("operator", f"you said: {event.text}", event.t)
+        elif isinstance(event, SketchRetired):
+            self._feed_line("sketch", f"no more questions about {event.label}", event.t)
         elif isinstance(event, SketchAdded):
             self._counts["sketches"] += 1
             self._feed_line("sketch", f"sketch {event.label} added (codebook v{event.codebook_version})", event.t)

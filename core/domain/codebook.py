@@ -259,6 +259,9 @@ class Codebook:
     """The sketches in the order they were made."""
     version: int = 0
     """Incremented by every change."""
+    retired: frozenset[str] = frozenset()
+    """Labels (casefolded) whose questions the robot no longer asks: the operator removed them
+    (see :meth:`retire`). Their sketches stay, so statements and past answers keep their meaning."""
 
     @property
     def labels(self) -> tuple[str, ...]:
@@ -280,7 +283,25 @@ class Codebook:
             raise SketchError(
                 f"a sketch called {existing.label!r} exists already (labels ignore case): choose another name"
             )
-        return Codebook(self.sketches + (sketch,), self.version + 1)
+        return Codebook(self.sketches + (sketch,), self.version + 1, self.retired)
+
+    def retire(self, label: str) -> Codebook:
+        """A new codebook whose questions about ``label`` are no longer offered; :class:`SketchError`
+        when there is no such sketch or it is retired already."""
+        sketch = self.find(label)
+        if sketch is None:
+            raise SketchError(f"no sketch called {label!r}; sketches: {', '.join(self.labels) or 'none yet'}")
+        key = sketch.label.casefold()
+        if key in self.retired:
+            raise SketchError(f"the robot already asks nothing about {sketch.label!r}")
+        return Codebook(self.sketches, self.version + 1, self.retired | {key})
+
+    def askable(self) -> np.ndarray:
+        """Per question id (see :meth:`questions`): may the robot ask it? False for a retired sketch's."""
+        out = [True]
+        for s in self.sketches:
+            out.extend([s.label.casefold() not in self.retired] * len(RELATIONS))
+        return np.array(out, dtype=bool)
 
     def questions(self) -> tuple[Question, ...]:
         """The mode question, then relation x label for every sketch."""

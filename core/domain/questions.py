@@ -83,5 +83,7 @@ def select_questions(model: HarpsModel, belief: ParticleBelief, k: int | None = 
     if k <= 0 or not model.questions:
         return ()
     gains = information_gains(model, belief)
+    askable = model.codebook.askable()
     order = np.lexsort((np.arange(len(gains)), -gains))  # by gain descending, then id
-    return tuple(sorted(int(q) for q in order[:k]))
+    best = [int(q) for q in order if askable[q]][:k]  # the best k of those still askable
+    return tuple(sorted(best))

@@ -265,6 +265,14 @@ class TargetFilter:
             judged[known] = asked[belief.ancestors[known]]
         return self._posterior(model, belief, belief.states, score(np.ascontiguousarray(judged)), rng, score)
 
+    def statement_probability(self, model: HarpsModel, belief: ParticleBelief, question: int, holds: bool) -> float:
+        """How likely the belief finds it that the question's relation holds (or not, ``holds``
+        False): the weighted relation model over the particles, before any statement is fused."""
+        truth = np.empty(belief.n)
+        relation_truths(model.params.semantic, int(question), belief.states, truth)
+        p = float(belief.weights @ truth)
+        return min(1.0, max(0.0, p if holds else 1.0 - p))
+
     def fuse_statement(
         self,
         model: HarpsModel,

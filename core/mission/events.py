@@ -237,6 +237,9 @@ class StatementMade(Event):
     target_x: float
     target_y: float
     """The true target when the statement was made."""
+    belief_probability: float
+    """How likely the robot's belief found the statement just before it was fused (a low one
+    contradicts what the robot believed)."""
 
 
 @dataclass(frozen=True)
@@ -258,6 +261,19 @@ class SketchAdded(Event):
     codebook_version: int
     source: str
     """"sim" or "operator"."""
+
+
+@dataclass(frozen=True)
+class SketchRetired(Event):
+    """The operator removed a sketch from the questions: the robot asks nothing more about it
+    (the sketch stays in the codebook, so statements about it still count)."""
+
+    TOPIC: ClassVar[str] = "/harps/sketch/retired"
+    SCHEMA: ClassVar[str] = "harps.SketchRetired"
+
+    label: str
+    codebook_version: int
+    """The codebook version it made."""
 
 
 @dataclass(frozen=True)
@@ -334,7 +350,7 @@ EVENT_TYPES: tuple[type[Event], ...] = (
     BeliefGrid,
 )
 """Every event a session emits, for the recorder's channel registration and the docs check."""
-CONSOLE_EVENT_TYPES: tuple[type[Event], ...] = (CommandEntered, CameraSwitched, SurveyAnswered)
+CONSOLE_EVENT_TYPES: tuple[type[Event], ...] = (CommandEntered, CameraSwitched, SurveyAnswered, SketchRetired)
 """Events only a console session (live or scripted) has; only its logs carry these channels, so
 an analysis can tell "no camera topic" (a headless trial) from "no camera switches"."""
 ALL_EVENT_TYPES: tuple[type[Event], ...] = EVENT_TYPES + CONSOLE_EVENT_TYPES

@@ -290,6 +290,8 @@ def _log_line(event: Event) -> str | None:
         return f"statement ({m['source']}): {m['text']}"
     if name == "SketchAdded":
         return f"sketch ({m['source']}): {m['label']} (codebook v{m['codebook_version']})"
+    if name == "SketchRetired":
+        return f"no more questions about {m['label']} (codebook v{m['codebook_version']})"
     if name == "TrialStarted":
         return f"trial started: mode {m['mode']}, planner {m['planner']}, human {m['human']}, seed {m['seed']}"
     if name == "TrialEnded":

@@ -47,6 +47,7 @@ from harps.core.mission.events import (
     Event,
     QuestionAsked,
     SketchAdded,
+    SketchRetired,
     StatementMade,
     TrialEnded,
     TrialStarted,
@@ -424,6 +425,7 @@ class Session:
         qid = self.codebook.question_id(statement.question)
         truths = [] if statement.label is None else self._label_truths(statement.label)
         x, y, _ = self._target_now()
+        believed = self.tracker.filter.statement_probability(self.model, self.belief, qid, statement.holds)
         self.tally.statements += 1
         return [
             StatementMade(
@@ -438,6 +440,7 @@ class Session:
                 truths,
                 x,
                 y,
+                believed,
             ),
             self.tracker.statement(self.model, t, qid, statement.holds, statement.hedged),
         ]
@@ -466,6 +469,17 @@ class Session:
         if not self.may_sketch:
             raise SessionError(f"sketches are not part of {self.config.mode!r} mode")
         return self._take_sketch(sketch, self.time, source)
+
+    def submit_removal(self, label: str) -> list[Event]:
+        """The operator removes the sketch ``label`` from the questions; SessionError when the mode
+        has no sketches or no questions, SketchError when there is no such sketch."""
+        if not self.may_sketch or not self.asks:
+            raise SessionError(f"removing a sketch from the questions is not part of {self.config.mode!r} mode")
+        self.codebook = self.codebook.retire(label)
+        self.model = self.model.with_codebook(self.codebook)
+        sketch = self.codebook.find(label)
+        assert sketch is not None
+        return [SketchRetired(self.time, sketch.label, self.codebook.version)]
 
     def submit_statement(self, statement: Statement) -> list[Event]:
         """An operator's statement; SessionError when the mode forbids statements, SketchError when

@@ -121,6 +121,7 @@ def trial_events(end: TrialEnded | None = None) -> list[Event]:
                 [0.0, 0.5, 0.1, 0.0, 0.8, 0.0],
                 140.0,
                 50.0,
+                0.5,
             )
         ],
         15: [
@@ -136,10 +137,13 @@ def trial_events(end: TrialEnded | None = None) -> list[Event]:
                 [0.0, 0.1, 0.1, 0.2, 0.7, 0.05],
                 140.0,
                 50.0,
+                0.5,
             )
         ],
         18: [
-            StatementMade(18.0, "The target is on a road", "road", "", False, False, "operator", 1.0, [], 140.0, 50.0)
+            StatementMade(
+                18.0, "The target is on a road", "road", "", False, False, "operator", 1.0, [], 140.0, 50.0, 0.5
+            )
         ],
         20: [
             Decision(
@@ -178,6 +182,7 @@ def trial_events(end: TrialEnded | None = None) -> list[Event]:
                 [0.1, 0.2, 0.3, 0.4, 0.5, 0.8],
                 140.0,
                 50.0,
+                0.5,
             )
         ],
     }

@@ -28,6 +28,7 @@ from harps.core.mission.events import (
     DroneState,
     QuestionAsked,
     SketchAdded,
+    SketchRetired,
     StatementMade,
     SurveyAnswered,
     TrialEnded,
@@ -92,6 +93,7 @@ SAMPLES = [
         [0.0, 0.1, 0.9, 0.0, 0.1, 0.0],
         1.0,
         2.0,
+        0.5,
     ),
     SketchAdded(
         5.0,
@@ -106,6 +108,7 @@ SAMPLES = [
     BeliefGrid(5.0, 2, 2, 500.0, [0.1, 0.2, 0.3, 0.4]),
     CommandEntered(5.0, "cam 3", True, "camera 3: Farm"),
     CameraSwitched(5.0, 3, "Farm"),
+    SketchRetired(5.0, "Pond", 2),
     SurveyAnswered(6.0, "mdmt", "reliable", "Predictable", None),
     TrialEnded(6.0, "capture", True, 6.0, 1, 1, 1, 1, 1),
 ]

@@ -206,3 +206,57 @@ def test_the_clock_commands_are_refused_once_the_trial_is_over(tmp_path: Path) -
         reply = live.execute(line)
         assert not reply.ok and "the trial is over: the clock has stopped" in reply.message
     live.close()
+
+
+def test_the_console_says_what_became_of_a_sketch_and_warns_of_a_contradiction(tmp_path: Path) -> None:
+    live = console(tmp_path)
+    assert live.execute("sketch Box 100,100 300,100 300,300 100,300").message == "sketch 'Box' added (4 vertices)"
+    assert (
+        "your outline crossed itself: drawn as its convex hull"
+        in live.execute("sketch Bow 500,500 700,700 700,500 500,700").message
+    )
+    dented = live.execute("sketch Dent 100,500 300,500 200,550 300,700 100,700").message
+    assert "drawn as its convex hull: 1 of your 5 points were inside it or repeated" in dented
+    octagon = "sketch Oct 100,800 150,780 200,800 220,850 200,900 150,920 100,900 80,850"
+    assert "reduced from 8 to 4 vertices" in live.execute(octagon).message
+    # a 100 m square holds about 1% of the prior belief: saying the target is in it contradicts the belief
+    assert live.execute("sketch Small 850,850 950,850 950,950 850,950").ok
+    contradiction = live.execute("target is inside Small")
+    assert contradiction.ok and "(the robot thought this had probability 0.0" in contradiction.message
+    assert contradiction.message.endswith("; sent anyway)")
+    replies = [live.execute("target is inside Small").message for _ in range(3)]
+    assert "sent anyway" not in replies[-1]  # by now the belief agrees
+    live.close()
+    believed = load_session(tmp_path / "c.mcap")["harps/statement"]["belief_probability"].tolist()
+    assert believed[0] < 0.05 and believed[0] < believed[1] < believed[2]  # each statement made the next likelier
+
+
+def test_a_removed_sketch_is_never_asked_about_again(tmp_path: Path) -> None:
+    live = console(tmp_path)
+    assert live.execute("sketch Pond 215,330 300,300 330,230 240,190").ok
+    assert live.execute("sketch Farm 500,100 700,100 700,300 500,300").ok
+    reply = live.execute("remove pond")
+    assert reply.ok and reply.message == "the robot no longer asks about 'Pond' (your statements about it still count)"
+    again = live.execute("remove Pond")
+    assert not again.ok and "already asks nothing about 'Pond'" in again.message
+    assert "no sketch called 'Lake'" in live.execute("remove Lake").message
+    assert live.execute("target is not north of Pond").ok  # still a landmark to speak of
+    pond = set(live.session.codebook.relation_question_ids("Pond"))
+    offered: set[int] = set()
+    for _ in range(60):
+        live.advance()
+        offered |= set(live.session.model.offered)
+        if live.pending is not None:
+            assert live.pending[0] not in pond
+            live.execute("d")
+        if live.finished:
+            break
+    assert offered and not offered & pond
+    live.close()
+    log = load_session(tmp_path / "c.mcap")
+    assert log["harps/sketch/retired"]["label"].tolist() == ["Pond"]
+    asked = set(log["harps/question"]["question_id"])
+    assert not asked & pond
+    robot = console(tmp_path / "r", mode="robot")
+    assert "sketches are not part of 'robot' mode" in robot.execute("remove Pond").message
+    robot.close()

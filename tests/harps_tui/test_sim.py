@@ -124,6 +124,6 @@ def test_analyze_reproduces_the_sim_summary(tmp_path: Path, capsys) -> None:
     documented = set(
         re.findall(r"^\| `(/[^`]+)` \|", (Path(__file__).resolve().parents[2] / "docs" / "topics.md").read_text(), re.M)
     )
-    console_only = {"/harps/command", "/harps/camera", "/harps/survey"}
+    console_only = {"/harps/command", "/harps/camera", "/harps/survey", "/harps/sketch/retired"}
     assert console_only <= documented
     assert channels == documented - console_only  # every other documented topic is in the file, even if empty
