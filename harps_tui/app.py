@@ -90,6 +90,8 @@ class HarpsApp(App[None]):
         Binding("ctrl+q,ctrl+c", "ask_to_quit", "quit", priority=True),
         Binding("f1", "help", "help"),
         Binding("question_mark", "help", "help", show=False),
+        Binding("pageup", "scroll_feed(1)", "older events", show=False),
+        Binding("pagedown", "scroll_feed(-1)", "newer events", show=False),
     ]
 
     def __init__(
@@ -114,6 +116,9 @@ class HarpsApp(App[None]):
         self._heat_at = -1e9
         self._heat_shape: tuple[int, int] | None = None
         self._ended_shown = False
+        self._feed_back = 0
+        """Feed lines scrolled back from the newest (PgUp, PgDn)."""
+        self._feed_title = "events"
         self._announced: tuple[int, str, float] | None = None
         """The question last announced with the bell (a new one rings it again)."""
         self._queued: deque[str] = deque()
@@ -246,7 +251,13 @@ class HarpsApp(App[None]):
             self.bell()  # a new question: the operator may be looking at the map or a camera
         self._announced = view.pending
         feed = self.query_one("#feed", Panel)
-        feed.show(feed_text(view, feed.size.height or 3))  # size is the content size, inside the border
+        height = feed.size.height or 3  # the content size, inside the border
+        self._feed_back = min(self._feed_back, max(0, len(view.feed) - height))
+        feed.show(feed_text(view, height, self._feed_back))
+        title = "events" if not self._feed_back else f"events: {self._feed_back} lines back (PgDn for newer)"
+        if title != self._feed_title:
+            set_titles(feed, title)
+            self._feed_title = title
         self.draw_camera(view)
         self.draw_map(view)
         if view.finished:
@@ -387,7 +398,7 @@ class HarpsApp(App[None]):
             if reply.bug:
                 self.notify(reply.message, title="internal error", severity="error", markup=False, timeout=15)
             else:
-                self.notify(reply.message, title=text, severity="warning", markup=False)
+                self.notify(reply.message, title=text, severity="warning", markup=False, timeout=4)
             command_line = self.query_one(CommandLine)
             if queued and not command_line.value:
                 command_line.value = text  # nothing entered is lost: the refused line comes back
@@ -430,6 +441,12 @@ class HarpsApp(App[None]):
 
     def on_command_line_leave(self, message: CommandLine.Leave) -> None:
         self.query_one(MapView).focus()
+
+    def action_scroll_feed(self, pages: int) -> None:
+        """PgUp / PgDn: page through the event feed's history (PgDn back to the newest)."""
+        height = self.query_one("#feed", Panel).size.height or 3
+        self._feed_back = max(0, self._feed_back + pages * max(1, height - 1))
+        self.refresh_views()
 
     def action_help(self) -> None:
         if not isinstance(self.screen, HelpScreen):

@@ -98,10 +98,11 @@ def question_text(live: ConsoleSession, view: ConsoleView) -> Text:
     return text
 
 
-def feed_text(view: ConsoleView, lines: int) -> Text:
-    """The last ``lines`` feed lines, newest last."""
+def feed_text(view: ConsoleView, lines: int, back: int = 0) -> Text:
+    """``lines`` feed lines, newest last, ending ``back`` lines before the newest (scrolled back)."""
     text = Text()
-    for item in view.feed[-lines:] if lines > 0 else ():
+    end = len(view.feed) - max(0, back)
+    for item in view.feed[max(0, end - lines) : end] if lines > 0 else ():
         text.append(f"{item.t:5.0f} ", style="dim")
         text.append(item.text + "\n", style=FEED_STYLES.get(item.kind, ""))
     text.rstrip()

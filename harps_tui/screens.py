@@ -20,6 +20,7 @@ COMMAND_HELP: tuple[tuple[str, str], ...] = (
     ("v X Y", "add a vertex to the sketch being drawn"),
     ("done LABEL [slow|fast|impassable|speed=F]", "finish that sketch under a label"),
     ("undo / cancel", "drop the last vertex / the whole draft"),
+    ("PgUp / PgDn", "page back through the event feed's history / forward to the newest"),
     ("remove LABEL", "the robot stops asking about that sketch (it stays on the map; statements still count)"),
     (
         "target is [not] [probably] north of|south of|east of|west of|inside|near LABEL",

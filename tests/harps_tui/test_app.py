@@ -409,3 +409,23 @@ async def test_the_summary_shows_the_truth_and_the_operators_figures(tmp_path: P
     answers = log["harps/answer"]
     right = ((answers["answer"] == "yes") & (answers["truth_probability"] > 0.5)).sum()
     assert right == f.right_answers
+
+
+async def test_the_event_feed_pages_back_through_its_history(tmp_path: Path) -> None:
+    app = console_app(tmp_path / "f.mcap")
+    async with app.run_test(size=(160, 50)) as pilot:
+        command = app.query_one(CommandLine)
+        for k in range(12):  # refused lines: each one is a feed line
+            command.value = ""
+            await type_line(pilot, f"cam {20 + k}")
+        feed = app.query_one("#feed")
+        newest = str(feed.render())
+        assert "cam 31" in newest.splitlines()[-1]  # the newest line is last
+        await pilot.press("pageup")
+        back = str(feed.render())
+        assert back != newest and app._feed_back > 0 and "lines back" in str(feed.border_title)
+        await pilot.press("pageup", "pageup", "pageup")  # no further than the oldest line
+        oldest = str(feed.render())
+        assert app.live.view.feed[0].text in oldest
+        await pilot.press("pagedown", "pagedown", "pagedown", "pagedown", "pagedown")
+        assert str(feed.render()) == newest and app._feed_back == 0 and str(feed.border_title) == "events"
