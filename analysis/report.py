@@ -183,7 +183,9 @@ def _render(table: pd.DataFrame, stats: dict[str, Any]) -> Table:
         ("compass", "right"),
         ("ok", "center"),
     ):
-        view.add_column(name, justify=justify)  # type: ignore[arg-type]
+        # A narrow terminal folds the session name onto more lines rather than cutting it: two
+        # console sessions differ only in their time stamps, at the name's end.
+        view.add_column(name, justify=justify, overflow="fold" if name == "session" else "ellipsis")  # type: ignore[arg-type]
     for row in table.to_dict(orient="records"):
         if _plain(row["error"]) is not None:
             view.add_row(Text(str(row["session"])), Text("unreadable (see below)"), style="red")

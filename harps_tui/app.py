@@ -131,7 +131,7 @@ class HarpsApp(App[None]):
     # -- layout --------------------------------------------------------------------------------
 
     def compose(self) -> ComposeResult:
-        yield Panel(id="status")
+        yield Panel(id="status", wrap=False)
         with Horizontal(id="main"):
             yield MapView(id="map")
             with Vertical(id="side"):
@@ -441,6 +441,11 @@ class HarpsApp(App[None]):
 
     def on_command_line_leave(self, message: CommandLine.Leave) -> None:
         self.query_one(MapView).focus()
+
+    def on_command_line_leave_with(self, message: CommandLine.LeaveWith) -> None:
+        view = self.query_one(MapView)
+        view.focus()
+        view.press_key(message.key)
 
     def action_scroll_feed(self, pages: int) -> None:
         """PgUp / PgDn: page through the event feed's history (PgDn back to the newest)."""

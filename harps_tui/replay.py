@@ -31,6 +31,8 @@ from harps.widgets import CanvasView, Panel, TooSmall, apply_size_classes, set_t
 
 SPEEDS = (0.25, 0.5, 1.0, 2.0, 4.0, 8.0, 16.0, 32.0, 64.0)
 TICK_S = 0.1
+MARK_WEIGHT = ("detection", "question", "answer", "statement", "sketch", "end", "capture")
+"""Moment kinds from least to most telling: one timeline cell shows the last of those it holds."""
 MARKS = {"question": "?", "answer": "a", "statement": "s", "sketch": "k", "detection": "d", "capture": "C", "end": "|"}
 
 
@@ -47,8 +49,12 @@ class Timeline(Panel):
         width = max(self.content_region.width, 10)
         duration = max(self.recording.duration, 1e-9)
         cells = ["─"] * width
-        for m in self.recording.moments:
-            cells[min(width - 1, int(m.t / duration * (width - 1)))] = MARKS[m.kind]
+        rank = [-1] * width
+        for m in self.recording.moments:  # a cell shared by several moments shows the weightiest
+            i = min(width - 1, int(m.t / duration * (width - 1)))
+            weight = MARK_WEIGHT.index(m.kind)
+            if weight > rank[i]:
+                cells[i], rank[i] = MARKS[m.kind], weight
         head = min(width - 1, int(t / duration * (width - 1)))
         text = Text()
         for i, ch in enumerate(cells):
@@ -101,7 +107,7 @@ class ReplayApp(App[None]):
         """Index of the moment last jumped to (so moments in one second are each reached)."""
 
     def compose(self) -> ComposeResult:
-        yield Panel(id="status")
+        yield Panel(id="status", wrap=False)
         yield Panel(id="notice")
         with Horizontal(id="main"):
             yield CanvasView(id="map")
@@ -200,13 +206,14 @@ class ReplayApp(App[None]):
     def redraw(self) -> None:
         r, t = self.recording, self.t
         state = "PLAYING" if self.playing else "PAUSED"
-        view = "truth" if self.show_truth else "robot's belief"
+        view = "truth" if self.show_truth else "belief"
         status = Text()
         status.append(" HARPS replay ", style="bold reverse")
-        status.append(f" {r.path.name}  mode {r.info.get('mode')}  seed {r.info.get('seed')}  ")
-        status.append(f"t {t:5.0f} / {r.duration:.0f} s  ", style="bold")
+        # What changes and matters comes first: a narrow terminal cuts the file name, not the clock.
+        status.append(f" t {t:5.0f} / {r.duration:.0f} s  ", style="bold")
         status.append(f"{state} {self.speed:g}x", style="bold green" if self.playing else "bold yellow")
-        status.append(f"  showing {view}")
+        status.append(f"  {view}  ")
+        status.append(f"{r.path.name}  mode {r.info.get('mode')}  seed {r.info.get('seed')}", style="dim")
         self.query_one("#status", Panel).show(status)
         self._draw_map()
         self._draw_camera()

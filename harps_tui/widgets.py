@@ -17,7 +17,7 @@ from rich.segment import Segment
 from rich.style import Style
 from rich.text import Text
 from textual.binding import Binding
-from textual.events import Resize
+from textual.events import Key, Resize
 from textual.geometry import Region, Size
 from textual.message import Message
 from textual.strip import Strip
@@ -142,6 +142,13 @@ class MapView(CanvasView, can_focus=True):
         *[Binding(str(i), f"run('cam {i}')", f"camera {i}", show=False) for i in range(10)],
     ]
 
+    def press_key(self, key: str) -> None:
+        """Carry out the map's single-key shortcut ``key`` (see :data:`MAP_KEYS`)."""
+        for binding in self.BINDINGS:
+            if isinstance(binding, Binding) and binding.key == key:
+                self.call_later(self.run_action, binding.action)
+                return
+
     @dataclass
     class RunLine(Message):
         """A map key stands for this command line: the app runs it as if typed."""
@@ -214,6 +221,10 @@ class CommandSuggester(Suggester):
         return complete(value, self._labels())
 
 
+MAP_KEYS = frozenset("0123456789yndhp")
+"""The map's single-key shortcuts that Esc-then-key may carry from the command line."""
+
+
 class CommandLine(Input):
     """The one command line: Enter runs it, up/down recall earlier lines, Esc goes to the map."""
 
@@ -225,6 +236,21 @@ class CommandLine(Input):
 
     class Leave(Message):
         """Esc: move focus to the map."""
+
+    @dataclass
+    class LeaveWith(Message):
+        """Esc and a map key pressed together (a terminal sends them as Alt+key): move focus to the
+        map and press ``key`` there, rather than typing a stray character into the line."""
+
+        key: str
+
+    def on_key(self, event: Key) -> None:
+        # Over SSH, Esc and the key after it often arrive in one read and parse as alt+key.
+        key = event.key.removeprefix("alt+")
+        if event.key.startswith("alt+") and key in MAP_KEYS:
+            event.prevent_default()
+            event.stop()
+            self.post_message(self.LeaveWith(key))
 
     def __init__(self, labels: Callable[[], tuple[str, ...]], *, id: str | None = None) -> None:
         # select_on_focus off: coming back from the map must not let the next key replace the line.

@@ -43,3 +43,31 @@ def test_python_examples_in_the_docs_run(document: str) -> None:
     for block in blocks:
         assert "import core" not in block and "from core" not in block and "from analysis" not in block
         exec(compile(block, document, "exec"), {})
+
+
+def test_the_example_scripts_sketches_lie_on_the_landmarks_they_name() -> None:
+    """A sketch in the example called like a scenario region must overlap that region: examples
+    that draw the "Pond" on the farm teach the wrong map."""
+    from shapely.geometry import Polygon
+
+    from harps.core.domain.scenario import load_scenario
+
+    regions = {r.name.casefold(): Polygon(r.polygon) for r in load_scenario("default").regions}
+    text = (ROOT / "examples" / "operator.harps").read_text()
+    vertices: list[tuple[float, float]] = []
+    sketches: dict[str, list[tuple[float, float]]] = {}
+    for line in text.splitlines():
+        words = line.split()
+        if words[:2] == ["type", "v"]:
+            vertices.append((float(words[2]), float(words[3])))
+        elif words[:2] == ["type", "done"]:
+            sketches[words[2]], vertices = vertices, []
+        elif words[:2] == ["type", "sketch"]:
+            pairs = [w.split(",") for w in words[3:] if "," in w]
+            sketches[words[2]] = [(float(x), float(y)) for x, y in pairs]
+    named = {label: points for label, points in sketches.items() if label.casefold() in regions}
+    assert set(named) == {"Pond", "Woods"}
+    for label, points in named.items():
+        drawn = Polygon(points)
+        region = regions[label.casefold()]
+        assert drawn.intersection(region).area > 0.5 * drawn.area, label

@@ -429,3 +429,20 @@ async def test_the_event_feed_pages_back_through_its_history(tmp_path: Path) -> 
         assert app.live.view.feed[0].text in oldest
         await pilot.press("pagedown", "pagedown", "pagedown", "pagedown", "pagedown")
         assert str(feed.render()) == newest and app._feed_back == 0 and str(feed.border_title) == "events"
+
+
+async def test_esc_and_a_map_key_together_reach_the_map_not_the_line(tmp_path: Path) -> None:
+    """Over SSH Esc and the next key often come in one read, which parses as alt+key."""
+    app = console_app(tmp_path / "a.mcap")
+    async with app.run_test(size=(160, 50)) as pilot:
+        command = app.query_one(CommandLine)
+        assert command.has_focus
+        await pilot.press("alt+2")
+        await pilot.pause()
+        assert app.live.camera == 2 and command.value == "" and app.query_one(MapView).has_focus
+        await pilot.press("colon")  # back to the line; an Alt+letter that is no map key types as ever
+        await pilot.press("alt+x")
+        await pilot.pause()
+        assert app.live.camera == 2
+    cmds = frames(app)["harps/command"]
+    assert cmds["text"].tolist() == ["cam 2"]

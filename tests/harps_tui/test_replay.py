@@ -161,3 +161,17 @@ def test_cli_refuses_what_is_not_a_session(tmp_path: Path, capsys) -> None:
     junk.write_text("not an mcap file")
     assert main(["replay", str(junk)]) == EXIT_USAGE
     assert "harps replay:" in capsys.readouterr().err
+
+
+async def test_moments_sharing_a_timeline_cell_show_the_weightiest(logs: dict[str, Path]) -> None:
+    """The console log has a sketch, a statement and a question in its first second: the cell
+    shows the sketch, and a capture or the end outranks everything."""
+    app = ReplayApp(Recording(logs["console"]), clock="manual")
+    async with app.run_test(size=(80, 24)) as pilot:
+        await pilot.pause()
+        kinds_at_start = {m.kind for m in app.recording.moments if m.t < 1.0}
+        assert {"sketch", "statement"} <= kinds_at_start
+        line = str(app.query_one(Timeline).text)
+        assert line[0] == "k" and line.rstrip("─")[-1] in "|C"
+        status = str(app.query_one("#status").render())
+        assert "PAUSED 1x" in status  # at 80 columns the clock state comes before the file name

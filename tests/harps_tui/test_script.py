@@ -46,7 +46,7 @@ def test_the_example_parses() -> None:
     script = parse_script(EXAMPLE.read_text())
     assert script.seed == 3 and script.mode == "both"
     assert [s.verb for s in script.steps][:2] == ["answer", "type"]
-    assert script.steps[1].args == ("v 215 330",)
+    assert script.steps[1].args == ("v 905 690",)
 
 
 def test_cli_reports_a_bad_script_and_a_missing_file_with_exit_2(tmp_path: Path, capsys) -> None:
@@ -85,7 +85,7 @@ def test_the_example_script_runs_the_console_and_repeats_exactly(tmp_path: Path,
     a, b = _payloads(tmp_path / "a.mcap"), _payloads(tmp_path / "b.mcap")
     assert a == b
     commands = [row["text"] for row in a["harps/command"]]
-    assert commands[:5] == ["v 215 330", "v 300 300", "v 330 230", "v 240 190", "done Pond"]
+    assert commands[:5] == ["v 905 690", "v 962 690", "v 965 722", "v 910 735", "done Pond"]
     assert "cam 2" in commands  # key 2 on the map
     assert all(row["accepted"] for row in a["harps/command"])
     assert [row["label"] for row in a["harps/sketch"]] == ["Pond", "Woods", "Field"]
