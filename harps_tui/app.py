@@ -42,7 +42,7 @@ from harps.core.mission.trial import TrialSpec
 from harps.live import ConsoleSession, ConsoleView, Reply
 from harps.map_render import MapPainter, MapState, heat_cells
 from harps.panels import feed_text, question_text, status_text, telemetry_text
-from harps.screens import ConfirmQuitScreen, HelpScreen, ResultScreen, SurveyScreen
+from harps.screens import ConfirmQuitScreen, HelpScreen, LegendScreen, ResultScreen, SurveyScreen
 from harps.widgets import CanvasView, CommandLine, MapView, Panel, TooSmall, apply_size_classes, set_titles
 
 TICK_S = 0.1
@@ -243,7 +243,8 @@ class HarpsApp(App[None]):
         view = live.view
         self.query_one("#status", Panel).show(status_text(live, view))
         compact = self.main_screen.has_class("-compact")
-        self.query_one("#telemetry", Panel).show(telemetry_text(view, compact=compact, wall_times=self.show_wall_times))
+        telemetry = telemetry_text(view, live.scenario, compact=compact, wall_times=self.show_wall_times)
+        self.query_one("#telemetry", Panel).show(telemetry)
         question = self.query_one("#question", Panel)
         question.show(question_text(live, view))
         question.set_class(view.pending is not None, "-asking")
@@ -294,6 +295,7 @@ class HarpsApp(App[None]):
             heat=heat,
             cursor=view.cursor if view.has_focus else None,
             target_path=list(s.target_path),  # empty until the trial is over
+            camera=s.camera,
         )
         canvas = self.painter.frame(size.width, size.height, state)
         view.show(canvas)
@@ -406,6 +408,9 @@ class HarpsApp(App[None]):
         command = reply.command
         if isinstance(command, ViewCommand) and command.action == "help":
             self.action_help()
+        elif isinstance(command, ViewCommand) and command.action == "legend":
+            if not isinstance(self.screen, LegendScreen):
+                self.push_screen(LegendScreen(self.live.scenario))
         elif isinstance(command, ViewCommand) and command.action == "quit":
             self.action_quit_session()
             return True

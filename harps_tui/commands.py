@@ -14,6 +14,7 @@ lines), so the live console, ``harps script`` and the tests share one parser:
 ``cam N``                                               camera N (0 = the drone's own)
 ``pause`` / ``resume`` / ``speed X``                    the simulation clock
 ``heatmap``                                             show or hide the belief on the map
+``legend``                                              what the map's glyphs and colours mean
 ``help`` / ``quit``                                     the help screen / end the session
 =====================================================  ==========================================
 
@@ -160,6 +161,7 @@ VERBS = (
     "toggle",
     "speed",
     "heatmap",
+    "legend",
     "help",
     "quit",
 )
@@ -293,6 +295,7 @@ def parse_command(text: str, labels: tuple[str, ...], cameras: int) -> Command:
         "resume": ClockCommand("resume"),
         "toggle": ClockCommand("toggle"),
         "heatmap": ViewCommand("heatmap"),
+        "legend": ViewCommand("legend"),
         "help": ViewCommand("help"),
         "?": ViewCommand("help"),
         "quit": ViewCommand("quit"),

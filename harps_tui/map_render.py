@@ -16,6 +16,7 @@ from rich.cells import cell_len
 
 from harps.canvas import (
     CAMERA,
+    CAMERA_BG,
     CURSOR_BG,
     CURSOR_FG,
     DEFAULT,
@@ -31,7 +32,7 @@ from harps.canvas import (
     Canvas,
     Terrain,
 )
-from harps.core.domain.scenario import Area, Scenario
+from harps.core.domain.scenario import Area, Camera, Scenario
 
 ARROWS = "↑↗→↘↓↙←↖"
 """The drone's glyph by heading, in 45-degree steps clockwise from north."""
@@ -110,6 +111,8 @@ class MapState:
     """The target's true path so far (replay's truth view; the live operator never sees it)."""
     target: tuple[float, float] | None = None
     """The target's true position (replay's truth view)."""
+    camera: int = 0
+    """The camera shown beside the map (1-based; 0 is the drone's own): its field of view is drawn."""
 
 
 def _line_cells(a: tuple[int, int], b: tuple[int, int]) -> list[tuple[int, int]]:
@@ -180,6 +183,10 @@ class MapPainter:
             cx, cy = np.asarray(vertices).mean(axis=0)
             c, r = proj.cell(cx, cy)
             canvas.text(c - cell_len(label) // 2, r, label, SKETCH)
+        if 0 < state.camera <= len(self.scenario.cameras):
+            _field_of_view(canvas, proj, self.scenario.cameras[state.camera - 1])
+            cam = self.scenario.cameras[state.camera - 1]
+            canvas.put(*proj.cell(*cam.position), str(state.camera)[-1], CURSOR_FG, CAMERA_BG)
         if state.draft:
             _polygon(canvas, proj, state.draft, DRAFT, "+", closed=False)
         for x, y in state.trail:
@@ -201,6 +208,23 @@ class MapPainter:
             under = str(canvas.chars[r % max(rows, 1), c % max(columns, 1)])
             canvas.put(c, r, "✛" if under in (" ", "") or cell_len(under) != 1 else under, CURSOR_FG, CURSOR_BG)
         return canvas
+
+
+def _field_of_view(canvas: Canvas, proj: Projection, cam: Camera) -> None:
+    """The camera's two view edges and the arc at its range, dotted: what it can show."""
+    cx, cy = cam.position
+    half = cam.fov_deg / 2.0
+    edge = []
+    for k in range(9):  # the arc, compass bearings clockwise from north
+        bearing = math.radians(cam.heading_deg - half + k * cam.fov_deg / 8.0)
+        edge.append((cx + cam.range_m * math.sin(bearing), cy + cam.range_m * math.cos(bearing)))
+    start = proj.cell(cx, cy)
+    cells = set(_line_cells(start, proj.cell(*edge[0]))) | set(_line_cells(start, proj.cell(*edge[-1])))
+    for a, b in zip(edge, edge[1:], strict=False):
+        cells |= set(_line_cells(proj.cell(*a), proj.cell(*b)))
+    cells.discard(start)
+    for c, r in cells:
+        canvas.put(c, r, ":", CAMERA)
 
 
 def _polygon(

@@ -8,7 +8,9 @@ from __future__ import annotations
 
 from rich.text import Text
 
+from harps.core.domain.scenario import Scenario
 from harps.live import ConsoleSession, ConsoleView
+from harps.places import place_name
 
 FEED_STYLES = {
     "robot": "bold cyan",
@@ -44,8 +46,16 @@ def _duration(seconds: float) -> str:
     return f"{seconds * 1000:.0f} ms" if seconds < 1.0 else f"{seconds:.1f} s"
 
 
-def telemetry_text(view: ConsoleView, *, compact: bool = False, wall_times: bool = True, top: int = 3) -> Text:
-    """Time, flight, action, planner figures (with the ``top`` actions) and the belief."""
+def telemetry_text(
+    view: ConsoleView,
+    scenario: Scenario,
+    *,
+    compact: bool = False,
+    wall_times: bool = True,
+    top: int = 3,
+) -> Text:
+    """Time, flight, action (its destination named so the operator can find it on the map),
+    planner figures (with the ``top`` actions) and the belief."""
     d = view.drone
     decision = view.decision
     end = view.action_end
@@ -56,14 +66,19 @@ def telemetry_text(view: ConsoleView, *, compact: bool = False, wall_times: bool
         text.append(f"t {view.t:.0f} s  flight left {d.flight_time_left_s:.0f} s\n")
         text.append(f"drone {d.x:.0f},{d.y:.0f} {d.heading_deg:03.0f}° {d.speed:.1f} m/s\n")
         if decision is not None:
-            text.append(f"fly to {decision.destination}{eta}  {decision.simulations:,} sims\n", style="bold")
+            x, y = scenario.roads.nodes[decision.destination]
+            text.append(
+                f"fly to {decision.destination}{eta}: {place_name(scenario, float(x), float(y))}\n", style="bold"
+            )
         if b is not None:
             text.append(f"ESS {b.ess:.0f}  P(road) {b.p_road:.2f}  ±{b.spread_m:.0f} m")
         return text
     text.append(f"t {view.t:.0f} s   flight left {d.flight_time_left_s:.0f} s\n")
     text.append(f"drone {d.x:.0f}, {d.y:.0f} m  hdg {d.heading_deg:03.0f}°  {d.speed:.1f} m/s\n")
     if decision is not None:
-        text.append(f"action: fly to {decision.destination}{eta and ' (' + eta.strip() + ')'}\n", style="bold")
+        x, y = scenario.roads.nodes[decision.destination]
+        place = place_name(scenario, float(x), float(y))
+        text.append(f"action: fly to node {decision.destination}{eta}, {place}\n", style="bold")
         timing = f", {_duration(decision.elapsed_s)}" if wall_times else ""
         # A predicted plan is one of the forecast's searches: show what the whole forecast spent too.
         spent = decision.forecast_simulations

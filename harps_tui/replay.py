@@ -27,6 +27,7 @@ from harps.core.domain.scenario import Scenario, load_scenario
 from harps.core.errors import HarpsError
 from harps.map_render import MapPainter, MapState, grid_cells
 from harps.recording_view import Recording
+from harps.screens import LegendScreen
 from harps.widgets import CanvasView, Panel, TooSmall, apply_size_classes, set_titles
 
 SPEEDS = (0.25, 0.5, 1.0, 2.0, 4.0, 8.0, 16.0, 32.0, 64.0)
@@ -87,6 +88,7 @@ class ReplayApp(App[None]):
         Binding("n", "jump(1)", "next moment"),
         Binding("p", "jump(-1)", "previous moment"),
         Binding("t", "toggle_truth", "truth/belief"),
+        Binding("l", "legend", "legend"),
         *[Binding(str(i), f"camera({i})", show=False) for i in range(10)],
         Binding("q,ctrl+q", "quit", "quit"),
     ]
@@ -194,6 +196,10 @@ class ReplayApp(App[None]):
         self.show_truth = not self.show_truth
         self.redraw()
 
+    def action_legend(self) -> None:
+        if not isinstance(self.screen, LegendScreen):
+            self.push_screen(LegendScreen(self.recording.scenario))
+
     def action_camera(self, index: int) -> None:
         if index > len(self.recording.scenario.cameras):
             self.notify(f"there is no camera {index}", severity="warning", markup=False)
@@ -244,6 +250,7 @@ class ReplayApp(App[None]):
             heat=heat,
             target_path=r.target_path(t) if self.show_truth else [],
             target=(float(truth.target_x), float(truth.target_y)) if self.show_truth and truth is not None else None,
+            camera=self.camera,
         )
         view.show(self.painter.frame(size.width, size.height, state))
         set_titles(

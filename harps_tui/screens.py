@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from rich.errors import StyleSyntaxError
+from rich.style import Style
 from rich.table import Table
 from rich.text import Text
 from textual.app import ComposeResult
@@ -10,6 +12,8 @@ from textual.containers import Vertical, VerticalScroll
 from textual.screen import ModalScreen, Screen
 from textual.widgets import Input, Static
 
+from harps.canvas import HEAT_COLORS
+from harps.core.domain.scenario import Scenario
 from harps.core.mission.asking import outcome_phrase
 from harps.core.mission.events import TrialEnded
 from harps.core.mission.survey import SCALE_MAX, SURVEY_ITEMS, RatingError, SurveyItem, parse_rating
@@ -21,6 +25,7 @@ COMMAND_HELP: tuple[tuple[str, str], ...] = (
     ("done LABEL [slow|fast|impassable|speed=F]", "finish that sketch under a label"),
     ("undo / cancel", "drop the last vertex / the whole draft"),
     ("PgUp / PgDn", "page back through the event feed's history / forward to the newest"),
+    ("legend (l on the map)", "what every glyph and colour on the map means"),
     ("remove LABEL", "the robot stops asking about that sketch (it stays on the map; statements still count)"),
     (
         "target is [not] [probably] north of|south of|east of|west of|inside|near LABEL",
@@ -73,6 +78,65 @@ class HelpScreen(ModalScreen[None]):
         with VerticalScroll():
             yield Static(Text("HARPS console: help (Esc closes)", style="bold"))
             yield Static(help_table())
+
+    def action_dismiss(self) -> None:  # type: ignore[override]
+        self.dismiss(None)
+
+
+def legend_text(scenario: Scenario) -> Text:
+    """Every glyph and colour the map draws, with the scenario's own regions."""
+    text = Text()
+
+    def row(glyph: str, style: str, meaning: str) -> None:
+        text.append(f" {glyph:<9}", style=style)
+        text.append(f" {meaning}\n")
+
+    row("↑↗→↘↓↙←↖", "bold bright_magenta", "the drone, pointing where it flies")
+    row("·", "magenta", "the drone's path so far")
+    row("∙∙∙◎", "bright_white", "the move under way and its destination (named in the telemetry)")
+    row("┼ ─│╱╲", "grey85", "roads and their intersections")
+    row("1-7", "bright_cyan", "cameras; the one shown beside the map is highlighted")
+    row(":::", "bright_cyan", "that camera's field of view, out to its range")
+    row("•··•  Pond", "yellow", "your sketches and their labels")
+    row("+··+", "dark_orange", "the sketch being drawn")
+    row("✛", "black on white", "the map cursor (Esc on the command line; arrows move it)")
+    row("•  ◆", "bright_red", "the target's true path and position: after the mission, and in replay's truth view")
+    text.append("\n Belief heatmap, background colour, from unlikely to the likeliest cell:\n ")
+    for colour in HEAT_COLORS:
+        text.append("  ", style=f"on {colour}")
+    text.append("  (cells below 2% of the likeliest are left clear)\n\n Terrain:\n")
+    for region in scenario.regions:
+        row(region.texture * 3, _style_or_plain(region.color), region.name)
+    return text
+
+
+def _style_or_plain(colour: str) -> str:
+    """A scenario's colour as a style, or none when Rich cannot read it (the legend still shows)."""
+    try:
+        Style.parse(colour)
+    except StyleSyntaxError:
+        return ""
+    return colour
+
+
+class LegendScreen(ModalScreen[None]):
+    """What every glyph and colour on the map means."""
+
+    BINDINGS = [Binding("escape,q,l", "dismiss", "close")]
+    DEFAULT_CSS = """
+    LegendScreen { align: center middle; }
+    LegendScreen > VerticalScroll { width: 96%; max-width: 100; height: 90%; border: round $accent; padding: 0 1;
+                                    background: $surface; }
+    """
+
+    def __init__(self, scenario: Scenario) -> None:
+        super().__init__()
+        self.scenario = scenario
+
+    def compose(self) -> ComposeResult:
+        with VerticalScroll():
+            yield Static(Text("Map legend (Esc closes)", style="bold"))
+            yield Static(legend_text(self.scenario))
 
     def action_dismiss(self) -> None:  # type: ignore[override]
         self.dismiss(None)
@@ -144,7 +208,7 @@ def result_text(ended: TrialEnded, f: MissionFigures, log_path: str, survey_done
         )
         text.append(f"Not captured: {why} ({ended.t:.0f} s)\n", style="bold red")
     text.append("The map shows the target's true path ", style="dim")
-    text.append("•", style="bold magenta")
+    text.append("•", style="bold bright_red")
     text.append(" over the drone's ·\n\n", style="dim")
     text.append(f"flown      {f.distance_m:,.0f} m, {ended.decisions} decisions\n")
     ends = ", ".join(f"{n} {outcome_phrase(o)}" for o, n in f.outcomes) or "none"

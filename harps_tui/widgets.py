@@ -138,6 +138,7 @@ class MapView(CanvasView, can_focus=True):
         Binding("n", "run('n')", "no"),
         Binding("d", "run('d')", "don't know"),
         Binding("h", "run('heatmap')", "heatmap"),
+        Binding("l", "run('legend')", "legend"),
         Binding("p", "toggle_pause", "pause"),
         *[Binding(str(i), f"run('cam {i}')", f"camera {i}", show=False) for i in range(10)],
     ]
@@ -221,7 +222,7 @@ class CommandSuggester(Suggester):
         return complete(value, self._labels())
 
 
-MAP_KEYS = frozenset("0123456789yndhp")
+MAP_KEYS = frozenset("0123456789yndhlp")
 """The map's single-key shortcuts that Esc-then-key may carry from the command line."""
 
 

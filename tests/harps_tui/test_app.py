@@ -10,7 +10,7 @@ from pathlib import Path
 from textual.widgets import Input, Static
 
 from harps.analysis.session_log import load_session
-from harps.screens import ConfirmQuitScreen, HelpScreen, ResultScreen, SurveyScreen
+from harps.screens import ConfirmQuitScreen, HelpScreen, LegendScreen, ResultScreen, SurveyScreen
 from harps.widgets import CommandLine, MapView
 from tests.harps_tui.console_apps import console_app, type_line
 
@@ -446,3 +446,36 @@ async def test_esc_and_a_map_key_together_reach_the_map_not_the_line(tmp_path: P
         assert app.live.camera == 2
     cmds = frames(app)["harps/command"]
     assert cmds["text"].tolist() == ["cam 2"]
+
+
+async def test_the_legend_explains_every_glyph_and_the_map_names_destinations(tmp_path: Path) -> None:
+    app = console_app(tmp_path / "l.mcap")
+    async with app.run_test(size=(160, 50)) as pilot:
+        await type_line(pilot, "legend")
+        assert isinstance(app.screen, LegendScreen)
+        text = " ".join(str(w.render()) for w in app.screen.query(Static))
+        for phrase in (
+            "the drone, pointing",
+            "field of view",
+            "Belief heatmap",
+            "Pond",
+            "Town",
+            "the target's true path",
+        ):
+            assert phrase in text, phrase
+        await pilot.press("escape")
+        await pilot.press("escape")  # to the map: l opens it too
+        await pilot.press("l")
+        assert isinstance(app.screen, LegendScreen)
+        await pilot.press("l")
+        assert not isinstance(app.screen, LegendScreen)
+        for _ in range(30):
+            app.step_seconds(1)
+            if app.live.view.decision is not None:
+                break
+        await pilot.pause()
+        telemetry = str(app.query_one("#telemetry").render())
+        node = app.live.view.decision.destination
+        assert f"action: fly to node {node}" in telemetry and (
+            "in the " in telemetry or "near the " in telemetry or "valley's" in telemetry
+        )

@@ -119,3 +119,16 @@ def test_completion_of_commands_relations_and_labels() -> None:
     assert complete("done Po", LABELS) is None  # done needs a new label: offering a taken one misleads
     assert complete("target is on", LABELS) == "target is on the road"
     assert complete("zzz", LABELS) is None and complete("", LABELS) is None
+
+
+def test_places_are_named_by_region_part_or_the_valleys_compass() -> None:
+    from harps.core.domain.scenario import load_scenario
+    from harps.places import place_name
+
+    scenario = load_scenario("default")
+    assert place_name(scenario, 935.0, 710.0) == "in the Pond"  # the middle of a small region
+    town = next(r for r in scenario.regions if r.name == "Town")
+    xs, ys = zip(*town.polygon, strict=True)
+    assert place_name(scenario, max(xs) - 5.0, max(ys) - 5.0) == "in the Town's north-east"
+    names = {place_name(scenario, float(x), float(y)) for x, y in scenario.roads.nodes}
+    assert len(names) >= 30  # most intersections get a name of their own
