@@ -428,6 +428,10 @@ class HarpsApp(App[None]):
         x, y = self.painter.projection(size.width, size.height).point(*view.cursor)
         self.run_line(f"v {x:.0f} {y:.0f}")
 
+    def on_map_view_clicked(self, message: MapView.Clicked) -> None:
+        if self.live.draft:  # drawing: a click is the next vertex (space or v adds the first)
+            self.on_map_view_add_vertex(MapView.AddVertex())
+
     def on_map_view_to_command_line(self, message: MapView.ToCommandLine) -> None:
         self.query_one(CommandLine).focus()
 

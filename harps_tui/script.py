@@ -11,6 +11,9 @@ session would write. One instruction per line; ``#`` starts a comment:
                                       holds) and press Enter
 ``keys K1 K2 ...``                    press keys (Textual key names: ``escape``, ``space``,
                                       ``up``, ``enter``, ``y``, ``3``, ...)
+``click X Y``                         click the map at X, Y metres (the cell holding that
+                                      point): the cursor moves there, and while a sketch
+                                      is being drawn the click adds a vertex
 ``wait S``                            let S simulated seconds pass
 ``until end [S]``                     run until the trial ends (at most S more seconds)
 ``answer POLICY [delay=S]``           from now on answer every question S simulated seconds
@@ -131,6 +134,11 @@ def parse_script(text: str, path: str = "<script>") -> Script:
         elif verb == "keys":
             if not step.args:
                 raise ScriptError(f"line {number}: 'keys' needs at least one key name")
+        elif verb == "click":
+            if len(step.args) != 2:
+                raise ScriptError(f"line {number}: 'click X Y' takes a map point in metres, e.g. 'click 150 300'")
+            for value in step.args:
+                _number(value, step, "click")
         elif verb == "wait":
             if len(step.args) != 1 or _number(step.args[0], step, "wait") < 0:
                 raise ScriptError(f"line {number}: 'wait S' takes one non-negative number of simulated seconds")
@@ -154,7 +162,7 @@ def parse_script(text: str, path: str = "<script>") -> Script:
                 )
         else:
             raise ScriptError(
-                f"line {number}: unknown instruction {verb!r}; use type, keys, wait, until, answer or survey"
+                f"line {number}: unknown instruction {verb!r}; use type, keys, click, wait, until, answer or survey"
             )
         script.steps.append(step)
     return script
@@ -211,6 +219,19 @@ class ScriptRunner:
 
     async def _do_keys(self, pilot: Pilot[object], step: Step) -> None:
         await self._send_keys(pilot, list(step.args))
+
+    async def _do_click(self, pilot: Pilot[object], step: Step) -> None:
+        from harps.widgets import MapView
+
+        x, y = float(step.args[0]), float(step.args[1])
+        area = self.app.live.scenario.area
+        if not (0 <= x <= area.width and 0 <= y <= area.height):
+            raise ScriptError(f"line {step.line}: {x:g}, {y:g} is off the map (0..{area.width:g} x 0..{area.height:g})")
+        view = self.app.query_one(MapView)
+        size = view.canvas_size
+        c, r = self.app.painter.projection(size.width, size.height).cell(x, y)
+        await pilot.click(MapView, offset=(c + 1, r + 1))  # the content starts inside the border
+        await pilot.pause()
 
     async def _do_wait(self, pilot: Pilot[object], step: Step) -> None:
         await self._run_for(pilot, float(step.args[0]))

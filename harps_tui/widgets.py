@@ -17,7 +17,7 @@ from rich.segment import Segment
 from rich.style import Style
 from rich.text import Text
 from textual.binding import Binding
-from textual.events import Key, Resize
+from textual.events import Click, Key, Resize
 from textual.geometry import Region, Size
 from textual.message import Message
 from textual.strip import Strip
@@ -182,6 +182,20 @@ class MapView(CanvasView, can_focus=True):
         size = self.canvas_size
         c, r = self._cursor or (size.width // 2, size.height // 2)
         return min(max(c, 0), max(size.width - 1, 0)), min(max(r, 0), max(size.height - 1, 0))
+
+    @dataclass
+    class Clicked(Message):
+        """A mouse click moved the cursor to a cell (the app adds a vertex while a sketch is drawn)."""
+
+    def on_click(self, event: Click) -> None:
+        offset = event.get_content_offset(self)
+        if offset is None:
+            return  # on the border
+        self.focus()
+        self._cursor = (offset.x, offset.y)
+        self._cursor = self.cursor  # clamped to the map
+        self.post_message(self.Resized(self))
+        self.post_message(self.Clicked())
 
     def on_focus(self) -> None:
         self.post_message(self.Resized(self))

@@ -479,3 +479,20 @@ async def test_the_legend_explains_every_glyph_and_the_map_names_destinations(tm
         assert f"action: fly to node {node}" in telemetry and (
             "in the " in telemetry or "near the " in telemetry or "valley's" in telemetry
         )
+
+
+async def test_a_click_on_the_map_moves_the_cursor_and_adds_vertices_while_drawing(tmp_path: Path) -> None:
+    app = console_app(tmp_path / "m.mcap")
+    async with app.run_test(size=(160, 50)) as pilot:
+        view = app.query_one(MapView)
+        await pilot.click(MapView, offset=(21, 11))  # (1, 1) is the border's corner: content starts at (1, 1)
+        await pilot.pause()
+        assert view.has_focus and view.cursor == (20, 10) and not app.live.draft  # no sketch under way: no vertex
+        await pilot.press("space")  # the first vertex at the cursor starts a sketch
+        for offset in ((31, 11), (31, 19), (21, 19)):
+            await pilot.click(MapView, offset=offset)
+            await pilot.pause()
+        assert len(app.live.draft) == 4
+        proj = app.painter.projection(view.canvas_size.width, view.canvas_size.height)
+        x, y = proj.point(30, 18)
+        assert app.live.draft[2] == (round(x), round(y))

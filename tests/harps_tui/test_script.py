@@ -100,3 +100,20 @@ def test_a_script_drives_the_quit_confirmation(tmp_path: Path, capsys) -> None:
     assert summary["reason"] == "stopped"
     end = load_session(tmp_path / "q.mcap")["harps/trial/end"]
     assert end["reason"].tolist() == ["stopped"] and 7.0 <= float(end.index[0]) < 8.0  # the "n" kept it flying
+
+
+def test_a_script_draws_a_sketch_with_mouse_clicks(tmp_path: Path, capsys) -> None:
+    script = tmp_path / "mouse.harps"
+    script.write_text(
+        "seed 3\nclick 905 690\nkeys space\nclick 962 690\nclick 965 722\nclick 910 735\ntype done Pond\nwait 2\n"
+    )
+    assert main(["script", str(script), "--out", str(tmp_path / "m.mcap"), "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert summary["sketches"] == 1
+    sketch = load_session(tmp_path / "m.mcap")["harps/sketch"]
+    points = sketch["points"].iloc[0]
+    assert len(points) == 8 and abs(points[0] - 905) < 15 and abs(points[1] - 690) < 30  # to the cell's size
+    bad = tmp_path / "off.harps"
+    bad.write_text("click 5000 10\n")
+    assert main(["script", str(bad), "--out", str(tmp_path / "o.mcap")]) == EXIT_USAGE
+    assert "5000, 10 is off the map" in capsys.readouterr().err
