@@ -285,7 +285,10 @@ class Session:
         """End the trial now (the operator quit, or a signal): the closing event."""
         if self.finished:
             return []
-        return [self._end("stopped", self.time)]
+        events: list[Event] = []
+        if self.desk.pending is not None:  # the open question ends with the trial: every asking gets its end
+            events.extend(self._take_answer("no_answer", self.time))
+        return [*events, self._end("stopped", self.time)]
 
     def summary(self) -> dict[str, Any]:
         """The trial's figures (the contract of ``harps sim --json``)."""
@@ -336,7 +339,7 @@ class Session:
                 PendingQuestion(
                     qid,
                     text,
-                    asked_states=self.belief.states,
+                    asked_states=self.belief.states.copy(),  # the belief's own rows move on
                     truth=self._truth(qid),
                     label_truths=truths,
                     target=(x, y),

@@ -152,3 +152,12 @@ def test_a_bad_answer_window_is_refused_by_name(window: float) -> None:
     table["questions"]["answer_window_s"] = window
     with pytest.raises(ConfigError, match="questions.answer_window_s"):
         scenario_from_table(table, "test.toml")
+
+
+def test_a_stopped_trial_closes_its_open_question() -> None:
+    session = Session(SC, SessionConfig(human="operator").with_budget(simulations=200, particles=2000), seed=5)
+    while session.pending_question is None:
+        session.step()
+    events = session.stop()
+    assert [type(e).__name__ for e in events] == ["AnswerGiven", "TrialEnded"]
+    assert events[0].answer == "no_answer" and session.pending_question is None
