@@ -160,4 +160,5 @@ def test_a_stopped_trial_closes_its_open_question() -> None:
         session.step()
     events = session.stop()
     assert [type(e).__name__ for e in events] == ["AnswerGiven", "TrialEnded"]
-    assert events[0].answer == "no_answer" and session.pending_question is None
+    closed = events[0]
+    assert isinstance(closed, AnswerGiven) and closed.answer == "no_answer" and session.pending_question is None
