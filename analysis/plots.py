@@ -7,6 +7,7 @@ is safe inside the console process and from worker threads.
 
 from __future__ import annotations
 
+import functools
 import math
 import textwrap
 from pathlib import Path
@@ -14,7 +15,9 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
+from matplotlib import font_manager, rcParams
 from matplotlib.axes import Axes
+from matplotlib.ft2font import FT2Font
 from matplotlib.figure import Figure
 from rich.color import Color, ColorParseError
 
@@ -36,7 +39,22 @@ def _mpl_color(name: str, fallback: str = "#9e9e9e") -> str:
 
 
 def _title(metrics: dict[str, Any], what: str) -> str:
-    return f"{metrics['session']}: {what}, {outcome(metrics)}"
+    return literal(f"{metrics['session']}: {what}, {outcome(metrics)}")
+
+
+@functools.cache
+def _font_characters() -> frozenset[int]:
+    """Code points the plots' font can draw (matplotlib's default sans-serif)."""
+    path = font_manager.findfont(font_manager.FontProperties(family=rcParams["font.family"]))
+    return frozenset(FT2Font(path).get_charmap())
+
+
+def literal(text: str) -> str:
+    """``text`` as the plot should show it, literally: "$" escaped so no mathtext is parsed, and
+    every character the font cannot draw (emoji, CJK, controls) as "?" rather than a warning and a box."""
+    drawable = _font_characters()
+    shown = "".join(ch if ord(ch) in drawable and ch.isprintable() else "?" for ch in str(text))
+    return shown.replace("$", r"\$")
 
 
 def load_map(frames: dict[str, pd.DataFrame], scenario: Scenario | str | None = None) -> tuple[Scenario | None, str]:
@@ -61,7 +79,7 @@ def _draw_map(ax: Axes, scenario: Scenario) -> None:
         color = _mpl_color(region.color)
         ax.fill(xy[:, 0], xy[:, 1], color=color, alpha=0.25, linewidth=0.8, edgecolor=color, zorder=1)
         cx, cy = xy.mean(axis=0)
-        ax.text(cx, cy, region.name, fontsize=7, color="#555555", ha="center", va="center", zorder=2)
+        ax.text(cx, cy, literal(region.name), fontsize=7, color="#555555", ha="center", va="center", zorder=2)
     nodes = scenario.node_array
     for a, b in scenario.edge_array:
         ax.plot(*nodes[[a, b]].T, color="#8a8a8a", linewidth=1.2, zorder=2, solid_capstyle="round")
@@ -88,7 +106,9 @@ def plot_trajectory(frames: dict[str, pd.DataFrame], scenario: Scenario | str | 
         ax.plot(ring[:, 0], ring[:, 1], color="#e69500", linewidth=1.6, linestyle="--", zorder=4)
         cx, cy = centroid(polygon)
         original = frames["harps/sketch"]["label"][frames["harps/sketch"]["label"].str.casefold() == label].iloc[-1]
-        ax.text(cx, cy, original, fontsize=8, color="#b36b00", ha="center", va="center", weight="bold", zorder=5)
+        ax.text(
+            cx, cy, literal(original), fontsize=8, color="#b36b00", ha="center", va="center", weight="bold", zorder=5
+        )
     drone, truth = frames["harps/drone"], frames["harps/truth"]
     if len(drone):
         ax.plot(drone["x"], drone["y"], color="#1f5fbf", linewidth=1.4, label="drone", zorder=6)

@@ -136,3 +136,19 @@ def test_same_names_in_two_folders_get_distinct_plots_and_odd_logs_become_error_
     assert list(table["session"]) == ["run", "odd", "run"]
     assert "metrics cannot be computed" in table.loc[1, "error"] and stats["errors"] == 1 and stats["n"] == 2
     assert _is_png(out / "run-trajectory.png") and _is_png(out / "run-2-trajectory.png")
+
+
+def test_plots_show_odd_labels_literally_without_warnings(tmp_path: Path) -> None:
+    """A sketch called with mathtext, an emoji and CJK draws as text (no ParseFatalException, no glyph warning)."""
+    import warnings
+
+    from harps.analysis.plots import literal
+
+    assert literal(r"$\foo{$ Teich 池 🙂") == r"\$\foo{\$ Teich ? ?"
+    frames = load_session(write_trial(tmp_path / "odd.mcap"))
+    sketches = frames["harps/sketch"].copy()
+    sketches["label"] = [r"$\foo{$", "池塘 🙂"][: len(sketches)]
+    frames["harps/sketch"] = sketches
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # a missing glyph would warn
+        assert _is_png(plot_trajectory(frames, None, tmp_path / "odd.png"))
