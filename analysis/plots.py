@@ -17,8 +17,8 @@ import numpy as np
 import pandas as pd
 from matplotlib import font_manager, rcParams
 from matplotlib.axes import Axes
-from matplotlib.ft2font import FT2Font
 from matplotlib.figure import Figure
+from matplotlib.ft2font import FT2Font
 from rich.color import Color, ColorParseError
 
 from harps.analysis.accuracy import sketch_polygons
