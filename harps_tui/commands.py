@@ -9,7 +9,8 @@ lines), so the live console, ``harps script`` and the tests share one parser:
 ``done LABEL [slow|fast|impassable|speed=F]``           finish it under that label
 ``undo`` / ``cancel``                                   drop the last vertex / the whole draft
 ``remove LABEL``                                        stop the robot asking about a sketch
-``target is [not] [probably] <relation> <label>``       a statement (also ``target is on the road``)
+``target is [not] [probably] <relation> <label>``       a statement (also ``target is on the road``,
+                                                        ``seen by cam N``, ``near X,Y``)
 ``y`` / ``n`` / ``d``                                   answer the robot's question (d = don't know)
 ``cam N``                                               camera N (0 = the drone's own)
 ``pause`` / ``resume`` / ``speed X``                    the simulation clock

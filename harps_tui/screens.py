@@ -32,6 +32,10 @@ COMMAND_HELP: tuple[tuple[str, str], ...] = (
         "tell the robot where the target is",
     ),
     ("target is [not] on the road / target is off the road", "tell the robot how the target moves"),
+    (
+        "target is [not] seen by cam N / near X,Y",
+        "tell the robot what a camera shows, or that the target is near a map point",
+    ),
     ("y / n / d", "answer the robot's question: yes, no, don't know"),
     ("cam N", "show camera N (0 = the drone's camera)"),
     ("pause / resume / toggle / speed X", "the simulation clock (X simulated seconds per second)"),

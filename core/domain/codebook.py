@@ -19,7 +19,7 @@ from numba import njit
 
 from harps.core.domain.dynamics import MODE, ROAD, TARGET_X, TARGET_Y
 from harps.core.domain.geometry import convex_hull, reduce_hull, signed_area
-from harps.core.domain.scenario import Area, SketchConfig
+from harps.core.domain.scenario import Area, Camera, SketchConfig
 from harps.core.domain.softmax import (
     FIRST_COMPASS,
     INSIDE,
@@ -43,6 +43,56 @@ SPEED_WORDS: dict[str, float] = {"impassable": 0.0, "slow": 0.5, "fast": 1.5}
 MAX_SPEED_FACTOR = 3.0
 MAX_LABEL_LENGTH = 40
 _RESERVED_FIRST_WORDS = ("of", "to")  # would make "North of <label>" ambiguous
+
+
+CAMERA_LABEL = re.compile(r"^cam ([1-9][0-9]{0,2})$", re.IGNORECASE)
+"""The label of a camera's view as a reference region: "cam 3"."""
+POINT_LABEL = re.compile(r"^(-?[0-9]+(?:\.[0-9]+)?),(-?[0-9]+(?:\.[0-9]+)?)$")
+"""The label of a point reference: "430,210"."""
+POINT_RADIUS_M = 75.0
+"""A point reference is the disc of this radius around it ("near" meaning within about the capture range)."""
+
+
+def reference_phrase(relation: str, label: str | None) -> str | None:
+    """How a statement or question about a reference region reads: "seen by cam 3" for the inside
+    of a camera's view, "near 430,210" for the inside of a point's disc; None otherwise."""
+    if relation != "inside" or label is None:
+        return None
+    if CAMERA_LABEL.match(label):
+        return f"seen by {label}"
+    if POINT_LABEL.match(label):
+        return f"near {label}"
+    return None
+
+
+def reference_outline(label: str, area: Area, cameras: tuple[Camera, ...]) -> tuple[np.ndarray, str] | None:
+    """(outline points, source) of the reference region ``label`` names: a camera's view (the
+    sector it sees, out to its range, clipped to the map) or a point's disc; None for a sketch label.
+    :class:`SketchError` for a camera the scenario lacks or a point off the map."""
+    cam = CAMERA_LABEL.match(label)
+    if cam is not None:
+        index = int(cam.group(1))
+        if index > len(cameras):
+            raise SketchError(f"there is no camera {index}: the scenario has cameras 1 to {len(cameras)}")
+        c = cameras[index - 1]
+        half = min(c.fov_deg, 179.0) / 2.0  # a wider view would not be convex
+        angles = np.radians(c.heading_deg - half + np.linspace(0.0, 2.0 * half, 9))
+        arc = np.column_stack([c.position[0] + c.range_m * np.sin(angles), c.position[1] + c.range_m * np.cos(angles)])
+        points = np.vstack([np.asarray(c.position, dtype=np.float64), arc])
+        points[:, 0] = np.clip(points[:, 0], 0.0, area.width)
+        points[:, 1] = np.clip(points[:, 1], 0.0, area.height)
+        return points, "camera"
+    point = POINT_LABEL.match(label)
+    if point is not None:
+        x, y = float(point.group(1)), float(point.group(2))
+        if not (0.0 <= x <= area.width and 0.0 <= y <= area.height):
+            raise SketchError(f"point {x:g},{y:g} lies outside the map (0..{area.width:g} x 0..{area.height:g})")
+        angles = np.linspace(0.0, 2.0 * np.pi, 16, endpoint=False)
+        disc = np.column_stack([x + POINT_RADIUS_M * np.cos(angles), y + POINT_RADIUS_M * np.sin(angles)])
+        disc[:, 0] = np.clip(disc[:, 0], 0.0, area.width)
+        disc[:, 1] = np.clip(disc[:, 1], 0.0, area.height)
+        return disc, "point"
+    return None
 
 
 def normalise_label(label: str) -> str:
@@ -161,6 +211,9 @@ class Question:
         """The question as the operator reads it."""
         if self.relation == "road":
             return "Is the target on a road?"
+        reference = reference_phrase(self.relation, self.label)
+        if reference is not None:
+            return f"Is the target {reference}?"
         phrase = self.relation.capitalize() + " of" if self.relation in RELATIONS[2:] else self.relation
         return f"Is the target {phrase} {self.label}?"
 

@@ -14,7 +14,7 @@ from __future__ import annotations
 import difflib
 from dataclasses import dataclass
 
-from harps.core.domain.codebook import Question, normalise_label
+from harps.core.domain.codebook import CAMERA_LABEL, POINT_LABEL, Question, normalise_label, reference_phrase
 from harps.core.errors import StatementError
 
 _COMPASS = {"north": "n", "south": "s", "east": "e", "west": "w"}
@@ -78,6 +78,9 @@ class Statement:
         neg = " not" if self.negated else ""
         if self.relation == "road":
             return f"Target is{hedge}{neg} on the road"
+        reference = reference_phrase(self.relation, self.label)
+        if reference is not None:
+            return f"Target is{hedge}{neg} {reference}"
         phrase = f"{self.relation.capitalize()} of" if self.relation in _COMPASS else self.relation
         return f"Target is{hedge}{neg} {phrase} {self.label}"
 
@@ -91,6 +94,24 @@ def _suggest(word: str, choices: list[str], n: int = 3) -> str:
 
 def _relation_words() -> list[str]:
     return sorted({" ".join(k) for k in RELATION_ALIASES} | {" ".join(k) for k in MODE_PHRASES})
+
+
+def _reference_statement(rest: tuple[str, ...], negated: bool, hedged: bool) -> Statement | None:
+    """A statement about a reference region, which needs no sketch: "seen by cam 3" (or "in view
+    of cam 3", "visible in cam 3") and "near 430,210" (a map point in metres)."""
+    for lead in (("seen", "by"), ("in", "view", "of"), ("visible", "in"), ("visible", "to"), ("seen", "in")):
+        if rest[: len(lead)] == lead:
+            label = " ".join(rest[len(lead) :])
+            if CAMERA_LABEL.match(label) or CAMERA_LABEL.match(label.replace("camera", "cam")):
+                return Statement("inside", "cam " + label.split()[-1], negated=negated, hedged=hedged)
+            raise StatementError(f"say which camera, e.g. 'target is seen by cam 3', got {label!r}")
+    if rest[:1] in (("near",), ("at",)) and len(rest) >= 2:
+        point = "".join(rest[1:])  # "430, 210" is the point 430,210
+        match = POINT_LABEL.match(point)
+        if match is not None:
+            x, y = float(match.group(1)), float(match.group(2))
+            return Statement("inside", f"{x:g},{y:g}", negated=negated, hedged=hedged)
+    return None
 
 
 def parse_statement(text: str, labels: tuple[str, ...] | list[str]) -> Statement:
@@ -133,6 +154,9 @@ def parse_statement(text: str, labels: tuple[str, ...] | list[str]) -> Statement
     if rest in MODE_PHRASES:
         on_road = MODE_PHRASES[rest]
         return Statement("road", None, negated=(negated == on_road), hedged=hedged)
+    reference = _reference_statement(rest, negated, hedged)
+    if reference is not None:
+        return reference
     by_label = {normalise_label(label).casefold(): normalise_label(label) for label in labels}
     matches = sorted((k for k in RELATION_ALIASES if rest[: len(k)] == k), key=len, reverse=True)
     if not matches:

@@ -29,7 +29,7 @@ from collections.abc import Callable
 from dataclasses import asdict, dataclass, field, replace
 from typing import Any, Literal
 
-from harps.core.domain.codebook import Codebook, Sketch, relation_truth
+from harps.core.domain.codebook import Codebook, Sketch, make_sketch, reference_outline, relation_truth
 from harps.core.domain.dynamics import MODE_NAMES, ROAD
 from harps.core.domain.geometry import bearing_deg
 from harps.core.domain.model import ROLLOUT_POLICIES, HarpsModel, observation
@@ -489,7 +489,20 @@ class Session:
         it names no sketch of the codebook."""
         if not self.tells:
             raise SessionError(f"statements are not part of {self.config.mode!r} mode")
-        return self._take_statement(statement, self.time, "operator")
+        events = self._reference(statement.label)
+        return events + self._take_statement(statement, self.time, "operator")
+
+    def _reference(self, label: str | None) -> list[Event]:
+        """The reference region a statement names, entered into the codebook the first time: a
+        camera's view ("cam 3") or a point's disc ("430,210"). Nothing for a sketch's label."""
+        if label is None or self.codebook.find(label) is not None:
+            return []
+        sc = self.scenario
+        outline = reference_outline(label, sc.area, sc.cameras)
+        if outline is None:
+            return []
+        points, source = outline
+        return self._take_sketch(make_sketch(label, points, sc.sketch, sc.area), self.time, source)
 
     def submit_answer(self, answer: int) -> list[Event]:
         """The operator's Yes, No or don't know (Null) to the open question; :class:`SessionError`

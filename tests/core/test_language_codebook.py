@@ -238,3 +238,32 @@ def test_broken_scenarios_name_file_key_and_expectation(tmp_path: Path, edit, ke
 def test_missing_scenario_file(tmp_path: Path) -> None:
     with pytest.raises(ConfigError, match="no such file"):
         load_scenario(tmp_path / "nope.toml")
+
+
+def test_statements_about_what_a_camera_shows_and_about_a_point_round_trip() -> None:
+    from harps.core.domain.codebook import Question, reference_outline
+    from harps.core.domain.scenario import load_scenario
+
+    cases = {
+        "target is seen by cam 3": ("inside", "cam 3", False, False, "Target is seen by cam 3"),
+        "Target isn't visible in camera 12": ("inside", "cam 12", True, False, "Target is not seen by cam 12"),
+        "target is probably in view of cam 1": ("inside", "cam 1", False, True, "Target is probably seen by cam 1"),
+        "target is near 430, 210.5": ("inside", "430,210.5", False, False, "Target is near 430,210.5"),
+    }
+    for text, (relation, label, negated, hedged, rendered) in cases.items():
+        s = parse_statement(text, ())
+        assert (s.relation, s.label, s.negated, s.hedged) == (relation, label, negated, hedged)
+        assert s.render() == rendered and parse_statement(rendered, ()) == s
+    assert Question("inside", "cam 3").render() == "Is the target seen by cam 3?"
+    assert Question("inside", "430,210").render() == "Is the target near 430,210?"
+    assert parse_statement("target is near Pond", ("Pond",)).relation == "near"  # a sketch label as before
+    scenario = load_scenario("default")
+    disc = reference_outline("430,210", scenario.area, scenario.cameras)
+    assert disc is not None
+    points, source = disc
+    assert source == "point" and np.allclose(np.hypot(points[:, 0] - 430, points[:, 1] - 210), 75.0)
+    sector = reference_outline("cam 1", scenario.area, scenario.cameras)
+    assert sector is not None
+    view, source = sector
+    assert source == "camera" and tuple(view[0]) == scenario.cameras[0].position
+    assert reference_outline("Pond", scenario.area, scenario.cameras) is None

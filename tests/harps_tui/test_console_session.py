@@ -5,7 +5,9 @@ from __future__ import annotations
 import threading
 from pathlib import Path
 
+import numpy as np
 import pytest
+from shapely.geometry import Point, Polygon
 
 from harps.analysis.session_log import load_session
 from harps.core.mission.modes import Mode
@@ -20,6 +22,7 @@ from harps.core.mission.survey import (
 )
 from harps.core.mission.trial import TrialSpec
 from harps.live import ConsoleSession, default_console_log
+from harps.recording_view import Recording
 
 
 def console(tmp_path: Path, mode: Mode = "both", seed: int = 3, particles: int = 2000) -> ConsoleSession:
@@ -260,3 +263,42 @@ def test_a_removed_sketch_is_never_asked_about_again(tmp_path: Path) -> None:
     robot = console(tmp_path / "r", mode="robot")
     assert "sketches are not part of 'robot' mode" in robot.execute("remove Pond").message
     robot.close()
+
+
+def test_what_a_camera_shows_and_a_point_can_be_stated(tmp_path: Path) -> None:
+    """A camera's view and a point's disc become reference regions the first time a statement
+    names them, and are fused like any sketch; replay shows them with their accuracy."""
+    live = console(tmp_path)
+    cam = live.scenario.cameras[1]
+    seen = live.execute("target is seen by cam 2")
+    assert seen.ok and seen.message.startswith("told the robot: Target is seen by cam 2")
+    assert live.execute("target is not near 500, 500").message == "told the robot: Target is not near 500,500"
+    assert live.execute("target is probably in view of camera 2").ok  # the region exists now: no second sketch
+    for line, message in (
+        ("target is seen by cam 9", "there is no camera 9"),
+        ("target is near 5000,10", "outside the map"),
+        ("target is seen by Pond", "say which camera"),
+    ):
+        reply = live.execute(line)
+        assert not reply.ok and message in reply.message, (line, reply.message)
+    assert live.labels == ("cam 2", "500,500")
+    region = live.session.codebook.find("cam 2")
+    assert region is not None and region.relations is not None
+    x, y = cam.position
+    heading = np.radians(cam.heading_deg)
+    inside = (x + 0.6 * cam.range_m * np.sin(heading), y + 0.6 * cam.range_m * np.cos(heading))
+    assert Polygon(region.vertices).contains(Point(*inside))  # the view's middle lies in the region
+    live.close()
+    log = load_session(tmp_path / "c.mcap")
+    sketches = log["harps/sketch"]
+    assert sketches["label"].tolist() == ["cam 2", "500,500"] and sketches["source"].tolist() == ["camera", "point"]
+    statements = log["harps/statement"]
+    assert statements["text"].tolist() == [
+        "Target is seen by cam 2",
+        "Target is not near 500,500",
+        "Target is probably seen by cam 2",
+    ]
+    assert statements["relation"].tolist() == ["inside"] * 3 and statements["truth_probability"].between(0, 1).all()
+    recording = Recording(tmp_path / "c.mcap")
+    history = [h for h in recording.history if h.kind == "statement"]
+    assert len(history) == 3 and all(h.accuracy is not None for h in history)
