@@ -119,6 +119,7 @@ class HarpsApp(App[None]):
         self._feed_back = 0
         """Feed lines scrolled back from the newest (PgUp, PgDn)."""
         self._feed_title = "events"
+        self._feed_seen = 0
         self._announced: tuple[int, str, float] | None = None
         """The question last announced with the bell (a new one rings it again)."""
         self._queued: deque[str] = deque()
@@ -253,6 +254,9 @@ class HarpsApp(App[None]):
         self._announced = view.pending
         feed = self.query_one("#feed", Panel)
         height = feed.size.height or 3  # the content size, inside the border
+        if self._feed_back:  # scrolled back: lines added since move the newest away, not the view
+            self._feed_back += view.feed_count - self._feed_seen
+        self._feed_seen = view.feed_count
         self._feed_back = min(self._feed_back, max(0, len(view.feed) - height))
         feed.show(feed_text(view, height, self._feed_back))
         title = "events" if not self._feed_back else f"events: {self._feed_back} lines back (PgDn for newer)"

@@ -185,6 +185,8 @@ class ConsoleView:
     """The end-of-trial questionnaire was saved."""
     planner_compiling: bool = False
     """The planner is still being compiled (a first start): the belief heuristic decides meanwhile."""
+    feed_count: int = 0
+    """Feed lines ever added (the feed keeps the last FEED_LINES): a scrolled-back view stays put."""
     figures: MissionFigures = MissionFigures()
     """The mission's figures so far."""
     target_path: tuple[tuple[float, float], ...] = ()
@@ -271,6 +273,7 @@ class ConsoleSession:
         self._speed = float(speed)
         self._heatmap = True
         self._feed: deque[FeedLine] = deque(maxlen=FEED_LINES)
+        self._feed_count = 0
         self._trail: deque[tuple[float, float]] = deque(maxlen=TRAIL_POINTS)
         self._target_trail: deque[tuple[float, float]] = deque(maxlen=TRAIL_POINTS)
         self._outcomes: dict[str, int] = {}
@@ -386,6 +389,7 @@ class ConsoleSession:
             speed=self._speed,
             heatmap=self._heatmap,
             feed=tuple(self._feed),
+            feed_count=self._feed_count,
             trail=tuple(self._trail),
             drone=self._drone,
             truth=self._truth,
@@ -563,6 +567,7 @@ class ConsoleSession:
     def _feed_line(self, kind: str, text: str, t: float | None = None) -> None:
         """Add a feed line stamped ``t`` (an event's own time), or now."""
         self._feed.append(FeedLine(self.session.time if t is None else t, kind, text))
+        self._feed_count += 1
 
     def _write(self, events: list[Event]) -> None:
         for event in events:

@@ -189,8 +189,8 @@ class MapView(CanvasView, can_focus=True):
 
     def on_click(self, event: Click) -> None:
         offset = event.get_content_offset(self)
-        if offset is None:
-            return  # on the border
+        if offset is None or event.chain > 1:
+            return  # on the border, or the second click of a double click (one vertex, not two)
         self.focus()
         self._cursor = (offset.x, offset.y)
         self._cursor = self.cursor  # clamped to the map

@@ -13,8 +13,9 @@ was not there to answer (a person at the console is never known to be unavailabl
 is ``no_answer``). Only Yes and No carry information; the others are logged and fused as Null.
 
 The planner's model reads an answer as part of the observation of the action that asked it. The
-desk gives the action's observation a Yes or No only when it came before that action ended; a
-later answer is fused into the belief when it comes and reaches the planner through the belief.
+desk gives an action's observation a Yes or No only when it came during that very action; a
+later answer (during a later action, or between two) is fused into the belief when it comes,
+and the session drops any plan forecast without it (see :meth:`QuestionDesk.close`).
 """
 
 from __future__ import annotations
@@ -59,6 +60,8 @@ class PendingQuestion:
     """As the operator reads it."""
     asked_t: float = 0.0
     """Simulated time it was asked."""
+    decision: int = -1
+    """The index of the decision that asked it."""
     expires_t: float = math.inf
     """Simulated time its window closes (set by :meth:`QuestionDesk.ask`)."""
     asked_states: np.ndarray | None = None
@@ -118,13 +121,14 @@ class QuestionDesk:
             return "unavailable" if p.reply == "unavailable" else "no_answer"
         return None
 
-    def close(self, outcome: Outcome) -> PendingQuestion:
-        """The open question ends with ``outcome``; a Yes or No joins the current action's observation."""
+    def close(self, outcome: Outcome, during_its_action: bool) -> PendingQuestion:
+        """The open question ends with ``outcome``. A Yes or No joins the current action's
+        observation only ``during_its_action`` (the action that asked it is under way)."""
         p = self.pending
         if p is None:
             raise ValueError("no question is pending")
         self.pending = None
         code = OUTCOME_CODES[outcome]
-        if code != NULL:
+        if code != NULL and during_its_action:
             self.answer_code = code
         return p

@@ -102,6 +102,8 @@ class Decisions:
         self.anytime = anytime
         """Plan ahead in wall-clock time (see :class:`Anytime`); None plans with the simulation budget."""
         self._ahead: _Ahead | None = None
+        self._stale = False
+        """Information came since the forecast began (an answer after its action): do not act on it."""
         self.forecast: Forecast | None = None
         """The plans made during the action under way (or the last one)."""
         self.observation: int | None = None
@@ -125,7 +127,7 @@ class Decisions:
             self.standby = None  # ready: it stays ready
         plan = None
         self._collect()
-        if self.forecast is not None and self.observation is not None:
+        if self.forecast is not None and self.observation is not None and not self._stale:
             plan = self.forecast.plan_for(self.observation, codebook_version)
         if plan is None:
             plan = self.maker.plan_now(model, belief, self.rng, may_ask)
@@ -138,6 +140,7 @@ class Decisions:
         after it: now, with the simulation budget, or in a thread for the action's wall-clock time
         (see :class:`Anytime`). A baseline plans nothing ahead."""
         self.forecast = None
+        self._stale = False  # a forecast from the belief as it is now
         if self.baseline is not None or self.standby is not None:  # nothing ahead until the planner is ready
             return
         maker, model, action, rng = self.maker, plan.model, plan.action, self.rng
@@ -165,6 +168,11 @@ class Decisions:
         if self._ahead is not None:
             ahead, self._ahead = self._ahead, None
             ahead.finish()  # a search error no longer matters: nothing will act on its plan
+
+    def belief_changed(self) -> None:
+        """Something the forecast could not foresee was fused (an answer that came after its
+        action): the next decision is searched afresh rather than taken from the forecast."""
+        self._stale = True
 
     def observed(self, observation: int) -> None:
         """The action ended with ``observation``."""

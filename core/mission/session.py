@@ -339,6 +339,7 @@ class Session:
                 PendingQuestion(
                     qid,
                     text,
+                    decision=self.tally.decisions,
                     asked_states=self.belief.states.copy(),  # the belief's own rows move on
                     truth=self._truth(qid),
                     label_truths=truths,
@@ -373,8 +374,8 @@ class Session:
             belief_event,
         ]
         if s.last and (flight.captured or flight.timed_out):
-            if self.desk.pending is not None:  # the trial ends before the window: no answer came
-                events.extend(self._take_answer("no_answer", s.t))
+            if self.desk.pending is not None:  # the trial ends: a reply due by now counts, else none came
+                events.extend(self._take_answer(self.desk.due(s.t) or "no_answer", s.t))
             events.append(self._end("capture" if flight.captured else "timeout", s.t))
             return events
         events.extend(self._human_second(s.t))
@@ -407,7 +408,14 @@ class Session:
     # -- fusing what the human said ----------------------------------------------------------
 
     def _take_answer(self, outcome: Outcome, t: float) -> list[Event]:
-        p = self.desk.close(outcome)
+        own = (
+            self._cursor is not None
+            and self.desk.pending is not None
+            and (self.desk.pending.decision == self.tally.decisions - 1)
+        )  # the action that asked is still flying: the answer is part of its observation
+        p = self.desk.close(outcome, own)
+        if OUTCOME_CODES[outcome] != NULL and not own:
+            self.planning.belief_changed()  # a plan forecast without this answer is stale
         self._last_question = (p.text, t, outcome)
         q = self.codebook.questions()[p.question_id]
         truth, truths, (x, y) = p.truth, p.label_truths, p.target
@@ -482,7 +490,11 @@ class Session:
         self.model = self.model.with_codebook(self.codebook)
         sketch = self.codebook.find(label)
         assert sketch is not None
-        return [SketchRetired(self.time, sketch.label, self.codebook.version)]
+        events: list[Event] = [SketchRetired(self.time, sketch.label, self.codebook.version)]
+        p = self.desk.pending
+        if p is not None and p.question_id in self.codebook.relation_question_ids(sketch.label):
+            events.extend(self._take_answer("no_answer", self.time))  # withdrawn with its sketch
+        return events
 
     def submit_statement(self, statement: Statement) -> list[Event]:
         """An operator's statement; SessionError when the mode forbids statements, SketchError when

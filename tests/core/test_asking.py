@@ -12,7 +12,7 @@ import pytest
 
 from harps.core.domain import scenario as scenario_module
 from harps.core.domain.dynamics import FOOT, MODE, ROAD
-from harps.core.domain.model import HarpsModel
+from harps.core.domain.model import N_READINGS, HarpsModel
 from harps.core.domain.scenario import load_scenario, scenario_from_table
 from harps.core.domain.sensors import NO, NULL, YES
 from harps.core.domain.target_filter import TargetFilter
@@ -43,18 +43,22 @@ def test_the_desk_keeps_a_question_open_for_its_window_and_tells_the_endings_apa
     desk.start_action()  # a new action: the question stays open
     assert desk.due(24.9) is None and desk.pending is not None
     assert desk.due(25.0) == "no_answer"
-    desk.close("no_answer")
+    desk.close("no_answer", True)
     assert desk.answer_code == NULL
     # a simulated reply arrives after its latency, and only within the window
     desk.ask(30.0, PendingQuestion(3, "Q?"))
     desk.schedule("no", 4.0)
     assert desk.due(33.0) is None and desk.due(34.0) == "no"
-    desk.close("no")
+    desk.close("no", True)
     assert desk.answer_code == NO
+    desk.start_action()
+    desk.ask(35.0, PendingQuestion(3, "Q?"))
+    desk.close("yes", False)  # it came after its action: no observation carries it
+    assert desk.answer_code == NULL
     desk.ask(40.0, PendingQuestion(3, "Q?"))
     desk.schedule("yes", 30.0)  # later than the window: never arrives
     assert desk.due(54.0) is None and desk.due(55.0) == "no_answer"
-    desk.close("no_answer")
+    desk.close("no_answer", True)
     desk.ask(60.0, PendingQuestion(3, "Q?"))
     desk.schedule("unavailable", 0.0)
     assert desk.due(74.0) is None and desk.due(75.0) == "unavailable"
@@ -162,3 +166,59 @@ def test_a_stopped_trial_closes_its_open_question() -> None:
     assert [type(e).__name__ for e in events] == ["AnswerGiven", "TrialEnded"]
     closed = events[0]
     assert isinstance(closed, AnswerGiven) and closed.answer == "no_answer" and session.pending_question is None
+
+
+def test_an_answer_after_its_action_joins_no_observation_and_drops_the_forecast() -> None:
+    """Slow simulated answers: a Yes or No that comes during a later action (or between two) is
+    not part of that action's observation (the model would give it no likelihood), and the next
+    decision is searched afresh instead of taken from a forecast made without the answer."""
+    human = SimulatedHumanConfig(answer_latency_s=8.0, availability=1.0)
+    config = SessionConfig(human="sim", mode="active", planner="predictive", human_model=human).with_budget(
+        simulations=200, particles=2000
+    )
+    session = Session(SC, config, seed=2)
+    asked_by: dict[int, int] = {}
+    late = 0
+    observed: list[tuple[int, int]] = []
+    original = session.planning.observed
+
+    def record(observation: int) -> None:
+        observed.append((session.tally.decisions - 1, observation))
+        original(observation)
+
+    session.planning.observed = record  # type: ignore[method-assign]
+    decisions: list[Decision] = []
+    while not session.finished:
+        events = session.step()
+        for e in events:
+            if isinstance(e, QuestionAsked):
+                asked_by[e.decision] = e.question_id
+            if isinstance(e, Decision):
+                decisions.append(e)
+            if isinstance(e, AnswerGiven) and e.answer in ("yes", "no"):
+                asking = max(asked_by)  # one question at a time: the latest asking
+                if session.action_end is None or session.tally.decisions - 1 != asking:
+                    late += 1
+    assert late > 0
+    for decision, obs in observed:
+        if decision not in asked_by:  # an action that asked nothing carries no answer
+            assert obs // N_READINGS == NULL, (decision, obs)
+    after_late = [d for d in decisions if d.source == "search"]
+    assert after_late  # the stale forecasts were not acted on
+
+
+def test_removing_a_sketch_withdraws_an_open_question_about_it() -> None:
+    from harps.core.domain.codebook import make_sketch
+
+    session = Session(SC, SessionConfig(human="operator").with_budget(simulations=200, particles=2000), seed=5)
+    pond = np.array([[905.0, 690.0], [962.0, 690.0], [965.0, 722.0], [910.0, 735.0]])
+    session.submit_sketch(make_sketch("Pond", pond, SC.sketch, SC.area))
+    while session.pending_question is not None or session.action_end is None:
+        session.step()  # into an action with no question open
+    qid = session.codebook.relation_question_ids("Pond")[0]
+    session.desk.ask(
+        session.time, PendingQuestion(qid, "Is the target inside Pond?", decision=session.tally.decisions - 1)
+    )
+    events = session.submit_removal("Pond")
+    ends = [e for e in events if isinstance(e, AnswerGiven)]
+    assert len(ends) == 1 and ends[0].answer == "no_answer" and session.pending_question is None

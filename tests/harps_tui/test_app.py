@@ -424,11 +424,18 @@ async def test_the_event_feed_pages_back_through_its_history(tmp_path: Path) -> 
         await pilot.press("pageup")
         back = str(feed.render())
         assert back != newest and app._feed_back > 0 and "lines back" in str(feed.border_title)
+        app.live.execute("cam 99")  # a new line while scrolled back: the page shown stays put
+        app.refresh_views()
+        assert str(feed.render()) == back
         await pilot.press("pageup", "pageup", "pageup")  # no further than the oldest line
         oldest = str(feed.render())
         assert app.live.view.feed[0].text in oldest
-        await pilot.press("pagedown", "pagedown", "pagedown", "pagedown", "pagedown")
-        assert str(feed.render()) == newest and app._feed_back == 0 and str(feed.border_title) == "events"
+        await pilot.press("pagedown", "pagedown", "pagedown", "pagedown", "pagedown", "pagedown")
+        assert (
+            "cam 99" in str(feed.render()).splitlines()[-1]
+            and app._feed_back == 0
+            and str(feed.border_title) == "events"
+        )
 
 
 async def test_esc_and_a_map_key_together_reach_the_map_not_the_line(tmp_path: Path) -> None:
