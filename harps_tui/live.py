@@ -274,6 +274,7 @@ class ConsoleSession:
         self._heatmap = True
         self._feed: deque[FeedLine] = deque(maxlen=FEED_LINES)
         self._feed_count = 0
+        self._warmup_told = False
         self._trail: deque[tuple[float, float]] = deque(maxlen=TRAIL_POINTS)
         self._target_trail: deque[tuple[float, float]] = deque(maxlen=TRAIL_POINTS)
         self._outcomes: dict[str, int] = {}
@@ -586,6 +587,14 @@ class ConsoleSession:
             self._belief = event
         elif isinstance(event, Decision):
             self._decision = event
+            if self.warmup is not None and self.warmup.failed is not None and not self._warmup_told:
+                self._warmup_told = True
+                self._feed_line(
+                    "error",
+                    f"the planner's warm-up process failed (exit {self.warmup.failed}): it compiles here,"
+                    " so the first plans may take a while",
+                    event.t,
+                )
         elif isinstance(event, QuestionAsked):
             self._counts["questions"] += 1
             self._feed_line("robot", f"robot asks: {event.text}", event.t)

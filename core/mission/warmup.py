@@ -43,10 +43,13 @@ def compile_planner() -> None:
 class PlannerWarmup:
     """A child process compiling the planner into the kernel cache."""
 
-    def __init__(self) -> None:
+    def __init__(self, argv: list[str] | None = None) -> None:
+        """``argv``: the child's command line (default: this module run by this Python)."""
         self.started = time.monotonic()
+        self.failed: int | None = None
+        """The child's exit status when it failed (the planner then compiles in the console)."""
         self.process = subprocess.Popen(
-            [sys.executable, "-m", "harps.core.mission.warmup"],
+            argv or [sys.executable, "-m", "harps.core.mission.warmup"],
             stdin=subprocess.DEVNULL,
             stdout=subprocess.DEVNULL,
             stderr=subprocess.DEVNULL,
@@ -63,6 +66,8 @@ class PlannerWarmup:
         except subprocess.TimeoutExpired:
             return True
         self._done = True  # finished, or failed: either way the planner now compiles or loads in process
+        if self.process.returncode != 0:
+            self.failed = self.process.returncode
         return False
 
     def stop(self) -> None:

@@ -108,3 +108,18 @@ def test_while_the_planner_is_on_standby_the_heuristic_decides_then_the_planner(
             assert decisions[-1].destination == expected and session.planning.forecast is None
     assert [d.source for d in decisions] == ["heuristic", "heuristic", "search", "predicted", "predicted"]
     assert len(calls) == 3  # asked until ready, never again
+
+
+def test_a_failed_warm_up_child_is_reported_and_the_planner_decides() -> None:
+    import sys
+
+    from harps.core.mission.warmup import PlannerWarmup
+
+    warmup = PlannerWarmup([sys.executable, "-c", "raise SystemExit(3)"])
+    while warmup.busy():
+        pass
+    assert warmup.failed == 3 and not warmup.busy()
+    ok = PlannerWarmup([sys.executable, "-c", "pass"])
+    while ok.busy():
+        pass
+    assert ok.failed is None

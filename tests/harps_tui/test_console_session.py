@@ -302,3 +302,19 @@ def test_what_a_camera_shows_and_a_point_can_be_stated(tmp_path: Path) -> None:
     recording = Recording(tmp_path / "c.mcap")
     history = [h for h in recording.history if h.kind == "statement"]
     assert len(history) == 3 and all(h.accuracy is not None for h in history)
+
+
+def test_a_failed_planner_warm_up_is_told_in_the_feed(tmp_path: Path) -> None:
+    import sys
+
+    from harps.core.mission.warmup import PlannerWarmup
+
+    live = console(tmp_path)
+    live.warmup = PlannerWarmup([sys.executable, "-c", "raise SystemExit(3)"])
+    live.session.planning.standby = live.warmup.busy
+    for _ in range(3):
+        live.advance()
+    lines = [f.text for f in live.view.feed]
+    assert sum("warm-up process failed (exit 3)" in line for line in lines) == 1
+    assert live.view.decision is not None and live.view.decision.source != "heuristic"  # the planner decided
+    live.close()
