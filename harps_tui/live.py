@@ -278,7 +278,8 @@ class ConsoleSession:
         self._trail: deque[tuple[float, float]] = deque(maxlen=TRAIL_POINTS)
         self._target_trail: deque[tuple[float, float]] = deque(maxlen=TRAIL_POINTS)
         self._outcomes: dict[str, int] = {}
-        self._counts = {"questions": 0, "right_answers": 0, "statements": 0, "right_statements": 0, "sketches": 0}
+        self._right = {"answers": 0, "statements": 0}
+        """Yes/No answers and statements that agreed with the truth they were about."""
         self._distance = 0.0
         start = self.session.world.start_node
         x, y = scenario.roads.nodes[start]
@@ -552,11 +553,11 @@ class ConsoleSession:
                 self.warmup.stop()
 
     def _figures(self) -> MissionFigures:
-        c = self._counts
+        tally = self.session.tally  # the session counts what it asked, was told and was drawn
         ordered = tuple((o, self._outcomes[o]) for o in OUTCOMES if o in self._outcomes)
         return MissionFigures(
-            c["questions"], ordered, c["right_answers"], c["statements"], c["right_statements"], c["sketches"],
-            self._distance,
+            tally.questions, ordered, self._right["answers"], tally.statements, self._right["statements"],
+            tally.sketches, self._distance,
         )  # fmt: skip
 
     # -- events -> log and screen state (with the lock held) -----------------------------------
@@ -596,21 +597,18 @@ class ConsoleSession:
                     event.t,
                 )
         elif isinstance(event, QuestionAsked):
-            self._counts["questions"] += 1
             self._feed_line("robot", f"robot asks: {event.text}", event.t)
         elif isinstance(event, AnswerGiven):
             self._outcomes[event.answer] = self._outcomes.get(event.answer, 0) + 1
             p = event.truth_probability
-            self._counts["right_answers"] += (event.answer == "yes" and p > 0.5) or (event.answer == "no" and p < 0.5)
+            self._right["answers"] += (event.answer == "yes" and p > 0.5) or (event.answer == "no" and p < 0.5)
             self._feed_line("answer", f"answer: {outcome_phrase(event.answer)}", event.t)
         elif isinstance(event, StatementMade):
-            self._counts["statements"] += 1
-            self._counts["right_statements"] += (event.truth_probability > 0.5) != event.negated
+            self._right["statements"] += (event.truth_probability > 0.5) != event.negated
             self._feed_line("operator", f"you said: {event.text}", event.t)
         elif isinstance(event, SketchRetired):
             self._feed_line("sketch", f"no more questions about {event.label}", event.t)
         elif isinstance(event, SketchAdded):
-            self._counts["sketches"] += 1
             self._feed_line("sketch", f"sketch {event.label} added (codebook v{event.codebook_version})", event.t)
         elif isinstance(event, TrialEnded):
             text = {

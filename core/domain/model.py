@@ -480,6 +480,11 @@ class HarpsModel(GenerativeModel):
         distances = np.hypot(*(self.roads.nodes[moves] - goal).T)
         return int(moves[int(np.argmin(distances))])
 
+    def heuristic_action(self, belief: ParticleBelief, node: int) -> int:
+        """The belief heuristic's action at ``node``: fly toward the intersection with the most
+        belief within the detection range (:meth:`densest_move`), asking nothing."""
+        return self.flight_to(node, self.densest_move(belief, node, self.scenario.sensor.detect_m))
+
     def node_mass(self, belief: ParticleBelief, radius_m: float) -> np.ndarray:
         """The belief within ``radius_m`` of each intersection, (n,)."""
         xy = belief.states[:, [TARGET_X, TARGET_Y]]

@@ -254,7 +254,7 @@ class DecisionMaker:
         default = None
         if self.default == "heuristic":
             node = int(belief.states[0, DRONE_NODE])
-            default = model.flight_to(node, model.densest_move(belief, node, model.scenario.sensor.detect_m))
+            default = model.heuristic_action(belief, node)
         if allowance is None:
             action, info = self._planner.plan(belief, rng, simulations=simulations, default_action=default)
         else:

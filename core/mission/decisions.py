@@ -11,7 +11,7 @@ from typing import NamedTuple
 import numpy as np
 
 from harps.core.domain.model import HarpsModel
-from harps.core.domain.predictive import Allowance, DecisionMaker, Forecast, Plan
+from harps.core.domain.predictive import Allowance, DecisionMaker, Forecast, Plan, PlanSource
 from harps.core.mission.events import Decision
 from harps.core.mission.policies import Baseline
 from harps.core.pomdp.belief import ParticleBelief
@@ -118,12 +118,12 @@ class Decisions:
         observation that came, else a new search (of the moves alone without ``may_ask``: a
         question is still open; a forecast's plan may still ask, and the session drops it)."""
         if self.baseline is not None:
-            action = model.flight_to(node, self.baseline.choose(model, belief, node))
-            return Plan(action, SearchInfo.unsearched(action, model.n_actions), model, self.baseline.name)
+            return _unsearched(
+                model, model.flight_to(node, self.baseline.choose(model, belief, node)), self.baseline.name
+            )
         if self.standby is not None:
             if self.standby():
-                action = model.flight_to(node, model.densest_move(belief, node, model.scenario.sensor.detect_m))
-                return Plan(action, SearchInfo.unsearched(action, model.n_actions), model, "heuristic")
+                return _unsearched(model, model.heuristic_action(belief, node), "heuristic")
             self.standby = None  # ready: it stays ready
         plan = None
         self._collect()
@@ -179,7 +179,12 @@ class Decisions:
         self.observation = int(observation)
 
 
-def _value(plan: Plan, node: int) -> float:
+def _unsearched(model: HarpsModel, action: int, source: PlanSource) -> Plan:
+    """A decision no search made (a baseline's, or the heuristic's while the planner compiles)."""
+    return Plan(action, SearchInfo.unsearched(action, model.n_actions), model, source)
+
+
+def _value(plan: Plan) -> float:
     """The search's value of the action taken: of the move's best tried variant when the action
     itself was not tried (a forecast's question dropped because one was still open); 0 without a search."""
     info = plan.info
@@ -211,7 +216,7 @@ def decision_event(t: float, index: int, node: int, plan: Plan, codebook_version
         int(info.simulations),
         float(info.elapsed_s),
         int(info.tree_depth),
-        _value(plan, node),
+        _value(plan),
         top,
         [int(q) for q in model.offered],
         codebook_version,
