@@ -18,6 +18,7 @@ import pandas as pd
 
 from harps.analysis.accuracy import compass_accuracy, observations, softmax_accuracy
 from harps.analysis.session_log import load_session
+from harps.core.mission.asking import OUTCOMES
 from harps.core.mission.survey import score_values
 
 CAPTURED_ZONE = 2
@@ -28,6 +29,8 @@ the same simulated clock, so only rounding separates them)."""
 CAMERA_KEY = "harps/camera"
 SURVEY_KEY = "harps/survey"
 
+ENDING_COLUMNS: tuple[str, ...] = tuple(o for o in OUTCOMES if o not in ("yes", "no"))
+"""How the questions not answered Yes or No ended, a count column each (see :mod:`harps.core.mission.asking`)."""
 COLUMNS: tuple[str, ...] = (
     "session",
     "file",
@@ -45,9 +48,7 @@ COLUMNS: tuple[str, ...] = (
     "decisions",
     "questions",
     "answers",
-    "dont_know",
-    "no_answer",
-    "unavailable",
+    *ENDING_COLUMNS,
     "availability",
     "statements",
     "sketches",
@@ -69,9 +70,7 @@ INT_COLUMNS = (
     "decisions",
     "questions",
     "answers",
-    "dont_know",
-    "no_answer",
-    "unavailable",
+    *ENDING_COLUMNS,
     "statements",
     "sketches",
     "observations",
@@ -207,9 +206,8 @@ def trial_metrics(frames: dict[str, pd.DataFrame]) -> dict[str, Any]:
         "reason": reason,
         **counted,
         "duration_s": duration,
-        "dont_know": int((answers == "dont_know").sum()),
-        "no_answer": int(answers.isin(["no_answer", "null"]).sum()),
-        "unavailable": int((answers == "unavailable").sum()),
+        # a log written before outcomes were told apart says "null" for no answer
+        **{e: int(answers.isin([e, "null"] if e == "no_answer" else [e]).sum()) for e in ENDING_COLUMNS},
         "availability": answered / questions if questions else math.nan,
         "sketch_rate_per_min": per_minute(counted["sketches"]),
         "view_rate_per_min": views,

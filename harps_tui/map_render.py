@@ -32,7 +32,8 @@ from harps.canvas import (
     Canvas,
     Terrain,
 )
-from harps.core.domain.scenario import Area, Camera, Scenario
+from harps.core.domain.codebook import camera_view
+from harps.core.domain.scenario import Area, Scenario
 
 ARROWS = "↑↗→↘↓↙←↖"
 """The drone's glyph by heading, in 45-degree steps clockwise from north."""
@@ -184,8 +185,9 @@ class MapPainter:
             c, r = proj.cell(cx, cy)
             canvas.text(c - cell_len(label) // 2, r, label, SKETCH)
         if 0 < state.camera <= len(self.scenario.cameras):
-            _field_of_view(canvas, proj, self.scenario.cameras[state.camera - 1])
             cam = self.scenario.cameras[state.camera - 1]
+            view = [(float(x), float(y)) for x, y in camera_view(cam)]  # what it can show, dotted
+            _polygon(canvas, proj, view, CAMERA, ":", edge=":")
             canvas.put(*proj.cell(*cam.position), str(state.camera)[-1], CURSOR_FG, CAMERA_BG)
         if state.draft:
             _polygon(canvas, proj, state.draft, DRAFT, "+", closed=False)
@@ -210,32 +212,21 @@ class MapPainter:
         return canvas
 
 
-def _field_of_view(canvas: Canvas, proj: Projection, cam: Camera) -> None:
-    """The camera's two view edges and the arc at its range, dotted: what it can show."""
-    cx, cy = cam.position
-    half = cam.fov_deg / 2.0
-    edge = []
-    for k in range(9):  # the arc, compass bearings clockwise from north
-        bearing = math.radians(cam.heading_deg - half + k * cam.fov_deg / 8.0)
-        edge.append((cx + cam.range_m * math.sin(bearing), cy + cam.range_m * math.cos(bearing)))
-    start = proj.cell(cx, cy)
-    cells = set(_line_cells(start, proj.cell(*edge[0]))) | set(_line_cells(start, proj.cell(*edge[-1])))
-    for a, b in zip(edge, edge[1:], strict=False):
-        cells |= set(_line_cells(proj.cell(*a), proj.cell(*b)))
-    cells.discard(start)
-    for c, r in cells:
-        canvas.put(c, r, ":", CAMERA)
-
-
 def _polygon(
-    canvas: Canvas, proj: Projection, points: list[tuple[float, float]], fg: int, vertex: str, closed: bool = True
+    canvas: Canvas,
+    proj: Projection,
+    points: list[tuple[float, float]],
+    fg: int,
+    vertex: str,
+    closed: bool = True,
+    edge: str = "·",
 ) -> None:
     cells = [proj.cell(x, y) for x, y in points]
     ends = cells[1:] + cells[:1] if closed and len(cells) > 2 else cells[1:]  # closed: the last joins the first
     pairs = list(zip(cells, ends, strict=False))
     for a, b in pairs:
         for c, r in _line_cells(a, b):
-            canvas.put(c, r, "·", fg)
+            canvas.put(c, r, edge, fg)
     for c, r in cells:
         canvas.put(c, r, vertex, fg)
 

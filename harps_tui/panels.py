@@ -10,7 +10,7 @@ from rich.text import Text
 
 from harps.core.domain.scenario import Scenario
 from harps.live import ConsoleSession, ConsoleView
-from harps.places import place_name
+from harps.places import node_place
 
 FEED_STYLES = {
     "robot": "bold cyan",
@@ -61,23 +61,19 @@ def telemetry_text(
     end = view.action_end
     eta = "" if end is None else f" ETA {max(0.0, end - view.t):.0f} s"
     b = view.belief
+    place = "" if decision is None else node_place(scenario, decision.destination)
     text = Text()
     if compact:
         text.append(f"t {view.t:.0f} s  flight left {d.flight_time_left_s:.0f} s\n")
         text.append(f"drone {d.x:.0f},{d.y:.0f} {d.heading_deg:03.0f}° {d.speed:.1f} m/s\n")
         if decision is not None:
-            x, y = scenario.roads.nodes[decision.destination]
-            text.append(
-                f"fly to {decision.destination}{eta}: {place_name(scenario, float(x), float(y))}\n", style="bold"
-            )
+            text.append(f"fly to {decision.destination}{eta}: {place}\n", style="bold")
         if b is not None:
             text.append(f"ESS {b.ess:.0f}  P(road) {b.p_road:.2f}  ±{b.spread_m:.0f} m")
         return text
     text.append(f"t {view.t:.0f} s   flight left {d.flight_time_left_s:.0f} s\n")
     text.append(f"drone {d.x:.0f}, {d.y:.0f} m  hdg {d.heading_deg:03.0f}°  {d.speed:.1f} m/s\n")
     if decision is not None:
-        x, y = scenario.roads.nodes[decision.destination]
-        place = place_name(scenario, float(x), float(y))
         text.append(f"action: fly to node {decision.destination}{eta}, {place}\n", style="bold")
         timing = f", {_duration(decision.elapsed_s)}" if wall_times else ""
         # A predicted plan is one of the forecast's searches: show what the whole forecast spent too.

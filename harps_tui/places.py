@@ -47,3 +47,9 @@ def place_name(scenario: Scenario, x: float, y: float) -> str:
 def _compass(dx: float, dy: float) -> str:
     """The compass direction of the offset (dx east, dy north), in eight parts."""
     return COMPASS[int(((math.degrees(math.atan2(dx, dy)) % 360.0) + 22.5) // 45.0) % 8]
+
+
+def node_place(scenario: Scenario, node: int) -> str:
+    """Where intersection ``node`` lies, in :func:`place_name`'s words."""
+    x, y = scenario.roads.nodes[int(node)]
+    return place_name(scenario, float(x), float(y))

@@ -65,6 +65,22 @@ def reference_phrase(relation: str, label: str | None) -> str | None:
     return None
 
 
+def camera_view(camera: Camera) -> np.ndarray:
+    """The sector a camera sees, out to its range: its position, then 9 points along the arc
+    (compass bearings clockwise from north). Views wider than 179 degrees are drawn at 179, so
+    the sector stays convex."""
+    half = min(camera.fov_deg, 179.0) / 2.0
+    angles = np.radians(camera.heading_deg - half + np.linspace(0.0, 2.0 * half, 9))
+    x, y = camera.position
+    arc = np.column_stack([x + camera.range_m * np.sin(angles), y + camera.range_m * np.cos(angles)])
+    return np.vstack([np.array([[x, y]], dtype=np.float64), arc])
+
+
+def _on_map(points: np.ndarray, area: Area) -> np.ndarray:
+    """``points`` moved onto the map where they lie off it."""
+    return np.column_stack([np.clip(points[:, 0], 0.0, area.width), np.clip(points[:, 1], 0.0, area.height)])
+
+
 def reference_outline(label: str, area: Area, cameras: tuple[Camera, ...]) -> tuple[np.ndarray, str] | None:
     """(outline points, source) of the reference region ``label`` names: a camera's view (the
     sector it sees, out to its range, clipped to the map) or a point's disc; None for a sketch label.
@@ -74,14 +90,7 @@ def reference_outline(label: str, area: Area, cameras: tuple[Camera, ...]) -> tu
         index = int(cam.group(1))
         if index > len(cameras):
             raise SketchError(f"there is no camera {index}: the scenario has cameras 1 to {len(cameras)}")
-        c = cameras[index - 1]
-        half = min(c.fov_deg, 179.0) / 2.0  # a wider view would not be convex
-        angles = np.radians(c.heading_deg - half + np.linspace(0.0, 2.0 * half, 9))
-        arc = np.column_stack([c.position[0] + c.range_m * np.sin(angles), c.position[1] + c.range_m * np.cos(angles)])
-        points = np.vstack([np.asarray(c.position, dtype=np.float64), arc])
-        points[:, 0] = np.clip(points[:, 0], 0.0, area.width)
-        points[:, 1] = np.clip(points[:, 1], 0.0, area.height)
-        return points, "camera"
+        return _on_map(camera_view(cameras[index - 1]), area), "camera"
     point = POINT_LABEL.match(label)
     if point is not None:
         x, y = float(point.group(1)), float(point.group(2))
@@ -89,9 +98,7 @@ def reference_outline(label: str, area: Area, cameras: tuple[Camera, ...]) -> tu
             raise SketchError(f"point {x:g},{y:g} lies outside the map (0..{area.width:g} x 0..{area.height:g})")
         angles = np.linspace(0.0, 2.0 * np.pi, 16, endpoint=False)
         disc = np.column_stack([x + POINT_RADIUS_M * np.cos(angles), y + POINT_RADIUS_M * np.sin(angles)])
-        disc[:, 0] = np.clip(disc[:, 0], 0.0, area.width)
-        disc[:, 1] = np.clip(disc[:, 1], 0.0, area.height)
-        return disc, "point"
+        return _on_map(disc, area), "point"
     return None
 
 
