@@ -103,8 +103,6 @@ _TRIAL_COMMANDS = (
     AnswerCommand,
 )
 """Commands that change what the robot is told: refused once the trial is over."""
-_DRAWING_COMMANDS = (SketchCommand, VertexCommand, DoneCommand, UndoCommand, CancelCommand)
-"""Commands that draw a sketch: refused at once in a mode without sketches."""
 
 
 @dataclass(frozen=True)
@@ -457,8 +455,6 @@ class ConsoleSession:
         """What ``command`` does: (the reply, the session's events). Raises with what to do instead."""
         if isinstance(command, _TRIAL_COMMANDS) and self.session.finished:
             raise SessionError("the trial is over: sketches, statements and answers no longer reach the robot")
-        if isinstance(command, _DRAWING_COMMANDS) and not self.session.may_sketch:
-            raise SessionError(f"sketches are not part of {self.config.mode!r} mode")
         if isinstance(command, SketchCommand):
             return self._sketch(command.label, list(command.points), command.speed_factor)
         if isinstance(command, VertexCommand):
