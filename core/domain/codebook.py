@@ -28,6 +28,7 @@ from harps.core.domain.softmax import (
     RelationModel,
     class_probability,
     compass_probability,
+    outward_direction,
     relation_model,
 )
 from harps.core.errors import GeometryError, SketchError
@@ -238,6 +239,10 @@ class SemanticParams(NamedTuple):
     """(S, C, 3) weights of the inflated polygon (Near)."""
     near_counts: np.ndarray
     """(S,) classes used per Near model."""
+    outlines: np.ndarray
+    """(S, V, 2) each reduced polygon in its frame's coordinates, padded (compass directions)."""
+    outline_counts: np.ndarray
+    """(S,) vertices used per outline."""
     question_sketch: np.ndarray
     """(Q,) sketch of each question, -1 for the mode question."""
     question_relation: np.ndarray
@@ -246,18 +251,27 @@ class SemanticParams(NamedTuple):
 
 @njit(cache=True, nogil=True, inline="always")
 def _relation_in_frame(
-    relation: int, weights: np.ndarray, n_classes: int, compass_steepness: float, u: float, v: float
+    relation: int,
+    weights: np.ndarray,
+    n_classes: int,
+    outline: np.ndarray,
+    n_vertices: int,
+    compass_steepness: float,
+    u: float,
+    v: float,
 ) -> float:
     """``p(relation | u, v)`` for a sketch's relation at frame point (u, v) (not the mode relation).
 
     Inside and Near are the interior class of their softmax model (``weights``: the polygon's, or
     the inflated polygon's for Near); a compass relation is the exterior mass times the compass
-    softmax. Inlined into its callers, so the per-particle loop below makes no calls.
+    softmax over the direction from the polygon's ``outline``. Inlined into its callers, so the
+    per-particle loop below makes no calls.
     """
     inside = class_probability(weights, n_classes, 0, u, v)
     if relation == INSIDE or relation == NEAR:  # noqa: SIM109 - two comparisons compile simpler than a tuple test
         return inside
-    return (1.0 - inside) * compass_probability(compass_steepness, relation - FIRST_COMPASS, u, v)
+    dx, dy = outward_direction(outline, n_vertices, u, v)
+    return (1.0 - inside) * compass_probability(compass_steepness, relation - FIRST_COMPASS, dx, dy)
 
 
 @njit(cache=True, nogil=True)
@@ -274,9 +288,17 @@ def relation_truth(sp: SemanticParams, question: int, x: float, y: float, mode: 
     k = sp.question_sketch[question]
     u = (x - sp.frames[k, 0]) / sp.frames[k, 2]
     v = (y - sp.frames[k, 1]) / sp.frames[k, 2]
-    if rel == NEAR:
-        return _relation_in_frame(rel, sp.near[k], sp.near_counts[k], sp.frames[k, 3], u, v)
-    return _relation_in_frame(rel, sp.classes[k], sp.class_counts[k], sp.frames[k, 3], u, v)
+    near = rel == NEAR
+    return _relation_in_frame(
+        rel,
+        sp.near[k] if near else sp.classes[k],
+        sp.near_counts[k] if near else sp.class_counts[k],
+        sp.outlines[k],
+        sp.outline_counts[k],
+        sp.frames[k, 3],
+        u,
+        v,
+    )
 
 
 @refcount_free
@@ -299,10 +321,12 @@ def relation_truths(sp: SemanticParams, question: int, states: np.ndarray, out: 
     steep = sp.frames[k, 3]
     weights = sp.near[k] if rel == NEAR else sp.classes[k]
     count = sp.near_counts[k] if rel == NEAR else sp.class_counts[k]
+    outline = sp.outlines[k]
+    corners = sp.outline_counts[k]
     for i in range(n):
         u = (states[i, TARGET_X] - cx) / scale
         v = (states[i, TARGET_Y] - cy) / scale
-        out[i] = _relation_in_frame(rel, weights, count, steep, u, v)
+        out[i] = _relation_in_frame(rel, weights, count, outline, corners, steep, u, v)
 
 
 @njit(cache=True, nogil=True)
@@ -399,6 +423,8 @@ class Codebook:
         near = np.zeros((n, width, 3))
         class_counts = np.zeros(n, dtype=np.int64)
         near_counts = np.zeros(n, dtype=np.int64)
+        outlines = np.zeros((n, max((len(s.vertices) for s in self.sketches), default=1), 2))
+        outline_counts = np.zeros(n, dtype=np.int64)
         for i, s in enumerate(self.sketches):
             c, m = s.relations.classes, s.relations.near
             frames[i] = (c.centre[0], c.centre[1], c.scale, s.relations.compass_steepness)
@@ -406,8 +432,12 @@ class Codebook:
             near[i, : m.n_classes] = m.weights
             class_counts[i] = c.n_classes
             near_counts[i] = m.n_classes
+            outlines[i, : len(s.relations.outline)] = s.relations.outline
+            outline_counts[i] = len(s.relations.outline)
         qs = self.questions()
         index = {s.label: i for i, s in enumerate(self.sketches)}
         q_sketch = np.array([-1 if q.label is None else index[q.label] for q in qs], dtype=np.int64)
         q_rel = np.array([RELATION_NAMES.index(q.relation) for q in qs], dtype=np.int64)
-        return SemanticParams(frames, classes, class_counts, near, near_counts, q_sketch, q_rel)
+        return SemanticParams(
+            frames, classes, class_counts, near, near_counts, outlines, outline_counts, q_sketch, q_rel
+        )

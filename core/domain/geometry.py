@@ -112,6 +112,15 @@ def inflate_convex(polygon: np.ndarray, margin: float) -> np.ndarray:
     return out
 
 
+def minimum_width(polygon: np.ndarray) -> float:
+    """The convex polygon's smallest extent across: the least, over its edges, of the farthest
+    vertex's distance from the edge's line (a convex polygon's narrowest direction is an edge's normal)."""
+    edges = np.roll(polygon, -1, axis=0) - polygon
+    normals = np.stack([edges[:, 1], -edges[:, 0]], axis=1) / np.linalg.norm(edges, axis=1)[:, None]
+    depth = np.einsum("ij,ij->i", normals, polygon)[:, None] - normals @ polygon.T
+    return float(np.min(np.max(depth, axis=1)))
+
+
 def bearing_deg(dx: float, dy: float) -> float:
     """Compass bearing of a direction in degrees: 0 north, 90 east (x east, y north)."""
     return math.degrees(math.atan2(dx, dy)) % 360.0

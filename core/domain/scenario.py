@@ -172,11 +172,13 @@ class SketchConfig:
     vertices: int = 4
     """Vertices kept by sequential hull reduction (M; the softmax model has M + 1 classes)."""
     steepness: float = 10.0
-    """Softmax steepness per unit of sketch size (the square root of its area)."""
+    """Softmax steepness per unit of the sketch's frame scale (the square root of its area, or its
+    width across where that is smaller, so a thin sketch is as sharp across as a square)."""
     compass_steepness: float = 4.0
-    """Steepness of the compass (North/South/East/West) softmax per unit of sketch size."""
+    """Steepness of the compass (North/South/East/West) softmax over the unit direction from the
+    sketch's nearest point: 4 gives 0.96 straight east of it and 0.5 each way on a diagonal."""
     near_margin: float = 0.5
-    """Near means within this fraction of the sketch size outside its polygon."""
+    """Near means within this fraction of the sketch size (the square root of its area) outside its polygon."""
     min_area_m2: float = 25.0
     """Smaller sketches are refused (a slip of the hand, not a landmark)."""
 

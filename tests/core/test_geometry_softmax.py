@@ -9,7 +9,7 @@ import pytest
 
 from harps.core.domain.codebook import Codebook, make_sketch, relation_truth, relation_truths
 from harps.core.domain.dynamics import MODE, ROAD, STATE_DIM, TARGET_X, TARGET_Y
-from harps.core.domain.geometry import convex_hull, reduce_hull, signed_area
+from harps.core.domain.geometry import convex_hull, minimum_width, reduce_hull, signed_area
 from harps.core.domain.scenario import Area, SketchConfig
 from harps.core.domain.softmax import EAST, INSIDE, NEAR, NORTH, RELATIONS, SOUTH, WEST
 from harps.core.errors import SketchError
@@ -78,13 +78,92 @@ def test_softmax_classes_sum_to_one_everywhere() -> None:
     np.testing.assert_allclose(compass + sketch.relations.probability(INSIDE, pts), 1.0, atol=1e-12)
 
 
-def test_model_is_invariant_to_translation_and_scale() -> None:
-    base = np.array([[0.0, 0.0], [1.0, 0.1], [0.9, 0.8], [0.1, 1.0]])
-    a = make_sketch("A", 100 + 50 * base, CONFIG, AREA).relations
-    b = make_sketch("B", 400 + 400 * base, CONFIG, AREA).relations
+@pytest.mark.parametrize(
+    "base",
+    [
+        [[0.0, 0.0], [1.0, 0.1], [0.9, 0.8], [0.1, 1.0]],
+        [[0.0, 0.0], [0.06, 0.0], [0.07, 1.0], [0.0, 0.98]],  # thin: its frame scale is its width
+    ],
+)
+def test_model_is_invariant_to_translation_and_scale(base: list) -> None:
+    a = make_sketch("A", 100 + 50 * np.array(base), SketchConfig(min_area_m2=1.0), AREA).relations
+    b = make_sketch("B", 400 + 400 * np.array(base), CONFIG, AREA).relations
     unit = np.random.default_rng(1).uniform(-2, 3, (500, 2))
     for rel in range(len(RELATIONS)):
         np.testing.assert_allclose(a.probability(rel, 100 + 50 * unit), b.probability(rel, 400 + 400 * unit), atol=1e-9)
+
+
+THIN, SQUARE, LARGE = "thin", "square", "large"
+LABELLED_SHAPES = {
+    THIN: [[100.0, 200.0], [124.0, 200.0], [124.0, 900.0], [100.0, 900.0]],  # a river: 24 m x 700 m
+    SQUARE: [[400.0, 400.0], [500.0, 400.0], [500.0, 500.0], [400.0, 500.0]],
+    LARGE: [[100.0, 100.0], [900.0, 100.0], [900.0, 900.0], [100.0, 900.0]],
+}
+HAND_LABELLED = [
+    # (shape, point, relations a person calls true, relations a person calls false)
+    (THIN, (112, 550), {INSIDE, NEAR}, {NORTH, SOUTH, EAST, WEST}),  # on the centreline
+    (THIN, (112, 250), {INSIDE, NEAR}, {NORTH, SOUTH, EAST, WEST}),
+    (THIN, (242, 550), {EAST}, {INSIDE, NORTH, SOUTH, WEST}),  # 118 m east, level with the middle
+    (THIN, (242, 850), {EAST}, {INSIDE, NORTH, SOUTH, WEST}),  # level with the northern end
+    (THIN, (242, 230), {EAST}, {INSIDE, NORTH, SOUTH, WEST}),
+    (THIN, (-30, 700), {WEST}, {INSIDE, NORTH, SOUTH, EAST}),
+    (THIN, (112, 1000), {NORTH}, {INSIDE, SOUTH, EAST, WEST}),  # beyond the northern end
+    (THIN, (112, 80), {SOUTH}, {INSIDE, NORTH, EAST, WEST}),
+    (THIN, (150, 500), {EAST, NEAR}, {INSIDE, NORTH, SOUTH, WEST}),  # just across the bank
+    (THIN, (700, 550), {EAST}, {INSIDE, NEAR, NORTH, SOUTH, WEST}),  # far east
+    (SQUARE, (450, 450), {INSIDE, NEAR}, {NORTH, SOUTH, EAST, WEST}),
+    (SQUARE, (540, 450), {EAST, NEAR}, {INSIDE, NORTH, SOUTH, WEST}),
+    (SQUARE, (450, 540), {NORTH, NEAR}, {INSIDE, SOUTH, EAST, WEST}),
+    (SQUARE, (360, 470), {WEST, NEAR}, {INSIDE, NORTH, SOUTH, EAST}),
+    (SQUARE, (430, 360), {SOUTH, NEAR}, {INSIDE, NORTH, EAST, WEST}),
+    (SQUARE, (600, 490), {EAST}, {INSIDE, NEAR, NORTH, SOUTH, WEST}),  # level with the north-east corner
+    (SQUARE, (900, 450), {EAST}, {INSIDE, NEAR, NORTH, SOUTH, WEST}),
+    (LARGE, (500, 500), {INSIDE, NEAR}, {NORTH, SOUTH, EAST, WEST}),
+    (LARGE, (420, 580), {INSIDE, NEAR}, {NORTH, SOUTH, EAST, WEST}),
+    (LARGE, (500, 1150), {NORTH, NEAR}, {INSIDE, SOUTH, EAST, WEST}),  # 250 m beyond its northern edge
+    (LARGE, (1150, 300), {EAST, NEAR}, {INSIDE, NORTH, SOUTH, WEST}),
+]
+TRUE_AT_LEAST, FALSE_AT_MOST = 0.7, 0.1
+"""A relation a person calls true has p >= 0.7 and one called false p <= 0.1 (the model is
+soft within about a tenth of the frame scale of an edge; the labelled points lie beyond that)."""
+
+
+@pytest.mark.parametrize(("shape", "point", "true", "false"), HAND_LABELLED)
+def test_relations_mean_what_a_person_means_on_thin_square_and_large_sketches(
+    shape: str, point: tuple, true: set, false: set
+) -> None:
+    model = make_sketch("Landmark", LABELLED_SHAPES[shape], CONFIG, AREA).relations
+    p = np.array([model.probability(rel, np.array([point], dtype=float))[0] for rel in range(len(RELATIONS))])
+    for rel in true:
+        assert p[rel] >= TRUE_AT_LEAST, f"{RELATIONS[rel]} at {point} of the {shape} sketch: {p[rel]:.3f}"
+    for rel in false:
+        assert p[rel] <= FALSE_AT_MOST, f"{RELATIONS[rel]} at {point} of the {shape} sketch: {p[rel]:.3f}"
+
+
+def test_a_thin_sketch_is_as_sharp_across_as_a_square() -> None:
+    """The frame scale is the width across for a thin sketch, the root of the area for a square."""
+    river = make_sketch("River", LABELLED_SHAPES[THIN], CONFIG, AREA).relations
+    square = make_sketch("Square", LABELLED_SHAPES[SQUARE], CONFIG, AREA).relations
+    assert river.classes.scale == pytest.approx(24.0)
+    assert square.classes.scale == pytest.approx(100.0)
+    centreline = river.probability(INSIDE, np.array([[112.0, 550.0]]))[0]
+    middle = square.probability(INSIDE, np.array([[450.0, 450.0]]))[0]
+    assert centreline > middle - 0.02  # two long edges compete with the interior, not four
+    # Near reaches half the root of the area beyond the river (0.5 * 130 m), not half its width
+    assert river.probability(NEAR, np.array([[124.0 + 50.0, 550.0]]))[0] > 0.9
+    assert river.probability(NEAR, np.array([[124.0 + 90.0, 550.0]]))[0] < 0.05
+
+
+@pytest.mark.parametrize(
+    ("polygon", "width"),
+    [
+        ([[0, 0], [10, 0], [10, 3], [0, 3]], 3.0),
+        ([[0, 0], [4, 0], [0, 3]], 2.4),  # the right triangle's height over its hypotenuse
+        ([[0, 0], [2, 0], [3, 1], [2, 2], [0, 2], [-1, 1]], 2.0),
+    ],
+)
+def test_minimum_width_of_convex_polygons(polygon: list, width: float) -> None:
+    assert minimum_width(np.array(polygon, dtype=float)) == pytest.approx(width)
 
 
 def test_the_closing_vertex_is_never_repeated() -> None:
