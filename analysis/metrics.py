@@ -41,6 +41,7 @@ COLUMNS: tuple[str, ...] = (
     "planner",
     "policy",
     "cut",
+    "damaged",
     "reason",
     "captured",
     "time_to_capture_s",
@@ -75,7 +76,7 @@ INT_COLUMNS = (
     "sketches",
     "observations",
 )
-BOOL_COLUMNS = ("cut", "captured", "consistent")
+BOOL_COLUMNS = ("cut", "damaged", "captured", "consistent")
 
 
 def _find_key(tree: Any, key: str) -> Any:
@@ -203,6 +204,7 @@ def trial_metrics(frames: dict[str, pd.DataFrame]) -> dict[str, Any]:
         "planner": meta.get("planner"),
         "policy": meta.get("policy", "pomcp"),
         "cut": bool(meta["cut"]),
+        "damaged": bool(meta.get("damaged", False)),
         "reason": reason,
         **counted,
         "duration_s": duration,

@@ -139,7 +139,9 @@ def plot_trajectory(frames: dict[str, pd.DataFrame], scenario: Scenario | str | 
     ax.set_aspect("equal")
     ax.set_xlabel("x east (m)")
     ax.set_ylabel("y north (m)")
-    note = "\n" + textwrap.fill(f"(no map: {why_not})", 90) if why_not else ""
+    # Wrapped first, then each line made literal: a line cut inside an escaped "\$" would leave a bare "$".
+    lines = textwrap.wrap(f"(no map: {why_not})", 90) if why_not else []
+    note = "".join("\n" + literal(line) for line in lines)
     ax.set_title(_title(m, "trajectory") + note, fontsize=9)
     if ax.get_legend_handles_labels()[0]:
         ax.legend(loc="upper left", fontsize=8, framealpha=0.85)

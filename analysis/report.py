@@ -25,6 +25,7 @@ from harps.analysis.metrics import COLUMNS, outcome, summary, trial_metrics, typ
 from harps.analysis.modes import CONTROL, mode_table, wants_mode_table
 from harps.analysis.session_log import SessionLogError, load_session
 from harps.core.errors import HarpsError
+from harps.core.printable import visible
 
 EXIT_OK, EXIT_FAILURE, EXIT_USAGE = 0, 1, 2
 TABLE_FILE = "trials.csv"
@@ -100,12 +101,14 @@ def analyze(paths: list[str | Path], out_dir: Path | None = None) -> tuple[pd.Da
     maps: dict[str, Any] = {}  # scenario name -> loaded scenario, so a study's trials load it once
     used: set[str] = set()
     rows: list[dict[str, Any]] = []
+    refused = 0
     for file in files:
         try:
             frames = load_session(file)
             metrics = trial_metrics(frames)
         except SessionLogError as exc:
             rows.append({"session": file.stem, "file": str(file), "error": str(exc)})
+            refused += 1
             continue
         except (KeyError, ValueError, TypeError, AttributeError, IndexError) as exc:
             # A readable file whose messages lack what the metrics need (another harps version's
@@ -127,7 +130,7 @@ def analyze(paths: list[str | Path], out_dir: Path | None = None) -> tuple[pd.Da
         table.to_csv(out / TABLE_FILE, index=False)
         if wants_mode_table(table):
             mode_table(table).to_csv(out / MODES_FILE, index=False)
-    return table, summary(table)
+    return table, {**summary(table), "refused": refused}
 
 
 def _plot(frames: dict[str, pd.DataFrame], out: Path, stem: str, maps: dict[str, Any]) -> None:
@@ -165,6 +168,11 @@ def _number(value: Any, digits: int = 2) -> str:
     return f"{value:.{digits}f}" if isinstance(value, float) else str(value)
 
 
+def _cell(value: Any) -> Text:
+    """A table cell from the logs (a session name, a mode, a planner): literal, controls made visible."""
+    return Text(visible(str(value)))
+
+
 def _render(table: pd.DataFrame, stats: dict[str, Any]) -> Table:
     """The rich table: one row per trial, cut trials in yellow with [cut], unreadable files in red."""
     view = Table(title="harps analyze", title_style="bold")
@@ -188,7 +196,7 @@ def _render(table: pd.DataFrame, stats: dict[str, Any]) -> Table:
         view.add_column(name, justify=justify, overflow="fold" if name == "session" else "ellipsis")  # type: ignore[arg-type]
     for row in table.to_dict(orient="records"):
         if _plain(row["error"]) is not None:
-            view.add_row(Text(str(row["session"])), Text("unreadable (see below)"), style="red")
+            view.add_row(_cell(row["session"]), Text("unreadable (see below)"), style="red")
             continue
         ok = {True: "yes", False: "NO"}.get(_plain(row["consistent"]), "-")
         cells = [
@@ -206,7 +214,7 @@ def _render(table: pd.DataFrame, stats: dict[str, Any]) -> Table:
             _number(row["compass_accuracy"]),
             ok,
         ]
-        view.add_row(*(Text(c) for c in cells), style="yellow" if row["cut"] else None)
+        view.add_row(*(_cell(c) for c in cells), style="yellow" if row["cut"] else None)
     rate = _number(stats["capture_rate"])
     mean = _number(stats["mean_time_to_capture_s"], 0)
     view.caption = (
@@ -235,7 +243,7 @@ def _render_modes(modes: pd.DataFrame) -> Table:
     view = Table(title="by mode (the paper's Table III)", title_style="bold")
     view.add_column("", justify="left")
     for mode in modes["mode"]:
-        view.add_column(Text(str(mode)), justify="right")
+        view.add_column(_cell(mode), justify="right")
     rows = modes.to_dict(orient="records")
     lines = [
         ("sessions", [str(r["n"]) + (f" (+{r['cut']} cut, left out)" if r["cut"] else "") for r in rows]),
@@ -249,21 +257,23 @@ def _render_modes(modes: pd.DataFrame) -> Table:
         ("p TTC vs robot (Mann-Whitney)", [_p(r["p_ttc_vs_robot"], r["mode"]) for r in rows]),
     ]
     for name, cells in lines:
-        view.add_row(Text(name), *(Text(c) for c in cells))
+        view.add_row(Text(name), *(_cell(c) for c in cells))
     return view
 
 
 def run_analyze(args: argparse.Namespace) -> int:
     """``harps analyze FILES_OR_DIRS [--out DIR] [--json]``: print the table (and the JSON line), write the files.
 
-    Exit code 2 for a usage mistake (no such path, no logs found, a bad ``--out``), 1 when some file
-    could not be read (the rest are still analysed and printed), else 0.
+    Exit code 2 for a usage mistake (no such path, no logs found, a bad ``--out``) or a file that is
+    not a session log HARPS wrote (foreign, ill-typed, empty: refused in one line; the rest are
+    still analysed and printed), 1 when a log was read but its metrics could not be computed,
+    else 0.
     """
     err = sys.stderr
     try:
         table, stats = analyze(list(args.paths), Path(args.out) if args.out else None)
     except AnalyzeInputError as exc:
-        err.write(f"harps analyze: {exc}\n")
+        err.write(f"harps analyze: {visible(str(exc), lines=True)}\n")
         return EXIT_USAGE
     console = Console()
     if not console.is_terminal:  # piped or captured: rich would assume 80 columns and wrap every cell
@@ -273,9 +283,14 @@ def run_analyze(args: argparse.Namespace) -> int:
     if modes is not None:
         console.print(_render_modes(modes))
     for message in table["error"].dropna():
-        err.write(f"harps analyze: {message}\n")
-    if args.out:
-        console.print(f"wrote {Path(args.out) / TABLE_FILE} and the plots", style="dim", highlight=False)
+        err.write(f"harps analyze: {visible(str(message), lines=True)}\n")
+    for file in table.loc[table["damaged"].fillna(False).astype(bool), "file"]:
+        err.write(
+            f"harps analyze: {visible(str(file))}: damaged (a CRC check failed or a message was garbled);"
+            " its metrics cover what could be read\n"
+        )
+    if args.out:  # the folder's name is data: "[/]" in it is text, not markup
+        console.print(Text(visible(f"wrote {Path(args.out) / TABLE_FILE} and the plots"), style="dim"))
     if args.json:
         line = {
             "trials": rows_as_json(table),
@@ -285,4 +300,6 @@ def run_analyze(args: argparse.Namespace) -> int:
         }
         sys.stdout.write(json.dumps(line) + "\n")
         sys.stdout.flush()
+    if stats["refused"]:
+        return EXIT_USAGE
     return EXIT_FAILURE if stats["errors"] else EXIT_OK

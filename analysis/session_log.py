@@ -16,8 +16,9 @@ Key scheme of :func:`load_session`'s result (every key always present for a HARP
   and ``probabilities``, one (rows, columns) float32 numpy array per row, row 0 the south edge.
 - ``"log"``: the ``foxglove.Log`` lines flat: ``level``, ``message``, ``name``.
 - ``"session"``: one row (a plain RangeIndex, not ``t``): ``file``, ``session``, ``cut``,
-  ``truncated``, ``ended``, ``footer``, ``cut_reason`` ("" for a complete file, else why it is
-  cut), ``messages`` (every message read, decoded or not), ``skipped_messages`` (undecodable),
+  ``truncated``, ``damaged`` (a record failed its CRC check or a message could not be decoded),
+  ``ended``, ``footer``, ``cut_reason`` ("" for a complete file, else why it is cut),
+  ``messages`` (every message read, decoded or not), ``skipped_messages`` (undecodable),
   ``last_t`` (the latest ``t`` of any ``harps/*`` frame), ``topics`` (every channel in the file)
   and every field of the ``harps.session`` metadata record (``seed`` and ``start_ns`` as ints,
   ``config`` and ``versions`` as dicts parsed from their JSON, the rest the strings the recorder
@@ -33,7 +34,15 @@ in file order, and has a ``session`` column (the file's stem). ``frame.attrs`` h
 
 A file is *cut* when it is *truncated* (the data section does not end: SIGKILL, a full disk, a
 copy made while the session ran, or a damaged record; everything before the first unreadable
-record is kept) or when it did not *end* (no ``/harps/trial/end`` message, even with a footer).
+record is kept), when it is *damaged* (every chunk and the data section carry CRCs, and they are
+checked; a message that is not JSON is left out) or when it did not *end* (no
+``/harps/trial/end`` message, even with a footer).
+
+Files are validated against the schemas HARPS writes (:func:`~harps.core.mission.recording.event_schema`):
+a ``/harps/*`` channel of a HARPS event must carry its schema, and each of its messages must be
+a JSON object with a numeric ``t`` whose fields have the schema's types (fields may be missing:
+older logs lack the newer ones, and their columns are then empty). Anything else raises
+:class:`ForeignLogError`, one line naming the file, topic, message and field.
 A file whose summary or footer alone is missing (killed while closing) has every message and is
 not truncated; ``footer`` says whether the footer was read.
 """
@@ -43,6 +52,7 @@ from __future__ import annotations
 import base64
 import contextlib
 import json
+import os
 import struct
 import typing
 from collections.abc import Callable, Iterator
@@ -53,17 +63,18 @@ from typing import Any, BinaryIO
 import numpy as np
 import pandas as pd
 from mcap.exceptions import EndOfFile, McapError
-from mcap.records import Channel, DataEnd, Footer, Message, Metadata, Schema
-from mcap.stream_reader import StreamReader
+from mcap.records import Channel, DataEnd, Footer, Message, Metadata, Schema, Statistics
+from mcap.stream_reader import CRCValidationError, StreamReader
 
 from harps.core.errors import HarpsError
 from harps.core.mission.events import (
     ALL_EVENT_TYPES,
     EVENT_TYPES,
     BeliefGrid,
+    Event,
     TrialEnded,
 )
-from harps.core.mission.recording import METADATA_NAME
+from harps.core.mission.recording import METADATA_NAME, event_schema
 
 MCAP_MAGIC = b"\x89MCAP0\r\n"
 HARPS_PREFIX = "/harps/"
@@ -89,9 +100,12 @@ _READ_ERRORS: tuple[type[BaseException], ...] = (
     _ZstdError,
     UnicodeDecodeError,
     ValueError,
+    OverflowError,
+    MemoryError,
 )
 """What reading past a cut (or into a damaged record) raises: end of file inside a record, a
-short length field, a short compressed chunk, a garbled string or length."""
+short length field, a short compressed chunk, a garbled string or length, a damaged size field
+too large to allocate (a chunk's uncompressed size)."""
 
 
 class SessionLogError(HarpsError):
@@ -140,13 +154,38 @@ class _Scan:
         self.footer = False
         self.data_end = False
         self.error: str = ""
+        self.damaged = False
+        """A record failed its CRC or could not be decoded: something the recorder wrote was changed."""
         self.messages = 0
         self.skipped = 0
+        self.stated_messages: int | None = None
+        """The message count of the summary's statistics record, when the file has one."""
+
+
+class _Bounded:
+    """A file whose reads never ask for more than it holds: a damaged length field inside a
+    record (a chunk's data length of 35 TB) then ends in a short read, read as damage, instead
+    of making the reader allocate the length it read."""
+
+    def __init__(self, handle: BinaryIO) -> None:
+        self._handle = handle
+        self._size = os.fstat(handle.fileno()).st_size
+
+    def read(self, size: int = -1) -> bytes:
+        """At most ``size`` bytes, and never more than are left."""
+        left = max(0, self._size - self._handle.tell())
+        return self._handle.read(left if size < 0 else min(size, left))
+
+    def tell(self) -> int:
+        """The position in the file."""
+        return self._handle.tell()
 
 
 def _records(handle: BinaryIO) -> Iterator[Any]:
-    # skip_magic: the leading magic is checked by _open_checked, and a cut file has no trailing one
-    return StreamReader(handle, skip_magic=True, record_size_limit=1 << 30).records
+    # From the start, so the reader checks the data section's CRC at its end as well as every
+    # chunk's: a bit flipped inside a chunk fails it instead of reading as a complete file.
+    handle.seek(0)
+    return StreamReader(_Bounded(handle), validate_crcs=True, record_size_limit=1 << 30).records  # type: ignore[arg-type]
 
 
 def _scan(handle: BinaryIO) -> _Scan:
@@ -164,7 +203,11 @@ def _scan(handle: BinaryIO) -> _Scan:
             where = handle.tell()
             if isinstance(exc, (EndOfFile, struct.error)):
                 scan.error = f"the file ends inside a record at byte {where}"
+            elif isinstance(exc, CRCValidationError):
+                scan.damaged = True
+                scan.error = f"damaged: a record before byte {where} fails its CRC check; nothing after it is read"
             else:
+                scan.damaged = True
                 scan.error = f"damaged record before byte {where} ({type(exc).__name__}: {exc})"
             break
         if isinstance(record, Message):
@@ -177,9 +220,14 @@ def _scan(handle: BinaryIO) -> _Scan:
                 payload = decode(record)
             except (ValueError, TypeError, KeyError):  # one garbled message must not lose the trial
                 scan.skipped += 1
+                scan.damaged = True
                 continue
+            check = _CHECKS.get(topic)
+            if check is not None:
+                check(payload, len(scan.rows[topic]))
             scan.rows[topic].append(payload)
         elif isinstance(record, Channel):
+            _check_channel(record, scan.schemas.get(record.schema_id))
             scan.channels[record.id] = record
             decoder = _decoder(record.topic)
             if decoder is not None:
@@ -191,9 +239,76 @@ def _scan(handle: BinaryIO) -> _Scan:
             scan.metadata = dict(record.metadata)
         elif isinstance(record, DataEnd):
             scan.data_end = True
+        elif isinstance(record, Statistics):
+            scan.stated_messages = record.message_count
         elif isinstance(record, Footer):
             scan.footer = True
+    if scan.stated_messages is not None and scan.stated_messages != scan.messages and not scan.error:
+        # A damaged record length makes the reader step over whole records; the CRCs still match
+        # (the bytes stepped over are read), but the count the writer stated does not.
+        scan.damaged = True
+        scan.error = f"damaged: the file states {scan.stated_messages} messages, {scan.messages} could be read"
     return scan
+
+
+class ForeignLogError(SessionLogError):
+    """An MCAP file whose ``/harps/*`` channels or messages do not fit the schemas HARPS writes."""
+
+
+_KNOWN_EVENTS = {kind.TOPIC: kind for kind in ALL_EVENT_TYPES if kind.TOPIC != GRID_TOPIC}
+_JSON_CHECKS: dict[str, Callable[[Any], bool]] = {
+    "number": lambda v: isinstance(v, (int, float)) and not isinstance(v, bool),
+    "integer": lambda v: isinstance(v, int) and not isinstance(v, bool),
+    "boolean": lambda v: isinstance(v, bool),
+    "string": lambda v: isinstance(v, str),
+    "array": lambda v: isinstance(v, list),
+    "null": lambda v: v is None,
+}
+
+
+def _fits(value: Any, prop: dict[str, Any]) -> bool:
+    kinds = prop["type"] if isinstance(prop["type"], list) else [prop["type"]]
+    if not any(_JSON_CHECKS[k](value) for k in kinds):
+        return False
+    items = prop.get("items")
+    return items is None or not isinstance(value, list) or all(_fits(v, items) for v in value)
+
+
+def _payload_check(kind: type[Event]) -> Callable[[dict[str, Any], int], None]:
+    """A check of one decoded message against the JSON schema HARPS writes for ``kind``.
+
+    ``t`` is required; other fields may be missing (a log from an older version lacks the fields
+    added since), but a field that is there must have the schema's type.
+    """
+    props = event_schema(kind)["properties"]
+
+    def check(payload: dict[str, Any], index: int) -> None:
+        if "t" not in payload or not _fits(payload["t"], props["t"]):
+            raise ForeignLogError(f"{kind.TOPIC} message {index} has no time 't' of type number")
+        for name, prop in props.items():
+            if name in payload and not _fits(payload[name], prop):
+                expected = prop["type"] if isinstance(prop["type"], str) else " or ".join(prop["type"])
+                got = type(payload[name]).__name__
+                raise ForeignLogError(f"{kind.TOPIC} message {index}: field {name!r} is {got}, expected {expected}")
+
+    return check
+
+
+_CHECKS = {topic: _payload_check(kind) for topic, kind in _KNOWN_EVENTS.items()}
+
+
+def _check_channel(channel: Channel, schema: Schema | None) -> None:
+    """A ``/harps/*`` channel HARPS writes must carry HARPS's JSON schema for it."""
+    kind = _KNOWN_EVENTS.get(channel.topic)
+    if kind is None:
+        return
+    name = None if schema is None else schema.name
+    encoding = None if schema is None else schema.encoding
+    if channel.message_encoding != "json" or name != kind.SCHEMA or encoding != "jsonschema":
+        raise ForeignLogError(
+            f"channel {channel.topic} has schema {name!r} ({encoding}, messages {channel.message_encoding}),"
+            f" not {kind.SCHEMA!r} (jsonschema, json)"
+        )
 
 
 def _harps_payload(message: Message) -> dict[str, Any]:
@@ -263,11 +378,14 @@ _EVENT_DTYPES: dict[str, dict[str, str | None]] = {
 
 
 def _channel_dtypes(scan: _Scan, topic: str) -> dict[str, str | None]:
-    """Column dtypes of a topic: from the channel's JSON schema in the file, else from harps.core.mission.events."""
+    """Column dtypes of a topic: from harps.core.mission.events for HARPS's own topics, else from the
+    channel's JSON schema in the file."""
     if topic == GRID_TOPIC:
         return _GRID_DTYPES
     if topic == LOG_TOPIC:
         return _LOG_DTYPES
+    if topic in _EVENT_DTYPES:
+        return _EVENT_DTYPES[topic]
     for channel in scan.channels.values():
         schema = scan.schemas.get(channel.schema_id)
         if channel.topic == topic and schema is not None and schema.encoding == "jsonschema":
@@ -285,6 +403,9 @@ def _frame(rows: list[dict[str, Any]], dtypes: dict[str, str | None], session: s
         frame = pd.DataFrame.from_records(rows)
         times = frame.pop("t").astype("float64") if "t" in frame else np.full(len(frame), np.nan)
         frame.index = pd.Index(times, name="t")
+        for name in dtypes:  # a field no row has (a log from before it was added): present, empty
+            if name not in frame:
+                frame[name] = np.nan if dtypes[name] == "float64" else None
     else:
         frame = pd.DataFrame(
             {name: pd.Series([], dtype=dtype or "object") for name, dtype in dtypes.items()},
@@ -304,17 +425,29 @@ def _frame(rows: list[dict[str, Any]], dtypes: dict[str, str | None], session: s
     return frame
 
 
-def _metadata_fields(raw: dict[str, str] | None) -> dict[str, Any]:
+def _metadata_fields(file: Path, raw: dict[str, str] | None) -> dict[str, Any]:
     """The ``harps.session`` metadata: ``seed`` and ``start_ns`` as ints, ``config`` and ``versions``
-    as dicts parsed from their JSON; every other field stays the string the recorder wrote."""
+    as dicts parsed from their JSON; every other field stays the string the recorder wrote.
+    :class:`ForeignLogError` when one of the four does not parse as what the recorder writes."""
     out: dict[str, Any] = dict.fromkeys(
         ("scenario", "scenario_name", "seed", "mode", "human", "planner", "config", "versions", "start_ns")
     )
     for name, value in (raw or {}).items():
         out[name] = value
-        if name in _JSON_INT_FIELDS or name in _JSON_DICT_FIELDS:
-            with contextlib.suppress(ValueError):  # not JSON after all: keep the text rather than lose it
-                out[name] = json.loads(value)
+        if name not in _JSON_INT_FIELDS and name not in _JSON_DICT_FIELDS:
+            continue
+        try:
+            parsed = json.loads(value)
+        except ValueError:
+            parsed = None
+        expected = int if name in _JSON_INT_FIELDS else dict
+        if not isinstance(parsed, expected) or isinstance(parsed, bool):
+            raise ForeignLogError(
+                f"{file}: the {METADATA_NAME} metadata's {name!r} is {value[:40]!r}, expected "
+                + ("a whole number" if expected is int else "a JSON object")
+                + ": not a session log HARPS wrote"
+            )
+        out[name] = parsed
     return out
 
 
@@ -329,6 +462,10 @@ def load_session(path: str | Path) -> dict[str, pd.DataFrame]:
     handle = _open_checked(file)
     try:
         scan = _scan(handle)
+    except ForeignLogError as exc:
+        raise ForeignLogError(
+            f"{file}: {exc}: not a session log HARPS wrote (or one from an incompatible version)"
+        ) from None
     finally:
         handle.close()
     session = file.stem
@@ -341,8 +478,10 @@ def load_session(path: str | Path) -> dict[str, pd.DataFrame]:
     # footer (killed while closing) has lost only the index, so it is not truncated.
     truncated = not scan.data_end
     ended = bool(scan.rows.get(TrialEnded.TOPIC))
-    cut = truncated or not ended
-    if truncated:
+    cut = truncated or not ended or scan.damaged
+    if scan.damaged:
+        reason = scan.error or f"damaged: {scan.skipped} message(s) could not be decoded and were left out"
+    elif truncated:
         reason = scan.error or "the file ends without its data end record (the session was killed or still runs)"
     elif not ended:
         reason = f"no {TrialEnded.TOPIC} message (the trial did not finish)"
@@ -366,6 +505,7 @@ def load_session(path: str | Path) -> dict[str, pd.DataFrame]:
         "session": session,
         "cut": cut,
         "truncated": truncated,
+        "damaged": scan.damaged,
         "ended": ended,
         "footer": scan.footer,
         "cut_reason": reason,
@@ -373,7 +513,7 @@ def load_session(path: str | Path) -> dict[str, pd.DataFrame]:
         "skipped_messages": scan.skipped,
         "last_t": last_t,
         "topics": sorted(c.topic for c in scan.channels.values()),
-        **_metadata_fields(scan.metadata),
+        **_metadata_fields(file, scan.metadata),
     }
     meta = pd.DataFrame([info])
     meta.attrs.update(session=session, cut=cut)

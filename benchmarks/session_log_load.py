@@ -72,7 +72,9 @@ def write_log(path: Path, seconds: int, decision_every: int, grid: int, seed: in
             rec.write(DroneState(float(t), x, y, (t * 3) % 360.0, 15.0, t // decision_every, 0, 600.0 - t))
             rec.write(Truth(float(t), tx, ty, "road", 0))
             rec.write(
-                BeliefSummary(float(t), tx + 5, ty - 5, 900.0, 10.0, 800.0, 41.0, 4000.0, 0.7, "second", 0, False)
+                BeliefSummary(
+                    float(t), tx + 5, ty - 5, 900.0, 10.0, 800.0, 41.0, 4000.0, 4000.0, 0.7, "second", 0, False, False
+                )
             )
             if t % decision_every == 0:
                 rec.write(
@@ -96,7 +98,11 @@ def write_log(path: Path, seconds: int, decision_every: int, grid: int, seed: in
                 )
                 probs = rng.random(grid * grid).astype(np.float32)
                 rec.write(BeliefGrid(float(t), grid, grid, 1000.0 / grid, (probs / probs.sum()).tolist()))
-                rec.write(BeliefSummary(float(t), tx, ty, 900.0, 10.0, 800.0, 41.0, 4000.0, 0.7, "arrival", 0, False))
+                rec.write(
+                    BeliefSummary(
+                        float(t), tx, ty, 900.0, 10.0, 800.0, 41.0, 4000.0, 4000.0, 0.7, "arrival", 0, False, False
+                    )
+                )
                 decisions += 1
                 if decisions % 10:
                     rec.write(
@@ -120,7 +126,11 @@ def write_log(path: Path, seconds: int, decision_every: int, grid: int, seed: in
                         ty,
                     )
                 )
-                rec.write(BeliefSummary(float(t), tx, ty, 900.0, 10.0, 800.0, 41.0, 4000.0, 0.7, "answer", 0, False))
+                rec.write(
+                    BeliefSummary(
+                        float(t), tx, ty, 900.0, 10.0, 800.0, 41.0, 4000.0, 4000.0, 0.7, "answer", 0, False, False
+                    )
+                )
                 answers += 1
                 pending = None
             if t % 40 == 0:
@@ -140,7 +150,11 @@ def write_log(path: Path, seconds: int, decision_every: int, grid: int, seed: in
                         0.5,
                     )
                 )
-                rec.write(BeliefSummary(float(t), tx, ty, 900.0, 10.0, 800.0, 41.0, 4000.0, 0.7, "statement", 0, False))
+                rec.write(
+                    BeliefSummary(
+                        float(t), tx, ty, 900.0, 10.0, 800.0, 41.0, 4000.0, 4000.0, 0.7, "statement", 0, False, False
+                    )
+                )
                 statements += 1
         rec.write(
             TrialEnded(float(seconds), "timeout", False, None, decisions, questions, answers, statements, len(SKETCHES))

@@ -6,5 +6,6 @@
 - :mod:`harps.core.mission`: the mission loop, its events, the recorder, trials, surveys;
 - :mod:`harps.core.studies`: studies, their runner and the benchmark.
 
-:mod:`harps.core.errors` holds the one error root every layer raises from. Never imports Textual.
+:mod:`harps.core.errors` holds the one error root every layer raises from, and
+:mod:`harps.core.printable` the one way text from data is made safe for a terminal. Never imports Textual.
 """

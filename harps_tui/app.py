@@ -24,7 +24,7 @@ from typing import Literal
 
 import numpy as np
 from rich.text import Text
-from textual.app import App, ComposeResult, SystemCommand
+from textual.app import ComposeResult, SystemCommand
 from textual.binding import Binding
 from textual.containers import Horizontal, Vertical
 from textual.events import Resize
@@ -43,7 +43,16 @@ from harps.live import ConsoleSession, ConsoleView, Reply
 from harps.map_render import MapPainter, MapState, heat_cells
 from harps.panels import feed_text, question_text, status_text, telemetry_text
 from harps.screens import ConfirmQuitScreen, HelpScreen, LegendScreen, ResultScreen, SurveyScreen
-from harps.widgets import CanvasView, CommandLine, MapView, Panel, TooSmall, apply_size_classes, set_titles
+from harps.widgets import (
+    CanvasView,
+    CommandLine,
+    LiteralApp,
+    MapView,
+    Panel,
+    TooSmall,
+    apply_size_classes,
+    set_titles,
+)
 
 TICK_S = 0.1
 """Wall seconds between clock ticks."""
@@ -81,7 +90,7 @@ class Closed(Message):
     """Worker to screen: the lines typed before quitting are done, and the session and its log are closed."""
 
 
-class HarpsApp(App[None]):
+class HarpsApp(LiteralApp):
     """The live console."""
 
     TITLE = "HARPS"

@@ -54,7 +54,7 @@ def _bearing(dx: float, dy: float) -> float:
 
 def ground_distances(rows: int, range_m: float) -> tuple[int, np.ndarray]:
     """(horizon row, distance of each row from the horizon's next row to the bottom, far to near)."""
-    horizon = max(1, rows // 4)
+    horizon = min(max(1, rows // 4), rows - 1)  # a frame one row high is all horizon
     n = rows - horizon - 1
     if n <= 0:
         return horizon, np.zeros(0)

@@ -18,6 +18,7 @@ from rich.cells import cell_len
 
 from harps.core.domain.geometry import points_in_polygon
 from harps.core.domain.scenario import Scenario
+from harps.core.printable import visible
 
 DEFAULT = -1
 """Colour id of the terminal's default colour."""
@@ -98,15 +99,26 @@ class Canvas:
             if bg is not None:
                 self.bg[row, column] = bg
 
-    def text(self, column: int, row: int, text: str, fg: int | None = None, bg: int | None = None) -> None:
-        """A string from (column, row) rightwards, clipped (drawn literally: no markup).
+    def text(
+        self,
+        column: int,
+        row: int,
+        text: str,
+        fg: int | None = None,
+        bg: int | None = None,
+        *,
+        centred: bool = False,
+    ) -> None:
+        """A string from (column, row) rightwards, or centred on ``column``, clipped (drawn
+        literally: no markup, control characters made visible).
 
         Characters are placed by their width on a terminal: a wide one (CJK, most emoji) takes
         two cells (the second holds "", so the row keeps its width) and a zero-width one, such as
         a combining accent left after NFC normalisation, is dropped.
         """
-        c = column
-        for ch in unicodedata.normalize("NFC", text):
+        shown = unicodedata.normalize("NFC", visible(text))
+        c = column - cell_len(shown) // 2 if centred else column
+        for ch in shown:
             width = cell_len(ch)
             if width == 0:
                 continue
@@ -141,7 +153,7 @@ class Terrain:
                 region[points_in_polygon(centres, np.asarray(r.polygon, dtype=np.float64))] = i
         self.region = region.reshape(self.ny, self.nx)
         """Region index per raster cell (row 0 = the south edge), -1 for open ground."""
-        self.textures = [r.texture[:1] or "." for r in scenario.regions]
+        self.textures = [visible(r.texture[:1]) or "." for r in scenario.regions]
         self.colors = np.array([color(r.color) for r in scenario.regions] or [DEFAULT], dtype=np.int16)
         self.road = self._road_mask(centres).reshape(self.ny, self.nx)
         """True where a road passes (within a few metres)."""

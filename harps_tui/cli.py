@@ -7,6 +7,7 @@ Exit codes: 0 success, 2 bad input (a message on stderr says what was wrong and 
 from __future__ import annotations
 
 import argparse
+import errno
 import importlib.metadata
 import json
 import math
@@ -16,9 +17,12 @@ from typing import Any
 
 from rich.console import Console
 from rich.table import Table
+from rich.text import Text
 
 from harps.commands import MAX_SPEED
+from harps.core.domain.scenario import ASSUMED_HIGH, ASSUMED_LOW
 from harps.core.errors import HarpsError
+from harps.core.printable import visible
 
 EXIT_OK, EXIT_FAILURE, EXIT_USAGE = 0, 1, 2
 
@@ -46,6 +50,9 @@ _positive_int = _typed(int, lambda v: v >= 1, "a whole number of at least 1")
 _non_negative_int = _typed(int, lambda v: v >= 0, "a whole number of at least 0")
 _positive_float = _typed(float, lambda v: math.isfinite(v) and v > 0, "a positive number")
 _probability = _typed(float, lambda v: 0.0 <= v <= 1.0, "a number between 0 and 1")
+_assumed_probability = _typed(
+    float, lambda v: ASSUMED_LOW <= v <= ASSUMED_HIGH, f"a number between {ASSUMED_LOW:g} and {ASSUMED_HIGH:g}"
+)
 _clock_speed = _typed(
     float, lambda v: math.isfinite(v) and 0 < v <= MAX_SPEED, f"a speed above 0 and at most {MAX_SPEED:g}"
 )
@@ -142,7 +149,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sim.add_argument(
         "--assumed-accuracy",
-        type=_probability,
+        type=_assumed_probability,
         default=None,
         help="the accuracy the robot assumes (default: the scenario's)",
     )
@@ -306,7 +313,8 @@ def run_script_command(args: argparse.Namespace) -> int:
 
 
 def _print_summary(title: str, summary: dict, as_json: bool) -> None:
-    table = Table(title=title, show_header=False)
+    # The log's path and the names are data: Text cells, so "[/]" in a path is neither markup nor an error.
+    table = Table(title=Text(visible(title)), show_header=False)
     ttc = summary["time_to_capture_s"]
     rows = [
         ("result", f"captured at {ttc:.1f} s" if summary["captured"] else f"not captured ({summary['reason']})"),
@@ -321,7 +329,7 @@ def _print_summary(title: str, summary: dict, as_json: bool) -> None:
         ("log", summary["file"]),
     ]
     for key, value in rows:
-        table.add_row(key, value)
+        table.add_row(key, Text(visible(value)))
     Console().print(table)
     if as_json:
         _print_json(summary)
@@ -366,6 +374,25 @@ COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {
 }
 
 
+_OS_PROBLEMS = {
+    errno.ENOSPC: "the disk is full; free some space (what was written so far stays readable)",
+    errno.EDQUOT: "the disk quota is used up; free some space (what was written so far stays readable)",
+    errno.EACCES: "permission denied: choose a folder you can write to",
+    errno.EPERM: "permission denied: choose a folder you can write to",
+    errno.EROFS: "the file system is read-only: choose a writable folder",
+    errno.EISDIR: "is a folder: give a file name",
+    errno.ENOTDIR: "part of the path is a file, not a folder: choose another path",
+    errno.EEXIST: "a file is in the way of a folder the output needs: choose another path",
+    errno.ENOENT: "no such file or folder",
+    errno.ENAMETOOLONG: "the name is too long: choose a shorter path",
+}
+
+
+def os_problem(exc: OSError) -> str:
+    """What an operating-system refusal means for the user, and what to do."""
+    return _OS_PROBLEMS.get(exc.errno or 0, exc.strerror or str(exc))
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``harps`` and ``python -m harps``."""
     parser = build_parser()
@@ -377,11 +404,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     handler = COMMANDS[command]
     try:
         return handler(args)
-    except UsageError as exc:
-        sys.stderr.write(f"{exc}\n")
+    except UsageError as exc:  # messages quote paths and names given: shown, never obeyed by the terminal
+        sys.stderr.write(f"{visible(str(exc), lines=True)}\n")
         return EXIT_USAGE
     except HarpsError as exc:  # a refusal a subcommand did not word itself: still the user's input
-        sys.stderr.write(f"harps {command}: {exc}\n")
+        sys.stderr.write(f"harps {command}: {visible(str(exc), lines=True)}\n")
+        return EXIT_USAGE
+    except OSError as exc:  # an output the system refused: a full disk, a read-only folder, a path in the way
+        given = getattr(args, "out", None) or getattr(args, "log_dir", None)
+        where = str(given or exc.filename or "the output")
+        detail = os_problem(exc)
+        if exc.filename and str(exc.filename) != where:  # a folder on the way was refused: name it too
+            detail = f"{exc.filename}: {detail}"
+        sys.stderr.write(f"harps {command}: {visible(where)}: {visible(detail)}\n")
         return EXIT_USAGE
     except KeyboardInterrupt:
         sys.stderr.write(f"harps {command}: interrupted\n")

@@ -30,7 +30,7 @@ import re
 from dataclasses import dataclass
 from typing import Literal
 
-from harps.core.domain.codebook import parse_speed
+from harps.core.domain.codebook import check_label, parse_speed
 from harps.core.domain.sensors import NO, NULL, YES
 from harps.core.domain.statements import Statement, parse_statement
 from harps.core.errors import HarpsError, SketchError, StatementError
@@ -167,8 +167,11 @@ VERBS = (
     "quit",
 )
 """First words of the commands, for completion and for "did you mean"."""
-_NUMBER = r"[-+]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][-+]?[0-9]+)?"
-"""A number as every command writes it: decimal, with an optional exponent (no inf, nan or 1_000)."""
+_NUMBER = r"[-+]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][-+]?[0-9]+)?"
+"""A number as every command writes it: decimal, with an optional exponent (no inf, nan or 1_000).
+Each digit can belong to one part only, so a failed match costs linear time, not quadratic."""
+MAX_COMMAND_LENGTH = 4000
+"""Longest command line accepted, in characters (a 300-vertex sketch fits)."""
 _POINT = re.compile(rf"^\(?({_NUMBER})\s*,\s*({_NUMBER})\)?$")
 SKETCH_EXAMPLE = "sketch Pond 120,340 180,360 200,300 [slow|fast|impassable|speed=0.5]"
 
@@ -205,6 +208,11 @@ def _parse_sketch(rest: str) -> SketchCommand:
     first_point = next((i for i, w in enumerate(words) if _POINT.match(w)), None)
     if first_point is None or first_point == 0:
         raise CommandError(f"a sketch is a label then vertices x,y in metres, e.g. '{SKETCH_EXAMPLE}'")
+    if any(not ch.isprintable() for w in words[:first_point] for ch in w):
+        try:  # the label's own refusal names the character (an escape's "0;" looks like a vertex)
+            check_label(" ".join(words[:first_point]))
+        except SketchError as exc:
+            raise CommandError(str(exc)) from None
     odd = next((w for w in words[:first_point] if _LOOKS_LIKE_A_VERTEX.search(w)), None)
     if odd is not None:  # a mistyped first vertex would otherwise silently become part of the label
         raise CommandError(f"{odd!r} is not a vertex x,y in metres (e.g. 150,300): correct it, or rename the sketch")
@@ -261,6 +269,11 @@ def _parse_camera(rest: str, cameras: int) -> CameraCommand:
 
 def parse_command(text: str, labels: tuple[str, ...], cameras: int) -> Command:
     """The command ``text`` says; :class:`CommandError` with what to type instead."""
+    if len(text) > MAX_COMMAND_LENGTH:
+        raise CommandError(
+            f"the command is {len(text):,} characters long; at most {MAX_COMMAND_LENGTH:,} are read: "
+            "shorten it (a long sketch can be drawn vertex by vertex with 'v')"
+        )
     line = " ".join(text.split())
     if not line:
         raise CommandError("type a command, or 'help' for the list")

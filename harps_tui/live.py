@@ -19,6 +19,7 @@ deterministic.
 
 from __future__ import annotations
 
+import contextlib
 import math
 import threading
 import time
@@ -256,6 +257,8 @@ class ConsoleSession:
             if planning is not None
             else {"budget": "simulations", "simulations": spec.session.simulations}
         )
+        self.log_error: str | None = None
+        """Why the log stopped being written (a full disk), or None while it is."""
         self.recorder = Recorder(
             self.log_path,
             metadata,
@@ -544,7 +547,8 @@ class ConsoleSession:
                 return
             self._write(self.session.stop())
             self._publish()
-            self.recorder.close()
+            with contextlib.suppress(OSError):  # the disk filled: the log keeps what reached it
+                self.recorder.close()
             if self.warmup is not None:
                 self.warmup.stop()
 
@@ -559,8 +563,17 @@ class ConsoleSession:
     # -- events -> log and screen state (with the lock held) -----------------------------------
 
     def _log(self, event: Event) -> None:
-        if not self.recorder.closed:
+        if self.log_error is not None or self.recorder.closed:
+            return
+        try:
             self.recorder.write(event)
+        except OSError as exc:  # a full disk must not end the mission: it goes on, unlogged, and says so
+            self.log_error = f"{exc.filename or self.recorder.path}: {exc.strerror or exc}"
+            self._feed_line(
+                "error",
+                f"the log cannot be written ({self.log_error}): the mission goes on unlogged;"
+                " what was written so far stays readable",
+            )
 
     def _feed_line(self, kind: str, text: str, t: float | None = None) -> None:
         """Add a feed line stamped ``t`` (an event's own time), or now."""
@@ -582,6 +595,20 @@ class ConsoleSession:
             self._target_trail.append((event.target_x, event.target_y))
         elif isinstance(event, BeliefSummary):
             self._belief = event
+            if event.update in ("answer", "statement") and (event.reinvigorated or event.discarded):
+                if event.discarded:
+                    told = f"the {event.update} contradicted all of the robot's belief and was ignored"
+                elif event.collapsed:
+                    told = (
+                        f"the {event.update} left {event.ess_before:.0f} effective particles of the belief:"
+                        f" {event.reinvigorated} fresh ones that fit it were drawn"
+                    )
+                else:
+                    told = (
+                        f"the {event.update} contradicted all of the robot's belief:"
+                        f" {event.reinvigorated} fresh particles that fit it were drawn"
+                    )
+                self._feed_line("error", told, event.t)
         elif isinstance(event, Decision):
             self._decision = event
             if self.warmup is not None and self.warmup.failed is not None and not self._warmup_told:

@@ -183,7 +183,7 @@ class MapPainter:
             _polygon(canvas, proj, [tuple(v) for v in vertices], SKETCH, "•")
             cx, cy = np.asarray(vertices).mean(axis=0)
             c, r = proj.cell(cx, cy)
-            canvas.text(c - cell_len(label) // 2, r, label, SKETCH)
+            canvas.text(c, r, label, SKETCH, centred=True)
         if 0 < state.camera <= len(self.scenario.cameras):
             cam = self.scenario.cameras[state.camera - 1]
             view = [(float(x), float(y)) for x, y in camera_view(cam)]  # what it can show, dotted

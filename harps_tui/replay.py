@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Literal
 
 from rich.text import Text
-from textual.app import App, ComposeResult
+from textual.app import ComposeResult
 from textual.binding import Binding
 from textual.containers import Horizontal, Vertical
 from textual.events import Click, Resize
@@ -25,10 +25,11 @@ from harps.camera_render import camera_view, drone_view, render_view, target_in_
 from harps.canvas import Terrain
 from harps.core.domain.scenario import Scenario, load_scenario
 from harps.core.errors import HarpsError
+from harps.core.printable import visible
 from harps.map_render import MapPainter, MapState, grid_cells
 from harps.recording_view import Recording
 from harps.screens import LegendScreen
-from harps.widgets import CanvasView, Panel, TooSmall, apply_size_classes, set_titles
+from harps.widgets import CanvasView, LiteralApp, Panel, TooSmall, apply_size_classes, set_titles
 
 SPEEDS = (0.25, 0.5, 1.0, 2.0, 4.0, 8.0, 16.0, 32.0, 64.0)
 TICK_S = 0.1
@@ -70,8 +71,8 @@ class Timeline(Panel):
         self.app.seek(min(offset.x, width - 1) / (width - 1) * self.recording.duration)  # type: ignore[attr-defined]
 
 
-class ReplayApp(App[None]):
-    """The replay console."""
+class ReplayApp(LiteralApp):
+    """The replay console. Everything it shows of the log is data: drawn literally, controls made visible."""
 
     TITLE = "HARPS replay"
     CSS_PATH = "harps.tcss"
@@ -138,7 +139,7 @@ class ReplayApp(App[None]):
         if self.recording.scenario_problem:
             notes.append(f"MAP: the embedded valley is shown, because {self.recording.scenario_problem}")
         notice = self.query_one("#notice", Panel)
-        notice.show(Text("\n".join(notes), style="bold"))
+        notice.show(Text("\n".join(visible(note) for note in notes), style="bold"))
         notice.display = bool(notes)
         if self.clock == "wall":
             self._timer = self.set_interval(TICK_S, self._tick)
@@ -219,7 +220,7 @@ class ReplayApp(App[None]):
         status.append(f" t {t:5.0f} / {r.duration:.0f} s  ", style="bold")
         status.append(f"{state} {self.speed:g}x", style="bold green" if self.playing else "bold yellow")
         status.append(f"  {view}  ")
-        status.append(f"{r.path.name}  mode {r.info.get('mode')}  seed {r.info.get('seed')}", style="dim")
+        status.append(visible(f"{r.path.name}  mode {r.info.get('mode')}  seed {r.info.get('seed')}"), style="dim")
         self.query_one("#status", Panel).show(status)
         self._draw_map()
         self._draw_camera()
@@ -303,7 +304,7 @@ class ReplayApp(App[None]):
             text.append(f"belief: spread {b.spread_m:.0f} m  ESS {b.ess:.0f}  P(road) {b.p_road:.2f}\n")
         question = r.pending_question(t)
         if question:
-            text.append(f"waiting for an answer: {question}", style="cyan")
+            text.append(f"waiting for an answer: {visible(question)}", style="cyan")
         return text
 
     def _history(self) -> Text:
@@ -313,7 +314,7 @@ class ReplayApp(App[None]):
         for h in lines[-height:]:
             text.append(f"{h.t:4.0f} ", style="dim")
             style = {"question": "cyan", "answer": "", "statement": "green"}[h.kind]
-            text.append(h.text, style=style)
+            text.append(visible(h.text), style=style)
             if h.accuracy is not None:
                 text.append(f"  ({h.accuracy:.0%})", style="bold green" if h.accuracy >= 0.5 else "bold red")
             text.append("\n")

@@ -17,7 +17,9 @@ from harps.core.domain.scenario import Scenario
 from harps.core.mission.asking import outcome_phrase
 from harps.core.mission.events import TrialEnded
 from harps.core.mission.survey import SCALE_MAX, SURVEY_ITEMS, RatingError, SurveyItem, parse_rating
+from harps.core.printable import visible
 from harps.live import MissionFigures
+from harps.widgets import VisibleHighlighter
 
 COMMAND_HELP: tuple[tuple[str, str], ...] = (
     ("sketch LABEL x,y x,y x,y ... [slow|fast|impassable|speed=F]", "sketch a landmark from its vertices (metres)"),
@@ -110,7 +112,7 @@ def legend_text(scenario: Scenario) -> Text:
         text.append("  ", style=f"on {colour}")
     text.append("  (cells below 2% of the likeliest are left clear)\n\n Terrain:\n")
     for region in scenario.regions:
-        row(region.texture * 3, _style_or_plain(region.color), region.name)
+        row(visible(region.texture) * 3, _style_or_plain(region.color), visible(region.name))
     return text
 
 
@@ -210,7 +212,7 @@ def result_text(ended: TrialEnded, f: MissionFigures, log_path: str, survey_done
         why = {"timeout": "the flight time ran out", "stopped": "the session was stopped"}.get(
             ended.reason, ended.reason
         )
-        text.append(f"Not captured: {why} ({ended.t:.0f} s)\n", style="bold red")
+        text.append(f"Not captured: {visible(why)} ({ended.t:.0f} s)\n", style="bold red")
     text.append("The map shows the target's true path ", style="dim")
     text.append("•", style="bold bright_red")
     text.append(" over the drone's ·\n\n", style="dim")
@@ -221,7 +223,7 @@ def result_text(ended: TrialEnded, f: MissionFigures, log_path: str, survey_done
     text.append(f"answers    {_share(f.right_answers, answered)}\n")
     text.append(f"statements {f.statements}, {_share(f.right_statements, f.statements)}\n")
     text.append(f"sketches   {f.sketches}\n\n")
-    text.append(f"Log: {log_path}\n", style="dim")
+    text.append(f"Log: {visible(log_path)}\n", style="dim")
     if survey_done:
         text.append("Questionnaire saved. [q] quit", style="bold")
     else:
@@ -250,7 +252,7 @@ class SurveyScreen(Screen[list[tuple[SurveyItem, float | None]]]):
         with Vertical():
             yield Static(id="survey-title")
             yield Static(id="survey-item")
-            yield Input(placeholder=f"0-{SCALE_MAX}", id="survey-input")
+            yield Input(placeholder=f"0-{SCALE_MAX}", highlighter=VisibleHighlighter(), id="survey-input")
             yield Static(id="survey-error")
 
     def on_mount(self) -> None:
@@ -274,7 +276,7 @@ class SurveyScreen(Screen[list[tuple[SurveyItem, float | None]]]):
         try:
             value = parse_rating(event.value, self.item)
         except RatingError as exc:
-            error.update(Text(str(exc)))
+            error.update(Text(visible(str(exc))))
             self.app.notify(str(exc), severity="warning", markup=False)
             return  # the typed text stays for correcting
         error.update("")

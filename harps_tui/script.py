@@ -39,10 +39,12 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from harps.core.errors import HarpsError
+from harps.core.domain.config import read_text_file
+from harps.core.errors import ConfigError, HarpsError
 from harps.core.mission.modes import Mode, as_mode
 from harps.core.mission.session import SessionConfig
 from harps.core.mission.trial import TrialSpec
+from harps.output import prepare_output_file
 
 if TYPE_CHECKING:  # the app imports Textual, which only running a script needs
     from textual.pilot import Pilot
@@ -299,9 +301,9 @@ def run_script(args: argparse.Namespace, usage_error: type[Exception]) -> tuple[
     from harps.app import create_app
 
     try:
-        text = Path(args.script).read_text(encoding="utf-8")
-    except OSError as exc:
-        raise usage_error(f"harps script: cannot read {args.script}: {exc.strerror or exc}") from None
+        text = read_text_file(args.script, "script file")
+    except ConfigError as exc:
+        raise usage_error(f"harps script: {exc}") from None
     try:
         script = parse_script(text, args.script)
     except ScriptError as exc:
@@ -315,6 +317,7 @@ def run_script(args: argparse.Namespace, usage_error: type[Exception]) -> tuple[
     path = Path(args.out) if args.out else default_script_log(args.script, seed)
     if path.suffix != ".mcap":
         raise usage_error(f"harps script: --out {path}: the log file name must end in .mcap")
+    prepare_output_file(path)
     app = create_app(scenario, spec, path, clock="manual")
     runner = ScriptRunner(script, app, seed)
     failure: list[BaseException] = []

@@ -21,6 +21,7 @@ from rich.progress import BarColumn, Progress, TextColumn
 from harps.core.errors import HarpsError
 from harps.core.mission.session import SessionConfig
 from harps.core.mission.trial import TrialSpec, run_trial
+from harps.output import prepare_output_file
 
 _STOP_SIGNALS = (signal.SIGTERM, signal.SIGHUP)
 
@@ -66,6 +67,7 @@ def run_sim(args: argparse.Namespace, usage_error: type[Exception]) -> tuple[dic
     path = Path(args.out) if args.out else default_log_path(spec)
     if path.suffix != ".mcap":
         raise usage_error(f"harps sim: --out {path}: the log file name must end in .mcap")
+    prepare_output_file(path)
     err = Console(stderr=True)
     err.print("compiling kernels (cached after the first run)...", style="dim")
     received: list[int] = []

@@ -4,7 +4,8 @@ Trials go to ``OUT/NAME/<arm>/seed<k>.mcap`` with a JSON result beside each; re-
 command skips every finished trial (resume). A progress bar on stderr shows trials done and the
 time left. At the end ``OUT/NAME`` holds ``trials.csv``, ``arms.csv``, the plots and ``report.md``.
 With ``--scheduler tcp://host:port`` the trials run on a Dask cluster (its workers must see
-``OUT``: a shared file system).
+``OUT``: a shared file system). One run at a time per study folder: a second ``harps study`` on
+the same ``OUT/NAME`` is refused while the first is running.
 """
 
 from __future__ import annotations
@@ -24,10 +25,20 @@ from rich.progress import (
     TimeRemainingColumn,
 )
 from rich.table import Table
+from rich.text import Text
 
 from harps.analysis.studies import write_report
-from harps.core.studies.catalogue import STUDIES, StudySettings, make_study
-from harps.core.studies.runner import read_result, run_tasks, study_tasks
+from harps.core.printable import visible
+from harps.core.studies.catalogue import STUDIES, Study, StudySettings, make_study
+from harps.core.studies.runner import (
+    SchedulerAddressError,
+    StudyBusyError,
+    check_scheduler,
+    read_result,
+    run_tasks,
+    study_lock,
+    study_tasks,
+)
 
 DEFAULT_OUT = Path("logs") / "studies"
 
@@ -46,21 +57,44 @@ def _command_line(args: argparse.Namespace) -> str:
 
 
 def run_study(args: argparse.Namespace, usage_error: type[Exception]) -> int:
-    """Run (or resume) the study; print its figures; 0, or 1 when trials failed."""
+    """Run (or resume) the study; print its figures; 0, or 1 when trials failed.
+
+    The study folder stays locked from the first look at its results to the report, so another
+    run can neither add trials under this one's count nor rewrite the report halfway.
+    """
     if args.name not in STUDIES:
         raise usage_error(f"harps study: no study called {args.name!r}; studies: {', '.join(STUDIES)}")
+    if args.scheduler is not None:
+        try:
+            check_scheduler(args.scheduler)
+        except SchedulerAddressError as exc:
+            raise usage_error(f"harps study: --scheduler {exc}") from None
     settings = StudySettings(simulations=args.sims, particles=args.particles)
     study = make_study(args.name, settings)
     trials = args.trials or study.default_trials
     out = Path(args.out) if args.out else DEFAULT_OUT
     where = out / study.name
+    try:
+        with study_lock(where):
+            return _run_locked(args, study, trials, where)
+    except StudyBusyError as exc:
+        raise usage_error(
+            f"harps study: {exc.holder} is running in {exc.folder}; wait for it to finish or choose another --out"
+        ) from None
+
+
+def _run_locked(args: argparse.Namespace, study: Study, trials: int, where: Path) -> int:
     tasks = study_tasks(study, trials, where, first_seed=args.seed)
     finished = sum(read_result(t) is not None for t in tasks)
     err = Console(stderr=True)
     err.print(
-        f"harps study {study.name}: {len(study.arms)} arms x {trials} trials = {len(tasks)} "
-        f"({finished} already done) into {where}",
-        style="dim",
+        Text(
+            visible(
+                f"harps study {study.name}: {len(study.arms)} arms x {trials} trials = {len(tasks)} "
+                f"({finished} already done) into {where}"
+            ),
+            style="dim",
+        )
     )
     t0 = time.perf_counter()
     with Progress(
@@ -139,9 +173,18 @@ def run_study(args: argparse.Namespace, usage_error: type[Exception]) -> int:
     if report["sims_per_s"]:
         out_console.print(f"planner: {report['sims_per_s']:,.0f} simulations/s over every search of the study")
     rate = f", {report['trials_per_hour']:.0f} trials/hour" if report["trials_per_hour"] else ""
-    out_console.print(f"{ran} trials run in {elapsed:.0f} s{rate}; {finished} resumed; report: {report['report']}")
-    for failure in failures:
-        err.print(f"harps study: trial {failure.task.arm} seed {failure.task.spec.seed} failed:\n{failure.error}")
+    out_console.print(
+        Text(visible(f"{ran} trials run in {elapsed:.0f} s{rate}; {finished} resumed; report: {report['report']}"))
+    )
+    for failure in failures:  # the error is a traceback: brackets and quoted values in it are text
+        err.print(
+            Text(
+                visible(
+                    f"harps study: trial {failure.task.arm} seed {failure.task.spec.seed} failed:\n{failure.error}",
+                    lines=True,
+                )
+            )
+        )
     if args.json:
         print(json.dumps(report))
     return 1 if failures else 0

@@ -10,7 +10,9 @@ import time
 from harps.core.errors import HarpsError
 from harps.core.mission.session import SessionConfig
 from harps.core.mission.trial import TrialSpec
+from harps.core.printable import visible
 from harps.live import default_console_log
+from harps.output import prepare_output_file
 
 
 def console_spec(args: argparse.Namespace, usage_error: type[Exception]) -> TrialSpec:
@@ -40,6 +42,7 @@ def run_tui(args: argparse.Namespace, usage_error: type[Exception]) -> int:
         raise usage_error(f"harps tui: {exc}") from None
     start_ns = time.time_ns()
     path = default_console_log(args.log_dir, spec.seed, start_ns)
+    prepare_output_file(path)
     app = create_app(scenario, spec, path, speed=args.speed, start_ns=start_ns, sims_cap=args.sims)
     try:
         app.run()
@@ -47,5 +50,5 @@ def run_tui(args: argparse.Namespace, usage_error: type[Exception]) -> int:
         app.live.close()
     ended = app.live.ended
     outcome = "no result" if ended is None else (f"captured at {ended.t:.0f} s" if ended.captured else ended.reason)
-    sys.stderr.write(f"harps: session seed {spec.seed}: {outcome}; log {path}\n")
+    sys.stderr.write(visible(f"harps: session seed {spec.seed}: {outcome}; log {path}") + "\n")
     return 0

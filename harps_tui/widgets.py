@@ -4,8 +4,10 @@ panel, the event feed and the command line with completion and history.
 The map and the camera draw a :class:`~harps.canvas.Canvas`; each row becomes one cached
 :class:`~textual.strip.Strip` and only rows that changed are refreshed, which keeps the terminal
 output of a steady session small (over SSH, bandwidth is the limit). Text
-that comes from the operator or the scenario (labels, statements) goes into ``Text`` objects and
-segments, never through markup, so ``[red]`` in a label is shown as typed.
+that comes from the operator, the scenario or a log (labels, statements, names) goes into
+``Text`` objects and segments, never through markup, so ``[red]`` in a label is shown as typed;
+and what reaches the screen through these widgets passes :func:`~harps.core.printable.visible`,
+so a control character in it is shown, never obeyed by the terminal.
 """
 
 from __future__ import annotations
@@ -13,13 +15,16 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
+from rich.highlighter import Highlighter
 from rich.segment import Segment
 from rich.style import Style
 from rich.text import Text
+from textual.app import App
 from textual.binding import Binding
 from textual.events import Click, Key, Resize
 from textual.geometry import Region, Size
 from textual.message import Message
+from textual.notifications import SeverityLevel
 from textual.strip import Strip
 from textual.suggester import Suggester
 from textual.widget import Widget
@@ -27,6 +32,7 @@ from textual.widgets import Input
 
 from harps.canvas import DEFAULT, PALETTE, Canvas
 from harps.commands import complete
+from harps.core.printable import visible
 
 _STYLES: dict[tuple[int, int], Style] = {}
 
@@ -58,8 +64,30 @@ def canvas_strips(canvas: Canvas) -> list[Strip]:
     return strips
 
 
+def visible_text(text: Text) -> Text:
+    """``text`` with :func:`~harps.core.printable.visible` applied to its characters (newlines and
+    tabs kept), its styles where they were; ``text`` itself when it has nothing to replace."""
+    plain = text.plain
+    shown = visible(plain, lines=True)
+    if shown == plain:
+        return text
+    out = text.copy()
+    out.plain = shown  # the same length: every style span still covers the same characters
+    return out
+
+
+class VisibleHighlighter(Highlighter):
+    """Shows an input line's control characters as :func:`~harps.core.printable.visible` does, while
+    the value keeps them, so the command that refuses them can say so."""
+
+    def highlight(self, text: Text) -> None:
+        """Replace ``text``'s control characters in place (the same length: the cursor still lines up)."""
+        text.plain = visible(text.plain)
+
+
 def set_titles(widget: Widget, title: str | None = None, subtitle: str | None = None) -> None:
-    """Set a widget's border title and subtitle literally (no markup), only when they change.
+    """Set a widget's border title and subtitle literally (no markup, controls made visible), only
+    when they change.
 
     Textual repaints the whole widget on every assignment, even of the same text: for the map
     that was a full repaint every simulated second.
@@ -68,7 +96,26 @@ def set_titles(widget: Widget, title: str | None = None, subtitle: str | None = 
     for name, value in (("border_title", title), ("border_subtitle", subtitle)):
         if value is not None and cache.get(name) != value:
             cache[name] = value
-            setattr(widget, name, Text(value))
+            setattr(widget, name, Text(visible(value)))
+
+
+class LiteralApp(App[None]):
+    """An app whose notifications are always shown literally: their text carries labels, statements
+    and file names, so it is never read as markup and its control characters are made visible."""
+
+    def notify(
+        self,
+        message: str,
+        *,
+        title: str = "",
+        severity: SeverityLevel = "information",
+        timeout: float | None = None,
+        markup: bool = False,
+    ) -> None:
+        """Show a notification of ``message`` (and ``title``) as typed; ``markup`` is ignored."""
+        super().notify(
+            visible(message, lines=True), title=visible(title), severity=severity, timeout=timeout, markup=False
+        )
 
 
 class CanvasView(Widget):
@@ -272,6 +319,7 @@ class CommandLine(Input):
         super().__init__(
             placeholder="type a command (help lists them); Esc: map keys",
             suggester=CommandSuggester(labels),
+            highlighter=VisibleHighlighter(),
             id=id,
             select_on_focus=False,
         )
@@ -319,6 +367,8 @@ class Panel(Widget):
         return self._text
 
     def show(self, text: Text) -> None:
+        """Display ``text`` (its control characters made visible); repaints only when it changed."""
+        text = visible_text(text)
         if text == self._text:
             return
         self._text = text

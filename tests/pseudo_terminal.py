@@ -20,7 +20,9 @@ class PseudoTerminal:
     def __init__(self, argv: list[str], cwd: str | Path, columns: int = 120, rows: int = 40) -> None:
         self.master, slave = os.openpty()
         fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", rows, columns, 0, 0))
-        env = {**os.environ, "TERM": "xterm-256color"}
+        # COLUMNS and LINES win over the pty's size in Textual: a test runner's own (pytest-xdist
+        # workers inherit 80 x 24) would lay the console out for another terminal
+        env = {**os.environ, "TERM": "xterm-256color", "COLUMNS": str(columns), "LINES": str(rows)}
         self.proc = subprocess.Popen(
             argv, stdin=slave, stdout=slave, stderr=slave, cwd=cwd, env=env, start_new_session=True
         )

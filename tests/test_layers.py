@@ -23,10 +23,11 @@ LAYERS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
     # layer: (harps modules it may import, third-party packages it may import)
     "harps.core": ((), ()),  # the package itself: its __init__ imports nothing
     "harps.core.errors": ((), ()),
+    "harps.core.printable": ((), ()),
     "harps.core.pomdp": (("harps.core.errors", "harps.core.pomdp"), ("numpy", "numba")),
     "harps.core.domain": (
         ("harps.core.errors", "harps.core.pomdp", "harps.core.domain"),
-        ("numpy", "numba", "scipy", "shapely"),
+        ("numpy", "numba", "scipy", "shapely", "rich"),  # rich: only to validate a region's colour name
     ),
     "harps.core.sim": (
         ("harps.core.errors", "harps.core.pomdp", "harps.core.domain", "harps.core.sim"),
@@ -139,7 +140,7 @@ def test_the_rules_see_every_layer_and_no_source_is_left_out() -> None:
     layers = {_layer(_module_name(p)) for p in SOURCES}
     assert layers == set(LAYERS)
     subfolders = {p.relative_to(ROOT / "core").parts[0] for p in (ROOT / "core").rglob("*.py")}
-    assert subfolders == {"__init__.py", "errors.py", "pomdp", "domain", "sim", "mission", "studies"}
+    assert subfolders == {"__init__.py", "errors.py", "printable.py", "pomdp", "domain", "sim", "mission", "studies"}
 
 
 @pytest.mark.parametrize(

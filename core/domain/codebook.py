@@ -117,8 +117,14 @@ def check_label(label: str) -> str:
         raise SketchError(f"label {text!r} is longer than {MAX_LABEL_LENGTH} characters: use a shorter name")
     if not any(ch.isalnum() for ch in text):
         raise SketchError(f"label {text!r} has no letter or digit: use a name an operator can type")
-    if not text.isprintable():
-        raise SketchError(f"label {text!r} contains control characters")
+    hidden = next((ch for ch in text if not ch.isprintable()), None)
+    if hidden is not None:
+        # C0 and C1 controls, DEL and the invisible bidi formatting characters all fail isprintable:
+        # on a terminal they would act, or reorder the label, instead of being seen.
+        raise SketchError(
+            f"label {text!r} contains U+{ord(hidden):04X}, a control or formatting character that cannot be "
+            "shown: type the name again without it"
+        )
     if text[-1] in ".?!":
         raise SketchError(f"label {text!r} ends with punctuation: drop the final {text[-1]!r}")
     if text.split()[0].casefold() in _RESERVED_FIRST_WORDS:

@@ -13,6 +13,7 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import math
+import stat
 import tomllib
 import typing
 from pathlib import Path
@@ -23,16 +24,44 @@ from harps.core.errors import ConfigError, SettingError
 T = TypeVar("T")
 
 
-def read_toml(path: Path | str) -> dict[str, Any]:
-    """Parse a TOML file; a missing file or a syntax error becomes a :class:`ConfigError`."""
+MAX_CONFIG_BYTES = 4_000_000
+"""Largest configuration file read (the embedded default scenario is about 8 kB)."""
+
+
+def read_text_file(path: Path | str, what: str = "scenario TOML file", limit: int = MAX_CONFIG_BYTES) -> str:
+    """A regular UTF-8 text file of at most ``limit`` bytes; :class:`ConfigError` naming it otherwise.
+
+    Only a regular file is opened, so a path to a device or a pipe (``/dev/zero``) is refused
+    instead of being read until memory runs out.
+    """
     p = Path(path)
     try:
+        info = p.stat()
+        if p.is_dir():
+            raise ConfigError(str(p), "", f"is a folder: give the path of a {what}")
+        if not stat.S_ISREG(info.st_mode):
+            raise ConfigError(str(p), "", f"is not a regular file: give the path of a {what}")
+        if info.st_size > limit:
+            raise ConfigError(str(p), "", f"is {info.st_size:,} bytes; a {what} is at most {limit:,} bytes")
         with p.open("rb") as f:
-            return tomllib.load(f)
+            data = f.read(limit + 1)
     except FileNotFoundError:
-        raise ConfigError(str(p), "", "no such file: give the path of a scenario TOML file") from None
+        raise ConfigError(str(p), "", f"no such file: give the path of a {what}") from None
+    except OSError as exc:
+        raise ConfigError(str(p), "", f"cannot be read ({exc.strerror or exc})") from None
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ConfigError(str(p), "", f"is not UTF-8 text (byte {exc.start}): save it as UTF-8") from None
+
+
+def read_toml(path: Path | str) -> dict[str, Any]:
+    """Parse a TOML file (read by :func:`read_text_file`); a syntax error becomes a :class:`ConfigError`."""
+    text = read_text_file(path)
+    try:
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(str(p), "", f"not valid TOML ({exc})") from None
+        raise ConfigError(str(path), "", f"not valid TOML ({exc})") from None
 
 
 def _join(where: str, key: str) -> str:

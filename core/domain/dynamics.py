@@ -384,7 +384,7 @@ def sample_road_targets(
     cdf = np.cumsum(lengths) / lengths.sum()
     states = np.zeros((n, STATE_DIM))
     todo = np.arange(n)
-    for _ in range(100):
+    for _ in range(1000):  # validation keeps 5% of the roads far enough: 0.95^1000 leaves no particle out
         e = np.minimum(np.searchsorted(cdf, rng.random(len(todo)), side="right"), len(edges) - 1)
         t = rng.random(len(todo))
         forward = rng.random(len(todo)) < 0.5

@@ -17,6 +17,7 @@ from importlib import resources
 from pathlib import Path
 
 import numpy as np
+from rich.color import Color, ColorParseError
 from shapely.geometry import Polygon
 
 from harps.core.domain.config import from_table, read_toml
@@ -59,7 +60,7 @@ class Region:
     texture: str = "."
     """One character drawn to fill the region on the map."""
     color: str = "green"
-    """Display colour (a Rich colour name or #rrggbb)."""
+    """Display colour: a Rich colour name ("grey70", "bright_blue"), ``#rrggbb`` or ``rgb(r,g,b)``."""
     foot_speed: float = 1.0
     """True factor on the target's foot speed inside (0 = impassable, 0.5 = slow); the robot learns it from sketches."""
 
@@ -260,6 +261,52 @@ def _inside(p: tuple[float, float], area: Area) -> bool:
     return 0.0 <= p[0] <= area.width and 0.0 <= p[1] <= area.height
 
 
+def _check_text(text: str, source: str, key: str) -> None:
+    """Names and descriptions are shown on terminals: no control, format or line-break characters."""
+    bad = next((ch for ch in text if not ch.isprintable()), None)
+    _check(
+        bad is None,
+        source,
+        key,
+        f"expected printable text, got the control character U+{ord(bad or ' '):04X}: remove it",
+    )
+
+
+def _is_colour(name: str) -> bool:
+    try:
+        Color.parse(name)
+    except ColorParseError:
+        return False
+    return True
+
+
+ASSUMED_LOW, ASSUMED_HIGH = 0.01, 0.99
+"""Range of the accuracy and availability the robot may assume of its operator."""
+START_DISTANCE_SHARE = 0.05
+"""Share of the road network that must lie at least ``min_start_distance_m`` from every start node,
+so the target's start can be drawn by rejection in a few rounds."""
+
+
+def _start_distance_limit(s: Scenario) -> tuple[float, int]:
+    """The largest ``min_start_distance_m`` the roads allow, and the start node that sets it: the
+    distance from that node beyond which only :data:`START_DISTANCE_SHARE` of the road length lies."""
+    nodes = np.asarray(s.roads.nodes, dtype=np.float64).reshape(-1, 2)
+    edges = np.asarray(s.roads.edges, dtype=np.int64).reshape(-1, 2)
+    steps = (np.arange(20) + 0.5) / 20  # 20 points per road, each standing for a twentieth of its length
+    a, b = nodes[edges[:, 0]], nodes[edges[:, 1]]
+    points = (a[:, None, :] + steps[None, :, None] * (b - a)[:, None, :]).reshape(-1, 2)
+    weights = np.repeat(np.linalg.norm(b - a, axis=1) / 20, 20)
+    starts = range(len(nodes)) if s.drone.start_node is None else [s.drone.start_node]
+    best = (math.inf, 0)
+    for n in starts:
+        d = np.linalg.norm(points - nodes[n], axis=1)
+        order = np.argsort(d)[::-1]
+        covered = np.cumsum(weights[order])
+        limit = float(d[order][np.searchsorted(covered, START_DISTANCE_SHARE * covered[-1])])
+        best = min(best, (limit, n))
+    return best
+
+
 def validate(s: Scenario) -> None:
     """Check what the types cannot: ranges, references, geometry, connectivity."""
     src = s.source
@@ -307,10 +354,13 @@ def validate(s: Scenario) -> None:
     _check(
         not missing, src, "roads.edges", f"the road network is not connected: nodes {missing[:10]} cannot be reached"
     )
+    _check_text(s.name, src, "name")
+    _check_text(s.description, src, "description")
     names: set[str] = set()
     for i, r in enumerate(s.regions):
         key = f"regions[{i}]"
         _check(bool(r.name.strip()), src, f"{key}.name", "expected a non-empty name")
+        _check_text(r.name, src, f"{key}.name")
         _check(r.name.casefold() not in names, src, f"{key}.name", f"region name {r.name!r} is used twice")
         names.add(r.name.casefold())
         _check(len(r.polygon) >= 3, src, f"{key}.polygon", f"expected at least 3 vertices, got {len(r.polygon)}")
@@ -324,9 +374,17 @@ def validate(s: Scenario) -> None:
             "the outline crosses itself or encloses no area; list the vertices in order around the region",
         )
         _check(len(r.texture) == 1, src, f"{key}.texture", f"expected one character, got {r.texture!r}")
+        _check(
+            r.texture.isprintable() and not r.texture.isspace(),
+            src,
+            f"{key}.texture",
+            f"expected a visible character, got {r.texture!r}",
+        )
+        _check(_is_colour(r.color), src, f"{key}.color", f"expected a colour name or #rrggbb, got {r.color!r}")
         _check(r.foot_speed >= 0, src, f"{key}.foot_speed", f"expected a factor of at least 0, got {r.foot_speed:g}")
     for i, c in enumerate(s.cameras):
         key = f"cameras[{i}]"
+        _check_text(c.name, src, f"{key}.name")
         _check(_inside(c.position, s.area), src, f"{key}.position", f"{c.position} lies outside the area")
         _check_range(c.fov_deg, 1.0, 360.0, src, f"{key}.fov_deg", "a field of view in degrees")
         _check(c.range_m > 0, src, f"{key}.range_m", "expected a positive range in metres")
@@ -337,6 +395,15 @@ def validate(s: Scenario) -> None:
         t.road_speed_mean > 0 and t.foot_speed_mean > 0 and t.min_speed > 0, src, "target", "speeds must be positive"
     )
     _check(t.road_speed_sd >= 0 and t.foot_speed_sd >= 0, src, "target", "speed deviations must be at least 0")
+    _check(t.min_start_distance_m >= 0, src, "target.min_start_distance_m", "expected a distance of at least 0 m")
+    reach, node = _start_distance_limit(s)
+    _check(
+        t.min_start_distance_m <= reach,
+        src,
+        "target.min_start_distance_m",
+        f"expected at most {math.floor(reach):g} m (from start node {node} only a twentieth of the roads lie"
+        f" farther, and the target's start is drawn from them), got {t.min_start_distance_m:g}",
+    )
     _check_range(t.leave_road_per_s, 0.0, 1.0, src, "target.leave_road_per_s", "a probability")
     _check(
         0 < t.foot_goal_min_m <= t.foot_goal_max_m,
@@ -348,11 +415,24 @@ def validate(s: Scenario) -> None:
     _check(0 < se.capture_m < se.detect_m, src, "sensor.capture_m", "expected 0 < capture_m < detect_m")
     _check_range(se.accuracy, 1.0 / 3.0, 1.0, src, "sensor.accuracy", "a reading accuracy")
     _check(0 < s.reward.discount_per_s <= 1, src, "reward.discount_per_s", "expected a discount in (0, 1]")
-    for key in ("accuracy", "availability", "assumed_accuracy", "assumed_availability", "hedge_factor"):
+    for key in ("accuracy", "availability", "hedge_factor"):
         _check_range(getattr(h, key), 0.0, 1.0, src, f"human.{key}", "a probability")
+    for key in ("assumed_accuracy", "assumed_availability"):
+        # 0 or 1 would make one answer rule out every particle that disagrees: the belief collapses
+        _check_range(getattr(h, key), ASSUMED_LOW, ASSUMED_HIGH, src, f"human.{key}", "a probability")
     _check(s.sketch.vertices >= 3, src, "sketch.vertices", f"expected at least 3, got {s.sketch.vertices}")
-    _check(s.sketch.steepness > 0 and s.sketch.compass_steepness > 0, src, "sketch", "steepness must be positive")
-    _check(s.sketch.near_margin > 0, src, "sketch.near_margin", "expected a positive fraction")
+    # Upper bounds keep every softmax logit (steepness x frame distance) well inside float range.
+    _check(0 < s.sketch.steepness <= 1000, src, "sketch.steepness", "expected a steepness in (0, 1000]")
+    _check(0 < s.sketch.compass_steepness <= 100, src, "sketch.compass_steepness", "expected a steepness in (0, 100]")
+    _check(
+        0 < s.sketch.near_margin <= 10, src, "sketch.near_margin", "expected a fraction of the sketch size in (0, 10]"
+    )
+    _check(
+        s.sketch.min_area_m2 >= 1.0,
+        src,
+        "sketch.min_area_m2",
+        f"expected at least 1 m^2 (smaller sketches are slips of the hand), got {s.sketch.min_area_m2:g}",
+    )
     _check(s.questions.top_k >= 0, src, "questions.top_k", "expected 0 or more questions")
     _check(s.questions.gain_particles >= 1, src, "questions.gain_particles", "expected at least 1 particle")
     _check(

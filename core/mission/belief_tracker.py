@@ -61,7 +61,8 @@ class BeliefTracker:
         return self.summary(t, "statement", report)
 
     def summary(self, t: float, update: str, report: UpdateReport | None) -> BeliefSummary:
-        """The belief's position mean and covariance, spread, ESS and P(road), after ``update``."""
+        """The belief's position mean and covariance, spread, ESS (after, and before any resampling)
+        and P(road), after ``update``."""
         b = self.belief
         xy = b.states[:, [TARGET_X, TARGET_Y]]
         mean = b.weights @ xy
@@ -77,10 +78,12 @@ class BeliefTracker:
             float(cov[1, 1]),
             float(math.sqrt(max(cov[0, 0] + cov[1, 1], 0.0))),
             b.ess(),
+            b.ess() if report is None else float(report.ess),
             p_road,
             update,
             0 if report is None else int(report.reinvigorated),
             False if report is None else bool(report.observation_discarded),
+            False if report is None else bool(report.collapsed),
         )
 
     def grid(self, t: float) -> BeliefGrid:

@@ -124,7 +124,10 @@ class BeliefSummary(Event):
     spread_m: float
     """sqrt(trace of the position covariance): one number for how unsure the robot is."""
     ess: float
-    """Effective sample size after the update."""
+    """Effective sample size after the update (after any resampling: then the particle count)."""
+    ess_before: float
+    """Effective sample size of the evidence's weights, before any resampling: how much of the
+    belief the evidence left standing (equal to ``ess`` for an update without evidence)."""
     p_road: float
     """Probability the target is on a road."""
     update: str
@@ -133,6 +136,9 @@ class BeliefSummary(Event):
     """Particles drawn fresh from the prior because the evidence contradicted all of them."""
     discarded: bool
     """The evidence could not be explained at all and was ignored."""
+    collapsed: bool
+    """The evidence left only a handful of effective particles; the belief was refreshed with
+    fresh particles that fit it (``reinvigorated`` says how many)."""
 
 
 @dataclass(frozen=True)

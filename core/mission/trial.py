@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from harps.core.domain.scenario import Scenario, load_scenario
+from harps.core.domain.scenario import Scenario, load_scenario, validate
 from harps.core.mission.recording import Recorder, versions
 from harps.core.mission.session import Session, SessionConfig
 
@@ -44,6 +44,7 @@ class TrialSpec:
             changes["assumed_availability"] = float(self.assumed_availability)
         if changes:
             scenario = dataclasses.replace(scenario, human=dataclasses.replace(scenario.human, **changes))
+            validate(scenario)
         return scenario
 
     def to_dict(self) -> dict[str, Any]:

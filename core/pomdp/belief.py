@@ -95,12 +95,23 @@ class FilterConfig:
     """Resample when the effective sample size falls below this fraction of the particles."""
     reinvigorate_fraction: float = 0.0
     """Fraction of particles replaced by the model's reinvigoration proposals after each resample."""
+    collapse_ess: float = 0.005
+    """An update that leaves fewer effective particles than this fraction of them has collapsed
+    (10 of 2000): the survivors are resampled and :attr:`collapse_refresh` of them replaced by
+    proposals that fit the evidence, as after a depletion, so a few particles do not stand for
+    the whole belief."""
+    collapse_refresh: float = 0.5
+    """Fraction of the particles replaced by proposals after a collapse."""
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.resample_threshold <= 1.0:
             raise SettingError(f"resample_threshold must lie in [0, 1], got {self.resample_threshold}")
         if not 0.0 <= self.reinvigorate_fraction < 1.0:
             raise SettingError(f"reinvigorate_fraction must lie in [0, 1), got {self.reinvigorate_fraction}")
+        if not 0.0 <= self.collapse_ess < 1.0:
+            raise SettingError(f"collapse_ess must lie in [0, 1), got {self.collapse_ess}")
+        if not 0.0 <= self.collapse_refresh < 1.0:
+            raise SettingError(f"collapse_refresh must lie in [0, 1), got {self.collapse_refresh}")
 
 
 @dataclass(frozen=True)
@@ -115,6 +126,9 @@ class UpdateReport:
     """True when the particles were resampled."""
     depleted: bool
     """True when no predicted particle was consistent with the observation."""
+    collapsed: bool
+    """True when the evidence left fewer effective particles than ``FilterConfig.collapse_ess``
+    (and some were consistent with it): the belief was refreshed with proposals."""
     reinvigorated: int
     """Number of particles that came from the reinvigoration hook."""
     observation_discarded: bool
@@ -221,14 +235,16 @@ def posterior(
         ancestors = np.full(len(states), -1, dtype=np.int64)
     result = ParticleBelief(states, weights / total, ancestors)
     ess = result.ess()
+    collapsed = not depleted and not discarded and ess < config.collapse_ess * result.n
     # Recovery may bring a different number of candidates: resample back to the belief's size.
-    resampled = ess < config.resample_threshold * result.n or result.n != belief.n
+    resampled = collapsed or ess < config.resample_threshold * result.n or result.n != belief.n
     if resampled:
         result = systematic_resample(result, rng, belief.n)
-        if config.reinvigorate_fraction > 0.0 and propose is not None:
-            result, extra = _mix_in(result, config.reinvigorate_fraction, propose, rng)
+        refresh = config.collapse_refresh if collapsed else config.reinvigorate_fraction
+        if refresh > 0.0 and propose is not None:
+            result, extra = _mix_in(result, refresh, propose, rng)
             reinvigorated += extra
-    return result, UpdateReport(ess, evidence, resampled, depleted, reinvigorated, discarded)
+    return result, UpdateReport(ess, evidence, resampled, depleted, collapsed, reinvigorated, discarded)
 
 
 def _mix_in(

@@ -191,7 +191,9 @@ def trial_events(end: TrialEnded | None = None) -> list[Event]:
         events.append(DroneState(float(t), 10 * t, 5 * t, 63.4, 15.0, 1 if t < 20 else 2, 0, 600.0 - t))
         events.append(Truth(float(t), 140.0, 50.0 + t, "road", 2 if t == CAPTURE_T else 0))
         events.append(
-            BeliefSummary(float(t), 100.0, 80.0, 400.0, 0.0, 500.0, 300.0 / t, 900.0, 0.5, "second", 0, False)
+            BeliefSummary(
+                float(t), 100.0, 80.0, 400.0, 0.0, 500.0, 300.0 / t, 900.0, 900.0, 0.5, "second", 0, False, False
+            )
         )
         events.extend(observations.get(t, []))
     events.append(end or TrialEnded(float(CAPTURE_T), "capture", True, float(CAPTURE_T), 2, 4, 3, 4, 2))
@@ -219,6 +221,8 @@ def long_events(seconds: int) -> list[Event]:
     for t in range(1, seconds + 1):
         events.append(DroneState(float(t), 2.0 * t, 300.0, 90.0, 15.0, 1, 0, 600.0 - t))
         events.append(Truth(float(t), 500.0, 2.0 * t, "foot", 0))
-        events.append(BeliefSummary(float(t), 400.0, 400.0, 900.0, 1.0, 900.0, 42.4, 800.0, 0.3, "second", 0, False))
+        events.append(
+            BeliefSummary(float(t), 400.0, 400.0, 900.0, 1.0, 900.0, 42.4, 800.0, 800.0, 0.3, "second", 0, False, False)
+        )
     events.append(TrialEnded(float(seconds), "timeout", False, None, 0, 0, 0, 0, 0))
     return events

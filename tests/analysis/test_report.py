@@ -3,7 +3,11 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
+import os
+import subprocess
+import sys
 from pathlib import Path
 
 import pandas as pd
@@ -13,7 +17,9 @@ from mcap.writer import Writer
 from harps.analysis.plots import plot_belief_spread, plot_trajectory
 from harps.analysis.report import AnalyzeInputError, analyze, run_analyze, session_files
 from harps.analysis.session_log import load_session
-from tests.analysis.logs import long_events, write_events, write_trial
+from harps.core.mission.events import SketchAdded
+from tests.analysis.logs import METADATA, long_events, trial_events, write_events, write_trial
+from tests.hostile_text import FILE_TEXT, SHOWN, hostile_trial, injected
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
@@ -87,11 +93,11 @@ def test_run_analyze_exit_2_for_an_out_that_is_a_file(logs: Path, capsys: pytest
     assert "is a file" in capsys.readouterr().err
 
 
-def test_run_analyze_json_last_line_and_exit_1_for_an_unreadable_file(
+def test_run_analyze_json_last_line_and_exit_2_for_a_file_that_is_not_a_session_log(
     logs: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     out = tmp_path / "out"
-    assert run_analyze(_args(logs, out=out, json_line=True)) == 1
+    assert run_analyze(_args(logs, out=out, json_line=True)) == 2  # the rest is still analysed and printed
     captured = capsys.readouterr()
     lines = captured.out.strip().splitlines()
     result = json.loads(lines[-1])
@@ -124,7 +130,7 @@ def test_same_names_in_two_folders_get_distinct_plots_and_odd_logs_become_error_
     write_trial(tmp_path / "x" / "run.mcap")
     write_trial(tmp_path / "y" / "run.mcap")
     odd = tmp_path / "y" / "odd.mcap"
-    with open(odd, "wb") as f:  # a readable log whose answers lack every field the metrics need
+    with open(odd, "wb") as f:  # an MCAP file whose /harps/answer channel has no schema: not HARPS's
         writer = Writer(f)
         writer.start()
         channel = writer.register_channel("/harps/answer", "json", 0)
@@ -134,7 +140,7 @@ def test_same_names_in_two_folders_get_distinct_plots_and_odd_logs_become_error_
     out = tmp_path / "out"
     table, stats = analyze([tmp_path / "x", tmp_path / "y"], out)
     assert list(table["session"]) == ["run", "odd", "run"]
-    assert "metrics cannot be computed" in table.loc[1, "error"] and stats["errors"] == 1 and stats["n"] == 2
+    assert "not a session log HARPS wrote" in table.loc[1, "error"] and stats["errors"] == 1 and stats["n"] == 2
     assert _is_png(out / "run-trajectory.png") and _is_png(out / "run-2-trajectory.png")
 
 
@@ -152,3 +158,39 @@ def test_plots_show_odd_labels_literally_without_warnings(tmp_path: Path) -> Non
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # a missing glyph would warn
         assert _is_png(plot_trajectory(frames, None, tmp_path / "odd.png"))
+
+
+def test_harps_analyze_prints_hostile_log_text_as_text(tmp_path: Path) -> None:
+    """Escapes in the file name, mode, planner and scenario are shown, not obeyed; markup in the
+    output folder's name is shown as typed, and the JSON line still comes last."""
+    logs = tmp_path / "logs"
+    hostile_trial(logs / f"odd{FILE_TEXT}.mcap")
+    out = tmp_path / "out[/]x[bold]"
+    run = subprocess.run(
+        [sys.executable, "-m", "harps", "analyze", str(logs), "--out", str(out), "--json"],
+        capture_output=True,
+        env={**os.environ, "COLUMNS": "400"},  # no line of the table wraps
+        timeout=120,
+    )
+    assert run.returncode == 0, run.stderr.decode()
+    assert injected(run.stdout + run.stderr) == []
+    text = run.stdout.decode()
+    assert f"odd{SHOWN}" in text and f"both{SHOWN}" in text and "[bold]B[_]" in text
+    assert f"wrote {out / 'trials.csv'} and the plots" in text
+    assert json.loads(text.splitlines()[-1])["out"] == str(out)
+    assert (out / "trials.csv").exists() and _is_png(out / f"odd{FILE_TEXT}-trajectory.png")
+
+
+def test_mathtext_in_a_label_a_file_name_and_a_scenario_name_is_drawn_literally(tmp_path: Path) -> None:
+    """``$\\foo{$`` would stop matplotlib's mathtext parser; every plot and trials.csv are still written."""
+    math = r"$\foo{$"
+    events = [
+        dataclasses.replace(e, label=math) if isinstance(e, SketchAdded) and e.label == "Pond" else e
+        for e in trial_events()
+    ]
+    logs = tmp_path / "logs"
+    write_events(logs / f"{math}.mcap", events, {**METADATA, "scenario": math})  # no such map: the title says so
+    out = tmp_path / "out"
+    assert run_analyze(_args(logs, out=out)) == 0
+    assert list(pd.read_csv(out / "trials.csv")["session"]) == [math]
+    assert _is_png(out / f"{math}-trajectory.png") and _is_png(out / f"{math}-belief.png")

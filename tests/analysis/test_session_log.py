@@ -108,20 +108,21 @@ def _chunk_end_t(full: Path, readable_bytes: int) -> float:
 def test_a_file_truncated_to_60_percent_reads_every_whole_chunk(tmp_path: Path) -> None:
     full = write_events(tmp_path / "full.mcap", long_events(400))
     data = full.read_bytes()
+    chunks = summary_of(full).chunk_indexes
+    # the cut goes through the middle of the chunk at 60% of the file (not its message index after it)
+    straddling = next(c for c in chunks if c.chunk_start_offset + c.chunk_length > 0.6 * len(data))
+    at = straddling.chunk_start_offset + straddling.chunk_length // 2
     cut = tmp_path / "cut.mcap"
-    cut.write_bytes(data[: int(len(data) * 0.6)])
+    cut.write_bytes(data[:at])
     frames = load_session(cut)
     row = frames["session"].iloc[0]
-    assert row["cut"] and row["truncated"] and not row["ended"] and not row["footer"]
+    assert row["cut"] and row["truncated"] and not row["ended"] and not row["footer"] and not row["damaged"]
     assert "ends inside a record" in row["cut_reason"]
     assert frames["harps/drone"].attrs["cut"] is True
     assert len(frames["harps/trial/end"]) == 0
-    at = int(len(data) * 0.6)
     expected = _chunk_end_t(full, at)
     assert frames["harps/drone"].index.max() == expected
     # only the chunk the cut falls in is lost: the data resumes there, one simulated second on
-    chunks = summary_of(full).chunk_indexes
-    (straddling,) = [c for c in chunks if c.chunk_start_offset < at < c.chunk_start_offset + c.chunk_length]
     assert (straddling.message_start_time - START_NS) / 1e9 in (expected, expected + 1.0)
     assert expected > 100.0
 
@@ -200,19 +201,19 @@ def test_a_camera_channel_appears_as_its_own_frame(tmp_path: Path) -> None:
             "harps.Camera",
             "jsonschema",
             json.dumps(
-                {"type": "object", "properties": {"t": {"type": "number"}, "camera": {"type": "string"}}}
+                {"type": "object", "properties": {"t": {"type": "number"}, "camera": {"type": "integer"}}}
             ).encode(),
         )
         channel = writer.register_channel("/harps/camera", "json", schema)
         writer.add_metadata("harps.session", {"scenario": "default", "seed": "1"})
-        for t, name in ((2.0, "bridge"), (5.5, "town")):
+        for t, name in ((2.0, 2), (5.5, 1)):
             writer.add_message(
                 channel, START_NS + int(t * 1e9), json.dumps({"t": t, "camera": name}).encode(), START_NS
             )
         writer.finish()
     frames = load_session(path)
     camera = frames["harps/camera"]
-    assert list(camera.index) == [2.0, 5.5] and list(camera["camera"]) == ["bridge", "town"]
+    assert list(camera.index) == [2.0, 5.5] and list(camera["camera"]) == [2, 1]
     assert frames["session"]["cut"].iloc[0]  # no trial end
 
 

@@ -101,6 +101,7 @@ def test_belief_concentrates_inside_after_consistent_answers(codebook: Codebook)
 
 
 def test_contradictions_never_give_nan_or_an_empty_belief(codebook: Codebook) -> None:
+    # the scenario refuses an assumed accuracy of 1 (see the validation tests); the model must still survive it
     certain = dataclasses.replace(SC, human=dataclasses.replace(SC.human, assumed_accuracy=1.0))
     m = HarpsModel(certain, codebook)
     rng = np.random.default_rng(3)

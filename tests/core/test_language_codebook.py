@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import re
 import string
 from importlib import resources
 from pathlib import Path
@@ -63,6 +64,19 @@ def test_questions_are_mode_then_relations_by_sketch_and_stable() -> None:
 def test_bad_labels_are_refused(bad: str) -> None:
     with pytest.raises(SketchError):
         check_label(bad)
+
+
+@pytest.mark.parametrize(
+    "bad, code",
+    [("Weir\x9b31m", "U+009B"), ("Mill\x1b]0;x", "U+001B"), ("Lake\u202eX", "U+202E"), ("a\x7fb", "U+007F")],
+)
+def test_a_label_with_a_control_character_is_refused_naming_it(bad: str, code: str) -> None:
+    with pytest.raises(SketchError, match=rf"contains {re.escape(code)}, a control .*: type the name again without it"):
+        check_label(bad)
+
+
+def test_labels_in_any_script_are_kept() -> None:
+    assert [check_label(label) for label in ("Café", "橋", "Teich 池 🙂")] == ["Café", "橋", "Teich 池 🙂"]
 
 
 def test_speed_metadata() -> None:

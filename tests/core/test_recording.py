@@ -49,7 +49,7 @@ SAMPLES = [
     TrialStarted(0.0, "both", "predictive", 7, "valley", "sim", 20, "pomcp"),
     DroneState(1.0, 10.0, 20.0, 90.0, 15.0, 3, 1, 599.0),
     Truth(1.0, 100.0, 200.0, "road", 0),
-    BeliefSummary(1.0, 1.0, 2.0, 3.0, 0.5, 4.0, 2.6, 900.0, 0.8, "second", 0, False),
+    BeliefSummary(1.0, 1.0, 2.0, 3.0, 0.5, 4.0, 2.6, 900.0, 900.0, 0.8, "second", 0, False, False),
     Decision(
         1.0,
         0,

@@ -55,7 +55,7 @@ def test_cli_reports_a_bad_script_and_a_missing_file_with_exit_2(tmp_path: Path,
     assert main(["script", str(bad)]) == EXIT_USAGE
     assert "bad.harps: line 2: unknown instruction 'fly'" in capsys.readouterr().err
     assert main(["script", str(tmp_path / "none.harps")]) == EXIT_USAGE
-    assert "cannot read" in capsys.readouterr().err
+    assert "no such file" in capsys.readouterr().err
     early = tmp_path / "early.harps"
     early.write_text("survey 1 1 1 1 1 1 1 1 1 1 1 1 1 1\n")
     assert main(["script", str(early), "--out", str(tmp_path / "e.mcap")]) == EXIT_USAGE

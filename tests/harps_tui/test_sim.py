@@ -127,3 +127,13 @@ def test_analyze_reproduces_the_sim_summary(tmp_path: Path, capsys) -> None:
     console_only = {"/harps/command", "/harps/camera", "/harps/survey", "/harps/sketch/retired"}
     assert console_only <= documented
     assert channels == documented - console_only  # every other documented topic is in the file, even if empty
+
+
+def test_markup_in_the_log_path_is_shown_as_typed(tmp_path: Path, capsys, monkeypatch) -> None:
+    """``[/]`` would end a markup tag that was never opened, and ``[bold]`` would vanish."""
+    monkeypatch.setenv("COLUMNS", "400")  # the table keeps the path on one line
+    out = tmp_path / "x[/]" / "t[bold].mcap"
+    assert main(["sim", "--seed", "1", *QUICK, "--human", "none", "--out", str(out), "--json"]) == 0
+    printed = capsys.readouterr().out
+    assert last_json(printed)["file"] == str(out) and out.exists()
+    assert str(out) in printed.splitlines()[-3]  # the table's log row, as typed

@@ -94,3 +94,16 @@ def test_a_control_that_always_or_never_captured_gives_no_nan(tmp_path: Path, ca
     out = " ".join(capsys.readouterr().out.split())  # the table wraps at the terminal's width
     assert not re.search(r"\bnan\b", out) and "no binomial test (the control's rate is 0 or 1)" in out
     assert "random and clairvoyant captured at the same rate: no gap to close" in out
+
+
+def test_markup_in_the_output_folder_is_shown_as_typed(tmp_path: Path, capsys, monkeypatch) -> None:
+    """``[/]`` would end a markup tag that was never opened, and ``[bold]`` would vanish."""
+    monkeypatch.setenv("COLUMNS", "400")  # no line wraps
+    out = tmp_path / "st[/]o[bold]"
+    quick = ["--trials", "1", "--sims", "30", "--particles", "300", "--workers", "1"]
+    assert main(["study", "human", *quick, "--out", str(out), "--json"]) == 0
+    captured = capsys.readouterr()
+    where = out / "human"
+    assert last_json(captured.out)["out"] == str(where) and (where / "report.md").exists()
+    assert f"(0 already done) into {where}" in captured.err
+    assert f"report: {where / 'report.md'}" in captured.out
