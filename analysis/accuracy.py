@@ -12,10 +12,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import pandas as pd
 
+from harps.analysis.session_log import LABEL_PROBABILITY_COLUMNS
 from harps.core.domain.geometry import centroid, distance_to_polygon, signed_area
 from harps.core.domain.scenario import SketchConfig
 
@@ -41,6 +43,12 @@ class Observation:
     target_y: float
 
 
+def _label_probabilities(row: Any) -> tuple[float, ...]:
+    """The six relation models of the row's sketch (:data:`LABEL_PROBABILITY_COLUMNS`), () for none."""
+    values = tuple(float(getattr(row, column)) for column in LABEL_PROBABILITY_COLUMNS)
+    return () if any(math.isnan(v) for v in values) else values
+
+
 def observations(frames: dict[str, pd.DataFrame]) -> list[Observation]:
     """The Yes/No answers and the statements of a loaded session, in time order (answers first at a tie)."""
     out: list[Observation] = []
@@ -54,7 +62,7 @@ def observations(frames: dict[str, pd.DataFrame]) -> list[Observation]:
                     row.label,
                     row.answer == "yes",
                     float(row.truth_probability),
-                    tuple(row.label_probabilities),
+                    _label_probabilities(row),
                     float(row.target_x),
                     float(row.target_y),
                 )
@@ -68,7 +76,7 @@ def observations(frames: dict[str, pd.DataFrame]) -> list[Observation]:
                 row.label,
                 not bool(row.negated),
                 float(row.truth_probability),
-                tuple(row.label_probabilities),
+                _label_probabilities(row),
                 float(row.target_x),
                 float(row.target_y),
             )

@@ -208,8 +208,7 @@ def trial_metrics(frames: dict[str, pd.DataFrame]) -> dict[str, Any]:
         "reason": reason,
         **counted,
         "duration_s": duration,
-        # a log written before outcomes were told apart says "null" for no answer
-        **{e: int(answers.isin([e, "null"] if e == "no_answer" else [e]).sum()) for e in ENDING_COLUMNS},
+        **{e: int((answers == e).sum()) for e in ENDING_COLUMNS},  # load_session reads an old "null" as no_answer
         "availability": answered / questions if questions else math.nan,
         "sketch_rate_per_min": per_minute(counted["sketches"]),
         "view_rate_per_min": views,

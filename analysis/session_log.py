@@ -12,6 +12,12 @@ Key scheme of :func:`load_session`'s result (every key always present for a HARP
   (:mod:`harps.core.mission.events`) except ``t``; list fields stay Python lists in object columns; numbers,
   integers and flags get float64 / int64 / bool from the channel's JSON schema (so a float field
   written as ``3`` is still float, and ``time_to_capture_s`` null is NaN).
+  Closed sets are categoricals: ``harps/answer``'s ``answer`` (:data:`ANSWER_OUTCOMES`; an old
+  log's "null" reads as ``no_answer``), the ``relation`` of answers and statements, and
+  ``harps/belief``'s ``update``. Answers' and statements' ``label_probabilities`` become the
+  named columns ``p_inside`` ... ``p_west`` (NaN for the mode question).
+- ``"harps/decision/top_actions"``: each decision's ranked actions, one row each: ``decision``
+  (its index), ``rank`` (1 = best), ``action``, ``value``, ``visits``.
 - ``"belief/grid"``: the ``foxglove.Grid`` heatmap decoded: ``columns``, ``rows``, ``cell_m``
   and ``probabilities``, one (rows, columns) float32 numpy array per row, row 0 the south edge.
 - ``"log"``: the ``foxglove.Log`` lines flat: ``level``, ``message``, ``name``.
@@ -29,7 +35,9 @@ Key scheme of :func:`load_session`'s result (every key always present for a HARP
 Foxglove's benefit.
 
 Every topic frame is indexed by the simulated time ``t`` (float seconds, index name ``"t"``),
-in file order, and has a ``session`` column (the file's stem). ``frame.attrs`` holds
+in file order, and has a ``session`` column (the file's stem) and a ``log_time`` column: UTC
+datetimes on the log's clock (the session's wall-clock start plus ``t``; NaT without the
+metadata), so ``frame.resample("10s", on="log_time")`` works. ``frame.attrs`` holds
 ``session`` and ``cut`` too.
 
 A file is *cut* when it is *truncated* (the data section does not end: SIGKILL, a full disk, a
@@ -53,6 +61,7 @@ import base64
 import contextlib
 import json
 import os
+import re
 import struct
 import typing
 from collections.abc import Callable, Iterator
@@ -66,12 +75,20 @@ from mcap.exceptions import EndOfFile, McapError
 from mcap.records import Channel, DataEnd, Footer, Message, Metadata, Schema, Statistics
 from mcap.stream_reader import CRCValidationError, StreamReader
 
+from harps.core.domain.codebook import RELATION_NAMES
+from harps.core.domain.softmax import RELATIONS
 from harps.core.errors import HarpsError
+from harps.core.mission.asking import OUTCOMES
 from harps.core.mission.events import (
     ALL_EVENT_TYPES,
+    BELIEF_UPDATES,
     EVENT_TYPES,
+    AnswerGiven,
     BeliefGrid,
+    BeliefSummary,
+    Decision,
     Event,
+    StatementMade,
     TrialEnded,
 )
 from harps.core.mission.recording import METADATA_NAME, event_schema
@@ -158,6 +175,8 @@ class _Scan:
         """A record failed its CRC or could not be decoded: something the recorder wrote was changed."""
         self.messages = 0
         self.skipped = 0
+        self.start_ns: int | None = None
+        """The session's wall-clock start (the metadata's ``start_ns``): the log clock's zero."""
         self.stated_messages: int | None = None
         """The message count of the summary's statistics record, when the file has one."""
 
@@ -225,6 +244,8 @@ def _scan(handle: BinaryIO) -> _Scan:
             check = _CHECKS.get(topic)
             if check is not None:
                 check(payload, len(scan.rows[topic]))
+            elif scan.start_ns is not None:  # a Foxglove message: its stamp is on the log's clock
+                payload["t"] = (record.log_time - scan.start_ns) / 1e9
             scan.rows[topic].append(payload)
         elif isinstance(record, Channel):
             _check_channel(record, scan.schemas.get(record.schema_id))
@@ -237,6 +258,8 @@ def _scan(handle: BinaryIO) -> _Scan:
             scan.schemas[record.id] = record
         elif isinstance(record, Metadata) and record.name == METADATA_NAME:
             scan.metadata = dict(record.metadata)
+            with contextlib.suppress(ValueError):
+                scan.start_ns = int(scan.metadata.get("start_ns", ""))
         elif isinstance(record, DataEnd):
             scan.data_end = True
         elif isinstance(record, Statistics):
@@ -425,6 +448,86 @@ def _frame(rows: list[dict[str, Any]], dtypes: dict[str, str | None], session: s
     return frame
 
 
+ANSWER_OUTCOMES = pd.CategoricalDtype(OUTCOMES)
+"""How a question ended (``harps/answer``'s ``answer``); a log from before don't-know, timeout and
+unavailable were told apart says "null", read as ``no_answer``."""
+RELATION_CATEGORIES = pd.CategoricalDtype(RELATION_NAMES)
+"""A question's or statement's relation (``relation`` of ``harps/answer`` and ``harps/statement``)."""
+UPDATE_CATEGORIES = pd.CategoricalDtype(BELIEF_UPDATES)
+"""What caused a belief update (``harps/belief``'s ``update``)."""
+LABEL_PROBABILITY_COLUMNS = tuple(f"p_{relation}" for relation in RELATIONS)
+"""``label_probabilities`` as named columns (NaN for the mode question, which has no sketch)."""
+TOP_ACTIONS_KEY = "harps/decision/top_actions"
+_TOP_ACTION = re.compile(r"^(?P<action>.*): (?P<value>[-+0-9.eEnaif]+) \((?P<visits>\d+)\)$")
+
+
+def _categorical(frame: pd.DataFrame, column: str, dtype: pd.CategoricalDtype, topic: str) -> None:
+    if column not in frame:
+        return
+    values = frame[column]
+    known = values.isna() | values.isin(dtype.categories)
+    if not known.all():
+        odd = values[~known].iloc[0]
+        raise ForeignLogError(f"{topic}: {column} {odd!r} is not one of {', '.join(map(str, dtype.categories))}")
+    frame[column] = values.astype(dtype)
+
+
+def _top_actions(decisions: pd.DataFrame) -> pd.DataFrame:
+    """Each decision's ranked actions as rows: ``decision``, ``rank`` (1 = best), ``action``, ``value``, ``visits``."""
+    rows: list[dict[str, Any]] = []
+    times: list[float] = []
+    if "top_actions" in decisions and "index" in decisions:
+        for t, index, ranked in zip(decisions.index, decisions["index"], decisions["top_actions"], strict=True):
+            for rank, line in enumerate(ranked if isinstance(ranked, list) else [], start=1):
+                m = _TOP_ACTION.match(str(line))
+                rows.append(
+                    {"decision": int(index), "rank": rank, "action": m["action"], "value": float(m["value"]),
+                     "visits": int(m["visits"])}
+                    if m
+                    else {"decision": int(index), "rank": rank, "action": str(line), "value": np.nan, "visits": -1}
+                )  # fmt: skip
+                times.append(float(t))
+    frame = pd.DataFrame(rows, columns=["decision", "rank", "action", "value", "visits"])
+    frame.index = pd.Index(times, dtype="float64", name="t")
+    return frame.astype({"decision": "int64", "rank": "int64", "value": "float64", "visits": "int64"})
+
+
+def _tidy(frames: dict[str, pd.DataFrame], start_ns: int | None) -> None:
+    """Closed sets as categoricals, lists of known meaning as named columns, the ranked actions as
+    their own frame, and a ``log_time`` column (UTC datetimes on the log's clock) in every frame."""
+    answers = frames.get(frame_key(AnswerGiven.TOPIC))
+    if answers is not None and "answer" in answers:
+        answers["answer"] = answers["answer"].replace("null", "no_answer")
+        _categorical(answers, "answer", ANSWER_OUTCOMES, AnswerGiven.TOPIC)
+    for kind in (AnswerGiven, StatementMade):
+        frame = frames.get(frame_key(kind.TOPIC))
+        if frame is None:
+            continue
+        _categorical(frame, "relation", RELATION_CATEGORIES, kind.TOPIC)
+        if "label_probabilities" in frame:
+            lists = frame.pop("label_probabilities")
+            for i, column in enumerate(LABEL_PROBABILITY_COLUMNS):
+                frame[column] = [
+                    float(p[i]) if isinstance(p, list) and len(p) == len(RELATIONS) else np.nan for p in lists
+                ]
+    beliefs = frames.get(frame_key(BeliefSummary.TOPIC))
+    if beliefs is not None:
+        _categorical(beliefs, "update", UPDATE_CATEGORIES, BeliefSummary.TOPIC)
+    decisions = frames.get(frame_key(Decision.TOPIC))
+    if decisions is not None:
+        top = _top_actions(decisions)
+        top["session"] = decisions.attrs.get("session")
+        top.attrs.update(decisions.attrs)
+        frames[TOP_ACTIONS_KEY] = top
+    for frame in frames.values():
+        t = np.asarray(frame.index, dtype="float64")
+        if start_ns is None:
+            frame["log_time"] = pd.Series(pd.NaT, index=frame.index, dtype="datetime64[ns, UTC]")
+        else:
+            stamps = start_ns + np.round(np.nan_to_num(t, nan=0.0) * 1e9).astype("int64")
+            frame["log_time"] = pd.to_datetime(stamps, unit="ns", utc=True)
+
+
 def _metadata_fields(file: Path, raw: dict[str, str] | None) -> dict[str, Any]:
     """The ``harps.session`` metadata: ``seed`` and ``start_ns`` as ints, ``config`` and ``versions``
     as dicts parsed from their JSON; every other field stays the string the recorder wrote.
@@ -499,6 +602,10 @@ def load_session(path: str | Path) -> dict[str, pd.DataFrame]:
     frames: dict[str, pd.DataFrame] = {}
     for topic in sorted(topics):
         frames[frame_key(topic)] = _frame(scan.rows.get(topic, []), _channel_dtypes(scan, topic), session, cut)
+    try:
+        _tidy(frames, scan.start_ns)
+    except ForeignLogError as exc:
+        raise ForeignLogError(f"{file}: {exc}: not a session log HARPS wrote") from None
     last_t = max((float(f.index.max()) for k, f in frames.items() if k.startswith("harps/") and len(f)), default=np.nan)
     info: dict[str, Any] = {
         "file": str(file),

@@ -109,6 +109,11 @@ class Truth(Event):
     """The true sensor zone this second: 0 none, 1 detected, 2 captured."""
 
 
+BELIEF_UPDATES = ("start", "second", "answer", "statement", "arrival")
+"""What can cause a :class:`BeliefSummary`: the trial's prior, a simulated second of flight, an
+answer, a statement, the drone's arrival."""
+
+
 @dataclass(frozen=True)
 class BeliefSummary(Event):
     """The robot's belief about the target after each update."""
@@ -131,7 +136,7 @@ class BeliefSummary(Event):
     p_road: float
     """Probability the target is on a road."""
     update: str
-    """What caused it: "second", "answer", "statement" or "arrival"."""
+    """What caused it: one of :data:`BELIEF_UPDATES`."""
     reinvigorated: int
     """Particles drawn fresh from the prior because the evidence contradicted all of them."""
     discarded: bool

@@ -74,9 +74,15 @@ def event_schema(kind: type[Event]) -> dict[str, Any]:
     return {"title": kind.SCHEMA, "type": "object", "properties": props, "required": list(props)}
 
 
-def _time(t: float) -> dict[str, int]:
-    sec = math.floor(t)
-    return {"sec": int(sec), "nsec": int(round((t - sec) * 1e9)) % 1_000_000_000}
+def foxglove_time(stamp_ns: int) -> dict[str, int]:
+    """A ``foxglove`` time from nanoseconds since the epoch (the log's clock: its ``log_time``)."""
+    return {"sec": stamp_ns // 1_000_000_000, "nsec": stamp_ns % 1_000_000_000}
+
+
+def log_clock_ns(start_ns: int, t: float) -> int:
+    """The log's clock at simulated time ``t``: the session's wall-clock start plus ``t``, to the
+    nearest nanosecond (every message's ``log_time``, and the stamp inside Foxglove messages)."""
+    return int(start_ns) + int(round(t * 1e9))
 
 
 def _vec(x: float = 0.0, y: float = 0.0, z: float = 0.0) -> dict[str, float]:
@@ -196,13 +202,14 @@ FOXGLOVE_SCHEMAS: dict[str, dict[str, Any]] = {
 FOXGLOVE_TOPICS = {"/drone/fix": "foxglove.LocationFix", "/scene": "foxglove.SceneUpdate", "/log": "foxglove.Log"}
 
 
-def location_fix(t: float, x: float, y: float) -> dict[str, Any]:
-    """A map position as a ``foxglove.LocationFix`` (equirectangular around :data:`ORIGIN_LAT_LON`)."""
+def location_fix(stamp_ns: int, x: float, y: float) -> dict[str, Any]:
+    """A map position as a ``foxglove.LocationFix`` (equirectangular around :data:`ORIGIN_LAT_LON`),
+    stamped ``stamp_ns`` on the log's clock."""
     lat0, lon0 = ORIGIN_LAT_LON
     lat = lat0 + y / _METRES_PER_DEG_LAT
     lon = lon0 + x / (_METRES_PER_DEG_LAT * math.cos(math.radians(lat0)))
     return {
-        "timestamp": _time(t),
+        "timestamp": foxglove_time(stamp_ns),
         "frame_id": "map",
         "latitude": lat,
         "longitude": lon,
@@ -212,11 +219,12 @@ def location_fix(t: float, x: float, y: float) -> dict[str, Any]:
     }
 
 
-def belief_grid(event: BeliefGrid) -> dict[str, Any]:
-    """The belief heatmap as a ``foxglove.Grid`` (float32 probabilities, rows from the south edge)."""
+def belief_grid(event: BeliefGrid, stamp_ns: int) -> dict[str, Any]:
+    """The belief heatmap as a ``foxglove.Grid`` (float32 probabilities, rows from the south edge),
+    stamped ``stamp_ns`` on the log's clock."""
     data = np.asarray(event.values, dtype="<f4").tobytes()
     return {
-        "timestamp": _time(event.t),
+        "timestamp": foxglove_time(stamp_ns),
         "frame_id": "map",
         "pose": _IDENTITY_POSE,
         "column_count": event.columns,
@@ -229,7 +237,7 @@ def belief_grid(event: BeliefGrid) -> dict[str, Any]:
 
 
 def _polyline(
-    entity_id: str, t: float, flat: list[float], color: tuple[float, float, float], label: str = ""
+    entity_id: str, stamp_ns: int, flat: list[float], color: tuple[float, float, float], label: str = ""
 ) -> dict[str, Any]:
     points = [_vec(flat[i], flat[i + 1]) for i in range(0, len(flat), 2)]
     texts = []
@@ -247,7 +255,7 @@ def _polyline(
             }
         )
     return {
-        "timestamp": _time(t),
+        "timestamp": foxglove_time(stamp_ns),
         "frame_id": "map",
         "id": entity_id,
         "lifetime": {"sec": 0, "nsec": 0},
@@ -384,7 +392,7 @@ class Recorder:
         return self._closed
 
     def _add(self, topic: str, t: float, payload: dict[str, Any]) -> None:
-        stamp = self._start_ns + int(round(t * 1e9))
+        stamp = log_clock_ns(self._start_ns, t)
         self._writer.add_message(
             self._channels[topic],
             log_time=stamp,
@@ -399,20 +407,21 @@ class Recorder:
         if self._closed:
             raise RuntimeError(f"{self.path}: the log is closed")
         if isinstance(event, BeliefGrid):
-            self._add(event.TOPIC, event.t, belief_grid(event))
+            self._add(event.TOPIC, event.t, belief_grid(event, log_clock_ns(self._start_ns, event.t)))
         else:
             self._add(event.TOPIC, event.t, event.message())
         if isinstance(event, DroneState):
-            self._add("/drone/fix", event.t, location_fix(event.t, event.x, event.y))
+            self._add("/drone/fix", event.t, location_fix(log_clock_ns(self._start_ns, event.t), event.x, event.y))
         elif isinstance(event, TrialStarted) and self._roads is not None:
             nodes, edges = self._roads
             entities = [
-                _polyline(f"road-{i}", event.t, [*nodes[a], *nodes[b]], (0.6, 0.6, 0.6))
+                _polyline(f"road-{i}", log_clock_ns(self._start_ns, event.t), [*nodes[a], *nodes[b]], (0.6, 0.6, 0.6))
                 for i, (a, b) in enumerate(edges)
             ]
             self._add("/scene", event.t, {"deletions": [], "entities": entities})
         elif isinstance(event, SketchAdded):
-            entity = _polyline(f"sketch-{event.label}", event.t, event.vertices, (1.0, 0.8, 0.2), event.label)
+            stamp = log_clock_ns(self._start_ns, event.t)
+            entity = _polyline(f"sketch-{event.label}", stamp, event.vertices, (1.0, 0.8, 0.2), event.label)
             self._add("/scene", event.t, {"deletions": [], "entities": [entity]})
         line = _log_line(event)
         if line is not None:
@@ -421,7 +430,7 @@ class Recorder:
                 "/log",
                 event.t,
                 {
-                    "timestamp": _time(event.t),
+                    "timestamp": foxglove_time(log_clock_ns(self._start_ns, event.t)),
                     "level": level,
                     "message": line,
                     "name": "harps.session",

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import shutil
 from pathlib import Path
@@ -11,20 +12,21 @@ import pandas as pd
 import pytest
 from mcap.writer import Writer
 
-from harps.analysis.session_log import SessionLogError, frame_key, load_session
+from harps.analysis.session_log import TOP_ACTIONS_KEY, SessionLogError, frame_key, load_session
 from harps.core.errors import HarpsError
-from harps.core.mission.events import EVENT_TYPES
+from harps.core.mission.events import EVENT_TYPES, AnswerGiven
 from harps.core.mission.recording import Recorder
 from tests.analysis.logs import (
     METADATA,
     START_NS,
     long_events,
+    trial_events,
     write_events,
     write_trial,
 )
 from tests.mcap_summary import summary_of
 
-TOPIC_KEYS = {frame_key(kind.TOPIC) for kind in EVENT_TYPES} | {"log", "session"}
+TOPIC_KEYS = {frame_key(kind.TOPIC) for kind in EVENT_TYPES} | {"log", "session", TOP_ACTIONS_KEY}
 
 
 @pytest.fixture(scope="module")
@@ -59,14 +61,48 @@ def test_columns_get_the_schema_dtypes_and_lists_stay_lists(trial) -> None:
     end = trial["harps/trial/end"]
     assert end["captured"].dtype == bool and end["time_to_capture_s"].dtype == np.float64
     answers = trial["harps/answer"]
-    assert answers["label_probabilities"].dtype == object
-    assert answers["label_probabilities"].iloc[0] == [0.1, 0.3, 0.6, 0.0, 0.2, 0.1]
+    assert "label_probabilities" not in answers  # named columns instead of a list in implicit order
+    first = answers.iloc[0]
+    assert [first[f"p_{r}"] for r in ("inside", "near", "north", "south", "east", "west")] == [
+        0.1, 0.3, 0.6, 0.0, 0.2, 0.1
+    ]  # fmt: skip
     assert list(answers["answer"]) == ["yes", "no", "no_answer", "yes"]
     sketch = trial["harps/sketch"]
     assert list(sketch["label"]) == ["Pond", "Barn"]
     assert np.isnan(sketch["speed_factor"].iloc[0]) and sketch["speed_factor"].iloc[1] == 0.5
     assert isinstance(sketch["vertices"].iloc[1], list) and len(sketch["vertices"].iloc[1]) == 8
     assert trial["harps/decision"]["offered"].iloc[1] == [0, 1]
+
+
+def test_closed_sets_are_categoricals_and_an_old_null_answer_reads_as_no_answer(trial) -> None:
+    answers = trial["harps/answer"]
+    assert isinstance(answers["answer"].dtype, pd.CategoricalDtype)
+    assert list(answers["answer"].cat.categories) == ["yes", "no", "dont_know", "no_answer", "unavailable"]
+    assert isinstance(answers["relation"].dtype, pd.CategoricalDtype)
+    assert isinstance(trial["harps/belief"]["update"].dtype, pd.CategoricalDtype)
+    assert answers["answer"].value_counts()["no_answer"] == 1
+
+
+def test_every_frame_has_a_log_time_on_the_logs_clock_so_resample_works(trial) -> None:
+    start = int(trial["session"]["start_ns"].iloc[0])
+    for key, frame in trial.items():
+        if key == "session":
+            continue
+        assert str(frame["log_time"].dtype) == "datetime64[ns, UTC]", key
+        expected = pd.to_datetime(start + np.round(frame.index.to_numpy() * 1e9).astype("int64"), unit="ns", utc=True)
+        assert (frame["log_time"].to_numpy() == expected.to_numpy()).all(), key
+    per_10s = trial["harps/drone"].resample("10s", on="log_time")["x"].mean()
+    assert len(per_10s) == 5  # 42 simulated seconds in 10 s bins
+
+
+def test_the_ranked_actions_are_a_frame_of_their_own(trial) -> None:
+    top = trial[TOP_ACTIONS_KEY]
+    assert list(top.columns[:5]) == ["decision", "rank", "action", "value", "visits"]
+    first = top.iloc[0]
+    assert (first["decision"], first["rank"], first["action"], first["value"], first["visits"]) == (
+        0, 1, "fly to 1", 2.5, 60
+    )  # fmt: skip
+    assert top["visits"].dtype == np.int64 and top["value"].dtype == np.float64
 
 
 def test_the_grid_is_decoded_to_arrays_rows_from_the_south(trial) -> None:
@@ -248,3 +284,10 @@ def test_a_folder_and_a_foreign_mcap_file_are_refused(tmp_path: Path) -> None:
         writer.finish()
     with pytest.raises(SessionLogError, match="not a HARPS session log"):
         load_session(foreign)
+
+
+def test_an_old_null_answer_reads_as_no_answer(tmp_path: Path) -> None:
+    """Logs from before don't-know, timeout and unavailable were told apart say "null"."""
+    events = [e if not isinstance(e, AnswerGiven) else dataclasses.replace(e, answer="null") for e in trial_events()]
+    answers = load_session(write_events(tmp_path / "old.mcap", events))["harps/answer"]
+    assert set(answers["answer"]) == {"no_answer"} and isinstance(answers["answer"].dtype, pd.CategoricalDtype)

@@ -61,3 +61,27 @@ def test_the_grid_payload_decodes_as_its_fields_say(logs: list[Path]) -> None:
     assert len(values) * grid["cell_stride"] == len(base64.b64decode(grid["data"]))
     assert grid["row_stride"] == grid["column_count"] * grid["cell_stride"]
     assert values.sum() == pytest.approx(1.0, abs=1e-4)
+
+
+def test_foxglove_stamps_are_on_the_logs_clock(logs: list[Path]) -> None:
+    """Every Foxglove message's ``timestamp`` is its ``log_time`` (the wall-clock start plus the
+    simulated time), so the Log panel shows the session's date and seeking stays in the recording."""
+    for path in logs:
+        with path.open("rb") as f:
+            for _, channel, message in make_reader(f).iter_messages(topics=list(TOPICS)):
+                payload = json.loads(message.data)
+                stamps = [payload["timestamp"]] if "timestamp" in payload else []
+                stamps += [e["timestamp"] for e in payload.get("entities", [])]
+                assert stamps, channel.topic
+                for stamp in stamps:
+                    assert stamp["sec"] * 1_000_000_000 + stamp["nsec"] == message.log_time, channel.topic
+
+
+@pytest.mark.parametrize(
+    ("t", "sec", "nsec"), [(4.9999999997, 5, 0), (0.0, 0, 0), (1.5, 1, 500_000_000), (2.0000000004, 2, 0)]
+)
+def test_a_stamp_is_rounded_to_the_nearest_nanosecond(t: float, sec: int, nsec: int) -> None:
+    from harps.core.mission.recording import foxglove_time, log_clock_ns
+
+    start = 1_700_000_000_000_000_000
+    assert foxglove_time(log_clock_ns(start, t)) == {"sec": 1_700_000_000 + sec, "nsec": nsec}
