@@ -30,9 +30,9 @@ Key scheme of :func:`load_session`'s result (every key always present for a HARP
   ``config`` and ``versions`` as dicts parsed from their JSON, the rest the strings the recorder
   wrote; None for a field the file lacks).
 
-``/drone/fix`` and ``/scene`` are read past without JSON decoding: they only repeat
-``/harps/drone`` (as latitude and longitude), the scenario's roads and ``/harps/sketch`` for
-Foxglove's benefit.
+``/drone/fix`` and the ``/scene/*`` topics are read past without JSON decoding: they only repeat
+``/harps/drone`` (as latitude and longitude and as a 3D arrow), ``/harps/truth``, the
+scenario's roads and ``/harps/sketch`` for Foxglove's benefit.
 
 Every topic frame is indexed by the simulated time ``t`` (float seconds, index name ``"t"``),
 in file order, and has a ``session`` column (the file's stem) and a ``log_time`` column: UTC

@@ -265,6 +265,7 @@ class ConsoleSession:
             self.start_ns,
             roads=(scenario.node_array, scenario.edge_array),
             console=True,
+            cone=(scenario.sensor.cone_deg, scenario.sensor.detect_m),
         )
         self.lock = threading.RLock()
         # Operator-side state: changed only with the lock held, read by the screen only through the view.

@@ -3,10 +3,17 @@
 Messages are JSON with JSON-schema channels. Our own events use ``harps.*`` schemas generated
 from the event dataclasses (:mod:`harps.core.mission.events`); where a Foxglove well-known schema fits, the
 recorder writes it too, so a log opens in Foxglove Studio: the drone as ``foxglove.LocationFix``
-on ``/drone/fix``, the belief heatmap as ``foxglove.Grid`` on ``/belief/grid``, roads and sketches
-as ``foxglove.SceneUpdate`` on ``/scene``, and a readable line per event as ``foxglove.Log`` on
-``/log``. ``log_time`` is the wall-clock start of the session plus the simulated time, so the
-file replays at simulated pace; the simulated seconds are in every payload (``t``).
+on ``/drone/fix``, the belief heatmap as ``foxglove.Grid`` on ``/belief/grid``, the 3D scene as
+``foxglove.SceneUpdate`` (the roads and every sketch on ``/scene/map``, the drone and its sensor
+cone on ``/scene/drone``, the true target on ``/scene/target``), and a readable line per event
+as ``foxglove.Log`` on ``/log``. ``log_time`` is the wall-clock start of the session plus the
+simulated time, so the file replays at simulated pace; the simulated seconds are in every
+payload (``t``), and every Foxglove message's ``timestamp`` is its ``log_time``.
+
+Every scene message is whole on its own: a player that seeks shows only the latest message of
+each topic before that moment, so ``/scene/map`` carries all the roads and every sketch so far
+each time it is written (at the start and on every sketch), and the drone and the target each
+have a topic of their own.
 
 Crash safety: chunks are small (``chunk_size``, 4 KiB by default: about five simulated seconds of a
 trial) and the file is unbuffered, so a file cut by SIGKILL loses at most the open chunk; the
@@ -39,6 +46,7 @@ from harps.core.mission.events import (
     SketchAdded,
     TrialEnded,
     TrialStarted,
+    Truth,
 )
 
 MAX_CHUNK_BYTES = 256 * 1024
@@ -86,7 +94,8 @@ def log_clock_ns(start_ns: int, t: float) -> int:
 
 
 def _vec(x: float = 0.0, y: float = 0.0, z: float = 0.0) -> dict[str, float]:
-    return {"x": float(x), "y": float(y), "z": float(z)}
+    # to the millimetre: the scene repeats the drone every second, and 17 digits would double it
+    return {"x": round(float(x), 3), "y": round(float(y), 3), "z": round(float(z), 3)}
 
 
 _IDENTITY_POSE = {"position": _vec(), "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}}
@@ -199,7 +208,14 @@ FOXGLOVE_SCHEMAS: dict[str, dict[str, Any]] = {
 }
 """The parts of Foxglove's well-known JSON schemas our messages use."""
 
-FOXGLOVE_TOPICS = {"/drone/fix": "foxglove.LocationFix", "/scene": "foxglove.SceneUpdate", "/log": "foxglove.Log"}
+FOXGLOVE_TOPICS = {
+    "/drone/fix": "foxglove.LocationFix",
+    "/scene/map": "foxglove.SceneUpdate",
+    "/scene/drone": "foxglove.SceneUpdate",
+    "/scene/target": "foxglove.SceneUpdate",
+    "/log": "foxglove.Log",
+}
+_PRIMITIVES = ("arrows", "cubes", "spheres", "cylinders", "lines", "triangles", "texts", "models")
 
 
 def location_fix(stamp_ns: int, x: float, y: float) -> dict[str, Any]:
@@ -236,24 +252,23 @@ def belief_grid(event: BeliefGrid, stamp_ns: int) -> dict[str, Any]:
     }
 
 
-def _polyline(
-    entity_id: str, stamp_ns: int, flat: list[float], color: tuple[float, float, float], label: str = ""
-) -> dict[str, Any]:
-    points = [_vec(flat[i], flat[i + 1]) for i in range(0, len(flat), 2)]
-    texts = []
-    if label and points:
-        cx = sum(p["x"] for p in points) / len(points)
-        cy = sum(p["y"] for p in points) / len(points)
-        texts.append(
-            {
-                "pose": {**_IDENTITY_POSE, "position": _vec(cx, cy)},
-                "billboard": True,
-                "font_size": 14.0,
-                "scale_invariant": True,
-                "color": {"r": 1.0, "g": 1.0, "b": 1.0, "a": 1.0},
-                "text": label,
-            }
-        )
+def _pose(x: float, y: float, yaw: float = 0.0) -> dict[str, Any]:
+    """A pose at (x, y) on the map, turned ``yaw`` radians anticlockwise from east about the vertical."""
+    return {
+        "position": _vec(x, y),
+        "orientation": {"x": 0.0, "y": 0.0, "z": round(math.sin(yaw / 2.0), 6), "w": round(math.cos(yaw / 2.0), 6)},
+    }
+
+
+def _rgba(color: tuple[float, float, float], alpha: float = 1.0) -> dict[str, float]:
+    return {"r": color[0], "g": color[1], "b": color[2], "a": alpha}
+
+
+def _entity(entity_id: str, stamp_ns: int, **primitives: list[dict[str, Any]]) -> dict[str, Any]:
+    """A ``foxglove.SceneEntity`` in the map frame holding ``primitives`` (lists by kind).
+
+    Foxglove's schema requires every primitive list, even the ones an entity does not use.
+    """
     return {
         "timestamp": foxglove_time(stamp_ns),
         "frame_id": "map",
@@ -261,27 +276,77 @@ def _polyline(
         "lifetime": {"sec": 0, "nsec": 0},
         "frame_locked": False,
         "metadata": [],
-        # Foxglove's schema requires every primitive list, even the ones an entity does not use.
-        "arrows": [],
-        "cubes": [],
-        "spheres": [],
-        "cylinders": [],
-        "triangles": [],
-        "models": [],
-        "lines": [
-            {
-                "type": 1 if label else 0,
-                "pose": _IDENTITY_POSE,
-                "thickness": 2.0,
-                "scale_invariant": True,
-                "points": points,
-                "color": {"r": color[0], "g": color[1], "b": color[2], "a": 1.0},
-                "colors": [],
-                "indices": [],
-            }
-        ],
-        "texts": texts,
+        **{kind: primitives.get(kind, []) for kind in _PRIMITIVES},
     }
+
+
+def _polyline(
+    entity_id: str, stamp_ns: int, flat: list[float], color: tuple[float, float, float], label: str = ""
+) -> dict[str, Any]:
+    """A road (an open line) or a sketch (a closed loop, labelled at its centre)."""
+    points = [_vec(flat[i], flat[i + 1]) for i in range(0, len(flat), 2)]
+    texts = []
+    if label and points:
+        cx = sum(p["x"] for p in points) / len(points)
+        cy = sum(p["y"] for p in points) / len(points)
+        texts.append(
+            {
+                "pose": _pose(cx, cy),
+                "billboard": True,
+                "font_size": 14.0,
+                "scale_invariant": True,
+                "color": _rgba((1.0, 1.0, 1.0)),
+                "text": label,
+            }
+        )
+    line = {
+        "type": 1 if label else 0,  # 1 = a closed loop, 0 = a strip
+        "pose": _IDENTITY_POSE,
+        "thickness": 2.0,
+        "scale_invariant": True,
+        "points": points,
+        "color": _rgba(color),
+        "colors": [],
+        "indices": [],
+    }
+    return _entity(entity_id, stamp_ns, lines=[line], texts=texts)
+
+
+DRONE_COLOR = (1.0, 0.2, 0.9)
+TARGET_COLOR = (1.0, 0.25, 0.2)
+
+
+def drone_scene(stamp_ns: int, drone: DroneState, cone: tuple[float, float] | None) -> dict[str, Any]:
+    """The drone as an arrow along its heading and, with ``cone`` (width in degrees, range in
+    metres), its sensor's view cone as a translucent triangle: a whole ``foxglove.SceneUpdate``."""
+    yaw = math.radians(90.0 - drone.heading_deg)  # a compass bearing, as an angle from east
+    arrow = {
+        "pose": _pose(drone.x, drone.y, yaw),
+        "shaft_length": 18.0,
+        "shaft_diameter": 5.0,
+        "head_length": 12.0,
+        "head_diameter": 12.0,
+        "color": _rgba(DRONE_COLOR),
+    }
+    triangles = []
+    if cone is not None:
+        half, reach = math.radians(cone[0] / 2.0), cone[1]
+        corners = [_vec(0.0, 0.0)] + [_vec(reach * math.cos(a), reach * math.sin(a)) for a in (-half, half)]
+        triangles.append(
+            {"pose": _pose(drone.x, drone.y, yaw), "points": corners, "color": _rgba(DRONE_COLOR, 0.25),
+             "colors": [], "indices": []}
+        )  # fmt: skip
+    return {"deletions": [], "entities": [_entity("drone", stamp_ns, arrows=[arrow], triangles=triangles)]}
+
+
+def target_scene(stamp_ns: int, truth: Truth) -> dict[str, Any]:
+    """The true target as a sphere: a whole ``foxglove.SceneUpdate``."""
+    sphere = {
+        "pose": _pose(truth.target_x, truth.target_y),
+        "size": _vec(15.0, 15.0, 15.0),
+        "color": _rgba(TARGET_COLOR),
+    }
+    return {"deletions": [], "entities": [_entity("target", stamp_ns, spheres=[sphere])]}
 
 
 def _log_line(event: Event) -> str | None:
@@ -342,7 +407,8 @@ class Recorder:
     ``metadata`` (scenario, seed, configuration, versions) goes into one metadata record; values
     that are not strings are stored as JSON. ``start_ns`` is the wall-clock start of the session
     (also recorded in the metadata).
-    ``roads`` (node array, edge array) are drawn once on ``/scene``. ``console`` adds the
+    ``roads`` (node array, edge array) are drawn on ``/scene/map``, and ``cone`` (the sensor's
+    width in degrees and detection range in metres) beside the drone on ``/scene/drone``. ``console`` adds the
     channels of the console's own events (commands, camera switches, surveys).
     """
 
@@ -355,6 +421,7 @@ class Recorder:
         roads: tuple[np.ndarray, np.ndarray] | None = None,
         chunk_size: int = DEFAULT_CHUNK_BYTES,
         console: bool = False,
+        cone: tuple[float, float] | None = None,
     ) -> None:
         if not 0 < chunk_size <= MAX_CHUNK_BYTES:
             raise SettingError(f"chunk_size must lie in 1..{MAX_CHUNK_BYTES} bytes, got {chunk_size}")
@@ -368,6 +435,10 @@ class Recorder:
         self._sequence = 0
         self._closed = False
         self._roads = roads
+        self._cone = cone
+        self._sketches: dict[str, list[float]] = {}
+        """Every sketch so far (label -> flat vertices), for the whole map each ``/scene/map`` carries."""
+
         schemas: dict[str, int] = {}
         for name, schema in FOXGLOVE_SCHEMAS.items():
             schemas[name] = self._writer.register_schema(name, "jsonschema", json.dumps(schema).encode())
@@ -402,6 +473,32 @@ class Recorder:
         )
         self._sequence += 1
 
+    def _write_map(self, t: float) -> None:
+        """The whole map on ``/scene/map``: every road and every sketch so far."""
+        stamp = log_clock_ns(self._start_ns, t)
+        entities = []
+        if self._roads is not None:
+            nodes, edges = self._roads
+            segments = [
+                _vec(float(nodes[i][0]), float(nodes[i][1])) for a, b in edges for i in (int(a), int(b))
+            ]  # one line list (type 2: a segment per pair of points) keeps the repeated map small
+            roads = {
+                "type": 2,
+                "pose": _IDENTITY_POSE,
+                "thickness": 2.0,
+                "scale_invariant": True,
+                "points": segments,
+                "color": _rgba((0.6, 0.6, 0.6)),
+                "colors": [],
+                "indices": [],
+            }
+            entities.append(_entity("roads", stamp, lines=[roads]))
+        entities += [
+            _polyline(f"sketch-{label}", stamp, vertices, (1.0, 0.8, 0.2), label)
+            for label, vertices in self._sketches.items()
+        ]
+        self._add("/scene/map", t, {"deletions": [], "entities": entities})
+
     def write(self, event: Event) -> None:
         """Log ``event`` on its topic, with its Foxglove companions."""
         if self._closed:
@@ -410,19 +507,17 @@ class Recorder:
             self._add(event.TOPIC, event.t, belief_grid(event, log_clock_ns(self._start_ns, event.t)))
         else:
             self._add(event.TOPIC, event.t, event.message())
+        stamp = log_clock_ns(self._start_ns, event.t)
         if isinstance(event, DroneState):
-            self._add("/drone/fix", event.t, location_fix(log_clock_ns(self._start_ns, event.t), event.x, event.y))
-        elif isinstance(event, TrialStarted) and self._roads is not None:
-            nodes, edges = self._roads
-            entities = [
-                _polyline(f"road-{i}", log_clock_ns(self._start_ns, event.t), [*nodes[a], *nodes[b]], (0.6, 0.6, 0.6))
-                for i, (a, b) in enumerate(edges)
-            ]
-            self._add("/scene", event.t, {"deletions": [], "entities": entities})
+            self._add("/drone/fix", event.t, location_fix(stamp, event.x, event.y))
+            self._add("/scene/drone", event.t, drone_scene(stamp, event, self._cone))
+        elif isinstance(event, Truth):
+            self._add("/scene/target", event.t, target_scene(stamp, event))
+        elif isinstance(event, TrialStarted):
+            self._write_map(event.t)
         elif isinstance(event, SketchAdded):
-            stamp = log_clock_ns(self._start_ns, event.t)
-            entity = _polyline(f"sketch-{event.label}", stamp, event.vertices, (1.0, 0.8, 0.2), event.label)
-            self._add("/scene", event.t, {"deletions": [], "entities": [entity]})
+            self._sketches[event.label] = event.vertices
+            self._write_map(event.t)
         line = _log_line(event)
         if line is not None:
             level = 3 if isinstance(event, TrialEnded) and not event.captured else 2  # WARNING / INFO

@@ -88,7 +88,11 @@ def run_trial(
     session = Session(scenario, spec.session, seed=spec.seed)
     t0 = time.perf_counter()
     with Recorder(
-        path, session_metadata(spec, scenario), time.time_ns(), roads=(scenario.node_array, scenario.edge_array)
+        path,
+        session_metadata(spec, scenario),
+        time.time_ns(),
+        roads=(scenario.node_array, scenario.edge_array),
+        cone=(scenario.sensor.cone_deg, scenario.sensor.detect_m),
     ) as log:
         while not session.finished:
             if should_stop is not None and should_stop():

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import base64
 import json
+import math
 from pathlib import Path
 
 import jsonschema
@@ -15,7 +16,14 @@ from mcap.reader import make_reader
 from tests.harps_tui.console_apps import sample_logs
 
 SCHEMAS = Path(__file__).resolve().parents[1] / "data" / "foxglove"
-TOPICS = {"/belief/grid": "Grid", "/drone/fix": "LocationFix", "/scene": "SceneUpdate", "/log": "Log"}
+TOPICS = {
+    "/belief/grid": "Grid",
+    "/drone/fix": "LocationFix",
+    "/scene/map": "SceneUpdate",
+    "/scene/drone": "SceneUpdate",
+    "/scene/target": "SceneUpdate",
+    "/log": "Log",
+}
 
 
 def published(name: str) -> dict:
@@ -85,3 +93,68 @@ def test_a_stamp_is_rounded_to_the_nearest_nanosecond(t: float, sec: int, nsec: 
 
     start = 1_700_000_000_000_000_000
     assert foxglove_time(log_clock_ns(start, t)) == {"sec": 1_700_000_000 + sec, "nsec": nsec}
+
+
+def test_every_scene_message_is_whole_on_its_own(logs: list[Path]) -> None:
+    """A player that seeks shows the latest message per topic: the latest map message must hold
+    every road and every sketch so far, and the drone and the target topics their entity."""
+    for path in logs:
+        sketches: set[str] = set()
+        maps = 0
+        with path.open("rb") as f:
+            for _, channel, message in make_reader(f).iter_messages():
+                payload = json.loads(message.data)
+                if channel.topic == "/harps/sketch":
+                    sketches.add(f"sketch-{payload['label']}")
+                elif channel.topic == "/scene/map":
+                    ids = {e["id"] for e in payload["entities"]}
+                    (roads,) = (e for e in payload["entities"] if e["id"] == "roads")
+                    assert len(roads["lines"][0]["points"]) > 80 and sketches <= ids, (path.name, sketches - ids)
+                    maps += 1
+                elif channel.topic in ("/scene/drone", "/scene/target"):
+                    (entity,) = payload["entities"]
+                    assert entity["id"] == channel.topic.rsplit("/", 1)[1]
+        assert maps == 1 + len(sketches) and sketches, path.name  # the start, then each sketch
+
+
+def test_the_drone_points_along_its_heading_with_its_cone() -> None:
+    from harps.core.mission.events import DroneState
+    from harps.core.mission.recording import drone_scene
+
+    east = drone_scene(0, DroneState(1.0, 100.0, 200.0, 90.0, 15.0, 1, 0, 599.0), (30.0, 150.0))
+    (entity,) = east["entities"]
+    (arrow,) = entity["arrows"]
+    q = arrow["pose"]["orientation"]
+    assert arrow["pose"]["position"] == {"x": 100.0, "y": 200.0, "z": 0.0}
+    assert abs(q["z"]) < 1e-12 and abs(q["w"] - 1.0) < 1e-12  # heading 90 (east) is no turn from +x
+    (cone,) = entity["triangles"]
+    far = [p for p in cone["points"] if p["x"] > 0]
+    assert len(far) == 2 and all(abs(math.hypot(p["x"], p["y"]) - 150.0) < 1e-3 for p in far)  # to the mm
+    north = drone_scene(0, DroneState(1.0, 0.0, 0.0, 0.0, 15.0, 1, 0, 599.0), None)["entities"][0]
+    qn = north["arrows"][0]["pose"]["orientation"]
+    assert abs(qn["z"] - math.sin(math.pi / 4)) < 1e-6 and north["triangles"] == []  # north: a quarter turn
+
+
+def test_the_shipped_layout_shows_topics_the_logs_have(logs: list[Path]) -> None:
+    """docs/foxglove-layout.json: every panel in its tree is configured, and every topic it names
+    is in a log (so importing it shows data, not empty panels)."""
+    layout = json.loads((Path(__file__).resolve().parents[2] / "docs" / "foxglove-layout.json").read_text())
+
+    def panels(node: object) -> list[str]:
+        return [node] if isinstance(node, str) else [p for k in ("first", "second") for p in panels(node[k])]  # type: ignore[index]
+
+    ids = panels(layout["layout"])
+    assert sorted(ids) == sorted(layout["configById"]) and len(ids) == 5
+    with logs[0].open("rb") as f:
+        topics = {c.topic for c in make_reader(f).get_summary().channels.values()}  # type: ignore[union-attr]
+    named = set(layout["configById"]["3D!harpsscene"]["topics"])
+    named |= {p["value"].split(".")[0] for p in layout["configById"]["Plot!harpsspread"]["paths"]}
+    named |= {
+        layout["configById"][k][key]
+        for k, key in (
+            ("Map!harpsmap", "followTopic"),
+            ("Log!harpslog", "topicToRender"),
+            ("RawMessages!harpsraw", "topicPath"),
+        )
+    }
+    assert named <= topics, named - topics

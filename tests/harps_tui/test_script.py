@@ -68,7 +68,8 @@ def _payloads(path: Path) -> dict[str, list]:
     for key, frame in frames.items():
         if key in ("session", "log") or frame.empty:
             continue
-        frame = frame.drop(columns=[c for c in ("session", "elapsed_s", "log_time") if c in frame.columns])  # wall clock
+        wall_clock = ("session", "elapsed_s", "log_time")
+        frame = frame.drop(columns=[c for c in wall_clock if c in frame.columns])
         out[key] = json.loads(frame.reset_index().to_json(orient="records", default_handler=str))
     return out
 

@@ -46,7 +46,9 @@ def test_sim_prints_the_same_summary_twice_and_logs_it(tmp_path: Path, capsys) -
         "/harps/decision",
         "/belief/grid",
         "/drone/fix",
-        "/scene",
+        "/scene/map",
+        "/scene/drone",
+        "/scene/target",
         "/log",
     } <= topics
     end = [d for t, d in messages if t == "/harps/trial/end"]
