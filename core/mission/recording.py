@@ -30,6 +30,7 @@ import platform
 import types
 import typing
 from dataclasses import fields
+from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -101,112 +102,14 @@ def _vec(x: float = 0.0, y: float = 0.0, z: float = 0.0) -> dict[str, float]:
 _IDENTITY_POSE = {"position": _vec(), "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}}
 
 
-def _object(props: dict[str, Any]) -> dict[str, Any]:
-    return {"type": "object", "properties": props}
-
-
-_TIME_SCHEMA = _object({"sec": {"type": "integer"}, "nsec": {"type": "integer"}})
-_VEC_SCHEMA = _object({k: {"type": "number"} for k in "xyz"})
-_POSE_SCHEMA = _object({"position": _VEC_SCHEMA, "orientation": _object({k: {"type": "number"} for k in "xyzw"})})
-_COLOR_SCHEMA = _object({k: {"type": "number"} for k in "rgba"})
-
 FOXGLOVE_SCHEMAS: dict[str, dict[str, Any]] = {
-    "foxglove.LocationFix": {
-        "title": "foxglove.LocationFix",
-        **_object(
-            {
-                "timestamp": _TIME_SCHEMA,
-                "frame_id": {"type": "string"},
-                "latitude": {"type": "number"},
-                "longitude": {"type": "number"},
-                "altitude": {"type": "number"},
-                "position_covariance": {"type": "array", "items": {"type": "number"}, "minItems": 9, "maxItems": 9},
-                "position_covariance_type": {"type": "integer"},
-            }
-        ),
-    },
-    "foxglove.Grid": {
-        "title": "foxglove.Grid",
-        **_object(
-            {
-                "timestamp": _TIME_SCHEMA,
-                "frame_id": {"type": "string"},
-                "pose": _POSE_SCHEMA,
-                "column_count": {"type": "integer"},
-                "cell_size": _object({"x": {"type": "number"}, "y": {"type": "number"}}),
-                "row_stride": {"type": "integer"},
-                "cell_stride": {"type": "integer"},
-                "fields": {
-                    "type": "array",
-                    "items": _object(
-                        {"name": {"type": "string"}, "offset": {"type": "integer"}, "type": {"type": "integer"}}
-                    ),
-                },
-                "data": {"type": "string", "contentEncoding": "base64"},
-            }
-        ),
-    },
-    "foxglove.SceneUpdate": {
-        "title": "foxglove.SceneUpdate",
-        **_object(
-            {
-                "deletions": {"type": "array"},
-                "entities": {
-                    "type": "array",
-                    "items": _object(
-                        {
-                            "timestamp": _TIME_SCHEMA,
-                            "frame_id": {"type": "string"},
-                            "id": {"type": "string"},
-                            "lifetime": _TIME_SCHEMA,
-                            "frame_locked": {"type": "boolean"},
-                            "lines": {
-                                "type": "array",
-                                "items": _object(
-                                    {
-                                        "type": {"type": "integer"},
-                                        "pose": _POSE_SCHEMA,
-                                        "thickness": {"type": "number"},
-                                        "scale_invariant": {"type": "boolean"},
-                                        "points": {"type": "array", "items": _VEC_SCHEMA},
-                                        "color": _COLOR_SCHEMA,
-                                    }
-                                ),
-                            },
-                            "texts": {
-                                "type": "array",
-                                "items": _object(
-                                    {
-                                        "pose": _POSE_SCHEMA,
-                                        "billboard": {"type": "boolean"},
-                                        "font_size": {"type": "number"},
-                                        "scale_invariant": {"type": "boolean"},
-                                        "color": _COLOR_SCHEMA,
-                                        "text": {"type": "string"},
-                                    }
-                                ),
-                            },
-                        }
-                    ),
-                },
-            }
-        ),
-    },
-    "foxglove.Log": {
-        "title": "foxglove.Log",
-        **_object(
-            {
-                "timestamp": _TIME_SCHEMA,
-                "level": {"type": "integer"},
-                "message": {"type": "string"},
-                "name": {"type": "string"},
-                "file": {"type": "string"},
-                "line": {"type": "integer"},
-            }
-        ),
-    },
+    f"foxglove.{name}": json.loads(
+        (resources.files("harps.core.mission") / "foxglove_schemas" / f"{name}.json").read_text()
+    )
+    for name in ("LocationFix", "Grid", "SceneUpdate", "Log")
 }
-"""The parts of Foxglove's well-known JSON schemas our messages use."""
+"""Foxglove's published JSON schemas of the messages the logs carry, embedded in every file whole
+(descriptions, ``required`` and every field), as ``foxglove_schemas/README.md`` says where from."""
 
 FOXGLOVE_TOPICS = {
     "/drone/fix": "foxglove.LocationFix",

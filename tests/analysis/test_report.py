@@ -20,6 +20,7 @@ from harps.analysis.session_log import load_session
 from harps.core.mission.events import SketchAdded
 from tests.analysis.logs import METADATA, long_events, trial_events, write_events, write_trial
 from tests.hostile_text import FILE_TEXT, SHOWN, hostile_trial, injected
+from tests.mcap_summary import summary_of
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
@@ -31,7 +32,8 @@ def logs(tmp_path: Path) -> Path:
     write_trial(root / "a-trial.mcap")
     (root / "sub").mkdir()
     full = write_events(root / "sub" / "b-cut.mcap", long_events(200))
-    full.write_bytes(full.read_bytes()[: int(full.stat().st_size * 0.6)])
+    data_end = max(c.chunk_start_offset + c.chunk_length for c in summary_of(full).chunk_indexes)
+    full.write_bytes(full.read_bytes()[: int(data_end * 0.6)])  # inside the messages, not the summary
     (root / "c-broken.mcap").write_text("not a log\n")
     (root / "notes.txt").write_text("ignored: not .mcap\n")
     return root

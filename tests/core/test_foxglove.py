@@ -1,5 +1,6 @@
 """Every Foxglove message a session writes is valid under Foxglove's own published JSON schemas
-(kept in tests/data/foxglove), so the logs open in Foxglove Studio as its well-known types."""
+(kept in core/mission/foxglove_schemas, and embedded whole in every log), so the logs open in
+Foxglove Studio as its well-known types."""
 
 from __future__ import annotations
 
@@ -15,7 +16,7 @@ from mcap.reader import make_reader
 
 from tests.harps_tui.console_apps import sample_logs
 
-SCHEMAS = Path(__file__).resolve().parents[1] / "data" / "foxglove"
+SCHEMAS = Path(__file__).resolve().parents[2] / "core" / "mission" / "foxglove_schemas"
 TOPICS = {
     "/belief/grid": "Grid",
     "/drone/fix": "LocationFix",
@@ -158,3 +159,13 @@ def test_the_shipped_layout_shows_topics_the_logs_have(logs: list[Path]) -> None
         )
     }
     assert named <= topics, named - topics
+
+
+def test_every_log_embeds_the_published_schemas_whole(logs: list[Path]) -> None:
+    with logs[0].open("rb") as f:
+        summary = make_reader(f).get_summary()
+    assert summary is not None
+    embedded = {s.name: json.loads(s.data) for s in summary.schemas.values() if s.name.startswith("foxglove.")}
+    assert set(embedded) == {f"foxglove.{name}" for name in set(TOPICS.values())}
+    for name, schema in embedded.items():
+        assert schema == published(name.removeprefix("foxglove.")), name  # descriptions and required included
