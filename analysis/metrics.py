@@ -282,3 +282,17 @@ def summary(table: pd.DataFrame) -> dict[str, Any]:
         "cut": int(good["cut"].astype(bool).sum()) if n else 0,
         "errors": errors,
     }
+
+
+def belief_error(frames: dict[str, pd.DataFrame]) -> pd.Series:
+    """The distance (m) from the belief's mean to the true target at every belief update, indexed
+    by ``t``: the truth is interpolated between its seconds. Empty without a truth topic."""
+    belief, truth = frames["harps/belief"], frames["harps/truth"]
+    if not len(belief) or not len(truth):
+        return pd.Series([], index=pd.Index([], dtype="float64", name="t"), dtype="float64", name="belief_error_m")
+    t = belief.index.to_numpy(dtype=float)
+    truth_t = truth.index.to_numpy(dtype=float)
+    tx = np.interp(t, truth_t, truth["target_x"].to_numpy(dtype=float))
+    ty = np.interp(t, truth_t, truth["target_y"].to_numpy(dtype=float))
+    error = np.hypot(belief["mean_x"].to_numpy(dtype=float) - tx, belief["mean_y"].to_numpy(dtype=float) - ty)
+    return pd.Series(error, index=belief.index, name="belief_error_m")

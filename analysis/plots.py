@@ -22,11 +22,14 @@ from matplotlib.ft2font import FT2Font
 from rich.color import Color, ColorParseError
 
 from harps.analysis.accuracy import sketch_polygons
-from harps.analysis.metrics import outcome, trial_metrics
+from harps.analysis.metrics import belief_error, outcome, trial_metrics
+from harps.analysis.statistics import kaplan_meier
 from harps.core.domain.geometry import centroid
 from harps.core.domain.scenario import Scenario, load_scenario
 from harps.core.errors import ConfigError
 
+FEW_TRIALS = 30
+"""Up to this many trials in a group, a plot shows each one, not only the curve through them."""
 DPI = 110
 
 
@@ -150,10 +153,12 @@ def plot_trajectory(frames: dict[str, pd.DataFrame], scenario: Scenario | str | 
 
 def plot_belief_spread(frames: dict[str, pd.DataFrame], path: str | Path) -> Path:
     """The belief's spread (``spread_m``) over simulated time, with decisions as faint lines and answers
-    (Yes, No, Null) and statements marked on the curve, as a PNG at ``path``."""
+    (Yes, No, Null) and statements marked on the curve, and below it the belief's error (the
+    distance from its mean to the true target, :func:`~harps.analysis.metrics.belief_error`), as
+    a PNG at ``path``."""
     m = trial_metrics(frames)
-    fig = Figure(figsize=(8.0, 4.0), dpi=DPI)
-    ax = fig.add_subplot()
+    fig = Figure(figsize=(8.0, 5.6), dpi=DPI)
+    ax, below = fig.subplots(2, 1, sharex=True, height_ratios=(3, 2))
     belief = frames["harps/belief"]
     times = belief.index.to_numpy(dtype=float)
     spread = belief["spread_m"].to_numpy(dtype=float)
@@ -182,14 +187,53 @@ def plot_belief_spread(frames: dict[str, pd.DataFrame], path: str | Path) -> Pat
         ax.plot(ts, on_curve(ts), "D", color="#7b1fa2", markersize=5, linestyle="none", label="statement", zorder=3)
     if m["captured"]:
         ax.axvline(m["time_to_capture_s"], color="#2e7d32", linewidth=1.2, linestyle="--", label="capture")
-    ax.set_xlabel("simulated time (s)")
     ax.set_ylabel("belief spread (m)")
     ax.set_ylim(bottom=0)
+    error = belief_error(frames)
+    if len(error):
+        below.plot(error.index.to_numpy(dtype=float), error.to_numpy(), color="#c62828", linewidth=1.2)
+    if m["captured"]:
+        below.axvline(m["time_to_capture_s"], color="#2e7d32", linewidth=1.2, linestyle="--")
+    below.set_ylabel("error: belief mean\nto true target (m)", fontsize=9)
+    below.set_xlabel("simulated time (s)")
+    below.set_ylim(bottom=0)
     if not math.isnan(m["duration_s"]):
         ax.set_xlim(0, max(m["duration_s"], times.max() if len(times) else 0.0) or 1.0)
     ax.set_title(_title(m, "belief spread"), fontsize=10)
     if ax.get_legend_handles_labels()[0]:
         ax.legend(loc="best", fontsize=8, framealpha=0.85)
+    return _save(fig, path)
+
+
+def plot_capture_times(curves: dict[str, tuple[np.ndarray, np.ndarray]], path: str | Path, title: str) -> Path:
+    """Kaplan-Meier curves of the capture probability over simulated time, one per group, as a
+    PNG at ``path``. ``curves``: label -> (each trial's time to capture, or its end when it was not
+    captured; whether it was captured). A timed-out trial counts as not captured up to its end
+    (censored, marked ``|``) instead of being left out; with few trials every capture is a dot."""
+    fig = Figure(figsize=(7.0, 4.5), dpi=DPI)
+    ax = fig.add_subplot()
+    for label, (ends, captured) in curves.items():
+        ends = np.asarray(ends, dtype=float)
+        captured = np.asarray(captured, dtype=bool)
+        if not len(ends):
+            continue
+        t, survival = kaplan_meier(ends, captured)
+        last = float(np.nanmax(ends))
+        (line,) = ax.step(
+            np.append(t, last), 1.0 - np.append(survival, survival[-1]), where="post", label=literal(label)
+        )
+        censored = ends[~captured]
+        if len(censored):
+            ax.plot(censored, np.interp(censored, t, 1.0 - survival), "|", color=line.get_color(), markersize=9)
+        if len(ends) <= FEW_TRIALS:
+            ax.plot(t[1:], 1.0 - survival[1:], "o", color=line.get_color(), markersize=4)
+    ax.set_xlabel("simulated time (s)")
+    ax.set_ylabel("captured by then (Kaplan-Meier)")
+    ax.set_ylim(0, 1.02)
+    ax.set_xlim(left=0)
+    ax.set_title(literal(title) + ": timed-out trials censored (|)", fontsize=10)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(loc="lower right", fontsize=8, ncols=2 if len(curves) > 6 else 1)
     return _save(fig, path)
 
 

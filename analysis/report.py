@@ -16,6 +16,7 @@ from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pandas as pd
 from rich.console import Console
 from rich.table import Table
@@ -29,6 +30,8 @@ from harps.core.printable import visible
 
 EXIT_OK, EXIT_FAILURE, EXIT_USAGE = 0, 1, 2
 TABLE_FILE = "trials.csv"
+TIMES_FILE = "times.png"
+"""Kaplan-Meier curves of the times to capture, beside ``trials.csv``."""
 MODES_FILE = "modes.csv"
 TABLE_COLUMNS: tuple[str, ...] = (*COLUMNS, "error")
 
@@ -92,8 +95,10 @@ def analyze(paths: list[str | Path], out_dir: Path | None = None) -> tuple[pd.Da
     """Metrics of every session log under ``paths`` (see :func:`session_files`) and their summary.
 
     A file that cannot be read becomes a row with its ``error`` (the other metrics NaN) rather than
-    stopping the rest. With ``out_dir``, writes ``trials.csv`` and, per readable trial,
-    ``<session>-trajectory.png`` and ``<session>-belief.png`` there. :class:`AnalyzeInputError` for
+    stopping the rest. With ``out_dir``, writes ``trials.csv``, ``times.png`` (Kaplan-Meier curves
+    of the times to capture, per study arm) and, per readable trial, ``<session>-trajectory.png``
+    and ``<session>-belief.png`` there (a study trial's session is ``<arm>/seed<k>``, its plots
+    ``<arm>-seed<k>-...``). :class:`AnalyzeInputError` for
     a missing path, no log at all, or an output folder that cannot be made.
     """
     files = session_files(paths)
@@ -107,7 +112,7 @@ def analyze(paths: list[str | Path], out_dir: Path | None = None) -> tuple[pd.Da
             frames = load_session(file)
             metrics = trial_metrics(frames)
         except SessionLogError as exc:
-            rows.append({"session": file.stem, "file": str(file), "error": str(exc)})
+            rows.append({"session": session_name(file), "file": str(file), "error": str(exc)})
             refused += 1
             continue
         except (KeyError, ValueError, TypeError, AttributeError, IndexError) as exc:
@@ -115,22 +120,49 @@ def analyze(paths: list[str | Path], out_dir: Path | None = None) -> tuple[pd.Da
             # log, a hand-edited one): one bad file must not stop a study's worth of analysis.
             rows.append(
                 {
-                    "session": file.stem,
+                    "session": session_name(file),
                     "file": str(file),
                     "error": f"{file}: read, but its metrics cannot be computed ({type(exc).__name__}: {exc}); "
                     "was it written by another version of harps?",
                 }
             )
             continue
-        rows.append({**metrics, "error": None})
+        rows.append({**metrics, "session": session_name(file), "error": None})
         if out is not None:
-            _plot(frames, out, _unique_stem(file.stem, used), maps)
+            _plot(frames, out, _unique_stem(session_name(file).replace("/", "-"), used), maps)
     table = typed_table(pd.DataFrame(rows, columns=list(TABLE_COLUMNS)))
     if out is not None:
         table.to_csv(out / TABLE_FILE, index=False)
+        _plot_times(table, out / TIMES_FILE)
         if wants_mode_table(table):
             mode_table(table).to_csv(out / MODES_FILE, index=False)
     return table, {**summary(table), "refused": refused}
+
+
+_STUDY_TRIAL = re.compile(r"seed\d+")
+
+
+def session_name(file: Path) -> str:
+    """How a log is named in the table: its file name, or ``<arm>/seed<k>`` for a study's trial
+    (``harps study`` names every arm's trials ``seed<k>``, so the name alone repeats across arms)."""
+    return f"{file.parent.name}/{file.stem}" if _STUDY_TRIAL.fullmatch(file.stem) else file.stem
+
+
+def _plot_times(table: pd.DataFrame, path: Path) -> None:
+    """Kaplan-Meier curves of the readable trials' times to capture: one per study arm, or one in all."""
+    from harps.analysis.plots import plot_capture_times
+
+    good = table[table["error"].isna()]
+    if not len(good):
+        return
+    groups = good["session"].str.rpartition("/")[0].replace("", "all trials")
+    curves = {}
+    for group in dict.fromkeys(groups):
+        rows = good[groups == group]
+        captured = rows["captured"].astype(bool).to_numpy()
+        ends = np.where(captured, rows["time_to_capture_s"].to_numpy(float), rows["duration_s"].to_numpy(float))
+        curves[str(group)] = (ends, captured)
+    plot_capture_times(curves, path, "harps analyze: time to capture")
 
 
 def _plot(frames: dict[str, pd.DataFrame], out: Path, stem: str, maps: dict[str, Any]) -> None:

@@ -156,3 +156,29 @@ def gap_closure(
     tail = (1.0 - confidence) / 2.0 * 100.0
     lo, hi = np.percentile(ratios, [tail, 100.0 - tail])
     return estimate, float(lo), float(hi)
+
+
+def kaplan_meier(
+    times: Sequence[float] | np.ndarray, captured: Sequence[bool] | np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """The Kaplan-Meier estimate of the fraction of trials not yet captured over time.
+
+    ``times``: each trial's time to capture, or for a trial that was not captured the time it
+    ended (censored there: the flight limit, or a cut). Returns (event times, survival just after
+    each), starting at (0, 1), for a step plot (``where="post"``). 1 - survival is the capture
+    probability by then, with the timed-out trials counted as "not yet" rather than dropped.
+    """
+    t = np.asarray(times, dtype=float)
+    event = np.asarray(captured, dtype=bool)
+    keep = np.isfinite(t)
+    t, event = t[keep], event[keep]
+    steps_t, steps_s = [0.0], [1.0]
+    survival = 1.0
+    for moment in np.unique(t[event]):
+        at_risk = int(np.sum(t >= moment))
+        captures = int(np.sum((t == moment) & event))
+        if at_risk:
+            survival *= 1.0 - captures / at_risk
+        steps_t.append(float(moment))
+        steps_s.append(survival)
+    return np.array(steps_t), np.array(steps_s)

@@ -4,7 +4,8 @@ Input is what :func:`harps.core.studies.runner.run_tasks` returns (one dict per 
 compared with the study's control trial by trial (McNemar, over the seeds both played), and the
 paper's binomial test is reported beside it; ordered arms also get a trend test. Plots are
 PNGs drawn with matplotlib's object API (no GUI backend): bars with Wilson intervals, a
-true x assumed heatmap, or a curve, plus the times to capture per arm.
+true x assumed heatmap, or a curve, plus the times to capture per arm as Kaplan-Meier curves
+(timed-out trials censored at their end, not dropped).
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
+from harps.analysis.plots import plot_capture_times
 from harps.analysis.statistics import (
     Comparison,
     cochran_armitage,
@@ -275,19 +277,14 @@ def _curve(study: Study, arms: pd.DataFrame, path: Path) -> None:
 
 
 def _times(study: Study, trials: pd.DataFrame, path: Path) -> None:
-    fig = Figure(figsize=(max(5.0, 0.9 * len(study.arms)), 4.0))
-    ax = fig.subplots()
-    data = [
-        trials[(trials["arm"] == a.name) & trials["captured"].astype(bool)]["time_to_capture_s"].dropna().to_numpy()
-        for a in study.arms
-    ]
-    labels = [a.name for a in study.arms]
-    ax.boxplot([d if len(d) else [np.nan] for d in data], tick_labels=labels)
-    ax.tick_params(axis="x", rotation=30 if len(labels) > 4 else 0)
-    ax.set_ylabel("time to capture (s), captured trials")
-    ax.set_title(f"harps study {study.name}: times to capture")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    """Kaplan-Meier curves of the times to capture, one per arm (:func:`~harps.analysis.plots.plot_capture_times`)."""
+    curves = {}
+    for arm in study.arms:
+        own = trials[trials["arm"] == arm.name]
+        captured = own["captured"].astype(bool).to_numpy()
+        ends = np.where(captured, own["time_to_capture_s"].to_numpy(float), own["duration_s"].to_numpy(float))
+        curves[arm.name] = (ends, captured)
+    plot_capture_times(curves, path, f"harps study {study.name}: time to capture")
 
 
 # -- the report --------------------------------------------------------------------------------

@@ -135,3 +135,18 @@ def test_the_table_and_its_summary(tmp_path: Path, frames) -> None:
     }
     empty = summary(table.iloc[:0])
     assert empty["n"] == 0 and math.isnan(empty["capture_rate"]) and math.isnan(empty["mean_time_to_capture_s"])
+
+
+def test_belief_error_is_the_distance_from_the_belief_mean_to_the_interpolated_truth(tmp_path: Path) -> None:
+    """In the test trial the belief's mean stays at (100, 80) while the target drives north from
+    (140, 50) at 1 m/s: at t = 1 the error is hypot(40, 29)."""
+    from harps.analysis.metrics import belief_error
+
+    frames = load_session(write_trial(tmp_path / "t.mcap"))
+    error = belief_error(frames)
+    assert len(error) == len(frames["harps/belief"]) and error.name == "belief_error_m"
+    assert error.loc[1.0] == pytest.approx(math.hypot(40.0, 29.0))
+    truth = frames["harps/truth"]
+    halfway = pd.DataFrame({"mean_x": [100.0], "mean_y": [80.0]}, index=pd.Index([1.5], name="t"))
+    between = belief_error({"harps/belief": halfway, "harps/truth": truth})
+    assert between.iloc[0] == pytest.approx(math.hypot(40.0, 80.0 - 51.5))  # truth interpolated

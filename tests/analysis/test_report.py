@@ -66,6 +66,18 @@ def test_analyze_writes_the_table_and_plots_and_keeps_broken_files_as_rows(logs:
     for session in ("a-trial", "b-cut"):
         assert _is_png(out / f"{session}-trajectory.png") and _is_png(out / f"{session}-belief.png")
     assert not (out / "c-broken-trajectory.png").exists()
+    assert _is_png(out / "times.png")  # the Kaplan-Meier curve of the readable trials
+
+
+def test_study_trials_are_named_by_arm_and_seed(tmp_path: Path) -> None:
+    """A study folder names every arm's trials seed<k>: the table says which arm each came from."""
+    for arm in ("human", "none"):
+        write_trial(tmp_path / "study" / arm / "seed10001.mcap")
+    out = tmp_path / "out"
+    table, _ = analyze([tmp_path / "study"], out)
+    assert sorted(table["session"]) == ["human/seed10001", "none/seed10001"]
+    assert _is_png(out / "human-seed10001-trajectory.png") and _is_png(out / "none-seed10001-belief.png")
+    assert _is_png(out / "times.png")
 
 
 def test_analyze_without_out_writes_nothing(logs: Path) -> None:

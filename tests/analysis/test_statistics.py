@@ -12,6 +12,7 @@ from harps.analysis.statistics import (
     cochran_armitage,
     compare,
     gap_closure,
+    kaplan_meier,
     mann_whitney,
     mcnemar_exact,
     wilson_interval,
@@ -88,3 +89,20 @@ def test_gap_closure_and_its_interval() -> None:
     assert all(np.isnan(v) for v in gap_closure(same, same, same))  # no gap: no figure
     with pytest.raises(ValueError, match="same trials"):
         gap_closure(planner, floor, bound[:50])
+
+
+def test_kaplan_meier_matches_a_hand_computed_example() -> None:
+    """Captures at 10, 20, 20 and 40 s; trials censored at 30 and 50 s (timed out or cut).
+    At 10: 6 at risk, 1 capture -> 5/6. At 20: 5 at risk, 2 -> 5/6 * 3/5 = 1/2. At 40: 2 at risk
+    (the one censored at 30 has left), 1 -> 1/4."""
+    t, survival = kaplan_meier([10, 20, 20, 30, 40, 50], [True, True, True, False, True, False])
+    assert t.tolist() == [0.0, 10.0, 20.0, 40.0]
+    np.testing.assert_allclose(survival, [1.0, 5 / 6, 1 / 2, 1 / 4])
+
+
+def test_kaplan_meier_counts_timed_out_trials_instead_of_dropping_them() -> None:
+    """Two captured at 100 s of four: a plot of the captured trials only would say 1.0 by 100 s."""
+    t, survival = kaplan_meier([100, 100, 600, 600], [True, True, False, False])
+    assert 1.0 - survival[-1] == 0.5 and t[-1] == 100.0
+    t, survival = kaplan_meier([600.0, float("nan")], [False, True])  # nothing captured; NaN ignored
+    assert t.tolist() == [0.0] and survival.tolist() == [1.0]
