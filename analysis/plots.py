@@ -17,6 +17,8 @@ import numpy as np
 import pandas as pd
 from matplotlib import font_manager, rcParams
 from matplotlib.axes import Axes
+from matplotlib.collections import LineCollection
+from matplotlib.colors import Normalize
 from matplotlib.figure import Figure
 from matplotlib.ft2font import FT2Font
 from rich.color import Color, ColorParseError
@@ -88,16 +90,53 @@ def _draw_map(ax: Axes, scenario: Scenario) -> None:
         ax.plot(*nodes[[a, b]].T, color="#8a8a8a", linewidth=1.2, zorder=2, solid_capstyle="round")
 
 
+TIME_MAP = "viridis"
+"""Colour map of simulated time along the paths (dark early, yellow late)."""
+ARROW_EVERY_S = 45.0
+"""Simulated seconds between two direction arrows on a path."""
+
+
+def _timed_path(
+    ax: Axes, track: pd.DataFrame, xs: str, ys: str, style: str, label: str, norm: Normalize
+) -> LineCollection | None:
+    """A path coloured by simulated time, with arrows every :data:`ARROW_EVERY_S` showing the way
+    it went and start (o) and end (s) markers; the legend gets the line style and both markers."""
+    t = track.index.to_numpy(dtype=float)
+    x, y = track[xs].to_numpy(dtype=float), track[ys].to_numpy(dtype=float)
+    points = np.stack([x, y], axis=1)
+    segments = np.stack([points[:-1], points[1:]], axis=1)
+    lines = LineCollection(
+        list(segments), cmap=TIME_MAP, norm=norm, linewidths=1.6 if style == "-" else 1.3, linestyles=style, zorder=6
+    )
+    lines.set_array(t[:-1])
+    ax.add_collection(lines)
+    cmap = lines.get_cmap()
+    for when in np.arange(ARROW_EVERY_S / 2, t[-1], ARROW_EVERY_S):
+        i = int(np.searchsorted(t, when))
+        if 0 < i < len(t) and np.hypot(x[i] - x[i - 1], y[i] - y[i - 1]) > 0.5:
+            ax.annotate(
+                "", xy=(x[i], y[i]), xytext=(x[i - 1], y[i - 1]), zorder=7,
+                arrowprops={"arrowstyle": "-|>", "color": cmap(norm(t[i])), "lw": 1.2, "mutation_scale": 11},
+            )  # fmt: skip
+    ax.plot([], [], color="#555555", linestyle=style, label=label)  # the legend entry of the style
+    ax.plot(x[0], y[0], "o", color=cmap(norm(t[0])), markeredgecolor="black", markersize=6, zorder=8,
+            label=f"{label}: start")  # fmt: skip
+    ax.plot(x[-1], y[-1], "s", color=cmap(norm(t[-1])), markeredgecolor="black", markersize=6, zorder=8,
+            label=f"{label}: end")  # fmt: skip
+    return lines
+
+
 def plot_trajectory(frames: dict[str, pd.DataFrame], scenario: Scenario | str | None, path: str | Path) -> Path:
     """The map (roads, true landmarks lightly filled), the sketches (reduced polygons, labelled), the drone's
-    path, the target's true path and the capture point, as a PNG at ``path``.
+    path and the target's true path (coloured by simulated time, with direction arrows and start
+    and end markers) and the capture point, as a PNG at ``path``.
 
     ``scenario``: a loaded scenario, a name or path for :func:`~harps.core.domain.scenario.load_scenario`, or None for
     the one the log's metadata names. A map that cannot be loaded is left out and the title says why not.
     """
     m = trial_metrics(frames)
     scenario, why_not = load_map(frames, scenario)
-    fig = Figure(figsize=(7.0, 7.0), dpi=DPI)
+    fig = Figure(figsize=(7.0, 8.2), dpi=DPI)
     ax = fig.add_subplot()
     if scenario is not None:
         _draw_map(ax, scenario)
@@ -109,24 +148,31 @@ def plot_trajectory(frames: dict[str, pd.DataFrame], scenario: Scenario | str | 
         ax.plot(ring[:, 0], ring[:, 1], color="#e69500", linewidth=1.6, linestyle="--", zorder=4)
         cx, cy = centroid(polygon)
         original = frames["harps/sketch"]["label"][frames["harps/sketch"]["label"].str.casefold() == label].iloc[-1]
+        # just below the centre: the true landmark's own name sits on the centre of the same place
         ax.text(
-            cx, cy, literal(original), fontsize=8, color="#b36b00", ha="center", va="center", weight="bold", zorder=5
+            cx,
+            cy,
+            "\n" + literal(original),
+            fontsize=8,
+            color="#b36b00",
+            ha="center",
+            va="top",
+            weight="bold",
+            zorder=5,
         )
     drone, truth = frames["harps/drone"], frames["harps/truth"]
-    if len(drone):
-        ax.plot(drone["x"], drone["y"], color="#1f5fbf", linewidth=1.4, label="drone", zorder=6)
-        ax.plot(drone["x"].iloc[0], drone["y"].iloc[0], "o", color="#1f5fbf", markersize=5, zorder=7)
-    if len(truth):
-        ax.plot(
-            truth["target_x"],
-            truth["target_y"],
-            color="#c62828",
-            linewidth=1.2,
-            linestyle=":",
-            label="target (true)",
-            zorder=6,
-        )
-        ax.plot(truth["target_x"].iloc[0], truth["target_y"].iloc[0], "o", color="#c62828", markersize=5, zorder=7)
+    limit = max(m["duration_s"] if not math.isnan(m["duration_s"]) else 0.0, 1.0)
+    norm = Normalize(0.0, limit)
+    shown = None
+    for track, xs, ys, style, label in (
+        (drone, "x", "y", "-", "drone"),
+        (truth, "target_x", "target_y", ":", "target (true)"),
+    ):
+        if len(track) >= 2:
+            shown = _timed_path(ax, track, xs, ys, style, label, norm) or shown
+    if shown is not None:  # time by colour along both paths
+        bar = fig.colorbar(shown, ax=ax, fraction=0.04, pad=0.02)
+        bar.set_label("simulated time (s)", fontsize=8)
     if m["captured"] and len(truth):
         at = truth.loc[truth.index <= m["time_to_capture_s"]].iloc[-1]
         ax.plot(
@@ -147,7 +193,8 @@ def plot_trajectory(frames: dict[str, pd.DataFrame], scenario: Scenario | str | 
     note = "".join("\n" + literal(line) for line in lines)
     ax.set_title(_title(m, "trajectory") + note, fontsize=9)
     if ax.get_legend_handles_labels()[0]:
-        ax.legend(loc="upper left", fontsize=8, framealpha=0.85)
+        # below the map, so it hides none of it
+        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.09), ncols=3, fontsize=8, frameon=False)
     return _save(fig, path)
 
 

@@ -10,6 +10,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 from mcap.writer import Writer
@@ -208,3 +209,23 @@ def test_mathtext_in_a_label_a_file_name_and_a_scenario_name_is_drawn_literally(
     assert run_analyze(_args(logs, out=out)) == 0
     assert list(pd.read_csv(out / "trials.csv")["session"]) == [math]
     assert _is_png(out / f"{math}-trajectory.png") and _is_png(out / f"{math}-belief.png")
+
+
+def test_a_path_is_coloured_by_time_with_its_direction_and_ends_in_the_legend() -> None:
+    from matplotlib.colors import Normalize
+    from matplotlib.figure import Figure
+    from matplotlib.text import Annotation
+
+    from harps.analysis.plots import ARROW_EVERY_S, _timed_path
+
+    t = np.arange(0.0, 121.0)
+    track = pd.DataFrame({"x": 5.0 * t, "y": 100.0 + 0 * t}, index=pd.Index(t, name="t"))
+    ax = Figure().add_subplot()
+    lines = _timed_path(ax, track, "x", "y", "-", "drone", Normalize(0.0, 120.0))
+    assert lines is not None
+    colours = lines.get_array()
+    assert colours is not None and np.array_equal(colours, t[:-1])  # each segment's colour is its time
+    arrows = [a for a in ax.texts if isinstance(a, Annotation) and a.arrow_patch is not None]
+    assert len(arrows) == len(np.arange(ARROW_EVERY_S / 2, 120.0, ARROW_EVERY_S))  # pointing east, the way it went
+    assert all(a.xy[0] > a.xyann[0] for a in arrows)
+    assert {"drone", "drone: start", "drone: end"} <= set(ax.get_legend_handles_labels()[1])
