@@ -189,11 +189,14 @@ class _Bounded:
     def __init__(self, handle: BinaryIO) -> None:
         self._handle = handle
         self._size = os.fstat(handle.fileno()).st_size
+        self._read = handle.read
 
     def read(self, size: int = -1) -> bytes:
         """At most ``size`` bytes, and never more than are left."""
+        if 0 <= size <= 65536:  # every field and most records: nothing to bound
+            return self._read(size)
         left = max(0, self._size - self._handle.tell())
-        return self._handle.read(left if size < 0 else min(size, left))
+        return self._read(left if size < 0 else min(size, left))
 
     def tell(self) -> int:
         """The position in the file."""
@@ -279,39 +282,47 @@ class ForeignLogError(SessionLogError):
 
 
 _KNOWN_EVENTS = {kind.TOPIC: kind for kind in ALL_EVENT_TYPES if kind.TOPIC != GRID_TOPIC}
-_JSON_CHECKS: dict[str, Callable[[Any], bool]] = {
-    "number": lambda v: isinstance(v, (int, float)) and not isinstance(v, bool),
-    "integer": lambda v: isinstance(v, int) and not isinstance(v, bool),
-    "boolean": lambda v: isinstance(v, bool),
-    "string": lambda v: isinstance(v, str),
-    "array": lambda v: isinstance(v, list),
-    "null": lambda v: v is None,
+_JSON_TYPES: dict[str, tuple[type, ...]] = {
+    "number": (int, float),
+    "integer": (int,),
+    "boolean": (bool,),
+    "string": (str,),
+    "array": (list,),
+    "null": (type(None),),
 }
+"""The Python types ``json.loads`` gives for each JSON-schema type, compared exactly (``type(v) in``):
+``True`` is a bool, not a number, and 1.5 is not an integer."""
 
 
-def _fits(value: Any, prop: dict[str, Any]) -> bool:
+def _accepted(prop: dict[str, Any]) -> tuple[tuple[type, ...], tuple[type, ...] | None]:
+    """The types a property accepts, and those of its items when it is an array."""
     kinds = prop["type"] if isinstance(prop["type"], list) else [prop["type"]]
-    if not any(_JSON_CHECKS[k](value) for k in kinds):
-        return False
     items = prop.get("items")
-    return items is None or not isinstance(value, list) or all(_fits(v, items) for v in value)
+    return tuple(t for k in kinds for t in _JSON_TYPES[k]), None if items is None else _accepted(items)[0]
 
 
 def _payload_check(kind: type[Event]) -> Callable[[dict[str, Any], int], None]:
     """A check of one decoded message against the JSON schema HARPS writes for ``kind``.
 
     ``t`` is required; other fields may be missing (a log from an older version lacks the fields
-    added since), but a field that is there must have the schema's type.
+    added since), but a field that is there must have the schema's type. Built once per event
+    class: it runs on every message of a log.
     """
     props = event_schema(kind)["properties"]
+    fields_ = [(name, *_accepted(prop), prop["type"]) for name, prop in props.items()]
 
     def check(payload: dict[str, Any], index: int) -> None:
-        if "t" not in payload or not _fits(payload["t"], props["t"]):
+        if type(payload.get("t")) not in (int, float):
             raise ForeignLogError(f"{kind.TOPIC} message {index} has no time 't' of type number")
-        for name, prop in props.items():
-            if name in payload and not _fits(payload[name], prop):
-                expected = prop["type"] if isinstance(prop["type"], str) else " or ".join(prop["type"])
-                got = type(payload[name]).__name__
+        for name, accepted, items, declared in fields_:
+            if name not in payload:
+                continue
+            value = payload[name]
+            if type(value) not in accepted or (
+                items is not None and type(value) is list and any(type(v) not in items for v in value)
+            ):
+                expected = declared if isinstance(declared, str) else " or ".join(declared)
+                got = type(value).__name__
                 raise ForeignLogError(f"{kind.TOPIC} message {index}: field {name!r} is {got}, expected {expected}")
 
     return check
