@@ -183,27 +183,14 @@ def _entity(entity_id: str, stamp_ns: int, **primitives: list[dict[str, Any]]) -
     }
 
 
-def _polyline(
-    entity_id: str, stamp_ns: int, flat: list[float], color: tuple[float, float, float], label: str = ""
-) -> dict[str, Any]:
-    """A road (an open line) or a sketch (a closed loop, labelled at its centre)."""
-    points = [_vec(flat[i], flat[i + 1]) for i in range(0, len(flat), 2)]
-    texts = []
-    if label and points:
-        cx = sum(p["x"] for p in points) / len(points)
-        cy = sum(p["y"] for p in points) / len(points)
-        texts.append(
-            {
-                "pose": _pose(cx, cy),
-                "billboard": True,
-                "font_size": 14.0,
-                "scale_invariant": True,
-                "color": _rgba((1.0, 1.0, 1.0)),
-                "text": label,
-            }
-        )
-    line = {
-        "type": 1 if label else 0,  # 1 = a closed loop, 0 = a strip
+LINE_LOOP, LINE_LIST = 1, 2
+"""``foxglove.LinePrimitive`` types used: a closed loop, and a segment per pair of points."""
+
+
+def _line(kind: int, points: list[dict[str, float]], color: tuple[float, float, float]) -> dict[str, Any]:
+    """A ``foxglove.LinePrimitive`` of map points."""
+    return {
+        "type": kind,
         "pose": _IDENTITY_POSE,
         "thickness": 2.0,
         "scale_invariant": True,
@@ -212,9 +199,26 @@ def _polyline(
         "colors": [],
         "indices": [],
     }
-    return _entity(entity_id, stamp_ns, lines=[line], texts=texts)
 
 
+def _sketch_entity(label: str, stamp_ns: int, flat: list[float]) -> dict[str, Any]:
+    """A sketch: its reduced polygon as a closed loop, labelled at its centre."""
+    points = [_vec(flat[i], flat[i + 1]) for i in range(0, len(flat), 2)]
+    cx = sum(p["x"] for p in points) / len(points)
+    cy = sum(p["y"] for p in points) / len(points)
+    text = {
+        "pose": _pose(cx, cy),
+        "billboard": True,
+        "font_size": 14.0,
+        "scale_invariant": True,
+        "color": _rgba((1.0, 1.0, 1.0)),
+        "text": label,
+    }
+    return _entity(f"sketch-{label}", stamp_ns, lines=[_line(LINE_LOOP, points, SKETCH_COLOR)], texts=[text])
+
+
+ROAD_COLOR = (0.6, 0.6, 0.6)
+SKETCH_COLOR = (1.0, 0.8, 0.2)
 DRONE_COLOR = (1.0, 0.2, 0.9)
 TARGET_COLOR = (1.0, 0.25, 0.2)
 
@@ -337,7 +341,12 @@ class Recorder:
         self._channels: dict[str, int] = {}
         self._sequence = 0
         self._closed = False
-        self._roads = roads
+        # The roads as one line list (a segment per pair of points), made once: every map repeats it.
+        self._road_points = (
+            None
+            if roads is None
+            else [_vec(float(roads[0][i][0]), float(roads[0][i][1])) for a, b in roads[1] for i in (int(a), int(b))]
+        )
         self._cone = cone
         self._sketches: dict[str, list[float]] = {}
         """Every sketch so far (label -> flat vertices), for the whole map each ``/scene/map`` carries."""
@@ -365,8 +374,8 @@ class Recorder:
         """True once the file is finished."""
         return self._closed
 
-    def _add(self, topic: str, t: float, payload: dict[str, Any]) -> None:
-        stamp = log_clock_ns(self._start_ns, t)
+    def _add(self, topic: str, stamp: int, payload: dict[str, Any]) -> None:
+        """One message on ``topic`` at ``stamp`` on the log's clock."""
         self._writer.add_message(
             self._channels[topic],
             log_time=stamp,
@@ -376,59 +385,38 @@ class Recorder:
         )
         self._sequence += 1
 
-    def _write_map(self, t: float) -> None:
+    def _write_map(self, stamp: int) -> None:
         """The whole map on ``/scene/map``: every road and every sketch so far."""
-        stamp = log_clock_ns(self._start_ns, t)
-        entities = []
-        if self._roads is not None:
-            nodes, edges = self._roads
-            segments = [
-                _vec(float(nodes[i][0]), float(nodes[i][1])) for a, b in edges for i in (int(a), int(b))
-            ]  # one line list (type 2: a segment per pair of points) keeps the repeated map small
-            roads = {
-                "type": 2,
-                "pose": _IDENTITY_POSE,
-                "thickness": 2.0,
-                "scale_invariant": True,
-                "points": segments,
-                "color": _rgba((0.6, 0.6, 0.6)),
-                "colors": [],
-                "indices": [],
-            }
-            entities.append(_entity("roads", stamp, lines=[roads]))
-        entities += [
-            _polyline(f"sketch-{label}", stamp, vertices, (1.0, 0.8, 0.2), label)
-            for label, vertices in self._sketches.items()
-        ]
-        self._add("/scene/map", t, {"deletions": [], "entities": entities})
+        entities = [] if self._road_points is None else [
+            _entity("roads", stamp, lines=[_line(LINE_LIST, self._road_points, ROAD_COLOR)])
+        ]  # fmt: skip
+        entities += [_sketch_entity(label, stamp, vertices) for label, vertices in self._sketches.items()]
+        self._add("/scene/map", stamp, {"deletions": [], "entities": entities})
 
     def write(self, event: Event) -> None:
         """Log ``event`` on its topic, with its Foxglove companions."""
         if self._closed:
             raise RuntimeError(f"{self.path}: the log is closed")
-        if isinstance(event, BeliefGrid):
-            self._add(event.TOPIC, event.t, belief_grid(event, log_clock_ns(self._start_ns, event.t)))
-        else:
-            self._add(event.TOPIC, event.t, event.message())
         stamp = log_clock_ns(self._start_ns, event.t)
+        self._add(event.TOPIC, stamp, belief_grid(event, stamp) if isinstance(event, BeliefGrid) else event.message())
         if isinstance(event, DroneState):
-            self._add("/drone/fix", event.t, location_fix(stamp, event.x, event.y))
-            self._add("/scene/drone", event.t, drone_scene(stamp, event, self._cone))
+            self._add("/drone/fix", stamp, location_fix(stamp, event.x, event.y))
+            self._add("/scene/drone", stamp, drone_scene(stamp, event, self._cone))
         elif isinstance(event, Truth):
-            self._add("/scene/target", event.t, target_scene(stamp, event))
+            self._add("/scene/target", stamp, target_scene(stamp, event))
         elif isinstance(event, TrialStarted):
-            self._write_map(event.t)
+            self._write_map(stamp)
         elif isinstance(event, SketchAdded):
             self._sketches[event.label] = event.vertices
-            self._write_map(event.t)
+            self._write_map(stamp)
         line = _log_line(event)
         if line is not None:
             level = 3 if isinstance(event, TrialEnded) and not event.captured else 2  # WARNING / INFO
             self._add(
                 "/log",
-                event.t,
+                stamp,
                 {
-                    "timestamp": foxglove_time(log_clock_ns(self._start_ns, event.t)),
+                    "timestamp": foxglove_time(stamp),
                     "level": level,
                     "message": line,
                     "name": "harps.session",
