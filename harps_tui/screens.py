@@ -70,23 +70,36 @@ def help_table() -> Table:
     return table
 
 
-class HelpScreen(ModalScreen[None]):
-    """Every command and key."""
+class PageScreen(ModalScreen[None]):
+    """A scrolling page over the console, a bold title above its body, closed by its bindings."""
 
-    BINDINGS = [Binding("escape,q,question_mark,f1", "dismiss", "close")]
     DEFAULT_CSS = """
-    HelpScreen { align: center middle; }
-    HelpScreen > VerticalScroll { width: 96%; max-width: 120; height: 90%; border: round $accent; padding: 0 1;
-                                  background: $surface; }
+    PageScreen { align: center middle; }
+    PageScreen > VerticalScroll { width: 96%; height: 90%; border: round $accent; padding: 0 1; background: $surface; }
     """
+
+    def __init__(self, title: str, body: Table | Text) -> None:
+        super().__init__()
+        self._title = title
+        self._body = body
 
     def compose(self) -> ComposeResult:
         with VerticalScroll():
-            yield Static(Text("HARPS console: help (Esc closes)", style="bold"))
-            yield Static(help_table())
+            yield Static(Text(self._title, style="bold"))
+            yield Static(self._body)
 
     def action_dismiss(self) -> None:  # type: ignore[override]
         self.dismiss(None)
+
+
+class HelpScreen(PageScreen):
+    """Every command and key."""
+
+    BINDINGS = [Binding("escape,q,question_mark,f1", "dismiss", "close")]
+    DEFAULT_CSS = "HelpScreen > VerticalScroll { max-width: 120; }"
+
+    def __init__(self) -> None:
+        super().__init__("HARPS console: help (Esc closes)", help_table())
 
 
 def legend_text(scenario: Scenario) -> Text:
@@ -125,27 +138,14 @@ def _style_or_plain(colour: str) -> str:
     return colour
 
 
-class LegendScreen(ModalScreen[None]):
+class LegendScreen(PageScreen):
     """What every glyph and colour on the map means."""
 
     BINDINGS = [Binding("escape,q,l", "dismiss", "close")]
-    DEFAULT_CSS = """
-    LegendScreen { align: center middle; }
-    LegendScreen > VerticalScroll { width: 96%; max-width: 100; height: 90%; border: round $accent; padding: 0 1;
-                                    background: $surface; }
-    """
+    DEFAULT_CSS = "LegendScreen > VerticalScroll { max-width: 100; }"
 
     def __init__(self, scenario: Scenario) -> None:
-        super().__init__()
-        self.scenario = scenario
-
-    def compose(self) -> ComposeResult:
-        with VerticalScroll():
-            yield Static(Text("Map legend (Esc closes)", style="bold"))
-            yield Static(legend_text(self.scenario))
-
-    def action_dismiss(self) -> None:  # type: ignore[override]
-        self.dismiss(None)
+        super().__init__("Map legend (Esc closes)", legend_text(scenario))
 
 
 class ConfirmQuitScreen(ModalScreen[bool]):
