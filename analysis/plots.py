@@ -252,16 +252,20 @@ def plot_belief_spread(frames: dict[str, pd.DataFrame], path: str | Path) -> Pat
     return _save(fig, path)
 
 
-def plot_capture_times(curves: dict[str, tuple[np.ndarray, np.ndarray]], path: str | Path, title: str) -> Path:
-    """Kaplan-Meier curves of the capture probability over simulated time, one per group, as a
-    PNG at ``path``. ``curves``: label -> (each trial's time to capture, or its end when it was not
-    captured; whether it was captured). A timed-out trial counts as not captured up to its end
-    (censored, marked ``|``) instead of being left out; with few trials every capture is a dot."""
+def plot_capture_times(trials: pd.DataFrame, groups: pd.Series, path: str | Path, title: str) -> Path:
+    """Kaplan-Meier curves of the capture probability over simulated time, one per group (the
+    labels in ``groups``, aligned with ``trials``, in their first order), as a PNG at ``path``.
+
+    ``trials`` has ``captured``, ``time_to_capture_s`` and ``duration_s``. A timed-out trial
+    counts as not captured up to its end (censored, marked ``|``) instead of being left out;
+    with few trials every capture is a dot."""
     fig = Figure(figsize=(7.0, 4.5), dpi=DPI)
     ax = fig.add_subplot()
-    for label, (ends, captured) in curves.items():
-        ends = np.asarray(ends, dtype=float)
-        captured = np.asarray(captured, dtype=bool)
+    labels = list(dict.fromkeys(groups))
+    for label in labels:
+        rows = trials[(groups == label).to_numpy()]
+        captured = rows["captured"].astype(bool).to_numpy()
+        ends = np.where(captured, rows["time_to_capture_s"].to_numpy(float), rows["duration_s"].to_numpy(float))
         if not len(ends):
             continue
         t, survival = kaplan_meier(ends, captured)
@@ -280,7 +284,7 @@ def plot_capture_times(curves: dict[str, tuple[np.ndarray, np.ndarray]], path: s
     ax.set_xlim(left=0)
     ax.set_title(literal(title) + ": timed-out trials censored (|)", fontsize=10)
     if ax.get_legend_handles_labels()[0]:
-        ax.legend(loc="lower right", fontsize=8, ncols=2 if len(curves) > 6 else 1)
+        ax.legend(loc="lower right", fontsize=8, ncols=2 if len(labels) > 6 else 1)
     return _save(fig, path)
 
 

@@ -16,7 +16,6 @@ from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import pandas as pd
 from rich.console import Console
 from rich.table import Table
@@ -108,11 +107,12 @@ def analyze(paths: list[str | Path], out_dir: Path | None = None) -> tuple[pd.Da
     rows: list[dict[str, Any]] = []
     refused = 0
     for file in files:
+        name = session_name(file)
         try:
             frames = load_session(file)
             metrics = trial_metrics(frames)
         except SessionLogError as exc:
-            rows.append({"session": session_name(file), "file": str(file), "error": str(exc)})
+            rows.append({"session": name, "file": str(file), "error": str(exc)})
             refused += 1
             continue
         except (KeyError, ValueError, TypeError, AttributeError, IndexError) as exc:
@@ -120,16 +120,16 @@ def analyze(paths: list[str | Path], out_dir: Path | None = None) -> tuple[pd.Da
             # log, a hand-edited one): one bad file must not stop a study's worth of analysis.
             rows.append(
                 {
-                    "session": session_name(file),
+                    "session": name,
                     "file": str(file),
                     "error": f"{file}: read, but its metrics cannot be computed ({type(exc).__name__}: {exc}); "
                     "was it written by another version of harps?",
                 }
             )
             continue
-        rows.append({**metrics, "session": session_name(file), "error": None})
+        rows.append({**metrics, "session": name, "error": None})
         if out is not None:
-            _plot(frames, out, _unique_stem(session_name(file).replace("/", "-"), used), maps)
+            _plot(frames, out, _unique_stem(name.replace("/", "-"), used), maps)
     table = typed_table(pd.DataFrame(rows, columns=list(TABLE_COLUMNS)))
     if out is not None:
         table.to_csv(out / TABLE_FILE, index=False)
@@ -156,13 +156,7 @@ def _plot_times(table: pd.DataFrame, path: Path) -> None:
     if not len(good):
         return
     groups = good["session"].str.rpartition("/")[0].replace("", "all trials")
-    curves = {}
-    for group in dict.fromkeys(groups):
-        rows = good[groups == group]
-        captured = rows["captured"].astype(bool).to_numpy()
-        ends = np.where(captured, rows["time_to_capture_s"].to_numpy(float), rows["duration_s"].to_numpy(float))
-        curves[str(group)] = (ends, captured)
-    plot_capture_times(curves, path, "harps analyze: time to capture")
+    plot_capture_times(good, groups, path, "harps analyze: time to capture")
 
 
 def _plot(frames: dict[str, pd.DataFrame], out: Path, stem: str, maps: dict[str, Any]) -> None:

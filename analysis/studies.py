@@ -278,13 +278,7 @@ def _curve(study: Study, arms: pd.DataFrame, path: Path) -> None:
 
 def _times(study: Study, trials: pd.DataFrame, path: Path) -> None:
     """Kaplan-Meier curves of the times to capture, one per arm (:func:`~harps.analysis.plots.plot_capture_times`)."""
-    curves = {}
-    for arm in study.arms:
-        own = trials[trials["arm"] == arm.name]
-        captured = own["captured"].astype(bool).to_numpy()
-        ends = np.where(captured, own["time_to_capture_s"].to_numpy(float), own["duration_s"].to_numpy(float))
-        curves[arm.name] = (ends, captured)
-    plot_capture_times(curves, path, f"harps study {study.name}: time to capture")
+    plot_capture_times(trials, trials["arm"], path, f"harps study {study.name}: time to capture")
 
 
 # -- the report --------------------------------------------------------------------------------
