@@ -5,7 +5,6 @@ no traceback, before it starts its work; a log cut by a full disk mid-trial stay
 from __future__ import annotations
 
 import errno
-import os
 from pathlib import Path
 
 import pytest
@@ -21,15 +20,14 @@ READ_ONLY = Path("/sys/harps-test")
 
 
 def _read_only_available() -> bool:
-    return Path("/sys").is_dir() and not os.access("/sys", os.W_OK | os.X_OK) or _sys_refuses()
-
-
-def _sys_refuses() -> bool:
+    """Whether /sys exists and refuses a new folder with "permission denied", as it does to root."""
     try:
         (Path("/sys") / "harps-probe").mkdir()
-    except OSError:
+    except PermissionError:
         return True
-    return False  # pragma: no cover - a writable /sys: the read-only case is skipped
+    except OSError:  # no /sys at all, or another refusal: the read-only case is skipped
+        return False
+    return False  # pragma: no cover - a writable /sys
 
 
 def _places(tmp_path: Path) -> dict[str, tuple[Path, str]]:
@@ -50,6 +48,15 @@ def _places(tmp_path: Path) -> dict[str, tuple[Path, str]]:
     return places
 
 
+def _place(tmp_path: Path, fault: str) -> tuple[Path, str]:
+    """The output path showing ``fault`` and the words its message must contain; skips the
+    read-only case where this system has no read-only location."""
+    places = _places(tmp_path)
+    if fault not in places:
+        pytest.skip("no read-only location on this system")
+    return places[fault]
+
+
 def _one_line(err: str, path: Path, words: str) -> None:
     """One error line, naming the path; a full disk found at the first write may follow the
     command's own progress line ("compiling kernels ..."), which is not an error."""
@@ -60,20 +67,14 @@ def _one_line(err: str, path: Path, words: str) -> None:
 
 @pytest.mark.parametrize("fault", ["under a file", "a folder", "a full disk", "read-only"])
 def test_sim_refuses_an_output_it_cannot_write(tmp_path: Path, capsys, fault: str) -> None:
-    places = _places(tmp_path)
-    if fault not in places:
-        pytest.skip("no read-only location on this system")
-    out, words = places[fault]
+    out, words = _place(tmp_path, fault)
     assert main(["sim", *QUICK, "--human", "none", "--out", str(out)]) == EXIT_USAGE
     _one_line(capsys.readouterr().err, out, words)
 
 
 @pytest.mark.parametrize("fault", ["under a file", "read-only"])
 def test_study_tui_and_script_refuse_an_output_folder_they_cannot_write(tmp_path: Path, capsys, fault: str) -> None:
-    places = _places(tmp_path)
-    if fault not in places:
-        pytest.skip("no read-only location on this system")
-    out, words = places[fault]
+    out, words = _place(tmp_path, fault)
     folder = out.parent
     assert main(["study", "human", "--trials", "1", *QUICK, "--workers", "1", "--out", str(folder)]) == EXIT_USAGE
     _one_line(capsys.readouterr().err, folder, words)
@@ -86,10 +87,7 @@ def test_study_tui_and_script_refuse_an_output_folder_they_cannot_write(tmp_path
 
 @pytest.mark.parametrize("fault", ["under a file", "read-only"])
 def test_analyze_refuses_an_output_folder_it_cannot_write(tmp_path: Path, capsys, fault: str) -> None:
-    places = _places(tmp_path)
-    if fault not in places:
-        pytest.skip("no read-only location on this system")
-    out, _ = places[fault]
+    out, _ = _place(tmp_path, fault)
     log = write_trial(tmp_path / "logs" / "trial.mcap")
     assert main(["analyze", str(log), "--out", str(out.parent / "analysis")]) == EXIT_USAGE
     err = capsys.readouterr().err
