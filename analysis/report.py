@@ -8,7 +8,6 @@ without ``--out`` the table is only printed.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import re
 import sys
@@ -17,7 +16,6 @@ from pathlib import Path
 from typing import Any
 
 import pandas as pd
-from rich.console import Console
 from rich.table import Table
 from rich.text import Text
 
@@ -26,6 +24,7 @@ from harps.analysis.modes import CONTROL, mode_table, wants_mode_table
 from harps.analysis.session_log import SessionLogError, load_session
 from harps.core.errors import HarpsError
 from harps.core.printable import visible
+from harps.output import print_json, report_console
 
 EXIT_OK, EXIT_FAILURE, EXIT_USAGE = 0, 1, 2
 TABLE_FILE = "trials.csv"
@@ -301,9 +300,7 @@ def run_analyze(args: argparse.Namespace) -> int:
     except AnalyzeInputError as exc:
         err.write(f"harps analyze: {visible(str(exc), lines=True)}\n")
         return EXIT_USAGE
-    console = Console()
-    if not console.is_terminal:  # piped or captured: rich would assume 80 columns and wrap every cell
-        console = Console(width=max(console.width, 132))
+    console = report_console(args.json)
     console.print(_render(table, stats))
     modes = mode_table(table) if wants_mode_table(table) else None
     if modes is not None:
@@ -324,8 +321,7 @@ def run_analyze(args: argparse.Namespace) -> int:
             "modes": None if modes is None else rows_as_json(modes),
             "out": str(args.out) if args.out else None,
         }
-        sys.stdout.write(json.dumps(line) + "\n")
-        sys.stdout.flush()
+        print_json(line)
     if stats["refused"]:
         return EXIT_USAGE
     return EXIT_FAILURE if stats["errors"] else EXIT_OK

@@ -1,7 +1,8 @@
 """The ``harps`` command line: the subcommands, their options and their exit codes.
 
 Exit codes: 0 success, 2 bad input (a message on stderr says what was wrong and what to do),
-1 a failure of the run itself. ``--json`` prints one JSON object as the last stdout line.
+1 a failure of the run itself. With ``--json`` stdout is one JSON object on one line, and the
+tables go to stderr.
 """
 
 from __future__ import annotations
@@ -9,7 +10,6 @@ from __future__ import annotations
 import argparse
 import errno
 import importlib.metadata
-import json
 import math
 import sys
 from collections.abc import Callable, Sequence
@@ -23,6 +23,7 @@ from harps.commands import MAX_SPEED
 from harps.core.domain.scenario import ASSUMED_HIGH, ASSUMED_LOW
 from harps.core.errors import HarpsError
 from harps.core.printable import visible
+from harps.output import print_json, report_console
 
 EXIT_OK, EXIT_FAILURE, EXIT_USAGE = 0, 1, 2
 
@@ -239,11 +240,6 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _print_json(obj: dict) -> None:
-    sys.stdout.write(json.dumps(obj) + "\n")
-    sys.stdout.flush()
-
-
 def run_bench_command(args: argparse.Namespace) -> int:
     """``harps bench``: play episodes, print the figures."""
     from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
@@ -272,7 +268,7 @@ def run_bench_command(args: argparse.Namespace) -> int:
         err.print("compiling kernels (cached after the first run)...", style="dim")
         task = progress.add_task("episodes", total=settings.episodes)
         result = run_bench(settings, progress=lambda done, total: progress.update(task, completed=done))
-    out = Console()
+    out = report_console(args.json)
     table = Table(title=f"harps bench --problem {args.problem}", show_header=False)
     sem = "n/a" if result.return_sem is None else f"{result.return_sem:.2f}"
     rows = [
@@ -290,7 +286,7 @@ def run_bench_command(args: argparse.Namespace) -> int:
         table.add_row(key, value)
     out.print(table)
     if args.json:
-        _print_json(result.to_json())
+        print_json(result.to_json())
     return EXIT_OK
 
 
@@ -330,9 +326,9 @@ def _print_summary(title: str, summary: dict, as_json: bool) -> None:
     ]
     for key, value in rows:
         table.add_row(key, Text(visible(value)))
-    Console().print(table)
+    report_console(as_json).print(table)
     if as_json:
-        _print_json(summary)
+        print_json(summary)
 
 
 def run_study_command(args: argparse.Namespace) -> int:

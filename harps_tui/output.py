@@ -1,10 +1,33 @@
-"""Checking an output path before a command starts its work, so a folder it cannot write to is
-refused in one line at once, not after a trial or a study has run (see ``harps.cli.os_problem``)."""
+"""Where a command's output goes: its output paths checked before the work starts, so a folder it
+cannot write to is refused in one line at once, not after a trial or a study has run (see
+``harps.cli.os_problem``); and the console its human-readable report is printed on."""
 
 from __future__ import annotations
 
+import json
+import sys
 import tempfile
 from pathlib import Path
+
+from rich.console import Console
+
+REPORT_MIN_WIDTH = 132
+"""Columns a report is laid out in when it is piped or captured (rich would assume 80 and wrap every cell)."""
+
+
+def report_console(as_json: bool) -> Console:
+    """The console for a command's tables and lines: stdout, or stderr with ``--json``, which keeps
+    stdout to the one JSON object a script reads."""
+    console = Console(stderr=as_json)
+    if not console.is_terminal:
+        console = Console(stderr=as_json, width=max(console.width, REPORT_MIN_WIDTH))
+    return console
+
+
+def print_json(obj: object) -> None:
+    """Write ``obj`` to stdout as one JSON line (the only stdout a ``--json`` run writes)."""
+    sys.stdout.write(json.dumps(obj) + "\n")
+    sys.stdout.flush()
 
 
 def prepare_output_folder(folder: Path) -> None:

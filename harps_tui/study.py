@@ -11,7 +11,6 @@ the same ``OUT/NAME`` is refused while the first is running.
 from __future__ import annotations
 
 import argparse
-import json
 import time
 from pathlib import Path
 
@@ -39,6 +38,7 @@ from harps.core.studies.runner import (
     study_lock,
     study_tasks,
 )
+from harps.output import print_json, report_console
 
 DEFAULT_OUT = Path("logs") / "studies"
 
@@ -140,7 +140,7 @@ def _run_locked(args: argparse.Namespace, study: Study, trials: int, where: Path
             "-" if arm["ttc_mean_s"] is None else f"{arm['ttc_mean_s']:.0f} s",
             "-" if arm["paper_rate"] is None else f"{arm['paper_rate']:.2f}",
         )
-    out_console = Console()
+    out_console = report_console(args.json)
     out_console.print(table)
     for c in report["comparisons"]:
         out_console.print(
@@ -186,5 +186,5 @@ def _run_locked(args: argparse.Namespace, study: Study, trials: int, where: Path
             )
         )
     if args.json:
-        print(json.dumps(report))
+        print_json(report)
     return 1 if failures else 0

@@ -76,9 +76,9 @@ def test_sessions_group_by_mode_with_the_papers_figures(folder: Path) -> None:
 
 def test_analyze_prints_the_mode_table_and_writes_modes_csv(folder: Path, tmp_path: Path, capsys) -> None:
     assert main(["analyze", str(folder), "--out", str(tmp_path / "out"), "--json"]) == 0
-    out = capsys.readouterr().out
-    assert "by mode (the paper's Table III)" in out and "workload (RTLX)" in out
-    line = json.loads(out.strip().splitlines()[-1])
+    printed = capsys.readouterr()
+    assert "by mode (the paper's Table III)" in printed.err and "workload (RTLX)" in printed.err
+    line = json.loads(printed.out)
     assert [row["mode"] for row in line["modes"]] == ["active", "both", "robot"]
     written = pd.read_csv(tmp_path / "out" / "modes.csv")
     assert list(written["mode"]) == ["active", "both", "robot"]

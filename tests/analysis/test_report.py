@@ -108,14 +108,13 @@ def test_run_analyze_exit_2_for_an_out_that_is_a_file(logs: Path, capsys: pytest
     assert "is a file" in capsys.readouterr().err
 
 
-def test_run_analyze_json_last_line_and_exit_2_for_a_file_that_is_not_a_session_log(
+def test_run_analyze_json_alone_on_stdout_and_exit_2_for_a_file_that_is_not_a_session_log(
     logs: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     out = tmp_path / "out"
     assert run_analyze(_args(logs, out=out, json_line=True)) == 2  # the rest is still analysed and printed
     captured = capsys.readouterr()
-    lines = captured.out.strip().splitlines()
-    result = json.loads(lines[-1])
+    result = json.loads(captured.out)  # stdout is the one JSON object, the table is on stderr
     assert set(result) == {"trials", "summary", "modes", "out"} and result["out"] == str(out)
     assert result["modes"] is None  # one mode of headless trials: no mode table
     trials = {row["session"]: row for row in result["trials"]}
@@ -125,7 +124,7 @@ def test_run_analyze_json_last_line_and_exit_2_for_a_file_that_is_not_a_session_
     assert "not an MCAP file" in trials["c-broken"]["error"]
     assert result["summary"]["n"] == 2 and result["summary"]["errors"] == 1
     assert "c-broken.mcap" in captured.err  # the unreadable file is reported
-    table_text = "\n".join(lines[:-1])
+    table_text = captured.err
     assert "a-trial" in table_text and "captured at 42 s" in table_text and "[cut]" in table_text
 
 
@@ -189,10 +188,10 @@ def test_harps_analyze_prints_hostile_log_text_as_text(tmp_path: Path) -> None:
     )
     assert run.returncode == 0, run.stderr.decode()
     assert injected(run.stdout + run.stderr) == []
-    text = run.stdout.decode()
+    text = run.stderr.decode()  # --json: the table on stderr, stdout the one JSON object
     assert f"odd{SHOWN}" in text and f"both{SHOWN}" in text and "[bold]B[_]" in text
     assert f"wrote {out / 'trials.csv'} and the plots" in text
-    assert json.loads(text.splitlines()[-1])["out"] == str(out)
+    assert json.loads(run.stdout)["out"] == str(out)
     assert (out / "trials.csv").exists() and _is_png(out / f"odd{FILE_TEXT}-trajectory.png")
 
 

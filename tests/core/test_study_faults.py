@@ -109,7 +109,7 @@ def test_a_second_study_on_the_same_folder_is_refused_and_leaves_the_first_intac
     rows = (folder / "trials.csv").read_text().splitlines()
     assert len(rows) == 11
     assert main([*argv, "--json"]) == 0  # the first run's trials are all there: nothing to re-run
-    report = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    report = json.loads(capsys.readouterr().out)
     assert report["ran"] == 0 and report["resumed"] == 10
     assert (folder / "trials.csv").read_text().splitlines() == rows
 

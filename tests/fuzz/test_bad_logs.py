@@ -147,6 +147,6 @@ def test_analyze_reports_a_damaged_log_as_damaged(tmp_path: Path, capsys) -> Non
     damaged.write_bytes(bytes(data))
     main(["analyze", str(damaged), "--json"])
     captured = capsys.readouterr()
-    row = json.loads(captured.out.strip().splitlines()[-1])["trials"][0]
+    row = json.loads(captured.out)["trials"][0]
     assert row["damaged"] is True and row["cut"] is True
     assert "damaged" in captured.err and str(damaged) in captured.err

@@ -97,7 +97,7 @@ def test_bad_input_gets_a_message_and_exit_2(argv, fragment, capsys) -> None:
 def test_bench_harps_gives_the_same_keys(capsys) -> None:
     argv = ["bench", "--problem", "harps", "--sims", "50", "--episodes", "1", "--particles", "500", "--json"]
     assert main(argv) == 0
-    result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    result = json.loads(capsys.readouterr().out)
     assert set(result) >= BENCH_KEYS and result["problem"] == "harps" and result["episodes"] == 1
     # every decision gets at least its budget: a plan made now, or a forecast of 50 per likely branch
     assert result["decisions"] >= 1 and result["simulations"] >= 50 * result["decisions"]

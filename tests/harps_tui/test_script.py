@@ -78,7 +78,7 @@ def test_the_example_script_runs_the_console_and_repeats_exactly(tmp_path: Path,
     runs = []
     for name in ("a.mcap", "b.mcap"):
         assert main(["script", str(EXAMPLE), "--out", str(tmp_path / name), "--json"]) == 0
-        runs.append(json.loads(capsys.readouterr().out.strip().splitlines()[-1]))
+        runs.append(json.loads(capsys.readouterr().out))
     assert {k: v for k, v in runs[0].items() if k != "file"} == {k: v for k, v in runs[1].items() if k != "file"}
     summary = runs[0]
     assert summary["human"] == "operator" and summary["survey"] is True and summary["seed"] == 3
@@ -97,7 +97,7 @@ def test_a_script_drives_the_quit_confirmation(tmp_path: Path, capsys) -> None:
     script = tmp_path / "quit.harps"
     script.write_text("seed 3\nwait 4\nkeys ctrl+q n\nwait 3\nkeys ctrl+c y\n")
     assert main(["script", str(script), "--out", str(tmp_path / "q.mcap"), "--json"]) == 0
-    summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    summary = json.loads(capsys.readouterr().out)
     assert summary["reason"] == "stopped"
     end = load_session(tmp_path / "q.mcap")["harps/trial/end"]
     assert end["reason"].tolist() == ["stopped"] and 7.0 <= float(end.index[0]) < 8.0  # the "n" kept it flying
@@ -109,7 +109,7 @@ def test_a_script_draws_a_sketch_with_mouse_clicks(tmp_path: Path, capsys) -> No
         "seed 3\nclick 905 690\nkeys space\nclick 962 690\nclick 965 722\nclick 910 735\ntype done Pond\nwait 2\n"
     )
     assert main(["script", str(script), "--out", str(tmp_path / "m.mcap"), "--json"]) == 0
-    summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    summary = json.loads(capsys.readouterr().out)
     assert summary["sketches"] == 1
     sketch = load_session(tmp_path / "m.mcap")["harps/sketch"]
     points = sketch["points"].iloc[0]

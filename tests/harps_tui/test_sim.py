@@ -21,7 +21,7 @@ QUICK = ["--sims", "100", "--particles", "1000"]
 
 
 def last_json(text: str) -> dict:
-    return json.loads(text.strip().splitlines()[-1])
+    return json.loads(text)  # --json: stdout is the one JSON object, nothing else
 
 
 def test_sim_prints_the_same_summary_twice_and_logs_it(tmp_path: Path, capsys) -> None:
@@ -136,6 +136,6 @@ def test_markup_in_the_log_path_is_shown_as_typed(tmp_path: Path, capsys, monkey
     monkeypatch.setenv("COLUMNS", "400")  # the table keeps the path on one line
     out = tmp_path / "x[/]" / "t[bold].mcap"
     assert main(["sim", "--seed", "1", *QUICK, "--human", "none", "--out", str(out), "--json"]) == 0
-    printed = capsys.readouterr().out
-    assert last_json(printed)["file"] == str(out) and out.exists()
-    assert str(out) in printed.splitlines()[-3]  # the table's log row, as typed
+    printed = capsys.readouterr()
+    assert last_json(printed.out)["file"] == str(out) and out.exists()
+    assert str(out) in printed.err.splitlines()[-2]  # the table's log row, as typed, on stderr beside --json

@@ -14,7 +14,7 @@ QUICK = ["--trials", "2", "--sims", "30", "--particles", "300", "--workers", "1"
 
 
 def last_json(text: str) -> dict:
-    return json.loads(text.strip().splitlines()[-1])
+    return json.loads(text)  # --json: stdout is the one JSON object, nothing else
 
 
 @pytest.mark.parametrize("name", ["human", "sketch-rate"])
@@ -88,7 +88,7 @@ def test_a_control_that_always_or_never_captured_gives_no_nan(tmp_path: Path, ca
 
     quick = ["--trials", "1", "--sims", "30", "--particles", "300", "--workers", "1", "--out", str(tmp_path)]
     assert main(["study", "human", *quick, "--json"]) == 0
-    report = json.loads(capsys.readouterr().out.strip().splitlines()[-1], parse_constant=strict)
+    report = json.loads(capsys.readouterr().out, parse_constant=strict)
     assert all(c["p_binomial"] is None for c in report["comparisons"])
     assert main(["study", "human", *quick]) == 0
     out = " ".join(capsys.readouterr().out.split())  # the table wraps at the terminal's width
@@ -106,4 +106,4 @@ def test_markup_in_the_output_folder_is_shown_as_typed(tmp_path: Path, capsys, m
     where = out / "human"
     assert last_json(captured.out)["out"] == str(where) and (where / "report.md").exists()
     assert f"(0 already done) into {where}" in captured.err
-    assert f"report: {where / 'report.md'}" in captured.out
+    assert f"report: {where / 'report.md'}" in captured.err  # --json: the lines on stderr
