@@ -4,11 +4,11 @@
 - :mod:`harps.analysis.accuracy`: the paper's softmax and compass accuracies of the operator's observations;
 - :mod:`harps.analysis.metrics`: :func:`trial_metrics`, :func:`metrics_table`, :func:`summary`;
 - :mod:`harps.analysis.plots`: trajectory and belief-spread PNGs (matplotlib, no GUI);
-- :mod:`harps.analysis.report`: :func:`analyze` over files and folders, and ``run_analyze`` for the CLI.
+- :mod:`harps.analysis.report`: :func:`analyze` over files and folders, and the tables ``harps analyze`` prints.
 """
 
 from harps.analysis.metrics import metrics_table, summary, trial_metrics
-from harps.analysis.report import analyze, run_analyze
+from harps.analysis.report import analyze
 from harps.analysis.session_log import SessionLogError, load_session
 
-__all__ = ["SessionLogError", "analyze", "load_session", "metrics_table", "run_analyze", "summary", "trial_metrics"]
+__all__ = ["SessionLogError", "analyze", "load_session", "metrics_table", "summary", "trial_metrics"]

@@ -1,4 +1,5 @@
-"""``harps analyze``: session logs (files or folders) to a metrics table, ``trials.csv`` and per-trial plots.
+"""Session logs (files or folders) to a metrics table, ``trials.csv`` and per-trial plots, and the
+tables ``harps analyze`` prints (the command itself is ``harps.analyze``).
 
 Output goes where ``--out`` says and nowhere else: writing next to the inputs by default would
 litter the log folders a study or a console session fills (and fail on read-only copies), so
@@ -7,10 +8,8 @@ without ``--out`` the table is only printed.
 
 from __future__ import annotations
 
-import argparse
 import math
 import re
-import sys
 from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
@@ -24,9 +23,7 @@ from harps.analysis.modes import CONTROL, mode_table, wants_mode_table
 from harps.analysis.session_log import SessionLogError, load_session
 from harps.core.errors import HarpsError
 from harps.core.printable import visible
-from harps.output import print_json, report_console
 
-EXIT_OK, EXIT_FAILURE, EXIT_USAGE = 0, 1, 2
 TABLE_FILE = "trials.csv"
 TIMES_FILE = "times.png"
 """Kaplan-Meier curves of the times to capture, beside ``trials.csv``."""
@@ -169,7 +166,7 @@ def _plot(frames: dict[str, pd.DataFrame], out: Path, stem: str, maps: dict[str,
     plot_belief_spread(frames, out / f"{stem}-belief.png")
 
 
-def _plain(value: Any) -> Any:
+def plain(value: Any) -> Any:
     """A table value as JSON: NaN and <NA> as null, numpy scalars as Python numbers."""
     if value is None or value is pd.NA:
         return None
@@ -182,12 +179,12 @@ def _plain(value: Any) -> Any:
 
 def rows_as_json(table: pd.DataFrame) -> list[dict[str, Any]]:
     """The table's rows as JSON-ready dicts (NaN -> None)."""
-    return [{k: _plain(v) for k, v in row.items()} for row in table.to_dict(orient="records")]
+    return [{k: plain(v) for k, v in row.items()} for row in table.to_dict(orient="records")]
 
 
 def _number(value: Any, digits: int = 2) -> str:
     """A cell: "-" for a missing value, floats to ``digits`` places, anything else as text."""
-    value = _plain(value)
+    value = plain(value)
     if value is None:
         return "-"
     return f"{value:.{digits}f}" if isinstance(value, float) else str(value)
@@ -198,7 +195,7 @@ def _cell(value: Any) -> Text:
     return Text(visible(str(value)))
 
 
-def _render(table: pd.DataFrame, stats: dict[str, Any]) -> Table:
+def render_table(table: pd.DataFrame, stats: dict[str, Any]) -> Table:
     """The rich table: one row per trial, cut trials in yellow with [cut], unreadable files in red."""
     view = Table(title="harps analyze", title_style="bold")
     for name, justify in (
@@ -220,10 +217,10 @@ def _render(table: pd.DataFrame, stats: dict[str, Any]) -> Table:
         # console sessions differ only in their time stamps, at the name's end.
         view.add_column(name, justify=justify, overflow="fold" if name == "session" else "ellipsis")  # type: ignore[arg-type]
     for row in table.to_dict(orient="records"):
-        if _plain(row["error"]) is not None:
+        if plain(row["error"]) is not None:
             view.add_row(_cell(row["session"]), Text("unreadable (see below)"), style="red")
             continue
-        ok = {True: "yes", False: "NO"}.get(_plain(row["consistent"]), "-")
+        ok = {True: "yes", False: "NO"}.get(plain(row["consistent"]), "-")
         cells = [
             str(row["session"]),
             outcome(row),
@@ -250,7 +247,7 @@ def _render(table: pd.DataFrame, stats: dict[str, Any]) -> Table:
 
 
 def _pm(mean: Any, spread: Any, digits: int) -> str:
-    mean, spread = _plain(mean), _plain(spread)
+    mean, spread = plain(mean), plain(spread)
     if mean is None:
         return "N/A"
     return f"{mean:.{digits}f}" + ("" if spread is None else f" ± {spread:.{digits}f}")
@@ -259,11 +256,11 @@ def _pm(mean: Any, spread: Any, digits: int) -> str:
 def _p(value: Any, mode: str) -> str:
     if mode == CONTROL:
         return "control"
-    value = _plain(value)
+    value = plain(value)
     return "-" if value is None else (f"{value:.2g}" if value >= 1e-4 else f"{value:.1e}")
 
 
-def _render_modes(modes: pd.DataFrame) -> Table:
+def render_modes(modes: pd.DataFrame) -> Table:
     """The paper's Table III: one column per mode."""
     view = Table(title="by mode (the paper's Table III)", title_style="bold")
     view.add_column("", justify="left")
@@ -284,44 +281,3 @@ def _render_modes(modes: pd.DataFrame) -> Table:
     for name, cells in lines:
         view.add_row(Text(name), *(_cell(c) for c in cells))
     return view
-
-
-def run_analyze(args: argparse.Namespace) -> int:
-    """``harps analyze FILES_OR_DIRS [--out DIR] [--json]``: print the table (and the JSON line), write the files.
-
-    Exit code 2 for a usage mistake (no such path, no logs found, a bad ``--out``) or a file that is
-    not a session log HARPS wrote (foreign, ill-typed, empty: refused in one line; the rest are
-    still analysed and printed), 1 when a log was read but its metrics could not be computed,
-    else 0.
-    """
-    err = sys.stderr
-    try:
-        table, stats = analyze(list(args.paths), Path(args.out) if args.out else None)
-    except AnalyzeInputError as exc:
-        err.write(f"harps analyze: {visible(str(exc), lines=True)}\n")
-        return EXIT_USAGE
-    console = report_console(args.json)
-    console.print(_render(table, stats))
-    modes = mode_table(table) if wants_mode_table(table) else None
-    if modes is not None:
-        console.print(_render_modes(modes))
-    for message in table["error"].dropna():
-        err.write(f"harps analyze: {visible(str(message), lines=True)}\n")
-    for file in table.loc[table["damaged"].fillna(False).astype(bool), "file"]:
-        err.write(
-            f"harps analyze: {visible(str(file))}: damaged (a CRC check failed or a message was garbled);"
-            " its metrics cover what could be read\n"
-        )
-    if args.out:  # the folder's name is data: "[/]" in it is text, not markup
-        console.print(Text(visible(f"wrote {Path(args.out) / TABLE_FILE} and the plots"), style="dim"))
-    if args.json:
-        line = {
-            "trials": rows_as_json(table),
-            "summary": {k: _plain(v) for k, v in stats.items()},
-            "modes": None if modes is None else rows_as_json(modes),
-            "out": str(args.out) if args.out else None,
-        }
-        print_json(line)
-    if stats["refused"]:
-        return EXIT_USAGE
-    return EXIT_FAILURE if stats["errors"] else EXIT_OK

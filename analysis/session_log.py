@@ -215,6 +215,7 @@ def _scan(handle: BinaryIO) -> _Scan:
     scan = _Scan()
     decoders: dict[int, tuple[str, Callable[[Message], dict[str, Any]]]] = {}  # channel id -> (topic, decoder)
     records = _records(handle)
+    read_to = 0  # where the last whole record ends
     while True:
         try:
             record = next(records)
@@ -224,7 +225,11 @@ def _scan(handle: BinaryIO) -> _Scan:
             # The generator is finished after raising: everything read up to here is kept.
             where = handle.tell()
             if isinstance(exc, (EndOfFile, struct.error)):
-                scan.error = f"the file ends inside a record at byte {where}"
+                scan.error = (
+                    f"the file ends after its last whole record, at byte {where}"
+                    if where == read_to
+                    else f"the file ends inside a record at byte {where}"
+                )
             elif isinstance(exc, CRCValidationError):
                 scan.damaged = True
                 scan.error = f"damaged: a record before byte {where} fails its CRC check; nothing after it is read"
@@ -232,6 +237,7 @@ def _scan(handle: BinaryIO) -> _Scan:
                 scan.damaged = True
                 scan.error = f"damaged record before byte {where} ({type(exc).__name__}: {exc})"
             break
+        read_to = handle.tell()
         if isinstance(record, Message):
             scan.messages += 1
             entry = decoders.get(record.channel_id)

@@ -28,6 +28,7 @@ from harps.analysis.statistics import (
     mann_whitney,
     wilson_interval,
 )
+from harps.core.provenance import describe_software, software_versions
 from harps.core.studies.catalogue import Study
 
 TRIAL_COLUMNS = (
@@ -306,6 +307,7 @@ def _p(p: float) -> str:
 def write_report(study: Study, results: list[dict[str, Any]], out_dir: Path, command: str) -> dict[str, Any]:
     """Write ``trials.csv``, ``arms.csv``, the PNGs and ``report.md`` into ``out_dir``; return the figures as JSON."""
     out_dir.mkdir(parents=True, exist_ok=True)
+    software = software_versions()
     trials = trials_table(results)
     arms = arm_table(study, trials)
     tests = comparisons(study, trials)
@@ -325,6 +327,8 @@ def write_report(study: Study, results: list[dict[str, Any]], out_dir: Path, com
         study.description,
         "",
         f"Command: `{command}`",
+        "",
+        f"Software: {describe_software(software)}",
         "",
         "| arm | trials | captured | capture rate | 95% interval | mean TTC (s) | median TTC (s) | paper |",
         "|---|---|---|---|---|---|---|---|",
@@ -410,5 +414,6 @@ def write_report(study: Study, results: list[dict[str, Any]], out_dir: Path, com
         "trend": None
         if trend_result is None
         else {"over": trend_result[0], "z": trend_result[1], "p": trend_result[2]},
+        "software": software,
         "report": str(out_dir / "report.md"),
     }

@@ -33,7 +33,8 @@ from harps.core.mission.events import (
     TrialStarted,
     Truth,
 )
-from harps.core.mission.recording import Recorder, versions
+from harps.core.mission.recording import Recorder
+from harps.core.provenance import software_versions
 
 SKETCHES = {"Pond": (920.0, 720.0), "Woods": (160.0, 410.0), "Lake": (280.0, 400.0)}
 """Square sketches near the default scenario's landmarks of those names (centre x, y)."""
@@ -56,7 +57,7 @@ def write_log(path: Path, seconds: int, decision_every: int, grid: int, seed: in
         "human": "sim",
         "planner": "predictive",
         "config": {"simulations": 1000, "grid_cells": grid},
-        "versions": versions(),
+        "versions": software_versions(),
         "start_ns": str(START_NS),
     }
     decisions = questions = answers = statements = 0

@@ -43,11 +43,11 @@ def kernel_cache_dir(package: Path, environ: dict[str, str], home: Path, temp: P
         return folder, notice
     return (
         None,
-        "harps: no folder to cache compiled kernels in is writable; numba will refuse to compile cached kernels",
+        "harps: no folder to cache compiled kernels in is writable; they are compiled in every process (slower start)",
     )
 
 
-def _use_kernel_cache() -> None:
+def _use_kernel_cache() -> bool:
     temp = Path(tempfile.gettempdir())
     try:
         home = Path.home()
@@ -58,6 +58,10 @@ def _use_kernel_cache() -> None:
         os.environ["NUMBA_CACHE_DIR"] = str(folder)  # numba reads it when it is first imported
     if notice:
         sys.stderr.write(notice + "\n")
+    return folder is not None or not notice
 
 
-_use_kernel_cache()
+CACHE_KERNELS: bool = _use_kernel_cache()
+"""Whether the compiled kernels are cached on disk (every ``njit`` in the core passes it as
+``cache``): False only when no folder is writable, where numba would refuse to compile a
+kernel declared cached."""

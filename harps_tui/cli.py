@@ -354,7 +354,7 @@ def run_replay_command(args: argparse.Namespace) -> int:
 
 def run_analyze_command(args: argparse.Namespace) -> int:
     """``harps analyze``: metrics and plots from session logs."""
-    from harps.analysis.report import run_analyze
+    from harps.analyze import run_analyze
 
     return run_analyze(args)
 

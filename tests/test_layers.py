@@ -19,11 +19,16 @@ FOLDERS = {"core": "harps.core", "analysis": "harps.analysis", "harps_tui": "har
 AGENT_MODEL = ("model", "target_filter", "questions", "predictive")
 """The robot's own model and belief in harps.core.domain: the simulated truth must not read them."""
 
+ROOT_EXPORTS = ("harps.core.CACHE_KERNELS",)
+"""What the core package itself exports to every layer: whether kernels are cached (decided in its
+``__init__`` before numba is first imported)."""
+
 LAYERS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
     # layer: (harps modules it may import, third-party packages it may import)
     "harps.core": ((), ()),  # the package itself: its __init__ imports nothing
     "harps.core.errors": ((), ()),
     "harps.core.printable": ((), ()),
+    "harps.core.provenance": ((), ()),
     "harps.core.pomdp": (("harps.core.errors", "harps.core.pomdp"), ("numpy", "numba")),
     "harps.core.domain": (
         ("harps.core.errors", "harps.core.pomdp", "harps.core.domain"),
@@ -34,7 +39,14 @@ LAYERS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
         ("numpy", "numba"),
     ),
     "harps.core.mission": (
-        ("harps.core.errors", "harps.core.pomdp", "harps.core.domain", "harps.core.sim", "harps.core.mission"),
+        (
+            "harps.core.errors",
+            "harps.core.provenance",
+            "harps.core.pomdp",
+            "harps.core.domain",
+            "harps.core.sim",
+            "harps.core.mission",
+        ),
         ("numpy", "numba", "mcap"),
     ),
     "harps.core.studies": (("harps.core",), ("numpy", "numba", "distributed")),
@@ -121,7 +133,7 @@ def violations(module: str, imports: list[str]) -> list[str]:
         if top != "harps":
             if top not in packages_allowed:
                 found.append(f"{module} ({layer}) imports the package {top}")
-        elif not _within(name, harps_allowed):
+        elif not _within(name, harps_allowed + ROOT_EXPORTS):
             found.append(f"{module} ({layer}) imports {name}")
         elif layer == "harps.core.sim" and _within(name, tuple(f"harps.core.domain.{m}" for m in AGENT_MODEL)):
             found.append(f"{module}: the simulated truth imports the robot's model ({name})")
@@ -140,7 +152,17 @@ def test_the_rules_see_every_layer_and_no_source_is_left_out() -> None:
     layers = {_layer(_module_name(p)) for p in SOURCES}
     assert layers == set(LAYERS)
     subfolders = {p.relative_to(ROOT / "core").parts[0] for p in (ROOT / "core").rglob("*.py")}
-    assert subfolders == {"__init__.py", "errors.py", "printable.py", "pomdp", "domain", "sim", "mission", "studies"}
+    assert subfolders == {
+        "__init__.py",
+        "errors.py",
+        "printable.py",
+        "provenance.py",
+        "pomdp",
+        "domain",
+        "sim",
+        "mission",
+        "studies",
+    }
 
 
 @pytest.mark.parametrize(

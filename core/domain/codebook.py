@@ -17,6 +17,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from harps.core import CACHE_KERNELS
 from harps.core.domain.dynamics import MODE, ROAD, TARGET_X, TARGET_Y
 from harps.core.domain.geometry import convex_hull, reduce_hull, signed_area
 from harps.core.domain.scenario import Area, Camera, SketchConfig
@@ -255,7 +256,7 @@ class SemanticParams(NamedTuple):
     """(Q,) relation id of each question."""
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=CACHE_KERNELS, nogil=True, inline="always")
 def _relation_in_frame(
     relation: int,
     weights: np.ndarray,
@@ -280,7 +281,7 @@ def _relation_in_frame(
     return (1.0 - inside) * compass_probability(compass_steepness, relation - FIRST_COMPASS, dx, dy)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=CACHE_KERNELS, nogil=True)
 def relation_truth(sp: SemanticParams, question: int, x: float, y: float, mode: float) -> float:
     """The truth model ``p(s)`` of a question's relation for a target at (x, y) in ``mode``.
 
@@ -335,7 +336,7 @@ def relation_truths(sp: SemanticParams, question: int, states: np.ndarray, out: 
         out[i] = _relation_in_frame(rel, weights, count, outline, corners, steep, u, v)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=CACHE_KERNELS, nogil=True)
 def state_truth(sp: SemanticParams, question: int, s: np.ndarray) -> float:
     """:func:`relation_truth` for the target of state vector ``s``."""
     return relation_truth(sp, question, s[TARGET_X], s[TARGET_Y], s[MODE])

@@ -29,6 +29,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from harps.core import CACHE_KERNELS
 from harps.core.domain.geometry import point_in_polygon
 from harps.core.domain.roadmap import RoadMap
 from harps.core.domain.scenario import Area, TargetConfig
@@ -139,7 +140,7 @@ def region_arrays(
     return vertices, sizes, boxes, np.asarray(factors, dtype=np.float64).reshape(count)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=CACHE_KERNELS, nogil=True)
 def speed_factor(mp: MotionParams, x: float, y: float) -> float:
     """The smallest walking speed factor of the regions containing (x, y); 1 outside all of them."""
     factor = 1.0
@@ -152,7 +153,7 @@ def speed_factor(mp: MotionParams, x: float, y: float) -> float:
     return factor
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=CACHE_KERNELS, nogil=True)
 def _enters_barrier(mp: MotionParams, x0: float, y0: float, x1: float, y1: float) -> bool:
     """True when (x1, y1) lies in an impassable region that (x0, y0) is not in."""
     blocked = False
@@ -168,12 +169,12 @@ def _enters_barrier(mp: MotionParams, x0: float, y0: float, x1: float, y1: float
     return blocked
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=CACHE_KERNELS, nogil=True, inline="always")
 def _draw_speed(mean: float, sd: float, lo: float, rng: np.random.Generator) -> float:
     return max(lo, mean + sd * rng.standard_normal())
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=CACHE_KERNELS, nogil=True, inline="always")
 def _pick_goal(mp: MotionParams, s: np.ndarray, rng: np.random.Generator) -> bool:
     """Set an off-road walking goal around the target; False when every try fell in a barrier or off the map."""
     x = s[TARGET_X]
@@ -190,7 +191,7 @@ def _pick_goal(mp: MotionParams, s: np.ndarray, rng: np.random.Generator) -> boo
     return False
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=CACHE_KERNELS, nogil=True, inline="always")
 def _next_road(mp: MotionParams, s: np.ndarray, rng: np.random.Generator) -> None:
     """At intersection EDGE_TO: pick the next road at random, not back the way it came unless a dead end."""
     here = int(s[EDGE_TO])
@@ -219,7 +220,7 @@ def _next_road(mp: MotionParams, s: np.ndarray, rng: np.random.Generator) -> Non
     s[SPEED] = _draw_speed(mp.road_speed_mean, mp.road_speed_sd, mp.min_speed, rng)
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=CACHE_KERNELS, nogil=True, inline="always")
 def _drive(mp: MotionParams, s: np.ndarray, distance: float, rng: np.random.Generator) -> None:
     """Drive ``distance`` metres along the roads, turning at intersections."""
     legs = 0
@@ -242,7 +243,7 @@ def _drive(mp: MotionParams, s: np.ndarray, distance: float, rng: np.random.Gene
             _next_road(mp, s, rng)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=CACHE_KERNELS, nogil=True)
 def nearest_road_point(mp: MotionParams, x: float, y: float) -> tuple[float, float, int]:
     """The closest point on any road to (x, y): (px, py, edge index)."""
     best = np.inf
@@ -269,7 +270,7 @@ def nearest_road_point(mp: MotionParams, x: float, y: float) -> tuple[float, flo
     return bx, by, be
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=CACHE_KERNELS, nogil=True, inline="always")
 def _walk(mp: MotionParams, s: np.ndarray, dt: float, rng: np.random.Generator) -> None:
     """Walk towards the goal for ``dt`` seconds; switch phase on arrival."""
     x = s[TARGET_X]
@@ -308,7 +309,7 @@ def _walk(mp: MotionParams, s: np.ndarray, dt: float, rng: np.random.Generator) 
             s[SPEED] = _draw_speed(mp.road_speed_mean, mp.road_speed_sd, mp.min_speed, rng)
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=CACHE_KERNELS, nogil=True, inline="always")
 def move_target(mp: MotionParams, s: np.ndarray, dt: float, rng: np.random.Generator) -> None:
     """Advance the target in state ``s`` by ``dt`` seconds (at most one second: the sub-step)."""
     walking = s[MODE] != ROAD
@@ -351,7 +352,7 @@ def simulate_target(mp: MotionParams, s: np.ndarray, rng: np.random.Generator, p
         move_target(mp, path[k], 1.0, rng)
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=CACHE_KERNELS, nogil=True, inline="always")
 def place_target(path: np.ndarray, rows: int, s: np.ndarray, t: float) -> None:
     """Write the target of ``path`` (its first ``rows`` rows) ``t`` seconds after its start into
     ``s``: position interpolated between the seconds around ``t``, the rest (mode, road, speed,

@@ -13,6 +13,7 @@ import numpy as np
 from numba import njit
 from scipy.spatial import ConvexHull, QhullError
 
+from harps.core import CACHE_KERNELS
 from harps.core.errors import GeometryError
 
 
@@ -126,7 +127,7 @@ def bearing_deg(dx: float, dy: float) -> float:
     return math.degrees(math.atan2(dx, dy)) % 360.0
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=CACHE_KERNELS, nogil=True)
 def point_in_polygon(x: float, y: float, vertices: np.ndarray, n: int) -> bool:
     """Even-odd ray casting for the first ``n`` rows of ``vertices``; works for non-convex polygons."""
     inside = False
@@ -153,7 +154,7 @@ def distance_to_polygon(x: float, y: float, polygon: np.ndarray) -> float:
     return float(np.min(np.hypot(a[:, 0] + t * edge[:, 0] - x, a[:, 1] + t * edge[:, 1] - y)))
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=CACHE_KERNELS, nogil=True)
 def points_in_polygon(points: np.ndarray, vertices: np.ndarray) -> np.ndarray:
     """Containment of every row of ``points`` in one polygon."""
     out = np.empty(points.shape[0], dtype=np.bool_)

@@ -25,6 +25,7 @@ from typing import Any, NamedTuple
 import numpy as np
 from numba import njit
 
+from harps.core import CACHE_KERNELS
 from harps.core.domain.codebook import Codebook, Question, SemanticParams, state_truth
 from harps.core.domain.dynamics import (
     DRONE_NODE,
@@ -123,7 +124,7 @@ class HarpsParams(NamedTuple):
     """(2,) scratch: rows of ``path`` in use (0: none, the target moves by the dynamics), and its start time."""
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=CACHE_KERNELS, nogil=True, inline="always")
 def draw_drone_speed(p: HarpsParams, rng: np.random.Generator) -> float:
     """A macro-action's flight speed."""
     return max(p.drone_min_speed, p.drone_speed_mean + p.drone_speed_sd * rng.standard_normal())
@@ -235,7 +236,7 @@ def random_move_rollout(p: HarpsParams, s: np.ndarray, mask: np.ndarray, rng: np
 _GREEDY_EXPLORE = 0.25  # the chance a greedy rollout step is random: it keeps the rollouts' spread
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=CACHE_KERNELS, nogil=True, inline="always")
 def _nearest_target_move(p: HarpsParams, s: np.ndarray) -> tuple[int, int]:
     """(the move slot ending nearest the simulated target, the number of moves) from the drone's node."""
     node = int(s[DRONE_NODE])

@@ -12,13 +12,14 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from harps.core import CACHE_KERNELS
 from harps.core.domain.codebook import SemanticParams, relation_truths
 from harps.core.domain.model import HarpsModel
 from harps.core.domain.sensors import agreement
 from harps.core.pomdp.belief import ParticleBelief, systematic_indices
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=CACHE_KERNELS, nogil=True)
 def _entropy3(a: float, b: float, c: float) -> float:
     h = 0.0
     if a > 0.0:
@@ -30,7 +31,7 @@ def _entropy3(a: float, b: float, c: float) -> float:
     return h
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=CACHE_KERNELS, nogil=True)
 def question_gains(
     semantic: SemanticParams,
     states: np.ndarray,

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+from harps.core import CACHE_KERNELS
 from harps.core.domain.scenario import HumanConfig
 from harps.core.errors import SettingError
 
@@ -27,7 +28,7 @@ YES, NO, NULL = 0, 1, 2
 ANSWER_NAMES = ("yes", "no", "null")
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=CACHE_KERNELS, nogil=True)
 def view_zone(
     x: float,
     y: float,
@@ -51,13 +52,13 @@ def view_zone(
     return ZONE_CAPTURED if d <= capture_m else ZONE_DETECTED
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=CACHE_KERNELS, nogil=True)
 def reading_probability(reading: int, zone: int, accuracy: float) -> float:
     """``P(reading | zone)``: the accuracy on the diagonal, half the rest elsewhere."""
     return accuracy if reading == zone else 0.5 * (1.0 - accuracy)
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=CACHE_KERNELS, nogil=True, inline="always")
 def sample_reading(zone: int, accuracy: float, rng: np.random.Generator) -> int:
     """A noisy reading of ``zone``."""
     u = rng.random()
@@ -67,7 +68,7 @@ def sample_reading(zone: int, accuracy: float, rng: np.random.Generator) -> int:
     return other
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=CACHE_KERNELS, nogil=True)
 def flight_reading_probability(
     reading: int, n_none: float, n_detected: float, n_captured: float, accuracy: float
 ) -> float:
@@ -85,7 +86,7 @@ def flight_reading_probability(
     return 1.0 - at_most_detected
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=CACHE_KERNELS, nogil=True, inline="always")
 def sample_flight_reading(
     n_none: float, n_detected: float, n_captured: float, accuracy: float, rng: np.random.Generator
 ) -> int:
@@ -101,13 +102,13 @@ def sample_flight_reading(
     return ZONE_CAPTURED
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=CACHE_KERNELS, nogil=True)
 def agreement(truth: float, accuracy: float) -> float:
     """Probability that a human says the relation holds: ``eta * p + (1 - eta) * (1 - p)``."""
     return accuracy * truth + (1.0 - accuracy) * (1.0 - truth)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=CACHE_KERNELS, nogil=True)
 def answer_probability(answer: int, truth: float, accuracy: float, availability: float) -> float:
     """``P(answer | s)`` for Yes, No, Null given the relation's truth model value ``p(s)``."""
     if answer == NULL:
@@ -116,7 +117,7 @@ def answer_probability(answer: int, truth: float, accuracy: float, availability:
     return yes if answer == YES else availability - yes
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=CACHE_KERNELS, nogil=True, inline="always")
 def sample_answer(truth: float, accuracy: float, availability: float, rng: np.random.Generator) -> int:
     """Yes, No or Null for a question whose relation has truth model value ``truth``."""
     u = rng.random()

@@ -35,6 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+from harps.core import CACHE_KERNELS
 from harps.core.domain.geometry import centroid, inflate_convex, is_convex, minimum_width, signed_area
 
 RELATIONS: tuple[str, ...] = ("inside", "near", "north", "south", "east", "west")
@@ -155,7 +156,7 @@ def relation_model(
     return RelationModel(classes=classes, near=near, outline=outline, compass_steepness=float(compass_steepness))
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=CACHE_KERNELS, nogil=True, inline="always")
 def class_probability(weights: np.ndarray, n_classes: int, c: int, u: float, v: float) -> float:
     """``p(c | u, v)`` for a (C, 3) weight block in frame coordinates (stable softmax)."""
     top = -np.inf
@@ -173,7 +174,7 @@ def class_probability(weights: np.ndarray, n_classes: int, c: int, u: float, v: 
     return mine / total
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=CACHE_KERNELS, nogil=True, inline="always")
 def outward_direction(outline: np.ndarray, n: int, u: float, v: float) -> tuple[float, float]:
     """:func:`outward_directions` for one frame point and the first ``n`` rows of ``outline``."""
     best = np.inf
@@ -211,7 +212,7 @@ def outward_direction(outline: np.ndarray, n: int, u: float, v: float) -> tuple[
     return normal_x, normal_y
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=CACHE_KERNELS, nogil=True, inline="always")
 def compass_probability(steepness: float, direction: int, dx: float, dy: float) -> float:
     """The compass softmax over a unit direction (dx east, dy north): p(direction) with
     direction 0 north, 1 south, 2 east, 3 west."""

@@ -20,6 +20,7 @@ from collections.abc import Callable
 import numpy as np
 from numba import njit
 
+from harps.core import CACHE_KERNELS
 from harps.core.domain.codebook import SemanticParams, relation_truths
 from harps.core.domain.dynamics import (
     DRONE_NODE,
@@ -47,7 +48,7 @@ from harps.core.pomdp.belief import FilterConfig, ParticleBelief, UpdateReport, 
 from harps.core.pomdp.kernel import refcount_free
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=CACHE_KERNELS, nogil=True, inline="always")
 def _reading_likelihood(
     sensor: SensorParams,
     x: float,
@@ -97,7 +98,7 @@ def predict_and_weigh(
         lik[i] = _reading_likelihood(sensor, x, y, hx, hy, s[TARGET_X], s[TARGET_Y], reading, survived)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=CACHE_KERNELS, nogil=True)
 def reading_likelihoods(
     sensor: SensorParams,
     states: np.ndarray,
@@ -114,7 +115,7 @@ def reading_likelihoods(
         lik[i] = _reading_likelihood(sensor, x, y, hx, hy, states[i, TARGET_X], states[i, TARGET_Y], reading, survived)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=CACHE_KERNELS, nogil=True)
 def answer_likelihoods(
     semantic: SemanticParams,
     states: np.ndarray,
@@ -130,7 +131,7 @@ def answer_likelihoods(
         lik[i] = answer_probability(answer, lik[i], accuracy, availability)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=CACHE_KERNELS, nogil=True)
 def statement_likelihoods(
     semantic: SemanticParams, states: np.ndarray, question: int, holds: bool, accuracy: float, lik: np.ndarray
 ) -> None:

@@ -26,7 +26,6 @@ from __future__ import annotations
 import base64
 import json
 import math
-import platform
 import types
 import typing
 from dataclasses import fields
@@ -440,16 +439,3 @@ class Recorder:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
-
-
-def versions() -> dict[str, str]:
-    """Versions of the software behind a log, for its metadata record."""
-    from importlib.metadata import PackageNotFoundError, version
-
-    out = {"python": platform.python_version()}
-    for package in ("harps", "numpy", "numba", "mcap"):
-        try:
-            out[package] = version(package)
-        except PackageNotFoundError:
-            out[package] = "unknown"
-    return out

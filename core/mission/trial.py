@@ -15,8 +15,9 @@ from pathlib import Path
 from typing import Any
 
 from harps.core.domain.scenario import Scenario, load_scenario, validate
-from harps.core.mission.recording import Recorder, versions
+from harps.core.mission.recording import Recorder
 from harps.core.mission.session import Session, SessionConfig
+from harps.core.provenance import software_versions
 
 
 @dataclass(frozen=True)
@@ -67,7 +68,7 @@ def session_metadata(spec: TrialSpec, scenario: Scenario) -> dict[str, Any]:
             "assumed_availability": scenario.human.assumed_availability,
             "flight_time_s": scenario.drone.flight_time_s,
         },
-        "versions": versions(),
+        "versions": software_versions(),
     }
 
 

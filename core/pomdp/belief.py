@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+from harps.core import CACHE_KERNELS
 from harps.core.errors import BeliefError, SettingError
 from harps.core.pomdp.generative import GenerativeModel
 
@@ -135,7 +136,7 @@ class UpdateReport:
     """True when nothing could explain the observation and it was ignored."""
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=CACHE_KERNELS, nogil=True)
 def systematic_indices(weights: np.ndarray, u0: float, count: int) -> np.ndarray:
     """Systematic resampling: ``count`` indices from non-negative weights and one draw ``u0`` in [0, 1).
 

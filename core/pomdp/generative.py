@@ -17,11 +17,12 @@ from typing import Any
 import numpy as np
 from numba import njit
 
+from harps.core import CACHE_KERNELS
 from harps.core.pomdp.compiled import ModelKernels
 from harps.core.pomdp.kernel import refcount_free
 
 
-@njit(cache=True)
+@njit(cache=CACHE_KERNELS)
 def uniform_legal_rollout(params: Any, state: np.ndarray, mask: np.ndarray, rng: np.random.Generator) -> int:
     """Rollout policy: an action drawn uniformly from the legal ones."""
     count = 0
@@ -39,13 +40,13 @@ def uniform_legal_rollout(params: Any, state: np.ndarray, mask: np.ndarray, rng:
     return -1
 
 
-@njit(cache=True)
+@njit(cache=CACHE_KERNELS)
 def zero_leaf_value(params: Any, state: np.ndarray) -> float:
     """Leaf value estimate: nothing is known beyond the horizon."""
     return 0.0
 
 
-@njit(cache=True)
+@njit(cache=CACHE_KERNELS)
 def no_exogenous(params: Any, state: np.ndarray, rng: np.random.Generator, active: bool) -> None:
     """Exogenous-noise hook of a model that has nothing to share between actions."""
 
@@ -87,7 +88,7 @@ def likelihoods(
         out[i] = obs_prob(params, states[i], action, next_states[i], obs)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=CACHE_KERNELS, nogil=True)
 def legal_mask(legal: Callable[..., Any], params: Any, state: np.ndarray, mask: np.ndarray) -> int:
     """Fill ``mask`` with the legal actions of ``state``; return their number."""
     return legal(params, state, mask)

@@ -24,7 +24,9 @@ from typing import Any
 
 from numba import njit
 
+from harps.core import CACHE_KERNELS
+
 
 def refcount_free(func: Callable[..., Any]) -> Any:
-    """``njit(cache=True, nogil=True)`` without reference counting, for kernels that never allocate."""
-    return njit(cache=True, nogil=True, _nrt=False)(func)  # type: ignore[call-overload]  # _nrt is private
+    """``njit(cache=CACHE_KERNELS, nogil=True)`` without reference counting, for kernels that never allocate."""
+    return njit(cache=CACHE_KERNELS, nogil=True, _nrt=False)(func)  # type: ignore[call-overload]  # _nrt is private

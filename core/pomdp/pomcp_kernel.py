@@ -27,12 +27,14 @@ from typing import Any
 import numpy as np
 from numba import njit
 
+from harps.core import CACHE_KERNELS
+
 # Indices into the ``stats`` array the kernel accumulates into.
 STAT_SIMS, STAT_STEPS, STAT_TREE_DEPTH, STAT_DEPTH = 0, 1, 2, 3
 N_STATS = 4
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=CACHE_KERNELS, nogil=True)
 def _select_ucb(
     node: int,
     n_actions: int,
@@ -48,7 +50,7 @@ def _select_ucb(
     return _ucb(v_first_q[node], n_actions, mask, v_visits[node], q_visits, q_value, exploration, rng)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=CACHE_KERNELS, nogil=True)
 def _ucb(
     first: int,
     n_actions: int,
@@ -91,7 +93,7 @@ def _ucb(
     return chosen
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=CACHE_KERNELS, nogil=True)
 def _sweep_action(
     start: int,
     n_groups: int,
@@ -120,7 +122,7 @@ def _sweep_action(
     return -1
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=CACHE_KERNELS, nogil=True)
 def _best_value(node: int, n_actions: int, v_first_q: np.ndarray, q_visits: np.ndarray, q_value: np.ndarray) -> float:
     """The highest value among the tried actions of an expanded node."""
     first = v_first_q[node]
@@ -131,7 +133,7 @@ def _best_value(node: int, n_actions: int, v_first_q: np.ndarray, q_visits: np.n
     return best
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=CACHE_KERNELS, nogil=True)
 def _rollout(
     gen: Callable[..., Any],
     legal: Callable[..., Any],
@@ -175,13 +177,13 @@ def _rollout(
     return total + discount * leaf(params, cur)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=CACHE_KERNELS, nogil=True)
 def release_exogenous(exogenous: Callable[..., Any], params: Any, state: np.ndarray, rng: np.random.Generator) -> None:
     """The search is over: the model forgets the shared randomness of its last particle."""
     exogenous(params, state, rng, False)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=CACHE_KERNELS, nogil=True)
 def search(
     gen: Callable[..., Any],
     legal: Callable[..., Any],
@@ -353,7 +355,7 @@ def search(
     return done
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=CACHE_KERNELS, nogil=True)
 def copy_subtree(
     v_visits: np.ndarray,
     v_first_q: np.ndarray,
@@ -416,7 +418,7 @@ def copy_subtree(
     return n_v, n_q
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=CACHE_KERNELS, nogil=True)
 def find_child(
     v_first_q: np.ndarray,
     v_obs: np.ndarray,

@@ -1,55 +1,87 @@
-"""The analysis notebook runs from top to bottom on freshly played trials (so it cannot rot), and the
-in-process executor reports a failing cell by number."""
+"""The example notebook runs under the standard tools (nbclient with an IPython kernel), figures
+included, reproduces the outputs stored in it, and takes its log folder from its parameters cell."""
 
 from __future__ import annotations
 
-import json
+import base64
+import copy
 from pathlib import Path
+from typing import Any
 
+import nbformat
 import pytest
+from nbclient import NotebookClient
 
-from harps.analysis.notebook import NotebookError, run_notebook
+from harps.core.mission.session import SessionConfig
+from harps.core.mission.trial import TrialSpec, run_trial
 
-NOTEBOOK = Path(__file__).resolve().parents[2] / "analysis" / "harps_analysis.ipynb"
-
-
-def test_the_analysis_notebook_runs(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.delenv("HARPS_LOGS", raising=False)
-    copy = tmp_path / "nb.ipynb"
-    copy.write_text(NOTEBOOK.read_text())
-    results = run_notebook(copy)
-    printed = "".join(r["printed"] for r in results)
-    assert "12 session logs" in printed
-    assert "cut: True" in printed and "McNemar p =" in printed
-    assert sum(r["figures"] for r in results) == 3
-    rates = next(
-        r["value"]
-        for r in results
-        if getattr(r["value"], "index", None) is not None and list(r["value"].index) == ["none", "sim"]
-    )
-    assert rates["trials"].tolist() == [6, 6]
-    assert NOTEBOOK.read_text() == copy.read_text()  # running without --write changes nothing
+NOTEBOOK = Path(__file__).resolve().parents[2] / "examples" / "harps_analysis.ipynb"
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
 
-def test_the_stored_notebook_shows_an_executed_run() -> None:
-    notebook = json.loads(NOTEBOOK.read_text())
-    code = [c for c in notebook["cells"] if c["cell_type"] == "code"]
-    assert all(c["execution_count"] == i for i, c in enumerate(code, start=1))
-    assert all(c["outputs"] for c in code)
+def _execute(notebook: Any, folder: Path) -> Any:
+    ran = copy.deepcopy(notebook)
+    NotebookClient(ran, timeout=600, kernel_name="python3", resources={"metadata": {"path": str(folder)}}).execute()
+    return ran
 
 
-def test_a_failing_cell_is_named(tmp_path: Path) -> None:
-    notebook = {
-        "cells": [
-            {"cell_type": "markdown", "source": ["# x"]},
-            {"cell_type": "code", "source": ["a = 1\n"]},
-            {"cell_type": "code", "source": ["a / 0\n"]},
-        ],
-        "metadata": {},
-        "nbformat": 4,
-        "nbformat_minor": 5,
-    }
-    path = tmp_path / "bad.ipynb"
-    path.write_text(json.dumps(notebook))
-    with pytest.raises(NotebookError, match=r"cell 2 \(code cell 2\) raised ZeroDivisionError"):
-        run_notebook(path)
+def _parameters_index(notebook: Any) -> int:
+    return next(i for i, c in enumerate(notebook.cells) if "parameters" in c.metadata.get("tags", []))
+
+
+def _texts(cell: Any) -> list[Any]:
+    """A code cell's outputs without its images (compared separately: they are checked to be PNGs)."""
+    shown = []
+    for output in cell.outputs:
+        data = {k: v for k, v in output.get("data", {}).items() if k != "image/png"}
+        shown.append((output.output_type, output.get("name"), output.get("text"), data))
+    return shown
+
+
+def _images(cell: Any) -> list[bytes]:
+    return [base64.b64decode(o.data["image/png"]) for o in cell.outputs if "image/png" in o.get("data", {})]
+
+
+@pytest.fixture(scope="module")
+def stored() -> Any:
+    notebook = nbformat.read(NOTEBOOK, as_version=4)
+    nbformat.validate(notebook)  # nbformat 4.5: every cell has an id
+    return notebook
+
+
+def test_the_stored_notebook_is_valid_and_shows_an_executed_run(stored: Any) -> None:
+    assert (stored.nbformat, stored.nbformat_minor) >= (4, 5)
+    assert len({c.id for c in stored.cells}) == len(stored.cells)
+    code = [c for c in stored.cells if c.cell_type == "code"]
+    assert [c.execution_count for c in code] == list(range(1, len(code) + 1))
+    assert all(c.outputs for c in code[1:])  # all but the parameters cell show something
+    assert sum(len(_images(c)) for c in code) == 3
+    assert "matplotlib.use(" not in "".join(c.source for c in code)  # inline figures stay on
+    assert stored.cells[_parameters_index(stored)].source.startswith("logs_dir = None")
+
+
+def test_the_notebook_runs_under_nbclient_and_reproduces_its_stored_outputs(stored: Any, tmp_path: Path) -> None:
+    ran = _execute(stored, tmp_path)
+    code = [(a, b) for a, b in zip(stored.cells, ran.cells, strict=True) if a.cell_type == "code"]
+    for before, after in code:
+        assert _texts(after) == _texts(before), before.source.splitlines()[0]
+        assert len(_images(after)) == len(_images(before))
+        assert all(png.startswith(PNG_SIGNATURE) and len(png) > 5000 for png in _images(after))
+    printed = "".join(o.get("text", "") for _, cell in code for o in cell.outputs)
+    assert "12 session logs" in printed and "McNemar p =" in printed
+    assert "cut: True; " in printed and "to t = 399 s of 600 s" in printed
+
+
+def test_the_parameters_cell_points_the_notebook_at_a_folder(stored: Any, tmp_path: Path) -> None:
+    """As papermill does: a cell after the parameters cell sets ``logs_dir``."""
+    logs = tmp_path / "my logs"
+    for human in ("sim", "none"):
+        spec = TrialSpec(seed=2, session=SessionConfig(human=human).with_budget(simulations=100, particles=1000))
+        run_trial(spec, logs / "nested" / f"{human}.mcap")
+    notebook = copy.deepcopy(stored)
+    injected = nbformat.v4.new_code_cell(f"logs_dir = {str(logs)!r}", metadata={"tags": ["injected-parameters"]})
+    notebook.cells.insert(_parameters_index(notebook) + 1, injected)
+    ran = _execute(notebook, tmp_path)
+    printed = "".join(o.get("text", "") for c in ran.cells if c.cell_type == "code" for o in c.outputs)
+    assert "2 session logs in my logs" in printed
+    assert "'n': 2" in printed

@@ -16,8 +16,9 @@ import pytest
 from mcap.writer import Writer
 
 from harps.analysis.plots import plot_belief_spread, plot_trajectory
-from harps.analysis.report import AnalyzeInputError, analyze, run_analyze, session_files
+from harps.analysis.report import AnalyzeInputError, analyze, session_files
 from harps.analysis.session_log import load_session
+from harps.analyze import run_analyze
 from harps.core.mission.events import SketchAdded
 from tests.analysis.logs import METADATA, long_events, trial_events, write_events, write_trial
 from tests.hostile_text import FILE_TEXT, SHOWN, hostile_trial, injected

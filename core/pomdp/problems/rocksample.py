@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 from numba import njit
 
+from harps.core import CACHE_KERNELS
 from harps.core.errors import SettingError
 from harps.core.pomdp.compiled import ModelKernels
 from harps.core.pomdp.generative import (
@@ -66,7 +67,7 @@ class RockSampleConfig:
         return cls(size=size, rocks=tuple(cells[i] for i in picks), start=start)
 
 
-@njit(cache=True)
+@njit(cache=CACHE_KERNELS)
 def _efficiency(params: Any, x: int, y: int, rock: int) -> float:
     rocks = params[1]
     half = params[3]
@@ -75,7 +76,7 @@ def _efficiency(params: Any, x: int, y: int, rock: int) -> float:
     return 0.5 * (1.0 + 2.0 ** (-np.sqrt(dx * dx + dy * dy) / half))
 
 
-@njit(cache=True)
+@njit(cache=CACHE_KERNELS)
 def _gen(
     params: Any, s: np.ndarray, a: int, rng: np.random.Generator, sp: np.ndarray
 ) -> tuple[int, float, bool, float]:
@@ -119,7 +120,7 @@ def _gen(
     return OBS_BAD, 0.0, False, 1.0
 
 
-@njit(cache=True)
+@njit(cache=CACHE_KERNELS)
 def _obs_prob(params: Any, s: np.ndarray, a: int, sp: np.ndarray, o: int) -> float:
     if a < FIRST_CHECK:
         return 1.0 if o == OBS_NONE else 0.0
@@ -133,7 +134,7 @@ def _obs_prob(params: Any, s: np.ndarray, a: int, sp: np.ndarray, o: int) -> flo
     return 1.0 - eff
 
 
-@njit(cache=True)
+@njit(cache=CACHE_KERNELS)
 def _legal(params: Any, s: np.ndarray, mask: np.ndarray) -> int:
     size = params[0]
     grid = params[2]

@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 from numba import njit
 
+from harps.core import CACHE_KERNELS
 from harps.core.errors import SettingError
 from harps.core.pomdp.compiled import ModelKernels
 from harps.core.pomdp.generative import (
@@ -42,7 +43,7 @@ class TigerConfig:
     """Discount per step."""
 
 
-@njit(cache=True)
+@njit(cache=CACHE_KERNELS)
 def _gen(
     params: Any, s: np.ndarray, a: int, rng: np.random.Generator, sp: np.ndarray
 ) -> tuple[int, float, bool, float]:
@@ -56,7 +57,7 @@ def _gen(
     return NOTHING, (r_tiger if opened == tiger else r_treasure), True, 1.0
 
 
-@njit(cache=True)
+@njit(cache=CACHE_KERNELS)
 def _obs_prob(params: Any, s: np.ndarray, a: int, sp: np.ndarray, o: int) -> float:
     accuracy = params[0]
     if a != LISTEN:
@@ -68,7 +69,7 @@ def _obs_prob(params: Any, s: np.ndarray, a: int, sp: np.ndarray, o: int) -> flo
     return accuracy if truthful else 1.0 - accuracy
 
 
-@njit(cache=True)
+@njit(cache=CACHE_KERNELS)
 def _legal(params: Any, s: np.ndarray, mask: np.ndarray) -> int:
     mask[:] = True
     return mask.shape[0]
@@ -101,7 +102,7 @@ class Tiger(GenerativeModel):
         return rng.integers(0, 2, size=(n, 1)).astype(np.float64)
 
 
-@njit(cache=True)
+@njit(cache=CACHE_KERNELS)
 def fully_observed_rollout(params: Any, s: np.ndarray, mask: np.ndarray, rng: np.random.Generator) -> int:
     """Rollout that opens the tiger-free door of the simulated state (a fully observable policy).
 
