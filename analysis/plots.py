@@ -17,10 +17,13 @@ import numpy as np
 import pandas as pd
 from matplotlib import font_manager, rcParams
 from matplotlib.axes import Axes
+from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.collections import LineCollection
 from matplotlib.colors import Normalize
 from matplotlib.figure import Figure
 from matplotlib.ft2font import FT2Font
+from matplotlib.text import Text
+from matplotlib.transforms import Bbox
 from rich.color import Color, ColorParseError
 
 from harps.analysis.accuracy import sketch_polygons
@@ -75,8 +78,13 @@ def load_map(frames: dict[str, pd.DataFrame], scenario: Scenario | str | None = 
         return None, f"scenario {name!r} cannot be loaded: {exc}"
 
 
-def _draw_map(ax: Axes, scenario: Scenario) -> None:
-    """Regions lightly filled, then the roads over them."""
+LABEL_BOX = {"boxstyle": "round,pad=0.15", "facecolor": "white", "edgecolor": "none", "alpha": 0.7}
+"""A light box under map labels, so a road or a path crossing one does not strike it through."""
+
+
+def _draw_map(ax: Axes, scenario: Scenario) -> list[Text]:
+    """Regions lightly filled, then the roads over them; the region labels drawn."""
+    labels = []
     for region in scenario.regions:
         if len(region.polygon) < 3:
             continue
@@ -84,10 +92,50 @@ def _draw_map(ax: Axes, scenario: Scenario) -> None:
         color = _mpl_color(region.color)
         ax.fill(xy[:, 0], xy[:, 1], color=color, alpha=0.25, linewidth=0.8, edgecolor=color, zorder=1)
         cx, cy = xy.mean(axis=0)
-        ax.text(cx, cy, literal(region.name), fontsize=7, color="#555555", ha="center", va="center", zorder=2)
+        labels.append(
+            ax.text(
+                cx,
+                cy,
+                literal(region.name),
+                fontsize=7,
+                color="#555555",
+                ha="center",
+                va="center",
+                zorder=3,
+                bbox=LABEL_BOX,
+            )  # fmt: skip
+        )
     nodes = scenario.node_array
     for a, b in scenario.edge_array:
         ax.plot(*nodes[[a, b]].T, color="#8a8a8a", linewidth=1.2, zorder=2, solid_capstyle="round")
+    return labels
+
+
+def _overlaps(box: Bbox, others: list[Bbox]) -> bool:
+    return any(box.overlaps(other) for other in others)
+
+
+def separate_labels(fig: Figure, ax: Axes, labels: list[Text], tries: int = 12) -> None:
+    """Move each label of ``ax`` that overlaps one placed before it down (then up) by steps of its own
+    height until it overlaps none, in the order given (earlier labels keep their places)."""
+    renderer = FigureCanvasAgg(fig).get_renderer()
+    placed: list[Bbox] = []
+    for label in labels:
+        box = label.get_window_extent(renderer).expanded(1.05, 1.1)
+        if _overlaps(box, placed):
+            x, y = label.get_position()
+            to_data = ax.transData.inverted()
+            step = to_data.transform((0.0, box.height))[1] - to_data.transform((0.0, 0.0))[1]
+            for k in range(1, tries + 1):
+                dy = step * ((k + 1) // 2) * (-1 if k % 2 else 1)  # down one, up one, down two, ...
+                label.set_position((x, y + dy))
+                box = label.get_window_extent(renderer).expanded(1.05, 1.1)
+                if not _overlaps(box, placed):
+                    break
+            else:
+                label.set_position((x, y))
+                box = label.get_window_extent(renderer)
+        placed.append(box)
 
 
 TIME_MAP = "viridis"
@@ -127,9 +175,15 @@ def _timed_path(
 
 
 def plot_trajectory(frames: dict[str, pd.DataFrame], scenario: Scenario | str | None, path: str | Path) -> Path:
+    """:func:`trajectory_figure` as a PNG at ``path``."""
+    return _save(trajectory_figure(frames, scenario), path)
+
+
+def trajectory_figure(frames: dict[str, pd.DataFrame], scenario: Scenario | str | None = None) -> Figure:
     """The map (roads, true landmarks lightly filled), the sketches (reduced polygons, labelled), the drone's
     path and the target's true path (coloured by simulated time, with direction arrows and start
-    and end markers) and the capture point, as a PNG at ``path``.
+    and end markers) and the capture point; labels that would overlap are moved apart, and the
+    legend sits below the map. A Jupyter cell shows the returned figure inline.
 
     ``scenario``: a loaded scenario, a name or path for :func:`~harps.core.domain.scenario.load_scenario`, or None for
     the one the log's metadata names. A map that cannot be loaded is left out and the title says why not.
@@ -138,8 +192,9 @@ def plot_trajectory(frames: dict[str, pd.DataFrame], scenario: Scenario | str | 
     scenario, why_not = load_map(frames, scenario)
     fig = Figure(figsize=(7.0, 8.2), dpi=DPI)
     ax = fig.add_subplot()
+    labels: list[Text] = []
     if scenario is not None:
-        _draw_map(ax, scenario)
+        labels += _draw_map(ax, scenario)
         ax.set_xlim(0, scenario.area.width)
         ax.set_ylim(0, scenario.area.height)
     for label, versions in sketch_polygons(frames["harps/sketch"]).items():
@@ -149,16 +204,19 @@ def plot_trajectory(frames: dict[str, pd.DataFrame], scenario: Scenario | str | 
         cx, cy = centroid(polygon)
         original = frames["harps/sketch"]["label"][frames["harps/sketch"]["label"].str.casefold() == label].iloc[-1]
         # just below the centre: the true landmark's own name sits on the centre of the same place
-        ax.text(
-            cx,
-            cy,
-            "\n" + literal(original),
-            fontsize=8,
-            color="#b36b00",
-            ha="center",
-            va="top",
-            weight="bold",
-            zorder=5,
+        labels.append(
+            ax.text(
+                cx,
+                cy - 12.0,
+                literal(original),
+                fontsize=8,
+                color="#b36b00",
+                ha="center",
+                va="top",
+                weight="bold",
+                zorder=5,
+                bbox=LABEL_BOX,
+            )  # fmt: skip
         )
     drone, truth = frames["harps/drone"], frames["harps/truth"]
     limit = max(m["duration_s"] if not math.isnan(m["duration_s"]) else 0.0, 1.0)
@@ -195,16 +253,23 @@ def plot_trajectory(frames: dict[str, pd.DataFrame], scenario: Scenario | str | 
     if ax.get_legend_handles_labels()[0]:
         # below the map, so it hides none of it
         ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.09), ncols=3, fontsize=8, frameon=False)
-    return _save(fig, path)
+    fig.tight_layout()
+    separate_labels(fig, ax, labels)
+    return fig
 
 
 def plot_belief_spread(frames: dict[str, pd.DataFrame], path: str | Path) -> Path:
+    """:func:`belief_figure` as a PNG at ``path``."""
+    return _save(belief_figure(frames), path)
+
+
+def belief_figure(frames: dict[str, pd.DataFrame]) -> Figure:
     """The belief's spread (``spread_m``) over simulated time, with decisions as faint lines and answers
     (Yes, No, Null) and statements marked on the curve, and below it the belief's error (the
-    distance from its mean to the true target, :func:`~harps.analysis.metrics.belief_error`), as
-    a PNG at ``path``."""
+    distance from its mean to the true target, :func:`~harps.analysis.metrics.belief_error`); the
+    legend sits right of the curves, so it hides none of them."""
     m = trial_metrics(frames)
-    fig = Figure(figsize=(8.0, 5.6), dpi=DPI)
+    fig = Figure(figsize=(9.4, 5.6), dpi=DPI)
     ax, below = fig.subplots(2, 1, sharex=True, height_ratios=(3, 2))
     belief = frames["harps/belief"]
     times = belief.index.to_numpy(dtype=float)
@@ -248,18 +313,24 @@ def plot_belief_spread(frames: dict[str, pd.DataFrame], path: str | Path) -> Pat
         ax.set_xlim(0, max(m["duration_s"], times.max() if len(times) else 0.0) or 1.0)
     ax.set_title(_title(m, "belief spread"), fontsize=10)
     if ax.get_legend_handles_labels()[0]:
-        ax.legend(loc="best", fontsize=8, framealpha=0.85)
-    return _save(fig, path)
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
+    fig.tight_layout()
+    return fig
 
 
 def plot_capture_times(trials: pd.DataFrame, groups: pd.Series, path: str | Path, title: str) -> Path:
+    """:func:`capture_times_figure` as a PNG at ``path``."""
+    return _save(capture_times_figure(trials, groups, title), path)
+
+
+def capture_times_figure(trials: pd.DataFrame, groups: pd.Series, title: str) -> Figure:
     """Kaplan-Meier curves of the capture probability over simulated time, one per group (the
-    labels in ``groups``, aligned with ``trials``, in their first order), as a PNG at ``path``.
+    labels in ``groups``, aligned with ``trials``, in their first order), the legend right of them.
 
     ``trials`` has ``captured``, ``time_to_capture_s`` and ``duration_s``. A timed-out trial
     counts as not captured up to its end (censored, marked ``|``) instead of being left out;
     with few trials every capture is a dot."""
-    fig = Figure(figsize=(7.0, 4.5), dpi=DPI)
+    fig = Figure(figsize=(8.6, 4.5), dpi=DPI)
     ax = fig.add_subplot()
     labels = list(dict.fromkeys(groups))
     for label in labels:
@@ -284,13 +355,13 @@ def plot_capture_times(trials: pd.DataFrame, groups: pd.Series, path: str | Path
     ax.set_xlim(left=0)
     ax.set_title(literal(title) + ": timed-out trials censored (|)", fontsize=10)
     if ax.get_legend_handles_labels()[0]:
-        ax.legend(loc="lower right", fontsize=8, ncols=2 if len(labels) > 6 else 1)
-    return _save(fig, path)
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
+    fig.tight_layout()
+    return fig
 
 
 def _save(fig: Figure, path: str | Path) -> Path:
     out = Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)
-    fig.tight_layout()
     fig.savefig(out, format="png")
     return out
