@@ -12,7 +12,7 @@ from pathlib import Path
 import jsonschema
 import numpy as np
 import pytest
-from mcap.reader import make_reader
+from mcap.reader import make_reader  # the official reader; every call checks the CRCs
 
 from tests.harps_tui.console_apps import sample_logs
 
@@ -48,7 +48,7 @@ def test_every_foxglove_message_validates_against_the_published_schema(logs: lis
     for path in logs:
         seen = dict.fromkeys(TOPICS, 0)
         with path.open("rb") as f:
-            for schema, channel, message in make_reader(f).iter_messages(topics=list(TOPICS)):
+            for schema, channel, message in make_reader(f, validate_crcs=True).iter_messages(topics=list(TOPICS)):
                 name = TOPICS[channel.topic]
                 assert schema is not None and schema.name == f"foxglove.{name}", (path.name, channel.topic)
                 payload = json.loads(message.data)
@@ -62,7 +62,7 @@ def test_every_foxglove_message_validates_against_the_published_schema(logs: lis
 
 def test_the_grid_payload_decodes_as_its_fields_say(logs: list[Path]) -> None:
     with logs[0].open("rb") as f:
-        _, _, message = next(iter(make_reader(f).iter_messages(topics=["/belief/grid"])))
+        _, _, message = next(iter(make_reader(f, validate_crcs=True).iter_messages(topics=["/belief/grid"])))
     grid = json.loads(message.data)
     (field,) = grid["fields"]
     assert field["type"] == 7 and field["name"] == "probability"  # FLOAT32
@@ -77,7 +77,7 @@ def test_foxglove_stamps_are_on_the_logs_clock(logs: list[Path]) -> None:
     simulated time), so the Log panel shows the session's date and seeking stays in the recording."""
     for path in logs:
         with path.open("rb") as f:
-            for _, channel, message in make_reader(f).iter_messages(topics=list(TOPICS)):
+            for _, channel, message in make_reader(f, validate_crcs=True).iter_messages(topics=list(TOPICS)):
                 payload = json.loads(message.data)
                 stamps = [payload["timestamp"]] if "timestamp" in payload else []
                 stamps += [e["timestamp"] for e in payload.get("entities", [])]
@@ -103,7 +103,7 @@ def test_every_scene_message_is_whole_on_its_own(logs: list[Path]) -> None:
         sketches: set[str] = set()
         maps = 0
         with path.open("rb") as f:
-            for _, channel, message in make_reader(f).iter_messages():
+            for _, channel, message in make_reader(f, validate_crcs=True).iter_messages():
                 payload = json.loads(message.data)
                 if channel.topic == "/harps/sketch":
                     sketches.add(f"sketch-{payload['label']}")
@@ -147,7 +147,7 @@ def test_the_shipped_layout_shows_topics_the_logs_have(logs: list[Path]) -> None
     ids = panels(layout["layout"])
     assert sorted(ids) == sorted(layout["configById"]) and len(ids) == 5
     with logs[0].open("rb") as f:
-        topics = {c.topic for c in make_reader(f).get_summary().channels.values()}  # type: ignore[union-attr]
+        topics = {c.topic for c in make_reader(f, validate_crcs=True).get_summary().channels.values()}  # type: ignore[union-attr]
     named = set(layout["configById"]["3D!harpsscene"]["topics"])
     named |= {p["value"].split(".")[0] for p in layout["configById"]["Plot!harpsspread"]["paths"]}
     named |= {
@@ -163,7 +163,7 @@ def test_the_shipped_layout_shows_topics_the_logs_have(logs: list[Path]) -> None
 
 def test_every_log_embeds_the_published_schemas_whole(logs: list[Path]) -> None:
     with logs[0].open("rb") as f:
-        summary = make_reader(f).get_summary()
+        summary = make_reader(f, validate_crcs=True).get_summary()
     assert summary is not None
     embedded = {s.name: json.loads(s.data) for s in summary.schemas.values() if s.name.startswith("foxglove.")}
     assert set(embedded) == {f"foxglove.{name}" for name in set(TOPICS.values())}
