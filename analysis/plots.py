@@ -36,6 +36,8 @@ from harps.core.errors import ConfigError
 FEW_TRIALS = 30
 """Up to this many trials in a group, a plot shows each one, not only the curve through them."""
 DPI = 110
+STILL_SEARCHING = 3
+"""The fewest trials a group's belief-error curve is drawn over at any time."""
 
 
 def _mpl_color(name: str, fallback: str = "#9e9e9e") -> str:
@@ -356,6 +358,46 @@ def capture_times_figure(trials: pd.DataFrame, groups: pd.Series, title: str) ->
     ax.set_title(literal(title) + ": timed-out trials censored (|)", fontsize=10)
     if ax.get_legend_handles_labels()[0]:
         ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
+    fig.tight_layout()
+    return fig
+
+
+def plot_belief_errors(errors: dict[str, list[list[float]]], every_s: float, path: str | Path, title: str) -> Path:
+    """:func:`belief_errors_figure` as a PNG at ``path``."""
+    return _save(belief_errors_figure(errors, every_s, title), path)
+
+
+def belief_errors_figure(errors: dict[str, list[list[float]]], every_s: float, title: str) -> Figure:
+    """The belief's error (the distance from its mean to the true target) over simulated time, per
+    group: the median and the interquartile band over the trials still searching at each time,
+    drawn while at least :data:`STILL_SEARCHING` of them (and a tenth of the group) are. ``errors``
+    maps each group to its trials' samples, one every ``every_s`` seconds from 0."""
+    fig = Figure(figsize=(8.6, 4.5), dpi=DPI)
+    ax = fig.add_subplot()
+    for label, trials in errors.items():
+        trials = [t for t in trials if len(t)]
+        if not trials:
+            continue
+        longest = max(len(t) for t in trials)
+        table = np.full((len(trials), longest), np.nan)
+        for row, samples in enumerate(trials):
+            table[row, : len(samples)] = samples
+        running = np.sum(~np.isnan(table), axis=0)
+        keep = running >= max(STILL_SEARCHING, math.ceil(0.1 * len(trials)))
+        if not keep.any():
+            continue
+        shown = table[:, keep]
+        t = np.arange(longest)[keep] * every_s
+        low, median, high = np.nanpercentile(shown, [25, 50, 75], axis=0)
+        (line,) = ax.plot(t, median, label=f"{literal(label)} ({len(trials)})")
+        ax.fill_between(t, low, high, color=line.get_color(), alpha=0.15, linewidth=0)
+    ax.set_xlabel("simulated time (s)")
+    ax.set_ylabel("belief mean to true target (m)")
+    ax.set_ylim(bottom=0)
+    ax.set_xlim(left=0)
+    ax.set_title(literal(title) + ": median and quartiles of the trials still searching", fontsize=10)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False, title="arm (trials)")
     fig.tight_layout()
     return fig
 

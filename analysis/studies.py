@@ -19,7 +19,7 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
-from harps.analysis.plots import plot_capture_times
+from harps.analysis.plots import plot_belief_errors, plot_capture_times
 from harps.analysis.statistics import (
     Comparison,
     cochran_armitage,
@@ -28,6 +28,7 @@ from harps.analysis.statistics import (
     mann_whitney,
     wilson_interval,
 )
+from harps.core.mission.trial import BELIEF_ERROR_EVERY_S
 from harps.core.provenance import describe_software, software_versions
 from harps.core.studies.catalogue import Study
 
@@ -282,6 +283,20 @@ def _times(study: Study, trials: pd.DataFrame, path: Path) -> None:
     plot_capture_times(trials, trials["arm"], path, f"harps study {study.name}: time to capture")
 
 
+def _belief_errors(study: Study, results: list[dict[str, Any]], path: Path) -> bool:
+    """The belief's error over time per arm (:func:`~harps.analysis.plots.plot_belief_errors`), from
+    the samples each trial's result carries; False (and no file) when none does."""
+    errors: dict[str, list[list[float]]] = {arm.name: [] for arm in study.arms}
+    for r in results:
+        samples = r.get("belief_error_m")
+        if samples and r.get("arm") in errors:
+            errors[str(r["arm"])].append([float(x) for x in samples])
+    if not any(errors.values()):
+        return False
+    plot_belief_errors(errors, BELIEF_ERROR_EVERY_S, path, f"harps study {study.name}: belief error")
+    return True
+
+
 # -- the report --------------------------------------------------------------------------------
 
 
@@ -321,6 +336,8 @@ def write_report(study: Study, results: list[dict[str, Any]], out_dir: Path, com
         drawer(study, arms, out_dir / "capture.png")
         _times(study, trials, out_dir / "times.png")
         plots = ["capture.png", "times.png"]
+        if _belief_errors(study, results, out_dir / "belief.png"):
+            plots.append("belief.png")
     lines = [
         f"# harps study {study.name}",
         "",

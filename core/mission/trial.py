@@ -8,6 +8,7 @@ summary. The same spec always gives the same trial.
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -15,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from harps.core.domain.scenario import Scenario, load_scenario, validate
+from harps.core.mission.events import BeliefSummary, Event, Truth
 from harps.core.mission.recording import Recorder
 from harps.core.mission.session import Session, SessionConfig
 from harps.core.provenance import software_versions
@@ -72,6 +74,36 @@ def session_metadata(spec: TrialSpec, scenario: Scenario) -> dict[str, Any]:
     }
 
 
+BELIEF_ERROR_EVERY_S = 10.0
+"""Simulated seconds between two samples of a trial's belief error (``belief_error_m``)."""
+
+
+class BeliefErrorSampler:
+    """The distance from the belief's mean to the true target at t = 0, 10, 20, ... s of a trial
+    (the first second's belief update at or after each), for the study's belief-error plot
+    without reading the logs back."""
+
+    def __init__(self, every_s: float = BELIEF_ERROR_EVERY_S) -> None:
+        self.every_s = float(every_s)
+        self.samples: list[float] = []
+        self._truth: Truth | None = None
+
+    def see(self, event: Event) -> None:
+        """Take one event of the trial (a second's truth comes just before its belief update)."""
+        if isinstance(event, Truth):
+            self._truth = event
+        elif (
+            isinstance(event, BeliefSummary)
+            and event.update == "second"
+            and self._truth is not None
+            and self._truth.t == event.t
+        ):
+            while event.t >= len(self.samples) * self.every_s:
+                self.samples.append(
+                    math.hypot(event.mean_x - self._truth.target_x, event.mean_y - self._truth.target_y)
+                )
+
+
 def run_trial(
     spec: TrialSpec,
     path: str | Path,
@@ -79,8 +111,9 @@ def run_trial(
     on_second: Callable[[float], None] | None = None,
     should_stop: Callable[[], bool] | None = None,
 ) -> dict[str, Any]:
-    """Play the trial, log it to ``path`` (MCAP) and return its summary with ``file``, ``wall_s``
-    and the planner's effort: ``simulations`` and ``planning_s`` (wall seconds) over every search.
+    """Play the trial, log it to ``path`` (MCAP) and return its summary with ``file``, ``wall_s``,
+    the planner's effort (``simulations`` and ``planning_s``, wall seconds, over every search) and
+    ``belief_error_m`` (:class:`BeliefErrorSampler`'s samples).
 
     ``on_second(t)`` is told the simulated time after every step (progress bars); when
     ``should_stop()`` turns true the trial ends as "stopped" and the log is finished.
@@ -88,6 +121,7 @@ def run_trial(
     scenario = spec.load()
     session = Session(scenario, spec.session, seed=spec.seed)
     t0 = time.perf_counter()
+    errors = BeliefErrorSampler()
     with Recorder(
         path,
         session_metadata(spec, scenario),
@@ -102,6 +136,7 @@ def run_trial(
                 break
             for event in session.step():
                 log.write(event)
+                errors.see(event)
             if on_second is not None:
                 on_second(session.time)
     searches = session.planning.searches
@@ -111,4 +146,5 @@ def run_trial(
         "wall_s": time.perf_counter() - t0,
         "simulations": sum(s.simulations for s in searches),
         "planning_s": sum(s.seconds for s in searches),
+        "belief_error_m": errors.samples,
     }

@@ -6,6 +6,7 @@ from __future__ import annotations
 import dataclasses
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 from matplotlib.backends.backend_agg import FigureCanvasAgg
@@ -13,8 +14,10 @@ from matplotlib.figure import Figure
 from matplotlib.text import Text
 from matplotlib.transforms import Bbox
 
+from harps.analysis.metrics import belief_error
 from harps.analysis.plots import (
     LABEL_BOX,
+    belief_errors_figure,
     belief_figure,
     capture_times_figure,
     separate_labels,
@@ -22,7 +25,7 @@ from harps.analysis.plots import (
 )
 from harps.analysis.session_log import load_session
 from harps.core.mission.session import SessionConfig
-from harps.core.mission.trial import TrialSpec, run_trial
+from harps.core.mission.trial import BELIEF_ERROR_EVERY_S, TrialSpec, run_trial
 
 
 @pytest.fixture(scope="module")
@@ -91,3 +94,26 @@ def test_the_belief_and_capture_time_legends_are_beside_the_data(sketched: dict[
 def test_a_figure_is_returned_for_a_notebook_to_show(sketched: dict[str, pd.DataFrame], tmp_path: Path) -> None:
     fig = trajectory_figure(sketched)
     assert isinstance(fig, Figure) and fig.axes[0].get_title().startswith("sketched: trajectory")
+
+
+def test_a_trials_belief_error_samples_match_its_log(tmp_path: Path) -> None:
+    spec = TrialSpec(seed=4, session=SessionConfig(human="sim").with_budget(simulations=100, particles=1000))
+    summary = run_trial(spec, tmp_path / "t.mcap")
+    frames = load_session(tmp_path / "t.mcap")
+    error = belief_error(frames)
+    seconds = error[frames["harps/belief"]["update"] == "second"]
+    expected = [
+        float(seconds[seconds.index >= k * BELIEF_ERROR_EVERY_S].iloc[0]) for k in range(len(summary["belief_error_m"]))
+    ]
+    assert summary["belief_error_m"] == pytest.approx(expected, abs=1e-9)
+    assert len(summary["belief_error_m"]) == int(summary["duration_s"] // BELIEF_ERROR_EVERY_S) + 1
+
+
+def test_a_belief_error_curve_is_drawn_while_three_trials_still_search() -> None:
+    errors = {"long": [[100.0] * 30, [200.0] * 30, [300.0] * 30, [400.0] * 5], "short": [[50.0] * 3, [60.0] * 3]}
+    fig = belief_errors_figure(errors, 10.0, "x")
+    (line,) = fig.axes[0].get_lines()  # "short" never has three trials at once
+    x, y = np.asarray(line.get_xdata()), np.asarray(line.get_ydata())
+    assert x.tolist() == [10.0 * k for k in range(30)]
+    assert y[:5].tolist() == [250.0] * 5 and y[5:].tolist() == [200.0] * 25
+    assert line.get_label() == "long (4)"

@@ -27,7 +27,7 @@ def test_a_quick_study_runs_end_to_end_and_resumes(name: str, tmp_path: Path, ca
     assert report["ran"] == 2 * len(arms) and report["resumed"] == 0 and report["failed"] == 0
     assert all(a["trials"] == 2 and 0 <= a["captured"] <= 2 for a in arms)
     folder = tmp_path / name
-    for file in ("trials.csv", "arms.csv", "report.md", "capture.png", "times.png"):
+    for file in ("trials.csv", "arms.csv", "report.md", "capture.png", "times.png", "belief.png"):
         assert (folder / file).stat().st_size > 0, file
     md = (folder / "report.md").read_text()
     assert f"harps study {name}" in md and "| arm | trials |" in md
