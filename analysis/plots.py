@@ -94,23 +94,16 @@ def _draw_map(ax: Axes, scenario: Scenario) -> list[Text]:
         color = _mpl_color(region.color)
         ax.fill(xy[:, 0], xy[:, 1], color=color, alpha=0.25, linewidth=0.8, edgecolor=color, zorder=1)
         cx, cy = xy.mean(axis=0)
-        labels.append(
-            ax.text(
-                cx,
-                cy,
-                literal(region.name),
-                fontsize=7,
-                color="#555555",
-                ha="center",
-                va="center",
-                zorder=3,
-                bbox=LABEL_BOX,
-            )  # fmt: skip
-        )
+        labels.append(_map_label(ax, cx, cy, region.name, fontsize=7, color="#555555", va="center", zorder=3))
     nodes = scenario.node_array
     for a, b in scenario.edge_array:
         ax.plot(*nodes[[a, b]].T, color="#8a8a8a", linewidth=1.2, zorder=2, solid_capstyle="round")
     return labels
+
+
+def _map_label(ax: Axes, x: float, y: float, text: str, **style: Any) -> Text:
+    """A label on the map, centred on (x, y), on :data:`LABEL_BOX`, for :func:`separate_labels`."""
+    return ax.text(x, y, literal(text), ha="center", bbox=LABEL_BOX, **style)
 
 
 def _overlaps(box: Bbox, others: list[Bbox]) -> bool:
@@ -207,18 +200,7 @@ def trajectory_figure(frames: dict[str, pd.DataFrame], scenario: Scenario | str 
         original = frames["harps/sketch"]["label"][frames["harps/sketch"]["label"].str.casefold() == label].iloc[-1]
         # just below the centre: the true landmark's own name sits on the centre of the same place
         labels.append(
-            ax.text(
-                cx,
-                cy - 12.0,
-                literal(original),
-                fontsize=8,
-                color="#b36b00",
-                ha="center",
-                va="top",
-                weight="bold",
-                zorder=5,
-                bbox=LABEL_BOX,
-            )  # fmt: skip
+            _map_label(ax, cx, cy - 12.0, original, fontsize=8, color="#b36b00", va="top", weight="bold", zorder=5)
         )
     drone, truth = frames["harps/drone"], frames["harps/truth"]
     limit = max(m["duration_s"] if not math.isnan(m["duration_s"]) else 0.0, 1.0)

@@ -49,22 +49,32 @@ def test_a_read_only_install_and_home_fall_back_to_the_temporary_folder_with_a_n
     assert nothing is None and "no folder" in notice
 
 
+def _run_installed(package: Path, home: Path, temp: Path) -> subprocess.CompletedProcess[str]:
+    """Import HARPS from the installed tree ``package`` with ``home`` and ``temp`` as the home and
+    temporary folders, compile a kernel and print where harps is, whether kernels are cached, and
+    the kernel's answer."""
+    env = {k: v for k, v in os.environ.items() if k not in ("NUMBA_CACHE_DIR", "XDG_CACHE_HOME")}
+    env.update(HOME=str(home), TMPDIR=str(temp), PYTHONPATH=str(package))
+    code = (  # tempfile would fall back to /tmp when TMPDIR is unusable: its folder is set outright
+        f"import tempfile; tempfile.tempdir = {str(temp)!r}\n"
+        "import numpy as np, harps\n"
+        "from harps.core import CACHE_KERNELS\n"
+        "from harps.core.domain.geometry import points_in_polygon\n"
+        "square = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])\n"
+        "inside = points_in_polygon(np.array([[0.5, 0.5], [2.0, 2.0]]), square).tolist()\n"
+        "print(harps.__file__, CACHE_KERNELS, inside)\n"
+    )
+    return subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=300)
+
+
 def test_a_read_only_install_with_a_read_only_home_imports_compiles_and_caches_in_the_temporary_folder(
     tmp_path: Path, built_package: Path
 ) -> None:
     """The import that crashed with "cannot cache function ... no locator available"."""
-    env = {k: v for k, v in os.environ.items() if k not in ("NUMBA_CACHE_DIR", "XDG_CACHE_HOME")}
-    env.update(HOME=str(READ_ONLY), TMPDIR=str(tmp_path), PYTHONPATH=str(built_package))
-    code = (
-        "import numpy as np, harps\n"
-        "from harps.core.domain.geometry import points_in_polygon\n"
-        "square = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])\n"
-        "print(harps.__file__, points_in_polygon(np.array([[0.5, 0.5]]), square).tolist())\n"
-    )
-    proc = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=300)
+    proc = _run_installed(built_package, READ_ONLY, tmp_path)
     assert proc.returncode == 0, proc.stderr
-    where, inside = proc.stdout.strip().split(" ", 1)
-    assert Path(where).is_relative_to(built_package) and inside == "[True]"
+    where, cached, inside = proc.stdout.strip().split(" ", 2)
+    assert Path(where).is_relative_to(built_package) and cached == "True" and inside == "[True, False]"
     assert any((tmp_path).glob("harps-numba-*/**/*.nbi"))  # the kernels were cached there
     assert not any(built_package.rglob("*.nbi"))  # and nothing was left in the install
 
@@ -73,17 +83,7 @@ def test_a_read_only_install_with_a_read_only_home_imports_compiles_and_caches_i
 def test_with_no_writable_folder_at_all_the_kernels_compile_uncached_with_a_notice(built_package: Path) -> None:
     """An installed copy (the build's own package tree) with home and temporary folder read-only:
     no cache, one line saying so, and kernels that compile and run."""
-    env = {k: v for k, v in os.environ.items() if k not in ("NUMBA_CACHE_DIR", "XDG_CACHE_HOME")}
-    env.update(HOME=str(READ_ONLY), TMPDIR=str(READ_ONLY), PYTHONPATH=str(built_package))
-    code = (  # tempfile would fall back to /tmp, which is writable here: its folder is set instead
-        f"import tempfile; tempfile.tempdir = {str(READ_ONLY)!r}\n"
-        "import numpy as np, harps\n"
-        "from harps.core import CACHE_KERNELS\n"
-        "from harps.core.domain.geometry import points_in_polygon\n"
-        "square = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])\n"
-        "print(harps.__file__, CACHE_KERNELS, points_in_polygon(np.array([[0.5, 0.5], [2.0, 2.0]]), square).tolist())\n"
-    )
-    proc = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=300)
+    proc = _run_installed(built_package, READ_ONLY, READ_ONLY)
     assert proc.returncode == 0, proc.stderr
     where, cached, inside = proc.stdout.strip().split(" ", 2)
     assert Path(where).is_relative_to(built_package) and cached == "False" and inside == "[True, False]"
