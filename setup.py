@@ -33,9 +33,10 @@ class BuildPyWithCommit(build_py):
             return
         provenance = _provenance()
         found = provenance.checkout_commit(ROOT)
-        if found is None:
-            return
         target = Path(self.build_lib) / "harps" / "core" / provenance.BUILD_INFO
+        if found is None:  # and no record left from an earlier build in the same folder
+            target.unlink(missing_ok=True)
+            return
         target.parent.mkdir(parents=True, exist_ok=True)
         target.write_text(json.dumps({"commit": found[0], "tree": found[1]}) + "\n")
 

@@ -8,6 +8,7 @@ is safe inside the console process and from worker threads.
 from __future__ import annotations
 
 import functools
+import io
 import math
 import textwrap
 from pathlib import Path
@@ -38,6 +39,16 @@ FEW_TRIALS = 30
 DPI = 110
 STILL_SEARCHING = 3
 """The fewest trials a group's belief-error curve is drawn over at any time."""
+
+
+class NotebookFigure(Figure):
+    """A figure that Jupyter shows as a PNG when a cell returns it, with no pyplot and no backend
+    (matplotlib's inline display only covers figures made through pyplot)."""
+
+    def _repr_png_(self) -> bytes:
+        buffer = io.BytesIO()
+        self.savefig(buffer, format="png")
+        return buffer.getvalue()
 
 
 def _mpl_color(name: str, fallback: str = "#9e9e9e") -> str:
@@ -174,7 +185,7 @@ def plot_trajectory(frames: dict[str, pd.DataFrame], scenario: Scenario | str | 
     return _save(trajectory_figure(frames, scenario), path)
 
 
-def trajectory_figure(frames: dict[str, pd.DataFrame], scenario: Scenario | str | None = None) -> Figure:
+def trajectory_figure(frames: dict[str, pd.DataFrame], scenario: Scenario | str | None = None) -> NotebookFigure:
     """The map (roads, true landmarks lightly filled), the sketches (reduced polygons, labelled), the drone's
     path and the target's true path (coloured by simulated time, with direction arrows and start
     and end markers) and the capture point; labels that would overlap are moved apart, and the
@@ -185,7 +196,7 @@ def trajectory_figure(frames: dict[str, pd.DataFrame], scenario: Scenario | str 
     """
     m = trial_metrics(frames)
     scenario, why_not = load_map(frames, scenario)
-    fig = Figure(figsize=(7.0, 8.2), dpi=DPI)
+    fig = NotebookFigure(figsize=(7.0, 8.2), dpi=DPI)
     ax = fig.add_subplot()
     labels: list[Text] = []
     if scenario is not None:
@@ -247,13 +258,13 @@ def plot_belief_spread(frames: dict[str, pd.DataFrame], path: str | Path) -> Pat
     return _save(belief_figure(frames), path)
 
 
-def belief_figure(frames: dict[str, pd.DataFrame]) -> Figure:
+def belief_figure(frames: dict[str, pd.DataFrame]) -> NotebookFigure:
     """The belief's spread (``spread_m``) over simulated time, with decisions as faint lines and answers
     (Yes, No, Null) and statements marked on the curve, and below it the belief's error (the
     distance from its mean to the true target, :func:`~harps.analysis.metrics.belief_error`); the
     legend sits right of the curves, so it hides none of them."""
     m = trial_metrics(frames)
-    fig = Figure(figsize=(9.4, 5.6), dpi=DPI)
+    fig = NotebookFigure(figsize=(9.4, 5.6), dpi=DPI)
     ax, below = fig.subplots(2, 1, sharex=True, height_ratios=(3, 2))
     belief = frames["harps/belief"]
     times = belief.index.to_numpy(dtype=float)
@@ -307,14 +318,14 @@ def plot_capture_times(trials: pd.DataFrame, groups: pd.Series, path: str | Path
     return _save(capture_times_figure(trials, groups, title), path)
 
 
-def capture_times_figure(trials: pd.DataFrame, groups: pd.Series, title: str) -> Figure:
+def capture_times_figure(trials: pd.DataFrame, groups: pd.Series, title: str) -> NotebookFigure:
     """Kaplan-Meier curves of the capture probability over simulated time, one per group (the
     labels in ``groups``, aligned with ``trials``, in their first order), the legend right of them.
 
     ``trials`` has ``captured``, ``time_to_capture_s`` and ``duration_s``. A timed-out trial
     counts as not captured up to its end (censored, marked ``|``) instead of being left out;
     with few trials every capture is a dot."""
-    fig = Figure(figsize=(8.6, 4.5), dpi=DPI)
+    fig = NotebookFigure(figsize=(8.6, 4.5), dpi=DPI)
     ax = fig.add_subplot()
     labels = list(dict.fromkeys(groups))
     for label in labels:
@@ -349,12 +360,12 @@ def plot_belief_errors(errors: dict[str, list[list[float]]], every_s: float, pat
     return _save(belief_errors_figure(errors, every_s, title), path)
 
 
-def belief_errors_figure(errors: dict[str, list[list[float]]], every_s: float, title: str) -> Figure:
+def belief_errors_figure(errors: dict[str, list[list[float]]], every_s: float, title: str) -> NotebookFigure:
     """The belief's error (the distance from its mean to the true target) over simulated time, per
     group: the median and the interquartile band over the trials still searching at each time,
     drawn while at least :data:`STILL_SEARCHING` of them (and a tenth of the group) are. ``errors``
     maps each group to its trials' samples, one every ``every_s`` seconds from 0."""
-    fig = Figure(figsize=(8.6, 4.5), dpi=DPI)
+    fig = NotebookFigure(figsize=(8.6, 4.5), dpi=DPI)
     ax = fig.add_subplot()
     for label, trials in errors.items():
         trials = [t for t in trials if len(t)]

@@ -215,7 +215,7 @@ def _scan(handle: BinaryIO) -> _Scan:
     scan = _Scan()
     decoders: dict[int, tuple[str, Callable[[Message], dict[str, Any]]]] = {}  # channel id -> (topic, decoder)
     records = _records(handle)
-    read_to = 0  # where the last whole record ends
+    read_to = len(MCAP_MAGIC)  # where the last whole record ends (the reader takes the magic first)
     while True:
         try:
             record = next(records)

@@ -345,7 +345,7 @@ def write_report(study: Study, results: list[dict[str, Any]], out_dir: Path, com
         "",
         f"Command: `{command}`",
         "",
-        f"Software: {describe_software(software)}",
+        f"Report written by: {describe_software(software)} (each trial's log names the software that played it)",
         "",
         "| arm | trials | captured | capture rate | 95% interval | mean TTC (s) | median TTC (s) | paper |",
         "|---|---|---|---|---|---|---|---|",

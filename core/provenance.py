@@ -3,8 +3,8 @@
 The commit is found, in this order:
 
 1. the source checkout the running code lives in (running from the repository, or an editable
-   install), read with ``git``: it is the code that runs, with "modified" when the tracked files
-   differ from the commit;
+   install that links to it, as setuptools' strict mode does with symbolic links), read with
+   ``git``: it is the code that runs, with "modified" when the tracked files differ from the commit;
 2. the commit a wheel was built from, which the build writes into ``_build_info.json`` beside this
    module (see ``setup.py``);
 3. the commit pip records for an install from a git URL (``direct_url.json``).
@@ -93,7 +93,7 @@ def _software_versions() -> tuple[tuple[str, str], ...]:
 
 
 def describe_software(versions: dict[str, str]) -> str:
-    """One line for a report: "HARPS 0.1.0 (commit 0123abcd, clean), Python 3.11.7, numpy 2.4.6, ..."."""
+    """One line for a report: "HARPS 0.1.0 (commit 0123456789ab, clean), Python 3.11.7, numpy 2.4.6, ..."."""
     commit, tree = versions.get("harps_commit", UNKNOWN), versions.get("harps_tree", UNKNOWN)
     where = "commit unknown" if commit == UNKNOWN else f"commit {commit[:12]}, {tree}"
     names = {"python": "Python", "numpy": "numpy", "numba": "numba", "mcap": "mcap"}

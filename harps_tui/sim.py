@@ -1,7 +1,7 @@
 """``harps sim``: one headless trial with a simulated human (or none), logged to MCAP.
 
 The trial runs as fast as the CPU allows; a progress bar on stderr shows the simulated time.
-The last stdout line with ``--json`` is the trial's summary; it is the same for the same seed
+With ``--json`` stdout is the trial's summary alone, as one JSON line; it is the same for the same seed
 and settings, file name included (the default name is derived from them, not from the clock).
 SIGTERM and SIGHUP end the trial as "stopped" and finish the log before exiting.
 """

@@ -25,9 +25,12 @@ def built_package(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
     """The package tree a wheel is made of (the build's ``build_py`` step, package data and the
     build's commit record included), in a read-only ``site-packages`` folder: put it on
     ``PYTHONPATH`` to import HARPS as installed."""
-    site = tmp_path_factory.mktemp("install") / "lib" / "python3" / "site-packages"
+    root = tmp_path_factory.mktemp("install")
+    site = root / "lib" / "python3" / "site-packages"
+    egg = root / "egg-info"  # the build's metadata, kept out of the checkout (xdist workers build at once)
+    egg.mkdir()
     proc = subprocess.run(
-        [sys.executable, "setup.py", "-q", "build_py", "--build-lib", str(site)],
+        [sys.executable, "setup.py", "-q", "egg_info", "--egg-base", str(egg), "build_py", "--build-lib", str(site)],
         cwd=REPOSITORY,
         capture_output=True,
         text=True,

@@ -6,7 +6,8 @@ specialise (and re-compile) the planner for every model function object and defe
 on-disk cache; a first-class function type is keyed only by its signature, so the generic
 kernels are compiled once per parameter type and cached across runs.
 
-A model provides plain ``@numba.njit(cache=True)`` functions with these signatures, where
+A model provides plain ``@numba.njit(cache=CACHE_KERNELS)`` functions (``harps.core.CACHE_KERNELS``
+is False where no folder is writable, where numba refuses a cached kernel) with these signatures, where
 ``params`` is the model's own tuple of scalars and arrays and states are float64 vectors.
 ``gen`` receives ``next_state`` as a copy of ``state`` and changes what moves; it must not
 raise (compiled callbacks cannot carry Python exceptions):

@@ -5,8 +5,11 @@ from __future__ import annotations
 
 import base64
 import copy
+import os
+import re
 from pathlib import Path
 from typing import Any
+from unittest import mock
 
 import nbformat
 import pytest
@@ -19,9 +22,14 @@ NOTEBOOK = Path(__file__).resolve().parents[2] / "examples" / "harps_analysis.ip
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
 
+NUMBER = re.compile(r"-?\d+\.\d+(?:e[-+]?\d+)?")
+
+
 def _execute(notebook: Any, folder: Path) -> Any:
     ran = copy.deepcopy(notebook)
-    NotebookClient(ran, timeout=600, kernel_name="python3", resources={"metadata": {"path": str(folder)}}).execute()
+    # the environment's own python3 kernel, not one a user installed in their home folder
+    with mock.patch.dict(os.environ, {"JUPYTER_PREFER_ENV_PATH": "1"}):
+        NotebookClient(ran, timeout=600, kernel_name="python3", resources={"metadata": {"path": str(folder)}}).execute()
     return ran
 
 
@@ -29,12 +37,18 @@ def _parameters_index(notebook: Any) -> int:
     return next(i for i, c in enumerate(notebook.cells) if "parameters" in c.metadata.get("tags", []))
 
 
+def _rounded(text: str | None) -> str | None:
+    """``text`` with every decimal number to 6 significant digits: floating point from another
+    numpy or CPU may differ in the last digits, the figures may not."""
+    return None if text is None else NUMBER.sub(lambda m: f"{float(m.group()):.6g}", text)
+
+
 def _texts(cell: Any) -> list[Any]:
     """A code cell's outputs without its images (compared separately: they are checked to be PNGs)."""
     shown = []
     for output in cell.outputs:
-        data = {k: v for k, v in output.get("data", {}).items() if k != "image/png"}
-        shown.append((output.output_type, output.get("name"), output.get("text"), data))
+        data = {k: _rounded(v) for k, v in output.get("data", {}).items() if k != "image/png"}
+        shown.append((output.output_type, output.get("name"), _rounded(output.get("text")), data))
     return shown
 
 
@@ -55,7 +69,7 @@ def test_the_stored_notebook_is_valid_and_shows_an_executed_run(stored: Any) -> 
     code = [c for c in stored.cells if c.cell_type == "code"]
     assert [c.execution_count for c in code] == list(range(1, len(code) + 1))
     assert all(c.outputs for c in code[1:])  # all but the parameters cell show something
-    assert sum(len(_images(c)) for c in code) == 3
+    assert sum(len(_images(c)) for c in code) == 4  # three drawn in the notebook, one by harps.analysis.plots
     assert "matplotlib.use(" not in "".join(c.source for c in code)  # inline figures stay on
     assert stored.cells[_parameters_index(stored)].source.startswith("logs_dir = None")
 

@@ -91,9 +91,11 @@ def test_the_belief_and_capture_time_legends_are_beside_the_data(sketched: dict[
     assert _legend_clear_of_the_data(capture_times_figure(trials, groups, "arms"))
 
 
-def test_a_figure_is_returned_for_a_notebook_to_show(sketched: dict[str, pd.DataFrame], tmp_path: Path) -> None:
+def test_a_figure_is_returned_for_a_notebook_to_show(sketched: dict[str, pd.DataFrame]) -> None:
+    """Jupyter shows a cell's value by its ``_repr_png_``: figures made without pyplot need one."""
     fig = trajectory_figure(sketched)
     assert isinstance(fig, Figure) and fig.axes[0].get_title().startswith("sketched: trajectory")
+    assert fig._repr_png_().startswith(b"\x89PNG\r\n\x1a\n")
 
 
 def test_a_trials_belief_error_samples_match_its_log(tmp_path: Path) -> None:

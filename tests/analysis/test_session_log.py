@@ -163,6 +163,20 @@ def test_a_file_truncated_to_60_percent_reads_every_whole_chunk(tmp_path: Path) 
     assert expected > 100.0
 
 
+@pytest.mark.parametrize("whole", ["magic", "chunk"])
+def test_a_file_cut_between_records_says_so(tmp_path: Path, whole: str) -> None:
+    full = write_events(tmp_path / "full.mcap", long_events(400))
+    data = full.read_bytes()
+    chunks = summary_of(full).chunk_indexes
+    # the end of the magic, or of a chunk and the message index after it (the next chunk's start)
+    at = 8 if whole == "magic" else chunks[len(chunks) // 2].chunk_start_offset
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(data[:at])
+    row = load_session(cut)["session"].iloc[0]
+    assert row["cut"] and not row["damaged"]
+    assert row["cut_reason"] == f"the file ends after its last whole record, at byte {at}"
+
+
 def test_a_file_copied_while_the_session_runs_has_no_footer_and_loses_at_most_the_open_chunk(tmp_path: Path) -> None:
     events = long_events(300)
     live = tmp_path / "live.mcap"

@@ -31,7 +31,7 @@ def test_a_quick_study_runs_end_to_end_and_resumes(name: str, tmp_path: Path, ca
         assert (folder / file).stat().st_size > 0, file
     md = (folder / "report.md").read_text()
     assert f"harps study {name}" in md and "| arm | trials |" in md
-    assert f"Software: {describe_software(software_versions())}" in md  # what made the figures
+    assert f"Report written by: {describe_software(software_versions())}" in md
     assert report["software"] == software_versions()
     assert len(report["comparisons"]) == len(arms) - 1
     assert main(argv) == 0  # the second time every trial is resumed, and the figures are the same
