@@ -38,7 +38,7 @@ from concurrent.futures import Future, ProcessPoolExecutor, as_completed
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 from harps.core.errors import HarpsError
 from harps.core.mission.trial import TrialSpec, run_trial
@@ -69,6 +69,7 @@ DASK_SCHEMES = ("tcp", "tls", "ucx", "ws", "wss")
 
 _NETWORK_ADDRESS = re.compile(r"(?P<scheme>[a-z]+)://(?P<host>\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.-]+):(?P<port>[^:/]*)")
 _PR_SET_PDEATHSIG = 1  # from <linux/prctl.h>
+_T = TypeVar("_T")
 
 
 class StudyBusyError(HarpsError):
@@ -148,6 +149,19 @@ def _temporary(final: Path, suffix: str) -> Path:
     return final.with_name(f"{final.name}.{os.getpid()}-{secrets.token_hex(4)}{suffix}")
 
 
+def _into_place(final: Path, suffix: str, write: Callable[[Path], _T]) -> _T:
+    """``write`` a file under a temporary name of its own, then rename it to ``final``; a write
+    that fails or is interrupted leaves no file behind under either name."""
+    tmp = _temporary(final, suffix)
+    try:
+        out = write(tmp)
+        os.replace(tmp, final)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    return out
+
+
 def run_task(task: TrialTask) -> dict[str, Any]:
     """Play one trial, then move its log into place and write its result.
 
@@ -155,13 +169,7 @@ def run_task(task: TrialTask) -> dict[str, Any]:
     the result goes the same way after it, so a killed trial leaves neither a cut log under the
     final name nor a result.
     """
-    part = _temporary(task.log, PART_SUFFIX)
-    try:
-        summary = run_trial(task.spec, part)
-        os.replace(part, task.log)
-    except BaseException:
-        part.unlink(missing_ok=True)
-        raise
+    summary = _into_place(task.log, PART_SUFFIX, lambda part: run_trial(task.spec, part))
     result = {
         "study": task.study,
         "arm": task.arm,
@@ -170,13 +178,7 @@ def run_task(task: TrialTask) -> dict[str, Any]:
         **summary,
         "file": str(task.log),
     }
-    tmp = _temporary(task.result_path, TMP_SUFFIX)
-    try:
-        tmp.write_text(json.dumps(result))
-        os.replace(tmp, task.result_path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
+    _into_place(task.result_path, TMP_SUFFIX, lambda tmp: tmp.write_text(json.dumps(result)))
     return result
 
 
