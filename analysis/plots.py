@@ -307,8 +307,7 @@ def belief_figure(frames: dict[str, pd.DataFrame]) -> NotebookFigure:
     if not math.isnan(m["duration_s"]):
         ax.set_xlim(0, max(m["duration_s"], times.max() if len(times) else 0.0) or 1.0)
     ax.set_title(_title(m, "belief spread"), fontsize=10)
-    if ax.get_legend_handles_labels()[0]:
-        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
+    _legend_beside(ax)
     fig.tight_layout()
     return fig
 
@@ -349,8 +348,7 @@ def capture_times_figure(trials: pd.DataFrame, groups: pd.Series, title: str) ->
     ax.set_ylim(0, 1.02)
     ax.set_xlim(left=0)
     ax.set_title(literal(title) + ": timed-out trials censored (|)", fontsize=10)
-    if ax.get_legend_handles_labels()[0]:
-        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
+    _legend_beside(ax)
     fig.tight_layout()
     return fig
 
@@ -389,10 +387,15 @@ def belief_errors_figure(errors: dict[str, list[list[float]]], every_s: float, t
     ax.set_ylim(bottom=0)
     ax.set_xlim(left=0)
     ax.set_title(literal(title) + ": median and quartiles of the trials still searching", fontsize=10)
-    if ax.get_legend_handles_labels()[0]:
-        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False, title="arm (trials)")
+    _legend_beside(ax, title="arm (trials)")
     fig.tight_layout()
     return fig
+
+
+def _legend_beside(ax: Axes, title: str | None = None) -> None:
+    """The legend right of the axes, where it hides none of the curves (none without labels)."""
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False, title=title)
 
 
 def _save(fig: Figure, path: str | Path) -> Path:
