@@ -21,8 +21,8 @@ from harps.analysis.session_log import load_session
 from harps.core.mission.asking import OUTCOMES
 from harps.core.mission.survey import score_values
 
-CAPTURED_ZONE = 2
-"""Truth ``zone`` (and drone ``reading``) of a capture."""
+DETECTED_ZONE, CAPTURED_ZONE = 1, 2
+"""Truth ``zone`` (and drone ``reading``) of a detection and of a capture."""
 TTC_TOLERANCE_S = 1e-3
 """How far the time to capture from the events may lie from the end message's (both come from
 the same simulated clock, so only rounding separates them)."""
@@ -45,6 +45,7 @@ COLUMNS: tuple[str, ...] = (
     "reason",
     "captured",
     "time_to_capture_s",
+    "first_sighting_s",
     "duration_s",
     "decisions",
     "questions",
@@ -107,6 +108,14 @@ def _capture_time(frames: dict[str, pd.DataFrame]) -> float:
     return float(hits[0]) if len(hits) else math.nan
 
 
+def _first_sighting(frames: dict[str, pd.DataFrame]) -> float:
+    """The first simulated time the true target was in the sensor's view (detected or captured); NaN
+    when it never was or the log has no truth."""
+    truth = frames["harps/truth"]
+    hits = truth.index[truth["zone"] >= DETECTED_ZONE] if len(truth) else []
+    return float(hits[0]) if len(hits) else math.nan
+
+
 def _meta(frames: dict[str, pd.DataFrame]) -> dict[str, Any]:
     """The session row, with seed/mode/human/planner filled from the trial start where the metadata lacks them.
 
@@ -145,6 +154,9 @@ def trial_metrics(frames: dict[str, pd.DataFrame]) -> dict[str, Any]:
 
     - ``captured``: the truth was ever in the capture zone; ``time_to_capture_s`` the first such
       time (NaN if not captured).
+    - ``first_sighting_s``: the first time the truth was in the sensor's view, detection or capture
+      zone (NaN if never, or without a truth topic): a miss with a sighting is a failed interception,
+      one without a failed search.
     - ``duration_s``: the time to capture if captured; for a timeout, the flight time from the
       session config (``flight_time_s``), else the last simulated time logged.
     - ``decisions``, ``questions``, ``statements``, ``sketches``: messages on those topics;
@@ -207,6 +219,7 @@ def trial_metrics(frames: dict[str, pd.DataFrame]) -> dict[str, Any]:
         "damaged": bool(meta.get("damaged", False)),
         "reason": reason,
         **counted,
+        "first_sighting_s": _first_sighting(frames),
         "duration_s": duration,
         **{e: int((answers == e).sum()) for e in ENDING_COLUMNS},  # load_session reads an old "null" as no_answer
         "availability": answered / questions if questions else math.nan,
@@ -266,19 +279,26 @@ def summary(table: pd.DataFrame) -> dict[str, Any]:
     """Aggregates over the trials of a metrics table (rows with an ``error`` are counted apart).
 
     ``n`` trials analysed, ``captured``, ``capture_rate`` (captured / n, NaN for no trial), mean and
-    median ``time_to_capture_s`` over the captured trials, ``cut`` trials and ``errors`` (unreadable files).
+    median ``time_to_capture_s`` over the captured trials, ``sighted`` (trials whose target was ever in
+    the sensor's view), ``lost_after_sighting`` (of those, not captured), the median
+    ``first_sighting_s`` over the sighted trials, ``cut`` trials and ``errors`` (unreadable files).
     """
     errors = int(table["error"].notna().sum()) if "error" in table else 0
     good = table[table["error"].isna()] if "error" in table else table
     n = len(good)
     captured = good["captured"].astype(bool) if n else pd.Series([], dtype=bool)
     ttc = good.loc[captured, "time_to_capture_s"].astype(float) if n else pd.Series([], dtype=float)
+    seen = good["first_sighting_s"].astype(float).notna() if n else pd.Series([], dtype=bool)
+    sighting = good.loc[seen, "first_sighting_s"].astype(float) if n else pd.Series([], dtype=float)
     return {
         "n": n,
         "captured": int(captured.sum()),
         "capture_rate": float(captured.mean()) if n else math.nan,
         "mean_time_to_capture_s": float(ttc.mean()) if len(ttc) else math.nan,
         "median_time_to_capture_s": float(np.median(ttc)) if len(ttc) else math.nan,
+        "sighted": int(seen.sum()),
+        "lost_after_sighting": int((seen & ~captured).sum()),
+        "median_first_sighting_s": float(np.median(sighting)) if len(sighting) else math.nan,
         "cut": int(good["cut"].astype(bool).sum()) if n else 0,
         "errors": errors,
     }

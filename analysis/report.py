@@ -241,9 +241,20 @@ def render_table(table: pd.DataFrame, stats: dict[str, Any]) -> Table:
     mean = _number(stats["mean_time_to_capture_s"], 0)
     view.caption = (
         f"{stats['n']} trials, {stats['captured']} captured (rate {rate}, mean time to capture {mean} s), "
-        f"{stats['cut']} cut, {stats['errors']} unreadable"
+        f"{stats['cut']} cut, {stats['errors']} unreadable{_sightings(stats)}"
     )
     return view
+
+
+def _sightings(stats: dict[str, Any]) -> str:
+    """The caption's second line: how many targets were seen, and lost afterwards ("" when none was)."""
+    if not stats["sighted"]:
+        return ""
+    median = _number(stats["median_first_sighting_s"], 0)
+    return (
+        f"\nthe target was seen in {stats['sighted']} (first at a median {median} s), "
+        f"and lost after it in {stats['lost_after_sighting']}"
+    )
 
 
 def _pm(mean: Any, spread: Any, digits: int) -> str:

@@ -38,6 +38,8 @@ TRIAL_COLUMNS = (
     "seed",
     "captured",
     "time_to_capture_s",
+    "sighted",
+    "first_sighting_s",
     "duration_s",
     "decisions",
     "questions",
@@ -56,11 +58,15 @@ def trials_table(results: list[dict[str, Any]]) -> pd.DataFrame:
     rows = []
     for r in results:
         row = {k: r.get(k) for k in TRIAL_COLUMNS}
+        # A result from before sightings were recorded has no such key: unknown, not "never seen".
+        row["sighted"] = None if "first_sighting_s" not in r else r["first_sighting_s"] is not None
         row.update({f"param_{k}": v for k, v in (r.get("params") or {}).items()})
         rows.append(row)
     table = pd.DataFrame(rows, columns=None if rows else list(TRIAL_COLUMNS))
     if len(table):
-        table["time_to_capture_s"] = pd.to_numeric(table["time_to_capture_s"], errors="coerce")
+        for name in ("time_to_capture_s", "first_sighting_s"):
+            table[name] = pd.to_numeric(table[name], errors="coerce")
+        table["sighted"] = table["sighted"].astype("boolean")
     return table
 
 
@@ -82,6 +88,7 @@ def arm_table(study: Study, trials: pd.DataFrame) -> pd.DataFrame:
         k = int(t["captured"].sum()) if n else 0
         lo, hi = wilson_interval(k, n)
         ttc = t.loc[t["captured"].astype(bool), "time_to_capture_s"] if n else pd.Series(dtype=float)
+        sighted, lost, first = _sightings(t)
         rows.append(
             {
                 "arm": arm.name,
@@ -93,6 +100,9 @@ def arm_table(study: Study, trials: pd.DataFrame) -> pd.DataFrame:
                 "ci_high": hi,
                 "ttc_mean_s": float(ttc.mean()) if len(ttc) else math.nan,
                 "ttc_median_s": float(ttc.median()) if len(ttc) else math.nan,
+                "sighted": sighted,
+                "lost_after_sighting": lost,
+                "first_sighting_median_s": first,
                 "questions_mean": float(t["questions"].mean()) if n else math.nan,
                 "sketches_mean": float(t["sketches"].mean()) if n else math.nan,
                 "wall_mean_s": float(t["wall_s"].mean()) if n else math.nan,
@@ -100,7 +110,23 @@ def arm_table(study: Study, trials: pd.DataFrame) -> pd.DataFrame:
                 "paper_rate": study.paper.get(arm.name, math.nan),
             }
         )
-    return pd.DataFrame(rows)
+    table = pd.DataFrame(rows)
+    if len(table):  # counts, with <NA> where the trials' results do not say
+        for name in ("sighted", "lost_after_sighting"):
+            table[name] = table[name].astype("Int64")
+    return table
+
+
+def _sightings(trials: pd.DataFrame) -> tuple[float, float, float]:
+    """(trials whose target was ever in the sensor's view, of those the ones not captured, the median
+    time of the first sighting): NaN when a trial's result does not say (written before sightings were
+    recorded), or the arm has none."""
+    if not len(trials) or trials["sighted"].isna().any():
+        return math.nan, math.nan, math.nan
+    seen = trials["sighted"].astype(bool)
+    lost = seen & ~trials["captured"].astype(bool)
+    first = trials.loc[seen, "first_sighting_s"]
+    return float(seen.sum()), float(lost.sum()), float(first.median()) if len(first) else math.nan
 
 
 def comparisons(study: Study, trials: pd.DataFrame) -> list[tuple[Comparison, float]]:
@@ -301,7 +327,7 @@ def _belief_errors(study: Study, results: list[dict[str, Any]], path: Path) -> b
 
 
 def _fmt(v: Any, digits: int = 2) -> str:
-    if v is None or (isinstance(v, float) and not math.isfinite(v)):
+    if v is None or v is pd.NA or (isinstance(v, float) and not math.isfinite(v)):
         return "-"
     if isinstance(v, float):
         return f"{v:.{digits}f}"
@@ -347,15 +373,16 @@ def write_report(study: Study, results: list[dict[str, Any]], out_dir: Path, com
         "",
         f"Report written by: {describe_software(software)} (each trial's log names the software that played it)",
         "",
-        "| arm | trials | captured | capture rate | 95% interval | mean TTC (s) | median TTC (s) | paper |",
-        "|---|---|---|---|---|---|---|---|",
+        "| arm | trials | captured | capture rate | 95% interval | mean TTC (s) | median TTC (s) | seen | "
+        "lost after a sighting | median first sighting (s) | paper |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for _, a in arms.iterrows():
         lines.append(
             f"| {a['arm']} | {a['trials']} | {a['captured']} | {_fmt(a['capture_rate'])} | "
             f"{_fmt(a['ci_low'])} to {_fmt(a['ci_high'])} | {_fmt(a['ttc_mean_s'], 0)} | "
-            f"{_fmt(a['ttc_median_s'], 0)} | "
-            f"{_fmt(a['paper_rate'])} |"
+            f"{_fmt(a['ttc_median_s'], 0)} | {_fmt(a['sighted'], 0)} | {_fmt(a['lost_after_sighting'], 0)} | "
+            f"{_fmt(a['first_sighting_median_s'], 0)} | {_fmt(a['paper_rate'])} |"
         )
     if tests:
         lines += [
@@ -399,7 +426,7 @@ def write_report(study: Study, results: list[dict[str, Any]], out_dir: Path, com
     return {
         "study": study.name,
         "arms": [
-            {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in row.items()}
+            {k: (None if v is pd.NA or (isinstance(v, float) and not math.isfinite(v)) else v) for k, v in row.items()}
             for row in arms.to_dict(orient="records")
         ],
         "comparisons": [

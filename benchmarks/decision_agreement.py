@@ -1,7 +1,7 @@
 """Can the search separate the robot's moves? Two independent searches of each decision, compared.
 
 Run: ``python benchmarks/decision_agreement.py [--seeds 20] [--first-seed 1] [--sims 2000] [--human none|sim]
-[--default-move none|heuristic] [--set default_z=3]``.
+[--default-move none|heuristic] [--no-close-search] [--set default_z=3]``.
 Plays trials as a study does; at every decision two more searches are made from the same belief
 and model, with the same budget and settings but their own random streams. The figure is how
 often the two choose the same move (the destination) and the same action (move and question).
@@ -17,7 +17,7 @@ import time
 
 import numpy as np
 
-from harps.core.domain.predictive import DecisionMaker, harps_search
+from harps.core.domain.predictive import CloseSearch, DecisionMaker, harps_search, target_spread
 from harps.core.domain.scenario import load_scenario
 from harps.core.mission.session import Session, SessionConfig
 from harps.core.pomdp.pomcp import PlannerConfig
@@ -26,13 +26,13 @@ from harps.core.pomdp.pomcp import PlannerConfig
 def agreement(config: SessionConfig, seeds: range) -> dict[str, float]:
     """The agreement figures over the decisions of ``seeds``."""
     scenario = load_scenario("default")
-    same_move = same_action = decisions = 0
+    same_move = same_action = decisions = close_decisions = close_same = 0
     started = time.perf_counter()
     for seed in seeds:
         session = Session(scenario, config, seed=seed)
         maker = session.planning.maker
         twins = [DecisionMaker(maker.config, maker.kind, maker.min_branch_probability, rollout=maker.rollout,
-                               default=maker.default) for _ in range(2)]  # fmt: skip
+                               default=maker.default, close=maker.close) for _ in range(2)]  # fmt: skip
         rngs = [np.random.default_rng([seed, 0xA6, k]) for k in range(2)]
         while not session.finished:
             if session.action_end is None:  # between actions: this step decides
@@ -41,6 +41,9 @@ def agreement(config: SessionConfig, seeds: range) -> dict[str, float]:
                 parts = [p.model.parts(p.action, node) for p in plans]
                 decisions += 1
                 same_move += parts[0].destination == parts[1].destination
+                if maker.close is not None and target_spread(session.belief) <= maker.close.spread_m:
+                    close_decisions += 1
+                    close_same += parts[0].destination == parts[1].destination
                 same_action += (parts[0].destination, parts[0].question_id) == (
                     parts[1].destination,
                     parts[1].question_id,
@@ -50,6 +53,8 @@ def agreement(config: SessionConfig, seeds: range) -> dict[str, float]:
         "decisions": decisions,
         "same_move": same_move / decisions,
         "same_action": same_action / decisions,
+        "close_decisions": close_decisions,
+        "close_same_move": close_same / close_decisions if close_decisions else float("nan"),
         "seconds": time.perf_counter() - started,
     }
 
@@ -65,6 +70,11 @@ def main() -> None:
         choices=("none", "heuristic"),
         default="none",
         help="a move each search keeps unless it finds a better one (SessionConfig.default_move)",
+    )
+    parser.add_argument(
+        "--no-close-search",
+        action="store_true",
+        help="search a concentrated belief like any other (SessionConfig.close_search = None)",
     )
     parser.add_argument(
         "--set",
@@ -83,7 +93,12 @@ def main() -> None:
         changes[key] = json.loads(value) if value[:1] in "0123456789-[{tfn" else value
     if args.sims is not None:
         changes["simulations"] = args.sims
-    config = SessionConfig(human=args.human, search=harps_search(**changes), default_move=args.default_move)
+    config = SessionConfig(
+        human=args.human,
+        search=harps_search(**changes),
+        default_move=args.default_move,
+        close_search=None if args.no_close_search else CloseSearch(),
+    )
     result = agreement(config, range(args.first_seed, args.first_seed + args.seeds))
     print(
         f"{result['decisions']} decisions over {args.seeds} trials (seeds {args.first_seed}-"
@@ -92,6 +107,11 @@ def main() -> None:
     )
     print(f"  two searches choose the same move:   {result['same_move']:.3f}")
     print(f"  ... the same move and question:      {result['same_action']:.3f}")
+    if config.close_search is not None:
+        print(
+            f"  ... of the {result['close_decisions']} decisions on a concentrated belief (the close search):"
+            f" {result['close_same_move']:.3f}"
+        )
     print(f"  ({result['seconds']:.0f} s)")
 
 

@@ -29,9 +29,14 @@ class ComparingDecisionMaker(DecisionMaker):
 
     def __init__(self, base: DecisionMaker, seed: int) -> None:
         super().__init__(
-            base.config, "predictive", base.min_branch_probability, base.min_branch_simulations, base.rollout
+            base.config,
+            "predictive",
+            base.min_branch_probability,
+            base.min_branch_simulations,
+            base.rollout,
+            close=base.close,
         )
-        self._blind = DecisionMaker(base.config, "blind", rollout=base.rollout)
+        self._blind = DecisionMaker(base.config, "blind", rollout=base.rollout, close=base.close)
         self._rngs = [np.random.default_rng([seed, 1]), np.random.default_rng([seed, 2])]
         self.blind_plans: list[Plan] = []
 

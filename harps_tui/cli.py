@@ -172,6 +172,11 @@ def build_parser() -> argparse.ArgumentParser:
         default="pomcp",
         help="who decides: the planner (pomcp, the default) or a baseline",
     )
+    sim.add_argument(
+        "--no-close-search",
+        action="store_true",
+        help="search a concentrated belief like any other (by default: a tree 3 actions deep, 3x the budget)",
+    )
     sim.add_argument("--sims", type=_positive_int, default=None, help=sims_help)
     sim.add_argument("--particles", type=_positive_int, default=None, help=particles_help)
     sim.add_argument("--scenario", metavar="PATH", help="scenario TOML file or embedded name (default: default)")
@@ -188,6 +193,11 @@ def build_parser() -> argparse.ArgumentParser:
     study.add_argument("--out", metavar="DIR", help="results folder (default logs/studies)")
     study.add_argument("--sims", type=_positive_int, default=None, help=sims_help)
     study.add_argument("--particles", type=_positive_int, default=None, help=particles_help)
+    study.add_argument(
+        "--no-close-search",
+        action="store_true",
+        help="every arm searches a concentrated belief like any other (one-action tree throughout)",
+    )
     study.add_argument(
         "--seed",
         type=_positive_int,
@@ -312,6 +322,7 @@ def _print_summary(title: str, summary: dict, as_json: bool) -> None:
     # The log's path and the names are data: Text cells, so "[/]" in a path is neither markup nor an error.
     table = Table(title=Text(visible(title)), show_header=False)
     ttc = summary["time_to_capture_s"]
+    seen = summary["first_sighting_s"]
     rows = [
         ("result", f"captured at {ttc:.1f} s" if summary["captured"] else f"not captured ({summary['reason']})"),
         (
@@ -319,6 +330,7 @@ def _print_summary(title: str, summary: dict, as_json: bool) -> None:
             f"{summary['mode']} / {summary['human']} / "
             + (summary["planner"] if summary.get("policy", "pomcp") == "pomcp" else f"{summary['policy']} (baseline)"),
         ),
+        ("target first seen", "never" if seen is None else f"at {seen:.1f} s"),
         ("decisions", str(summary["decisions"])),
         ("questions / answers", f"{summary['questions']} / {summary['answers']}"),
         ("statements / sketches", f"{summary['statements']} / {summary['sketches']}"),

@@ -39,7 +39,12 @@ def session_config(args: argparse.Namespace) -> SessionConfig:
         changes["sketch_interval_s"] = args.sketch_interval
     human_model = dataclasses.replace(human_model, **changes)
     config = SessionConfig(
-        mode=args.mode, human=args.human, planner=args.planner, policy=args.policy, human_model=human_model
+        mode=args.mode,
+        human=args.human,
+        planner=args.planner,
+        policy=args.policy,
+        human_model=human_model,
+        close_search=None if args.no_close_search else base.close_search,
     )
     return config.with_budget(simulations=args.sims, particles=args.particles)
 

@@ -69,7 +69,7 @@ def run_study(args: argparse.Namespace, usage_error: type[Exception]) -> int:
             check_scheduler(args.scheduler)
         except SchedulerAddressError as exc:
             raise usage_error(f"harps study: --scheduler {exc}") from None
-    settings = StudySettings(simulations=args.sims, particles=args.particles)
+    settings = StudySettings(simulations=args.sims, particles=args.particles, close_search=not args.no_close_search)
     study = make_study(args.name, settings)
     trials = args.trials or study.default_trials
     out = Path(args.out) if args.out else DEFAULT_OUT
@@ -127,7 +127,7 @@ def _run_locked(args: argparse.Namespace, study: Study, trials: int, where: Path
         }
     )
     table = Table(title=f"harps study {study.name} ({trials} trials per arm)")
-    for column in ("arm", "trials", "captured", "rate", "95% interval", "mean TTC", "paper"):
+    for column in ("arm", "trials", "captured", "rate", "95% interval", "mean TTC", "seen", "lost after", "paper"):
         table.add_column(column, justify="left" if column == "arm" else "right")
     for arm in report["arms"]:
         rate = arm["capture_rate"]
@@ -138,6 +138,8 @@ def _run_locked(args: argparse.Namespace, study: Study, trials: int, where: Path
             "-" if rate is None else f"{rate:.2f}",
             "-" if arm["ci_low"] is None else f"{arm['ci_low']:.2f}-{arm['ci_high']:.2f}",
             "-" if arm["ttc_mean_s"] is None else f"{arm['ttc_mean_s']:.0f} s",
+            "-" if arm["sighted"] is None else str(arm["sighted"]),
+            "-" if arm["lost_after_sighting"] is None else str(arm["lost_after_sighting"]),
             "-" if arm["paper_rate"] is None else f"{arm['paper_rate']:.2f}",
         )
     out_console = report_console(args.json)

@@ -26,7 +26,7 @@ from typing import Any, Literal
 
 import numpy as np
 
-from harps.core.domain.dynamics import DRONE_NODE
+from harps.core.domain.dynamics import DRONE_NODE, TARGET_X, TARGET_Y
 from harps.core.domain.model import HarpsModel
 from harps.core.domain.questions import select_questions
 from harps.core.errors import SettingError
@@ -62,7 +62,48 @@ Root sweeps over the moves and a tree one action deep: every particle drawn is s
 under every move, each meeting the same future target (common random numbers, see the model's
 exogenous hook), and continued by the rollout. On the tuning seeds (1-200) that captured 0.86
 of the targets alone against 0.825 for a full UCB1 tree, at less planning time; deeper trees
-(2) and a rollout that searches before it chases did worse (0.75, 0.83)."""
+(2) and a rollout that searches before it chases did worse (0.75, 0.83). A concentrated belief
+is searched deeper instead (:class:`CloseSearch`)."""
+
+
+@dataclass(frozen=True)
+class CloseSearch:
+    """How the robot searches once its belief is concentrated (after a sighting, or a telling answer):
+    a deeper tree with a larger budget.
+
+    With the belief spread over the map, the moves' values are close and a one-action tree with
+    greedy rollouts is as good as deeper planning. Once the target is nearly located, what matters
+    is heading it off through its next turns, which a tree several actions deep can plan and a
+    rollout that chases the simulated target cannot. Measured alone on the tuning seeds 1-600: 530
+    captures against 515 with the one-action tree throughout (21 against 6 discordant seeds,
+    McNemar p = 0.006); after a sighting the target was lost 29 times against 43. On the held-out
+    seeds 10001-11000 it is level with the one-action tree (844 against 839, p = 0.60), and it
+    costs little: the belief is concentrated in about 2% of the decisions.
+    """
+
+    spread_m: float = 150.0
+    """Search this way when the belief's spread (:func:`target_spread`) is at most this many metres."""
+    tree_depth: int = 3
+    """The tree's depth in actions (below it, the rollout)."""
+    budget_factor: float = 3.0
+    """Simulations as a multiple of the decision's budget (the belief is concentrated for a small
+    share of a trial's decisions, so a trial costs far less than this factor more)."""
+
+    def __post_init__(self) -> None:
+        if not self.spread_m > 0:
+            raise SettingError(f"close search: spread_m must be positive, got {self.spread_m}")
+        if self.tree_depth < 1:
+            raise SettingError(f"close search: tree_depth must be at least 1, got {self.tree_depth}")
+        if not self.budget_factor >= 1.0:
+            raise SettingError(f"close search: budget_factor must be at least 1, got {self.budget_factor}")
+
+
+def target_spread(belief: ParticleBelief) -> float:
+    """The belief's spread in metres: the weighted RMS distance of its targets from their mean (the
+    square root of the trace of their position covariance: the ``spread_m`` the belief events log)."""
+    xy = belief.states[:, TARGET_X : TARGET_Y + 1]
+    mean = belief.weights @ xy
+    return float(np.sqrt(max(float(belief.weights @ ((xy - mean) ** 2).sum(axis=1)), 0.0)))
 
 
 TIME_SHARE_POWER = 2.0 / 3.0
@@ -193,7 +234,8 @@ def blind_belief(
 
 
 class DecisionMaker:
-    """Plans now or forecasts during an action, with one POMCP configuration.
+    """Plans now or forecasts during an action, with one POMCP configuration, and with ``close``
+    (a :class:`CloseSearch`) a deeper one for a concentrated belief.
 
     ``kind`` is a :data:`PlannerKind`. Every search starts from a fresh tree: a forecast
     belief is not the belief a kept subtree was grown for.
@@ -207,6 +249,7 @@ class DecisionMaker:
         min_branch_simulations: int = 50,
         rollout: Any | None = None,
         default: Literal["heuristic"] | None = None,
+        close: CloseSearch | None = None,
     ) -> None:
         if kind not in PLANNERS:
             raise SettingError(f"planner kind must be one of {', '.join(PLANNERS)}, got {kind!r}")
@@ -221,7 +264,11 @@ class DecisionMaker:
         self.default = default
         """The move a search keeps unless it finds a better one (see ``PlannerConfig.default_z``):
         "heuristic", toward the belief's densest place (:meth:`HarpsModel.densest_move`); None: none."""
+        self.close = close
+        """How to search a concentrated belief (see :class:`CloseSearch`); None: ``config`` throughout."""
+        self._close_config = None if close is None else dataclasses.replace(config, tree_depth=close.tree_depth)
         self._planner: POMCP | None = None
+        self._close_planner: POMCP | None = None
 
     @property
     def simulations(self) -> int:
@@ -247,18 +294,17 @@ class DecisionMaker:
             model = offer_questions(model, belief)
         elif model.offered:
             model = model.with_offered(())
-        if self._planner is None:
-            self._planner = POMCP(model, self.config, rollout=self.rollout)
-        else:
-            self._planner.set_model(model)
+        planner = self._planner_for(model, belief)
+        if planner is self._close_planner and self.close is not None:
+            simulations = int(round(simulations * self.close.budget_factor))
         default = None
         if self.default == "heuristic":
             node = int(belief.states[0, DRONE_NODE])
             default = model.heuristic_action(belief, node)
         if allowance is None:
-            action, info = self._planner.plan(belief, rng, simulations=simulations, default_action=default)
+            action, info = planner.plan(belief, rng, simulations=simulations, default_action=default)
         else:
-            action, info = self._planner.plan(
+            action, info = planner.plan(
                 belief,
                 rng,
                 simulations=allowance.cap,
@@ -268,6 +314,22 @@ class DecisionMaker:
                 default_action=default,
             )
         return action, info, model
+
+    def _planner_for(self, model: HarpsModel, belief: ParticleBelief) -> POMCP:
+        """The planner for ``belief`` (the close search's once it is concentrated), set to ``model``."""
+        close = self.close
+        if close is not None and self._close_config is not None and target_spread(belief) <= close.spread_m:
+            if self._close_planner is None:
+                self._close_planner = POMCP(model, self._close_config, rollout=self.rollout)
+                return self._close_planner
+            planner = self._close_planner
+        else:
+            if self._planner is None:
+                self._planner = POMCP(model, self.config, rollout=self.rollout)
+                return self._planner
+            planner = self._planner
+        planner.set_model(model)
+        return planner
 
     def plan_now(
         self, model: HarpsModel, belief: ParticleBelief, rng: np.random.Generator, may_ask: bool = True

@@ -33,9 +33,9 @@ from harps.core.domain.codebook import Codebook, Sketch, make_sketch, reference_
 from harps.core.domain.dynamics import MODE_NAMES, ROAD
 from harps.core.domain.geometry import bearing_deg
 from harps.core.domain.model import ROLLOUT_POLICIES, HarpsModel, observation
-from harps.core.domain.predictive import HARPS_SEARCH, DecisionMaker, PlannerKind
+from harps.core.domain.predictive import HARPS_SEARCH, CloseSearch, DecisionMaker, PlannerKind
 from harps.core.domain.scenario import Scenario
-from harps.core.domain.sensors import NO, NULL, YES
+from harps.core.domain.sensors import NO, NULL, YES, ZONE_DETECTED
 from harps.core.domain.statements import Statement
 from harps.core.errors import SessionError, SettingError
 from harps.core.mission.asking import OUTCOME_CODES, Outcome, PendingQuestion, QuestionDesk, outcome_phrase
@@ -87,6 +87,10 @@ class SessionConfig:
     """Rollout policy: fly at the simulated target (mostly), or random moves. Measured on seeds 1-60 at
     1000 simulations: greedy captured 0.93 with the simulated operator and 0.75 without, random 0.88
     and 0.77 (2000 simulations, greedy: 0.95 and 0.78)."""
+    close_search: CloseSearch | None = field(default_factory=CloseSearch)
+    """How the robot searches once its belief is concentrated (spread at most ``close_search.spread_m``):
+    a tree ``tree_depth`` actions deep with ``budget_factor`` times the budget (see
+    :class:`~harps.core.domain.predictive.CloseSearch`); None keeps ``search`` throughout."""
     default_move: Literal["none", "heuristic"] = "none"
     """A move each search keeps unless it finds a better one by ``search.default_z`` paired
     standard errors: "heuristic", toward the belief's densest place. It makes two searches of one
@@ -182,6 +186,7 @@ class Session:
             min_branch_probability=c.min_branch_probability,
             rollout=ROLLOUT_POLICIES[c.rollout],
             default=None if c.default_move == "none" else c.default_move,
+            close=c.close_search,
         )
         baseline = None if c.policy == "pomcp" else make_baseline(c.policy, self.streams["planner"], self.world)
         self.planning = Decisions(maker, self.streams["planner"], baseline, anytime, standby)
@@ -191,6 +196,10 @@ class Session:
         self._cursor: FlightCursor | None = None
         self._started = False
         self.ended: TrialEnded | None = None
+        self.first_sighting_s: float | None = None
+        """The first simulated time the true target was in the sensor's view (detected or captured),
+        whatever the noisy reading said; None while it never was. It splits a trial's misses into a
+        search that never found the target and an interception that failed after it did."""
 
     # -- state -----------------------------------------------------------------------------
 
@@ -296,6 +305,7 @@ class Session:
         return {
             "captured": bool(e.captured) if e else False,
             "time_to_capture_s": e.time_to_capture_s if e else None,
+            "first_sighting_s": self.first_sighting_s,
             "reason": e.reason if e else None,
             "duration_s": e.t if e else self.time,
             "decisions": n.decisions,
@@ -366,6 +376,8 @@ class Session:
         second = cursor.next()
         s = second.observed  # the filter gets what the robot observed, never the truth
         belief_event = self.tracker.second(self.model, s, survived=not (s.last and flight.captured))
+        if self.first_sighting_s is None and second.zone >= ZONE_DETECTED:
+            self.first_sighting_s = s.t
         x, y, hx, hy = s.pose
         left = float(self.scenario.drone.flight_time_s) - s.t
         events: list[Event] = [

@@ -8,9 +8,8 @@ against; ``layout`` says how the report draws it: bars, a true x assumed heatmap
 
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Literal
 
 from harps.core.domain.predictive import PlannerKind
@@ -41,6 +40,9 @@ class StudySettings:
     """Belief particles; None keeps the mission's default."""
     scenario: str = "default"
     """Scenario name or path."""
+    close_search: bool = True
+    """Search a concentrated belief with the deeper tree (:class:`SessionConfig`'s ``close_search``);
+    False searches it like any other in every arm."""
 
 
 @dataclass(frozen=True)
@@ -103,6 +105,8 @@ def _spec(
         mode=mode, human=human, planner=planner, policy=policy, human_model=human_model or SimulatedHumanConfig()
     )
     session = session.with_budget(simulations=settings.simulations, particles=settings.particles)
+    if not settings.close_search:
+        session = replace(session, close_search=None)
     return TrialSpec(
         seed=0,
         session=session,
@@ -253,7 +257,7 @@ def with_baselines(study: Study, settings: StudySettings) -> Study:
         Arm(name, _spec(settings, human="none", policy=name), {"policy": name}, control=study.alone)
         for name in BASELINES
     )
-    return dataclasses.replace(study, arms=study.arms + extra)
+    return replace(study, arms=study.arms + extra)
 
 
 STUDIES: dict[str, Callable[[StudySettings], Study]] = {

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from pathlib import Path
 
@@ -12,7 +13,7 @@ import pytest
 from harps.analysis.accuracy import Observation, compass_holds, softmax_term
 from harps.analysis.metrics import COLUMNS, metrics_table, summary, trial_metrics
 from harps.analysis.session_log import load_session
-from harps.core.mission.events import TrialEnded
+from harps.core.mission.events import TrialEnded, Truth
 from tests.analysis.logs import METADATA, long_events, write_events, write_trial
 
 
@@ -130,11 +131,27 @@ def test_the_table_and_its_summary(tmp_path: Path, frames) -> None:
         "capture_rate": 0.5,
         "mean_time_to_capture_s": 42.0,
         "median_time_to_capture_s": 42.0,
+        "sighted": 1,  # the capture at 42 s is the trial's first sighting; the timeout never saw its target
+        "lost_after_sighting": 0,
+        "median_first_sighting_s": 42.0,
         "cut": 0,
         "errors": 0,
     }
     empty = summary(table.iloc[:0])
     assert empty["n"] == 0 and math.isnan(empty["capture_rate"]) and math.isnan(empty["mean_time_to_capture_s"])
+
+
+def test_a_target_seen_and_lost_counts_as_a_failed_interception(tmp_path: Path) -> None:
+    events = [
+        dataclasses.replace(e, zone=1) if isinstance(e, Truth) and e.t in (12.0, 13.0, 20.0) else e
+        for e in long_events(25)
+    ]
+    seen = trial_metrics(load_session(write_events(tmp_path / "seen.mcap", events)))
+    assert seen["first_sighting_s"] == 12.0 and not seen["captured"]
+    never = write_events(tmp_path / "never.mcap", long_events(25))
+    assert math.isnan(trial_metrics(load_session(never))["first_sighting_s"])
+    stats = summary(metrics_table([tmp_path / "seen.mcap", never]))
+    assert (stats["sighted"], stats["lost_after_sighting"], stats["median_first_sighting_s"]) == (1, 1, 12.0)
 
 
 def test_belief_error_is_the_distance_from_the_belief_mean_to_the_interpolated_truth(tmp_path: Path) -> None:

@@ -93,3 +93,24 @@ def test_baselines_are_tested_against_the_robot_alone_and_the_gap_is_reported(tm
     report = write_report(study, beaten, tmp_path / "beaten", "harps study human --trials 20")
     assert report["baselines"]["above_bound"] == ["human"]
     assert "no bound here" in (tmp_path / "beaten" / "report.md").read_text()
+
+
+def test_sightings_split_the_misses_and_older_results_leave_them_unknown(tmp_path: Path) -> None:
+    """8 seeds of the robot alone: 5 captured (all seen first), 2 seen and lost, 1 never seen; the
+    operator's arm comes from results written before sightings were recorded."""
+    study = make_study("human")
+    first = {1: 10.0, 2: 20.0, 3: 30.0, 4: 40.0, 5: 50.0, 6: 60.0, 7: 70.0, 8: None}
+    results = [{**result("none", {"human": "none"}, s, s <= 5), "first_sighting_s": first[s]} for s in range(1, 9)]
+    results += [result("human", {"human": "sim"}, s, True) for s in range(1, 9)]
+    report = write_report(study, results, tmp_path, "harps study human --trials 8")
+    arms = {a["arm"]: a for a in report["arms"]}
+    alone = arms["none"]
+    assert (alone["sighted"], alone["lost_after_sighting"], alone["first_sighting_median_s"]) == (7, 2, 40.0)
+    assert arms["human"]["sighted"] is None and arms["human"]["first_sighting_median_s"] is None
+    md = (tmp_path / "report.md").read_text()
+    assert "| none | 8 | 5 | 0.62 | " in md and "| 7 | 2 | 40 |" in md
+    assert "| human | 8 | 8 | 1.00 |" in md and "| - | - | - |" in md
+    csv = pd.read_csv(tmp_path / "arms.csv").set_index("arm")
+    assert csv.loc["none", "sighted"] == 7 and pd.isna(csv.loc["human", "sighted"])
+    trials = pd.read_csv(tmp_path / "trials.csv")
+    assert trials.loc[trials["arm"] == "none", "sighted"].tolist() == [True] * 7 + [False]

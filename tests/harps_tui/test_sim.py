@@ -13,10 +13,21 @@ from pathlib import Path
 import pytest
 from mcap.reader import make_reader
 
-from harps.cli import EXIT_USAGE, main
+from harps.cli import EXIT_USAGE, build_parser, main
+from harps.sim import session_config
 from tests.mcap_summary import summary_of
 
-SUMMARY_KEYS = {"captured", "time_to_capture_s", "decisions", "questions", "answers", "sketches", "seed", "file"}
+SUMMARY_KEYS = {
+    "captured",
+    "time_to_capture_s",
+    "first_sighting_s",
+    "decisions",
+    "questions",
+    "answers",
+    "sketches",
+    "seed",
+    "file",
+}
 QUICK = ["--sims", "100", "--particles", "1000"]
 
 
@@ -121,6 +132,13 @@ def test_analyze_reproduces_the_sim_summary(tmp_path: Path, capsys) -> None:
         assert row[key] == summary[key], key
     if summary["captured"]:
         assert row["time_to_capture_s"] == pytest.approx(summary["time_to_capture_s"], abs=1e-6)
+    # The session's first sighting is the log's truth, and a capture is always seen first.
+    assert summary["first_sighting_s"] is not None or not summary["captured"]
+    if summary["first_sighting_s"] is None:
+        assert row["first_sighting_s"] is None
+    else:
+        assert row["first_sighting_s"] == pytest.approx(summary["first_sighting_s"], abs=1e-6)
+        assert not summary["captured"] or summary["first_sighting_s"] <= summary["time_to_capture_s"]
     assert row["cut"] is False and row["consistent"] is True
     channels = {c.topic for c in summary_of(out).channels.values()}
     documented = set(
@@ -139,3 +157,12 @@ def test_markup_in_the_log_path_is_shown_as_typed(tmp_path: Path, capsys, monkey
     printed = capsys.readouterr()
     assert last_json(printed.out)["file"] == str(out) and out.exists()
     assert str(out) in printed.err.splitlines()[-2]  # the table's log row, as typed, on stderr beside --json
+
+
+def test_no_close_search_reaches_the_session_and_its_log() -> None:
+    parser = build_parser()
+    default = session_config(parser.parse_args(["sim", *QUICK]))
+    off = session_config(parser.parse_args(["sim", *QUICK, "--no-close-search"]))
+    assert default.close_search is not None and default.close_search.tree_depth == 3
+    assert off.close_search is None and off.to_dict()["close_search"] is None
+    assert default.to_dict()["close_search"] == {"spread_m": 150.0, "tree_depth": 3, "budget_factor": 3.0}

@@ -1,0 +1,62 @@
+"""The close search: a concentrated belief is searched with a deeper tree and a larger budget."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pytest
+
+from harps.core.domain.dynamics import TARGET_X, TARGET_Y
+from harps.core.domain.model import HarpsModel
+from harps.core.domain.predictive import CloseSearch, DecisionMaker, harps_search, target_spread
+from harps.core.domain.scenario import load_scenario
+from harps.core.errors import SettingError
+from harps.core.mission.events import BeliefSummary
+from harps.core.mission.session import Session, SessionConfig
+from harps.core.pomdp.belief import ParticleBelief
+
+SC = load_scenario("default")
+
+
+def beliefs(model: HarpsModel) -> tuple[ParticleBelief, ParticleBelief]:
+    """(the prior, spread over the map; its particles within 60 m of the town's centre node)."""
+    prior = ParticleBelief.from_model(model, 4000, np.random.default_rng(5))
+    centre = model.roads.nodes[5]
+    near = np.hypot(prior.states[:, TARGET_X] - centre[0], prior.states[:, TARGET_Y] - centre[1]) <= 60.0
+    close = ParticleBelief(np.ascontiguousarray(prior.states[near]), np.full(int(near.sum()), 1.0 / near.sum()))
+    return prior, close
+
+
+def test_a_concentrated_belief_gets_the_deeper_search_and_a_spread_one_the_usual() -> None:
+    model = HarpsModel(SC, start_node=29)  # the farmhouse, far from town
+    prior, close = beliefs(model)
+    assert target_spread(prior) > 150.0 >= 60.0 >= target_spread(close) > 0.0
+    maker = DecisionMaker(harps_search(simulations=200), kind="replan", close=CloseSearch())
+    wide = maker.plan_now(model, prior, np.random.default_rng(1)).info
+    assert wide.simulations == 200 and wide.tree_depth == 1  # one action deep, then rollouts
+    deep = maker.plan_now(model, close, np.random.default_rng(1)).info
+    assert deep.simulations == 600 and 2 <= deep.tree_depth <= 3  # the budget times 3, the tree 3 deep
+    again = maker.plan_now(model, prior, np.random.default_rng(1)).info  # back to the usual search
+    assert again.simulations == 200 and again.tree_depth == 1
+    plain = DecisionMaker(harps_search(simulations=200), kind="replan", close=None)
+    off = plain.plan_now(model, close, np.random.default_rng(1)).info
+    assert off.simulations == 200 and off.tree_depth == 1
+
+
+def test_the_threshold_is_the_belief_spread_the_log_shows() -> None:
+    session = Session(SC, SessionConfig(human="none").with_budget(simulations=50, particles=2000), seed=4)
+    summaries = [e for e in session.step() if isinstance(e, BeliefSummary)]
+    assert summaries and summaries[-1].spread_m == pytest.approx(target_spread(session.belief), rel=1e-9)
+    assert session.planning.maker.close == CloseSearch()  # on by default
+    assert SessionConfig(close_search=None).close_search is None
+
+
+@pytest.mark.parametrize(
+    ("field", "value", "message"),
+    [("spread_m", 0.0, "spread_m"), ("tree_depth", 0, "tree_depth"), ("budget_factor", 0.5, "budget_factor")],
+)
+def test_close_search_settings_are_checked(field: str, value: float, message: str) -> None:
+    changes: dict[str, Any] = {field: value}
+    with pytest.raises(SettingError, match=message):
+        CloseSearch(**changes)
