@@ -1,0 +1,116 @@
+"""Captures of one policy or planner setting over a seed range, alone (no operator), seed by seed.
+
+Run: ``python benchmarks/capture_runs.py --seeds 1-600 [--policy heuristic] [--no-close-search]
+[--default-move heuristic] [--set default_z=2.5] [--workers 2] [--out NAME.json]``; then
+``python benchmarks/capture_runs.py --compare A.json B.json`` prints the paired comparison (the seeds
+only A captured, only B, McNemar's exact p). This is how the settings in the README's "Decision
+quality (HARPS)" were compared on the tuning seeds: trials play as a study's do, without logs, and
+each result says whether the true target was ever seen (``first_sighting_s``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import multiprocessing
+import time
+from typing import Any
+
+from harps.analysis.statistics import mcnemar_exact
+from harps.core.domain.predictive import harps_search
+from harps.core.domain.scenario import load_scenario
+from harps.core.mission.session import Session, SessionConfig
+from harps.core.pomdp.pomcp import PlannerConfig
+
+
+def session_config(setting: dict[str, Any]) -> SessionConfig:
+    """The robot alone under ``setting`` (the JSON-ready form the results carry)."""
+    config = SessionConfig(
+        human="none",
+        policy=setting["policy"],
+        search=harps_search(**setting["set"]),
+        default_move=setting["default_move"],
+    )
+    return config if setting["close_search"] else dataclasses.replace(config, close_search=None)
+
+
+def play(job: tuple[int, dict[str, Any]]) -> dict[str, Any]:
+    """One trial's summary."""
+    seed, setting = job
+    session = Session(load_scenario("default"), session_config(setting), seed=seed)
+    session.run()
+    return session.summary()
+
+
+def compare(a_path: str, b_path: str) -> None:
+    """Print the paired comparison of two result files over their common seeds."""
+    runs = []
+    for path in (a_path, b_path):
+        with open(path) as f:
+            runs.append({t["seed"]: bool(t["captured"]) for t in json.load(f)["trials"]})
+    a, b = runs
+    seeds = sorted(set(a) & set(b))
+    only_a = sum(a[s] and not b[s] for s in seeds)
+    only_b = sum(b[s] and not a[s] for s in seeds)
+    print(
+        f"{len(seeds)} common seeds: {a_path} captured {sum(a[s] for s in seeds)}, {b_path} {sum(b[s] for s in seeds)};"
+        f" only the first {only_a}, only the second {only_b}, McNemar p = {mcnemar_exact(only_a, only_b):.2g}"
+    )
+
+
+def parse_set(items: list[str], parser: argparse.ArgumentParser) -> dict[str, Any]:
+    """``FIELD=VALUE`` pairs of :class:`PlannerConfig`, values as JSON where they parse."""
+    fields = {f.name for f in dataclasses.fields(PlannerConfig)}
+    changes: dict[str, Any] = {}
+    for item in items:
+        key, _, value = item.partition("=")
+        if key not in fields:
+            parser.error(f"no PlannerConfig field {key!r}")
+        try:
+            changes[key] = json.loads(value)
+        except json.JSONDecodeError:
+            changes[key] = value
+    return changes
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", default="1-200", help="first-last (default 1-200, tuning seeds)")
+    parser.add_argument("--policy", default="pomcp", choices=("pomcp", "random", "heuristic", "clairvoyant"))
+    parser.add_argument("--no-close-search", action="store_true", help="SessionConfig.close_search = None")
+    parser.add_argument("--default-move", choices=("none", "heuristic"), default="none")
+    parser.add_argument("--set", nargs="*", default=[], metavar="FIELD=VALUE", help="PlannerConfig fields")
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--out", help="write the results here (JSON)")
+    parser.add_argument("--compare", nargs=2, metavar="JSON", help="compare two result files instead")
+    args = parser.parse_args()
+    if args.compare:
+        compare(*args.compare)
+        return
+    first, _, last = args.seeds.partition("-")
+    seeds = range(int(first), int(last or first) + 1)
+    setting = {
+        "policy": args.policy,
+        "close_search": not args.no_close_search,
+        "default_move": args.default_move,
+        "set": parse_set(args.set, parser),
+    }
+    started = time.perf_counter()
+    with multiprocessing.get_context("spawn").Pool(args.workers) as pool:
+        trials = pool.map(play, [(s, setting) for s in seeds], chunksize=4)
+    captured = sum(t["captured"] for t in trials)
+    seen = [t for t in trials if t["first_sighting_s"] is not None]
+    lost = sum(not t["captured"] for t in seen)
+    seconds = time.perf_counter() - started
+    print(
+        f"seeds {args.seeds} ({setting}): {captured} of {len(trials)} captured; the target seen in {len(seen)},"
+        f" lost after it in {lost}, never seen in {len(trials) - len(seen)} ({seconds:.0f} s)"
+    )
+    if args.out:
+        with open(args.out, "w") as f:
+            json.dump({"setting": setting, "seeds": args.seeds, "captured": captured, "trials": trials}, f)
+
+
+if __name__ == "__main__":
+    main()
