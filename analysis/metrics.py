@@ -18,11 +18,10 @@ import pandas as pd
 
 from harps.analysis.accuracy import compass_accuracy, observations, softmax_accuracy
 from harps.analysis.session_log import load_session
+from harps.core.domain.sensors import ZONE_CAPTURED, ZONE_DETECTED
 from harps.core.mission.asking import OUTCOMES
 from harps.core.mission.survey import score_values
 
-DETECTED_ZONE, CAPTURED_ZONE = 1, 2
-"""Truth ``zone`` (and drone ``reading``) of a detection and of a capture."""
 TTC_TOLERANCE_S = 1e-3
 """How far the time to capture from the events may lie from the end message's (both come from
 the same simulated clock, so only rounding separates them)."""
@@ -101,18 +100,22 @@ def _capture_time(frames: dict[str, pd.DataFrame]) -> float:
     """The first simulated time the target was in the capture zone: from the truth, else the drone's reading."""
     truth = frames["harps/truth"]
     if len(truth):
-        hits = truth.index[truth["zone"] == CAPTURED_ZONE]
+        hits = truth.index[truth["zone"] == ZONE_CAPTURED]
     else:  # a log without truth: the drone's own reading is the next best evidence
         drone = frames["harps/drone"]
-        hits = drone.index[drone["reading"] == CAPTURED_ZONE] if len(drone) else []
+        hits = drone.index[drone["reading"] == ZONE_CAPTURED] if len(drone) else []
     return float(hits[0]) if len(hits) else math.nan
 
 
 def _first_sighting(frames: dict[str, pd.DataFrame]) -> float:
-    """The first simulated time the true target was in the sensor's view (detected or captured); NaN
-    when it never was or the log has no truth."""
+    """The first simulated time the true target was in the sensor's view (detected or captured), from
+    the truth, else (as for the capture) the drone's reading; NaN when it never was."""
     truth = frames["harps/truth"]
-    hits = truth.index[truth["zone"] >= DETECTED_ZONE] if len(truth) else []
+    if len(truth):
+        hits = truth.index[truth["zone"] >= ZONE_DETECTED]
+    else:
+        drone = frames["harps/drone"]
+        hits = drone.index[drone["reading"] >= ZONE_DETECTED] if len(drone) else []
     return float(hits[0]) if len(hits) else math.nan
 
 
@@ -155,8 +158,8 @@ def trial_metrics(frames: dict[str, pd.DataFrame]) -> dict[str, Any]:
     - ``captured``: the truth was ever in the capture zone; ``time_to_capture_s`` the first such
       time (NaN if not captured).
     - ``first_sighting_s``: the first time the truth was in the sensor's view, detection or capture
-      zone (NaN if never, or without a truth topic): a miss with a sighting is a failed interception,
-      one without a failed search.
+      zone (without a truth topic, the drone's first such reading; NaN if never): a miss with a
+      sighting is a failed interception, one without a failed search.
     - ``duration_s``: the time to capture if captured; for a timeout, the flight time from the
       session config (``flight_time_s``), else the last simulated time logged.
     - ``decisions``, ``questions``, ``statements``, ``sketches``: messages on those topics;

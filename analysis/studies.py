@@ -59,7 +59,7 @@ def trials_table(results: list[dict[str, Any]]) -> pd.DataFrame:
     for r in results:
         row = {k: r.get(k) for k in TRIAL_COLUMNS}
         # A result from before sightings were recorded has no such key: unknown, not "never seen".
-        row["sighted"] = None if "first_sighting_s" not in r else r["first_sighting_s"] is not None
+        row["sighted"] = None if "first_sighting_s" not in r else bool(pd.notna(r["first_sighting_s"]))
         row.update({f"param_{k}": v for k, v in (r.get("params") or {}).items()})
         rows.append(row)
     table = pd.DataFrame(rows, columns=None if rows else list(TRIAL_COLUMNS))

@@ -84,10 +84,11 @@ class CloseSearch:
     spread_m: float = 150.0
     """Search this way when the belief's spread (:func:`target_spread`) is at most this many metres."""
     tree_depth: int = 3
-    """The tree's depth in actions (below it, the rollout)."""
+    """The tree's depth in actions (below it, the rollout); a search configured deeper keeps its depth."""
     budget_factor: float = 3.0
-    """Simulations as a multiple of the decision's budget (the belief is concentrated for a small
-    share of a trial's decisions, so a trial costs far less than this factor more)."""
+    """Simulations as a multiple of the decision's budget, and of the live console's cap (the belief
+    is concentrated for a small share of a trial's decisions, so a trial costs far less than this
+    factor more)."""
 
     def __post_init__(self) -> None:
         if not self.spread_m > 0:
@@ -266,7 +267,14 @@ class DecisionMaker:
         "heuristic", toward the belief's densest place (:meth:`HarpsModel.densest_move`); None: none."""
         self.close = close
         """How to search a concentrated belief (see :class:`CloseSearch`); None: ``config`` throughout."""
-        self._close_config = None if close is None else dataclasses.replace(config, tree_depth=close.tree_depth)
+        self._close_config = (
+            None
+            if close is None
+            else dataclasses.replace(
+                config,
+                tree_depth=None if config.tree_depth is None else max(config.tree_depth, close.tree_depth),
+            )
+        )
         self._planner: POMCP | None = None
         self._close_planner: POMCP | None = None
 
@@ -295,8 +303,12 @@ class DecisionMaker:
         elif model.offered:
             model = model.with_offered(())
         planner = self._planner_for(model, belief)
+        cap = None if allowance is None else allowance.cap
         if planner is self._close_planner and self.close is not None:
+            # The factor scales the floor and the console's cap alike: a deeper tree at the same
+            # budget is what measured worse than the one-action tree.
             simulations = int(round(simulations * self.close.budget_factor))
+            cap = None if cap is None else int(round(cap * self.close.budget_factor))
         default = None
         if self.default == "heuristic":
             node = int(belief.states[0, DRONE_NODE])
@@ -307,7 +319,7 @@ class DecisionMaker:
             action, info = planner.plan(
                 belief,
                 rng,
-                simulations=allowance.cap,
+                simulations=cap,
                 time_limit_s=max(until - time.perf_counter(), 1e-9),
                 cancel=allowance.stop,
                 min_simulations=simulations,

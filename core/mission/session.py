@@ -115,6 +115,8 @@ class SessionConfig:
             raise SettingError(f"policy must be one of {', '.join(POLICIES)}, got {self.policy!r}")
         if self.rollout not in ROLLOUT_POLICIES:
             raise SettingError(f"rollout must be one of {', '.join(ROLLOUT_POLICIES)}, got {self.rollout!r}")
+        if self.close_search is not None and not isinstance(self.close_search, CloseSearch):
+            raise SettingError(f"close_search must be a CloseSearch or None, got {self.close_search!r}")
         if self.default_move not in ("none", "heuristic"):
             raise SettingError(f"default_move must be none or heuristic, got {self.default_move!r}")
         if self.search.simulations is None:

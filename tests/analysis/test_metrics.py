@@ -12,6 +12,7 @@ import pytest
 
 from harps.analysis.accuracy import Observation, compass_holds, softmax_term
 from harps.analysis.metrics import COLUMNS, metrics_table, summary, trial_metrics
+from harps.analysis.report import render_table
 from harps.analysis.session_log import load_session
 from harps.core.mission.events import TrialEnded, Truth
 from tests.analysis.logs import METADATA, long_events, write_events, write_trial
@@ -150,8 +151,11 @@ def test_a_target_seen_and_lost_counts_as_a_failed_interception(tmp_path: Path) 
     assert seen["first_sighting_s"] == 12.0 and not seen["captured"]
     never = write_events(tmp_path / "never.mcap", long_events(25))
     assert math.isnan(trial_metrics(load_session(never))["first_sighting_s"])
-    stats = summary(metrics_table([tmp_path / "seen.mcap", never]))
+    table = metrics_table([tmp_path / "seen.mcap", never])
+    stats = summary(table)
     assert (stats["sighted"], stats["lost_after_sighting"], stats["median_first_sighting_s"]) == (1, 1, 12.0)
+    caption = str(render_table(table.assign(error=None), {**stats, "refused": 0}).caption)
+    assert caption.splitlines()[1] == "the target was seen in 1 (first at a median 12 s), and lost after it in 1"
 
 
 def test_belief_error_is_the_distance_from_the_belief_mean_to_the_interpolated_truth(tmp_path: Path) -> None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import pandas as pd
@@ -99,7 +100,7 @@ def test_sightings_split_the_misses_and_older_results_leave_them_unknown(tmp_pat
     """8 seeds of the robot alone: 5 captured (all seen first), 2 seen and lost, 1 never seen; the
     operator's arm comes from results written before sightings were recorded."""
     study = make_study("human")
-    first = {1: 10.0, 2: 20.0, 3: 30.0, 4: 40.0, 5: 50.0, 6: 60.0, 7: 70.0, 8: None}
+    first = {1: 10.0, 2: 20.0, 3: 30.0, 4: 40.0, 5: 50.0, 6: 60.0, 7: 70.0, 8: math.nan}  # NaN: never seen
     results = [{**result("none", {"human": "none"}, s, s <= 5), "first_sighting_s": first[s]} for s in range(1, 9)]
     results += [result("human", {"human": "sim"}, s, True) for s in range(1, 9)]
     report = write_report(study, results, tmp_path, "harps study human --trials 8")

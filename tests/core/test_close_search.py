@@ -9,7 +9,7 @@ import pytest
 
 from harps.core.domain.dynamics import TARGET_X, TARGET_Y
 from harps.core.domain.model import HarpsModel
-from harps.core.domain.predictive import CloseSearch, DecisionMaker, harps_search, target_spread
+from harps.core.domain.predictive import Allowance, CloseSearch, DecisionMaker, harps_search, target_spread
 from harps.core.domain.scenario import load_scenario
 from harps.core.errors import SettingError
 from harps.core.mission.events import BeliefSummary
@@ -44,12 +44,29 @@ def test_a_concentrated_belief_gets_the_deeper_search_and_a_spread_one_the_usual
     assert off.simulations == 200 and off.tree_depth == 1
 
 
+def test_the_console_cap_and_floor_scale_alike_while_the_action_flies() -> None:
+    """Anytime planning (the live console): a forecast made for a concentrated belief searches at
+    least 3x the floor and at most 3x the cap; a configured full tree stays full."""
+    model = HarpsModel(SC, start_node=29)
+    prior, close = beliefs(model)
+    maker = DecisionMaker(harps_search(simulations=100), kind="blind", close=CloseSearch())
+    action = model.flight_to(29, int(model.roads.destinations(29)[0]))
+    near = maker.forecast(model, close, action, np.random.default_rng(2), Allowance(seconds=0.0, cap=150))
+    assert near.plans[None].info.simulations == 300  # the floor, 3 x 100, within the cap 3 x 150
+    wide = maker.forecast(model, prior, action, np.random.default_rng(2), Allowance(seconds=0.0, cap=150))
+    assert wide.plans[None].info.simulations == 100
+    full = DecisionMaker(harps_search(simulations=100, tree_depth=None), kind="replan", close=CloseSearch())
+    assert full._close_config is not None and full._close_config.tree_depth is None
+
+
 def test_the_threshold_is_the_belief_spread_the_log_shows() -> None:
     session = Session(SC, SessionConfig(human="none").with_budget(simulations=50, particles=2000), seed=4)
     summaries = [e for e in session.step() if isinstance(e, BeliefSummary)]
     assert summaries and summaries[-1].spread_m == pytest.approx(target_spread(session.belief), rel=1e-9)
     assert session.planning.maker.close == CloseSearch()  # on by default
     assert SessionConfig(close_search=None).close_search is None
+    with pytest.raises(SettingError, match="close_search"):
+        SessionConfig(close_search=True)  # type: ignore[arg-type]
 
 
 @pytest.mark.parametrize(

@@ -159,7 +159,7 @@ def test_markup_in_the_log_path_is_shown_as_typed(tmp_path: Path, capsys, monkey
     assert str(out) in printed.err.splitlines()[-2]  # the table's log row, as typed, on stderr beside --json
 
 
-def test_no_close_search_reaches_the_session_and_its_log() -> None:
+def test_no_close_search_reaches_the_session_settings_and_their_record() -> None:
     parser = build_parser()
     default = session_config(parser.parse_args(["sim", *QUICK]))
     off = session_config(parser.parse_args(["sim", *QUICK, "--no-close-search"]))
