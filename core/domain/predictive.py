@@ -174,7 +174,8 @@ class Allowance:
     seconds: float
     """Wall-clock seconds for the whole forecast (every observation's search)."""
     cap: int | None = None
-    """At most this many simulations per search (the decision's); None for no cap."""
+    """At most this many simulations per search (the decision's; times the close search's
+    ``budget_factor`` on a concentrated belief); None for no cap."""
     stop: threading.Event = field(default_factory=threading.Event)
     """Set to end the forecast early (the action ended sooner): each search stops at its floor."""
 

@@ -44,7 +44,8 @@ class Anytime:
     margin_s: float = 0.5
     """Planning ends this much before the action does, so the next decision never waits for it."""
     cap: int | None = None
-    """At most this many simulations per decision; None for no cap."""
+    """At most this many simulations per decision (scaled like the budget by the close search on a
+    concentrated belief, see :class:`~harps.core.domain.predictive.CloseSearch`); None for no cap."""
 
     def seconds_for(self, action_s: float) -> float:
         """Wall-clock seconds to plan during an action of ``action_s`` simulated seconds."""

@@ -11,6 +11,7 @@ import pytest
 
 from harps.core.domain.codebook import make_sketch
 from harps.core.domain.dynamics import MODE_NAMES
+from harps.core.domain.predictive import CloseSearch
 from harps.core.domain.scenario import load_scenario
 from harps.core.domain.sensors import YES
 from harps.core.domain.statements import Statement
@@ -242,7 +243,10 @@ def test_anytime_planning_searches_past_the_budget_for_the_actions_wall_time(sce
 
 def test_anytime_planning_obeys_its_cap_and_stops_at_its_floor_when_the_action_ends(scenario) -> None:
     capped, _ = _anytime_trial(scenario, Anytime(lambda: 0.05, margin_s=0.0, cap=150))
-    assert all(d.simulations <= 150 for d in of(capped, Decision))
+    decisions = of(capped, Decision)
+    # The close search (a tree deeper than one action) scales the cap with its budget.
+    assert all(d.simulations <= 150 for d in decisions if d.tree_depth <= 1)
+    assert all(d.simulations <= 150 * CloseSearch().budget_factor for d in decisions)
     # An hour of wall time per simulated second: each forecast runs until the action ends, then
     # stops at its floor; the trial is not held up for its allowance.
     events, session = _anytime_trial(scenario, Anytime(lambda: 3600.0))
