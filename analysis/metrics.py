@@ -96,26 +96,15 @@ def _find_key(tree: Any, key: str) -> Any:
     return None
 
 
-def _capture_time(frames: dict[str, pd.DataFrame]) -> float:
-    """The first simulated time the target was in the capture zone: from the truth, else the drone's reading."""
+def _first_time_in(frames: dict[str, pd.DataFrame], zone: int) -> float:
+    """The first simulated time the target was in ``zone`` or nearer (the capture zone lies inside the
+    detection zone): from the truth, else the drone's reading; NaN when it never was."""
     truth = frames["harps/truth"]
     if len(truth):
-        hits = truth.index[truth["zone"] == ZONE_CAPTURED]
+        hits = truth.index[truth["zone"] >= zone]
     else:  # a log without truth: the drone's own reading is the next best evidence
         drone = frames["harps/drone"]
-        hits = drone.index[drone["reading"] == ZONE_CAPTURED] if len(drone) else []
-    return float(hits[0]) if len(hits) else math.nan
-
-
-def _first_sighting(frames: dict[str, pd.DataFrame]) -> float:
-    """The first simulated time the true target was in the sensor's view (detected or captured), from
-    the truth, else (as for the capture) the drone's reading; NaN when it never was."""
-    truth = frames["harps/truth"]
-    if len(truth):
-        hits = truth.index[truth["zone"] >= ZONE_DETECTED]
-    else:
-        drone = frames["harps/drone"]
-        hits = drone.index[drone["reading"] >= ZONE_DETECTED] if len(drone) else []
+        hits = drone.index[drone["reading"] >= zone] if len(drone) else []
     return float(hits[0]) if len(hits) else math.nan
 
 
@@ -179,7 +168,7 @@ def trial_metrics(frames: dict[str, pd.DataFrame]) -> dict[str, Any]:
       ("" when all agree, None when the trial did not end).
     """
     meta = _meta(frames)
-    ttc = _capture_time(frames)
+    ttc = _first_time_in(frames, ZONE_CAPTURED)
     captured = not math.isnan(ttc)
     end = frames["harps/trial/end"]
     reason = str(end["reason"].iloc[-1]) if len(end) else None
@@ -222,7 +211,7 @@ def trial_metrics(frames: dict[str, pd.DataFrame]) -> dict[str, Any]:
         "damaged": bool(meta.get("damaged", False)),
         "reason": reason,
         **counted,
-        "first_sighting_s": _first_sighting(frames),
+        "first_sighting_s": _first_time_in(frames, ZONE_DETECTED),
         "duration_s": duration,
         **{e: int((answers == e).sum()) for e in ENDING_COLUMNS},  # load_session reads an old "null" as no_answer
         "availability": answered / questions if questions else math.nan,

@@ -268,14 +268,6 @@ class DecisionMaker:
         "heuristic", toward the belief's densest place (:meth:`HarpsModel.densest_move`); None: none."""
         self.close = close
         """How to search a concentrated belief (see :class:`CloseSearch`); None: ``config`` throughout."""
-        self._close_config = (
-            None
-            if close is None
-            else dataclasses.replace(
-                config,
-                tree_depth=None if config.tree_depth is None else max(config.tree_depth, close.tree_depth),
-            )
-        )
         self._planner: POMCP | None = None
         self._close_planner: POMCP | None = None
 
@@ -303,13 +295,13 @@ class DecisionMaker:
             model = offer_questions(model, belief)
         elif model.offered:
             model = model.with_offered(())
-        planner = self._planner_for(model, belief)
+        planner, close = self._planner_for(model, belief)
         cap = None if allowance is None else allowance.cap
-        if planner is self._close_planner and self.close is not None:
+        if close is not None:
             # The factor scales the floor and the console's cap alike: a deeper tree at the same
             # budget is what measured worse than the one-action tree.
-            simulations = int(round(simulations * self.close.budget_factor))
-            cap = None if cap is None else int(round(cap * self.close.budget_factor))
+            simulations = int(round(simulations * close.budget_factor))
+            cap = None if cap is None else int(round(cap * close.budget_factor))
         default = None
         if self.default == "heuristic":
             node = int(belief.states[0, DRONE_NODE])
@@ -328,21 +320,22 @@ class DecisionMaker:
             )
         return action, info, model
 
-    def _planner_for(self, model: HarpsModel, belief: ParticleBelief) -> POMCP:
-        """The planner for ``belief`` (the close search's once it is concentrated), set to ``model``."""
-        close = self.close
-        if close is not None and self._close_config is not None and target_spread(belief) <= close.spread_m:
-            if self._close_planner is None:
-                self._close_planner = POMCP(model, self._close_config, rollout=self.rollout)
-                return self._close_planner
-            planner = self._close_planner
+    def _planner_for(self, model: HarpsModel, belief: ParticleBelief) -> tuple[POMCP, CloseSearch | None]:
+        """The planner for ``belief``, set to ``model``, and the close search when it is the one (the
+        belief is concentrated)."""
+        close = self.close if self.close is not None and target_spread(belief) <= self.close.spread_m else None
+        planner = self._planner if close is None else self._close_planner
+        if planner is not None:
+            planner.set_model(model)
+        elif close is None:
+            self._planner = planner = POMCP(model, self.config, rollout=self.rollout)
         else:
-            if self._planner is None:
-                self._planner = POMCP(model, self.config, rollout=self.rollout)
-                return self._planner
-            planner = self._planner
-        planner.set_model(model)
-        return planner
+            depth = self.config.tree_depth  # a search configured deeper (or unbounded) keeps its depth
+            deeper = dataclasses.replace(
+                self.config, tree_depth=None if depth is None else max(depth, close.tree_depth)
+            )
+            self._close_planner = planner = POMCP(model, deeper, rollout=self.rollout)
+        return planner, close
 
     def plan_now(
         self, model: HarpsModel, belief: ParticleBelief, rng: np.random.Generator, may_ask: bool = True

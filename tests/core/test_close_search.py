@@ -56,7 +56,8 @@ def test_the_console_cap_and_floor_scale_alike_while_the_action_flies() -> None:
     wide = maker.forecast(model, prior, action, np.random.default_rng(2), Allowance(seconds=0.0, cap=150))
     assert wide.plans[None].info.simulations == 100
     full = DecisionMaker(harps_search(simulations=100, tree_depth=None), kind="replan", close=CloseSearch())
-    assert full._close_config is not None and full._close_config.tree_depth is None
+    full.plan_now(model, close, np.random.default_rng(2))
+    assert full._close_planner is not None and full._close_planner.config.tree_depth is None
 
 
 def test_the_threshold_is_the_belief_spread_the_log_shows() -> None:
