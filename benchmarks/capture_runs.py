@@ -1,7 +1,8 @@
 """Captures of one policy or planner setting over a seed range, alone (no operator), seed by seed.
 
 Run: ``python benchmarks/capture_runs.py --seeds 1-600 [--policy heuristic] [--no-close-search]
-[--default-move heuristic] [--set default_z=2.5] [--workers 2] [--out NAME.json]``; then
+[--close-spread M] [--close-factor F]
+[--default-move heuristic] [--tie-break centroid] [--set default_z=2.5] [--workers 2] [--out NAME.json]``; then
 ``python benchmarks/capture_runs.py --compare A.json B.json`` prints the paired comparison (the seeds
 only A captured, only B, McNemar's exact p). This is how the settings in the README's "Decision
 quality (HARPS)" were compared on the tuning seeds: trials play as a study's do, without logs, and
@@ -18,7 +19,7 @@ import time
 from typing import Any
 
 from harps.analysis.statistics import mcnemar_exact
-from harps.core.domain.predictive import harps_search
+from harps.core.domain.predictive import CloseSearch, harps_search
 from harps.core.domain.scenario import load_scenario
 from harps.core.mission.session import Session, SessionConfig
 from harps.core.pomdp.pomcp import PlannerConfig
@@ -31,8 +32,11 @@ def session_config(setting: dict[str, Any]) -> SessionConfig:
         policy=setting["policy"],
         search=harps_search(**setting["set"]),
         default_move=setting["default_move"],
+        tie_break=setting.get("tie_break", "none"),
     )
-    return config if setting["close_search"] else dataclasses.replace(config, close_search=None)
+    if not setting["close_search"]:
+        return dataclasses.replace(config, close_search=None)
+    return dataclasses.replace(config, close_search=CloseSearch(**setting.get("close", {})))
 
 
 def play(job: tuple[int, dict[str, Any]]) -> dict[str, Any]:
@@ -79,7 +83,10 @@ def main() -> None:
     parser.add_argument("--seeds", default="1-200", help="first-last (default 1-200, tuning seeds)")
     parser.add_argument("--policy", default="pomcp", choices=("pomcp", "random", "heuristic", "clairvoyant"))
     parser.add_argument("--no-close-search", action="store_true", help="SessionConfig.close_search = None")
+    parser.add_argument("--close-spread", type=float, help="CloseSearch.spread_m (default: the default's)")
+    parser.add_argument("--close-factor", type=float, help="CloseSearch.budget_factor (default: the default's)")
     parser.add_argument("--default-move", choices=("none", "heuristic"), default="none")
+    parser.add_argument("--tie-break", choices=("none", "centroid"), default="none")
     parser.add_argument("--set", nargs="*", default=[], metavar="FIELD=VALUE", help="PlannerConfig fields")
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--out", help="write the results here (JSON)")
@@ -94,6 +101,12 @@ def main() -> None:
         "policy": args.policy,
         "close_search": not args.no_close_search,
         "default_move": args.default_move,
+        "tie_break": args.tie_break,
+        "close": {
+            key: value
+            for key, value in (("spread_m", args.close_spread), ("budget_factor", args.close_factor))
+            if value is not None
+        },
         "set": parse_set(args.set, parser),
     }
     started = time.perf_counter()

@@ -1,7 +1,7 @@
 """Can the search separate the robot's moves? Two independent searches of each decision, compared.
 
 Run: ``python benchmarks/decision_agreement.py [--seeds 20] [--first-seed 1] [--sims 2000] [--human none|sim]
-[--default-move none|heuristic] [--no-close-search] [--set default_z=3]``.
+[--default-move none|heuristic] [--tie-break none|centroid] [--no-close-search] [--set default_z=3]``.
 Plays trials as a study does; at every decision two more searches are made from the same belief
 and model, with the same budget and settings but their own random streams. The figure is how
 often the two choose the same move (the destination) and the same action (move and question).
@@ -32,7 +32,8 @@ def agreement(config: SessionConfig, seeds: range) -> dict[str, float]:
         session = Session(scenario, config, seed=seed)
         maker = session.planning.maker
         twins = [DecisionMaker(maker.config, maker.kind, maker.min_branch_probability, rollout=maker.rollout,
-                               default=maker.default, close=maker.close) for _ in range(2)]  # fmt: skip
+                               default=maker.default, close=maker.close, tie_break=maker.tie_break)
+                 for _ in range(2)]  # fmt: skip
         rngs = [np.random.default_rng([seed, 0xA6, k]) for k in range(2)]
         while not session.finished:
             if session.action_end is None:  # between actions: this step decides
@@ -72,6 +73,12 @@ def main() -> None:
         help="a move each search keeps unless it finds a better one (SessionConfig.default_move)",
     )
     parser.add_argument(
+        "--tie-break",
+        choices=("none", "centroid"),
+        default="none",
+        help="how each search chooses among moves it cannot tell apart (SessionConfig.tie_break)",
+    )
+    parser.add_argument(
         "--no-close-search",
         action="store_true",
         help="search a concentrated belief like any other (SessionConfig.close_search = None)",
@@ -97,12 +104,14 @@ def main() -> None:
         human=args.human,
         search=harps_search(**changes),
         default_move=args.default_move,
+        tie_break=args.tie_break,
         close_search=None if args.no_close_search else CloseSearch(),
     )
     result = agreement(config, range(args.first_seed, args.first_seed + args.seeds))
     print(
         f"{result['decisions']} decisions over {args.seeds} trials (seeds {args.first_seed}-"
         f"{args.first_seed + args.seeds - 1}, human {args.human}, default move {args.default_move},"
+        f" tie-break {args.tie_break},"
         f" search {config.search}):"
     )
     print(f"  two searches choose the same move:   {result['same_move']:.3f}")

@@ -486,6 +486,21 @@ class HarpsModel(GenerativeModel):
         belief within the detection range (:meth:`densest_move`), asking nothing."""
         return self.flight_to(node, self.densest_move(belief, node, self.scenario.sensor.detect_m))
 
+    def centroid_preference(self, belief: ParticleBelief, node: int) -> np.ndarray:
+        """A score per action at ``node`` for breaking the search's ties (higher preferred): minus
+        the distance from the move's destination to the belief's mean position; empty move slots
+        score below every real move (the planner takes finite scores only).
+
+        Of the tie-breakers weighed on the tuning seeds 1-8, this one gives up the least of the
+        search's value (the move nearest the belief's mean is worth 2.9% less than the best on
+        average, the move toward its densest place 7.0%); it still costs captures (see
+        ``SessionConfig.tie_break``)."""
+        mean = belief.weights @ belief.states[:, [TARGET_X, TARGET_Y]]
+        row = self.moves[int(node)]
+        score = -np.hypot(*(self.roads.nodes[np.maximum(row, 0)] - mean).T)
+        score[row < 0] = score[row >= 0].min() - 1.0
+        return np.repeat(score, self.slots)
+
     def node_mass(self, belief: ParticleBelief, radius_m: float) -> np.ndarray:
         """The belief within ``radius_m`` of each intersection, (n,)."""
         xy = belief.states[:, [TARGET_X, TARGET_Y]]

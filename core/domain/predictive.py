@@ -252,6 +252,7 @@ class DecisionMaker:
         rollout: Any | None = None,
         default: Literal["heuristic"] | None = None,
         close: CloseSearch | None = None,
+        tie_break: Literal["centroid"] | None = None,
     ) -> None:
         if kind not in PLANNERS:
             raise SettingError(f"planner kind must be one of {', '.join(PLANNERS)}, got {kind!r}")
@@ -268,6 +269,12 @@ class DecisionMaker:
         "heuristic", toward the belief's densest place (:meth:`HarpsModel.densest_move`); None: none."""
         self.close = close
         """How to search a concentrated belief (see :class:`CloseSearch`); None: ``config`` throughout."""
+        if default is not None and tie_break is not None:
+            raise SettingError("give a default move or a tie-break, not both")
+        self.tie_break = tie_break
+        """How a search chooses among the moves it cannot tell from the best (see
+        :meth:`POMCP.plan`'s ``preference``): "centroid", the move ending nearest the belief's mean
+        (:meth:`HarpsModel.centroid_preference`); None: by the highest mean return."""
         self._planner: POMCP | None = None
         self._close_planner: POMCP | None = None
 
@@ -302,12 +309,16 @@ class DecisionMaker:
             # budget is what measured worse than the one-action tree.
             simulations = int(round(simulations * close.budget_factor))
             cap = None if cap is None else int(round(cap * close.budget_factor))
-        default = None
+        default = preference = None
+        node = int(belief.states[0, DRONE_NODE])
         if self.default == "heuristic":
-            node = int(belief.states[0, DRONE_NODE])
             default = model.heuristic_action(belief, node)
+        elif self.tie_break == "centroid":
+            preference = model.centroid_preference(belief, node)
         if allowance is None:
-            action, info = planner.plan(belief, rng, simulations=simulations, default_action=default)
+            action, info = planner.plan(
+                belief, rng, simulations=simulations, default_action=default, preference=preference
+            )
         else:
             action, info = planner.plan(
                 belief,
@@ -317,6 +328,7 @@ class DecisionMaker:
                 cancel=allowance.stop,
                 min_simulations=simulations,
                 default_action=default,
+                preference=preference,
             )
         return action, info, model
 

@@ -97,6 +97,13 @@ class SessionConfig:
     belief agree on the move far more often (0.81 against 0.24 at z = 3, tuning seeds 1-10), but
     captured fewer targets on the tuning seeds in every setting tried (alone, seeds 1-200:
     163-172 against 176; with the simulated operator, seeds 1-200: 193 against 197), so it is off."""
+    tie_break: Literal["none", "centroid"] = "none"
+    """How a search chooses among the moves its paired returns cannot tell from the best (within
+    ``search.default_z`` standard errors): "none", by its own noise (the highest mean); "centroid",
+    the move ending nearest the belief's mean (:meth:`HarpsModel.centroid_preference`). Two
+    searches of one belief then choose alike where the choice is a draw, but the robot alone
+    captured fewer targets on the tuning seeds 1-600 (497 against 530, 32 against 65 discordant
+    seeds, McNemar p = 0.001), so it is off. Not with ``default_move``."""
     particles: int = 10_000
     """Belief particles."""
     min_branch_probability: float = 0.02
@@ -119,6 +126,10 @@ class SessionConfig:
             raise SettingError(f"close_search must be a CloseSearch or None, got {self.close_search!r}")
         if self.default_move not in ("none", "heuristic"):
             raise SettingError(f"default_move must be none or heuristic, got {self.default_move!r}")
+        if self.tie_break not in ("none", "centroid"):
+            raise SettingError(f"tie_break must be none or centroid, got {self.tie_break!r}")
+        if self.tie_break != "none" and self.default_move != "none":
+            raise SettingError("give a default_move or a tie_break, not both")
         if self.search.simulations is None:
             raise SettingError("a mission counts its planning budget in simulations: set search.simulations")
         if self.particles < 1 or self.grid_cells < 1:
@@ -189,6 +200,7 @@ class Session:
             rollout=ROLLOUT_POLICIES[c.rollout],
             default=None if c.default_move == "none" else c.default_move,
             close=c.close_search,
+            tie_break=None if c.tie_break == "none" else c.tie_break,
         )
         baseline = None if c.policy == "pomcp" else make_baseline(c.policy, self.streams["planner"], self.world)
         self.planning = Decisions(maker, self.streams["planner"], baseline, anytime, standby)

@@ -75,7 +75,10 @@ class PlannerConfig:
     """With a root sweep and a ``default_action`` given to :meth:`POMCP.plan`: keep the default's
     group unless another group's mean return, paired particle by particle with the default's, is
     higher by more than this many standard errors of the difference (a search that cannot tell
-    the groups apart then keeps the default, rather than choosing by its own noise)."""
+    the groups apart then keeps the default, rather than choosing by its own noise). With a
+    ``preference`` instead: the groups whose mean return is below the best group's by at most this
+    many paired standard errors are the ones the search cannot tell from the best, and the
+    preferred of them is chosen."""
 
     def __post_init__(self) -> None:
         if self.simulations is None and self.time_limit_s is None:
@@ -128,6 +131,12 @@ class SearchInfo:
     """Simulations inherited at the root from the previous decision's tree."""
     tree_nodes: int
     """Belief nodes in the tree."""
+    paired_returns: np.ndarray | None = None
+    """With a root sweep and ``paired_returns=True`` given to :meth:`POMCP.plan`: one row per swept
+    particle, one column per group of root actions (the model's ``action_groups``), each the
+    discounted return of that particle's simulation under that group (NaN where the group was not
+    legal or the search ended mid-sweep). The groups' mean returns paired particle by particle:
+    what a study of how well the search separates its moves needs. None otherwise."""
 
     @classmethod
     def unsearched(cls, action: int, n_actions: int) -> SearchInfo:
@@ -312,6 +321,8 @@ class POMCP:
         cancel: threading.Event | None = None,
         min_simulations: int = 0,
         default_action: int | None = None,
+        preference: np.ndarray | None = None,
+        paired_returns: bool = False,
     ) -> tuple[int, SearchInfo]:
         """Search from ``belief`` and return the chosen action with the search figures.
 
@@ -321,7 +332,13 @@ class POMCP:
         once ``min_simulations`` have run (a floor, capped by ``simulations``).
         With a root sweep, ``default_action`` (a prior choice, such as a heuristic's) is kept
         unless the search finds a group better by ``default_z`` paired standard errors; without
-        a sweep it is ignored.
+        a sweep it is ignored. ``preference`` (a score per action, higher preferred; a group's is
+        its actions' highest) breaks the ties the search cannot resolve: of the groups within
+        ``default_z`` paired standard errors of the best mean return, the most preferred is
+        chosen (equal preferences: the higher mean), so two searches of one belief choose alike
+        where the returns cannot tell the moves apart. Give one of ``default_action`` and
+        ``preference``. With a root sweep, ``paired_returns`` keeps the sweep's returns particle
+        by particle in :attr:`SearchInfo.paired_returns`.
         """
         sims = self.config.simulations if simulations == "config" else simulations
         limit = self.config.time_limit_s if time_limit_s == "config" else time_limit_s
@@ -333,6 +350,17 @@ class POMCP:
             raise SettingError(f"planner: time_limit_s must be positive, got {limit}")
         if min_simulations < 0:
             raise SettingError(f"planner: min_simulations must be non-negative, got {min_simulations}")
+        if default_action is not None and preference is not None:
+            raise SettingError("planner: give a default action or a preference, not both")
+        if preference is not None:
+            preference = np.asarray(preference, dtype=np.float64)
+            if preference.shape != (self.model.n_actions,):
+                raise SettingError(
+                    f"planner: a preference is one score per action ({self.model.n_actions}),"
+                    f" got shape {preference.shape}"
+                )
+            if not np.all(np.isfinite(preference)):
+                raise SettingError("planner: a preference's scores must be finite (no NaN or infinity)")
         floor = int(min_simulations) if sims is None else min(int(min_simulations), sims)
         if belief.states.shape[1] != self.model.state_dim:
             raise ValueError(
@@ -349,8 +377,8 @@ class POMCP:
         reused = int(tree.v_visits[0])
         stats = np.zeros(N_STATS, dtype=np.int64)
         sweep_state = np.array([0, self._n_groups, 0], dtype=np.int64)
-        # Paired returns only for a default to test; a sweep row holds at least one simulation.
-        paired = self.config.root_sweep and default_action is not None
+        # Paired returns only for a default to test or when asked; a sweep row holds at least one simulation.
+        paired = self.config.root_sweep and (default_action is not None or preference is not None or paired_returns)
         sweep_rows = min(sims or 4096, 4096) + 1 if paired else 0
         sweep_returns = np.full((sweep_rows, max(self._n_groups, 1)), np.nan)
         root_legal = np.zeros(n_actions, dtype=np.bool_)
@@ -415,6 +443,8 @@ class POMCP:
         kept = None
         if paired and default_action is not None:
             kept = self._default_group(int(default_action), sweep_returns[: sweep_state[2]], root_legal)
+        elif paired and preference is not None:
+            kept = self._preferred_group(preference, sweep_returns[: sweep_state[2]], root_legal)
         action = self._choose(visits, values, kept)
         return action, SearchInfo(
             action=action,
@@ -428,6 +458,7 @@ class POMCP:
             stop_reason=reason,
             reused_simulations=reused,
             tree_nodes=int(tree.sizes[0]),
+            paired_returns=sweep_returns[: sweep_state[2]].copy() if paired and paired_returns else None,
         )
 
     def _default_group(self, default_action: int, returns: np.ndarray, root_legal: np.ndarray) -> int | None:
@@ -454,6 +485,28 @@ class POMCP:
             if mean > self.config.default_z * spread and mean > best_mean:
                 best, best_mean = g, mean
         return best
+
+    def _preferred_group(self, preference: np.ndarray, returns: np.ndarray, root_legal: np.ndarray) -> int | None:
+        """The most preferred group of those the paired returns cannot tell from the best: within
+        ``default_z`` standard errors of the paired difference below the best mean. None when no
+        group has two paired returns (the search alone decides)."""
+        legal_groups = np.unique(self._groups[root_legal])
+        tried = [g for g in legal_groups if int(np.isfinite(returns[:, g]).sum()) >= 2]
+        if not tried:
+            return None
+        means = {g: float(np.nanmean(returns[:, g])) for g in tried}
+        best = max(tried, key=lambda g: means[g])
+        candidates = []
+        for g in tried:
+            both = np.isfinite(returns[:, best]) & np.isfinite(returns[:, g])
+            n = int(both.sum())
+            if g != best and n < 2:
+                continue
+            diff = returns[both, best] - returns[both, g]
+            if g == best or float(diff.mean()) <= self.config.default_z * float(diff.std(ddof=1)) / np.sqrt(n):
+                score = float(preference[(self._groups == g) & root_legal].max())
+                candidates.append((score, means[g], int(g)))
+        return max(candidates)[2]
 
     def _choose(self, visits: np.ndarray, values: np.ndarray, group: int | None = None) -> int:
         """The root action: first the best group of actions (or ``group`` when given), then the

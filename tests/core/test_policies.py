@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 import pytest
 
@@ -65,26 +67,61 @@ def test_the_clairvoyant_bound_captures_every_target_of_these_seeds_soon() -> No
     assert max(times) < 120.0
 
 
-def test_a_search_with_the_heuristic_as_default_keeps_it_unless_it_finds_better() -> None:
-    """An unreachable threshold keeps the heuristic's move at every decision; the question under
-    it is still the search's (the operator is asked as usual)."""
-    config = SessionConfig(human="sim", default_move="heuristic", search=harps_search(simulations=300, default_z=1e9))
+def _check_moves(config: SessionConfig, expected: Callable[[Session, int], int]) -> None:
+    """Eight decisions of seed 3, each flying to ``expected(session, node)``; the question under
+    the move is still the search's (the operator is asked as usual)."""
     session = Session(SC, config, seed=3)
-    heuristic = HeuristicPolicy(SC.sensor.detect_m)
     checked = asked = 0
     while not session.finished and checked < 8:
         if session.action_end is None:
             node = session.world.drone_node
-            expected = heuristic.choose(session.model, session.belief, node)
             plan = session.planning.maker.plan_now(session.model, session.belief, np.random.default_rng(checked))
             parts = plan.model.parts(plan.action, node)
-            assert parts.destination == expected
+            assert parts.destination == expected(session, node)
             asked += parts.question_id is not None
             checked += 1
         session.step()
     assert checked == 8 and asked > 0
+
+
+def test_a_search_with_the_heuristic_as_default_keeps_it_unless_it_finds_better() -> None:
+    """An unreachable threshold keeps the heuristic's move at every decision."""
+    config = SessionConfig(human="sim", default_move="heuristic", search=harps_search(simulations=300, default_z=1e9))
+    heuristic = HeuristicPolicy(SC.sensor.detect_m)
+    _check_moves(config, lambda session, node: heuristic.choose(session.model, session.belief, node))
     with pytest.raises(SettingError, match="default_move"):
         SessionConfig(default_move="nearest")  # type: ignore[arg-type]
+
+
+def test_a_centroid_tie_break_with_every_move_tied_flies_nearest_the_belief_mean() -> None:
+    """An unreachable threshold makes every move a tie: each decision is the move ending nearest
+    the belief's mean."""
+
+    def nearest(session: Session, node: int) -> int:
+        mean = session.belief.weights @ session.belief.states[:, [TARGET_X, TARGET_Y]]
+        moves = session.model.roads.destinations(node)
+        return int(moves[np.argmin(np.hypot(*(session.model.roads.nodes[moves] - mean).T))])
+
+    config = SessionConfig(human="sim", tie_break="centroid", search=harps_search(simulations=300, default_z=1e9))
+    _check_moves(config, nearest)
+    with pytest.raises(SettingError, match="tie_break"):
+        SessionConfig(tie_break="densest")  # type: ignore[arg-type]
+    with pytest.raises(SettingError, match="not both"):
+        SessionConfig(tie_break="centroid", default_move="heuristic")
+
+
+def test_the_centroid_preference_ranks_every_action_by_its_move() -> None:
+    """One score per action; the actions of one move (its question variants) share it; an empty
+    move slot scores below every real move."""
+    session = Session(SC, SessionConfig(human="none"), seed=4)
+    model, node = session.model, session.world.drone_node
+    score = model.centroid_preference(session.belief, node)
+    assert score.shape == (model.n_actions,) and np.all(np.isfinite(score))
+    by_move = score.reshape(-1, model.slots)
+    assert np.all(by_move == by_move[:, :1])
+    row = model.moves[node]
+    if np.any(row < 0):
+        assert by_move[row < 0, 0].max() < by_move[row >= 0, 0].min()
 
 
 def test_while_the_planner_is_on_standby_the_heuristic_decides_then_the_planner() -> None:

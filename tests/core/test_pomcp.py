@@ -414,6 +414,65 @@ def test_a_default_action_is_kept_unless_the_sweep_finds_better() -> None:
     assert POMCP(better, plain).plan(_belief(better), np.random.default_rng(0), default_action=2)[0] == 1
 
 
+def test_a_preference_breaks_the_ties_the_sweep_cannot_resolve() -> None:
+    """Of the arms within 2 paired standard errors of the best, the preferred one is chosen: among
+    tied arms nearly always (a false exclusion needs a 2-standard-error shortfall, p about 0.03
+    an arm), never one 6.5 standard errors worse (0.5 with sd 1 and 333 paired samples)."""
+    config = PlannerConfig(simulations=1000, root_sweep=True, exploration=1.0, default_z=2.0)
+    tied = Bandit((0.0, 0.0, 0.0))
+    prefer_last = np.array([0.0, 1.0, 2.0])
+    picks = [
+        POMCP(tied, config).plan(_belief(tied), np.random.default_rng(seed), preference=prefer_last)[0]
+        for seed in range(40)
+    ]
+    assert picks.count(2) >= 34
+    two_best = Bandit((0.0, 0.5, 0.5))
+    prefer_first = np.array([2.0, 1.0, 0.0])
+    for seed in range(10):
+        rng = np.random.default_rng(seed)
+        assert POMCP(two_best, config).plan(_belief(two_best), rng, preference=prefer_first)[0] != 0
+    picks = [
+        POMCP(two_best, config).plan(_belief(two_best), np.random.default_rng(seed), preference=prefer_last)[0]
+        for seed in range(40)
+    ]
+    assert picks.count(2) >= 34
+    # equal preferences leave the choice to the returns
+    better = Bandit((0.0, 0.5, 0.0))
+    flat = np.zeros(3)
+    assert all(
+        POMCP(better, config).plan(_belief(better), np.random.default_rng(seed), preference=flat)[0] == 1
+        for seed in range(10)
+    )
+
+
+def test_a_bad_preference_is_refused() -> None:
+    config = PlannerConfig(simulations=100, root_sweep=True, exploration=1.0)
+    tied = Bandit((0.0, 0.0, 0.0))
+    planner = POMCP(tied, config)
+    for bad in (np.zeros(2), np.array([0.0, np.nan, 1.0])):
+        with pytest.raises(SettingError, match="preference"):
+            planner.plan(_belief(tied), np.random.default_rng(0), preference=bad)
+    with pytest.raises(SettingError, match="not both"):
+        planner.plan(_belief(tied), np.random.default_rng(0), preference=np.zeros(3), default_action=1)
+
+
+def test_a_sweep_keeps_its_paired_returns_when_asked() -> None:
+    """One row per swept particle, one column per arm, each the sampled return: the arms' means
+    within 4 standard errors (sd 1, 2000 rows: 0.09) of 0, 0.5 and 0, every row complete."""
+    better = Bandit((0.0, 0.5, 0.0))
+    sweep = PlannerConfig(simulations=6000, root_sweep=True, exploration=1.0)
+    _, info = POMCP(better, sweep).plan(_belief(better), np.random.default_rng(3), paired_returns=True)
+    assert info.paired_returns is not None and info.paired_returns.shape == (2000, 3)
+    assert np.all(np.isfinite(info.paired_returns))
+    np.testing.assert_allclose(info.paired_returns.mean(axis=0), (0.0, 0.5, 0.0), atol=0.09)
+    # the returns are the ones the search's statistics average
+    np.testing.assert_allclose(info.paired_returns.mean(axis=0), info.values, atol=1e-9)
+    assert POMCP(better, sweep).plan(_belief(better), np.random.default_rng(3))[1].paired_returns is None
+    plain = PlannerConfig(simulations=600, exploration=1.0)
+    _, info = POMCP(better, plain).plan(_belief(better), np.random.default_rng(3), paired_returns=True)
+    assert info.paired_returns is None
+
+
 def test_a_sweep_grows_its_paired_returns_past_the_first_allocation() -> None:
     """A sweep of 30,000 simulations outgrows the rows allocated up front; the default still holds."""
     tied = Bandit((0.0, 0.0, 0.0))
