@@ -28,11 +28,13 @@ from rich.text import Text
 
 from harps.analysis.studies import write_report
 from harps.core.printable import visible
-from harps.core.studies.catalogue import STUDIES, Study, StudySettings, make_study
+from harps.core.studies.catalogue import EVALUATION_FIRST_SEED, STUDIES, Study, StudySettings, make_study
 from harps.core.studies.runner import (
     SchedulerAddressError,
     StudyBusyError,
+    StudySettingsError,
     check_scheduler,
+    claim_settings,
     read_result,
     run_tasks,
     study_lock,
@@ -49,10 +51,12 @@ def _command_line(args: argparse.Namespace) -> str:
         ("--trials", args.trials),
         ("--sims", args.sims),
         ("--particles", args.particles),
-        ("--seed", args.seed if args.seed != 1 else None),
+        ("--seed", args.seed if args.seed != EVALUATION_FIRST_SEED else None),
     ):
         if value is not None:
             parts.append(f"{flag} {value}")
+    if args.no_close_search:
+        parts.append("--no-close-search")
     return " ".join(parts)
 
 
@@ -76,11 +80,14 @@ def run_study(args: argparse.Namespace, usage_error: type[Exception]) -> int:
     where = out / study.name
     try:
         with study_lock(where):
+            claim_settings(where, settings)
             return _run_locked(args, study, trials, where)
     except StudyBusyError as exc:
         raise usage_error(
             f"harps study: {exc.holder} is running in {exc.folder}; wait for it to finish or choose another --out"
         ) from None
+    except StudySettingsError as exc:
+        raise usage_error(f"harps study: {exc}") from None
 
 
 def _run_locked(args: argparse.Namespace, study: Study, trials: int, where: Path) -> int:

@@ -42,13 +42,15 @@ from typing import Any, TypeVar
 
 from harps.core.errors import HarpsError
 from harps.core.mission.trial import TrialSpec, run_trial
-from harps.core.studies.catalogue import EVALUATION_FIRST_SEED, Study
+from harps.core.studies.catalogue import EVALUATION_FIRST_SEED, Study, StudySettings
 
 if sys.platform != "win32":
     import fcntl
 
 RESULT_SUFFIX = ".json"
 LOCK_NAME = ".lock"
+SETTINGS_NAME = "settings.json"
+"""The settings a study folder's trials are played with (see :func:`claim_settings`)."""
 """The lock file in the study folder; it holds the pid of the run that has the folder."""
 PART_SUFFIX = ".part"
 """Ends the temporary name of a log being written."""
@@ -86,6 +88,51 @@ class StudyBusyError(HarpsError):
     def holder(self) -> str:
         """Who holds the folder, in words: ``another harps study (pid 1234)``."""
         return "another harps study" + (f" (pid {self.pid})" if self.pid is not None else "")
+
+
+class StudySettingsError(HarpsError):
+    """A study folder whose trials were played with other settings than this run's: resuming
+    would mix trials of two settings under one report."""
+
+    def __init__(self, folder: Path, message: str) -> None:
+        super().__init__(message)
+        self.folder = folder
+
+
+def claim_settings(folder: Path, settings: StudySettings) -> None:
+    """Record ``settings`` in ``folder`` (the first run), or check that they are the recorded ones.
+
+    Raises :class:`StudySettingsError` when the folder records other settings, or a settings file
+    it cannot read. A folder written before settings were recorded is taken as it is: its
+    settings are recorded from this run on.
+    """
+    wanted = dataclasses.asdict(settings)
+    path = folder / SETTINGS_NAME
+    try:
+        recorded = json.loads(path.read_text())
+    except FileNotFoundError:
+        folder.mkdir(parents=True, exist_ok=True)
+        _into_place(path, TMP_SUFFIX, lambda tmp: tmp.write_text(json.dumps(wanted, indent=1) + "\n"))
+        return
+    except (OSError, ValueError) as exc:
+        raise StudySettingsError(
+            folder,
+            f"cannot read {path} ({exc.__class__.__name__}); remove it only if every trial in {folder} was"
+            " played with this run's settings",
+        ) from None
+    if not isinstance(recorded, dict):
+        recorded = {}
+    differences = [
+        f"{key} {recorded.get(key, 'unrecorded')!r} (this run: {value!r})"
+        for key, value in wanted.items()
+        if recorded.get(key, "unrecorded") != value
+    ]
+    if differences:
+        raise StudySettingsError(
+            folder,
+            f"{folder} holds trials played with {', '.join(differences)}; resuming would mix the two in one"
+            " report: give a fresh --out, or this folder's settings",
+        )
 
 
 class SchedulerError(HarpsError):

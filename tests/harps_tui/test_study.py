@@ -39,6 +39,32 @@ def test_a_quick_study_runs_end_to_end_and_resumes(name: str, tmp_path: Path, ca
     assert again["ran"] == 0 and again["resumed"] == 2 * len(arms) and again["arms"] == arms
 
 
+def test_resuming_with_other_settings_is_refused_and_touches_nothing(tmp_path: Path, capsys) -> None:
+    """The folder records its settings; a run with others exits 2 saying which, and adds no
+    trial; a damaged record is refused too; a folder from before the record is taken as it is."""
+    quick = ["study", "human", "--trials", "1", "--particles", "300", "--workers", "1", "--out", str(tmp_path)]
+    assert main([*quick, "--sims", "30"]) == 0
+    folder = tmp_path / "human"
+    assert json.loads((folder / "settings.json").read_text())["simulations"] == 30
+    results = sorted(folder.glob("*/*.json"))
+    report = (folder / "report.md").read_text()
+    capsys.readouterr()
+    for other, said in (
+        (["--sims", "40"], "simulations 30 (this run: 40)"),
+        (["--sims", "30", "--no-close-search"], "close_search True (this run: False)"),
+    ):
+        assert main([*quick, *other]) == EXIT_USAGE
+        err = " ".join(capsys.readouterr().err.split())  # the message may wrap
+        assert said in err and "fresh --out" in err and "Traceback" not in err
+    assert sorted(folder.glob("*/*.json")) == results and (folder / "report.md").read_text() == report
+    (folder / "settings.json").write_text("{not json")
+    assert main([*quick, "--sims", "30"]) == EXIT_USAGE
+    assert "cannot read" in capsys.readouterr().err
+    (folder / "settings.json").unlink()  # a folder written before settings were recorded
+    assert main([*quick, "--sims", "30"]) == 0
+    assert json.loads((folder / "settings.json").read_text())["simulations"] == 30
+
+
 def test_unknown_study_exits_2_listing_the_studies(capsys) -> None:
     assert main(["study", "chess"]) == EXIT_USAGE
     err = capsys.readouterr().err
