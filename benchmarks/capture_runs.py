@@ -21,6 +21,7 @@ from typing import Any
 from harps.analysis.statistics import mcnemar_exact
 from harps.core.domain.predictive import CloseSearch, harps_search
 from harps.core.domain.scenario import load_scenario
+from harps.core.errors import SettingError
 from harps.core.mission.session import Session, SessionConfig
 from harps.core.pomdp.pomcp import PlannerConfig
 
@@ -95,6 +96,17 @@ def main() -> None:
     if args.compare:
         compare(*args.compare)
         return
+    if args.no_close_search and (args.close_spread is not None or args.close_factor is not None):
+        parser.error("--close-spread and --close-factor set the close search: not with --no-close-search")
+    close = {
+        key: value
+        for key, value in (("spread_m", args.close_spread), ("budget_factor", args.close_factor))
+        if value is not None
+    }
+    try:
+        CloseSearch(**close)
+    except SettingError as exc:
+        parser.error(str(exc))
     first, _, last = args.seeds.partition("-")
     seeds = range(int(first), int(last or first) + 1)
     setting = {
@@ -102,11 +114,7 @@ def main() -> None:
         "close_search": not args.no_close_search,
         "default_move": args.default_move,
         "tie_break": args.tie_break,
-        "close": {
-            key: value
-            for key, value in (("spread_m", args.close_spread), ("budget_factor", args.close_factor))
-            if value is not None
-        },
+        "close": close,
         "set": parse_set(args.set, parser),
     }
     started = time.perf_counter()

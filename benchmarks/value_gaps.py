@@ -38,7 +38,7 @@ import numpy as np
 from harps.core.domain.predictive import offer_questions, target_spread
 from harps.core.domain.scenario import load_scenario
 from harps.core.mission.session import Session, SessionConfig
-from harps.core.pomdp.pomcp import POMCP
+from harps.core.pomdp.pomcp import POMCP, preferred_among_ties
 
 
 def complete_rows(returns: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -55,17 +55,13 @@ def highest_mean(sample: np.ndarray) -> int:
 
 
 def preferred_tie(preference: np.ndarray, z: float) -> Callable[[np.ndarray], int]:
-    """The tie-broken search's choice (``POMCP.plan`` with a ``preference``): of the moves within
-    ``z`` paired standard errors of the best mean, the most preferred."""
+    """The tie-broken search's choice, as ``POMCP.plan`` with a ``preference`` makes it
+    (:func:`preferred_among_ties`): of the moves within ``z`` paired standard errors of the best
+    mean, the most preferred."""
 
     def choose(sample: np.ndarray) -> int:
-        means = sample.mean(axis=0)
-        best = int(np.argmax(means))
-        diff = sample[:, [best]] - sample
-        se = diff.std(axis=0, ddof=1) / np.sqrt(sample.shape[0])
-        tied = np.full(sample.shape[1], True) if np.isinf(z) else diff.mean(axis=0) <= z * se
-        tied[best] = True
-        return int(max(np.flatnonzero(tied), key=lambda m: (preference[m], means[m])))
+        pick = preferred_among_ties(sample, preference, z)
+        return highest_mean(sample) if pick is None else pick
 
     return choose
 
@@ -79,7 +75,8 @@ def decision_figures(
 ) -> dict[str, Any] | None:
     """The figures of one decision from its paired returns (rows: particles, columns: moves), for
     each selection rule (default: the highest mean only). Each rule draws from a stream of its
-    own, spawned from ``rng`` in the rules' order, so adding a rule changes no earlier one's figures."""
+    own, spawned from ``rng`` once in the rules' order, so adding a rule after the others changes
+    none of their figures."""
     rows, moves = returns.shape
     if moves < 2 or rows < 8:
         return None
@@ -103,11 +100,13 @@ def decision_figures(
     first, second_half = returns[halves[: rows // 2]], returns[halves[rows // 2 :]]
     held_means = second_half.mean(axis=0)
     reference_pick = highest_mean(first)
+    streams = dict(zip(rules, rng.spawn(len(rules)), strict=True))
     for budget in budgets:
         n = max(2, budget // moves)
         if n > rows // 4:
             continue
-        for (name, choose), draw in zip(rules.items(), rng.spawn(len(rules)), strict=True):
+        for name, choose in rules.items():
+            draw = streams[name]
             picks = np.array([choose(returns[draw.integers(0, rows, n)]) for _ in range(draws)])
             counts = np.bincount(picks, minlength=moves)
             # the chance two draws pick the same move, without counting a draw against itself
@@ -133,6 +132,7 @@ def value_gaps(
         reference = dataclasses.replace(maker.config, simulations=reference_sims)
         planner = POMCP(session.model, reference, rollout=maker.rollout)
         rng = np.random.default_rng([seed, 0x6A95])  # the reference searches
+        decision = 0
         while not session.finished:
             if session.action_end is None and target_spread(session.belief) > spread_limit:
                 model = offer_questions(session.model, session.belief)
@@ -156,7 +156,8 @@ def value_gaps(
                     }
                 )
                 # the bootstrap's own stream: the rules' draws never shift the next reference search
-                bootstrap = np.random.default_rng([seed, 0xB007, len(records)])
+                bootstrap = np.random.default_rng([seed, 0xB007, decision])
+                decision += 1
                 figures = decision_figures(returns, budgets, draws, bootstrap, rules)
                 if figures is not None:
                     records.append({"seed": seed, "t": session.time, **figures})

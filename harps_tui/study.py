@@ -80,7 +80,9 @@ def run_study(args: argparse.Namespace, usage_error: type[Exception]) -> int:
     where = out / study.name
     try:
         with study_lock(where):
-            claim_settings(where, settings)
+            warning = claim_settings(where, settings)
+            if warning is not None:
+                Console(stderr=True).print(Text(visible(f"harps study: {warning}"), style="yellow"))
             return _run_locked(args, study, trials, where)
     except StudyBusyError as exc:
         raise usage_error(

@@ -492,9 +492,9 @@ class HarpsModel(GenerativeModel):
         score below every real move (the planner takes finite scores only).
 
         Of the tie-breakers weighed on the tuning seeds 1-8, this one gives up the least of the
-        search's value (the move nearest the belief's mean is worth 2.9% less than the best on
-        average, the move toward its densest place 7.0%); it still costs captures (see
-        ``SessionConfig.tie_break``)."""
+        search's value (the move nearest the belief's mean is worth 2.7% less than the best on
+        average, the move toward its densest place 6.8%; ``benchmarks/value_gaps.py``); it still
+        costs captures (see ``SessionConfig.tie_break``)."""
         mean = belief.weights @ belief.states[:, [TARGET_X, TARGET_Y]]
         row = self.moves[int(node)]
         score = -np.hypot(*(self.roads.nodes[np.maximum(row, 0)] - mean).T)

@@ -130,6 +130,11 @@ class SessionConfig:
             raise SettingError(f"tie_break must be none or centroid, got {self.tie_break!r}")
         if self.tie_break != "none" and self.default_move != "none":
             raise SettingError("give a default_move or a tie_break, not both")
+        if (self.tie_break != "none" or self.default_move != "none") and not self.search.root_sweep:
+            raise SettingError(
+                "default_move and tie_break compare the moves on a root sweep's paired returns:"
+                " set search.root_sweep (the default) or leave them off"
+            )
         if self.search.simulations is None:
             raise SettingError("a mission counts its planning budget in simulations: set search.simulations")
         if self.particles < 1 or self.grid_cells < 1:

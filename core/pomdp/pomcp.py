@@ -105,6 +105,35 @@ class PlannerConfig:
             raise SettingError(f"planner: default_z must be non-negative, got {self.default_z}")
 
 
+def paired_difference(returns: np.ndarray, a: int, b: int) -> tuple[float, float] | None:
+    """Mean and standard error of column ``a`` minus column ``b`` over the rows where both are
+    finite (a sweep's paired returns); None with fewer than two such rows."""
+    both = np.isfinite(returns[:, a]) & np.isfinite(returns[:, b])
+    n = int(both.sum())
+    if n < 2:
+        return None
+    diff = returns[both, a] - returns[both, b]
+    return float(diff.mean()), float(diff.std(ddof=1)) / float(np.sqrt(n))
+
+
+def preferred_among_ties(returns: np.ndarray, scores: np.ndarray, z: float) -> int | None:
+    """Of the columns of ``returns`` (paired returns: rows are particles, NaN where not simulated)
+    whose mean is below the best column's by at most ``z`` paired standard errors, the one of the
+    highest score; equal scores: the higher mean, then the lower index. Columns of non-finite
+    score or with fewer than two returns take no part; None when none does."""
+    tried = [g for g in range(returns.shape[1]) if np.isfinite(scores[g]) and np.isfinite(returns[:, g]).sum() >= 2]
+    if not tried:
+        return None
+    means = {g: float(np.nanmean(returns[:, g])) for g in tried}
+    best = max(tried, key=lambda g: (means[g], -g))
+    tied = []
+    for g in tried:
+        gap = None if g == best else paired_difference(returns, best, g)
+        if g == best or (gap is not None and (np.isinf(z) or gap[0] <= z * gap[1])):
+            tied.append(g)
+    return max(tied, key=lambda g: (float(scores[g]), means[g], -g))
+
+
 @dataclass(frozen=True)
 class SearchInfo:
     """What one search did: the figures behind a decision."""
@@ -135,7 +164,8 @@ class SearchInfo:
     """With a root sweep and ``paired_returns=True`` given to :meth:`POMCP.plan`: one row per swept
     particle, one column per group of root actions (the model's ``action_groups``), each the
     discounted return of that particle's simulation under that group (NaN where the group was not
-    legal or the search ended mid-sweep). The groups' mean returns paired particle by particle:
+    legal for that particle, in the whole row of a particle with no legal action, and where the
+    search ended mid-sweep). The groups' mean returns paired particle by particle:
     what a study of how well the search separates its moves needs. None otherwise."""
 
     @classmethod
@@ -331,14 +361,14 @@ class POMCP:
         far is returned if any simulation finished. The deadline and ``cancel`` take effect only
         once ``min_simulations`` have run (a floor, capped by ``simulations``).
         With a root sweep, ``default_action`` (a prior choice, such as a heuristic's) is kept
-        unless the search finds a group better by ``default_z`` paired standard errors; without
-        a sweep it is ignored. ``preference`` (a score per action, higher preferred; a group's is
-        its actions' highest) breaks the ties the search cannot resolve: of the groups within
-        ``default_z`` paired standard errors of the best mean return, the most preferred is
-        chosen (equal preferences: the higher mean), so two searches of one belief choose alike
-        where the returns cannot tell the moves apart. Give one of ``default_action`` and
-        ``preference``. With a root sweep, ``paired_returns`` keeps the sweep's returns particle
-        by particle in :attr:`SearchInfo.paired_returns`.
+        unless the search finds a group better by ``default_z`` paired standard errors.
+        ``preference`` (a score per action, higher preferred; a group's is its actions' highest)
+        breaks the ties the search cannot resolve instead: of the groups within ``default_z``
+        paired standard errors of the best mean return, the most preferred is chosen (see
+        :func:`preferred_among_ties`), so two searches of one belief choose alike where the
+        returns cannot tell the moves apart. Give at most one of the two; without a sweep both are
+        ignored. With a root sweep, ``paired_returns`` keeps the sweep's returns particle by
+        particle in :attr:`SearchInfo.paired_returns`.
         """
         sims = self.config.simulations if simulations == "config" else simulations
         limit = self.config.time_limit_s if time_limit_s == "config" else time_limit_s
@@ -468,45 +498,23 @@ class POMCP:
         if not 0 <= default_action < len(root_legal) or not root_legal[default_action]:
             return None
         home = int(self._groups[default_action])
-        base = returns[:, home]
-        if returns.shape[0] == 0 or not np.any(np.isfinite(base)):
+        if returns.shape[0] == 0 or not np.any(np.isfinite(returns[:, home])):
             return None
         best, best_mean = home, -np.inf
         for g in range(self._n_groups):
-            if g == home:
-                continue
-            both = np.isfinite(base) & np.isfinite(returns[:, g])
-            n = int(both.sum())
-            if n < 2:
-                continue
-            diff = returns[both, g] - base[both]
-            mean = float(diff.mean())
-            spread = float(diff.std(ddof=1)) / np.sqrt(n)
-            if mean > self.config.default_z * spread and mean > best_mean:
-                best, best_mean = g, mean
+            gap = None if g == home else paired_difference(returns, g, home)
+            if gap is not None and gap[0] > self.config.default_z * gap[1] and gap[0] > best_mean:
+                best, best_mean = g, gap[0]
         return best
 
     def _preferred_group(self, preference: np.ndarray, returns: np.ndarray, root_legal: np.ndarray) -> int | None:
-        """The most preferred group of those the paired returns cannot tell from the best: within
-        ``default_z`` standard errors of the paired difference below the best mean. None when no
-        group has two paired returns (the search alone decides)."""
-        legal_groups = np.unique(self._groups[root_legal])
-        tried = [g for g in legal_groups if int(np.isfinite(returns[:, g]).sum()) >= 2]
-        if not tried:
-            return None
-        means = {g: float(np.nanmean(returns[:, g])) for g in tried}
-        best = max(tried, key=lambda g: means[g])
-        candidates = []
-        for g in tried:
-            both = np.isfinite(returns[:, best]) & np.isfinite(returns[:, g])
-            n = int(both.sum())
-            if g != best and n < 2:
-                continue
-            diff = returns[both, best] - returns[both, g]
-            if g == best or float(diff.mean()) <= self.config.default_z * float(diff.std(ddof=1)) / np.sqrt(n):
-                score = float(preference[(self._groups == g) & root_legal].max())
-                candidates.append((score, means[g], int(g)))
-        return max(candidates)[2]
+        """The most preferred group of those the paired returns cannot tell from the best (see
+        :func:`preferred_among_ties`); a group's preference is its legal actions' highest. None
+        when no group has two paired returns (the search alone decides)."""
+        scores = np.full(returns.shape[1], -np.inf)
+        for g in np.unique(self._groups[root_legal]):
+            scores[g] = preference[(self._groups == g) & root_legal].max()
+        return preferred_among_ties(returns, scores, self.config.default_z)
 
     def _choose(self, visits: np.ndarray, values: np.ndarray, group: int | None = None) -> int:
         """The root action: first the best group of actions (or ``group`` when given), then the

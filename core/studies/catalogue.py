@@ -44,6 +44,17 @@ class StudySettings:
     """Search a concentrated belief with the deeper tree (:class:`SessionConfig`'s ``close_search``);
     False searches it like any other in every arm."""
 
+    def played(self) -> dict[str, Any]:
+        """The settings as the arms play them: a budget left to the mission is its default's value
+        (so ``--sims 2000`` and no ``--sims`` are the same settings)."""
+        mission = SessionConfig()
+        return {
+            "simulations": mission.search.simulations if self.simulations is None else self.simulations,
+            "particles": mission.particles if self.particles is None else self.particles,
+            "scenario": self.scenario,
+            "close_search": self.close_search,
+        }
+
 
 @dataclass(frozen=True)
 class Arm:

@@ -49,9 +49,9 @@ if sys.platform != "win32":
 
 RESULT_SUFFIX = ".json"
 LOCK_NAME = ".lock"
+"""The lock file in the study folder; it holds the pid of the run that has the folder."""
 SETTINGS_NAME = "settings.json"
 """The settings a study folder's trials are played with (see :func:`claim_settings`)."""
-"""The lock file in the study folder; it holds the pid of the run that has the folder."""
 PART_SUFFIX = ".part"
 """Ends the temporary name of a log being written."""
 TMP_SUFFIX = ".tmp"
@@ -94,45 +94,78 @@ class StudySettingsError(HarpsError):
     """A study folder whose trials were played with other settings than this run's: resuming
     would mix trials of two settings under one report."""
 
-    def __init__(self, folder: Path, message: str) -> None:
-        super().__init__(message)
-        self.folder = folder
+
+def _holds_results(folder: Path) -> bool:
+    return any(folder.glob(f"*/*{RESULT_SUFFIX}"))
 
 
-def claim_settings(folder: Path, settings: StudySettings) -> None:
-    """Record ``settings`` in ``folder`` (the first run), or check that they are the recorded ones.
+def claim_settings(folder: Path, settings: StudySettings) -> str | None:
+    """Record ``settings`` in ``folder``, or check them against the record of its trials.
 
-    Raises :class:`StudySettingsError` when the folder records other settings, or a settings file
-    it cannot read. A folder written before settings were recorded is taken as it is: its
-    settings are recorded from this run on.
+    The record binds once the folder holds a finished trial: before that (a run that failed or was
+    stopped before any trial finished) it is replaced. Raises :class:`StudySettingsError` when the
+    folder's trials were played with other settings, or its record cannot be read. A folder whose
+    trials predate the record is taken as it is; the returned warning says so (else None).
     """
-    wanted = dataclasses.asdict(settings)
+    wanted = settings.played()
     path = folder / SETTINGS_NAME
+    folder.mkdir(parents=True, exist_ok=True)
     try:
         recorded = json.loads(path.read_text())
     except FileNotFoundError:
-        folder.mkdir(parents=True, exist_ok=True)
-        _into_place(path, TMP_SUFFIX, lambda tmp: tmp.write_text(json.dumps(wanted, indent=1) + "\n"))
-        return
+        if not _record(path, wanted):  # another host recorded first: theirs holds
+            return claim_settings(folder, settings)
+        if not _holds_results(folder):
+            return None
+        return (
+            f"{folder} holds trials from before studies recorded their settings: they are taken as played"
+            f" with this run's ({', '.join(f'{k} {v!r}' for k, v in wanted.items())})"
+        )
     except (OSError, ValueError) as exc:
-        raise StudySettingsError(
-            folder,
-            f"cannot read {path} ({exc.__class__.__name__}); remove it only if every trial in {folder} was"
-            " played with this run's settings",
-        ) from None
+        if _holds_results(folder):
+            raise StudySettingsError(
+                f"cannot read {path} ({exc.__class__.__name__}); remove it only if every trial in {folder} was"
+                " played with this run's settings"
+            ) from None
+        _record(path, wanted, replace=True)
+        return None
     if not isinstance(recorded, dict):
         recorded = {}
+    defaults = StudySettings().played()  # a setting added since the record was written: its default then
     differences = [
-        f"{key} {recorded.get(key, 'unrecorded')!r} (this run: {value!r})"
+        f"{key} {recorded.get(key, defaults[key])!r} (this run: {value!r})"
         for key, value in wanted.items()
-        if recorded.get(key, "unrecorded") != value
+        if recorded.get(key, defaults[key]) != value
     ]
-    if differences:
-        raise StudySettingsError(
-            folder,
-            f"{folder} holds trials played with {', '.join(differences)}; resuming would mix the two in one"
-            " report: give a fresh --out, or this folder's settings",
-        )
+    if not differences:
+        return None
+    if not _holds_results(folder):
+        _record(path, wanted, replace=True)
+        return None
+    raise StudySettingsError(
+        f"{folder} holds trials played with {', '.join(differences)}; resuming would mix the two in one"
+        " report: give a fresh --out, or this folder's settings"
+    )
+
+
+def _record(path: Path, settings: dict[str, Any], replace: bool = False) -> bool:
+    """Write the settings record; without ``replace`` only if none exists (False when one did: two
+    hosts sharing a folder without working locks cannot both record)."""
+    tmp = _temporary(path, TMP_SUFFIX)
+    try:
+        tmp.write_text(json.dumps(settings, indent=1) + "\n")
+        if replace:
+            os.replace(tmp, path)
+            return True
+        try:
+            os.link(tmp, path)
+        except FileExistsError:
+            return False
+        except OSError:  # a file system without hard links: no exclusive create, the lock must do
+            os.replace(tmp, path)
+        return True
+    finally:
+        tmp.unlink(missing_ok=True)
 
 
 class SchedulerError(HarpsError):

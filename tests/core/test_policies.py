@@ -108,6 +108,8 @@ def test_a_centroid_tie_break_with_every_move_tied_flies_nearest_the_belief_mean
         SessionConfig(tie_break="densest")  # type: ignore[arg-type]
     with pytest.raises(SettingError, match="not both"):
         SessionConfig(tie_break="centroid", default_move="heuristic")
+    with pytest.raises(SettingError, match="root_sweep"):
+        SessionConfig(tie_break="centroid", search=harps_search(root_sweep=False))
 
 
 def test_the_centroid_preference_ranks_every_action_by_its_move() -> None:
@@ -120,6 +122,9 @@ def test_the_centroid_preference_ranks_every_action_by_its_move() -> None:
     by_move = score.reshape(-1, model.slots)
     assert np.all(by_move == by_move[:, :1])
     row = model.moves[node]
+    mean = session.belief.weights @ session.belief.states[:, [TARGET_X, TARGET_Y]]
+    distance = np.hypot(*(model.roads.nodes[row[row >= 0]] - mean).T)
+    np.testing.assert_allclose(by_move[row >= 0, 0], -distance)  # nearer the mean, preferred
     if np.any(row < 0):
         assert by_move[row < 0, 0].max() < by_move[row >= 0, 0].min()
 

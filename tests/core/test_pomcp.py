@@ -17,7 +17,7 @@ from harps.core.errors import (
 )
 from harps.core.pomdp.belief import ParticleBelief
 from harps.core.pomdp.episode import run_episode
-from harps.core.pomdp.pomcp import POMCP, PlannerConfig, _Tree
+from harps.core.pomdp.pomcp import POMCP, PlannerConfig, _Tree, paired_difference, preferred_among_ties
 from harps.core.pomdp.problems.rocksample import RockSample
 from harps.core.pomdp.problems.tiger import (
     HEAR_LEFT,
@@ -443,6 +443,33 @@ def test_a_preference_breaks_the_ties_the_sweep_cannot_resolve() -> None:
         POMCP(better, config).plan(_belief(better), np.random.default_rng(seed), preference=flat)[0] == 1
         for seed in range(10)
     )
+
+
+def test_ties_are_found_on_the_rows_both_moves_tried_and_the_preferred_one_wins() -> None:
+    """Columns: 0 the best, 1 tied with it on the rows both tried (NaN elsewhere: not legal for
+    those particles, or a sweep cut short), 2 clearly worse, 3 tried once, 4 not a candidate."""
+    rng = np.random.default_rng(0)
+    n = 400
+    returns = np.column_stack(
+        [
+            rng.normal(10.0, 1.0, n),
+            rng.normal(10.0, 1.0, n),
+            rng.normal(5.0, 1.0, n),
+            np.full(n, np.nan),
+            rng.normal(20.0, 1.0, n),
+        ]
+    )
+    returns[::3, 1] = np.nan
+    returns[0, 3] = 99.0
+    scores = np.array([0.0, 1.0, 5.0, 9.0, -np.inf])
+    assert preferred_among_ties(returns, scores, 2.0) == 1  # 2 is out of the tie, 3 and 4 never in
+    assert preferred_among_ties(returns, np.array([1.0, 1.0, 1.0, 1.0, -np.inf]), 2.0) in (0, 1)
+    assert preferred_among_ties(returns, scores, np.inf) == 2  # every tried column a tie
+    assert preferred_among_ties(returns[:, [3]], np.zeros(1), 2.0) is None
+    mean, se = paired_difference(returns, 0, 1)  # type: ignore[misc]
+    both = ~np.isnan(returns[:, 1])
+    assert mean == pytest.approx(float((returns[both, 0] - returns[both, 1]).mean()))
+    assert se == pytest.approx(float((returns[both, 0] - returns[both, 1]).std(ddof=1)) / np.sqrt(both.sum()))
 
 
 def test_a_bad_preference_is_refused() -> None:
