@@ -493,7 +493,7 @@ class HarpsModel(GenerativeModel):
 
         Of the tie-breakers weighed on the tuning seeds 1-8, this one gives up the least of the
         search's value (the move nearest the belief's mean is worth 2.7% less than the best on
-        average, the move toward its densest place 6.8%; ``benchmarks/value_gaps.py``); it still
+        average, the move toward its densest place 6.9%; ``benchmarks/value_gaps.py``); it still
         costs captures (see ``SessionConfig.tie_break``)."""
         mean = belief.weights @ belief.states[:, [TARGET_X, TARGET_Y]]
         row = self.moves[int(node)]
