@@ -70,6 +70,14 @@ from harps.core.pomdp.kernel import refcount_free
 N_READINGS = 3
 
 
+def target_moments(belief: ParticleBelief) -> tuple[np.ndarray, np.ndarray]:
+    """The weighted mean (2,) and covariance (2, 2) of the belief's target positions."""
+    xy = belief.states[:, [TARGET_X, TARGET_Y]]
+    mean = belief.weights @ xy
+    centred = xy - mean
+    return mean, (centred * belief.weights[:, None]).T @ centred
+
+
 def observation(reading: int, answer: int) -> int:
     """The observation index of a (reading, answer) pair."""
     return int(reading) + N_READINGS * int(answer)
@@ -495,7 +503,7 @@ class HarpsModel(GenerativeModel):
         search's value (the move nearest the belief's mean is worth 2.7% less than the best on
         average, the move toward its densest place 6.9%; ``benchmarks/value_gaps.py``); it still
         costs captures (see ``SessionConfig.tie_break``)."""
-        mean = belief.weights @ belief.states[:, [TARGET_X, TARGET_Y]]
+        mean, _ = target_moments(belief)
         row = self.moves[int(node)]
         score = -np.hypot(*(self.roads.nodes[np.maximum(row, 0)] - mean).T)
         score[row < 0] = score[row >= 0].min() - 1.0

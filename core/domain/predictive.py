@@ -26,8 +26,8 @@ from typing import Any, Literal
 
 import numpy as np
 
-from harps.core.domain.dynamics import DRONE_NODE, TARGET_X, TARGET_Y
-from harps.core.domain.model import HarpsModel
+from harps.core.domain.dynamics import DRONE_NODE
+from harps.core.domain.model import HarpsModel, target_moments
 from harps.core.domain.questions import select_questions
 from harps.core.errors import SettingError
 from harps.core.pomdp.belief import ParticleBelief
@@ -102,9 +102,8 @@ class CloseSearch:
 def target_spread(belief: ParticleBelief) -> float:
     """The belief's spread in metres: the weighted RMS distance of its targets from their mean (the
     square root of the trace of their position covariance: the ``spread_m`` the belief events log)."""
-    xy = belief.states[:, TARGET_X : TARGET_Y + 1]
-    mean = belief.weights @ xy
-    return float(np.sqrt(max(float(belief.weights @ ((xy - mean) ** 2).sum(axis=1)), 0.0)))
+    _, cov = target_moments(belief)
+    return float(np.sqrt(max(float(cov[0, 0] + cov[1, 1]), 0.0)))
 
 
 TIME_SHARE_POWER = 2.0 / 3.0

@@ -14,7 +14,7 @@ import time
 import numpy as np
 
 from harps.core.domain.dynamics import MODE, ROAD, TARGET_X, TARGET_Y
-from harps.core.domain.model import HarpsModel
+from harps.core.domain.model import HarpsModel, target_moments
 from harps.core.domain.scenario import Area
 from harps.core.domain.target_filter import TargetFilter
 from harps.core.mission.events import BeliefGrid, BeliefSummary
@@ -64,10 +64,7 @@ class BeliefTracker:
         """The belief's position mean and covariance, spread, ESS (after, and before any resampling)
         and P(road), after ``update``."""
         b = self.belief
-        xy = b.states[:, [TARGET_X, TARGET_Y]]
-        mean = b.weights @ xy
-        centred = xy - mean
-        cov = (centred * b.weights[:, None]).T @ centred
+        mean, cov = target_moments(b)
         p_road = min(1.0, float(b.weights[b.states[:, MODE] == ROAD].sum()))  # the sum may round above 1
         return BeliefSummary(
             t,
