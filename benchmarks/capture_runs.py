@@ -1,7 +1,7 @@
 """Captures of one policy or planner setting over a seed range, alone (no operator), seed by seed.
 
 Run: ``python benchmarks/capture_runs.py --seeds 1-600 [--policy heuristic] [--no-close-search]
-[--close-spread M] [--close-factor F]
+[--close-spread M] [--close-factor F] [--close-depth D] [--discount G]
 [--default-move heuristic] [--tie-break centroid] [--set default_z=2.5] [--workers 2] [--out NAME.json]``; then
 ``python benchmarks/capture_runs.py --compare A.json B.json`` prints the paired comparison (the seeds
 only A captured, only B, McNemar's exact p). This is how the settings in the README's "Decision
@@ -20,7 +20,7 @@ from typing import Any
 
 from harps.analysis.statistics import mcnemar_exact
 from harps.core.domain.predictive import CloseSearch, harps_search
-from harps.core.domain.scenario import load_scenario
+from harps.core.domain.scenario import Scenario, load_scenario
 from harps.core.errors import SettingError
 from harps.core.mission.session import Session, SessionConfig
 from harps.core.pomdp.pomcp import PlannerConfig
@@ -40,10 +40,20 @@ def session_config(setting: dict[str, Any]) -> SessionConfig:
     return dataclasses.replace(config, close_search=CloseSearch(**setting.get("close", {})))
 
 
+def scenario_of(setting: dict[str, Any]) -> Scenario:
+    """The default scenario, with ``setting``'s discount per second where it gives one (the robot
+    plans with the scenario's discount; the world does not read it)."""
+    scenario = load_scenario("default")
+    if setting.get("discount") is None:
+        return scenario
+    reward = dataclasses.replace(scenario.reward, discount_per_s=float(setting["discount"]))
+    return dataclasses.replace(scenario, reward=reward)
+
+
 def play(job: tuple[int, dict[str, Any]]) -> dict[str, Any]:
     """One trial's summary."""
     seed, setting = job
-    session = Session(load_scenario("default"), session_config(setting), seed=seed)
+    session = Session(scenario_of(setting), session_config(setting), seed=seed)
     session.run()
     return session.summary()
 
@@ -86,6 +96,8 @@ def main() -> None:
     parser.add_argument("--no-close-search", action="store_true", help="SessionConfig.close_search = None")
     parser.add_argument("--close-spread", type=float, help="CloseSearch.spread_m (default: the default's)")
     parser.add_argument("--close-factor", type=float, help="CloseSearch.budget_factor (default: the default's)")
+    parser.add_argument("--close-depth", type=int, help="CloseSearch.tree_depth (default: the default's)")
+    parser.add_argument("--discount", type=float, help="the scenario's reward.discount_per_s (default: its own)")
     parser.add_argument("--default-move", choices=("none", "heuristic"), default="none")
     parser.add_argument("--tie-break", choices=("none", "centroid"), default="none")
     parser.add_argument("--set", nargs="*", default=[], metavar="FIELD=VALUE", help="PlannerConfig fields")
@@ -96,13 +108,15 @@ def main() -> None:
     if args.compare:
         compare(*args.compare)
         return
-    if args.no_close_search and (args.close_spread is not None or args.close_factor is not None):
-        parser.error("--close-spread and --close-factor set the close search: not with --no-close-search")
-    close = {
-        key: value
-        for key, value in (("spread_m", args.close_spread), ("budget_factor", args.close_factor))
-        if value is not None
-    }
+    given = (("spread_m", args.close_spread), ("budget_factor", args.close_factor), ("tree_depth", args.close_depth))
+    close = {key: value for key, value in given if value is not None}
+    if args.no_close_search and close:
+        parser.error(
+            "--close-spread, --close-factor and --close-depth change the close search: leave them out with"
+            " --no-close-search"
+        )
+    if args.discount is not None and not 0.0 < args.discount <= 1.0:
+        parser.error(f"--discount must lie in (0, 1], got {args.discount}")
     try:
         CloseSearch(**close)
     except SettingError as exc:
@@ -115,6 +129,7 @@ def main() -> None:
         "default_move": args.default_move,
         "tie_break": args.tie_break,
         "close": close,
+        "discount": args.discount,
         "set": parse_set(args.set, parser),
     }
     started = time.perf_counter()

@@ -17,7 +17,7 @@ import time
 
 import numpy as np
 
-from harps.core.domain.predictive import CloseSearch, DecisionMaker, harps_search, target_spread
+from harps.core.domain.predictive import CloseSearch, harps_search, target_spread
 from harps.core.domain.scenario import load_scenario
 from harps.core.mission.session import Session, SessionConfig
 from harps.core.pomdp.pomcp import PlannerConfig
@@ -31,9 +31,7 @@ def agreement(config: SessionConfig, seeds: range) -> dict[str, float]:
     for seed in seeds:
         session = Session(scenario, config, seed=seed)
         maker = session.planning.maker
-        twins = [DecisionMaker(maker.config, maker.kind, maker.min_branch_probability, rollout=maker.rollout,
-                               default=maker.default, close=maker.close, tie_break=maker.tie_break)
-                 for _ in range(2)]  # fmt: skip
+        twins = [maker.copy() for _ in range(2)]
         rngs = [np.random.default_rng([seed, 0xA6, k]) for k in range(2)]
         while not session.finished:
             if session.action_end is None:  # between actions: this step decides

@@ -34,9 +34,11 @@ class ComparingDecisionMaker(DecisionMaker):
             base.min_branch_probability,
             base.min_branch_simulations,
             base.rollout,
+            default=base.default,
             close=base.close,
+            tie_break=base.tie_break,
         )
-        self._blind = DecisionMaker(base.config, "blind", rollout=base.rollout, close=base.close)
+        self._blind = base.copy(kind="blind")
         self._rngs = [np.random.default_rng([seed, 1]), np.random.default_rng([seed, 2])]
         self.blind_plans: list[Plan] = []
 

@@ -277,6 +277,20 @@ class DecisionMaker:
         self._planner: POMCP | None = None
         self._close_planner: POMCP | None = None
 
+    def copy(self, kind: PlannerKind | None = None) -> DecisionMaker:
+        """A decision maker with the same settings (``kind`` replaced when given) and its own
+        planners: a second, independent search of the same decisions."""
+        return DecisionMaker(
+            self.config,
+            self.kind if kind is None else kind,
+            self.min_branch_probability,
+            self.min_branch_simulations,
+            rollout=self.rollout,
+            default=self.default,
+            close=self.close,
+            tie_break=self.tie_break,
+        )
+
     @property
     def simulations(self) -> int:
         """The simulation budget per decision."""

@@ -44,6 +44,26 @@ def test_a_concentrated_belief_gets_the_deeper_search_and_a_spread_one_the_usual
     assert off.simulations == 200 and off.tree_depth == 1
 
 
+def test_a_copy_searches_alike_with_its_own_planners() -> None:
+    model = HarpsModel(SC, start_node=29)
+    prior, close = beliefs(model)
+    maker = DecisionMaker(harps_search(simulations=150), kind="replan", close=CloseSearch(), tie_break="centroid")
+    twin = maker.copy()
+    blind = maker.copy(kind="blind")
+    assert (twin.kind, blind.kind) == ("replan", "blind")
+    for other in (twin, blind):
+        assert (other.config, other.close, other.tie_break, other.default) == (
+            maker.config, maker.close, "centroid", None,
+        )  # fmt: skip
+        assert (other.min_branch_probability, other.min_branch_simulations) == (0.02, 50)
+    for belief in (prior, close):  # the one-action search and the close search
+        mine = maker.plan_now(model, belief, np.random.default_rng(3))
+        theirs = twin.plan_now(model, belief, np.random.default_rng(3))
+        assert (mine.action, mine.info.simulations) == (theirs.action, theirs.info.simulations)
+        assert np.array_equal(mine.info.visits, theirs.info.visits)
+    assert twin._planner is not maker._planner and twin._close_planner is not maker._close_planner
+
+
 def test_the_console_cap_and_floor_scale_alike_while_the_action_flies() -> None:
     """Anytime planning (the live console): a forecast made for a concentrated belief searches at
     least 3x the floor and at most 3x the cap; a configured full tree stays full."""

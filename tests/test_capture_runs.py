@@ -1,0 +1,43 @@
+"""The tuning benchmark's settings: what a result file's setting plays, and the flags it refuses."""
+
+from __future__ import annotations
+
+import sys
+
+import pytest
+
+from benchmarks import capture_runs
+from harps.core.domain.predictive import CloseSearch
+from harps.core.domain.scenario import load_scenario
+
+SETTING = {"policy": "pomcp", "close_search": True, "default_move": "none", "set": {}}
+
+
+def test_a_setting_plays_its_discount_and_close_search() -> None:
+    default = load_scenario("default")
+    assert capture_runs.scenario_of(SETTING) == default  # no discount given: the scenario's own
+    changed = capture_runs.scenario_of({**SETTING, "discount": 0.995})
+    assert changed.reward.discount_per_s == 0.995 and default.reward.discount_per_s == 0.99
+    assert changed.roads == default.roads and changed.reward.capture == default.reward.capture
+    config = capture_runs.session_config({**SETTING, "close": {"tree_depth": 4, "spread_m": 300.0}})
+    assert config.close_search == CloseSearch(spread_m=300.0, tree_depth=4)
+    assert capture_runs.session_config({**SETTING, "close_search": False}).close_search is None
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--no-close-search", "--close-depth", "4"], "leave them out with --no-close-search"),
+        (["--close-depth", "0"], "tree_depth must be at least 1"),
+        (["--discount", "1.5"], "--discount must lie in (0, 1]"),
+        (["--set", "nonsense=1"], "no PlannerConfig field 'nonsense'"),
+    ],
+)
+def test_bad_flags_stop_before_any_trial(
+    argv: list[str], message: str, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    monkeypatch.setattr(sys, "argv", ["capture_runs.py", "--seeds", "1-2", *argv])
+    with pytest.raises(SystemExit) as stop:
+        capture_runs.main()
+    assert stop.value.code == 2
+    assert message in capsys.readouterr().err
