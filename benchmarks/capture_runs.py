@@ -58,6 +58,18 @@ def play(job: tuple[int, dict[str, Any]]) -> dict[str, Any]:
     return session.summary()
 
 
+def outcomes(trials: list[dict[str, Any]]) -> tuple[int, int, int]:
+    """(captured, the target never seen, seen and then lost) over result trials."""
+    captured = sum(bool(t["captured"]) for t in trials)
+    never = sum(t["first_sighting_s"] is None for t in trials)
+    return captured, never, len(trials) - captured - never
+
+
+def discordant(a: dict[int, bool], b: dict[int, bool], seeds: list[int]) -> tuple[int, int]:
+    """(seeds only ``a`` captured, seeds only ``b`` captured): the pairs McNemar's test counts."""
+    return sum(a[s] and not b[s] for s in seeds), sum(b[s] and not a[s] for s in seeds)
+
+
 def compare(a_path: str, b_path: str) -> None:
     """Print the paired comparison of two result files over their common seeds."""
     runs = []
@@ -66,8 +78,7 @@ def compare(a_path: str, b_path: str) -> None:
             runs.append({t["seed"]: bool(t["captured"]) for t in json.load(f)["trials"]})
     a, b = runs
     seeds = sorted(set(a) & set(b))
-    only_a = sum(a[s] and not b[s] for s in seeds)
-    only_b = sum(b[s] and not a[s] for s in seeds)
+    only_a, only_b = discordant(a, b, seeds)
     print(
         f"{len(seeds)} common seeds: {a_path} captured {sum(a[s] for s in seeds)}, {b_path} {sum(b[s] for s in seeds)};"
         f" only the first {only_a}, only the second {only_b}, McNemar p = {mcnemar_exact(only_a, only_b):.2g}"
@@ -135,13 +146,11 @@ def main() -> None:
     started = time.perf_counter()
     with multiprocessing.get_context("spawn").Pool(args.workers) as pool:
         trials = pool.map(play, [(s, setting) for s in seeds], chunksize=4)
-    captured = sum(t["captured"] for t in trials)
-    seen = [t for t in trials if t["first_sighting_s"] is not None]
-    lost = sum(not t["captured"] for t in seen)
+    captured, never, lost = outcomes(trials)
     seconds = time.perf_counter() - started
     print(
-        f"seeds {args.seeds} ({setting}): {captured} of {len(trials)} captured; the target seen in {len(seen)},"
-        f" lost after it in {lost}, never seen in {len(trials) - len(seen)} ({seconds:.0f} s)"
+        f"seeds {args.seeds} ({setting}): {captured} of {len(trials)} captured; the target seen in"
+        f" {len(trials) - never}, lost after it in {lost}, never seen in {never} ({seconds:.0f} s)"
     )
     if args.out:
         with open(args.out, "w") as f:

@@ -18,9 +18,10 @@ from typing import Any
 
 import numpy as np
 
-from benchmarks.capture_runs import scenario_of, session_config
+from benchmarks.capture_runs import discordant, outcomes, scenario_of, session_config
 from harps.analysis.statistics import mcnemar_exact
-from harps.core.domain.dynamics import DRONE_X, TARGET_X
+from harps.core.domain.dynamics import TARGET_X
+from harps.core.mission.events import DroneState
 from harps.core.mission.session import Session
 
 RIVER_X = 470.0
@@ -36,8 +37,8 @@ def kept_west(seed: int, setting: dict[str, Any]) -> bool:
 
 
 def trace(seeds: list[int], setting: dict[str, Any]) -> tuple[float, np.ndarray]:
-    """(the share of the trials' steps the drone was west of the river, the belief's share west at
-    each decision) over ``seeds`` played with ``setting``."""
+    """(the share of the trials' flight seconds the drone was west of the river, from its pose each
+    second, the belief's share west at each decision) over ``seeds`` played with ``setting``."""
     drone_west: list[bool] = []
     belief_west: list[float] = []
     for seed in seeds:
@@ -46,8 +47,7 @@ def trace(seeds: list[int], setting: dict[str, Any]) -> tuple[float, np.ndarray]
             if session.action_end is None:
                 b = session.belief
                 belief_west.append(float(b.weights @ (b.states[:, TARGET_X] < RIVER_X)))
-            session.step()
-            drone_west.append(bool(session.world.state[DRONE_X] < RIVER_X))
+            drone_west.extend(e.x < RIVER_X for e in session.step() if isinstance(e, DroneState))
     return float(np.mean(drone_west)), np.asarray(belief_west)
 
 
@@ -72,14 +72,11 @@ def main() -> None:
         group = [s for s in seeds if west[s] == side]
         cells = []
         for path, by_seed in zip(args.results, trials, strict=True):
-            captured = sum(bool(by_seed[s]["captured"]) for s in group)
-            never = sum(by_seed[s]["first_sighting_s"] is None for s in group)
-            lost = sum(by_seed[s]["first_sighting_s"] is not None and not by_seed[s]["captured"] for s in group)
+            captured, never, lost = outcomes([by_seed[s] for s in group])
             cells.append(f"{path}: {captured / max(len(group), 1):.3f} (never seen {never}, lost {lost})")
         if len(trials) == 2:
-            a, b = trials
-            only_a = sum(bool(a[s]["captured"]) and not b[s]["captured"] for s in group)
-            only_b = sum(bool(b[s]["captured"]) and not a[s]["captured"] for s in group)
+            a, b = ({s: bool(t["captured"]) for s, t in by_seed.items()} for by_seed in trials)
+            only_a, only_b = discordant(a, b, group)
             cells.append(f"{only_a} vs {only_b}, McNemar p = {mcnemar_exact(only_a, only_b):.2g}")
         print(f"target mostly {'west' if side else 'east'} of the river, {len(group)} trials: " + "; ".join(cells))
     if args.trace:
