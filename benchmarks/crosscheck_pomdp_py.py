@@ -15,8 +15,8 @@ With ``--json`` the last stdout line is one JSON object with the keys ``return_m
 ``return_sem``, ``episodes``, ``sims_per_s``, ``pomdp_py_version`` and ``settings`` (plus a few
 diagnostic extras). Per-episode progress goes to stderr.
 
-The problems are written here to HARPS's own definitions (core/problems/tiger.py and
-core/problems/rocksample.py), not taken from pomdp-py's bundled examples, whose conventions
+The problems are written here to HARPS's own definitions (core/pomdp/problems/tiger.py and
+core/pomdp/problems/rocksample.py), not taken from pomdp-py's bundled examples, whose conventions
 differ (e.g. their Tiger resets after a door opens, their RockSample treats legality and the
 east exit differently).
 

@@ -101,7 +101,7 @@ def build_parser() -> argparse.ArgumentParser:
         default=1.0,
         help=f"simulated seconds per wall second (default 1, at most {MAX_SPEED:g})",
     )
-    tui.add_argument("--log-dir", metavar="DIR", default="logs", help="folder for the session log")
+    tui.add_argument("--log-dir", metavar="DIR", default="logs", help="folder for the session log (default logs)")
     tui.add_argument(
         "--planner",
         choices=PLANNERS,
@@ -209,8 +209,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     analyze = sub.add_parser("analyze", help="metrics and plots from session logs")
     analyze.add_argument("paths", nargs="+", metavar="FILE_OR_DIR")
-    analyze.add_argument("--out", metavar="DIR")
-    analyze.add_argument("--json", action="store_true")
+    analyze.add_argument("--out", metavar="DIR", help="folder for the table and the plots (default: none written)")
+    analyze.add_argument("--json", action="store_true", help="print the figures as one JSON line")
 
     bench = sub.add_parser("bench", help="planner and filter benchmark on whole episodes")
     bench.add_argument("--problem", choices=PROBLEMS, default="harps", help="problem (default harps)")
