@@ -8,6 +8,7 @@ import base64
 import json
 import math
 from pathlib import Path
+from typing import Any
 
 import jsonschema
 import numpy as np
@@ -45,6 +46,13 @@ def test_the_kept_schemas_are_foxglove_schemas() -> None:
 
 
 def test_every_foxglove_message_validates_against_the_published_schema(logs: list[Path]) -> None:
+    # One checked validator per schema: jsonschema.validate would re-check the schema for every message.
+    validators: dict[str, tuple[dict, Any]] = {}
+    for name in set(TOPICS.values()):
+        reference = published(name)
+        cls = jsonschema.validators.validator_for(reference)
+        cls.check_schema(reference)
+        validators[name] = (reference, cls(reference))
     for path in logs:
         seen = dict.fromkeys(TOPICS, 0)
         with path.open("rb") as f:
@@ -52,8 +60,8 @@ def test_every_foxglove_message_validates_against_the_published_schema(logs: lis
                 name = TOPICS[channel.topic]
                 assert schema is not None and schema.name == f"foxglove.{name}", (path.name, channel.topic)
                 payload = json.loads(message.data)
-                reference = published(name)
-                jsonschema.validate(payload, reference)
+                reference, validator = validators[name]
+                validator.validate(payload)
                 missing = set(reference.get("required", reference["properties"])) - set(payload)
                 assert not missing, (path.name, channel.topic, missing)
                 seen[channel.topic] += 1
