@@ -1,7 +1,7 @@
 """Captures of one policy or planner setting over a seed range, alone (no operator), seed by seed.
 
 Run: ``python benchmarks/capture_runs.py --seeds 1-600 [--policy heuristic] [--no-close-search]
-[--close-spread M] [--close-factor F] [--close-depth D] [--discount G]
+[--close-spread M] [--close-factor F] [--close-depth D] [--discount G] [--rollout greedy]
 [--default-move heuristic] [--tie-break centroid] [--set default_z=2.5] [--workers 2] [--out NAME.json]``; then
 ``python benchmarks/capture_runs.py --compare A.json B.json`` prints the paired comparison (the seeds
 only A captured, only B, McNemar's exact p). This is how the settings in the README's "Decision
@@ -19,6 +19,7 @@ import time
 from typing import Any
 
 from harps.analysis.statistics import mcnemar_exact
+from harps.core.domain.model import ROLLOUT_POLICIES
 from harps.core.domain.predictive import CloseSearch, harps_search
 from harps.core.domain.scenario import Scenario, load_scenario
 from harps.core.errors import SettingError
@@ -34,6 +35,7 @@ def session_config(setting: dict[str, Any]) -> SessionConfig:
         search=harps_search(**setting["set"]),
         default_move=setting["default_move"],
         tie_break=setting.get("tie_break", "none"),
+        rollout=setting.get("rollout", SessionConfig.rollout),
     )
     if not setting["close_search"]:
         return dataclasses.replace(config, close_search=None)
@@ -108,6 +110,9 @@ def main() -> None:
     parser.add_argument("--close-spread", type=float, help="CloseSearch.spread_m (default: the default's)")
     parser.add_argument("--close-factor", type=float, help="CloseSearch.budget_factor (default: the default's)")
     parser.add_argument("--close-depth", type=int, help="CloseSearch.tree_depth (default: the default's)")
+    parser.add_argument(
+        "--rollout", choices=tuple(ROLLOUT_POLICIES), default=SessionConfig.rollout, help="SessionConfig.rollout"
+    )
     parser.add_argument("--discount", type=float, help="the scenario's reward.discount_per_s (default: its own)")
     parser.add_argument("--default-move", choices=("none", "heuristic"), default="none")
     parser.add_argument("--tie-break", choices=("none", "centroid"), default="none")
@@ -139,6 +144,7 @@ def main() -> None:
         "close_search": not args.no_close_search,
         "default_move": args.default_move,
         "tie_break": args.tie_break,
+        "rollout": args.rollout,
         "close": close,
         "discount": args.discount,
         "set": parse_set(args.set, parser),

@@ -17,7 +17,7 @@ import time
 
 import numpy as np
 
-from harps.core.domain.predictive import CloseSearch, harps_search, target_spread
+from harps.core.domain.predictive import CloseSearch, harps_search
 from harps.core.domain.scenario import load_scenario
 from harps.core.mission.session import Session, SessionConfig
 from harps.core.pomdp.pomcp import PlannerConfig
@@ -40,7 +40,7 @@ def agreement(config: SessionConfig, seeds: range) -> dict[str, float]:
                 parts = [p.model.parts(p.action, node) for p in plans]
                 decisions += 1
                 same_move += parts[0].destination == parts[1].destination
-                if maker.close is not None and target_spread(session.belief) <= maker.close.spread_m:
+                if maker.close is not None and maker.close.applies(session.belief):
                     close_decisions += 1
                     close_same += parts[0].destination == parts[1].destination
                 same_action += (parts[0].destination, parts[0].question_id) == (

@@ -35,7 +35,7 @@ from typing import Any
 
 import numpy as np
 
-from harps.core.domain.predictive import offer_questions, target_spread
+from harps.core.domain.predictive import offer_questions
 from harps.core.domain.scenario import load_scenario
 from harps.core.mission.session import Session, SessionConfig
 from harps.core.pomdp.pomcp import POMCP, preferred_among_ties
@@ -128,13 +128,13 @@ def value_gaps(
     for seed in seeds:
         session = Session(scenario, config, seed=seed)
         maker = session.planning.maker
-        spread_limit = maker.close.spread_m if maker.close is not None else 0.0
         reference = dataclasses.replace(maker.config, simulations=reference_sims)
         planner = POMCP(session.model, reference, rollout=maker.rollout)
         rng = np.random.default_rng([seed, 0x6A95])  # the reference searches
         decision = 0
         while not session.finished:
-            if session.action_end is None and target_spread(session.belief) > spread_limit:
+            close = maker.close is not None and maker.close.applies(session.belief)
+            if session.action_end is None and not close:
                 model = offer_questions(session.model, session.belief)
                 planner.set_model(model)
                 _, info = planner.plan(session.belief, rng, paired_returns=True)

@@ -22,6 +22,8 @@ def test_a_setting_plays_its_discount_and_close_search() -> None:
     config = capture_runs.session_config({**SETTING, "close": {"tree_depth": 4, "spread_m": 300.0}})
     assert config.close_search == CloseSearch(spread_m=300.0, tree_depth=4)
     assert capture_runs.session_config({**SETTING, "close_search": False}).close_search is None
+    assert capture_runs.session_config(SETTING).rollout == "greedy"  # a setting saved before the flag
+    assert capture_runs.session_config({**SETTING, "rollout": "random"}).rollout == "random"
 
 
 @pytest.mark.parametrize(

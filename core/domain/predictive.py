@@ -98,6 +98,10 @@ class CloseSearch:
         if not self.budget_factor >= 1.0:
             raise SettingError(f"close search: budget_factor must be at least 1, got {self.budget_factor}")
 
+    def applies(self, belief: ParticleBelief) -> bool:
+        """Whether ``belief`` is concentrated enough for this search (its spread at most ``spread_m``)."""
+        return target_spread(belief) <= self.spread_m
+
 
 def target_spread(belief: ParticleBelief) -> float:
     """The belief's spread in metres: the weighted RMS distance of its targets from their mean (the
@@ -348,7 +352,7 @@ class DecisionMaker:
     def _planner_for(self, model: HarpsModel, belief: ParticleBelief) -> tuple[POMCP, CloseSearch | None]:
         """The planner for ``belief``, set to ``model``, and the close search when it is the one (the
         belief is concentrated)."""
-        close = self.close if self.close is not None and target_spread(belief) <= self.close.spread_m else None
+        close = self.close if self.close is not None and self.close.applies(belief) else None
         planner = self._planner if close is None else self._close_planner
         if planner is not None:
             planner.set_model(model)

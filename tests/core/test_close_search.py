@@ -32,6 +32,7 @@ def test_a_concentrated_belief_gets_the_deeper_search_and_a_spread_one_the_usual
     model = HarpsModel(SC, start_node=29)  # the farmhouse, far from town
     prior, close = beliefs(model)
     assert target_spread(prior) > 150.0 >= 60.0 >= target_spread(close) > 0.0
+    assert CloseSearch().applies(close) and not CloseSearch().applies(prior)
     maker = DecisionMaker(harps_search(simulations=200), kind="replan", close=CloseSearch())
     wide = maker.plan_now(model, prior, np.random.default_rng(1)).info
     assert wide.simulations == 200 and wide.tree_depth == 1  # one action deep, then rollouts
