@@ -1,7 +1,7 @@
 """Captures of one policy or planner setting over a seed range, alone (no operator), seed by seed.
 
 Run: ``python benchmarks/capture_runs.py --seeds 1-600 [--policy heuristic] [--no-close-search]
-[--close-spread M] [--close-factor F] [--close-depth D] [--discount G] [--rollout greedy]
+[--close-spread M] [--close-factor F] [--close-depth D] [--discount G] [--rollout random]
 [--default-move heuristic] [--tie-break centroid] [--set default_z=2.5] [--workers 2] [--out NAME.json]``; then
 ``python benchmarks/capture_runs.py --compare A.json B.json`` prints the paired comparison (the seeds
 only A captured, only B, McNemar's exact p). This is how the settings in the README's "Decision
