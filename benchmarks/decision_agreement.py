@@ -40,7 +40,7 @@ def agreement(config: SessionConfig, seeds: range) -> dict[str, float]:
                 parts = [p.model.parts(p.action, node) for p in plans]
                 decisions += 1
                 same_move += parts[0].destination == parts[1].destination
-                if maker.close is not None and maker.close.applies(session.belief):
+                if maker.close_search_for(session.belief) is not None:
                     close_decisions += 1
                     close_same += parts[0].destination == parts[1].destination
                 same_action += (parts[0].destination, parts[0].question_id) == (

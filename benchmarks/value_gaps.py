@@ -133,8 +133,7 @@ def value_gaps(
         rng = np.random.default_rng([seed, 0x6A95])  # the reference searches
         decision = 0
         while not session.finished:
-            deciding = session.action_end is None
-            if deciding and not (maker.close is not None and maker.close.applies(session.belief)):
+            if session.action_end is None and maker.close_search_for(session.belief) is None:
                 model = offer_questions(session.model, session.belief)
                 planner.set_model(model)
                 _, info = planner.plan(session.belief, rng, paired_returns=True)

@@ -349,10 +349,14 @@ class DecisionMaker:
             )
         return action, info, model
 
+    def close_search_for(self, belief: ParticleBelief) -> CloseSearch | None:
+        """The close search when it is the one for ``belief`` (the belief is concentrated), else None."""
+        return self.close if self.close is not None and self.close.applies(belief) else None
+
     def _planner_for(self, model: HarpsModel, belief: ParticleBelief) -> tuple[POMCP, CloseSearch | None]:
         """The planner for ``belief``, set to ``model``, and the close search when it is the one (the
         belief is concentrated)."""
-        close = self.close if self.close is not None and self.close.applies(belief) else None
+        close = self.close_search_for(belief)
         planner = self._planner if close is None else self._close_planner
         if planner is not None:
             planner.set_model(model)

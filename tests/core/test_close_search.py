@@ -34,6 +34,7 @@ def test_a_concentrated_belief_gets_the_deeper_search_and_a_spread_one_the_usual
     assert target_spread(prior) > 150.0 >= 60.0 >= target_spread(close) > 0.0
     assert CloseSearch().applies(close) and not CloseSearch().applies(prior)
     maker = DecisionMaker(harps_search(simulations=200), kind="replan", close=CloseSearch())
+    assert maker.close_search_for(close) == CloseSearch() and maker.close_search_for(prior) is None
     wide = maker.plan_now(model, prior, np.random.default_rng(1)).info
     assert wide.simulations == 200 and wide.tree_depth == 1  # one action deep, then rollouts
     deep = maker.plan_now(model, close, np.random.default_rng(1)).info
@@ -43,6 +44,7 @@ def test_a_concentrated_belief_gets_the_deeper_search_and_a_spread_one_the_usual
     plain = DecisionMaker(harps_search(simulations=200), kind="replan", close=None)
     off = plain.plan_now(model, close, np.random.default_rng(1)).info
     assert off.simulations == 200 and off.tree_depth == 1
+    assert plain.close_search_for(close) is None
 
 
 def test_a_copy_searches_alike_with_its_own_planners() -> None:
