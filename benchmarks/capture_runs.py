@@ -2,7 +2,8 @@
 
 Run: ``python benchmarks/capture_runs.py --seeds 1-600 [--policy heuristic] [--no-close-search]
 [--close-spread M] [--close-factor F] [--close-depth D] [--discount G] [--rollout random]
-[--default-move heuristic] [--tie-break centroid] [--set default_z=2.5] [--workers 2] [--out NAME.json]``; then
+[--tie-break none|centroid] [--default-move heuristic --tie-break none] [--set default_z=2.5] [--workers 2]
+[--out NAME.json]``; then
 ``python benchmarks/capture_runs.py --compare A.json B.json`` prints the paired comparison (the seeds
 only A captured, only B, McNemar's exact p). This is how the settings in the README's "Decision
 quality (HARPS)" were compared on the tuning seeds: trials play as a study's do, without logs, and
@@ -20,7 +21,7 @@ from typing import Any
 
 from harps.analysis.statistics import mcnemar_exact
 from harps.core.domain.model import ROLLOUT_POLICIES
-from harps.core.domain.predictive import CloseSearch, harps_search
+from harps.core.domain.predictive import TIE_BREAKS, CloseSearch, harps_search
 from harps.core.domain.scenario import Scenario, load_scenario
 from harps.core.errors import SettingError
 from harps.core.mission.session import Session, SessionConfig
@@ -34,7 +35,7 @@ def session_config(setting: dict[str, Any]) -> SessionConfig:
         policy=setting["policy"],
         search=harps_search(**setting["set"]),
         default_move=setting["default_move"],
-        tie_break=setting.get("tie_break", "none"),
+        tie_break=setting.get("tie_break", "none"),  # results from before the setting: none
         rollout=setting.get("rollout", SessionConfig.rollout),
     )
     if not setting["close_search"]:
@@ -115,7 +116,7 @@ def main() -> None:
     )
     parser.add_argument("--discount", type=float, help="the scenario's reward.discount_per_s (default: its own)")
     parser.add_argument("--default-move", choices=("none", "heuristic"), default="none")
-    parser.add_argument("--tie-break", choices=("none", "centroid"), default="none")
+    parser.add_argument("--tie-break", choices=TIE_BREAKS, default=SessionConfig.tie_break)
     parser.add_argument("--set", nargs="*", default=[], metavar="FIELD=VALUE", help="PlannerConfig fields")
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--out", help="write the results here (JSON)")

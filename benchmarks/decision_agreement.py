@@ -1,7 +1,7 @@
 """Can the search separate the robot's moves? Two independent searches of each decision, compared.
 
 Run: ``python benchmarks/decision_agreement.py [--seeds 20] [--first-seed 1] [--sims 2000] [--human none|sim]
-[--default-move none|heuristic] [--tie-break none|centroid] [--no-close-search] [--set default_z=3]``.
+[--default-move none|heuristic] [--tie-break none|centroid|sighting] [--no-close-search] [--set default_z=3]``.
 Plays trials as a study does; at every decision two more searches are made from the same belief
 and model, with the same budget and settings but their own random streams. The figure is how
 often the two choose the same move (the destination) and the same action (move and question).
@@ -17,7 +17,7 @@ import time
 
 import numpy as np
 
-from harps.core.domain.predictive import CloseSearch, harps_search
+from harps.core.domain.predictive import TIE_BREAKS, CloseSearch, harps_search
 from harps.core.domain.scenario import load_scenario
 from harps.core.mission.session import Session, SessionConfig
 from harps.core.pomdp.pomcp import PlannerConfig
@@ -72,8 +72,8 @@ def main() -> None:
     )
     parser.add_argument(
         "--tie-break",
-        choices=("none", "centroid"),
-        default="none",
+        choices=TIE_BREAKS,
+        default=SessionConfig.tie_break,
         help="how each search chooses among moves it cannot tell apart (SessionConfig.tie_break)",
     )
     parser.add_argument(

@@ -123,7 +123,7 @@ def value_gaps(
     """The figures of every diffuse-belief decision of ``seeds``: for the plain search and for
     the centroid tie-break at each of ``tie_z``."""
     scenario = load_scenario("default")
-    config = SessionConfig(human="none")
+    config = SessionConfig(human="none", tie_break="none")  # the plain search's trials and decisions
     records: list[dict[str, Any]] = []
     for seed in seeds:
         session = Session(scenario, config, seed=seed)

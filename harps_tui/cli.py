@@ -75,7 +75,7 @@ class _Parser(argparse.ArgumentParser):
 
 def build_parser() -> argparse.ArgumentParser:
     """The parser of every subcommand of the contract; the defaults shown are the configurations' own."""
-    from harps.core.domain.predictive import LIVE_PLANNER, PLANNERS
+    from harps.core.domain.predictive import LIVE_PLANNER, PLANNERS, TIE_BREAKS
     from harps.core.mission.modes import MODES
     from harps.core.mission.policies import POLICIES
     from harps.core.mission.session import SessionConfig
@@ -87,6 +87,11 @@ def build_parser() -> argparse.ArgumentParser:
     mission, human, bench_defaults = SessionConfig(), SimulatedHumanConfig(), BenchSettings()
     sims_help = f"simulations per decision (default {mission.simulations})"
     particles_help = f"belief particles (default {mission.particles})"
+    tie_break_help = (
+        f"how a search chooses among moves its returns cannot tell apart (default {mission.tie_break}):"
+        " sighting, the flight that would see the belief's target most; centroid, the move ending nearest"
+        " the belief's mean; none, the highest mean return"
+    )
     parser = _Parser(prog="harps", description="Human-assisted robotic search: planner, console, studies.")
     parser.add_argument("--version", action="version", version=f"harps {_version()}")
     sub = parser.add_subparsers(dest="command", parser_class=_Parser, metavar="COMMAND")
@@ -177,6 +182,7 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="search a concentrated belief like any other (by default: a tree 3 actions deep, 3x the budget)",
     )
+    sim.add_argument("--tie-break", choices=TIE_BREAKS, default=mission.tie_break, help=tie_break_help)
     sim.add_argument("--sims", type=_positive_int, default=None, help=sims_help)
     sim.add_argument("--particles", type=_positive_int, default=None, help=particles_help)
     sim.add_argument("--scenario", metavar="PATH", help="scenario TOML file or embedded name (default: default)")
@@ -198,6 +204,7 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="every arm searches a concentrated belief like any other (one-action tree throughout)",
     )
+    study.add_argument("--tie-break", choices=TIE_BREAKS, default=mission.tie_break, help=tie_break_help)
     study.add_argument(
         "--seed",
         type=_positive_int,

@@ -45,6 +45,7 @@ def session_config(args: argparse.Namespace) -> SessionConfig:
         policy=args.policy,
         human_model=human_model,
         close_search=None if args.no_close_search else base.close_search,
+        tie_break=args.tie_break,
     )
     return config.with_budget(simulations=args.sims, particles=args.particles)
 

@@ -27,6 +27,7 @@ from rich.table import Table
 from rich.text import Text
 
 from harps.analysis.studies import write_report
+from harps.core.mission.session import SessionConfig
 from harps.core.printable import visible
 from harps.core.studies.catalogue import EVALUATION_FIRST_SEED, STUDIES, Study, StudySettings, make_study
 from harps.core.studies.runner import (
@@ -57,6 +58,8 @@ def _command_line(args: argparse.Namespace) -> str:
             parts.append(f"{flag} {value}")
     if args.no_close_search:
         parts.append("--no-close-search")
+    if args.tie_break != SessionConfig.tie_break:
+        parts.append(f"--tie-break {args.tie_break}")
     return " ".join(parts)
 
 
@@ -73,7 +76,12 @@ def run_study(args: argparse.Namespace, usage_error: type[Exception]) -> int:
             check_scheduler(args.scheduler)
         except SchedulerAddressError as exc:
             raise usage_error(f"harps study: --scheduler {exc}") from None
-    settings = StudySettings(simulations=args.sims, particles=args.particles, close_search=not args.no_close_search)
+    settings = StudySettings(
+        simulations=args.sims,
+        particles=args.particles,
+        close_search=not args.no_close_search,
+        tie_break=args.tie_break,
+    )
     study = make_study(args.name, settings)
     trials = args.trials or study.default_trials
     out = Path(args.out) if args.out else DEFAULT_OUT

@@ -62,6 +62,7 @@ from harps.core.domain.sensors import (
     sample_answer,
     sample_flight_reading,
 )
+from harps.core.domain.sighting import sighting_rates
 from harps.core.pomdp.belief import ParticleBelief
 from harps.core.pomdp.compiled import ModelKernels
 from harps.core.pomdp.generative import GenerativeModel, zero_leaf_value
@@ -505,8 +506,25 @@ class HarpsModel(GenerativeModel):
         costs captures (see ``SessionConfig.tie_break``)."""
         mean, _ = target_moments(belief)
         row = self.moves[int(node)]
-        score = -np.hypot(*(self.roads.nodes[np.maximum(row, 0)] - mean).T)
-        score[row < 0] = score[row >= 0].min() - 1.0
+        return self._per_action(row, -np.hypot(*(self.roads.nodes[row[row >= 0]] - mean).T))
+
+    def sighting_preference(self, belief: ParticleBelief, node: int) -> np.ndarray:
+        """A score per action at ``node`` for breaking the search's ties (higher preferred): the
+        rate at which the move's flight would see the belief's target
+        (:func:`~harps.core.domain.sighting.sighting_rates`, at the mean flight speed); the
+        questions under a move share its score, and empty move slots score below every real move."""
+        row = self.moves[int(node)]
+        drone = self.scenario.drone
+        rates = sighting_rates(
+            self.motion, self.sensor, float(drone.flight_time_s), belief, row[row >= 0], float(drone.speed_mean)
+        )
+        return self._per_action(row, rates)
+
+    def _per_action(self, row: np.ndarray, move_scores: np.ndarray) -> np.ndarray:
+        """Scores of the real moves in ``row`` (a node's -1 padded move slots) spread over every
+        action: each question variant gets its move's score, an empty slot one below the lowest."""
+        score = np.full(row.shape[0], move_scores.min() - 1.0)
+        score[row >= 0] = move_scores
         return np.repeat(score, self.slots)
 
     def node_mass(self, belief: ParticleBelief, radius_m: float) -> np.ndarray:

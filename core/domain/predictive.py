@@ -22,7 +22,7 @@ import dataclasses
 import threading
 import time
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from typing import Any, Literal, get_args
 
 import numpy as np
 
@@ -42,6 +42,11 @@ likely observations, so the plan acted on after a rare one (a sighting) has the 
 simulations; re-planning gives every decision the whole budget, at the cost of planning while
 the drone waits at the intersection (about 12 ms for 2000 simulations, which the simulated clock
 does not charge)."""
+TieBreak = Literal["centroid", "sighting"]
+"""A rule for the ties a root sweep's paired returns cannot resolve (see :class:`DecisionMaker`)."""
+TieBreakName = Literal["none", "centroid", "sighting"]
+"""A tie-break setting as sessions and the command line name it ("none": the highest mean return)."""
+TIE_BREAKS: tuple[str, ...] = get_args(TieBreakName)
 PLANNERS: tuple[str, ...] = ("predictive", "blind", "replan")
 """Every :data:`PlannerKind`, in the order the command line lists them."""
 LIVE_PLANNER: PlannerKind = "predictive"
@@ -255,7 +260,7 @@ class DecisionMaker:
         rollout: Any | None = None,
         default: Literal["heuristic"] | None = None,
         close: CloseSearch | None = None,
-        tie_break: Literal["centroid"] | None = None,
+        tie_break: TieBreak | None = None,
     ) -> None:
         if kind not in PLANNERS:
             raise SettingError(f"planner kind must be one of {', '.join(PLANNERS)}, got {kind!r}")
@@ -276,8 +281,10 @@ class DecisionMaker:
             raise SettingError("give a default move or a tie-break, not both")
         self.tie_break = tie_break
         """How a search chooses among the moves it cannot tell from the best (see
-        :meth:`POMCP.plan`'s ``preference``): "centroid", the move ending nearest the belief's mean
-        (:meth:`HarpsModel.centroid_preference`); None: by the highest mean return."""
+        :meth:`POMCP.plan`'s ``preference``): "sighting", the move whose flight would see the
+        belief's target most (:meth:`HarpsModel.sighting_preference`); "centroid", the move ending
+        nearest the belief's mean (:meth:`HarpsModel.centroid_preference`); None: by the highest
+        mean return."""
         self._planner: POMCP | None = None
         self._close_planner: POMCP | None = None
 
@@ -332,6 +339,8 @@ class DecisionMaker:
             default = model.heuristic_action(belief, node)
         elif self.tie_break == "centroid":
             preference = model.centroid_preference(belief, node)
+        elif self.tie_break == "sighting":
+            preference = model.sighting_preference(belief, node)
         if allowance is None:
             action, info = planner.plan(
                 belief, rng, simulations=simulations, default_action=default, preference=preference

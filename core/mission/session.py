@@ -33,7 +33,14 @@ from harps.core.domain.codebook import Codebook, Sketch, make_sketch, reference_
 from harps.core.domain.dynamics import MODE_NAMES, ROAD
 from harps.core.domain.geometry import bearing_deg
 from harps.core.domain.model import ROLLOUT_POLICIES, HarpsModel, observation
-from harps.core.domain.predictive import HARPS_SEARCH, CloseSearch, DecisionMaker, PlannerKind
+from harps.core.domain.predictive import (
+    HARPS_SEARCH,
+    TIE_BREAKS,
+    CloseSearch,
+    DecisionMaker,
+    PlannerKind,
+    TieBreakName,
+)
 from harps.core.domain.scenario import Scenario
 from harps.core.domain.sensors import NO, NULL, YES, ZONE_DETECTED
 from harps.core.domain.statements import Statement
@@ -97,13 +104,16 @@ class SessionConfig:
     belief agree on the move far more often (0.81 against 0.24 at z = 3, tuning seeds 1-10), but
     captured fewer targets on the tuning seeds in every setting tried (alone, seeds 1-200:
     163-172 against 176; with the simulated operator, seeds 1-200: 193 against 197), so it is off."""
-    tie_break: Literal["none", "centroid"] = "none"
+    tie_break: TieBreakName = "sighting"
     """How a search chooses among the moves its paired returns cannot tell from the best (within
-    ``search.default_z`` standard errors): "none", by its own noise (the highest mean); "centroid",
-    the move ending nearest the belief's mean (:meth:`HarpsModel.centroid_preference`). Two
-    searches of one belief then choose alike where the choice is a draw, but the robot alone
-    captured fewer targets on the tuning seeds 1-600 (497 against 530, 32 against 65 discordant
-    seeds, McNemar p = 0.001), so it is off. Not with ``default_move``."""
+    ``search.default_z`` standard errors): "none", by its own noise (the highest mean); "sighting",
+    the move whose flight would see the belief's target most (:meth:`HarpsModel.sighting_preference`);
+    "centroid", the move ending nearest the belief's mean (:meth:`HarpsModel.centroid_preference`).
+    Two searches of one belief then choose alike where the choice is a draw. The sighting
+    tie-break was chosen on the tuning seeds 601-2200, alone: 1402 captures of 1600 against the
+    plain search's 1373 (154 against 125 discordant seeds, McNemar p = 0.094), and two searches
+    choosing the same move at 0.63 of the decisions against about 0.26. The centroid cost captures
+    on the tuning seeds 1-600 (497 against 530, 32 against 65, p = 0.001). Not with ``default_move``."""
     particles: int = 10_000
     """Belief particles."""
     min_branch_probability: float = 0.02
@@ -126,10 +136,13 @@ class SessionConfig:
             raise SettingError(f"close_search must be a CloseSearch or None, got {self.close_search!r}")
         if self.default_move not in ("none", "heuristic"):
             raise SettingError(f"default_move must be none or heuristic, got {self.default_move!r}")
-        if self.tie_break not in ("none", "centroid"):
-            raise SettingError(f"tie_break must be none or centroid, got {self.tie_break!r}")
+        if self.tie_break not in TIE_BREAKS:
+            raise SettingError(f"tie_break must be one of {', '.join(TIE_BREAKS)}, got {self.tie_break!r}")
         if self.tie_break != "none" and self.default_move != "none":
-            raise SettingError("give a default_move or a tie_break, not both")
+            raise SettingError(
+                f"give a default_move or a tie_break, not both (tie_break is {self.tie_break!r}):"
+                " set tie_break='none' with a default_move"
+            )
         if (self.tie_break != "none" or self.default_move != "none") and not self.search.root_sweep:
             raise SettingError(
                 "default_move and tie_break compare the moves on a root sweep's paired returns:"

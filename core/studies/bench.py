@@ -105,11 +105,12 @@ HARPS_MISSION = SessionConfig(
     rollout="random",
     human_model=SimulatedHumanConfig(sketch_interval_s=None, statement_interval_s=None),
     close_search=None,
+    tie_break="none",
 )
 """The HARPS bench's mission: the operator answers (true accuracy and availability 0.9) and does
 nothing else; the three sketches of :data:`BENCH_SKETCHES` are made before the start. Random
-rollouts and no close search, so every decision is one search of the budget and the speed figures
-stay comparable with the generic problems' and with earlier versions."""
+rollouts, no close search and no tie-break, so every decision is one search of the budget and the
+speed figures stay comparable with the generic problems' and with earlier versions."""
 
 DEFAULT_PLANNERS: dict[str, dict[str, Any]] = {
     "tiger": {"exploration": 110.0, "backup": "max", "max_depth": 90},

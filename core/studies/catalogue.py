@@ -12,7 +12,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from typing import Any, Literal
 
-from harps.core.domain.predictive import PlannerKind
+from harps.core.domain.predictive import PlannerKind, TieBreakName
 from harps.core.mission.modes import Mode
 from harps.core.mission.policies import PolicyName
 from harps.core.mission.session import SessionConfig
@@ -28,6 +28,9 @@ GRID = (0.3, 0.5, 0.7, 0.9, 0.95)
 """True and assumed accuracy / availability values of the paper's grids."""
 SKETCH_INTERVALS = (15.0, 30.0, 60.0, 120.0)
 SKETCH_COUNTS = tuple(range(1, 15))
+UNRECORDED: dict[str, Any] = {"tie_break": "none"}
+"""What a study folder's trials were played with where its settings record predates a setting
+(the record has no such key): the value in force before the setting was recorded."""
 
 
 @dataclass(frozen=True)
@@ -43,6 +46,9 @@ class StudySettings:
     close_search: bool = True
     """Search a concentrated belief with the deeper tree (:class:`SessionConfig`'s ``close_search``);
     False searches it like any other in every arm."""
+    tie_break: TieBreakName = SessionConfig.tie_break
+    """How every planned arm's searches break the ties their returns cannot resolve
+    (:class:`SessionConfig`'s ``tie_break``)."""
 
     def played(self) -> dict[str, Any]:
         """The settings as the arms play them: a budget left to the mission is its default's value
@@ -53,6 +59,7 @@ class StudySettings:
             "particles": mission.particles if self.particles is None else self.particles,
             "scenario": self.scenario,
             "close_search": self.close_search,
+            "tie_break": self.tie_break,
         }
 
 
@@ -118,6 +125,8 @@ def _spec(
     session = session.with_budget(simulations=settings.simulations, particles=settings.particles)
     if not settings.close_search:
         session = replace(session, close_search=None)
+    if settings.tie_break != session.tie_break:
+        session = replace(session, tie_break=settings.tie_break)
     return TrialSpec(
         seed=0,
         session=session,

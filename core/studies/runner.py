@@ -42,7 +42,7 @@ from typing import Any, TypeVar
 
 from harps.core.errors import HarpsError
 from harps.core.mission.trial import TrialSpec, run_trial
-from harps.core.studies.catalogue import EVALUATION_FIRST_SEED, Study, StudySettings
+from harps.core.studies.catalogue import EVALUATION_FIRST_SEED, UNRECORDED, Study, StudySettings
 
 if sys.platform != "win32":
     import fcntl
@@ -131,7 +131,7 @@ def claim_settings(folder: Path, settings: StudySettings) -> str | None:
         return None
     if not isinstance(recorded, dict):
         recorded = {}
-    defaults = StudySettings().played()  # a setting added since the record was written: its default then
+    defaults = StudySettings().played() | UNRECORDED  # a setting added since the record was written
     differences = [
         f"{key} {recorded.get(key, defaults[key])!r} (this run: {value!r})"
         for key, value in wanted.items()

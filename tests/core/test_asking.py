@@ -119,7 +119,7 @@ def test_a_late_answer_arrives_after_its_action_and_is_fused() -> None:
     config = dataclasses.replace(SessionConfig(human="sim", mode="active", human_model=human)).with_budget(
         simulations=200, particles=2000
     )
-    events = _run(Session(SC, config, seed=2))
+    events = _run(Session(SC, config, seed=1))
     decisions = [e.t for e in events if isinstance(e, Decision)]
     asked = [e for e in events if isinstance(e, QuestionAsked)]
     answers = [e for e in events if isinstance(e, AnswerGiven)]

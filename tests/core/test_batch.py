@@ -25,8 +25,9 @@ def test_every_study_builds_with_unique_arms_and_a_control(name) -> None:
     assert all("/" not in n and " " not in n for n in names)
     assert all(a.spec.session.simulations == 30 and a.spec.scenario == "small" for a in study.arms)
     assert all(a.spec.session.close_search is not None for a in study.arms)  # on by default
-    plain = make_study(name, StudySettings(simulations=30, close_search=False))
-    assert all(a.spec.session.close_search is None for a in plain.arms)
+    assert all(a.spec.session.tie_break == "sighting" for a in study.arms)
+    plain = make_study(name, StudySettings(simulations=30, close_search=False, tie_break="none"))
+    assert all(a.spec.session.close_search is None and a.spec.session.tie_break == "none" for a in plain.arms)
 
 
 def test_the_grids_and_the_sketch_counts_are_the_papers() -> None:

@@ -86,7 +86,8 @@ def _check_moves(config: SessionConfig, expected: Callable[[Session, int], int])
 
 def test_a_search_with_the_heuristic_as_default_keeps_it_unless_it_finds_better() -> None:
     """An unreachable threshold keeps the heuristic's move at every decision."""
-    config = SessionConfig(human="sim", default_move="heuristic", search=harps_search(simulations=300, default_z=1e9))
+    search = harps_search(simulations=300, default_z=1e9)
+    config = SessionConfig(human="sim", default_move="heuristic", tie_break="none", search=search)
     heuristic = HeuristicPolicy(SC.sensor.detect_m)
     _check_moves(config, lambda session, node: heuristic.choose(session.model, session.belief, node))
     with pytest.raises(SettingError, match="default_move"):
@@ -108,6 +109,8 @@ def test_a_centroid_tie_break_with_every_move_tied_flies_nearest_the_belief_mean
         SessionConfig(tie_break="densest")  # type: ignore[arg-type]
     with pytest.raises(SettingError, match="not both"):
         SessionConfig(tie_break="centroid", default_move="heuristic")
+    with pytest.raises(SettingError, match="tie_break='none'"):
+        SessionConfig(default_move="heuristic")  # the default tie-break is on
     with pytest.raises(SettingError, match="root_sweep"):
         SessionConfig(tie_break="centroid", search=harps_search(root_sweep=False))
 

@@ -19,7 +19,13 @@ def _finish_a_trial(folder: Path) -> None:
 def test_the_first_run_records_and_the_same_settings_pass(tmp_path: Path) -> None:
     assert claim_settings(tmp_path, StudySettings()) is None
     recorded = json.loads((tmp_path / SETTINGS_NAME).read_text())
-    assert recorded == {"simulations": 2000, "particles": 10_000, "scenario": "default", "close_search": True}
+    assert recorded == {
+        "simulations": 2000,
+        "particles": 10_000,
+        "scenario": "default",
+        "close_search": True,
+        "tie_break": "sighting",
+    }
     _finish_a_trial(tmp_path)
     # the mission's default budget given explicitly is the same setting as none given
     assert claim_settings(tmp_path, StudySettings(simulations=2000, particles=10_000)) is None
@@ -36,12 +42,17 @@ def test_other_settings_are_refused_once_a_trial_has_finished_and_replace_the_re
     assert json.loads((tmp_path / SETTINGS_NAME).read_text())["simulations"] == 40
 
 
-def test_a_setting_missing_from_the_record_is_its_default(tmp_path: Path) -> None:
+def test_a_setting_missing_from_the_record_is_what_its_trials_were_played_with(tmp_path: Path) -> None:
+    """A record from before a setting was recorded: the tie-break then was none (the search's own
+    noise), so the folder's trials do not pass as played with today's default; other settings
+    missing from it are their defaults."""
     _finish_a_trial(tmp_path)
     (tmp_path / SETTINGS_NAME).write_text(json.dumps({"simulations": 2000, "particles": 10_000, "scenario": "default"}))
-    assert claim_settings(tmp_path, StudySettings()) is None
+    assert claim_settings(tmp_path, StudySettings(tie_break="none")) is None
+    with pytest.raises(StudySettingsError, match=r"tie_break 'none' \(this run: 'sighting'\)"):
+        claim_settings(tmp_path, StudySettings())
     with pytest.raises(StudySettingsError, match=r"close_search True \(this run: False\)"):
-        claim_settings(tmp_path, StudySettings(close_search=False))
+        claim_settings(tmp_path, StudySettings(close_search=False, tie_break="none"))
 
 
 def test_trials_from_before_the_record_are_taken_with_a_warning(tmp_path: Path) -> None:

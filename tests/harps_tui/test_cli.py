@@ -84,6 +84,7 @@ def test_parser_knows_every_contract_option() -> None:
         (["sim", "--accuracy", "1.5"], "between 0 and 1"),
         (["bench", "--episodes", "many"], "whole number"),
         (["frobnicate"], "invalid choice"),
+        (["study", "human", "--tie-break", "densest"], "choose from 'none', 'centroid', 'sighting'"),
     ],
 )
 def test_bad_input_gets_a_message_and_exit_2(argv, fragment, capsys) -> None:

@@ -166,3 +166,10 @@ def test_no_close_search_reaches_the_session_settings_and_their_record() -> None
     assert default.close_search is not None and default.close_search.tree_depth == 3
     assert off.close_search is None and off.to_dict()["close_search"] is None
     assert default.to_dict()["close_search"] == {"spread_m": 150.0, "tree_depth": 3, "budget_factor": 3.0}
+
+
+def test_tie_break_reaches_the_session_settings_and_their_record() -> None:
+    parser = build_parser()
+    assert session_config(parser.parse_args(["sim", *QUICK])).tie_break == "sighting"
+    plain = session_config(parser.parse_args(["sim", *QUICK, "--tie-break", "none"]))
+    assert plain.tie_break == "none" and plain.to_dict()["tie_break"] == "none"

@@ -52,6 +52,7 @@ def test_resuming_with_other_settings_is_refused_and_touches_nothing(tmp_path: P
     for other, said in (
         (["--sims", "40"], "simulations 30 (this run: 40)"),
         (["--sims", "30", "--no-close-search"], "close_search True (this run: False)"),
+        (["--sims", "30", "--tie-break", "none"], "tie_break 'sighting' (this run: 'none')"),
     ):
         assert main([*quick, *other]) == EXIT_USAGE
         err = " ".join(capsys.readouterr().err.split())  # the message may wrap
