@@ -134,10 +134,6 @@ def main() -> None:
         )
     if args.discount is not None and not 0.0 < args.discount <= 1.0:
         parser.error(f"--discount must lie in (0, 1], got {args.discount}")
-    try:
-        CloseSearch(**close)
-    except SettingError as exc:
-        parser.error(str(exc))
     first, _, last = args.seeds.partition("-")
     seeds = range(int(first), int(last or first) + 1)
     setting = {
@@ -150,6 +146,10 @@ def main() -> None:
         "discount": args.discount,
         "set": parse_set(args.set, parser),
     }
+    try:  # the workers build it again; a bad combination is told here, before any trial
+        session_config(setting)
+    except SettingError as exc:
+        parser.error(str(exc))
     started = time.perf_counter()
     with multiprocessing.get_context("spawn").Pool(args.workers) as pool:
         trials = pool.map(play, [(s, setting) for s in seeds], chunksize=4)

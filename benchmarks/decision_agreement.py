@@ -1,7 +1,8 @@
 """Can the search separate the robot's moves? Two independent searches of each decision, compared.
 
 Run: ``python benchmarks/decision_agreement.py [--seeds 20] [--first-seed 1] [--sims 2000] [--human none|sim]
-[--default-move none|heuristic] [--tie-break none|centroid|sighting] [--no-close-search] [--set default_z=3]``.
+[--tie-break sighting|centroid|none] [--default-move heuristic --tie-break none] [--no-close-search]
+[--set default_z=3]``.
 Plays trials as a study does; at every decision two more searches are made from the same belief
 and model, with the same budget and settings but their own random streams. The figure is how
 often the two choose the same move (the destination) and the same action (move and question).
@@ -19,6 +20,7 @@ import numpy as np
 
 from harps.core.domain.predictive import TIE_BREAKS, CloseSearch, harps_search
 from harps.core.domain.scenario import load_scenario
+from harps.core.errors import SettingError
 from harps.core.mission.session import Session, SessionConfig
 from harps.core.pomdp.pomcp import PlannerConfig
 
@@ -98,13 +100,16 @@ def main() -> None:
         changes[key] = json.loads(value) if value[:1] in "0123456789-[{tfn" else value
     if args.sims is not None:
         changes["simulations"] = args.sims
-    config = SessionConfig(
-        human=args.human,
-        search=harps_search(**changes),
-        default_move=args.default_move,
-        tie_break=args.tie_break,
-        close_search=None if args.no_close_search else CloseSearch(),
-    )
+    try:
+        config = SessionConfig(
+            human=args.human,
+            search=harps_search(**changes),
+            default_move=args.default_move,
+            tie_break=args.tie_break,
+            close_search=None if args.no_close_search else CloseSearch(),
+        )
+    except SettingError as exc:
+        parser.error(str(exc))
     result = agreement(config, range(args.first_seed, args.first_seed + args.seeds))
     print(
         f"{result['decisions']} decisions over {args.seeds} trials (seeds {args.first_seed}-"

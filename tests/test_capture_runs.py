@@ -24,6 +24,8 @@ def test_a_setting_plays_its_discount_and_close_search() -> None:
     assert capture_runs.session_config({**SETTING, "close_search": False}).close_search is None
     assert capture_runs.session_config(SETTING).rollout == "greedy"  # a setting saved before the flag
     assert capture_runs.session_config({**SETTING, "rollout": "random"}).rollout == "random"
+    assert capture_runs.session_config(SETTING).tie_break == "none"  # a setting saved before the flag
+    assert capture_runs.session_config({**SETTING, "tie_break": "sighting"}).tie_break == "sighting"
 
 
 @pytest.mark.parametrize(
@@ -33,6 +35,7 @@ def test_a_setting_plays_its_discount_and_close_search() -> None:
         (["--close-depth", "0"], "tree_depth must be at least 1"),
         (["--discount", "1.5"], "--discount must lie in (0, 1]"),
         (["--set", "nonsense=1"], "no PlannerConfig field 'nonsense'"),
+        (["--default-move", "heuristic"], "set tie_break='none' with a default_move"),
     ],
 )
 def test_bad_flags_stop_before_any_trial(

@@ -515,9 +515,8 @@ class HarpsModel(GenerativeModel):
         questions under a move share its score, and empty move slots score below every real move."""
         row = self.moves[int(node)]
         drone = self.scenario.drone
-        rates = sighting_rates(
-            self.motion, self.sensor, float(drone.flight_time_s), belief, row[row >= 0], float(drone.speed_mean)
-        )
+        speed = max(float(drone.min_speed), float(drone.speed_mean))  # as a flight's speed is drawn
+        rates = sighting_rates(self.motion, self.sensor, float(drone.flight_time_s), belief, row[row >= 0], speed)
         return self._per_action(row, rates)
 
     def _per_action(self, row: np.ndarray, move_scores: np.ndarray) -> np.ndarray:

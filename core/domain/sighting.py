@@ -4,12 +4,13 @@ The one-action search values a move by how soon a chaser that knows the simulate
 catch it after the flight, so on a spread belief the best few moves are a near tie that the
 search's noise decides, and nothing in it values looking. The sighting rate does: for a sample of
 the belief's particles, each particle's target path is drawn once and flown against by every move
-(common random numbers), and a move scores the seconds its flight would have that target in view
-(a capture counting ``CAPTURE_WEIGHT`` times) per second of flight, averaged over the sample.
+(common random numbers), and a move scores the flight's sub-steps (a second each, the last one
+shorter) with that target in view (a capture counting ``CAPTURE_WEIGHT`` times) per second of
+flight, averaged over the sample.
 
 The sample and its random stream are fixed by the belief (a systematic draw at a fixed offset, a
-stream seeded from the belief's time), so two searches of one belief get the same scores and,
-where their returns cannot tell the moves apart, choose the same move.
+stream seeded from the first drawn particle's time), so two searches of one belief get the same
+scores and, where their returns cannot tell the moves apart, choose the same move.
 """
 
 from __future__ import annotations
@@ -91,8 +92,9 @@ def sighting_rates(
     capture_weight: float = CAPTURE_WEIGHT,
 ) -> np.ndarray:
     """Sightings per second of flight, over ``particles`` of ``belief``, for a flight at ``speed``
-    from the drone's position to each node of ``destinations`` (the belief's drone: every particle
-    holds the same one). A function of the belief: the same belief always gets the same rates."""
+    from the drone's position to each node of ``destinations`` (every particle holds the same
+    drone position; a forecast's particles may differ in time, and each flies from its own). A
+    function of the belief: the same belief always gets the same rates."""
     if len(destinations) == 0:
         return np.zeros(0)
     states = np.ascontiguousarray(belief.states[systematic_indices(belief.weights, 0.5, int(particles))])

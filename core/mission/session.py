@@ -103,7 +103,8 @@ class SessionConfig:
     standard errors: "heuristic", toward the belief's densest place. It makes two searches of one
     belief agree on the move far more often (0.81 against 0.24 at z = 3, tuning seeds 1-10), but
     captured fewer targets on the tuning seeds in every setting tried (alone, seeds 1-200:
-    163-172 against 176; with the simulated operator, seeds 1-200: 193 against 197), so it is off."""
+    163-172 against 176; with the simulated operator, seeds 1-200: 193 against 197), so it is off.
+    It needs ``tie_break="none"``."""
     tie_break: TieBreakName = "sighting"
     """How a search chooses among the moves its paired returns cannot tell from the best (within
     ``search.default_z`` standard errors): "none", by its own noise (the highest mean); "sighting",

@@ -105,7 +105,9 @@ def claim_settings(folder: Path, settings: StudySettings) -> str | None:
     The record binds once the folder holds a finished trial: before that (a run that failed or was
     stopped before any trial finished) it is replaced. Raises :class:`StudySettingsError` when the
     folder's trials were played with other settings, or its record cannot be read. A folder whose
-    trials predate the record is taken as it is; the returned warning says so (else None).
+    trials predate the record is taken as played with this run's settings, except those recorded
+    since (:data:`UNRECORDED`), which must be what it was played with; the returned warning says so
+    (else None).
     """
     wanted = settings.played()
     path = folder / SETTINGS_NAME
@@ -113,6 +115,14 @@ def claim_settings(folder: Path, settings: StudySettings) -> str | None:
     try:
         recorded = json.loads(path.read_text())
     except FileNotFoundError:
+        if _holds_results(folder):  # trials from before the record: played without the later settings
+            differences = [f"{k} {v!r} (this run: {wanted[k]!r})" for k, v in UNRECORDED.items() if wanted[k] != v]
+            if differences:
+                raise StudySettingsError(
+                    f"{folder} holds trials from before studies recorded their settings, played with"
+                    f" {', '.join(differences)}; resuming would mix the two in one report: give a fresh --out,"
+                    " or those settings"
+                ) from None
         if not _record(path, wanted):  # another host recorded first: theirs holds
             return claim_settings(folder, settings)
         if not _holds_results(folder):

@@ -56,8 +56,12 @@ def test_a_setting_missing_from_the_record_is_what_its_trials_were_played_with(t
 
 
 def test_trials_from_before_the_record_are_taken_with_a_warning(tmp_path: Path) -> None:
+    """Taken as played with this run's settings, but not with a tie-break: there was none then."""
     _finish_a_trial(tmp_path)
-    warning = claim_settings(tmp_path, StudySettings(simulations=500))
+    with pytest.raises(StudySettingsError, match=r"tie_break 'none' \(this run: 'sighting'\)"):
+        claim_settings(tmp_path, StudySettings(simulations=500))
+    assert not (tmp_path / SETTINGS_NAME).exists()
+    warning = claim_settings(tmp_path, StudySettings(simulations=500, tie_break="none"))
     assert warning is not None and "before studies recorded their settings" in warning and "500" in warning
     assert json.loads((tmp_path / SETTINGS_NAME).read_text())["simulations"] == 500
 

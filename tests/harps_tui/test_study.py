@@ -61,8 +61,10 @@ def test_resuming_with_other_settings_is_refused_and_touches_nothing(tmp_path: P
     (folder / "settings.json").write_text("{not json")
     assert main([*quick, "--sims", "30"]) == EXIT_USAGE
     assert "cannot read" in capsys.readouterr().err
-    (folder / "settings.json").unlink()  # a folder written before settings were recorded
-    assert main([*quick, "--sims", "30"]) == 0
+    (folder / "settings.json").unlink()  # a folder written before settings were recorded (no tie-break then)
+    assert main([*quick, "--sims", "30"]) == EXIT_USAGE
+    assert "tie_break 'none' (this run: 'sighting')" in " ".join(capsys.readouterr().err.split())
+    assert main([*quick, "--sims", "30", "--tie-break", "none"]) == 0
     assert json.loads((folder / "settings.json").read_text())["simulations"] == 30
 
 
