@@ -38,7 +38,7 @@ SAMPLE_PARTICLES = 300
 CAPTURE_WEIGHT = 3.0
 """Seconds of view a capture counts as: a flight that would intercept beats one that only looks."""
 _STREAM_KEY = 0x5167
-"""Mixed with the belief's time into the seed of the paths' random stream."""
+"""Mixed with the first drawn particle's time into the seed of the paths' random stream."""
 
 
 @njit(cache=CACHE_KERNELS, nogil=True)

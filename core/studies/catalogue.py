@@ -120,13 +120,16 @@ def _spec(
     policy: PolicyName = "pomcp",
 ) -> TrialSpec:
     session = SessionConfig(
-        mode=mode, human=human, planner=planner, policy=policy, human_model=human_model or SimulatedHumanConfig()
+        mode=mode,
+        human=human,
+        planner=planner,
+        policy=policy,
+        human_model=human_model or SimulatedHumanConfig(),
+        tie_break=settings.tie_break,
     )
     session = session.with_budget(simulations=settings.simulations, particles=settings.particles)
     if not settings.close_search:
         session = replace(session, close_search=None)
-    if settings.tie_break != session.tie_break:
-        session = replace(session, tie_break=settings.tie_break)
     return TrialSpec(
         seed=0,
         session=session,

@@ -116,7 +116,7 @@ def claim_settings(folder: Path, settings: StudySettings) -> str | None:
         recorded = json.loads(path.read_text())
     except FileNotFoundError:
         if _holds_results(folder):  # trials from before the record: played without the later settings
-            differences = [f"{k} {v!r} (this run: {wanted[k]!r})" for k, v in UNRECORDED.items() if wanted[k] != v]
+            differences = _differences(wanted | UNRECORDED, wanted)
             if differences:
                 raise StudySettingsError(
                     f"{folder} holds trials from before studies recorded their settings, played with"
@@ -142,11 +142,7 @@ def claim_settings(folder: Path, settings: StudySettings) -> str | None:
     if not isinstance(recorded, dict):
         recorded = {}
     defaults = StudySettings().played() | UNRECORDED  # a setting added since the record was written
-    differences = [
-        f"{key} {recorded.get(key, defaults[key])!r} (this run: {value!r})"
-        for key, value in wanted.items()
-        if recorded.get(key, defaults[key]) != value
-    ]
+    differences = _differences(defaults | recorded, wanted)
     if not differences:
         return None
     if not _holds_results(folder):
@@ -156,6 +152,12 @@ def claim_settings(folder: Path, settings: StudySettings) -> str | None:
         f"{folder} holds trials played with {', '.join(differences)}; resuming would mix the two in one"
         " report: give a fresh --out, or this folder's settings"
     )
+
+
+def _differences(played: dict[str, Any], wanted: dict[str, Any]) -> list[str]:
+    """Each setting of ``wanted`` that ``played`` (what a folder's trials were played with, every
+    key of ``wanted`` in it) has otherwise, as "key played (this run: wanted)"."""
+    return [f"{key} {played[key]!r} (this run: {value!r})" for key, value in wanted.items() if played[key] != value]
 
 
 def _record(path: Path, settings: dict[str, Any], replace: bool = False) -> bool:
