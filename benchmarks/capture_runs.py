@@ -2,8 +2,8 @@
 
 Run: ``python benchmarks/capture_runs.py --seeds 1-600 [--policy heuristic] [--no-close-search]
 [--close-spread M] [--close-factor F] [--close-depth D] [--discount G] [--rollout random]
-[--tie-break none|centroid] [--default-move heuristic --tie-break none] [--set default_z=2.5] [--workers 2]
-[--out NAME.json]``; then
+[--tie-break none|centroid] [--default-move heuristic --tie-break none] [--set default_z=2.5] [--particles N]
+[--workers 2] [--out NAME.json]``; then
 ``python benchmarks/capture_runs.py --compare A.json B.json`` prints the paired comparison (the seeds
 only A captured, only B, McNemar's exact p). This is how the settings in the README's "Decision
 quality (HARPS)" were compared on the tuning seeds: trials play as a study's do, without logs, and
@@ -16,6 +16,7 @@ import argparse
 import dataclasses
 import json
 import multiprocessing
+import sys
 import time
 from typing import Any
 
@@ -37,6 +38,7 @@ def session_config(setting: dict[str, Any]) -> SessionConfig:
         default_move=setting["default_move"],
         tie_break=setting.get("tie_break", "none"),  # results from before the setting: none
         rollout=setting.get("rollout", SessionConfig.rollout),
+        particles=int(setting.get("particles", SessionConfig.particles)),
     )
     if not setting["close_search"]:
         return dataclasses.replace(config, close_search=None)
@@ -88,6 +90,15 @@ def compare(a_path: str, b_path: str) -> None:
     )
 
 
+def report_progress(trials: list[dict[str, Any]], total: int, seconds: float) -> None:
+    """A line on stderr every twentieth of the run (and at its end): trials done, captured, the time so far."""
+    done = len(trials)
+    if done % max(1, total // 20) and done != total:
+        return
+    captured = sum(bool(t["captured"]) for t in trials)
+    print(f"{done} of {total} trials, {captured} captured ({seconds:.0f} s)", file=sys.stderr, flush=True)
+
+
 def parse_set(items: list[str], parser: argparse.ArgumentParser) -> dict[str, Any]:
     """``FIELD=VALUE`` pairs of :class:`PlannerConfig`, values as JSON where they parse."""
     fields = {f.name for f in dataclasses.fields(PlannerConfig)}
@@ -118,6 +129,9 @@ def main() -> None:
     parser.add_argument("--default-move", choices=("none", "heuristic"), default="none")
     parser.add_argument("--tie-break", choices=TIE_BREAKS, default=SessionConfig.tie_break)
     parser.add_argument("--set", nargs="*", default=[], metavar="FIELD=VALUE", help="PlannerConfig fields")
+    parser.add_argument(
+        "--particles", type=int, default=SessionConfig.particles, help="belief particles (SessionConfig.particles)"
+    )
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--out", help="write the results here (JSON)")
     parser.add_argument("--compare", nargs=2, metavar="JSON", help="compare two result files instead")
@@ -132,6 +146,8 @@ def main() -> None:
             "--close-spread, --close-factor and --close-depth change the close search: leave them out with"
             " --no-close-search"
         )
+    if args.particles < 1:
+        parser.error(f"--particles must be at least 1, got {args.particles}")
     if args.discount is not None and not 0.0 < args.discount <= 1.0:
         parser.error(f"--discount must lie in (0, 1], got {args.discount}")
     first, _, last = args.seeds.partition("-")
@@ -145,14 +161,18 @@ def main() -> None:
         "close": close,
         "discount": args.discount,
         "set": parse_set(args.set, parser),
+        "particles": args.particles,
     }
     try:  # the workers build it again; a bad combination is told here, before any trial
         session_config(setting)
     except SettingError as exc:
         parser.error(str(exc))
     started = time.perf_counter()
+    trials: list[dict[str, Any]] = []
     with multiprocessing.get_context("spawn").Pool(args.workers) as pool:
-        trials = pool.map(play, [(s, setting) for s in seeds], chunksize=4)
+        for trial in pool.imap(play, [(s, setting) for s in seeds], chunksize=4):
+            trials.append(trial)
+            report_progress(trials, len(seeds), time.perf_counter() - started)
     captured, never, lost = outcomes(trials)
     seconds = time.perf_counter() - started
     print(

@@ -26,6 +26,20 @@ def test_a_setting_plays_its_discount_and_close_search() -> None:
     assert capture_runs.session_config({**SETTING, "rollout": "random"}).rollout == "random"
     assert capture_runs.session_config(SETTING).tie_break == "none"  # a setting saved before the flag
     assert capture_runs.session_config({**SETTING, "tie_break": "sighting"}).tie_break == "sighting"
+    assert capture_runs.session_config(SETTING).particles == 10_000  # a setting saved before the flag
+    assert capture_runs.session_config({**SETTING, "particles": 30_000}).particles == 30_000
+
+
+def test_progress_is_told_every_twentieth_of_the_run(capsys: pytest.CaptureFixture[str]) -> None:
+    trials = [{"captured": i % 2 == 0} for i in range(1, 41)]
+    for done in range(1, 41):
+        capture_runs.report_progress(trials[:done], 40, float(done))
+    lines = capsys.readouterr().err.splitlines()
+    assert len(lines) == 20  # every 2nd trial of 40
+    assert lines[0] == "2 of 40 trials, 1 captured (2 s)"
+    assert lines[-1] == "40 of 40 trials, 20 captured (40 s)"
+    capture_runs.report_progress(trials[:7], 7, 3.0)  # fewer than 20 trials: every one
+    assert capsys.readouterr().err == "7 of 7 trials, 3 captured (3 s)\n"
 
 
 @pytest.mark.parametrize(
@@ -36,6 +50,7 @@ def test_a_setting_plays_its_discount_and_close_search() -> None:
         (["--discount", "1.5"], "--discount must lie in (0, 1]"),
         (["--set", "nonsense=1"], "no PlannerConfig field 'nonsense'"),
         (["--default-move", "heuristic"], "set tie_break='none' with a default_move"),
+        (["--particles", "0"], "--particles must be at least 1, got 0"),
     ],
 )
 def test_bad_flags_stop_before_any_trial(
