@@ -95,8 +95,7 @@ def report_progress(trials: list[dict[str, Any]], total: int, seconds: float) ->
     done = len(trials)
     if done % max(1, total // 20) and done != total:
         return
-    captured = sum(bool(t["captured"]) for t in trials)
-    print(f"{done} of {total} trials, {captured} captured ({seconds:.0f} s)", file=sys.stderr, flush=True)
+    print(f"{done} of {total} trials, {outcomes(trials)[0]} captured ({seconds:.0f} s)", file=sys.stderr, flush=True)
 
 
 def parse_set(items: list[str], parser: argparse.ArgumentParser) -> dict[str, Any]:

@@ -31,7 +31,7 @@ def test_a_setting_plays_its_discount_and_close_search() -> None:
 
 
 def test_progress_is_told_every_twentieth_of_the_run(capsys: pytest.CaptureFixture[str]) -> None:
-    trials = [{"captured": i % 2 == 0} for i in range(1, 41)]
+    trials = [{"captured": i % 2 == 0, "first_sighting_s": None} for i in range(1, 41)]
     for done in range(1, 41):
         capture_runs.report_progress(trials[:done], 40, float(done))
     lines = capsys.readouterr().err.splitlines()
