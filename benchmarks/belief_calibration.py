@@ -18,7 +18,9 @@ from typing import NamedTuple
 
 import numpy as np
 
+from benchmarks.capture_runs import seed_range
 from harps.core.domain.dynamics import TARGET_X, TARGET_Y
+from harps.core.domain.model import target_moments
 from harps.core.domain.predictive import target_spread
 from harps.core.domain.scenario import load_scenario
 from harps.core.mission.session import Session, SessionConfig
@@ -41,9 +43,9 @@ class Placement(NamedTuple):
 
 def placement(belief: ParticleBelief, x: float, y: float) -> Placement:
     """Where a target at (``x``, ``y``) falls in ``belief``."""
-    w = belief.weights / belief.weights.sum()
+    w = belief.weights
     tx, ty = belief.states[:, TARGET_X], belief.states[:, TARGET_Y]
-    mx, my = float(w @ tx), float(w @ ty)
+    (mx, my), _ = target_moments(belief)
     from_mean = np.hypot(tx - mx, ty - my)
     pit = float(w[from_mean <= np.hypot(x - mx, y - my)].sum())
     near = float(w[np.hypot(tx - x, ty - y) <= NEAR_M].sum())
@@ -74,8 +76,7 @@ def main() -> None:
     parser.add_argument("--seeds", default="601-640", help="first-last (default 601-640, tuning seeds)")
     parser.add_argument("--spread-m", type=float, default=300.0, help="a concentrated belief's spread at most")
     args = parser.parse_args()
-    first, _, last = args.seeds.partition("-")
-    found = [p for seed in range(int(first), int(last or first) + 1) for p in placements(seed)]
+    found = [p for seed in seed_range(args.seeds) for p in placements(seed)]
     pits = np.array([p.pit for p in found])
     print(f"{len(found)} decisions; the share in each tenth: {np.round(tenths(pits), 3).tolist()}")
     close = [p for p in found if p.spread_m <= args.spread_m]

@@ -18,6 +18,7 @@ import json
 import multiprocessing
 import sys
 import time
+from collections.abc import Callable
 from typing import Any
 
 from harps.analysis.statistics import mcnemar_exact
@@ -98,6 +99,29 @@ def report_progress(trials: list[dict[str, Any]], total: int, seconds: float) ->
     print(f"{done} of {total} trials, {outcomes(trials)[0]} captured ({seconds:.0f} s)", file=sys.stderr, flush=True)
 
 
+def seed_range(text: str) -> range:
+    """The seeds of a ``first-last`` range (or of one seed, ``first``)."""
+    first, _, last = text.partition("-")
+    return range(int(first), int(last or first) + 1)
+
+
+def run_trials(play: Callable[[Any], dict[str, Any]], jobs: list[Any], workers: int) -> list[dict[str, Any]]:
+    """``play`` of every job on ``workers`` processes, in the jobs' order, telling the progress."""
+    started = time.perf_counter()
+    trials: list[dict[str, Any]] = []
+    with multiprocessing.get_context("spawn").Pool(workers) as pool:
+        for trial in pool.imap(play, jobs, chunksize=4):
+            trials.append(trial)
+            report_progress(trials, len(jobs), time.perf_counter() - started)
+    return trials
+
+
+def write_results(path: str, setting: dict[str, Any], seeds: str, trials: list[dict[str, Any]]) -> None:
+    """The results file ``--compare`` reads: the setting, the seed range and every trial's summary."""
+    with open(path, "w") as f:
+        json.dump({"setting": setting, "seeds": seeds, "captured": outcomes(trials)[0], "trials": trials}, f)
+
+
 def parse_set(items: list[str], parser: argparse.ArgumentParser) -> dict[str, Any]:
     """``FIELD=VALUE`` pairs of :class:`PlannerConfig`, values as JSON where they parse."""
     fields = {f.name for f in dataclasses.fields(PlannerConfig)}
@@ -149,8 +173,7 @@ def main() -> None:
         parser.error(f"--particles must be at least 1, got {args.particles}")
     if args.discount is not None and not 0.0 < args.discount <= 1.0:
         parser.error(f"--discount must lie in (0, 1], got {args.discount}")
-    first, _, last = args.seeds.partition("-")
-    seeds = range(int(first), int(last or first) + 1)
+    seeds = seed_range(args.seeds)
     setting = {
         "policy": args.policy,
         "close_search": not args.no_close_search,
@@ -167,11 +190,7 @@ def main() -> None:
     except SettingError as exc:
         parser.error(str(exc))
     started = time.perf_counter()
-    trials: list[dict[str, Any]] = []
-    with multiprocessing.get_context("spawn").Pool(args.workers) as pool:
-        for trial in pool.imap(play, [(s, setting) for s in seeds], chunksize=4):
-            trials.append(trial)
-            report_progress(trials, len(seeds), time.perf_counter() - started)
+    trials = run_trials(play, [(s, setting) for s in seeds], args.workers)
     captured, never, lost = outcomes(trials)
     seconds = time.perf_counter() - started
     print(
@@ -179,8 +198,7 @@ def main() -> None:
         f" {len(trials) - never}, lost after it in {lost}, never seen in {never} ({seconds:.0f} s)"
     )
     if args.out:
-        with open(args.out, "w") as f:
-            json.dump({"setting": setting, "seeds": args.seeds, "captured": captured, "trials": trials}, f)
+        write_results(args.out, setting, args.seeds, trials)
 
 
 if __name__ == "__main__":

@@ -16,12 +16,10 @@ knows the target's future too, which no belief holds.
 from __future__ import annotations
 
 import argparse
-import json
-import multiprocessing
 import time
 from typing import Any, Literal
 
-from benchmarks.capture_runs import outcomes, report_progress
+from benchmarks.capture_runs import outcomes, run_trials, seed_range, write_results
 from harps.core.domain.model import HarpsModel
 from harps.core.domain.predictive import Plan, target_spread
 from harps.core.domain.scenario import load_scenario
@@ -82,14 +80,8 @@ def main() -> None:
     args = parser.parse_args()
     if not args.spread_m > 0:
         parser.error(f"--spread-m must be positive, got {args.spread_m}")
-    first, _, last = args.seeds.partition("-")
-    seeds = range(int(first), int(last or first) + 1)
     started = time.perf_counter()
-    trials: list[dict[str, Any]] = []
-    with multiprocessing.get_context("spawn").Pool(args.workers) as pool:
-        for trial in pool.imap(play, [(s, args.regime, args.spread_m) for s in seeds], chunksize=4):
-            trials.append(trial)
-            report_progress(trials, len(seeds), time.perf_counter() - started)
+    trials = run_trials(play, [(s, args.regime, args.spread_m) for s in seed_range(args.seeds)], args.workers)
     captured, never, lost = outcomes(trials)
     print(
         f"seeds {args.seeds}, the clairvoyant deciding on a {args.regime} belief (border {args.spread_m:g} m):"
@@ -97,9 +89,7 @@ def main() -> None:
         f" ({time.perf_counter() - started:.0f} s)"
     )
     if args.out:
-        setting = {"regime": args.regime, "spread_m": args.spread_m}
-        with open(args.out, "w") as f:
-            json.dump({"setting": setting, "seeds": args.seeds, "captured": captured, "trials": trials}, f)
+        write_results(args.out, {"regime": args.regime, "spread_m": args.spread_m}, args.seeds, trials)
 
 
 if __name__ == "__main__":

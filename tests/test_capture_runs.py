@@ -61,3 +61,8 @@ def test_bad_flags_stop_before_any_trial(
         capture_runs.main()
     assert stop.value.code == 2
     assert message in capsys.readouterr().err
+
+
+def test_a_seed_range_is_first_to_last_inclusive() -> None:
+    assert capture_runs.seed_range("601-640") == range(601, 641)
+    assert capture_runs.seed_range("7") == range(7, 8)
