@@ -1,16 +1,18 @@
-"""What better decisions in one regime of the belief could be worth: the clairvoyant decides there.
+"""What better decisions, or a better belief, in one regime of the belief could be worth.
 
-Run: ``python -m benchmarks.regime_oracle --seeds 601-1000 [--regime close|spread] [--spread-m 150]
-[--workers 2] [--out NAME.json]``; compare with a plain run of the same seeds
-(``python benchmarks/capture_runs.py --seeds 601-1000 --out A.json``, then
+Run: ``python -m benchmarks.regime_oracle --seeds 601-1000 [--regime close|spread|all]
+[--spread-m 150] [--knows future|present] [--workers 2] [--out NAME.json]``; compare with a plain
+run of the same seeds (``python benchmarks/capture_runs.py --seeds 601-1000 --out A.json``, then
 ``python benchmarks/capture_runs.py --compare A.json NAME.json``).
 
-The robot alone at the default settings, except that wherever the belief is in the regime the
-clairvoyant (:class:`harps.core.mission.policies.ClairvoyantPolicy`, which knows the target's
-path) makes the decision: "close", a belief of spread (``target_spread``) at most ``--spread-m``
-metres (by default the close search's domain, 150 m); "spread", every other belief. The
-captures gained bound what any planner could gain there from the same beliefs: the clairvoyant
-knows the target's future too, which no belief holds.
+The robot alone at the default settings, except wherever the belief is in the regime: "close", a
+belief of spread (``target_spread``) at most ``--spread-m`` metres (by default the close search's
+domain, 150 m); "spread", every other belief; "all", every belief. There, with ``--knows future``
+(the default), the clairvoyant (:class:`harps.core.mission.policies.ClairvoyantPolicy`, which knows
+the target's path) decides: the captures gained bound what any planner could gain there from the
+same beliefs. With ``--knows present`` the session's own planner decides, on a belief that is the
+target's true state now (:func:`present_belief`) but not its future: the captures gained are what
+knowing where the target is, not where it will go, is worth.
 """
 
 from __future__ import annotations
@@ -19,7 +21,10 @@ import argparse
 import time
 from typing import Any, Literal
 
+import numpy as np
+
 from benchmarks.capture_runs import outcomes, run_trials, seed_range, write_results
+from harps.core.domain.dynamics import ZONES_CAPTURED, ZONES_NONE
 from harps.core.domain.model import HarpsModel
 from harps.core.domain.predictive import Plan, target_spread
 from harps.core.domain.scenario import load_scenario
@@ -28,21 +33,46 @@ from harps.core.mission.policies import ClairvoyantPolicy
 from harps.core.mission.session import Session, SessionConfig
 from harps.core.pomdp.belief import ParticleBelief
 from harps.core.pomdp.pomcp import SearchInfo
+from harps.core.sim.world import World
 
-Regime = Literal["close", "spread"]
+Regime = Literal["close", "spread", "all"]
+Knowledge = Literal["future", "present"]
+
+PRESENT_PARTICLES = 1000
+"""Copies of the true state in a present belief (they differ only in the futures the search draws)."""
+
+
+def present_belief(world: World, belief: ParticleBelief, n: int = PRESENT_PARTICLES) -> ParticleBelief:
+    """``n`` copies of the world's true state now: the target's position, mode, road and goal, with
+    ``belief``'s record of the last flight's sensor zones (the search reads no more of the truth)."""
+    states = np.repeat(world.state[None, :], n, axis=0)
+    zones = slice(ZONES_NONE, ZONES_CAPTURED + 1)
+    states[:, zones] = belief.states[0, zones]
+    return ParticleBelief.uniform(states)
 
 
 class RegimeOracle(Decisions):
-    """A session's decisions, with the clairvoyant making those whose belief is in ``regime``."""
+    """A session's decisions, with those whose belief is in ``regime`` made knowing the truth:
+    by the clairvoyant (``knows="future"``), or by the session's planner on the present state."""
 
-    def __init__(self, planning: Decisions, oracle: ClairvoyantPolicy, regime: Regime, spread_m: float) -> None:
+    def __init__(
+        self,
+        planning: Decisions,
+        oracle: ClairvoyantPolicy,
+        regime: Regime,
+        spread_m: float,
+        knows: Knowledge = "future",
+    ) -> None:
         self.__dict__.update(planning.__dict__)  # the session's own planner, stream and state
         self.oracle = oracle
         self.regime = regime
         self.spread_m = float(spread_m)
+        self.knows = knows
 
     def in_regime(self, belief: ParticleBelief) -> bool:
-        """Whether the clairvoyant decides on ``belief``."""
+        """Whether the truth decides on ``belief``."""
+        if self.regime == "all":
+            return True
         close = target_spread(belief) <= self.spread_m
         return close if self.regime == "close" else not close
 
@@ -51,21 +81,26 @@ class RegimeOracle(Decisions):
     ) -> Plan:
         if not self.in_regime(belief):
             return super().next_plan(model, belief, codebook_version, node, may_ask)
+        if self.knows == "present":
+            return super().next_plan(model, present_belief(self.oracle.world, belief), codebook_version, node, may_ask)
         action = model.flight_to(node, self.oracle.choose(model, belief, node))
         return Plan(action, SearchInfo.unsearched(action, model.n_actions), model, "clairvoyant")
 
 
-def oracle_session(seed: int, regime: Regime, spread_m: float, config: SessionConfig | None = None) -> Session:
-    """The robot alone on ``seed`` (``config``, by default the mission's defaults), with the
-    clairvoyant deciding wherever the belief is in ``regime``."""
+def oracle_session(
+    seed: int, regime: Regime, spread_m: float, config: SessionConfig | None = None, knows: Knowledge = "future"
+) -> Session:
+    """The robot alone on ``seed`` (``config``, by default the mission's defaults), with the truth
+    (``knows``) deciding wherever the belief is in ``regime``."""
     session = Session(load_scenario("default"), config or SessionConfig(human="none"), seed=seed)
-    session.planning = RegimeOracle(session.planning, ClairvoyantPolicy(session.world), regime, spread_m)
+    session.planning = RegimeOracle(session.planning, ClairvoyantPolicy(session.world), regime, spread_m, knows)
     return session
 
 
-def play(job: tuple[int, Regime, float]) -> dict[str, Any]:
+def play(job: tuple[int, Regime, float, Knowledge]) -> dict[str, Any]:
     """One trial's summary."""
-    session = oracle_session(*job)
+    seed, regime, spread_m, knows = job
+    session = oracle_session(seed, regime, spread_m, knows=knows)
     session.run()
     return session.summary()
 
@@ -73,23 +108,31 @@ def play(job: tuple[int, Regime, float]) -> dict[str, Any]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", default="601-1000", help="first-last (default 601-1000, tuning seeds)")
-    parser.add_argument("--regime", choices=("close", "spread"), default="close")
+    parser.add_argument("--regime", choices=("close", "spread", "all"), default="close")
     parser.add_argument("--spread-m", type=float, default=150.0, help="the regimes' border (default 150 m)")
+    parser.add_argument(
+        "--knows",
+        choices=("future", "present"),
+        default="future",
+        help="future: the clairvoyant decides; present: the planner, on the target's true state now",
+    )
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--out", help="write the results here (JSON, as capture_runs.py writes them)")
     args = parser.parse_args()
     if not args.spread_m > 0:
         parser.error(f"--spread-m must be positive, got {args.spread_m}")
     started = time.perf_counter()
-    trials = run_trials(play, [(s, args.regime, args.spread_m) for s in seed_range(args.seeds)], args.workers)
+    jobs = [(s, args.regime, args.spread_m, args.knows) for s in seed_range(args.seeds)]
+    trials = run_trials(play, jobs, args.workers)
     captured, never, lost = outcomes(trials)
     print(
-        f"seeds {args.seeds}, the clairvoyant deciding on a {args.regime} belief (border {args.spread_m:g} m):"
+        f"seeds {args.seeds}, knowing the {args.knows} on {args.regime} beliefs (border {args.spread_m:g} m):"
         f" {captured} of {len(trials)} captured; never seen {never}, lost after a sighting {lost}"
         f" ({time.perf_counter() - started:.0f} s)"
     )
     if args.out:
-        write_results(args.out, {"regime": args.regime, "spread_m": args.spread_m}, args.seeds, trials)
+        setting = {"regime": args.regime, "spread_m": args.spread_m, "knows": args.knows}
+        write_results(args.out, setting, args.seeds, trials)
 
 
 if __name__ == "__main__":

@@ -1,13 +1,20 @@
-"""The regime oracle: the clairvoyant decides exactly where the belief is in the regime asked for."""
+"""The regime oracle: the truth decides exactly where the belief is in the regime asked for."""
 
 from __future__ import annotations
 
+from typing import Any
+
+import numpy as np
 import pytest
 
-from benchmarks.regime_oracle import oracle_session
-from harps.core.domain.predictive import target_spread
+from benchmarks.regime_oracle import PRESENT_PARTICLES, oracle_session, present_belief
+from harps.core.domain.dynamics import TARGET_X, ZONES_CAPTURED, ZONES_NONE
+from harps.core.domain.model import HarpsModel
+from harps.core.domain.predictive import Plan, target_spread
+from harps.core.mission.decisions import Decisions
 from harps.core.mission.events import Decision
 from harps.core.mission.session import SessionConfig
+from harps.core.pomdp.belief import ParticleBelief
 
 SMALL = SessionConfig(human="none").with_budget(simulations=40, particles=300)
 
@@ -39,3 +46,42 @@ def test_the_clairvoyant_on_every_spread_belief_finds_the_target() -> None:
         session = oracle_session(seed, "spread", 150.0, SMALL)
         session.run()
         assert session.summary()["captured"]
+
+
+def test_a_present_belief_is_the_true_state_with_the_beliefs_flight_record() -> None:
+    """Every row is the world's state now, but for the last flight's sensor zones, which come
+    from the belief (the search reads the truth's position, mode, road and goal, nothing more)."""
+    session = oracle_session(4, "all", 150.0, SMALL, knows="present")
+    for _ in range(3):
+        session.step()
+    belief = present_belief(session.world, session.belief, 7)
+    assert belief.states.shape == (7, session.belief.states.shape[1])
+    np.testing.assert_allclose(belief.weights, 1.0 / 7)
+    zones = slice(ZONES_NONE, ZONES_CAPTURED + 1)
+    truth = session.world.state.copy()
+    truth[zones] = session.belief.states[0, zones]
+    np.testing.assert_array_equal(belief.states, np.repeat(truth[None, :], 7, axis=0))
+
+
+def test_knowing_the_present_the_planner_decides_on_the_true_state(monkeypatch: pytest.MonkeyPatch) -> None:
+    """With ``knows="present"`` on every belief, the session's own planner makes every decision
+    ("search"), each on copies of the target's true state at that moment, and takes seed 1's target."""
+    session = oracle_session(1, "all", 150.0, SMALL, knows="present")
+    planned: list[tuple[np.ndarray, np.ndarray]] = []
+    original = Decisions.next_plan
+
+    def recording(self: Decisions, model: HarpsModel, belief: ParticleBelief, *args: Any, **kwargs: Any) -> Plan:
+        planned.append((belief.states.copy(), session.world.state.copy()))
+        return original(self, model, belief, *args, **kwargs)
+
+    monkeypatch.setattr(Decisions, "next_plan", recording)
+    sources: set[str] = set()
+    while not session.finished:
+        sources |= {e.source for e in session.step() if isinstance(e, Decision)}
+    assert sources == {"search"}
+    assert len(planned) >= 2
+    target = slice(TARGET_X, ZONES_NONE)  # position, mode, road, speed and goal
+    for states, truth in planned:
+        assert len(states) == PRESENT_PARTICLES
+        np.testing.assert_array_equal(states[:, target], np.repeat(truth[None, target], len(states), axis=0))
+    assert session.summary()["captured"]
