@@ -28,6 +28,7 @@ from harps.core.domain.dynamics import ZONES_CAPTURED, ZONES_NONE
 from harps.core.domain.model import HarpsModel
 from harps.core.domain.predictive import Plan, target_spread
 from harps.core.domain.scenario import load_scenario
+from harps.core.errors import SettingError
 from harps.core.mission.decisions import Decisions
 from harps.core.mission.policies import ClairvoyantPolicy
 from harps.core.mission.session import Session, SessionConfig
@@ -91,8 +92,12 @@ def oracle_session(
     seed: int, regime: Regime, spread_m: float, config: SessionConfig | None = None, knows: Knowledge = "future"
 ) -> Session:
     """The robot alone on ``seed`` (``config``, by default the mission's defaults), with the truth
-    (``knows``) deciding wherever the belief is in ``regime``."""
-    session = Session(load_scenario("default"), config or SessionConfig(human="none"), seed=seed)
+    (``knows``) deciding wherever the belief is in ``regime``. Knowing the present needs the
+    re-planning planner: a plan forecast while the action flew was made without the truth."""
+    config = config or SessionConfig(human="none")
+    if knows == "present" and config.planner != "replan":
+        raise SettingError(f"knowing the present needs planner 'replan', not {config.planner!r}")
+    session = Session(load_scenario("default"), config, seed=seed)
     session.planning = RegimeOracle(session.planning, ClairvoyantPolicy(session.world), regime, spread_m, knows)
     return session
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
 import numpy as np
@@ -11,6 +12,7 @@ from benchmarks.regime_oracle import PRESENT_PARTICLES, oracle_session, present_
 from harps.core.domain.dynamics import TARGET_X, ZONES_CAPTURED, ZONES_NONE
 from harps.core.domain.model import HarpsModel
 from harps.core.domain.predictive import Plan, target_spread
+from harps.core.errors import SettingError
 from harps.core.mission.decisions import Decisions
 from harps.core.mission.events import Decision
 from harps.core.mission.session import SessionConfig
@@ -85,3 +87,9 @@ def test_knowing_the_present_the_planner_decides_on_the_true_state(monkeypatch: 
         assert len(states) == PRESENT_PARTICLES
         np.testing.assert_array_equal(states[:, target], np.repeat(truth[None, target], len(states), axis=0))
     assert session.summary()["captured"]
+
+
+def test_knowing_the_present_refuses_a_forecasting_planner() -> None:
+    """A predictive plan is made while the action flies, before the truth at the decision is known."""
+    with pytest.raises(SettingError, match="replan"):
+        oracle_session(1, "all", 150.0, dataclasses.replace(SMALL, planner="predictive"), knows="present")
