@@ -42,6 +42,8 @@ def main() -> None:
     parser.add_argument("--draws", type=int, default=20000, help="studies drawn (default 20000)")
     parser.add_argument("--seed", type=int, default=0, help="the draws' random seed (default 0)")
     args = parser.parse_args()
+    if not 0.0 < args.alpha < 1.0:
+        parser.error(f"--alpha must lie in (0, 1), got {args.alpha}")
     try:
         p = subset_p_values(args.only_a, args.only_b, args.seeds, args.n, args.draws, np.random.default_rng(args.seed))
     except ValueError as exc:
