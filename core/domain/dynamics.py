@@ -5,7 +5,8 @@ filter's particles and the true world. The target is a hybrid system whose mode 
 the state: on a road it drives along edges and picks a random next road at each
 intersection; with a small probability per second it leaves the road and walks
 to an off-road goal, then walks back to the nearest road point and drives on. Regions scale
-the walking speed by a factor (0 = impassable: a walk never enters such a region). Speeds are
+the walking speed by a factor (0 = impassable: a walk never enters such a region, and a road
+through one, a bridge, is never left there). Speeds are
 drawn every simulated second (road N(20, 5), foot N(5, 1) by default), so the mean over time is
 the configured mean; a speed held per road leg would average 1 / E[1 / v], 18.8 m/s. The true
 world uses the true terrain's factors; the robot's model uses the operator's sketch metadata.
@@ -275,7 +276,12 @@ def _walk(mp: MotionParams, s: np.ndarray, dt: float, rng: np.random.Generator) 
     """Walk towards the goal for ``dt`` seconds; switch phase on arrival."""
     x = s[TARGET_X]
     y = s[TARGET_Y]
-    step = s[SPEED] * speed_factor(mp, x, y) * dt
+    factor = speed_factor(mp, x, y)
+    if factor <= 0.0:
+        # Inside an impassable region (one sketched around a walker, say): walk out at foot speed
+        # rather than stand there for ever; a walk never enters one.
+        factor = 1.0
+    step = s[SPEED] * factor * dt
     dx = s[GOAL_X] - x
     dy = s[GOAL_Y] - y
     d = math.sqrt(dx * dx + dy * dy)
@@ -315,7 +321,13 @@ def move_target(mp: MotionParams, s: np.ndarray, dt: float, rng: np.random.Gener
     walking = s[MODE] != ROAD
     if not walking:
         leave = mp.leave_road_per_s * dt
-        if leave > 0.0 and rng.random() < leave and _pick_goal(mp, s, rng):
+        # Nobody steps off a road where walking is impossible (a bridge over the river).
+        if (
+            leave > 0.0
+            and rng.random() < leave
+            and speed_factor(mp, s[TARGET_X], s[TARGET_Y]) > 0.0
+            and _pick_goal(mp, s, rng)
+        ):
             s[MODE] = FOOT
             s[SPEED] = _draw_speed(mp.foot_speed_mean, mp.foot_speed_sd, mp.min_speed, rng)
             walking = True

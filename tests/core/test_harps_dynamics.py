@@ -22,6 +22,7 @@ from harps.core.domain.dynamics import (
     TARGET_Y,
     TIME,
     move_targets,
+    speed_factor,
 )
 from harps.core.domain.flight import RECORD_COLUMNS, fly, no_path, sensor_params
 from harps.core.domain.geometry import points_in_polygon
@@ -34,6 +35,7 @@ from harps.core.domain.sensors import (
     sample_reading,
     view_zone,
 )
+from harps.core.sim.world import true_motion_params
 
 
 @pytest.fixture(scope="module")
@@ -111,6 +113,45 @@ def test_impassable_sketch_keeps_walkers_out(scenario) -> None:
     states2[:, GOAL_X] = 420.0
     move_targets(free.motion, states2, 20.0, rng)
     assert points_in_polygon(np.ascontiguousarray(states2[:, [TARGET_X, TARGET_Y]]), hull).any()
+
+
+def test_a_target_on_a_bridge_stays_on_the_road_and_keeps_moving(scenario) -> None:
+    # The middle bridge (nodes 19-20) crosses the river, where walking is impossible. A target
+    # that stepped off there could never take a step: it must drive on instead. Every second
+    # is a chance to leave the road (rate 1), so each of the 200 targets is tested 20 times.
+    motion = true_motion_params(scenario)
+    assert speed_factor(motion, 480.0, 520.0) == 0.0  # the point is on the bridge, over the river
+    eager = motion._replace(leave_road_per_s=1.0)
+    rng = np.random.default_rng(3)
+    states = HarpsModel(scenario).sample_initial(200, rng)
+    states[:, TARGET_X], states[:, TARGET_Y] = 480.0, 520.0
+    states[:, MODE], states[:, EDGE_FROM], states[:, EDGE_TO] = ROAD, 19, 20
+    for _ in range(20):
+        on_bridge = np.array([speed_factor(motion, x, y) == 0.0 for x, y in states[:, [TARGET_X, TARGET_Y]]])
+        before = states.copy()
+        move_targets(eager, states, 1.0, rng)
+        assert (states[on_bridge, MODE] == ROAD).all()
+        moved = np.hypot(*(states[:, [TARGET_X, TARGET_Y]] - before[:, [TARGET_X, TARGET_Y]]).T)
+        assert (moved[on_bridge] > 0.0).all()
+    # and off the bridge the same targets do leave the road (so the test can fail)
+    assert (states[:, MODE] != ROAD).mean() > 0.9
+
+
+def test_a_walker_inside_an_impassable_region_walks_out(scenario) -> None:
+    # A sketch can be drawn around particles already walking there: they walk out at foot speed
+    # rather than stand still for ever (a walk from outside still never enters; test above).
+    pond = np.array(scenario.region("Lake").polygon)
+    codebook = Codebook().add(make_sketch("Lake", pond, scenario.sketch, scenario.area, speed_factor=0.0))
+    model = HarpsModel(scenario, codebook)
+    centre = np.asarray(codebook.sketches[0].vertices).mean(axis=0)
+    assert speed_factor(model.motion, *centre) == 0.0
+    states = model.sample_initial(100, np.random.default_rng(0))
+    states[:, MODE] = FOOT
+    states[:, TARGET_X], states[:, TARGET_Y] = centre
+    states[:, GOAL_X], states[:, GOAL_Y] = centre[0], centre[1] + 300.0
+    steady = model.motion._replace(foot_speed_sd=0.0, foot_speed_mean=4.0)
+    move_targets(steady, states, 1.0, np.random.default_rng(1))
+    np.testing.assert_allclose(states[:, TARGET_Y], centre[1] + 4.0)  # one second at the full 4 m/s
 
 
 def test_slow_sketch_halves_walking_speed(scenario) -> None:
