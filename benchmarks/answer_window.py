@@ -10,9 +10,9 @@ answer; the rest ended with no answer (the trial ended first, or the window clos
 
 from __future__ import annotations
 
-import argparse
 import time
 
+from harps.arguments import OneLineParser, non_negative_int, positive_float, positive_int
 from harps.core.domain.predictive import LIVE_PLANNER
 from harps.core.domain.scenario import load_scenario
 from harps.core.domain.sensors import NO, YES
@@ -37,10 +37,12 @@ def play(seed: int, delay_s: float) -> tuple[int, int, int]:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--trials", type=int, default=20)
-    parser.add_argument("--first-seed", type=int, default=10001)
-    parser.add_argument("--delay", type=float, default=3.0, help="simulated seconds before the operator answers")
+    parser = OneLineParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--trials", type=positive_int, default=20, help="trials (default 20)")
+    parser.add_argument("--first-seed", type=non_negative_int, default=10001, help="the first trial's seed")
+    parser.add_argument(
+        "--delay", type=positive_float, default=3.0, help="simulated seconds before the operator answers"
+    )
     args = parser.parse_args()
     started = time.perf_counter()
     asked = answered = cut = 0
@@ -49,7 +51,8 @@ def main() -> None:
         asked, answered, cut = asked + a, answered + n, cut + c
     print(
         f"{args.trials} trials (seeds {args.first_seed}-{args.first_seed + args.trials - 1}), operator answering"
-        f" {args.delay:g} s after each question: {answered} of {asked} questions answered ({answered / asked:.3f});"
+        f" {args.delay:g} s after each question: {answered} of {asked} questions answered"
+        f" ({answered / max(asked, 1):.3f});"
         f" {cut} cut short by the end of the trial ({time.perf_counter() - started:.0f} s)"
     )
 

@@ -13,12 +13,11 @@ target there and how often less than 1% of it was.
 
 from __future__ import annotations
 
-import argparse
 from typing import NamedTuple
 
 import numpy as np
 
-from benchmarks.capture_runs import seed_range
+from harps.arguments import OneLineParser, positive_float, seed_range
 from harps.core.domain.dynamics import TARGET_X, TARGET_Y
 from harps.core.domain.model import target_moments
 from harps.core.domain.predictive import target_spread
@@ -72,11 +71,13 @@ def tenths(pits: np.ndarray) -> np.ndarray:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seeds", default="601-640", help="first-last (default 601-640, tuning seeds)")
-    parser.add_argument("--spread-m", type=float, default=300.0, help="a concentrated belief's spread at most")
+    parser = OneLineParser(description=__doc__.splitlines()[0])
+    parser.add_argument(
+        "--seeds", type=seed_range, default=range(601, 641), help="first-last (default 601-640, tuning seeds)"
+    )
+    parser.add_argument("--spread-m", type=positive_float, default=300.0, help="a concentrated belief's spread at most")
     args = parser.parse_args()
-    found = [p for seed in seed_range(args.seeds) for p in placements(seed)]
+    found = [p for seed in args.seeds for p in placements(seed)]
     pits = np.array([p.pit for p in found])
     print(f"{len(found)} decisions; the share in each tenth: {np.round(tenths(pits), 3).tolist()}")
     close = [p for p in found if p.spread_m <= args.spread_m]

@@ -18,10 +18,21 @@ import json
 import multiprocessing
 import sys
 import time
+import typing
 from collections.abc import Callable
 from typing import Any
 
 from harps.analysis.statistics import mcnemar_exact
+from harps.arguments import (
+    OneLineParser,
+    field_changes,
+    output_file,
+    particles,
+    positive_float,
+    positive_int,
+    seed_range,
+    seed_text,
+)
 from harps.core.domain.model import ROLLOUT_POLICIES
 from harps.core.domain.predictive import TIE_BREAKS, CloseSearch, harps_search
 from harps.core.domain.scenario import Scenario, load_scenario
@@ -76,18 +87,46 @@ def discordant(a: dict[int, bool], b: dict[int, bool], seeds: list[int]) -> tupl
     return sum(a[s] and not b[s] for s in seeds), sum(b[s] and not a[s] for s in seeds)
 
 
-def compare(a_path: str, b_path: str) -> None:
-    """Print the paired comparison of two result files over their common seeds."""
-    runs = []
-    for path in (a_path, b_path):
+def results_file(path: str) -> dict[str, Any]:
+    """An argparse type: a results file as :func:`write_results` writes it, checked for what its
+    readers use (every trial's seed, capture and first sighting), else one line saying what is wrong."""
+    try:
         with open(path) as f:
-            runs.append({t["seed"]: bool(t["captured"]) for t in json.load(f)["trials"]})
-    a, b = runs
+            results = json.load(f)
+    except OSError as exc:
+        raise argparse.ArgumentTypeError(f"cannot read {path!r}: {exc.strerror or exc}") from None
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise argparse.ArgumentTypeError(f"{path!r} is not JSON ({exc}): give a file --out wrote") from None
+    trials = results.get("trials") if isinstance(results, dict) else None
+    if not isinstance(trials, list) or not isinstance(results.get("setting", {}), dict):
+        raise argparse.ArgumentTypeError(f"{path!r} has no list of trials: give a file --out wrote")
+    for i, trial in enumerate(trials):
+        ok = (
+            isinstance(trial, dict)
+            and isinstance(trial.get("seed"), int)
+            and isinstance(trial.get("captured"), bool)
+            and isinstance(trial.get("first_sighting_s", 0.0), (int, float, type(None)))
+        )
+        if not ok:
+            raise argparse.ArgumentTypeError(
+                f"{path!r}: trial {i} lacks a whole-number seed, a true/false captured or a first_sighting_s"
+            )
+    results["path"] = path
+    return typing.cast(dict[str, Any], results)
+
+
+def compare(first: dict[str, Any], second: dict[str, Any]) -> str:
+    """The paired comparison of two result files over their common seeds, in one line; ValueError
+    when they share no seed."""
+    a, b = ({t["seed"]: bool(t["captured"]) for t in run["trials"]} for run in (first, second))
     seeds = sorted(set(a) & set(b))
+    if not seeds:
+        raise ValueError(f"{first['path']} and {second['path']} share no seed: compare runs of the same seeds")
     only_a, only_b = discordant(a, b, seeds)
-    print(
-        f"{len(seeds)} common seeds: {a_path} captured {sum(a[s] for s in seeds)}, {b_path} {sum(b[s] for s in seeds)};"
-        f" only the first {only_a}, only the second {only_b}, McNemar p = {mcnemar_exact(only_a, only_b):.2g}"
+    return (
+        f"{len(seeds)} common seeds: {first['path']} captured {sum(a[s] for s in seeds)}, {second['path']}"
+        f" {sum(b[s] for s in seeds)}; only the first {only_a}, only the second {only_b},"
+        f" McNemar p = {mcnemar_exact(only_a, only_b):.2g}"
     )
 
 
@@ -97,12 +136,6 @@ def report_progress(trials: list[dict[str, Any]], total: int, seconds: float) ->
     if done % max(1, total // 20) and done != total:
         return
     print(f"{done} of {total} trials, {outcomes(trials)[0]} captured ({seconds:.0f} s)", file=sys.stderr, flush=True)
-
-
-def seed_range(text: str) -> range:
-    """The seeds of a ``first-last`` range (or of one seed, ``first``)."""
-    first, _, last = text.partition("-")
-    return range(int(first), int(last or first) + 1)
 
 
 def run_trials(play: Callable[[Any], dict[str, Any]], jobs: list[Any], workers: int) -> list[dict[str, Any]]:
@@ -123,28 +156,27 @@ def write_results(path: str, setting: dict[str, Any], seeds: str, trials: list[d
 
 
 def parse_set(items: list[str], parser: argparse.ArgumentParser) -> dict[str, Any]:
-    """``FIELD=VALUE`` pairs of :class:`PlannerConfig`, values as JSON where they parse."""
-    fields = {f.name for f in dataclasses.fields(PlannerConfig)}
-    changes: dict[str, Any] = {}
-    for item in items:
-        key, _, value = item.partition("=")
-        if key not in fields:
-            parser.error(f"no PlannerConfig field {key!r}")
-        try:
-            changes[key] = json.loads(value)
-        except json.JSONDecodeError:
-            changes[key] = value
-    return changes
+    """``FIELD=VALUE`` pairs of :class:`PlannerConfig` (see :func:`harps.arguments.field_changes`);
+    a bad one stops the run with a message."""
+    try:
+        return field_changes(items, PlannerConfig)
+    except ValueError as exc:
+        parser.error(f"--set: {exc}")
+        raise  # parser.error exits; this keeps the type checker sure of it
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seeds", default="1-200", help="first-last (default 1-200, tuning seeds)")
+    parser = OneLineParser(description=__doc__.splitlines()[0])
+    parser.add_argument(
+        "--seeds", type=seed_range, default=range(1, 201), help="first-last (default 1-200, tuning seeds)"
+    )
     parser.add_argument("--policy", default="pomcp", choices=("pomcp", "random", "heuristic", "clairvoyant"))
     parser.add_argument("--no-close-search", action="store_true", help="SessionConfig.close_search = None")
-    parser.add_argument("--close-spread", type=float, help="CloseSearch.spread_m (default: the default's)")
-    parser.add_argument("--close-factor", type=float, help="CloseSearch.budget_factor (default: the default's)")
-    parser.add_argument("--close-depth", type=int, help="CloseSearch.tree_depth (default: the default's)")
+    parser.add_argument("--close-spread", type=positive_float, help="CloseSearch.spread_m (default: the default's)")
+    parser.add_argument(
+        "--close-factor", type=positive_float, help="CloseSearch.budget_factor (default: the default's)"
+    )
+    parser.add_argument("--close-depth", type=positive_int, help="CloseSearch.tree_depth (default: the default's)")
     parser.add_argument(
         "--rollout", choices=tuple(ROLLOUT_POLICIES), default=SessionConfig.rollout, help="SessionConfig.rollout"
     )
@@ -153,14 +185,22 @@ def main() -> None:
     parser.add_argument("--tie-break", choices=TIE_BREAKS, default=SessionConfig.tie_break)
     parser.add_argument("--set", nargs="*", default=[], metavar="FIELD=VALUE", help="PlannerConfig fields")
     parser.add_argument(
-        "--particles", type=int, default=SessionConfig.particles, help="belief particles (SessionConfig.particles)"
+        "--particles",
+        type=particles,
+        default=SessionConfig.particles,
+        help="belief particles (SessionConfig.particles)",
     )
-    parser.add_argument("--workers", type=int, default=2)
-    parser.add_argument("--out", help="write the results here (JSON)")
-    parser.add_argument("--compare", nargs=2, metavar="JSON", help="compare two result files instead")
+    parser.add_argument("--workers", type=positive_int, default=2)
+    parser.add_argument("--out", type=output_file, help="write the results here (JSON)")
+    parser.add_argument(
+        "--compare", type=results_file, nargs=2, metavar="JSON", help="compare two result files instead"
+    )
     args = parser.parse_args()
     if args.compare:
-        compare(*args.compare)
+        try:
+            print(compare(*args.compare))
+        except ValueError as exc:
+            parser.error(str(exc))
         return
     given = (("spread_m", args.close_spread), ("budget_factor", args.close_factor), ("tree_depth", args.close_depth))
     close = {key: value for key, value in given if value is not None}
@@ -169,11 +209,9 @@ def main() -> None:
             "--close-spread, --close-factor and --close-depth change the close search: leave them out with"
             " --no-close-search"
         )
-    if args.particles < 1:
-        parser.error(f"--particles must be at least 1, got {args.particles}")
     if args.discount is not None and not 0.0 < args.discount <= 1.0:
         parser.error(f"--discount must lie in (0, 1], got {args.discount}")
-    seeds = seed_range(args.seeds)
+    seeds = args.seeds
     setting = {
         "policy": args.policy,
         "close_search": not args.no_close_search,
@@ -187,18 +225,18 @@ def main() -> None:
     }
     try:  # the workers build it again; a bad combination is told here, before any trial
         session_config(setting)
-    except SettingError as exc:
+    except (SettingError, TypeError, ValueError) as exc:
         parser.error(str(exc))
     started = time.perf_counter()
     trials = run_trials(play, [(s, setting) for s in seeds], args.workers)
     captured, never, lost = outcomes(trials)
     seconds = time.perf_counter() - started
     print(
-        f"seeds {args.seeds} ({setting}): {captured} of {len(trials)} captured; the target seen in"
+        f"seeds {seed_text(seeds)} ({setting}): {captured} of {len(trials)} captured; the target seen in"
         f" {len(trials) - never}, lost after it in {lost}, never seen in {never} ({seconds:.0f} s)"
     )
     if args.out:
-        write_results(args.out, setting, args.seeds, trials)
+        write_results(args.out, setting, seed_text(seeds), trials)
 
 
 if __name__ == "__main__":

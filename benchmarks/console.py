@@ -20,7 +20,6 @@ Run: ``python benchmarks/console.py [--seconds 30] [--keys 30]``.
 
 from __future__ import annotations
 
-import argparse
 import asyncio
 import statistics
 import sys
@@ -33,6 +32,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository root: the test helpers live in tests/
 
+from harps.arguments import OneLineParser, positive_float, positive_int, typed
+from harps.commands import MAX_SPEED
 from harps.core.mission.session import SessionConfig
 from tests.pseudo_terminal import PseudoTerminal
 
@@ -161,14 +162,21 @@ def _steady(seconds: float, columns: int, rows: int) -> dict[str, Any]:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seconds", type=float, default=30.0, help="steady-output window per size (default 30)")
-    parser.add_argument("--keys", type=int, default=30, help="keypresses timed (default 30)")
-    parser.add_argument("--frames", type=int, default=50, help="map frames timed (default 50)")
-    parser.add_argument("--speed", type=float, default=1.0, help="clock speed of the keypress test (default 1)")
+    parser = OneLineParser(description=__doc__.splitlines()[0])
+    parser.add_argument(
+        "--seconds", type=positive_float, default=30.0, help="steady-output window per size (default 30)"
+    )
+    parser.add_argument("--keys", type=positive_int, default=30, help="keypresses timed (default 30)")
+    parser.add_argument("--frames", type=positive_int, default=50, help="map frames timed (default 50)")
+    parser.add_argument(
+        "--speed",
+        type=typed(float, lambda v: 0 < v <= MAX_SPEED, f"a clock speed above 0 and at most {MAX_SPEED:g}"),
+        default=1.0,
+        help="clock speed of the keypress test (default 1)",
+    )
     parser.add_argument(
         "--sims",
-        type=int,
+        type=positive_int,
         default=None,
         help="cap of simulations per decision in the keypress test (default none: the console plans for "
         "as long as each action takes, so the planner runs nearly all the time)",

@@ -10,13 +10,13 @@ setting the event to the search returning.
 
 from __future__ import annotations
 
-import argparse
 import json
 import threading
 import time
 
 import numpy as np
 
+from harps.arguments import OneLineParser, positive_int
 from harps.core.pomdp.belief import ParticleBelief
 from harps.core.pomdp.pomcp import POMCP, PlannerConfig
 from harps.core.pomdp.problems.rocksample import RockSample
@@ -72,8 +72,8 @@ def cancel_latency(searches: int) -> dict:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--searches", type=int, default=50)
+    parser = OneLineParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--searches", type=positive_int, default=50, help="searches per deadline (default 50)")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
     rows = measure(args.searches)

@@ -11,13 +11,11 @@ Two searches that agree rarely are choosing by their own noise: the decision is 
 
 from __future__ import annotations
 
-import argparse
-import dataclasses
-import json
 import time
 
 import numpy as np
 
+from harps.arguments import OneLineParser, field_changes, non_negative_int, positive_int, simulations
 from harps.core.domain.predictive import TIE_BREAKS, CloseSearch, harps_search
 from harps.core.domain.scenario import load_scenario
 from harps.core.errors import SettingError
@@ -61,10 +59,12 @@ def agreement(config: SessionConfig, seeds: range) -> dict[str, float]:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seeds", type=int, default=20)
-    parser.add_argument("--first-seed", type=int, default=1)
-    parser.add_argument("--sims", type=int, default=None, help="simulations per decision (default: the mission's)")
+    parser = OneLineParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=positive_int, default=20, help="trials (default 20)")
+    parser.add_argument("--first-seed", type=non_negative_int, default=1, help="the first trial's seed (default 1)")
+    parser.add_argument(
+        "--sims", type=simulations, default=None, help="simulations per decision (default: the mission's)"
+    )
     parser.add_argument("--human", choices=("none", "sim"), default="none")
     parser.add_argument(
         "--default-move",
@@ -91,13 +91,10 @@ def main() -> None:
         help="PlannerConfig fields to change, e.g. exploration=30 action_selection=visits",
     )
     args = parser.parse_args()
-    changes: dict[str, object] = {}
-    for item in args.set:
-        key, _, value = item.partition("=")
-        kind = {f.name: f.type for f in dataclasses.fields(PlannerConfig)}.get(key)
-        if kind is None:
-            parser.error(f"no PlannerConfig field {key!r}")
-        changes[key] = json.loads(value) if value[:1] in "0123456789-[{tfn" else value
+    try:
+        changes = field_changes(args.set, PlannerConfig)
+    except ValueError as exc:
+        parser.error(f"--set: {exc}")
     if args.sims is not None:
         changes["simulations"] = args.sims
     try:
@@ -108,7 +105,7 @@ def main() -> None:
             tie_break=args.tie_break,
             close_search=None if args.no_close_search else CloseSearch(),
         )
-    except SettingError as exc:
+    except (SettingError, TypeError, ValueError) as exc:
         parser.error(str(exc))
     result = agreement(config, range(args.first_seed, args.first_seed + args.seeds))
     print(

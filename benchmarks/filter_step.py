@@ -9,12 +9,12 @@ three benchmark sketches (Inside Pond, North of Town, Near Woods). Prints the me
 
 from __future__ import annotations
 
-import argparse
 import statistics
 import time
 
 import numpy as np
 
+from harps.arguments import OneLineParser, particles, positive_int
 from harps.core.domain.codebook import Question
 from harps.core.domain.sensors import NO, YES
 from harps.core.domain.target_filter import TargetFilter
@@ -23,9 +23,9 @@ from harps.core.studies.bench import bench_model
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--particles", type=int, default=10_000)
-    parser.add_argument("--repeats", type=int, default=200)
+    parser = OneLineParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--particles", type=particles, default=10_000, help="belief particles (default 10,000)")
+    parser.add_argument("--repeats", type=positive_int, default=200, help="timed steps (default 200)")
     args = parser.parse_args()
     model = bench_model()
     rng = np.random.default_rng(0)

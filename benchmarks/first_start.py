@@ -12,7 +12,6 @@ console again on the now warm cache and times the same. Each start is stopped wi
 
 from __future__ import annotations
 
-import argparse
 import os
 import re
 import sys
@@ -22,6 +21,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository root: the test helpers live in tests/
 
+from harps.arguments import OneLineParser, positive_int
 from tests.pseudo_terminal import PseudoTerminal
 
 ANSI = re.compile(rb"\x1b\[[0-9;?]*[ -/]*[@-~]|\x1b[@-Z\\-_]")
@@ -45,8 +45,8 @@ def time_to_moving_clock(cache: str, logs: str, timeout_s: float = 180.0) -> flo
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--runs", type=int, default=1, help="fresh-then-warm pairs")
+    parser = OneLineParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--runs", type=positive_int, default=1, help="fresh-then-warm pairs")
     args = parser.parse_args()
     for run in range(args.runs):
         with tempfile.TemporaryDirectory() as cache, tempfile.TemporaryDirectory() as logs:

@@ -12,10 +12,9 @@ planning has little to gain over blind.
 
 from __future__ import annotations
 
-import argparse
-
 import numpy as np
 
+from harps.arguments import OneLineParser, positive_int, simulations
 from harps.core.domain.model import HarpsModel
 from harps.core.domain.predictive import Allowance, DecisionMaker, Forecast, Plan, harps_search
 from harps.core.domain.scenario import load_scenario
@@ -62,10 +61,10 @@ def _what(plan: Plan, node: int) -> tuple[int, int | None]:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seeds", type=int, default=20)
+    parser = OneLineParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=positive_int, default=20, help="trials, seeds 1 to this (default 20)")
     parser.add_argument("--human", choices=("sim", "none"), default="sim")
-    parser.add_argument("--sims", type=int, default=2000)
+    parser.add_argument("--sims", type=simulations, default=2000, help="simulations per decision (default 2000)")
     parser.add_argument("--select", choices=("value", "visits"), default="value", help="root action selection")
     args = parser.parse_args()
     scenario = load_scenario("default")

@@ -17,13 +17,13 @@ knowing where the target is, not where it will go, is worth.
 
 from __future__ import annotations
 
-import argparse
 import time
 from typing import Any, Literal
 
 import numpy as np
 
-from benchmarks.capture_runs import outcomes, run_trials, seed_range, write_results
+from benchmarks.capture_runs import outcomes, run_trials, write_results
+from harps.arguments import OneLineParser, output_file, positive_float, positive_int, seed_range, seed_text
 from harps.core.domain.dynamics import ZONES_CAPTURED, ZONES_NONE
 from harps.core.domain.model import HarpsModel
 from harps.core.domain.predictive import Plan, target_spread
@@ -111,33 +111,34 @@ def play(job: tuple[int, Regime, float, Knowledge]) -> dict[str, Any]:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seeds", default="601-1000", help="first-last (default 601-1000, tuning seeds)")
+    parser = OneLineParser(description=__doc__.splitlines()[0])
+    parser.add_argument(
+        "--seeds", type=seed_range, default=range(601, 1001), help="first-last (default 601-1000, tuning seeds)"
+    )
     parser.add_argument("--regime", choices=("close", "spread", "all"), default="close")
-    parser.add_argument("--spread-m", type=float, default=150.0, help="the regimes' border (default 150 m)")
+    parser.add_argument("--spread-m", type=positive_float, default=150.0, help="the regimes' border (default 150 m)")
     parser.add_argument(
         "--knows",
         choices=("future", "present"),
         default="future",
         help="future: the clairvoyant decides; present: the planner, on the target's true state now",
     )
-    parser.add_argument("--workers", type=int, default=2)
-    parser.add_argument("--out", help="write the results here (JSON, as capture_runs.py writes them)")
+    parser.add_argument("--workers", type=positive_int, default=2)
+    parser.add_argument("--out", type=output_file, help="write the results here (JSON, as capture_runs.py writes them)")
     args = parser.parse_args()
-    if not args.spread_m > 0:
-        parser.error(f"--spread-m must be positive, got {args.spread_m}")
     started = time.perf_counter()
-    jobs = [(s, args.regime, args.spread_m, args.knows) for s in seed_range(args.seeds)]
+    jobs = [(s, args.regime, args.spread_m, args.knows) for s in args.seeds]
     trials = run_trials(play, jobs, args.workers)
     captured, never, lost = outcomes(trials)
     print(
-        f"seeds {args.seeds}, knowing the {args.knows} on {args.regime} beliefs (border {args.spread_m:g} m):"
+        f"seeds {seed_text(args.seeds)}, knowing the {args.knows} on {args.regime} beliefs"
+        f" (border {args.spread_m:g} m):"
         f" {captured} of {len(trials)} captured; never seen {never}, lost after a sighting {lost}"
         f" ({time.perf_counter() - started:.0f} s)"
     )
     if args.out:
         setting = {"regime": args.regime, "spread_m": args.spread_m, "knows": args.knows}
-        write_results(args.out, setting, args.seeds, trials)
+        write_results(args.out, setting, seed_text(args.seeds), trials)
 
 
 if __name__ == "__main__":

@@ -12,17 +12,17 @@ every decision: the README's "Where the robot alone misses".
 
 from __future__ import annotations
 
-import argparse
-import json
 from typing import Any
 
 import numpy as np
 
-from benchmarks.capture_runs import discordant, outcomes, scenario_of, session_config
+from benchmarks.capture_runs import discordant, outcomes, results_file, scenario_of, session_config
 from harps.analysis.statistics import mcnemar_exact
+from harps.arguments import OneLineParser
 from harps.core.domain.dynamics import TARGET_X
+from harps.core.domain.scenario import load_scenario
 from harps.core.mission.events import DroneState
-from harps.core.mission.session import Session
+from harps.core.mission.session import Session, SessionConfig
 
 RIVER_X = 470.0
 """West of the river: x below this (the river runs north-south between x = 450 and 494 m)."""
@@ -30,9 +30,10 @@ FIRST_SECONDS = 200
 """The part of the target's path that decides its group."""
 
 
-def kept_west(seed: int, setting: dict[str, Any]) -> bool:
-    """Whether the seed's true target spent most of its first :data:`FIRST_SECONDS` west of the river."""
-    path = Session(scenario_of(setting), session_config(setting), seed=seed).world.path[:FIRST_SECONDS]
+def kept_west(seed: int) -> bool:
+    """Whether the seed's true target spent most of its first :data:`FIRST_SECONDS` west of the river
+    (the target's path has a random stream of its own: no policy or setting changes it)."""
+    path = Session(load_scenario("default"), SessionConfig(human="none"), seed=seed).world.path[:FIRST_SECONDS]
     return bool(np.mean(path[:, TARGET_X] < RIVER_X) >= 0.5)
 
 
@@ -52,26 +53,29 @@ def trace(seeds: list[int], setting: dict[str, Any]) -> tuple[float, np.ndarray]
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("results", nargs="+", metavar="JSON", help="capture_runs.py result files (one or two)")
+    parser = OneLineParser(description=__doc__.splitlines()[0])
+    parser.add_argument(
+        "results", type=results_file, nargs="+", metavar="JSON", help="capture_runs.py result files (one or two)"
+    )
     parser.add_argument("--trace", action="store_true", help="replay the first file's never-seen west trials")
     args = parser.parse_args()
     if len(args.results) > 2:
         parser.error(f"give one or two result files, got {len(args.results)}")
-    runs = []
-    for path in args.results:
-        with open(path) as f:
-            runs.append(json.load(f))
+    runs = args.results
+    names = [run["path"] for run in runs]
+    if args.trace:
+        for run in runs:
+            if "policy" not in run.get("setting", {}):
+                parser.error(f"--trace replays capture_runs.py settings, and {run['path']} has none: leave out --trace")
     trials = [{t["seed"]: t for t in run["trials"]} for run in runs]
     seeds = sorted(set.intersection(*(set(t) for t in trials)))
     if not seeds:
         parser.error("the result files share no seed")
-    setting = runs[0]["setting"]
-    west = {seed: kept_west(seed, setting) for seed in seeds}
+    west = {seed: kept_west(seed) for seed in seeds}
     for side in (False, True):
         group = [s for s in seeds if west[s] == side]
         cells = []
-        for path, by_seed in zip(args.results, trials, strict=True):
+        for path, by_seed in zip(names, trials, strict=True):
             captured, never, lost = outcomes([by_seed[s] for s in group])
             cells.append(f"{path}: {captured / max(len(group), 1):.3f} (never seen {never}, lost {lost})")
         if len(trials) == 2:
@@ -81,8 +85,8 @@ def main() -> None:
         print(f"target mostly {'west' if side else 'east'} of the river, {len(group)} trials: " + "; ".join(cells))
     if args.trace:
         unseen_west = [s for s in seeds if west[s] and trials[0][s]["first_sighting_s"] is None]
-        print(f"{len(unseen_west)} trials of {args.results[0]} never saw the target, which kept west; replayed:")
-        for path, run, by_seed in zip(args.results, runs, trials, strict=True):
+        print(f"{len(unseen_west)} trials of {names[0]} never saw the target, which kept west; replayed:")
+        for path, run, by_seed in zip(names, runs, trials, strict=True):
             drone, belief = trace(unseen_west, run["setting"])
             tenth, median, ninetieth = np.quantile(belief, [0.1, 0.5, 0.9]) if len(belief) else (np.nan,) * 3
             captured = sum(bool(by_seed[s]["captured"]) for s in unseen_west)

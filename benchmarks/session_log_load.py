@@ -10,7 +10,6 @@ over the repeats (the first load, which imports pandas' and mcap's code paths, i
 
 from __future__ import annotations
 
-import argparse
 import math
 import statistics
 import tempfile
@@ -19,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from harps.arguments import OneLineParser, positive_int
 from harps.core.domain.scenario import load_scenario
 from harps.core.mission.events import (
     AnswerGiven,
@@ -164,11 +164,13 @@ def write_log(path: Path, seconds: int, decision_every: int, grid: int, seed: in
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seconds", type=int, default=600)
-    parser.add_argument("--decision-every", type=int, default=10, help="simulated seconds between decisions")
-    parser.add_argument("--grid", type=int, default=40, help="belief grid cells per side (the session's default 40)")
-    parser.add_argument("--repeats", type=int, default=5)
+    parser = OneLineParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seconds", type=positive_int, default=600, help="simulated seconds logged (default 600)")
+    parser.add_argument("--decision-every", type=positive_int, default=10, help="simulated seconds between decisions")
+    parser.add_argument(
+        "--grid", type=positive_int, default=40, help="belief grid cells per side (the session's default 40)"
+    )
+    parser.add_argument("--repeats", type=positive_int, default=5, help="timed loads (default 5)")
     args = parser.parse_args()
 
     from harps.analysis.session_log import load_session

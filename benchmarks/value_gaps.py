@@ -26,15 +26,16 @@ draws would overlap too much to stand for independent searches.
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import json
+import math
 import time
 from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
+from harps.arguments import MAX_SIMULATIONS, OneLineParser, non_negative_int, output_file, positive_int, typed
 from harps.core.domain.predictive import offer_questions
 from harps.core.domain.scenario import load_scenario
 from harps.core.mission.session import Session, SessionConfig
@@ -194,28 +195,38 @@ def summary(records: list[dict[str, Any]], budgets: list[int]) -> list[str]:
     return lines
 
 
+_reference_sims = typed(
+    int, lambda v: 1000 <= v <= MAX_SIMULATIONS, f"a whole number of simulations from 1000 to {MAX_SIMULATIONS:,}"
+)
+_budget = typed(
+    int,
+    lambda v: 100 <= v <= MAX_SIMULATIONS,
+    f"a whole number of simulations from 100 (a few per move) to {MAX_SIMULATIONS:,}",
+)
+_draws = typed(int, lambda v: v >= 2, "a whole number of at least 2")
+_z = typed(float, lambda v: math.isfinite(v) and v >= 0.0, "a number of standard errors, at least 0")
+
+
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seeds", type=int, default=20)
-    parser.add_argument("--first-seed", type=int, default=10001)
-    parser.add_argument("--reference-sims", type=int, default=40000)
-    parser.add_argument("--budgets", type=int, nargs="+", default=[2000, 8000])
-    parser.add_argument("--draws", type=int, default=200, help="bootstrap draws per decision and budget (at least 2)")
+    parser = OneLineParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=positive_int, default=20, help="trials (default 20)")
+    parser.add_argument("--first-seed", type=non_negative_int, default=10001, help="the first trial's seed")
+    parser.add_argument("--reference-sims", type=_reference_sims, default=40000)
+    parser.add_argument("--budgets", type=_budget, nargs="+", default=[2000, 8000])
     parser.add_argument(
-        "--tie-z", type=float, nargs="*", default=[1.5, 2.0], help="default_z values of the centroid tie-break"
+        "--draws", type=_draws, default=200, help="bootstrap draws per decision and budget (at least 2)"
     )
-    parser.add_argument("--out", help="write the per-decision figures here (JSON)")
+    parser.add_argument(
+        "--tie-z", type=_z, nargs="*", default=[1.5, 2.0], help="default_z values of the centroid tie-break"
+    )
+    parser.add_argument("--out", type=output_file, help="write the per-decision figures here (JSON)")
     args = parser.parse_args()
-    if args.reference_sims < 1000:
-        parser.error("--reference-sims must be at least 1000")
-    if args.draws < 2:
-        parser.error("--draws must be at least 2")
     started = time.perf_counter()
     records = value_gaps(
         range(args.first_seed, args.first_seed + args.seeds), args.reference_sims, args.budgets, args.draws, args.tie_z
     )
     if not records:
-        parser.error("no decision on a diffuse belief in these seeds")
+        parser.error("no decision on a diffuse belief in these seeds: give more seeds (--seeds)")
     print(
         f"seeds {args.first_seed}-{args.first_seed + args.seeds - 1}, reference {args.reference_sims} simulations"
         f" per decision ({time.perf_counter() - started:.0f} s):"

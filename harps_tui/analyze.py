@@ -19,10 +19,9 @@ from harps.analysis.report import (
     render_table,
     rows_as_json,
 )
+from harps.arguments import EXIT_FAILURE, EXIT_OK, EXIT_USAGE
 from harps.core.printable import visible
 from harps.output import print_json, report_console
-
-EXIT_OK, EXIT_FAILURE, EXIT_USAGE = 0, 1, 2
 
 
 def run_analyze(args: argparse.Namespace) -> int:

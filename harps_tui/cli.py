@@ -13,48 +13,39 @@ import importlib.metadata
 import math
 import sys
 from collections.abc import Callable, Sequence
-from typing import Any
 
 from rich.console import Console
 from rich.table import Table
 from rich.text import Text
 
+from harps.arguments import (
+    EXIT_FAILURE,
+    EXIT_OK,
+    EXIT_USAGE,
+    OneLineParser,
+    non_negative_int,
+    particles,
+    positive_float,
+    positive_int,
+    probability,
+    simulations,
+    typed,
+)
 from harps.commands import MAX_SPEED
 from harps.core.domain.scenario import ASSUMED_HIGH, ASSUMED_LOW
 from harps.core.errors import HarpsError
 from harps.core.printable import visible
 from harps.output import print_json, report_console
 
-EXIT_OK, EXIT_FAILURE, EXIT_USAGE = 0, 1, 2
-
 
 class UsageError(HarpsError):
     """A mistake in the command line: reported in one line with exit code 2."""
 
 
-def _typed(convert: Callable[[str], Any], accept: Callable[[Any], bool], expected: str) -> Callable[[str], Any]:
-    """An argparse type: ``convert`` the text, then ``accept`` the value, else say what was expected."""
-
-    def parse(text: str) -> Any:
-        try:
-            value = convert(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"expected {expected}, got {text!r}") from None
-        if not accept(value):
-            raise argparse.ArgumentTypeError(f"expected {expected}, got {value}")
-        return value
-
-    return parse
-
-
-_positive_int = _typed(int, lambda v: v >= 1, "a whole number of at least 1")
-_non_negative_int = _typed(int, lambda v: v >= 0, "a whole number of at least 0")
-_positive_float = _typed(float, lambda v: math.isfinite(v) and v > 0, "a positive number")
-_probability = _typed(float, lambda v: 0.0 <= v <= 1.0, "a number between 0 and 1")
-_assumed_probability = _typed(
+_assumed_probability = typed(
     float, lambda v: ASSUMED_LOW <= v <= ASSUMED_HIGH, f"a number between {ASSUMED_LOW:g} and {ASSUMED_HIGH:g}"
 )
-_clock_speed = _typed(
+_clock_speed = typed(
     float, lambda v: math.isfinite(v) and 0 < v <= MAX_SPEED, f"a speed above 0 and at most {MAX_SPEED:g}"
 )
 
@@ -64,13 +55,6 @@ def _version() -> str:
         return importlib.metadata.version("harps")
     except importlib.metadata.PackageNotFoundError:  # running from a source tree that is not installed
         return "unknown"
-
-
-class _Parser(argparse.ArgumentParser):
-    """argparse with one-line errors (exit 2) instead of a usage dump."""
-
-    def error(self, message: str) -> None:  # type: ignore[override]
-        self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n(see '{self.prog} --help')\n")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -92,13 +76,13 @@ def build_parser() -> argparse.ArgumentParser:
         " sighting, the flight that would see the belief's target most; centroid, the move ending nearest"
         " the belief's mean; none, the highest mean return"
     )
-    parser = _Parser(prog="harps", description="Human-assisted robotic search: planner, console, studies.")
+    parser = OneLineParser(prog="harps", description="Human-assisted robotic search: planner, console, studies.")
     parser.add_argument("--version", action="version", version=f"harps {_version()}")
-    sub = parser.add_subparsers(dest="command", parser_class=_Parser, metavar="COMMAND")
+    sub = parser.add_subparsers(dest="command", parser_class=OneLineParser, metavar="COMMAND")
 
     tui = sub.add_parser("tui", help="the operator console (default)")
     tui.add_argument("--scenario", metavar="PATH", help="scenario TOML file (default: the embedded scenario)")
-    tui.add_argument("--seed", type=_non_negative_int, default=None, help="random seed")
+    tui.add_argument("--seed", type=non_negative_int, default=None, help="random seed")
     tui.add_argument("--mode", choices=modes, default="both", help="what the operator may do")
     tui.add_argument(
         "--speed",
@@ -115,12 +99,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     tui.add_argument(
         "--sims",
-        type=_positive_int,
+        type=positive_int,
         default=None,
         help=f"at most this many simulations per decision (default: as many as the action's wall time allows,"
         f" at least {mission.simulations})",
     )
-    tui.add_argument("--particles", type=_positive_int, default=None, help=particles_help)
+    tui.add_argument("--particles", type=particles, default=None, help=particles_help)
 
     replay = sub.add_parser("replay", help="play back a logged session")
     replay.add_argument("session", metavar="SESSION.mcap")
@@ -131,25 +115,25 @@ def build_parser() -> argparse.ArgumentParser:
     script.add_argument("script", metavar="SCRIPT", help="the script file (format: harps_tui/script.py, examples/)")
     script.add_argument("--out", metavar="FILE.mcap", help="log file (default logs/script-<name>-seed<N>.mcap)")
     script.add_argument(
-        "--seed", type=_non_negative_int, default=None, help="session seed (default: the script's, else 0)"
+        "--seed", type=non_negative_int, default=None, help="session seed (default: the script's, else 0)"
     )
     script.add_argument("--json", action="store_true", help="print the summary as one JSON line")
 
     sim = sub.add_parser("sim", help="one headless trial with a simulated human")
-    sim.add_argument("--seed", type=_non_negative_int, default=0, help="session seed (default 0)")
+    sim.add_argument("--seed", type=non_negative_int, default=0, help="session seed (default 0)")
     sim.add_argument(
         "--human", choices=("sim", "none"), default="sim", help="simulated operator, or none (default sim)"
     )
     sim.add_argument("--mode", choices=modes, default="both", help="what the human may do (default both)")
     sim.add_argument(
         "--accuracy",
-        type=_probability,
+        type=probability,
         default=None,
         help=f"the simulated human's true accuracy (default {human.accuracy:g})",
     )
     sim.add_argument(
         "--availability",
-        type=_probability,
+        type=probability,
         default=None,
         help=f"its true availability (default {human.availability:g})",
     )
@@ -161,7 +145,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sim.add_argument(
         "--sketch-interval",
-        type=_positive_float,
+        type=positive_float,
         default=None,
         help=f"mean seconds between sketches (default {human.sketch_interval_s:g})",
     )
@@ -183,8 +167,8 @@ def build_parser() -> argparse.ArgumentParser:
         help="search a concentrated belief like any other (by default: a tree 3 actions deep, 3x the budget)",
     )
     sim.add_argument("--tie-break", choices=TIE_BREAKS, default=mission.tie_break, help=tie_break_help)
-    sim.add_argument("--sims", type=_positive_int, default=None, help=sims_help)
-    sim.add_argument("--particles", type=_positive_int, default=None, help=particles_help)
+    sim.add_argument("--sims", type=simulations, default=None, help=sims_help)
+    sim.add_argument("--particles", type=particles, default=None, help=particles_help)
     sim.add_argument("--scenario", metavar="PATH", help="scenario TOML file or embedded name (default: default)")
     sim.add_argument("--out", metavar="FILE.mcap", help="log file (default logs/sim-seed<N>-<settings hash>.mcap)")
     sim.add_argument("--json", action="store_true", help="print the summary as one JSON line")
@@ -193,12 +177,12 @@ def build_parser() -> argparse.ArgumentParser:
     study.add_argument(
         "name", metavar="NAME", help="human, predictive, accuracy, availability, sketch-rate, modes, sketch-count"
     )
-    study.add_argument("--trials", type=_positive_int, default=None, help="trials per arm (default: the study's)")
-    study.add_argument("--workers", type=_positive_int, default=None, help="local processes (default: one per core)")
+    study.add_argument("--trials", type=positive_int, default=None, help="trials per arm (default: the study's)")
+    study.add_argument("--workers", type=positive_int, default=None, help="local processes (default: one per core)")
     study.add_argument("--scheduler", metavar="ADDRESS", help="run on a Dask cluster, e.g. tcp://host:8786")
     study.add_argument("--out", metavar="DIR", help="results folder (default logs/studies)")
-    study.add_argument("--sims", type=_positive_int, default=None, help=sims_help)
-    study.add_argument("--particles", type=_positive_int, default=None, help=particles_help)
+    study.add_argument("--sims", type=simulations, default=None, help=sims_help)
+    study.add_argument("--particles", type=particles, default=None, help=particles_help)
     study.add_argument(
         "--no-close-search",
         action="store_true",
@@ -207,7 +191,7 @@ def build_parser() -> argparse.ArgumentParser:
     study.add_argument("--tie-break", choices=TIE_BREAKS, default=mission.tie_break, help=tie_break_help)
     study.add_argument(
         "--seed",
-        type=_positive_int,
+        type=positive_int,
         default=EVALUATION_FIRST_SEED,
         help=f"seed of each arm's first trial (default {EVALUATION_FIRST_SEED}: the held-out seeds; "
         f"settings were tuned on {TUNING_SEEDS.start}-{TUNING_SEEDS.stop - 1})",
@@ -223,29 +207,29 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--problem", choices=PROBLEMS, default="harps", help="problem (default harps)")
     bench.add_argument(
         "--sims",
-        type=_positive_int,
+        type=simulations,
         default=bench_defaults.simulations,
         help=f"simulations per decision (default {bench_defaults.simulations})",
     )
     bench.add_argument(
         "--episodes",
-        type=_positive_int,
+        type=positive_int,
         default=bench_defaults.episodes,
         help=f"episodes to play (default {bench_defaults.episodes})",
     )
     bench.add_argument(
         "--particles",
-        type=_positive_int,
+        type=particles,
         default=bench_defaults.particles,
         help=f"belief particles (default {bench_defaults.particles})",
     )
     bench.add_argument(
         "--seed",
-        type=_non_negative_int,
+        type=non_negative_int,
         default=bench_defaults.seed,
         help=f"episode e uses seed + e (default {bench_defaults.seed})",
     )
-    bench.add_argument("--exploration", type=_positive_float, default=None, help="UCB1 constant (default per problem)")
+    bench.add_argument("--exploration", type=positive_float, default=None, help="UCB1 constant (default per problem)")
     bench.add_argument("--backup", choices=("mean", "max"), default=None, help="value backup (default per problem)")
     bench.add_argument(
         "--planner",

@@ -18,7 +18,7 @@ from pathlib import Path
 from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn
 
-from harps.core.errors import HarpsError
+from harps.core.errors import HarpsError, SettingError
 from harps.core.mission.session import SessionConfig
 from harps.core.mission.trial import TrialSpec, run_trial
 from harps.output import prepare_output_file
@@ -27,8 +27,30 @@ _STOP_SIGNALS = (signal.SIGTERM, signal.SIGHUP)
 
 
 def session_config(args: argparse.Namespace) -> SessionConfig:
-    """The session settings the command line asks for (defaults from :class:`SessionConfig`)."""
+    """The session settings the command line asks for (defaults from :class:`SessionConfig`).
+
+    Options that the trial would not use are refused rather than recorded: a baseline policy does
+    not plan, and with ``--human none`` there is no operator to configure."""
     base = SessionConfig()
+    if args.policy != "pomcp":
+        planning = {
+            "--planner": args.planner != base.planner,
+            "--tie-break": args.tie_break != base.tie_break,
+            "--sims": args.sims is not None,
+            "--no-close-search": args.no_close_search,
+        }
+        if unused := [flag for flag, given in planning.items() if given]:
+            raise SettingError(f"--policy {args.policy} decides without the planner: leave out {', '.join(unused)}")
+    if args.human == "none":
+        operator = {
+            "--mode": args.mode != base.mode,
+            "--accuracy": args.accuracy is not None,
+            "--availability": args.availability is not None,
+            "--sketch-interval": args.sketch_interval is not None,
+            "--assumed-accuracy": args.assumed_accuracy is not None,
+        }
+        if unused := [flag for flag, given in operator.items() if given]:
+            raise SettingError(f"--human none has no operator to set: leave out {', '.join(unused)}")
     human_model = base.human_model
     changes = {}
     if args.accuracy is not None:

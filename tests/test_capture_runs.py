@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import json
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -46,11 +48,15 @@ def test_progress_is_told_every_twentieth_of_the_run(capsys: pytest.CaptureFixtu
     ("argv", "message"),
     [
         (["--no-close-search", "--close-depth", "4"], "leave them out with --no-close-search"),
-        (["--close-depth", "0"], "tree_depth must be at least 1"),
+        (["--close-depth", "0"], "argument --close-depth: expected a whole number of at least 1, got 0"),
         (["--discount", "1.5"], "--discount must lie in (0, 1]"),
         (["--set", "nonsense=1"], "no PlannerConfig field 'nonsense'"),
         (["--default-move", "heuristic"], "set tie_break='none' with a default_move"),
-        (["--particles", "0"], "--particles must be at least 1, got 0"),
+        (["--particles", "0"], "argument --particles: expected a whole number of particles from 1 to 1,000,000, got 0"),
+        (["--set", "simulations=2.5"], "--set: 'simulations=2.5': simulations takes int or None"),
+        (["--workers", "0"], "argument --workers: expected a whole number of at least 1, got 0"),
+        (["--seeds", "5-1"], "argument --seeds: expected first-last with 0 <= first <= last"),
+        (["--out", "/nonexistent/x.json"], "the folder of '/nonexistent/x.json' does not exist"),
     ],
 )
 def test_bad_flags_stop_before_any_trial(
@@ -63,6 +69,56 @@ def test_bad_flags_stop_before_any_trial(
     assert message in capsys.readouterr().err
 
 
-def test_a_seed_range_is_first_to_last_inclusive() -> None:
-    assert capture_runs.seed_range("601-640") == range(601, 641)
-    assert capture_runs.seed_range("7") == range(7, 8)
+def _trials(path: Path, trials: object) -> str:
+    path.write_text(json.dumps({"setting": {}, "trials": trials}))
+    return str(path)
+
+
+def test_compare_pairs_the_common_seeds(tmp_path: Path) -> None:
+    a = capture_runs.results_file(
+        _trials(
+            tmp_path / "a.json",
+            [
+                {"seed": 1, "captured": True, "first_sighting_s": 3.0},
+                {"seed": 2, "captured": True, "first_sighting_s": 1.0},
+                {"seed": 3, "captured": False, "first_sighting_s": None},
+            ],
+        )
+    )
+    b = capture_runs.results_file(
+        _trials(
+            tmp_path / "b.json",
+            [
+                {"seed": 2, "captured": False, "first_sighting_s": None},
+                {"seed": 3, "captured": True, "first_sighting_s": 9.0},
+                {"seed": 4, "captured": True, "first_sighting_s": 2.0},
+            ],
+        )
+    )
+    line = capture_runs.compare(a, b)
+    assert line.startswith("2 common seeds:") and "only the first 1, only the second 1, McNemar p = 1" in line
+    c = capture_runs.results_file(_trials(tmp_path / "c.json", [{"seed": 9, "captured": True}]))
+    with pytest.raises(ValueError, match="share no seed"):
+        capture_runs.compare(a, c)
+
+
+@pytest.mark.parametrize(
+    ("content", "message"),
+    [
+        ("{not json", "is not JSON"),
+        ("[1, 2]", "has no list of trials"),
+        ('{"setting": {}}', "has no list of trials"),
+        ('{"trials": [{"seed": 1}]}', "trial 0 lacks"),
+        ('{"trials": [{"seed": "1", "captured": true}]}', "trial 0 lacks"),
+    ],
+)
+def test_a_broken_results_file_is_told_in_one_line(
+    content: str, message: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    bad = tmp_path / "bad.json"
+    bad.write_text(content)
+    monkeypatch.setattr(sys, "argv", ["capture_runs.py", "--compare", str(bad), str(bad)])
+    with pytest.raises(SystemExit) as stop:
+        capture_runs.main()
+    err = capsys.readouterr().err
+    assert stop.value.code == 2 and message in err and len(err.splitlines()) == 2  # the error and the hint

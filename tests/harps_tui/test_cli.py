@@ -79,7 +79,7 @@ def test_parser_knows_every_contract_option() -> None:
 @pytest.mark.parametrize(
     "argv, fragment",
     [
-        (["bench", "--sims", "0"], "at least 1"),
+        (["bench", "--sims", "0"], "from 1 to 1,000,000"),
         (["bench", "--problem", "chess"], "invalid choice"),
         (["sim", "--accuracy", "1.5"], "between 0 and 1"),
         (["bench", "--episodes", "many"], "whole number"),

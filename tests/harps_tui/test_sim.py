@@ -85,6 +85,36 @@ def test_bad_sim_input_exits_2_with_a_message(tmp_path: Path, capsys) -> None:
     assert "missing.toml" in err and "Traceback" not in err
 
 
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (
+            ["--policy", "random", "--planner", "blind"],
+            "--policy random decides without the planner: leave out --planner",
+        ),
+        (
+            ["--policy", "heuristic", "--sims", "7", "--tie-break", "none"],
+            "leave out --tie-break, --sims",
+        ),
+        (["--policy", "clairvoyant", "--no-close-search"], "leave out --no-close-search"),
+        (["--human", "none", "--mode", "active", "--accuracy", "0.3"], "leave out --mode, --accuracy"),
+        (["--human", "none", "--assumed-accuracy", "0.7"], "no operator to set: leave out --assumed-accuracy"),
+        (["--sims", "1000001"], "from 1 to 1,000,000, got 1000001"),
+        (["--particles", "99999999999"], "from 1 to 1,000,000, got 99999999999"),
+    ],
+)
+def test_options_a_trial_would_not_use_are_refused(argv: list[str], message: str, capsys) -> None:
+    # Refused, not recorded: a random walk logged as "planner: blind" would mislead its reader.
+    code: int | str | None
+    try:
+        code = main(["sim", *argv])
+    except SystemExit as stop:  # a value argparse refuses exits from the parser itself
+        code = stop.code
+    assert code == EXIT_USAGE
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err
+
+
 @pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGHUP])
 def test_sigterm_and_sighup_finish_the_log(tmp_path: Path, signum: int) -> None:
     out = tmp_path / "stopped.mcap"
