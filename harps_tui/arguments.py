@@ -19,8 +19,9 @@ from typing import Any
 EXIT_OK, EXIT_FAILURE, EXIT_USAGE = 0, 1, 2
 
 MAX_SIMULATIONS = 1_000_000
-"""Simulations per decision at most: about ten seconds a decision at the planner's speed, the
-longest a stop request (SIGTERM) waits for; the console's anytime search is not bound by it."""
+"""Simulations per decision at most: about ten seconds a decision at the planner's speed (thirty
+in the close search, which triples the budget), the longest a stop request (SIGTERM) waits for;
+the console's anytime search is not bound by it."""
 MAX_PARTICLES = 1_000_000
 """Belief particles at most: about 120 MB of state, and a filter step of about a second."""
 
