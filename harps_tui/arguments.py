@@ -23,7 +23,7 @@ MAX_SIMULATIONS = 1_000_000
 in the close search, which triples the budget), the longest a stop request (SIGTERM) waits for;
 the console's anytime search is not bound by it."""
 MAX_PARTICLES = 1_000_000
-"""Belief particles at most: about 120 MB of state, and a filter step of about a second."""
+"""Belief particles at most: about 120 MB of state, and about 50 ms a simulated second of filtering."""
 
 
 class OneLineParser(argparse.ArgumentParser):
