@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import importlib
+import json
 import sys
 from pathlib import Path
 
@@ -48,16 +49,21 @@ def test_a_bad_argument_is_refused_in_one_line(
     assert message in err and len(err.splitlines()) == 2  # the error, and where help is
 
 
+def _oracle_results(folder: Path, trials: list[dict[str, object]]) -> str:
+    """A results file as regime_oracle.py writes it: its setting names no policy."""
+    path = folder / "oracle.json"
+    path.write_text(
+        json.dumps({"setting": {"regime": "close", "spread_m": 150.0, "knows": "present"}, "trials": trials})
+    )
+    return str(path)
+
+
 def test_river_sides_refuses_to_trace_an_oracle_file(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
     # regime_oracle.py writes results capture_runs.py can compare, but its setting cannot be replayed
-    oracle = tmp_path / "oracle.json"
-    oracle.write_text(
-        '{"setting": {"regime": "close", "spread_m": 150.0, "knows": "present"},'
-        ' "trials": [{"seed": 1, "captured": true, "first_sighting_s": 2.0}]}'
-    )
-    monkeypatch.setattr(sys, "argv", ["river_sides.py", str(oracle), "--trace"])
+    oracle = _oracle_results(tmp_path, [{"seed": 1, "captured": True, "first_sighting_s": 2.0}])
+    monkeypatch.setattr(sys, "argv", ["river_sides.py", oracle, "--trace"])
     with pytest.raises(SystemExit) as stop:
         importlib.import_module("benchmarks.river_sides").main()
     assert stop.value.code == 2
@@ -67,13 +73,15 @@ def test_river_sides_refuses_to_trace_an_oracle_file(
 def test_river_sides_groups_an_oracle_file_by_the_seeds_own_target(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    oracle = tmp_path / "oracle.json"
-    oracle.write_text(
-        '{"setting": {"regime": "close", "spread_m": 150.0, "knows": "present"}, "trials": ['
-        '{"seed": 1, "captured": true, "first_sighting_s": 2.0}, {"seed": 2, "captured": false,'
-        ' "first_sighting_s": null}, {"seed": 3, "captured": false, "first_sighting_s": 40.0}]}'
+    oracle = _oracle_results(
+        tmp_path,
+        [
+            {"seed": 1, "captured": True, "first_sighting_s": 2.0},
+            {"seed": 2, "captured": False, "first_sighting_s": None},
+            {"seed": 3, "captured": False, "first_sighting_s": 40.0},
+        ],
     )
-    monkeypatch.setattr(sys, "argv", ["river_sides.py", str(oracle)])
+    monkeypatch.setattr(sys, "argv", ["river_sides.py", oracle])
     importlib.import_module("benchmarks.river_sides").main()
     lines = capsys.readouterr().out.splitlines()
     assert [line.split(",")[0] for line in lines] == [
