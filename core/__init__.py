@@ -10,41 +10,88 @@
 :mod:`harps.core.printable` the one way text from data is made safe for a terminal. Never imports Textual.
 """
 
+import hashlib
 import os
+import re
+import shutil
 import sys
 import tempfile
+import time
 from pathlib import Path
 
+KEPT_KERNEL_CACHES = 4
+"""How many cache folders of other versions of the sources a cache root keeps (the most recently
+used), besides the running version's; older ones are deleted once unused for an hour."""
 
-def kernel_cache_dir(package: Path, environ: dict[str, str], home: Path, temp: Path) -> tuple[Path | None, str]:
+_DIGEST = re.compile(r"[0-9a-f]{16}")
+
+
+def sources_digest(package: Path) -> str:
+    """A digest of every Python source under ``package`` (16 hex digits), naming its kernel cache.
+
+    numba checks a cached kernel only against its own file's time stamp and size, while kernels
+    inline and call kernels of other modules: a kernel cached before such a callee changed would
+    run the old callee's code. Keyed by every source, a changed callee gets a cache of its own.
+    """
+    digest = hashlib.sha256()
+    for source in sorted(package.rglob("*.py")):
+        digest.update(source.relative_to(package).as_posix().encode() + b"\0")
+        digest.update(source.read_bytes() + b"\0")
+    return digest.hexdigest()[:16]
+
+
+def kernel_cache_dir(
+    package: Path, environ: dict[str, str], home: Path, temp: Path, digest: str | None = None
+) -> tuple[Path | None, str]:
     """Where numba should cache the compiled kernels, and a notice for the user ("" for none).
 
-    None keeps numba's own choice: ``NUMBA_CACHE_DIR`` when the user set it, else beside the
-    sources of a source checkout. An installed package (in site-packages) caches in the user's
-    cache folder instead, so ``pip uninstall`` leaves nothing behind and a read-only install still
-    imports; when that folder is read-only too (containers, HPC module stacks), in the system's
-    temporary folder, with a notice.
+    The folder is named by :func:`sources_digest` of ``package`` (or ``digest``) inside a root:
+    ``NUMBA_CACHE_DIR`` when the user set it (a folder already named by this digest, as a worker
+    process inherits it, is used as it is), else the user's cache folder
+    (``$XDG_CACHE_HOME/harps/numba``), so ``pip uninstall`` leaves nothing in site-packages and a
+    read-only install still imports; when that folder is read-only too (containers, HPC module
+    stacks), the system's temporary folder, with a notice. None (with a notice) when no folder is
+    writable: the kernels are then compiled in every process.
     """
-    if environ.get("NUMBA_CACHE_DIR"):
-        return None, ""
-    installed = any(part in ("site-packages", "dist-packages") for part in package.parts)
-    if not installed and os.access(package, os.W_OK):
-        return None, ""
-    user = Path(environ.get("XDG_CACHE_HOME") or home / ".cache") / "harps" / "numba"
-    shared = temp / f"harps-numba-{os.getuid() if hasattr(os, 'getuid') else 'user'}"
-    for folder in (user, shared):
+    digest = digest or sources_digest(package)
+    chosen = environ.get("NUMBA_CACHE_DIR")
+    if chosen:
+        roots = [Path(chosen).parent] if Path(chosen).name == digest else [Path(chosen)]
+    else:
+        user = Path(environ.get("XDG_CACHE_HOME") or home / ".cache") / "harps" / "numba"
+        roots = [user, temp / f"harps-numba-{os.getuid() if hasattr(os, 'getuid') else 'user'}"]
+    for root in roots:
+        folder = root / digest
         try:
             folder.mkdir(parents=True, exist_ok=True)
             with tempfile.TemporaryFile(dir=folder):
                 pass
+            os.utime(folder)  # the folder's time says when these sources last ran
         except OSError:
             continue
-        notice = "" if folder == user else f"harps: compiled kernels are cached in {folder} (no writable cache folder)"
-        return folder, notice
+        if not chosen:
+            _prune(root, keep=folder)
+        if chosen or root == roots[0]:
+            return folder, ""
+        return folder, f"harps: compiled kernels are cached in {folder} (no writable cache folder)"
     return (
         None,
         "harps: no folder to cache compiled kernels in is writable; they are compiled in every process (slower start)",
     )
+
+
+def _prune(root: Path, keep: Path) -> None:
+    """Delete the cache folders of other source versions in ``root`` beyond the
+    :data:`KEPT_KERNEL_CACHES` most recently used, once unused for an hour (a process of that
+    version may still be running)."""
+    try:
+        others = [f for f in root.iterdir() if f != keep and _DIGEST.fullmatch(f.name) and f.is_dir()]
+        others.sort(key=lambda f: f.stat().st_mtime, reverse=True)
+        for folder in others[KEPT_KERNEL_CACHES:]:
+            if time.time() - folder.stat().st_mtime > 3600:
+                shutil.rmtree(folder, ignore_errors=True)
+    except OSError:
+        pass  # a cache root being tidied by another process; the next start tidies it
 
 
 def _use_kernel_cache() -> bool:
@@ -58,7 +105,7 @@ def _use_kernel_cache() -> bool:
         os.environ["NUMBA_CACHE_DIR"] = str(folder)  # numba reads it when it is first imported
     if notice:
         sys.stderr.write(notice + "\n")
-    return folder is not None or not notice
+    return folder is not None
 
 
 CACHE_KERNELS: bool = _use_kernel_cache()

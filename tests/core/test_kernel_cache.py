@@ -1,16 +1,18 @@
-"""Where the compiled kernels are cached: beside a source checkout, in the user's cache folder for
-an installed package, in the temporary folder when the install and the home folder are read-only."""
+"""Where the compiled kernels are cached: in a folder named by every source (numba alone would
+keep a kernel whose callee in another module changed), under the user's cache folder, under
+the temporary folder when the home folder is read-only, and old versions' folders pruned."""
 
 from __future__ import annotations
 
 import os
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
 
-from harps.core import kernel_cache_dir
+from harps.core import KEPT_KERNEL_CACHES, kernel_cache_dir, sources_digest
 
 READ_ONLY = Path("/sys/harps-test-home")
 """Nothing can be created under /sys, even by root: it stands for a read-only home folder."""
@@ -19,33 +21,78 @@ READ_ONLY = Path("/sys/harps-test-home")
 def _installed(tmp_path: Path) -> Path:
     package = tmp_path / "lib" / "python3.11" / "site-packages" / "harps" / "core"
     package.mkdir(parents=True)
+    (package / "model.py").write_text("x = 1\n")
     return package
 
 
-def test_the_users_own_numba_cache_dir_wins(tmp_path: Path) -> None:
-    assert kernel_cache_dir(_installed(tmp_path), {"NUMBA_CACHE_DIR": "/x"}, tmp_path, tmp_path) == (None, "")
+def test_the_cache_folder_is_named_by_every_source_so_an_edited_callee_gets_a_fresh_cache(tmp_path: Path) -> None:
+    """numba checks a cached kernel against its own file only; a kernel of ``model.py`` inlining
+    one of ``dynamics.py`` would keep the old callee. Any edited source moves the whole cache."""
+    package = _installed(tmp_path)
+    (package / "domain").mkdir()
+    (package / "domain" / "dynamics.py").write_text("speed = 1.0\n")
+    before = sources_digest(package)
+    assert before == sources_digest(package) and len(before) == 16
+    folder, _ = kernel_cache_dir(package, {}, tmp_path / "home", tmp_path / "tmp")
+    assert folder == tmp_path / "home" / ".cache" / "harps" / "numba" / before
+    (package / "domain" / "dynamics.py").write_text("speed = 2.0\n")  # same size, other code
+    after = sources_digest(package)
+    assert after != before
+    assert kernel_cache_dir(package, {}, tmp_path / "home", tmp_path / "tmp")[0] == folder.parent / after
+    (package / "domain" / "dynamics.py").rename(package / "domain" / "motion.py")  # a moved module too
+    assert sources_digest(package) not in (before, after)
 
 
-def test_a_source_checkout_caches_beside_its_sources(tmp_path: Path) -> None:
-    (tmp_path / "core").mkdir()
-    assert kernel_cache_dir(tmp_path / "core", {}, tmp_path / "home", tmp_path) == (None, "")
+def test_the_users_own_numba_cache_dir_is_the_root(tmp_path: Path) -> None:
+    package = _installed(tmp_path)
+    root = tmp_path / "mine"
+    folder, notice = kernel_cache_dir(package, {"NUMBA_CACHE_DIR": str(root)}, tmp_path, tmp_path)
+    assert folder == root / sources_digest(package) and folder.is_dir() and notice == ""
+    # a worker process inherits the folder itself and uses it as it is
+    assert kernel_cache_dir(package, {"NUMBA_CACHE_DIR": str(folder)}, tmp_path, tmp_path) == (folder, "")
 
 
 def test_an_installed_package_caches_in_the_users_cache_folder(tmp_path: Path) -> None:
-    folder, notice = kernel_cache_dir(_installed(tmp_path), {}, tmp_path / "home", tmp_path / "tmp")
-    assert folder == tmp_path / "home" / ".cache" / "harps" / "numba" and folder.is_dir() and notice == ""
-    folder, _ = kernel_cache_dir(
-        _installed(tmp_path / "b"), {"XDG_CACHE_HOME": str(tmp_path / "xdg")}, tmp_path, tmp_path
-    )
-    assert folder == tmp_path / "xdg" / "harps" / "numba"
+    package = _installed(tmp_path)
+    folder, notice = kernel_cache_dir(package, {}, tmp_path / "home", tmp_path / "tmp")
+    assert folder == tmp_path / "home" / ".cache" / "harps" / "numba" / sources_digest(package)
+    assert folder.is_dir() and notice == ""
+    xdg, _ = kernel_cache_dir(package, {"XDG_CACHE_HOME": str(tmp_path / "xdg")}, tmp_path, tmp_path)
+    assert xdg == tmp_path / "xdg" / "harps" / "numba" / sources_digest(package)
+
+
+def test_old_versions_caches_are_pruned_to_the_most_recently_used(tmp_path: Path) -> None:
+    root = tmp_path / "home" / ".cache" / "harps" / "numba"
+    now = time.time()
+    old = [root / f"{i:016x}" for i in range(KEPT_KERNEL_CACHES + 3)]
+    for age, folder in enumerate(old):  # the first is the most recently used
+        folder.mkdir(parents=True)
+        os.utime(folder, (now - 7200 - age, now - 7200 - age))
+    running = root / f"{99:016x}"
+    running.mkdir()
+    os.utime(running, (now - 10**6, now - 10**6))  # left long ago, but still running here
+    fresh = root / f"{98:016x}"
+    fresh.mkdir()  # another version, in use a moment ago
+    other = root / "notes"
+    other.mkdir()  # not a cache folder of ours
+    for folder in old[:2]:
+        os.utime(folder, (now, now))  # two of the old ones in use now
+    used, _ = kernel_cache_dir(_installed(tmp_path), {}, tmp_path / "home", tmp_path / "tmp", digest=running.name)
+    assert used == running
+    left = sorted(f.name for f in root.iterdir())
+    kept = {running.name, fresh.name, "notes", old[0].name, old[1].name, old[2].name}  # the four most recent
+    assert KEPT_KERNEL_CACHES == 4 and set(left) == kept
 
 
 @pytest.mark.skipif(os.access("/sys", os.W_OK) and not Path("/sys/kernel").exists(), reason="no read-only /sys")
 def test_a_read_only_install_and_home_fall_back_to_the_temporary_folder_with_a_notice(tmp_path: Path) -> None:
     folder, notice = kernel_cache_dir(_installed(tmp_path), {}, READ_ONLY, tmp_path)
-    assert folder is not None and folder.parent == tmp_path and folder.name.startswith("harps-numba-")
+    assert folder is not None and folder.parent.parent == tmp_path and folder.parent.name.startswith("harps-numba-")
     assert notice.count("\n") == 0 and str(folder) in notice
     nothing, notice = kernel_cache_dir(_installed(tmp_path / "b"), {}, READ_ONLY, READ_ONLY)
+    assert nothing is None and "no folder" in notice
+    unwritable = {"NUMBA_CACHE_DIR": str(READ_ONLY)}  # the user's own folder, read-only
+    nothing, notice = kernel_cache_dir(_installed(tmp_path / "c"), unwritable, tmp_path, tmp_path)
     assert nothing is None and "no folder" in notice
 
 
@@ -75,7 +122,7 @@ def test_a_read_only_install_with_a_read_only_home_imports_compiles_and_caches_i
     assert proc.returncode == 0, proc.stderr
     where, cached, inside = proc.stdout.strip().split(" ", 2)
     assert Path(where).is_relative_to(built_package) and cached == "True" and inside == "[True, False]"
-    assert any((tmp_path).glob("harps-numba-*/**/*.nbi"))  # the kernels were cached there
+    assert any((tmp_path).glob("harps-numba-*/*/**/*.nbi"))  # the kernels were cached there
     assert not any(built_package.rglob("*.nbi"))  # and nothing was left in the install
 
 
