@@ -103,6 +103,9 @@ def _use_kernel_cache() -> bool:
     folder, notice = kernel_cache_dir(Path(__file__).resolve().parent, dict(os.environ), home, temp)
     if folder is not None:
         os.environ["NUMBA_CACHE_DIR"] = str(folder)  # numba reads it when it is first imported
+        config = sys.modules.get("numba.core.config")
+        if config is not None:  # numba was imported first: it read its configuration already
+            config.CACHE_DIR = str(folder)  # type: ignore[attr-defined]
     if notice:
         sys.stderr.write(notice + "\n")
     return folder is not None

@@ -84,6 +84,27 @@ def test_old_versions_caches_are_pruned_to_the_most_recently_used(tmp_path: Path
     assert KEPT_KERNEL_CACHES == 4 and set(left) == kept
 
 
+def test_numba_imported_before_harps_caches_in_the_digest_folder_too(tmp_path: Path) -> None:
+    """numba reads NUMBA_CACHE_DIR when it is first imported and picks each kernel's cache when
+    the kernel is declared: imported first, it must still be pointed at the digest folder."""
+    env = {k: v for k, v in os.environ.items() if k not in ("NUMBA_CACHE_DIR", "XDG_CACHE_HOME")}
+    env.update(HOME=str(tmp_path))
+    code = (
+        "import numba\n"
+        "import harps.core\n"
+        "from numba.core import config\n"
+        "from harps.core.domain.geometry import points_in_polygon\n"
+        "print(config.CACHE_DIR, points_in_polygon._cache._cache_path)\n"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    folder, kernel = proc.stdout.split()
+    import harps.core
+
+    expected = tmp_path / ".cache" / "harps" / "numba" / sources_digest(Path(harps.core.__file__).resolve().parent)
+    assert Path(folder) == expected and Path(kernel).is_relative_to(expected)
+
+
 @pytest.mark.skipif(os.access("/sys", os.W_OK) and not Path("/sys/kernel").exists(), reason="no read-only /sys")
 def test_a_read_only_install_and_home_fall_back_to_the_temporary_folder_with_a_notice(tmp_path: Path) -> None:
     folder, notice = kernel_cache_dir(_installed(tmp_path), {}, READ_ONLY, tmp_path)
