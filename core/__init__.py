@@ -24,6 +24,9 @@ KEPT_KERNEL_CACHES = 4
 used), besides the running version's; older ones are deleted once unused for an hour."""
 
 _DIGEST = re.compile(r"[0-9a-f]{16}")
+_NUMBA_FOLDER = re.compile(r"\w+_[0-9a-f]{40}")
+"""A folder numba itself makes in a cache root for one source folder: in our roots only a cache
+not named by a digest makes them, so they are deleted once unused for an hour."""
 
 
 def sources_digest(package: Path) -> str:
@@ -82,12 +85,13 @@ def kernel_cache_dir(
 
 def _prune(root: Path, keep: Path) -> None:
     """Delete the cache folders of other source versions in ``root`` beyond the
-    :data:`KEPT_KERNEL_CACHES` most recently used, once unused for an hour (a process of that
-    version may still be running)."""
+    :data:`KEPT_KERNEL_CACHES` most recently used, and numba's own folders there, once unused for
+    an hour (a process of that version may still be running)."""
     try:
-        others = [f for f in root.iterdir() if f != keep and _DIGEST.fullmatch(f.name) and f.is_dir()]
-        others.sort(key=lambda f: f.stat().st_mtime, reverse=True)
-        for folder in others[KEPT_KERNEL_CACHES:]:
+        folders = [f for f in root.iterdir() if f != keep and f.is_dir()]
+        others = sorted((f for f in folders if _DIGEST.fullmatch(f.name)), key=lambda f: -f.stat().st_mtime)
+        undigested = [f for f in folders if _NUMBA_FOLDER.fullmatch(f.name)]
+        for folder in others[KEPT_KERNEL_CACHES:] + undigested:
             if time.time() - folder.stat().st_mtime > 3600:
                 shutil.rmtree(folder, ignore_errors=True)
     except OSError:

@@ -75,12 +75,17 @@ def test_old_versions_caches_are_pruned_to_the_most_recently_used(tmp_path: Path
     fresh.mkdir()  # another version, in use a moment ago
     other = root / "notes"
     other.mkdir()  # not a cache folder of ours
+    numbas = [root / f"domain_{'a' * 40}", root / f"pomdp_{'b' * 40}"]  # numba's own, without a digest
+    for folder in numbas:
+        folder.mkdir()
+    os.utime(numbas[0], (now - 7200, now - 7200))
     for folder in old[:2]:
         os.utime(folder, (now, now))  # two of the old ones in use now
     used, _ = kernel_cache_dir(_installed(tmp_path), {}, tmp_path / "home", tmp_path / "tmp", digest=running.name)
     assert used == running
     left = sorted(f.name for f in root.iterdir())
     kept = {running.name, fresh.name, "notes", old[0].name, old[1].name, old[2].name}  # the four most recent
+    kept.add(numbas[1].name)  # in use a moment ago
     assert KEPT_KERNEL_CACHES == 4 and set(left) == kept
 
 
