@@ -79,6 +79,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser = OneLineParser(prog="harps", description="Human-assisted robotic search: planner, console, studies.")
     parser.add_argument("--version", action="version", version=f"harps {_version()}")
     sub = parser.add_subparsers(dest="command", parser_class=OneLineParser, metavar="COMMAND")
+    parser.subcommands = sub.choices
 
     tui = sub.add_parser("tui", help="the operator console (default)")
     tui.add_argument("--scenario", metavar="PATH", help="scenario TOML file (default: the embedded scenario)")

@@ -85,6 +85,10 @@ def test_parser_knows_every_contract_option() -> None:
         (["bench", "--episodes", "many"], "whole number"),
         (["frobnicate"], "invalid choice"),
         (["study", "human", "--tie-break", "densest"], "choose from 'none', 'centroid', 'sighting'"),
+        (["study", "human", "--policy", "random"], "harps study: error: unrecognized arguments: --policy random\n"),
+        (["study", "human", "--policy", "random"], "(see 'harps study --help')"),
+        (["sim", "--bogus"], "harps sim: error: unrecognized arguments: --bogus\n(see 'harps sim --help')"),
+        (["--bogus"], "harps tui: error: unrecognized arguments: --bogus"),
     ],
 )
 def test_bad_input_gets_a_message_and_exit_2(argv, fragment, capsys) -> None:
