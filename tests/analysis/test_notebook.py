@@ -44,12 +44,22 @@ def _rounded(text: str | None) -> str | None:
 
 
 def _texts(cell: Any) -> list[Any]:
-    """A code cell's outputs without its images (compared separately: they are checked to be PNGs)."""
-    shown = []
+    """A code cell's outputs without its images (compared separately: they are checked to be PNGs).
+
+    Consecutive stream outputs of one stream are joined, as a notebook shows them: the kernel
+    sends a print in one message or in several, by when its output thread flushes.
+    """
+    outputs: list[Any] = []
     for output in cell.outputs:
-        data = {k: _rounded(v) for k, v in output.get("data", {}).items() if k != "image/png"}
-        shown.append((output.output_type, output.get("name"), _rounded(output.get("text")), data))
-    return shown
+        previous = outputs[-1] if outputs else None
+        if output.output_type == "stream" and previous and previous[0] == "stream" and previous[1] == output.name:
+            outputs[-1] = ("stream", output.name, previous[2] + output.text, {})
+        else:
+            data = {k: v for k, v in output.get("data", {}).items() if k != "image/png"}
+            outputs.append((output.output_type, output.get("name"), output.get("text"), data))
+    return [
+        (kind, name, _rounded(text), {k: _rounded(v) for k, v in shown.items()}) for kind, name, text, shown in outputs
+    ]
 
 
 def _images(cell: Any) -> list[bytes]:
