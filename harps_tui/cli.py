@@ -398,8 +398,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     words = list(sys.argv[1:] if argv is None else argv)
     if not words or (words[0].startswith("-") and words[0] not in ("-h", "--help", "--version")):
-        words = ["tui", *words]  # plain ``harps [options]`` is the console
-    args = parser.parse_args(words)
+        # plain ``harps [options]`` is the console; an option neither knows is the top level's to
+        # name (``harps --verison``), as the user typed no command
+        args, extra = parser.parse_known_args(["tui", *words])
+        if extra:
+            parser.error(f"unrecognized arguments: {' '.join(extra)}")
+    else:
+        args = parser.parse_args(words)
     command = args.command
     handler = COMMANDS[command]
     try:

@@ -4,6 +4,7 @@ the temporary folder when the home folder is read-only, and old versions' folder
 
 from __future__ import annotations
 
+import fcntl
 import os
 import subprocess
 import sys
@@ -12,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from harps.core import KEPT_KERNEL_CACHES, kernel_cache_dir, sources_digest
+from harps.core import IN_USE, KEPT_KERNEL_CACHES, kernel_cache_dir, sources_digest
 
 READ_ONLY = Path("/sys/harps-test-home")
 """Nothing can be created under /sys, even by root: it stands for a read-only home folder."""
@@ -78,15 +79,82 @@ def test_old_versions_caches_are_pruned_to_the_most_recently_used(tmp_path: Path
     numbas = [root / f"domain_{'a' * 40}", root / f"pomdp_{'b' * 40}"]  # numba's own, without a digest
     for folder in numbas:
         folder.mkdir()
-    os.utime(numbas[0], (now - 7200, now - 7200))
+    month = 31 * 86400
+    os.utime(numbas[0], (now - month, now - month))
     for folder in old[:2]:
         os.utime(folder, (now, now))  # two of the old ones in use now
     used, _ = kernel_cache_dir(_installed(tmp_path), {}, tmp_path / "home", tmp_path / "tmp", digest=running.name)
     assert used == running
     left = sorted(f.name for f in root.iterdir())
     kept = {running.name, fresh.name, "notes", old[0].name, old[1].name, old[2].name}  # the four most recent
-    kept.add(numbas[1].name)  # in use a moment ago
+    kept.add(numbas[1].name)  # numba's own, used within the month
     assert KEPT_KERNEL_CACHES == 4 and set(left) == kept
+
+
+def test_a_folder_a_running_process_holds_is_never_pruned(tmp_path: Path) -> None:
+    root = tmp_path / "home" / ".cache" / "harps" / "numba"
+    now = time.time()
+    old = [root / f"{i:016x}" for i in range(KEPT_KERNEL_CACHES + 2)]
+    for age, folder in enumerate(old):
+        folder.mkdir(parents=True)
+        os.utime(folder, (now - 7200 - age, now - 7200 - age))
+    with open(old[-1] / IN_USE, "a") as lock:  # a process of that version, started two hours ago
+        fcntl.flock(lock, fcntl.LOCK_SH)
+        kernel_cache_dir(_installed(tmp_path), {}, tmp_path / "home", tmp_path / "tmp", digest=f"{99:016x}")
+        assert old[-1].is_dir() and not old[-2].exists()
+    assert (root / f"{99:016x}" / IN_USE).is_file()  # and this process holds its own
+
+
+def test_numbas_folders_in_the_users_own_root_are_left_alone(tmp_path: Path) -> None:
+    root = tmp_path / "mine"
+    theirs = root / f"project_{'c' * 40}"  # another numba project's cache under the same NUMBA_CACHE_DIR
+    theirs.mkdir(parents=True)
+    os.utime(theirs, (0, 0))
+    kernel_cache_dir(_installed(tmp_path), {"NUMBA_CACHE_DIR": str(root)}, tmp_path, tmp_path)
+    assert theirs.is_dir()
+
+
+def test_a_folder_inherited_from_another_version_is_not_nested(tmp_path: Path) -> None:
+    parent = tmp_path / "home" / ".cache" / "harps" / "numba" / f"{1:016x}"  # the parent process's version
+    parent.mkdir(parents=True)
+    package = _installed(tmp_path)
+    folder, notice = kernel_cache_dir(package, {"NUMBA_CACHE_DIR": str(parent)}, tmp_path, tmp_path)
+    assert folder == parent.parent / sources_digest(package) and notice == ""
+
+
+def test_an_editors_lock_file_or_an_unreadable_source_does_not_stop_the_import(tmp_path: Path) -> None:
+    package = _installed(tmp_path)
+    before = sources_digest(package)
+    (package / ".#model.py").symlink_to("user@host.1234:1700000000")  # Emacs's lock: a dangling link
+    (package / "not a module.py").write_text("x = 2\n")
+    (package / "__pycache__").mkdir()
+    (package / "__pycache__" / "cached.py").write_text("x = 3\n")
+    (package / "folder.py").mkdir()
+    assert sources_digest(package) == before
+    (package / "gone.py").symlink_to(package / "nowhere.py")
+    assert sources_digest(package) == before  # not a regular file: skipped
+    (package / "model.py").chmod(0)
+    try:
+        assert len(sources_digest(package)) == 16  # unreadable (root reads it all the same)
+    finally:
+        (package / "model.py").chmod(0o644)
+
+
+@pytest.mark.skipif(os.access("/sys", os.W_OK) and not Path("/sys/kernel").exists(), reason="no read-only /sys")
+def test_a_temporary_folder_root_someone_else_could_write_is_refused(tmp_path: Path) -> None:
+    """numba's cache files are pickles: a folder under the shared temporary folder that others can
+    write to could hand this process their code."""
+    temp = tmp_path / "tmp"
+    shared = temp / f"harps-numba-{os.getuid()}"
+    shared.mkdir(parents=True)
+    shared.chmod(0o777)
+    package = _installed(tmp_path)
+    folder, notice = kernel_cache_dir(package, {}, READ_ONLY, temp)
+    assert folder is None and "no folder" in notice
+    shared.chmod(0o700)
+    folder, notice = kernel_cache_dir(package, {}, READ_ONLY, temp)
+    assert folder is not None and folder.parent == shared and str(folder) in notice
+    assert (folder.stat().st_mode & 0o077) == 0
 
 
 def test_numba_imported_before_harps_caches_in_the_digest_folder_too(tmp_path: Path) -> None:

@@ -88,7 +88,8 @@ def test_parser_knows_every_contract_option() -> None:
         (["study", "human", "--policy", "random"], "harps study: error: unrecognized arguments: --policy random\n"),
         (["study", "human", "--policy", "random"], "(see 'harps study --help')"),
         (["sim", "--bogus"], "harps sim: error: unrecognized arguments: --bogus\n(see 'harps sim --help')"),
-        (["--bogus"], "harps tui: error: unrecognized arguments: --bogus"),
+        (["--verison"], "harps: error: unrecognized arguments: --verison\n(see 'harps --help')"),
+        (["tui", "--bogus"], "harps tui: error: unrecognized arguments: --bogus\n(see 'harps tui --help')"),
     ],
 )
 def test_bad_input_gets_a_message_and_exit_2(argv, fragment, capsys) -> None:
