@@ -25,7 +25,6 @@ from typing import Any
 from harps.analysis.statistics import mcnemar_exact
 from harps.arguments import (
     OneLineParser,
-    field_changes,
     output_file,
     particles,
     positive_float,
@@ -155,16 +154,6 @@ def write_results(path: str, setting: dict[str, Any], seeds: str, trials: list[d
         json.dump({"setting": setting, "seeds": seeds, "captured": outcomes(trials)[0], "trials": trials}, f)
 
 
-def parse_set(items: list[str], parser: argparse.ArgumentParser) -> dict[str, Any]:
-    """``FIELD=VALUE`` pairs of :class:`PlannerConfig` (see :func:`harps.arguments.field_changes`);
-    a bad one stops the run with a message."""
-    try:
-        return field_changes(items, PlannerConfig)
-    except ValueError as exc:
-        parser.error(f"--set: {exc}")
-        raise  # parser.error exits; this keeps the type checker sure of it
-
-
 def main() -> None:
     parser = OneLineParser(description=__doc__.splitlines()[0])
     parser.add_argument(
@@ -220,7 +209,7 @@ def main() -> None:
         "rollout": args.rollout,
         "close": close,
         "discount": args.discount,
-        "set": parse_set(args.set, parser),
+        "set": parser.field_changes("--set", args.set, PlannerConfig),
         "particles": args.particles,
     }
     try:  # the workers build it again; a bad combination is told here, before any trial

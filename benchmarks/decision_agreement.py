@@ -15,7 +15,7 @@ import time
 
 import numpy as np
 
-from harps.arguments import OneLineParser, field_changes, non_negative_int, positive_int, simulations
+from harps.arguments import OneLineParser, non_negative_int, positive_int, simulations
 from harps.core.domain.predictive import TIE_BREAKS, CloseSearch, harps_search
 from harps.core.domain.scenario import load_scenario
 from harps.core.errors import SettingError
@@ -91,10 +91,7 @@ def main() -> None:
         help="PlannerConfig fields to change, e.g. exploration=30 action_selection=visits",
     )
     args = parser.parse_args()
-    try:
-        changes = field_changes(args.set, PlannerConfig)
-    except ValueError as exc:
-        parser.error(f"--set: {exc}")
+    changes = parser.field_changes("--set", args.set, PlannerConfig)
     if args.sims is not None:
         changes["simulations"] = args.sims
     try:

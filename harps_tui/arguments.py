@@ -41,6 +41,14 @@ class OneLineParser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # type: ignore[override]
         self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n(see '{self.prog} --help')\n")
 
+    def field_changes(self, option: str, items: list[str], cls: type) -> dict[str, Any]:
+        """:func:`field_changes` of ``items`` given as ``option``; a bad pair ends the run in one line."""
+        try:
+            return field_changes(items, cls)
+        except ValueError as exc:
+            self.error(f"{option}: {exc}")
+            raise  # error() exits; this keeps the type checker sure of it
+
     def parse_args(self, args: Any = None, namespace: Any = None) -> argparse.Namespace:  # type: ignore[override]
         parsed, extra = self.parse_known_args(args, namespace)
         if extra:

@@ -26,6 +26,12 @@ from harps.output import prepare_output_file
 _STOP_SIGNALS = (signal.SIGTERM, signal.SIGHUP)
 
 
+def _refuse_unused(given: dict[str, bool], why: str) -> None:
+    """A SettingError naming the options of ``given`` that were given, if any: ``why`` they do nothing."""
+    if unused := [flag for flag, was_given in given.items() if was_given]:
+        raise SettingError(f"{why}: leave out {', '.join(unused)}")
+
+
 def session_config(args: argparse.Namespace) -> SessionConfig:
     """The session settings the command line asks for (defaults from :class:`SessionConfig`).
 
@@ -39,8 +45,7 @@ def session_config(args: argparse.Namespace) -> SessionConfig:
             "--sims": args.sims is not None,
             "--no-close-search": args.no_close_search,
         }
-        if unused := [flag for flag, given in planning.items() if given]:
-            raise SettingError(f"--policy {args.policy} decides without the planner: leave out {', '.join(unused)}")
+        _refuse_unused(planning, f"--policy {args.policy} decides without the planner")
     if args.human == "none":
         operator = {
             "--mode": args.mode != base.mode,
@@ -49,8 +54,7 @@ def session_config(args: argparse.Namespace) -> SessionConfig:
             "--sketch-interval": args.sketch_interval is not None,
             "--assumed-accuracy": args.assumed_accuracy is not None,
         }
-        if unused := [flag for flag, given in operator.items() if given]:
-            raise SettingError(f"--human none has no operator to set: leave out {', '.join(unused)}")
+        _refuse_unused(operator, "--human none has no operator to set")
     human_model = base.human_model
     changes = {}
     if args.accuracy is not None:
