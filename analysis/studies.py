@@ -26,6 +26,7 @@ from harps.analysis.statistics import (
     compare,
     gap_closure,
     mann_whitney,
+    mcnemar_exact,
     wilson_interval,
 )
 from harps.core.mission.trial import BELIEF_ERROR_EVERY_S
@@ -150,6 +151,46 @@ def comparisons(study: Study, trials: pd.DataFrame) -> list[tuple[Comparison, fl
         ttc_b = control.loc[seeds][b]["time_to_capture_s"].dropna().to_numpy()
         out.append((compare(arm.name, a, against, b, paired=True), mann_whitney(ttc_a, ttc_b)))
     return out
+
+
+def seed_blocks(trials: pd.DataFrame, arm: str, control: str, block: int) -> pd.DataFrame:
+    """``arm`` against ``control`` over disjoint blocks of ``block`` seeds, paired by seed.
+
+    The seeds both arms played are taken in order and cut into consecutive blocks; a last block
+    shorter than ``block`` is left out. One row per block: its first and last seed, each arm's
+    captures, the seeds only ``arm`` and only ``control`` captured, and McNemar's exact p. This is
+    how a result that a large study shows is checked for what a study of ``block`` seeds would have
+    said on each part of it. ValueError names an arm the table lacks, or a block that does not fit.
+    """
+    if missing := sorted({"arm", "seed", "captured"} - set(trials.columns)):
+        raise ValueError(f"the trials lack the column(s) {', '.join(missing)}")
+    arms = sorted(str(a) for a in trials["arm"].unique())
+    for name in (arm, control):
+        if name not in arms:
+            raise ValueError(f"no arm {name!r} among the trials (arms: {', '.join(arms) or 'none'})")
+    mine = trials[trials["arm"] == arm].set_index("seed")["captured"].astype(bool)
+    theirs = trials[trials["arm"] == control].set_index("seed")["captured"].astype(bool)
+    seeds = sorted(set(mine.index) & set(theirs.index))
+    if not 1 <= block <= len(seeds):
+        raise ValueError(f"a block of {block} seeds does not fit the {len(seeds)} seeds both arms played")
+    rows = []
+    for start in range(0, len(seeds) - block + 1, block):
+        part = seeds[start : start + block]
+        a = mine.loc[part].to_numpy()
+        b = theirs.loc[part].to_numpy()
+        only_a, only_b = int((a & ~b).sum()), int((b & ~a).sum())
+        rows.append(
+            {
+                "first_seed": int(part[0]),
+                "last_seed": int(part[-1]),
+                arm: int(a.sum()),
+                control: int(b.sum()),
+                "only_" + arm: only_a,
+                "only_" + control: only_b,
+                "mcnemar_p": mcnemar_exact(only_a, only_b),
+            }
+        )
+    return pd.DataFrame(rows)
 
 
 @dataclass(frozen=True)

@@ -27,6 +27,8 @@ CASES = [
     ("regime_oracle", ["--workers", "-1"], "argument --workers: expected a whole number of at least 1"),
     ("regime_oracle", ["--out", "/nonexistent/x.json"], "the folder of '/nonexistent/x.json' does not exist"),
     ("river_sides", ["/nonexistent.json"], "cannot read '/nonexistent.json'"),
+    ("seed_blocks", ["/nonexistent"], "no trials.csv in /nonexistent"),
+    ("seed_blocks", [".", "--block", "0"], "argument --block: expected a whole number of at least 1"),
     ("session_log_load", ["--decision-every", "0"], "argument --decision-every: expected a whole number"),
     ("subset_power", ["--only-a", "1", "--only-b", "1", "--seeds", "10", "--seed", "-1"], "argument --seed:"),
     ("subset_power", ["--only-a", "1", "--only-b", "1", "--seeds", "10", "--alpha", "1"], "argument --alpha:"),
