@@ -12,6 +12,8 @@ planning has little to gain over blind.
 
 from __future__ import annotations
 
+import threading
+
 import numpy as np
 
 from harps.arguments import OneLineParser, positive_int, simulations
@@ -48,8 +50,9 @@ class ComparingDecisionMaker(DecisionMaker):
         action: int,
         rng: np.random.Generator,
         allowance: Allowance | None = None,
+        cancel: threading.Event | None = None,
     ) -> Forecast:
-        result = super().forecast(model, belief, action, rng, allowance)
+        result = super().forecast(model, belief, action, rng, allowance, cancel)
         plans = [self._blind.forecast(model, belief, action, r).plans.get(None) for r in self._rngs]
         self.blind_plans = [p for p in plans if p is not None]
         return result

@@ -13,6 +13,7 @@ import dataclasses
 import hashlib
 import json
 import signal
+import threading
 from pathlib import Path
 
 from rich.console import Console
@@ -103,7 +104,13 @@ def run_sim(args: argparse.Namespace, usage_error: type[Exception]) -> tuple[dic
     err = Console(stderr=True)
     err.print("compiling kernels (cached after the first run)...", style="dim")
     received: list[int] = []
-    previous = {s: signal.signal(s, lambda signum, _frame: received.append(signum)) for s in _STOP_SIGNALS}
+    stop = threading.Event()
+
+    def on_signal(signum: int, _frame: object) -> None:
+        received.append(signum)
+        stop.set()
+
+    previous = {s: signal.signal(s, on_signal) for s in _STOP_SIGNALS}
     try:
         with Progress(
             TextColumn("harps sim"),
@@ -113,9 +120,7 @@ def run_sim(args: argparse.Namespace, usage_error: type[Exception]) -> tuple[dic
             transient=True,
         ) as progress:
             task = progress.add_task("trial", total=float(scenario.drone.flight_time_s))
-            summary = run_trial(
-                spec, path, on_second=lambda t: progress.update(task, completed=t), should_stop=lambda: bool(received)
-            )
+            summary = run_trial(spec, path, on_second=lambda t: progress.update(task, completed=t), stop=stop)
     finally:
         for s, handler in previous.items():
             signal.signal(s, handler)

@@ -318,10 +318,13 @@ class DecisionMaker:
         allowance: Allowance | None = None,
         until: float = 0.0,
         may_ask: bool = True,
+        cancel: threading.Event | None = None,
     ) -> tuple[int, SearchInfo, HarpsModel]:
         """One search of ``simulations``; with an ``allowance``, of at least that many, until the
         ``perf_counter`` time ``until`` (or the allowance's stop), at most its cap. Without
-        ``may_ask`` (a question is still open) the search compares the moves alone."""
+        ``may_ask`` (a question is still open) the search compares the moves alone. Setting
+        ``cancel`` (the trial is being stopped) ends a search of the simulation budget after its
+        current batch, whatever its budget: what it decides no longer matters."""
         if may_ask:
             model = offer_questions(model, belief)
         elif model.offered:
@@ -343,7 +346,13 @@ class DecisionMaker:
             preference = model.sighting_preference(belief, node)
         if allowance is None:
             action, info = planner.plan(
-                belief, rng, simulations=simulations, default_action=default, preference=preference
+                belief,
+                rng,
+                simulations=simulations,
+                cancel=cancel,
+                min_simulations=1,  # a cancelled search still returns a decision
+                default_action=default,
+                preference=preference,
             )
         else:
             action, info = planner.plan(
@@ -380,10 +389,16 @@ class DecisionMaker:
         return planner, close
 
     def plan_now(
-        self, model: HarpsModel, belief: ParticleBelief, rng: np.random.Generator, may_ask: bool = True
+        self,
+        model: HarpsModel,
+        belief: ParticleBelief,
+        rng: np.random.Generator,
+        may_ask: bool = True,
+        cancel: threading.Event | None = None,
     ) -> Plan:
-        """Search from the current belief with the whole budget (asking nothing without ``may_ask``)."""
-        action, info, chosen = self._search(model, belief, rng, self.simulations, may_ask=may_ask)
+        """Search from the current belief with the whole budget (asking nothing without ``may_ask``),
+        or until ``cancel`` is set."""
+        action, info, chosen = self._search(model, belief, rng, self.simulations, may_ask=may_ask, cancel=cancel)
         return Plan(action, info, chosen, "search")
 
     def forecast(
@@ -393,11 +408,13 @@ class DecisionMaker:
         action: int,
         rng: np.random.Generator,
         allowance: Allowance | None = None,
+        cancel: threading.Event | None = None,
     ) -> Forecast:
         """Plans for the decision after ``action``, made while it executes: with the simulation
         budget (each observation's search a share in proportion to p(o | b, a)), or anytime within
         an ``allowance`` (each search until its share of the time, see :data:`TIME_SHARE_POWER`,
-        is spent, and never below its share of the budget)."""
+        is spent, and never below its share of the budget). ``cancel`` ends the simulation
+        budget's searches early, as in :meth:`plan_now`."""
         version = model.codebook.version
         if self.kind == "replan":  # no plan ahead: the decision is searched once its observation is in
             return Forecast(version, {}, 0)
@@ -407,7 +424,9 @@ class DecisionMaker:
             predicted = blind_belief(model, belief, action, rng)
             if predicted is None:
                 return Forecast(version, {}, 0)
-            a, info, chosen = self._search(model, predicted, rng, self.simulations, allowance, start + seconds)
+            a, info, chosen = self._search(
+                model, predicted, rng, self.simulations, allowance, start + seconds, cancel=cancel
+            )
             plan = Plan(a, info, chosen, "blind", forecast_simulations=info.simulations)
             return Forecast(version, {None: plan}, info.simulations, info.elapsed_s, info.model_steps)
         branches = forecast_beliefs(model, belief, action, rng, self.min_branch_probability)
@@ -420,7 +439,9 @@ class DecisionMaker:
         for o, p, predicted in branches:
             budget = max(self.min_branch_simulations, int(round(self.simulations * p / total)))
             share += p**TIME_SHARE_POWER / weight  # a search that ends early (its cap) leaves its time to the next
-            a, info, chosen = self._search(model, predicted, rng, budget, allowance, start + seconds * share)
+            a, info, chosen = self._search(
+                model, predicted, rng, budget, allowance, start + seconds * share, cancel=cancel
+            )
             plans[o] = Plan(a, info, chosen, "predicted", observation=o, probability=p)
             spent += info.simulations
             steps += info.model_steps

@@ -93,8 +93,11 @@ class Decisions:
         baseline: Baseline | None = None,
         anytime: Anytime | None = None,
         standby: Callable[[], bool] | None = None,
+        cancel: threading.Event | None = None,
     ) -> None:
         self.maker = maker
+        self.cancel = cancel
+        """Set when the mission is being stopped: a search of the simulation budget ends at once."""
         self.rng = rng
         self.baseline = baseline
         self.standby = standby
@@ -131,7 +134,7 @@ class Decisions:
         if self.forecast is not None and self.observation is not None and not self._stale:
             plan = self.forecast.plan_for(self.observation, codebook_version)
         if plan is None:
-            plan = self.maker.plan_now(model, belief, self.rng, may_ask)
+            plan = self.maker.plan_now(model, belief, self.rng, may_ask, self.cancel)
             info = plan.info
             self.searches.append(Search(int(info.simulations), int(info.model_steps), float(info.elapsed_s)))
         return plan
@@ -146,7 +149,7 @@ class Decisions:
             return
         maker, model, action, rng = self.maker, plan.model, plan.action, self.rng
         if self.anytime is None:
-            self._record(maker.forecast(model, belief, action, rng))
+            self._record(maker.forecast(model, belief, action, rng, cancel=self.cancel))
             return
         allowance = Allowance(self.anytime.seconds_for(action_s), self.anytime.cap)
         # The thread owns the planner, its stream and the model's search scratch until _collect:

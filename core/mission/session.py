@@ -25,6 +25,7 @@ a :class:`~harps.core.mission.belief_tracker.BeliefTracker` (the belief and its 
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field, replace
 from typing import Any, Literal
@@ -191,11 +192,14 @@ class Session:
         seed: int = 0,
         anytime: Anytime | None = None,
         standby: Callable[[], bool] | None = None,
+        cancel: threading.Event | None = None,
     ) -> None:
         """``anytime``: plan ahead in wall-clock time (the live console; see
         :class:`~harps.core.mission.decisions.Anytime`); None keeps to the simulation budget.
         ``standby``: while it returns True the planner is not ready and the belief heuristic
-        decides (the live console's first start, see :mod:`harps.core.mission.warmup`)."""
+        decides (the live console's first start, see :mod:`harps.core.mission.warmup`).
+        ``cancel``: set it when the trial is to be stopped (a signal); a search under way then ends
+        after its current batch rather than its budget, and the caller ends the trial with :meth:`stop`."""
         self.scenario = scenario
         self.config = c = config or SessionConfig()
         self.seed = int(seed)
@@ -222,7 +226,7 @@ class Session:
             tie_break=None if c.tie_break == "none" else c.tie_break,
         )
         baseline = None if c.policy == "pomcp" else make_baseline(c.policy, self.streams["planner"], self.world)
-        self.planning = Decisions(maker, self.streams["planner"], baseline, anytime, standby)
+        self.planning = Decisions(maker, self.streams["planner"], baseline, anytime, standby, cancel)
         self.desk = QuestionDesk(scenario.questions.answer_window_s)
         self._last_question: tuple[str, float, Outcome] | None = None
         self.tally = Tally()

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -109,17 +110,18 @@ def run_trial(
     path: str | Path,
     *,
     on_second: Callable[[float], None] | None = None,
-    should_stop: Callable[[], bool] | None = None,
+    stop: threading.Event | None = None,
 ) -> dict[str, Any]:
     """Play the trial, log it to ``path`` (MCAP) and return its summary with ``file``, ``wall_s``,
     the planner's effort (``simulations`` and ``planning_s``, wall seconds, over every search) and
     ``belief_error_m`` (:class:`BeliefErrorSampler`'s samples).
 
-    ``on_second(t)`` is told the simulated time after every step (progress bars); when
-    ``should_stop()`` turns true the trial ends as "stopped" and the log is finished.
+    ``on_second(t)`` is told the simulated time after every step (progress bars); once ``stop``
+    is set the trial ends as "stopped" and the log is finished, a search under way ending after its
+    current batch (milliseconds) rather than its simulation budget.
     """
     scenario = spec.load()
-    session = Session(scenario, spec.session, seed=spec.seed)
+    session = Session(scenario, spec.session, seed=spec.seed, cancel=stop)
     t0 = time.perf_counter()
     errors = BeliefErrorSampler()
     with Recorder(
@@ -130,7 +132,7 @@ def run_trial(
         cone=(scenario.sensor.cone_deg, scenario.sensor.detect_m),
     ) as log:
         while not session.finished:
-            if should_stop is not None and should_stop():
+            if stop is not None and stop.is_set():
                 for event in session.stop():
                     log.write(event)
                 break

@@ -265,3 +265,24 @@ def test_an_error_in_the_planning_thread_reaches_the_session(scenario, monkeypat
     with pytest.raises(RuntimeError, match="planner bug"):
         for _ in range(200):
             session.step()
+
+
+@pytest.mark.parametrize("planner", ["replan", "predictive"])
+def test_a_stop_ends_a_search_of_any_budget_at_once(scenario, planner: str) -> None:
+    """A signal sets the session's cancel: the decision under way ends after its current batch,
+    not after a budget that would take minutes (ten million simulations; without the cancel this
+    step would run them all), and the trial can then be stopped."""
+    cancel = threading.Event()
+    config = SessionConfig(human="none", planner=planner).with_budget(simulations=10_000_000, particles=1000)
+    session = Session(scenario, config, seed=4, cancel=cancel)
+    cancel.set()
+    decision = next(e for e in session.step() if isinstance(e, Decision))
+    assert 1 <= decision.simulations < 100_000
+    assert session.planning.searches[-1].simulations < 100_000  # the forecast (predictive) too
+    assert [type(e) for e in session.stop()][-1] is TrialEnded and session.summary()["reason"] == "stopped"
+
+
+def test_without_a_stop_the_budget_is_spent(scenario) -> None:
+    session = Session(scenario, SessionConfig(human="none").with_budget(simulations=300, particles=1000), seed=4)
+    decision = next(e for e in session.step() if isinstance(e, Decision))
+    assert decision.simulations == 300
