@@ -108,7 +108,8 @@ def run_sim(args: argparse.Namespace, usage_error: type[Exception]) -> tuple[dic
 
     def on_signal(signum: int, _frame: object) -> None:
         received.append(signum)
-        stop.set()
+        if len(received) == 1:  # a second signal may interrupt this one inside set(): only the first sets
+            stop.set()
 
     previous = {s: signal.signal(s, on_signal) for s in _STOP_SIGNALS}
     try:

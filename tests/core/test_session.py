@@ -11,7 +11,7 @@ import pytest
 
 from harps.core.domain.codebook import make_sketch
 from harps.core.domain.dynamics import MODE_NAMES
-from harps.core.domain.predictive import CloseSearch
+from harps.core.domain.predictive import CloseSearch, PlannerKind
 from harps.core.domain.scenario import load_scenario
 from harps.core.domain.sensors import YES
 from harps.core.domain.statements import Statement
@@ -268,7 +268,7 @@ def test_an_error_in_the_planning_thread_reaches_the_session(scenario, monkeypat
 
 
 @pytest.mark.parametrize("planner", ["replan", "predictive"])
-def test_a_stop_ends_a_search_of_any_budget_at_once(scenario, planner: str) -> None:
+def test_a_stop_ends_a_search_of_any_budget_at_once(scenario, planner: PlannerKind) -> None:
     """A signal sets the session's cancel: the decision under way ends after its current batch,
     not after a budget that would take minutes (ten million simulations; without the cancel this
     step would run them all), and the trial can then be stopped."""
