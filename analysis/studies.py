@@ -160,7 +160,8 @@ def seed_blocks(trials: pd.DataFrame, arm: str, control: str, block: int) -> pd.
     shorter than ``block`` is left out. One row per block: its first and last seed, each arm's
     captures, the seeds only ``arm`` and only ``control`` captured, and McNemar's exact p. This is
     how a result that a large study shows is checked for what a study of ``block`` seeds would have
-    said on each part of it. ValueError names an arm the table lacks, or a block that does not fit.
+    said on each part of it. ValueError names an arm the table lacks, the same arm twice, a seed an
+    arm played twice, a trial without its outcome, or a block that does not fit.
     """
     if missing := sorted({"arm", "seed", "captured"} - set(trials.columns)):
         raise ValueError(f"the trials lack the column(s) {', '.join(missing)}")
@@ -168,8 +169,18 @@ def seed_blocks(trials: pd.DataFrame, arm: str, control: str, block: int) -> pd.
     for name in (arm, control):
         if name not in arms:
             raise ValueError(f"no arm {name!r} among the trials (arms: {', '.join(arms) or 'none'})")
-    mine = trials[trials["arm"] == arm].set_index("seed")["captured"].astype(bool)
-    theirs = trials[trials["arm"] == control].set_index("seed")["captured"].astype(bool)
+    if arm == control:
+        raise ValueError(f"the arm {arm!r} is its own control: name two arms")
+
+    def outcomes(name: str) -> pd.Series:
+        rows = trials[trials["arm"] == name]
+        if rows["captured"].isna().any():
+            raise ValueError(f"arm {name!r}: {int(rows['captured'].isna().sum())} trials have no outcome (captured)")
+        if (twice := rows["seed"][rows["seed"].duplicated()]).size:
+            raise ValueError(f"arm {name!r} played seed {int(twice.iloc[0])} more than once")
+        return rows.set_index("seed")["captured"].astype(bool)
+
+    mine, theirs = outcomes(arm), outcomes(control)
     seeds = sorted(set(mine.index) & set(theirs.index))
     if not 1 <= block <= len(seeds):
         raise ValueError(f"a block of {block} seeds does not fit the {len(seeds)} seeds both arms played")

@@ -27,8 +27,7 @@ def block_table(blocks: pd.DataFrame, arm: str, control: str, alpha: float) -> s
         f"| seeds | {arm} | {control} | only {arm} / only {control} | McNemar p |",
         "|---|---|---|---|---|",
     ]
-    for row in blocks.itertuples(index=False):
-        r = row._asdict()
+    for r in blocks.to_dict("records"):  # arms' names need not be identifiers ("predictive-alone")
         lines.append(
             f"| {r['first_seed']}-{r['last_seed']} | {r[arm]} | {r[control]} |"
             f" {r['only_' + arm]} / {r['only_' + control]} | {r['mcnemar_p']:.2g} |"

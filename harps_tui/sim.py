@@ -107,8 +107,11 @@ def run_sim(args: argparse.Namespace, usage_error: type[Exception]) -> tuple[dic
     stop = threading.Event()
 
     def on_signal(signum: int, _frame: object) -> None:
+        # A second signal can run inside this handler: one arriving inside set() must not call it
+        # again (it would wait on the event's lock), and one arriving before the append still sets.
+        first = not received
         received.append(signum)
-        if len(received) == 1:  # a second signal may interrupt this one inside set(): only the first sets
+        if first:
             stop.set()
 
     previous = {s: signal.signal(s, on_signal) for s in _STOP_SIGNALS}

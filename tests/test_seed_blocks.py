@@ -75,3 +75,34 @@ def test_the_script_reads_a_study_folder(
     with pytest.raises(SystemExit) as stop:
         main()
     assert stop.value.code == 2 and "no arm 'operator'" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    ("trials", "control", "message"),
+    [
+        (_trials({1: True, 2: True}, {1: False, 2: False}), "human", "the arm 'human' is its own control"),
+        (
+            pd.DataFrame({"arm": ["human", "human", "none"], "seed": [1, 1, 1], "captured": [True, False, True]}),
+            "none",
+            "arm 'human' played seed 1 more than once",
+        ),
+        (
+            pd.DataFrame({"arm": ["human", "none"], "seed": [1, 1], "captured": [True, None]}),
+            "none",
+            "arm 'none': 1 trials have no outcome",
+        ),
+    ],
+)
+def test_tables_that_cannot_be_paired_are_refused(trials: pd.DataFrame, control: str, message: str) -> None:
+    with pytest.raises(ValueError, match=message):
+        seed_blocks(trials, "human", control, 1)
+
+
+def test_arm_names_need_not_be_identifiers() -> None:
+    trials = pd.DataFrame(
+        {"arm": ["predictive-alone"] * 2 + ["blind-alone"] * 2, "seed": [1, 2, 1, 2], "captured": [True] * 3 + [False]}
+    )
+    text = block_table(
+        seed_blocks(trials, "predictive-alone", "blind-alone", 2), "predictive-alone", "blind-alone", 0.05
+    )
+    assert "| 1-2 | 2 | 1 | 1 / 0 | 1 |" in text

@@ -97,7 +97,8 @@ class Decisions:
     ) -> None:
         self.maker = maker
         self.cancel = cancel
-        """Set when the mission is being stopped: a search of the simulation budget ends at once."""
+        """Set when the mission is being stopped: a search of the simulation budget ends after its
+        current batch (at least one simulation), and its decision is taken and logged as usual."""
         self.rng = rng
         self.baseline = baseline
         self.standby = standby
