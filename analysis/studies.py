@@ -26,7 +26,6 @@ from harps.analysis.statistics import (
     compare,
     gap_closure,
     mann_whitney,
-    mcnemar_exact,
     wilson_interval,
 )
 from harps.core.mission.trial import BELIEF_ERROR_EVERY_S
@@ -189,16 +188,16 @@ def seed_blocks(trials: pd.DataFrame, arm: str, control: str, block: int) -> pd.
         part = seeds[start : start + block]
         a = mine.loc[part].to_numpy()
         b = theirs.loc[part].to_numpy()
-        only_a, only_b = int((a & ~b).sum()), int((b & ~a).sum())
+        paired = compare(arm, a, control, b, paired=True)
         rows.append(
             {
                 "first_seed": int(part[0]),
                 "last_seed": int(part[-1]),
                 arm: int(a.sum()),
                 control: int(b.sum()),
-                "only_" + arm: only_a,
-                "only_" + control: only_b,
-                "mcnemar_p": mcnemar_exact(only_a, only_b),
+                "only_" + arm: paired.a_only,
+                "only_" + control: paired.b_only,
+                "mcnemar_p": paired.p,
             }
         )
     return pd.DataFrame(rows)

@@ -16,9 +16,7 @@ from pathlib import Path
 import pandas as pd
 
 from harps.analysis.studies import seed_blocks
-from harps.arguments import OneLineParser, positive_int, typed
-
-_alpha = typed(float, lambda v: 0.0 < v < 1.0, "a threshold between 0 and 1, both excluded")
+from harps.arguments import OneLineParser, positive_int, significance
 
 
 def block_table(blocks: pd.DataFrame, arm: str, control: str, alpha: float) -> str:
@@ -44,7 +42,7 @@ def main() -> None:
     parser.add_argument("--arm", default="human", help="the arm tested (default human)")
     parser.add_argument("--control", default="none", help="the arm it is paired with (default none)")
     parser.add_argument("--block", type=positive_int, default=250, help="seeds per block (default 250)")
-    parser.add_argument("--alpha", type=_alpha, default=0.001, help="the threshold counted (default 0.001)")
+    parser.add_argument("--alpha", type=significance, default=0.001, help="the threshold counted (default 0.001)")
     args = parser.parse_args()
     table = args.study / "trials.csv"
     if not table.is_file():

@@ -15,7 +15,7 @@ from functools import cache
 import numpy as np
 
 from harps.analysis.statistics import mcnemar_exact
-from harps.arguments import OneLineParser, non_negative_int, positive_int, typed
+from harps.arguments import OneLineParser, non_negative_int, positive_int, significance
 
 
 def subset_p_values(only_a: int, only_b: int, seeds: int, n: int, draws: int, rng: np.random.Generator) -> np.ndarray:
@@ -32,16 +32,13 @@ def subset_p_values(only_a: int, only_b: int, seeds: int, n: int, draws: int, rn
     return np.array([p_of(int(a), int(b)) for a, b, _ in counts])
 
 
-_alpha = typed(float, lambda v: 0.0 < v < 1.0, "a threshold between 0 and 1, both excluded")
-
-
 def main() -> None:
     parser = OneLineParser(description=__doc__.splitlines()[0])
     parser.add_argument("--only-a", type=non_negative_int, required=True, help="seeds only arm A captured")
     parser.add_argument("--only-b", type=non_negative_int, required=True, help="seeds only arm B captured")
     parser.add_argument("--seeds", type=positive_int, required=True, help="paired seeds those counts come from")
     parser.add_argument("--n", type=positive_int, default=250, help="seeds per drawn study (default 250)")
-    parser.add_argument("--alpha", type=_alpha, default=0.001, help="the threshold (default 0.001)")
+    parser.add_argument("--alpha", type=significance, default=0.001, help="the threshold (default 0.001)")
     parser.add_argument("--draws", type=positive_int, default=20000, help="studies drawn (default 20000)")
     parser.add_argument("--seed", type=non_negative_int, default=0, help="the draws' random seed (default 0)")
     args = parser.parse_args()

@@ -76,6 +76,8 @@ positive_int = typed(int, lambda v: v >= 1, "a whole number of at least 1")
 non_negative_int = typed(int, lambda v: v >= 0, "a whole number of at least 0")
 positive_float = typed(float, lambda v: math.isfinite(v) and v > 0, "a positive number")
 probability = typed(float, lambda v: 0.0 <= v <= 1.0, "a number between 0 and 1")
+significance = typed(float, lambda v: 0.0 < v < 1.0, "a threshold between 0 and 1, both excluded")
+"""A test's significance threshold (alpha)."""
 simulations = typed(
     int, lambda v: 1 <= v <= MAX_SIMULATIONS, f"a whole number of simulations from 1 to {MAX_SIMULATIONS:,}"
 )
