@@ -26,6 +26,8 @@ session would write. One instruction per line; ``#`` starts a comment:
 
 Answers are typed as ``y``, ``n`` or ``d`` into the command line, like an operator would.
 A script that does not reach the end of the trial leaves it "stopped" when the script ends.
+SIGTERM and SIGHUP stop the script after the simulated second under way, end the trial as
+"stopped" and finish the log; the exit code is 128 + the signal's number.
 """
 
 from __future__ import annotations
@@ -33,11 +35,13 @@ from __future__ import annotations
 import argparse
 import math
 import shlex
+import threading
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
+from rich.console import Console
 
 from harps.core.domain.config import read_text_file
 from harps.core.errors import ConfigError, HarpsError
@@ -45,6 +49,7 @@ from harps.core.mission.modes import Mode, as_mode
 from harps.core.mission.session import SessionConfig
 from harps.core.mission.trial import TrialSpec
 from harps.output import prepare_output_file
+from harps.stop_signals import stop_on_signals
 
 if TYPE_CHECKING:  # the app imports Textual, which only running a script needs
     from textual.pilot import Pilot
@@ -173,15 +178,19 @@ def parse_script(text: str, path: str = "<script>") -> Script:
 class ScriptRunner:
     """Runs a script against a headless console."""
 
-    def __init__(self, script: Script, app: HarpsApp, seed: int) -> None:
+    def __init__(self, script: Script, app: HarpsApp, seed: int, stop: threading.Event | None = None) -> None:
         self.script = script
         self.app = app
+        self.stop = stop or threading.Event()
+        """Set to stop the script after the simulated second under way (a stop signal)."""
         self.policy = AnswerPolicy()
         self.rng = np.random.default_rng([seed, 0x5C])
 
     async def run(self, pilot: Pilot[object]) -> None:
         await pilot.pause()
         for step in self.script.steps:
+            if self.stop.is_set():
+                break
             await getattr(self, f"_do_{step.verb}")(pilot, step)
         await pilot.pause()
 
@@ -262,7 +271,7 @@ class ScriptRunner:
     async def _run_for(self, pilot: Pilot[object], seconds: float) -> None:
         live = self.app.live
         end = live.t + seconds
-        while not live.finished and live.t < end - 1e-9:
+        while not live.finished and live.t < end - 1e-9 and not self.stop.is_set():
             self.app.step_seconds(1)
             await self._maybe_answer(pilot)
         await pilot.pause()
@@ -319,7 +328,6 @@ def run_script(args: argparse.Namespace, usage_error: type[Exception]) -> tuple[
         raise usage_error(f"harps script: --out {path}: the log file name must end in .mcap")
     prepare_output_file(path)
     app = create_app(scenario, spec, path, clock="manual")
-    runner = ScriptRunner(script, app, seed)
     failure: list[BaseException] = []
 
     async def autopilot(pilot: Pilot[object]) -> None:
@@ -331,13 +339,18 @@ def run_script(args: argparse.Namespace, usage_error: type[Exception]) -> tuple[
             app.live.close()
             app.exit()
 
-    try:
-        app.run(headless=True, size=SCRIPT_SIZE, auto_pilot=autopilot)
-    finally:
-        app.live.close()
+    with stop_on_signals() as request:
+        runner = ScriptRunner(script, app, seed, request.event)
+        try:
+            app.run(headless=True, size=SCRIPT_SIZE, auto_pilot=autopilot)
+        finally:
+            app.live.close()
     if failure:
         if isinstance(failure[0], ScriptError):
             raise usage_error(f"harps script: {args.script}: {failure[0]}")
         raise failure[0]
     summary = {**app.live.session.summary(), "file": str(path), "survey": app.live.survey_done}
+    if request.signum is not None:
+        Console(stderr=True).print(request.report("harps script"))
+        return summary, request.exit_code()
     return summary, 0

@@ -12,8 +12,6 @@ import argparse
 import dataclasses
 import hashlib
 import json
-import signal
-import threading
 from pathlib import Path
 
 from rich.console import Console
@@ -23,8 +21,7 @@ from harps.core.errors import HarpsError, SettingError
 from harps.core.mission.session import SessionConfig
 from harps.core.mission.trial import TrialSpec, run_trial
 from harps.output import prepare_output_file
-
-_STOP_SIGNALS = (signal.SIGTERM, signal.SIGHUP)
+from harps.stop_signals import stop_on_signals
 
 
 def _refuse_unused(given: dict[str, bool], why: str) -> None:
@@ -103,34 +100,19 @@ def run_sim(args: argparse.Namespace, usage_error: type[Exception]) -> tuple[dic
     prepare_output_file(path)
     err = Console(stderr=True)
     err.print("compiling kernels (cached after the first run)...", style="dim")
-    received: list[int] = []
-    stop = threading.Event()
-
-    def on_signal(signum: int, _frame: object) -> None:
-        # A second signal can run inside this handler: one arriving inside set() must not call it
-        # again (it would wait on the event's lock), and one arriving before the append still sets.
-        first = not received
-        received.append(signum)
-        if first:
-            stop.set()
-
-    previous = {s: signal.signal(s, on_signal) for s in _STOP_SIGNALS}
-    try:
-        with Progress(
-            TextColumn("harps sim"),
-            BarColumn(),
-            TextColumn("{task.completed:.0f}/{task.total:.0f} simulated s"),
-            console=err,
-            transient=True,
-        ) as progress:
-            task = progress.add_task("trial", total=float(scenario.drone.flight_time_s))
-            summary = run_trial(spec, path, on_second=lambda t: progress.update(task, completed=t), stop=stop)
-    finally:
-        for s, handler in previous.items():
-            signal.signal(s, handler)
+    progress = Progress(
+        TextColumn("harps sim"),
+        BarColumn(),
+        TextColumn("{task.completed:.0f}/{task.total:.0f} simulated s"),
+        console=err,
+        transient=True,
+    )
+    with stop_on_signals() as request, progress:
+        task = progress.add_task("trial", total=float(scenario.drone.flight_time_s))
+        summary = run_trial(spec, path, on_second=lambda t: progress.update(task, completed=t), stop=request.event)
     for timing in ("wall_s", "planning_s"):  # the same summary for the same trial: no wall-clock figures in it
         summary.pop(timing)
-    if received:
-        err.print(f"harps sim: {signal.Signals(received[0]).name} received: trial stopped, log finished")
-        return summary, 128 + received[0]
+    if request.signum is not None:
+        err.print(request.report("harps sim"))
+        return summary, request.exit_code()
     return summary, 0

@@ -1,9 +1,10 @@
 """``harps script``: the format's mistakes are reported by line with exit 2; the example script runs
-the real console headless and gives the same log twice."""
+the real console headless and gives the same log twice; a stop signal finishes the log."""
 
 from __future__ import annotations
 
 import json
+import signal
 from pathlib import Path
 
 import pytest
@@ -11,6 +12,7 @@ import pytest
 from harps.analysis.session_log import load_session
 from harps.cli import EXIT_USAGE, main
 from harps.script import ScriptError, parse_script
+from tests.harps_tui.stopping import end_reasons, stop_mid_trial
 
 EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "operator.harps"
 
@@ -118,3 +120,18 @@ def test_a_script_draws_a_sketch_with_mouse_clicks(tmp_path: Path, capsys) -> No
     bad.write_text("click 5000 10\n")
     assert main(["script", str(bad), "--out", str(tmp_path / "o.mcap")]) == EXIT_USAGE
     assert "5000, 10 is off the map" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGHUP])
+def test_sigterm_and_sighup_stop_the_script_and_finish_the_log(tmp_path: Path, signum: int) -> None:
+    """Seed 1 under ``wait 600`` runs to a capture at 530 s; stopped well before it, the trial
+    ends "stopped", the log is complete and the exit code names the signal, as for ``harps sim``."""
+    script = tmp_path / "long.harps"
+    script.write_text("wait 600\n")
+    out = tmp_path / "stopped.mcap"
+    done = stop_mid_trial(["script", str(script), "--seed", "1", "--out", str(out), "--json"], out, signum)
+    assert done.returncode == 128 + signum, done.stderr
+    assert f"{signal.Signals(signum).name} received: trial stopped, log finished" in done.stderr
+    summary = json.loads(done.stdout.strip().splitlines()[-1])
+    assert summary["reason"] == "stopped" and not summary["captured"] and summary["duration_s"] < 530
+    assert end_reasons(out) == ["stopped"]

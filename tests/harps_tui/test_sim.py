@@ -5,9 +5,6 @@ from __future__ import annotations
 import json
 import re
 import signal
-import subprocess
-import sys
-import time
 from pathlib import Path
 
 import pytest
@@ -15,6 +12,7 @@ from mcap.reader import make_reader
 
 from harps.cli import EXIT_USAGE, build_parser, main
 from harps.sim import session_config
+from tests.harps_tui.stopping import end_reasons, stop_mid_trial
 from tests.mcap_summary import summary_of
 
 SUMMARY_KEYS = {
@@ -118,38 +116,13 @@ def test_options_a_trial_would_not_use_are_refused(argv: list[str], message: str
 @pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGHUP])
 def test_sigterm_and_sighup_finish_the_log(tmp_path: Path, signum: int) -> None:
     out = tmp_path / "stopped.mcap"
-    proc = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "harps",
-            "sim",
-            "--seed",
-            "2",
-            "--human",
-            "none",
-            "--sims",
-            "3000",
-            "--out",
-            str(out),
-            "--json",
-        ],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
-    deadline = time.monotonic() + 60
-    while time.monotonic() < deadline and (not out.exists() or out.stat().st_size < 20_000):
-        time.sleep(0.05)  # until the trial is well under way
-    proc.send_signal(signum)
-    stdout, stderr = proc.communicate(timeout=60)
-    assert proc.returncode == 128 + signum, stderr
-    summary = last_json(stdout)
+    args = ["sim", "--seed", "2", "--human", "none", "--sims", "3000", "--out", str(out), "--json"]
+    done = stop_mid_trial(args, out, signum)
+    assert done.returncode == 128 + signum, done.stderr
+    assert f"{signal.Signals(signum).name} received: trial stopped, log finished" in done.stderr
+    summary = last_json(done.stdout)
     assert summary["reason"] == "stopped" and not summary["captured"]
-    with out.open("rb") as f:
-        reader = make_reader(f)  # a complete file: the seeking reader works
-        ends = [json.loads(m.data) for _, c, m in reader.iter_messages(topics=["/harps/trial/end"])]
-    assert len(ends) == 1 and ends[0]["reason"] == "stopped"
+    assert end_reasons(out) == ["stopped"]
 
 
 def test_analyze_reproduces_the_sim_summary(tmp_path: Path, capsys) -> None:
