@@ -1,13 +1,16 @@
 """What better decisions, or a better belief, in one regime of the belief could be worth.
 
 Run: ``python -m benchmarks.regime_oracle --seeds 601-1000 [--regime close|spread|all]
-[--spread-m 150] [--knows future|present] [--workers 2] [--out NAME.json]``; compare with a plain
-run of the same seeds (``python benchmarks/capture_runs.py --seeds 601-1000 --out A.json``, then
-``python benchmarks/capture_runs.py --compare A.json NAME.json``).
+[--spread-m 150] [--knows future|present] [--human none|sim] [--workers 2] [--out NAME.json]``;
+compare the robot alone with a plain run of the same seeds (``python benchmarks/capture_runs.py
+--seeds 601-1000 --out A.json``, then ``python benchmarks/capture_runs.py --compare A.json
+NAME.json``), and with the operator with a run whose border no belief is inside (``--regime close
+--spread-m 1e-9``, which plays the study's ``human`` arm).
 
-The robot alone at the default settings, except wherever the belief is in the regime: "close", a
-belief of spread (``target_spread``) at most ``--spread-m`` metres (by default the close search's
-domain, 150 m); "spread", every other belief; "all", every belief. There, with ``--knows future``
+The robot at the default settings, alone or (``--human sim``) with the simulated operator,
+except wherever the belief is in the regime: "close", a belief of spread (``target_spread``) at
+most ``--spread-m`` metres (by default the close search's domain, 150 m); "spread", every other
+belief; "all", every belief. There, with ``--knows future``
 (the default), the clairvoyant (:class:`harps.core.mission.policies.ClairvoyantPolicy`, which knows
 the target's path) decides: the captures gained bound what any planner could gain there from the
 same beliefs. With ``--knows present`` the session's own planner decides, on a belief that is the
@@ -38,6 +41,7 @@ from harps.core.sim.world import World
 
 Regime = Literal["close", "spread", "all"]
 Knowledge = Literal["future", "present"]
+Human = Literal["none", "sim"]
 
 PRESENT_PARTICLES = 1000
 """Copies of the true state in a present belief (they differ only in the futures the search draws)."""
@@ -91,7 +95,7 @@ class RegimeOracle(Decisions):
 def oracle_session(
     seed: int, regime: Regime, spread_m: float, config: SessionConfig | None = None, knows: Knowledge = "future"
 ) -> Session:
-    """The robot alone on ``seed`` (``config``, by default the mission's defaults), with the truth
+    """The robot on ``seed`` (``config``, by default the mission's defaults alone), with the truth
     (``knows``) deciding wherever the belief is in ``regime``. Knowing the present needs the
     re-planning planner: a plan forecast while the action flew was made without the truth."""
     config = config or SessionConfig(human="none")
@@ -102,10 +106,10 @@ def oracle_session(
     return session
 
 
-def play(job: tuple[int, Regime, float, Knowledge]) -> dict[str, Any]:
+def play(job: tuple[int, Regime, float, Knowledge, Human]) -> dict[str, Any]:
     """One trial's summary."""
-    seed, regime, spread_m, knows = job
-    session = oracle_session(seed, regime, spread_m, knows=knows)
+    seed, regime, spread_m, knows, human = job
+    session = oracle_session(seed, regime, spread_m, SessionConfig(human=human), knows)
     session.run()
     return session.summary()
 
@@ -123,21 +127,28 @@ def main() -> None:
         default="future",
         help="future: the clairvoyant decides; present: the planner, on the target's true state now",
     )
+    parser.add_argument(
+        "--human",
+        choices=("none", "sim"),
+        default="none",
+        help="none: the robot alone; sim: with the simulated operator (default none)",
+    )
     parser.add_argument("--workers", type=positive_int, default=2)
     parser.add_argument("--out", type=output_file, help="write the results here (JSON, as capture_runs.py writes them)")
     args = parser.parse_args()
     started = time.perf_counter()
-    jobs = [(s, args.regime, args.spread_m, args.knows) for s in args.seeds]
+    jobs = [(s, args.regime, args.spread_m, args.knows, args.human) for s in args.seeds]
     trials = run_trials(play, jobs, args.workers)
     captured, never, lost = outcomes(trials)
     print(
-        f"seeds {seed_text(args.seeds)}, knowing the {args.knows} on {args.regime} beliefs"
+        f"seeds {seed_text(args.seeds)}, {'with the operator' if args.human == 'sim' else 'the robot alone'},"
+        f" knowing the {args.knows} on {args.regime} beliefs"
         f" (border {args.spread_m:g} m):"
         f" {captured} of {len(trials)} captured; never seen {never}, lost after a sighting {lost}"
         f" ({time.perf_counter() - started:.0f} s)"
     )
     if args.out:
-        setting = {"regime": args.regime, "spread_m": args.spread_m, "knows": args.knows}
+        setting = {"regime": args.regime, "spread_m": args.spread_m, "knows": args.knows, "human": args.human}
         write_results(args.out, setting, seed_text(args.seeds), trials)
 
 

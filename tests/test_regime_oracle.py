@@ -12,10 +12,11 @@ from benchmarks.regime_oracle import PRESENT_PARTICLES, oracle_session, present_
 from harps.core.domain.dynamics import TARGET_X, ZONES_CAPTURED, ZONES_NONE
 from harps.core.domain.model import HarpsModel
 from harps.core.domain.predictive import Plan, target_spread
+from harps.core.domain.scenario import load_scenario
 from harps.core.errors import SettingError
 from harps.core.mission.decisions import Decisions
 from harps.core.mission.events import Decision
-from harps.core.mission.session import SessionConfig
+from harps.core.mission.session import Session, SessionConfig
 from harps.core.pomdp.belief import ParticleBelief
 
 SMALL = SessionConfig(human="none").with_budget(simulations=40, particles=300)
@@ -93,3 +94,17 @@ def test_knowing_the_present_refuses_a_forecasting_planner() -> None:
     """A predictive plan is made while the action flies, before the truth at the decision is known."""
     with pytest.raises(SettingError, match="replan"):
         oracle_session(1, "all", 150.0, dataclasses.replace(SMALL, planner="predictive"), knows="present")
+
+
+def test_with_the_operator_and_no_belief_in_the_regime_the_session_plays_as_without_the_oracle() -> None:
+    """A border no belief is inside leaves every decision to the session's planner: the trial with
+    the simulated operator is the plain session's, second for second (so a run so bordered is the
+    control for the oracle's runs with the operator)."""
+    config = SessionConfig(human="sim").with_budget(simulations=40, particles=300)
+    oracle = oracle_session(3, "close", 1e-9, config)
+    plain = Session(load_scenario("default"), config, seed=3)
+    oracle.run()
+    plain.run()
+    assert oracle.summary()["statements"] > 0 or oracle.summary()["answers"] > 0  # the operator took part
+    for key in ("captured", "duration_s", "decisions", "questions", "answers", "statements", "sketches"):
+        assert oracle.summary()[key] == plain.summary()[key], key
