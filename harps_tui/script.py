@@ -327,20 +327,20 @@ def run_script(args: argparse.Namespace, usage_error: type[Exception]) -> tuple[
     if path.suffix != ".mcap":
         raise usage_error(f"harps script: --out {path}: the log file name must end in .mcap")
     prepare_output_file(path)
-    app = create_app(scenario, spec, path, clock="manual")
     failure: list[BaseException] = []
-
-    async def autopilot(pilot: Pilot[object]) -> None:
-        try:
-            await runner.run(pilot)
-        except BaseException as exc:
-            failure.append(exc)
-        finally:
-            app.live.close()
-            app.exit()
-
-    with stop_on_signals() as request:
+    with stop_on_signals() as request:  # from the log's creation on: a stop finishes it
+        app = create_app(scenario, spec, path, clock="manual")
         runner = ScriptRunner(script, app, seed, request.event)
+
+        async def autopilot(pilot: Pilot[object]) -> None:
+            try:
+                await runner.run(pilot)
+            except BaseException as exc:
+                failure.append(exc)
+            finally:
+                app.live.close()
+                app.exit()
+
         try:
             app.run(headless=True, size=SCRIPT_SIZE, auto_pilot=autopilot)
         finally:
