@@ -122,10 +122,11 @@ def test_a_script_draws_a_sketch_with_mouse_clicks(tmp_path: Path, capsys) -> No
     assert "5000, 10 is off the map" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGHUP])
-def test_sigterm_and_sighup_stop_the_script_and_finish_the_log(tmp_path: Path, signum: int) -> None:
+def test_sigterm_stops_the_script_and_finishes_the_log(tmp_path: Path) -> None:
     """Seed 1 under ``wait 600`` runs to a capture at 530 s; stopped well before it, the trial
-    ends "stopped", the log is complete and the exit code names the signal, as for ``harps sim``."""
+    ends "stopped", the log is complete and the exit code names the signal, as for ``harps sim``
+    (whose tests send SIGHUP too: the two commands share the handler)."""
+    signum = signal.SIGTERM
     script = tmp_path / "long.harps"
     script.write_text("wait 600\n")
     out = tmp_path / "stopped.mcap"
