@@ -19,7 +19,7 @@ from numba import njit
 
 from harps.core import CACHE_KERNELS
 from harps.core.domain.dynamics import MODE, ROAD, TARGET_X, TARGET_Y
-from harps.core.domain.geometry import convex_hull, reduce_hull, signed_area
+from harps.core.domain.geometry import centroid, convex_hull, reduce_hull, signed_area
 from harps.core.domain.scenario import Area, Camera, SketchConfig
 from harps.core.domain.softmax import (
     FIRST_COMPASS,
@@ -386,6 +386,31 @@ class Codebook:
         if key in self.retired:
             raise SketchError(f"the robot already asks nothing about {sketch.label!r}")
         return Codebook(self.sketches, self.version + 1, self.retired | {key})
+
+    def landmarks(self) -> list[int]:
+        """Indices of the sketches of landmarks: every sketch but a camera's view and a point's disc
+        (references an operator picks by what a camera shows or by coordinates, not by nearness)."""
+        return [
+            i for i, s in enumerate(self.sketches) if not (CAMERA_LABEL.match(s.label) or POINT_LABEL.match(s.label))
+        ]
+
+    def landmark_centres(self) -> np.ndarray:
+        """The area centroid of each landmark (:meth:`landmarks` order), ``(K, 2)``: where the
+        distance that says which landmark is nearest the target is measured from."""
+        centres = [centroid(self.sketches[i].vertices) for i in self.landmarks()]
+        return np.array(centres, dtype=np.float64).reshape(-1, 2)
+
+    def nearest(self, x: float, y: float) -> Sketch | None:
+        """The landmark whose centre is nearest (x, y), or None without landmarks."""
+        landmarks = self.landmarks()
+        if not landmarks:
+            return None
+        d = np.hypot(*(self.landmark_centres() - np.array([x, y])).T)
+        return self.sketches[landmarks[int(np.argmin(d))]]
+
+    def sketch_index(self, question: int) -> int | None:
+        """The index of the sketch question id ``question`` is about, or None for the mode question."""
+        return None if question < 1 else (question - 1) // len(RELATIONS)
 
     def askable(self) -> np.ndarray:
         """Per question id (see :meth:`questions`): may the robot ask it? False for a retired sketch's."""

@@ -164,6 +164,13 @@ class HumanConfig:
     """The availability the robot assumes when it plans questions."""
     hedge_factor: float = 0.5
     """A hedged statement ("probably") keeps this fraction of the assumed accuracy above chance."""
+    reference_scale_m: float = 50.0
+    """How the robot reads which sketch a statement names: as chosen among the sketches with weight
+    ``exp(-d / reference_scale_m)``, ``d`` the target's distance from the sketch's centre, so an
+    operator is taken to talk about the landmark nearest the target (see ``reference_any``)."""
+    reference_any: float = 0.2
+    """The share of statements the robot assumes name a sketch whatever its distance from the
+    target; 1 reads nothing from which sketch a statement names (the paper's model)."""
 
 
 @dataclass(frozen=True)
@@ -415,8 +422,14 @@ def validate(s: Scenario) -> None:
     _check(0 < se.capture_m < se.detect_m, src, "sensor.capture_m", "expected 0 < capture_m < detect_m")
     _check_range(se.accuracy, 1.0 / 3.0, 1.0, src, "sensor.accuracy", "a reading accuracy")
     _check(0 < s.reward.discount_per_s <= 1, src, "reward.discount_per_s", "expected a discount in (0, 1]")
-    for key in ("accuracy", "availability", "hedge_factor"):
+    for key in ("accuracy", "availability", "hedge_factor", "reference_any"):
         _check_range(getattr(h, key), 0.0, 1.0, src, f"human.{key}", "a probability")
+    _check(
+        h.reference_scale_m >= 1.0,
+        src,
+        "human.reference_scale_m",
+        f"expected a distance of at least 1 m, got {h.reference_scale_m:g}",
+    )
     for key in ("assumed_accuracy", "assumed_availability"):
         # 0 or 1 would make one answer rule out every particle that disagrees: the belief collapses
         _check_range(getattr(h, key), ASSUMED_LOW, ASSUMED_HIGH, src, f"human.{key}", "a probability")

@@ -136,17 +136,31 @@ class HumanSensor:
     """Probability that a question is answered at all."""
     hedge_factor: float = 0.5
     """A hedged statement keeps this fraction of the accuracy above chance (0.5)."""
+    reference_scale_m: float = 50.0
+    """The distance scale over which a statement's sketch is taken to be the one nearest the
+    target (:attr:`HumanConfig.reference_scale_m`)."""
+    reference_any: float = 0.2
+    """The share of statements taken to name any sketch (:attr:`HumanConfig.reference_any`)."""
 
     def __post_init__(self) -> None:
-        for name in ("accuracy", "availability", "hedge_factor"):
+        for name in ("accuracy", "availability", "hedge_factor", "reference_any"):
             value = getattr(self, name)
             if not 0.0 <= value <= 1.0:
                 raise SettingError(f"human {name} must lie in [0, 1], got {value}")
+        if not (np.isfinite(self.reference_scale_m) and self.reference_scale_m >= 1.0):
+            raise SettingError(f"human reference_scale_m must be at least 1 m, got {self.reference_scale_m}")
 
     @classmethod
     def assumed(cls, human: HumanConfig) -> HumanSensor:
-        """The operator as the robot assumes it: the scenario's ``assumed_*`` values."""
-        return cls(float(human.assumed_accuracy), float(human.assumed_availability), float(human.hedge_factor))
+        """The operator as the robot assumes it: the scenario's ``assumed_*`` values and its reading
+        of statements."""
+        return cls(
+            float(human.assumed_accuracy),
+            float(human.assumed_availability),
+            float(human.hedge_factor),
+            float(human.reference_scale_m),
+            float(human.reference_any),
+        )
 
     def statement_accuracy(self, hedged: bool) -> float:
         """The accuracy credited to a statement: lower for "probably"."""

@@ -142,6 +142,20 @@ def statement_likelihoods(
         lik[i] = agree if holds else 1.0 - agree
 
 
+def reference_likelihoods(
+    states: np.ndarray, centres: np.ndarray, named: int, scale_m: float, any_share: float
+) -> np.ndarray:
+    """P(a statement names sketch ``named`` | particle): with probability ``any_share`` any of the
+    K sketches alike, else sketch k with weight ``exp(-d_k / scale_m)``, ``d_k`` the particle's
+    target's distance from the centre of sketch k (``centres``, ``(K, 2)``)."""
+    dx = states[:, TARGET_X, None] - centres[None, :, 0]
+    dy = states[:, TARGET_Y, None] - centres[None, :, 1]
+    d = np.hypot(dx, dy)
+    logits = -(d - d.min(axis=1, keepdims=True)) / scale_m  # the nearest sketch at 0: no underflow
+    chosen = np.exp(logits[:, named]) / np.exp(logits).sum(axis=1)
+    return any_share / len(centres) + (1.0 - any_share) * chosen
+
+
 class TargetFilter:
     """Belief updates of a HARPS mission (the model is passed to every update)."""
 
@@ -283,13 +297,30 @@ class TargetFilter:
         hedged: bool,
         rng: np.random.Generator,
     ) -> tuple[ParticleBelief, UpdateReport]:
-        """A volunteered statement that the question's relation holds (or not), perhaps hedged ("probably")."""
+        """A volunteered statement that the question's relation holds (or not), perhaps hedged ("probably").
+
+        A statement that a relation holds of a landmark also says which landmark the operator chose
+        to talk about, and operators talk about the one nearest the target: with two landmarks or
+        more its likelihood is multiplied by :func:`reference_likelihoods` (as the human sensor's
+        ``reference_*`` settings say). A denial is not read so ("not in the Woods" is as often about
+        where the robot searches as about where the target is), nor a camera's view or a point
+        (see :meth:`Codebook.landmarks`).
+        """
         sem = model.params.semantic
-        accuracy = model.human.statement_accuracy(hedged)
+        human = model.human
+        accuracy = human.statement_accuracy(hedged)
+        sketch = model.codebook.sketch_index(int(question))
+        landmarks = model.codebook.landmarks()
+        named = landmarks.index(sketch) if sketch in landmarks else None
+        centres = model.codebook.landmark_centres()
+        by_reference = holds and named is not None and len(landmarks) >= 2 and human.reference_any < 1.0
 
         def score(states: np.ndarray) -> np.ndarray:
             out = np.empty(len(states))
             statement_likelihoods(sem, states, int(question), bool(holds), float(accuracy), out)
+            if by_reference:
+                assert named is not None
+                out *= reference_likelihoods(states, centres, named, human.reference_scale_m, human.reference_any)
             return out
 
         return self._posterior(model, belief, belief.states, score(belief.states), rng, score)

@@ -200,7 +200,7 @@ class SimulatedHuman:
         hedged = bool(self.rng.random() < c.hedge_probability)
         if not codebook.sketches or self.rng.random() < c.mode_statement_probability:
             return Statement("road", None, negated=(on_road != correct), hedged=hedged)
-        x, y = target
-        nearest = min(codebook.sketches, key=lambda sk: math.dist((x, y), tuple(centroid(sk.vertices))))
+        nearest = codebook.nearest(*target)
+        assert nearest is not None  # there are sketches (above)
         relation = RELATION_NAMES[int(np.argmax(label_truths(nearest.label)))]
         return Statement(relation, nearest.label, negated=not correct, hedged=hedged)

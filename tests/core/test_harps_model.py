@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import re
 
 import numpy as np
 import pytest
@@ -18,8 +19,9 @@ from harps.core.domain.model import (
 )
 from harps.core.domain.questions import information_gains, select_questions
 from harps.core.domain.scenario import load_scenario
-from harps.core.domain.sensors import NO, NULL, YES
-from harps.core.domain.target_filter import TargetFilter
+from harps.core.domain.sensors import NO, NULL, YES, HumanSensor
+from harps.core.domain.target_filter import TargetFilter, reference_likelihoods
+from harps.core.errors import SettingError
 from harps.core.pomdp.belief import ParticleBelief
 from harps.core.pomdp.pomcp import POMCP, PlannerConfig
 from harps.core.sim.world import World, WorldStreams
@@ -195,3 +197,87 @@ def test_the_greedy_rollout_flies_at_the_simulated_target_three_times_in_four() 
     assert np.all(picks % model.slots == 0)  # rollouts never ask
     share = np.mean(picks // model.slots == len(moves) - 1)
     assert share == pytest.approx(0.75 + 0.25 / len(moves), abs=0.02)
+
+
+def test_the_reference_likelihood_is_a_choice_among_the_sketches() -> None:
+    """Over the K sketches the named one's probabilities sum to 1 at every particle; the nearest
+    sketch is the likeliest named; ``any_share`` 1 makes every sketch alike (nothing is read from
+    the choice), and far from every sketch the choice is decided by the distance differences."""
+    centres = np.array([[100.0, 100.0], [400.0, 100.0], [100.0, 700.0]])
+    states = np.zeros((5, 15))
+    states[:, TARGET_X] = [100.0, 390.0, 120.0, 5000.0, 250.0]
+    states[:, TARGET_Y] = [100.0, 120.0, 650.0, 5000.0, 100.0]
+    each = np.stack([reference_likelihoods(states, centres, k, 50.0, 0.2) for k in range(3)], axis=1)
+    np.testing.assert_allclose(each.sum(axis=1), 1.0)
+    assert list(np.argmax(each[:3], axis=1)) == [0, 1, 2]
+    assert each[0, 0] == pytest.approx(0.2 / 3 + 0.8 / (1 + np.exp(-6.0) + np.exp(-12.0)))
+    np.testing.assert_allclose(each[4, :2], 0.2 / 3 + 0.8 * 0.5, rtol=1e-3)  # halfway between two
+    assert np.all(np.isfinite(each[3])) and each[3].sum() == pytest.approx(1.0)  # 7 km away: no underflow
+    np.testing.assert_allclose(reference_likelihoods(states, centres, 1, 50.0, 1.0), 1.0 / 3)
+
+
+def test_a_statement_reads_which_sketch_it_names_and_a_denial_does_not(codebook: Codebook) -> None:
+    """ "North of the Lake" moves more of the belief near the Lake than the relation alone does (the
+    operator talks about the sketch nearest the target: the Lake rather than the Pond or the Town);
+    "not north of the Lake" is read by its relation alone, and the settings' off switch
+    (``reference_any`` 1) reads every statement so."""
+    rng = np.random.default_rng(5)
+    prior = ParticleBelief.from_model(HarpsModel(SC, codebook), 4000, rng)
+    off = dataclasses.replace(SC, human=dataclasses.replace(SC.human, reference_any=1.0))
+    question = codebook.question_id(Question("north", "Lake"))
+    lake = codebook.landmark_centres()[codebook.labels.index("Lake")]
+
+    def fused(scenario: object, holds: bool) -> ParticleBelief:
+        model = HarpsModel(scenario, codebook)  # type: ignore[arg-type]
+        belief, _report = TargetFilter().fuse_statement(model, prior, question, holds, False, np.random.default_rng(9))
+        return belief
+
+    def near_lake(belief: ParticleBelief) -> float:
+        d = np.hypot(belief.states[:, TARGET_X] - lake[0], belief.states[:, TARGET_Y] - lake[1])
+        return float(belief.weights[d < 250.0].sum())
+
+    assert near_lake(fused(SC, True)) > near_lake(fused(off, True)) + 0.1
+    denied, denied_off = fused(SC, False), fused(off, False)
+    np.testing.assert_array_equal(denied.weights, denied_off.weights)
+    np.testing.assert_array_equal(denied.states, denied_off.states)
+
+
+def test_camera_views_and_points_are_references_not_landmarks(codebook: Codebook) -> None:
+    """A camera's view and a point's disc join the codebook as sketches, but an operator picks them
+    by what a camera shows or by coordinates: they are not landmarks, the nearest landmark ignores
+    them, and a statement about one is read by its relation alone."""
+    from harps.core.domain.codebook import reference_outline
+
+    cb = codebook
+    for label in ("cam 2", "300,300"):
+        outline = reference_outline(label, SC.area, SC.cameras)
+        assert outline is not None
+        cb = cb.add(make_sketch(label, outline[0], SC.sketch, SC.area))
+    assert [cb.labels[i] for i in cb.landmarks()] == ["Pond", "Town", "Lake"]
+    assert cb.landmark_centres().shape == (3, 2)
+    assert cb.nearest(300.0, 300.0) is not None and cb.nearest(300.0, 300.0).label == "Lake"  # type: ignore[union-attr]
+    assert Codebook().nearest(1.0, 1.0) is None
+    rng = np.random.default_rng(2)
+    prior = ParticleBelief.from_model(HarpsModel(SC, cb), 2000, rng)
+    off = dataclasses.replace(SC, human=dataclasses.replace(SC.human, reference_any=1.0))
+    for label in ("cam 2", "300,300"):
+        question = cb.question_id(Question("inside", label))
+        read = [
+            TargetFilter().fuse_statement(HarpsModel(s, cb), prior, question, True, False, np.random.default_rng(4))[0]
+            for s in (SC, off)
+        ]
+        np.testing.assert_array_equal(read[0].weights, read[1].weights)
+
+
+@pytest.mark.parametrize(
+    ("changes", "message"),
+    [
+        ({"reference_any": 1.5}, "reference_any must lie in [0, 1]"),
+        ({"reference_scale_m": 0.5}, "reference_scale_m must be at least 1 m"),
+        ({"reference_scale_m": float("nan")}, "reference_scale_m must be at least 1 m"),
+    ],
+)
+def test_a_human_sensor_refuses_a_reading_of_statements_it_cannot_use(changes: dict, message: str) -> None:
+    with pytest.raises(SettingError, match=re.escape(message)):
+        HumanSensor(**changes)
+    assert HumanSensor.assumed(SC.human).reference_scale_m == SC.human.reference_scale_m == 50.0
