@@ -31,7 +31,7 @@ COMMAND_HELP: tuple[tuple[str, str], ...] = (
     ("remove LABEL", "the robot stops asking about that sketch (it stays on the map; statements still count)"),
     (
         "target is [not] [probably] north of|south of|east of|west of|inside|near LABEL",
-        "tell the robot where the target is",
+        "tell the robot where the target is (name the landmark nearest it)",
     ),
     ("target is [not] on the road / target is off the road", "tell the robot how the target moves"),
     (
