@@ -145,9 +145,9 @@ def statement_likelihoods(
 def reference_likelihoods(
     states: np.ndarray, centres: np.ndarray, named: int, scale_m: float, any_share: float
 ) -> np.ndarray:
-    """P(a statement names sketch ``named`` | particle): with probability ``any_share`` any of the
-    K sketches alike, else sketch k with weight ``exp(-d_k / scale_m)``, ``d_k`` the particle's
-    target's distance from the centre of sketch k (``centres``, ``(K, 2)``)."""
+    """P(a statement names landmark ``named`` | particle): with probability ``any_share`` any of
+    the K landmarks alike, else landmark k with weight ``exp(-d_k / scale_m)``, ``d_k`` the
+    particle's target's distance from the centre of landmark k (``centres``, ``(K, 2)``)."""
     dx = states[:, TARGET_X, None] - centres[None, :, 0]
     dy = states[:, TARGET_Y, None] - centres[None, :, 1]
     d = np.hypot(dx, dy)

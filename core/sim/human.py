@@ -198,9 +198,8 @@ class SimulatedHuman:
         c = self.config
         correct = bool(self.rng.random() < c.accuracy)
         hedged = bool(self.rng.random() < c.hedge_probability)
-        if not codebook.sketches or self.rng.random() < c.mode_statement_probability:
-            return Statement("road", None, negated=(on_road != correct), hedged=hedged)
         nearest = codebook.nearest(*target)
-        assert nearest is not None  # there are sketches (above)
+        if nearest is None or self.rng.random() < c.mode_statement_probability:
+            return Statement("road", None, negated=(on_road != correct), hedged=hedged)
         relation = RELATION_NAMES[int(np.argmax(label_truths(nearest.label)))]
         return Statement(relation, nearest.label, negated=not correct, hedged=hedged)
