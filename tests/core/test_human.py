@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from harps.core.domain.codebook import Codebook, make_sketch
+from harps.core.domain.codebook import Codebook, make_sketch, reference_outline
 from harps.core.domain.geometry import centroid, convex_hull, signed_area
 from harps.core.domain.scenario import load_scenario
 from harps.core.domain.sensors import NO, NULL, YES
@@ -78,6 +78,16 @@ def test_a_statement_is_about_the_nearest_sketch_and_its_most_true_relation(scen
         t += 1.0
         said = human.statement(t, cb, (930.0, 600.0), False, lambda label: truths[label])
     assert (said.relation, said.label, said.negated, said.hedged) == ("south", "Pond", False, False)
+
+
+def test_without_a_landmark_the_operator_speaks_of_the_targets_mode(scenario) -> None:
+    """A camera's view in the codebook is a reference, not a landmark to describe the target by."""
+    outline = reference_outline("cam 1", scenario.area, scenario.cameras)
+    assert outline is not None
+    cb = Codebook().add(make_sketch("cam 1", outline[0], scenario.sketch, scenario.area))
+    human = SimulatedHuman(scenario, SimulatedHumanConfig(statement_interval_s=1.0), np.random.default_rng(5))
+    said = [human.statement(float(t), cb, (700.0, 600.0), True, lambda label: [1.0] * 6) for t in range(1, 200)]
+    assert {s.relation for s in said if s is not None} == {"road"}
 
 
 def test_sketches_surround_the_true_landmark_with_poisson_plus_3_points(scenario) -> None:
