@@ -69,6 +69,8 @@ def session_metadata(spec: TrialSpec, scenario: Scenario) -> dict[str, Any]:
             **spec.session.to_dict(),
             "assumed_accuracy": scenario.human.assumed_accuracy,
             "assumed_availability": scenario.human.assumed_availability,
+            "reference_scale_m": scenario.human.reference_scale_m,
+            "reference_any": scenario.human.reference_any,
             "flight_time_s": scenario.drone.flight_time_s,
         },
         "versions": software_versions(),

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import re
 import shutil
@@ -237,3 +238,16 @@ def test_chunks_stay_within_the_limit_and_a_cut_file_reads_up_to_the_cut(tmp_pat
     assert summary is not None and summary.statistics is not None
     assert summary.statistics.chunk_count > 10
     assert all(ci.chunk_length <= MAX_CHUNK_BYTES for ci in summary.chunk_indexes)
+
+
+def test_a_logs_metadata_says_how_the_robot_reads_the_operator() -> None:
+    """The assumed accuracy and availability and the reading of a statement's landmark are the
+    scenario's, not the session's: the metadata carries them, so two logs read differently say so."""
+    from harps.core.domain.scenario import load_scenario
+    from harps.core.mission.session import SessionConfig
+    from harps.core.mission.trial import TrialSpec, session_metadata
+
+    scenario = load_scenario("default")
+    off = dataclasses.replace(scenario, human=dataclasses.replace(scenario.human, reference_any=1.0))
+    config = session_metadata(TrialSpec(seed=1, session=SessionConfig()), off)["config"]
+    assert (config["assumed_accuracy"], config["reference_scale_m"], config["reference_any"]) == (0.9, 50.0, 1.0)
