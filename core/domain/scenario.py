@@ -165,12 +165,13 @@ class HumanConfig:
     hedge_factor: float = 0.5
     """A hedged statement ("probably") keeps this fraction of the assumed accuracy above chance."""
     reference_scale_m: float = 50.0
-    """How the robot reads which sketch a statement names: as chosen among the sketches with weight
-    ``exp(-d / reference_scale_m)``, ``d`` the target's distance from the sketch's centre, so an
-    operator is taken to talk about the landmark nearest the target (see ``reference_any``)."""
+    """How the robot reads which landmark a statement names: as chosen among the sketched landmarks
+    (not camera views or map points) with weight ``exp(-d / reference_scale_m)``, ``d`` the
+    target's distance from the landmark's centre, so an operator is taken to talk about the
+    landmark nearest the target (see ``reference_any``). Denials are read by their relation alone."""
     reference_any: float = 0.2
-    """The share of statements the robot assumes name a sketch whatever its distance from the
-    target; 1 reads nothing from which sketch a statement names (the paper's model)."""
+    """The share of statements the robot assumes name a landmark whatever its distance from the
+    target; 1 reads nothing from which landmark a statement names (the paper's model)."""
 
 
 @dataclass(frozen=True)

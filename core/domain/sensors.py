@@ -137,10 +137,10 @@ class HumanSensor:
     hedge_factor: float = 0.5
     """A hedged statement keeps this fraction of the accuracy above chance (0.5)."""
     reference_scale_m: float = 50.0
-    """The distance scale over which a statement's sketch is taken to be the one nearest the
+    """The distance scale over which a statement's landmark is taken to be the one nearest the
     target (:attr:`HumanConfig.reference_scale_m`)."""
     reference_any: float = 0.2
-    """The share of statements taken to name any sketch (:attr:`HumanConfig.reference_any`)."""
+    """The share of statements taken to name any landmark (:attr:`HumanConfig.reference_any`)."""
 
     def __post_init__(self) -> None:
         for name in ("accuracy", "availability", "hedge_factor", "reference_any"):

@@ -151,7 +151,7 @@ def reference_likelihoods(
     dx = states[:, TARGET_X, None] - centres[None, :, 0]
     dy = states[:, TARGET_Y, None] - centres[None, :, 1]
     d = np.hypot(dx, dy)
-    logits = -(d - d.min(axis=1, keepdims=True)) / scale_m  # the nearest sketch at 0: no underflow
+    logits = -(d - d.min(axis=1, keepdims=True)) / scale_m  # the nearest landmark at 0: no underflow
     chosen = np.exp(logits[:, named]) / np.exp(logits).sum(axis=1)
     return any_share / len(centres) + (1.0 - any_share) * chosen
 
