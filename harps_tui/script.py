@@ -351,6 +351,6 @@ def run_script(args: argparse.Namespace, usage_error: type[Exception]) -> tuple[
         raise failure[0]
     summary = {**app.live.session.summary(), "file": str(path), "survey": app.live.survey_done}
     if request.signum is not None:
-        Console(stderr=True).print(request.report("harps script"))
+        Console(stderr=True).print(request.report("harps script", summary["reason"]))
         return summary, request.exit_code()
     return summary, 0

@@ -113,6 +113,6 @@ def run_sim(args: argparse.Namespace, usage_error: type[Exception]) -> tuple[dic
     for timing in ("wall_s", "planning_s"):  # the same summary for the same trial: no wall-clock figures in it
         summary.pop(timing)
     if request.signum is not None:
-        err.print(request.report("harps sim"))
+        err.print(request.report("harps sim", summary["reason"]))
         return summary, request.exit_code()
     return summary, 0

@@ -33,10 +33,14 @@ class StopRequest:
             raise ValueError("no stop signal was received")
         return 128 + self.signum
 
-    def report(self, command: str) -> str:
-        """The line a command prints once it has stopped and finished its log."""
+    def report(self, command: str, reason: str | None) -> str:
+        """The line a command prints once it has finished its log, the trial having ended for
+        ``reason`` (the summary's: "stopped" when the signal stopped it; a signal can also arrive
+        after a capture or a timeout, while the command finishes)."""
         name = signal.Signals(self.signum).name if self.signum is not None else "no signal"
-        return f"{command}: {name} received: trial stopped, log finished"
+        if reason == "stopped":
+            return f"{command}: {name} received: trial stopped, log finished"
+        return f"{command}: {name} received after the trial ended ({reason}): log finished"
 
 
 @contextlib.contextmanager

@@ -12,7 +12,7 @@ from pathlib import Path
 from mcap.reader import make_reader
 
 UNDER_WAY_BYTES = 20_000
-"""Log size at which the trial is well under way (a few hundred simulated seconds in)."""
+"""Log size at which the trial is under way (past its first simulated seconds, short of its end)."""
 
 
 def stop_mid_trial(args: list[str], out: Path, signum: int) -> subprocess.CompletedProcess[str]:
