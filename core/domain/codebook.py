@@ -19,7 +19,7 @@ from numba import njit
 
 from harps.core import CACHE_KERNELS
 from harps.core.domain.dynamics import MODE, ROAD, TARGET_X, TARGET_Y
-from harps.core.domain.geometry import centroid, convex_hull, reduce_hull, signed_area
+from harps.core.domain.geometry import convex_hull, distances_to_polygon, reduce_hull, signed_area
 from harps.core.domain.scenario import Area, Camera, SketchConfig
 from harps.core.domain.softmax import (
     FIRST_COMPASS,
@@ -394,18 +394,23 @@ class Codebook:
             i for i, s in enumerate(self.sketches) if not (CAMERA_LABEL.match(s.label) or POINT_LABEL.match(s.label))
         ]
 
-    def landmark_centres(self) -> np.ndarray:
-        """The area centroid of each landmark (:meth:`landmarks` order), ``(K, 2)``: where the
-        distance that says which landmark is nearest the target is measured from."""
-        centres = [centroid(self.sketches[i].vertices) for i in self.landmarks()]
-        return np.array(centres, dtype=np.float64).reshape(-1, 2)
+    def landmark_distances(self, points: np.ndarray) -> np.ndarray:
+        """Distance from every row of ``points`` (``(N, 2)``) to each landmark's outline
+        (:meth:`landmarks` order; 0 inside it), ``(N, K)``: how a person judges which landmark is
+        nearest, so that a point by the end of a long river is near the river, not the field
+        beside the river's middle."""
+        polygons = [self.sketches[i].vertices for i in self.landmarks()]
+        out = np.empty((len(points), len(polygons)))
+        for k, polygon in enumerate(polygons):
+            out[:, k] = distances_to_polygon(points, polygon)
+        return out
 
     def nearest(self, x: float, y: float) -> Sketch | None:
-        """The landmark whose centre is nearest (x, y), or None without landmarks."""
+        """The landmark nearest (x, y) by :meth:`landmark_distances`, or None without landmarks."""
         landmarks = self.landmarks()
         if not landmarks:
             return None
-        d = np.hypot(*(self.landmark_centres() - np.array([x, y])).T)
+        d = self.landmark_distances(np.array([[x, y]], dtype=np.float64))[0]
         return self.sketches[landmarks[int(np.argmin(d))]]
 
     def sketch_index(self, question: int) -> int | None:

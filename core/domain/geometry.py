@@ -145,13 +145,22 @@ def point_in_polygon(x: float, y: float, vertices: np.ndarray, n: int) -> bool:
 
 def distance_to_polygon(x: float, y: float, polygon: np.ndarray) -> float:
     """Distance from (x, y) to the polygon's area: 0 inside, else to the nearest edge."""
-    if point_in_polygon(float(x), float(y), polygon, len(polygon)):
-        return 0.0
-    a = polygon
-    b = np.roll(polygon, -1, axis=0)
-    edge = b - a
-    t = np.clip(((x - a[:, 0]) * edge[:, 0] + (y - a[:, 1]) * edge[:, 1]) / np.einsum("ij,ij->i", edge, edge), 0.0, 1.0)
-    return float(np.min(np.hypot(a[:, 0] + t * edge[:, 0] - x, a[:, 1] + t * edge[:, 1] - y)))
+    return float(distances_to_polygon(np.array([[x, y]], dtype=np.float64), polygon)[0])
+
+
+def distances_to_polygon(points: np.ndarray, polygon: np.ndarray) -> np.ndarray:
+    """Distance from every row of ``points`` (``(N, 2)``) to the polygon's area: 0 inside, else to
+    the nearest edge."""
+    points = np.ascontiguousarray(points, dtype=np.float64)
+    a = np.asarray(polygon, dtype=np.float64)
+    edge = np.roll(a, -1, axis=0) - a
+    px = points[:, 0, None] - a[None, :, 0]
+    py = points[:, 1, None] - a[None, :, 1]
+    length2 = np.maximum(np.einsum("ij,ij->i", edge, edge), np.finfo(np.float64).tiny)  # a repeated vertex: t = 0
+    t = np.clip((px * edge[:, 0] + py * edge[:, 1]) / length2, 0.0, 1.0)
+    d = np.hypot(px - t * edge[:, 0], py - t * edge[:, 1]).min(axis=1)
+    d[points_in_polygon(points, np.ascontiguousarray(a))] = 0.0
+    return d
 
 
 @njit(cache=CACHE_KERNELS, nogil=True)

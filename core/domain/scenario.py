@@ -167,11 +167,13 @@ class HumanConfig:
     reference_scale_m: float = 50.0
     """How the robot reads which landmark a statement names: as chosen among the sketched landmarks
     (not camera views or map points) with weight ``exp(-d / reference_scale_m)``, ``d`` the
-    target's distance from the landmark's centre, so an operator is taken to talk about the
-    landmark nearest the target (see ``reference_any``). Denials are read by their relation alone."""
+    target's distance from the landmark's outline (0 inside it), so an operator is taken to talk
+    about the landmark nearest the target (see ``reference_any``). Denials are read by their
+    relation alone."""
     reference_any: float = 0.2
     """The share of statements the robot assumes name a landmark whatever its distance from the
-    target; 1 reads nothing from which landmark a statement names (the paper's model)."""
+    target, at least 0.01 so that no statement rules a particle out by the landmark it names; 1
+    reads nothing from which landmark a statement names (the paper's model)."""
 
 
 @dataclass(frozen=True)
@@ -423,8 +425,10 @@ def validate(s: Scenario) -> None:
     _check(0 < se.capture_m < se.detect_m, src, "sensor.capture_m", "expected 0 < capture_m < detect_m")
     _check_range(se.accuracy, 1.0 / 3.0, 1.0, src, "sensor.accuracy", "a reading accuracy")
     _check(0 < s.reward.discount_per_s <= 1, src, "reward.discount_per_s", "expected a discount in (0, 1]")
-    for key in ("accuracy", "availability", "hedge_factor", "reference_any"):
+    for key in ("accuracy", "availability", "hedge_factor"):
         _check_range(getattr(h, key), 0.0, 1.0, src, f"human.{key}", "a probability")
+    # 0 would let one statement naming a far landmark rule out every particle nearer another one
+    _check_range(h.reference_any, ASSUMED_LOW, 1.0, src, "human.reference_any", "a probability")
     _check(
         h.reference_scale_m >= 1.0,
         src,

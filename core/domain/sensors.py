@@ -19,7 +19,7 @@ import numpy as np
 from numba import njit
 
 from harps.core import CACHE_KERNELS
-from harps.core.domain.scenario import HumanConfig
+from harps.core.domain.scenario import ASSUMED_LOW, HumanConfig
 from harps.core.errors import SettingError
 
 ZONE_NONE, ZONE_DETECTED, ZONE_CAPTURED = 0, 1, 2
@@ -140,13 +140,16 @@ class HumanSensor:
     """The distance scale over which a statement's landmark is taken to be the one nearest the
     target (:attr:`HumanConfig.reference_scale_m`)."""
     reference_any: float = 0.2
-    """The share of statements taken to name any landmark (:attr:`HumanConfig.reference_any`)."""
+    """The share of statements taken to name any landmark, at least 0.01
+    (:attr:`HumanConfig.reference_any`)."""
 
     def __post_init__(self) -> None:
-        for name in ("accuracy", "availability", "hedge_factor", "reference_any"):
+        for name in ("accuracy", "availability", "hedge_factor"):
             value = getattr(self, name)
             if not 0.0 <= value <= 1.0:
                 raise SettingError(f"human {name} must lie in [0, 1], got {value}")
+        if not ASSUMED_LOW <= self.reference_any <= 1.0:
+            raise SettingError(f"human reference_any must lie in [{ASSUMED_LOW:g}, 1], got {self.reference_any}")
         if not (np.isfinite(self.reference_scale_m) and self.reference_scale_m >= 1.0):
             raise SettingError(f"human reference_scale_m must be at least 1 m, got {self.reference_scale_m}")
 

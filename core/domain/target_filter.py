@@ -142,18 +142,15 @@ def statement_likelihoods(
         lik[i] = agree if holds else 1.0 - agree
 
 
-def reference_likelihoods(
-    states: np.ndarray, centres: np.ndarray, named: int, scale_m: float, any_share: float
-) -> np.ndarray:
+def reference_likelihoods(distances: np.ndarray, named: int, scale_m: float, any_share: float) -> np.ndarray:
     """P(a statement names landmark ``named`` | particle): with probability ``any_share`` any of
     the K landmarks alike, else landmark k with weight ``exp(-d_k / scale_m)``, ``d_k`` the
-    particle's target's distance from the centre of landmark k (``centres``, ``(K, 2)``)."""
-    dx = states[:, TARGET_X, None] - centres[None, :, 0]
-    dy = states[:, TARGET_Y, None] - centres[None, :, 1]
-    d = np.hypot(dx, dy)
+    particle's target's distance from landmark k (``distances``, ``(N, K)``, as
+    :meth:`Codebook.landmark_distances` gives them)."""
+    d = distances
     logits = -(d - d.min(axis=1, keepdims=True)) / scale_m  # the nearest landmark at 0: no underflow
     chosen = np.exp(logits[:, named]) / np.exp(logits).sum(axis=1)
-    return any_share / len(centres) + (1.0 - any_share) * chosen
+    return any_share / d.shape[1] + (1.0 - any_share) * chosen
 
 
 class TargetFilter:
@@ -312,7 +309,6 @@ class TargetFilter:
         sketch = model.codebook.sketch_index(int(question))
         landmarks = model.codebook.landmarks()
         named = landmarks.index(sketch) if sketch in landmarks else None
-        centres = model.codebook.landmark_centres()
         by_reference = holds and named is not None and len(landmarks) >= 2 and human.reference_any < 1.0
 
         def score(states: np.ndarray) -> np.ndarray:
@@ -320,7 +316,8 @@ class TargetFilter:
             statement_likelihoods(sem, states, int(question), bool(holds), float(accuracy), out)
             if by_reference:
                 assert named is not None
-                out *= reference_likelihoods(states, centres, named, human.reference_scale_m, human.reference_any)
+                distances = model.codebook.landmark_distances(states[:, [TARGET_X, TARGET_Y]])
+                out *= reference_likelihoods(distances, named, human.reference_scale_m, human.reference_any)
             return out
 
         return self._posterior(model, belief, belief.states, score(belief.states), rng, score)

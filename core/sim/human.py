@@ -190,7 +190,8 @@ class SimulatedHuman:
         """The statement due by time ``t``, if one is.
 
         ``label_truths(label)`` gives a sketch's six relation models at the true target
-        (``RELATIONS`` order); the statement is about the sketch nearest the target.
+        (``RELATIONS`` order); the statement is about the landmark nearest the target
+        (:meth:`Codebook.nearest`), or about the target's mode when the codebook holds no landmark.
         """
         if t < self.next_statement_t:
             return None

@@ -9,7 +9,14 @@ import pytest
 
 from harps.core.domain.codebook import Codebook, make_sketch, relation_truth, relation_truths
 from harps.core.domain.dynamics import MODE, ROAD, STATE_DIM, TARGET_X, TARGET_Y
-from harps.core.domain.geometry import convex_hull, minimum_width, reduce_hull, signed_area
+from harps.core.domain.geometry import (
+    convex_hull,
+    distance_to_polygon,
+    distances_to_polygon,
+    minimum_width,
+    reduce_hull,
+    signed_area,
+)
 from harps.core.domain.scenario import Area, SketchConfig
 from harps.core.domain.softmax import EAST, INSIDE, NEAR, NORTH, RELATIONS, SOUTH, WEST
 from harps.core.errors import SketchError
@@ -164,6 +171,16 @@ def test_a_thin_sketch_is_as_sharp_across_as_a_square() -> None:
 )
 def test_minimum_width_of_convex_polygons(polygon: list, width: float) -> None:
     assert minimum_width(np.array(polygon, dtype=float)) == pytest.approx(width)
+
+
+def test_distances_to_a_polygon_are_zero_inside_and_to_the_nearest_edge_outside() -> None:
+    """Non-convex too (an L), and a polygon with a repeated vertex gives distances, not NaN."""
+    ell = np.array([[0.0, 0.0], [100.0, 0.0], [100.0, 40.0], [40.0, 40.0], [40.0, 100.0], [0.0, 100.0]])
+    points = np.array([[20.0, 20.0], [70.0, 70.0], [130.0, 0.0], [-30.0, -40.0], [20.0, 150.0]])
+    np.testing.assert_allclose(distances_to_polygon(points, ell), [0.0, 30.0, 30.0, 50.0, 50.0])
+    repeated = np.array([[0.0, 0.0], [10.0, 0.0], [10.0, 0.0], [10.0, 10.0], [0.0, 10.0]])
+    np.testing.assert_allclose(distances_to_polygon(np.array([[13.0, 4.0], [5.0, 5.0]]), repeated), [3.0, 0.0])
+    assert distance_to_polygon(130.0, 0.0, ell) == pytest.approx(30.0)
 
 
 def test_the_closing_vertex_is_never_repeated() -> None:

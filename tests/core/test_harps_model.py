@@ -10,7 +10,7 @@ import pytest
 
 from harps.core.domain.codebook import Codebook, Question, make_sketch
 from harps.core.domain.dynamics import DRONE_NODE, MODE, TARGET_X, TARGET_Y, TIME
-from harps.core.domain.geometry import points_in_polygon
+from harps.core.domain.geometry import centroid, points_in_polygon
 from harps.core.domain.model import (
     HarpsModel,
     observation,
@@ -203,17 +203,34 @@ def test_the_reference_likelihood_is_a_choice_among_the_sketches() -> None:
     """Over the K sketches the named one's probabilities sum to 1 at every particle; the nearest
     sketch is the likeliest named; ``any_share`` 1 makes every sketch alike (nothing is read from
     the choice), and far from every sketch the choice is decided by the distance differences."""
-    centres = np.array([[100.0, 100.0], [400.0, 100.0], [100.0, 700.0]])
-    states = np.zeros((5, 15))
-    states[:, TARGET_X] = [100.0, 390.0, 120.0, 5000.0, 250.0]
-    states[:, TARGET_Y] = [100.0, 120.0, 650.0, 5000.0, 100.0]
-    each = np.stack([reference_likelihoods(states, centres, k, 50.0, 0.2) for k in range(3)], axis=1)
+    distances = np.array([[0.0, 300.0, 600.0], [290.0, 10.0, 700.0], [550.0, 700.0, 5.0], [7000.0, 6900.0, 6800.0]])
+    distances = np.vstack([distances, [150.0, 150.0, 600.0]])
+    each = np.stack([reference_likelihoods(distances, k, 50.0, 0.2) for k in range(3)], axis=1)
     np.testing.assert_allclose(each.sum(axis=1), 1.0)
     assert list(np.argmax(each[:3], axis=1)) == [0, 1, 2]
     assert each[0, 0] == pytest.approx(0.2 / 3 + 0.8 / (1 + np.exp(-6.0) + np.exp(-12.0)))
     np.testing.assert_allclose(each[4, :2], 0.2 / 3 + 0.8 * 0.5, rtol=1e-3)  # halfway between two
     assert np.all(np.isfinite(each[3])) and each[3].sum() == pytest.approx(1.0)  # 7 km away: no underflow
-    np.testing.assert_allclose(reference_likelihoods(states, centres, 1, 50.0, 1.0), 1.0 / 3)
+    np.testing.assert_allclose(reference_likelihoods(distances, 1, 50.0, 1.0), 1.0 / 3)
+
+
+def test_the_nearest_landmark_is_judged_by_its_outline_not_its_centre() -> None:
+    """A point by the end of a long, thin landmark is nearest that landmark, though the centre of a
+    compact one beside it is nearer; a point inside a landmark is at distance 0 from it."""
+    river = np.array([[500.0, 0.0], [524.0, 0.0], [524.0, 1000.0], [500.0, 1000.0]])
+    field = np.array([[560.0, 0.0], [760.0, 0.0], [760.0, 200.0], [560.0, 200.0]])
+    cb = Codebook()
+    for label, outline in (("River", river), ("Field", field)):
+        cb = cb.add(make_sketch(label, outline, SC.sketch, SC.area))
+    distances = cb.landmark_distances(np.array([[530.0, 60.0], [512.0, 500.0], [700.0, 100.0]]))
+    np.testing.assert_allclose(distances[0], [6.0, 30.0], atol=1e-6)
+    assert distances[1, 0] == 0.0 and distances[2, 1] == 0.0
+    near_end = cb.nearest(530.0, 60.0)  # the Field's centre (660, 100) is 136 m away, the River's (512, 500) 440 m
+    assert near_end is not None and near_end.label == "River"
+    states = np.zeros((2, 15))
+    states[:, TARGET_X], states[:, TARGET_Y] = [530.0, 530.0], [60.0, 500.0]
+    named = reference_likelihoods(cb.landmark_distances(states[:, [TARGET_X, TARGET_Y]]), 0, 50.0, 0.2)
+    assert named[0] > 0.55 and named[1] > 0.85  # "east of the River" by its end too (by centres: 0.10)
 
 
 def test_a_statement_reads_which_sketch_it_names_and_a_denial_does_not(codebook: Codebook) -> None:
@@ -225,7 +242,7 @@ def test_a_statement_reads_which_sketch_it_names_and_a_denial_does_not(codebook:
     prior = ParticleBelief.from_model(HarpsModel(SC, codebook), 4000, rng)
     off = dataclasses.replace(SC, human=dataclasses.replace(SC.human, reference_any=1.0))
     question = codebook.question_id(Question("north", "Lake"))
-    lake = codebook.landmark_centres()[codebook.labels.index("Lake")]
+    lake = centroid(codebook.sketches[codebook.labels.index("Lake")].vertices)
 
     def fused(scenario: object, holds: bool) -> ParticleBelief:
         model = HarpsModel(scenario, codebook)  # type: ignore[arg-type]
@@ -254,7 +271,7 @@ def test_camera_views_and_points_are_references_not_landmarks(codebook: Codebook
         assert outline is not None
         cb = cb.add(make_sketch(label, outline[0], SC.sketch, SC.area))
     assert [cb.labels[i] for i in cb.landmarks()] == ["Pond", "Town", "Lake"]
-    assert cb.landmark_centres().shape == (3, 2)
+    assert cb.landmark_distances(np.zeros((4, 2))).shape == (4, 3)
     assert cb.nearest(300.0, 300.0) is not None and cb.nearest(300.0, 300.0).label == "Lake"  # type: ignore[union-attr]
     assert Codebook().nearest(1.0, 1.0) is None
     rng = np.random.default_rng(2)
@@ -272,7 +289,8 @@ def test_camera_views_and_points_are_references_not_landmarks(codebook: Codebook
 @pytest.mark.parametrize(
     ("changes", "message"),
     [
-        ({"reference_any": 1.5}, "reference_any must lie in [0, 1]"),
+        ({"reference_any": 1.5}, "reference_any must lie in [0.01, 1]"),
+        ({"reference_any": 0.0}, "reference_any must lie in [0.01, 1]"),
         ({"reference_scale_m": 0.5}, "reference_scale_m must be at least 1 m"),
         ({"reference_scale_m": float("nan")}, "reference_scale_m must be at least 1 m"),
     ],

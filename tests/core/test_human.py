@@ -80,6 +80,23 @@ def test_a_statement_is_about_the_nearest_sketch_and_its_most_true_relation(scen
     assert (said.relation, said.label, said.negated, said.hedged) == ("south", "Pond", False, False)
 
 
+def test_the_operator_names_the_landmark_whose_outline_is_nearest(scenario) -> None:
+    """By the end of a long river the operator speaks of the river, though a field's centre is nearer
+    (136 m against the river's 440 m)."""
+    river = np.array([[500.0, 0.0], [524.0, 0.0], [524.0, 1000.0], [500.0, 1000.0]])
+    field = np.array([[560.0, 0.0], [760.0, 0.0], [760.0, 200.0], [560.0, 200.0]])
+    cb = Codebook().add(make_sketch("River", river, scenario.sketch, scenario.area))
+    cb = cb.add(make_sketch("Field", field, scenario.sketch, scenario.area))
+    config = SimulatedHumanConfig(accuracy=1.0, statement_interval_s=1.0, mode_statement_probability=0.0)
+    human = SimulatedHuman(scenario, config, np.random.default_rng(3))
+    said = None
+    t = 0.0
+    while said is None:
+        t += 1.0
+        said = human.statement(t, cb, (530.0, 60.0), False, lambda label: [0.0, 1.0, 0.0, 0.0, 0.0, 0.0])
+    assert (said.relation, said.label) == ("near", "River")
+
+
 def test_without_a_landmark_the_operator_speaks_of_the_targets_mode(scenario) -> None:
     """A camera's view in the codebook is a reference, not a landmark to describe the target by."""
     outline = reference_outline("cam 1", scenario.area, scenario.cameras)

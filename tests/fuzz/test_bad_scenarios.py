@@ -51,6 +51,8 @@ BROKEN: list[tuple[str, str | bytes, str, str]] = [
      "human.reference_scale_m", "finite number"),
     ("reference share above 1", _edit("reference_any = 0.2", "reference_any = 1.5"), "human.reference_any",
      "a probability"),
+    ("no share naming any landmark", _edit("reference_any = 0.2", "reference_any = 0.0"), "human.reference_any",
+     "between 0.01 and 1"),
     ("not UTF-8", b'name = "\xff\xfe"\n', "", "not UTF-8"),
     ("binary", bytes(range(256)) * 4, "", "not UTF-8"),
     ("not TOML", "name = = 3\n", "", "not valid TOML"),
