@@ -151,16 +151,36 @@ def distance_to_polygon(x: float, y: float, polygon: np.ndarray) -> float:
 def distances_to_polygon(points: np.ndarray, polygon: np.ndarray) -> np.ndarray:
     """Distance from every row of ``points`` (``(N, 2)``) to the polygon's area: 0 inside, else to
     the nearest edge."""
-    points = np.ascontiguousarray(points, dtype=np.float64)
-    a = np.asarray(polygon, dtype=np.float64)
-    edge = np.roll(a, -1, axis=0) - a
-    px = points[:, 0, None] - a[None, :, 0]
-    py = points[:, 1, None] - a[None, :, 1]
-    length2 = np.maximum(np.einsum("ij,ij->i", edge, edge), np.finfo(np.float64).tiny)  # a repeated vertex: t = 0
-    t = np.clip((px * edge[:, 0] + py * edge[:, 1]) / length2, 0.0, 1.0)
-    d = np.hypot(px - t * edge[:, 0], py - t * edge[:, 1]).min(axis=1)
-    d[points_in_polygon(points, np.ascontiguousarray(a))] = 0.0
-    return d
+    out = np.empty(len(points))
+    _distances_to_polygon(
+        np.ascontiguousarray(points, dtype=np.float64), np.ascontiguousarray(polygon, dtype=np.float64), out
+    )
+    return out
+
+
+_TINY = float(np.finfo(np.float64).tiny)
+"""A floor for an edge's squared length: a repeated vertex's zero-length edge gives t = 0 (its vertex)."""
+
+
+@njit(cache=CACHE_KERNELS, nogil=True)
+def _distances_to_polygon(points: np.ndarray, vertices: np.ndarray, out: np.ndarray) -> None:
+    n = vertices.shape[0]
+    for k in range(points.shape[0]):
+        x = points[k, 0]
+        y = points[k, 1]
+        if point_in_polygon(x, y, vertices, n):
+            out[k] = 0.0
+            continue
+        best = np.inf
+        for i in range(n):
+            j = i + 1 if i + 1 < n else 0
+            ex = vertices[j, 0] - vertices[i, 0]
+            ey = vertices[j, 1] - vertices[i, 1]
+            px = x - vertices[i, 0]
+            py = y - vertices[i, 1]
+            t = min(max((px * ex + py * ey) / max(ex * ex + ey * ey, _TINY), 0.0), 1.0)
+            best = min(best, math.hypot(px - t * ex, py - t * ey))
+        out[k] = best
 
 
 @njit(cache=CACHE_KERNELS, nogil=True)
