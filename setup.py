@@ -1,6 +1,8 @@
-"""The one build step pyproject.toml cannot declare: a wheel records the git commit it was built
-from, in ``harps/core/_build_info.json``, for the metadata of every log and report (see
-``core/provenance.py``, which reads it, and finds the commit the same way here)."""
+"""What pyproject.toml cannot declare: the packages, found under the folders that map onto
+``harps`` (so a new subpackage can never be left out of the wheel), and the one build step: a
+wheel records the git commit it was built from, in ``harps/core/_build_info.json``, for the
+metadata of every log and report (see ``core/provenance.py``, which reads it, and finds the
+commit the same way here)."""
 
 from __future__ import annotations
 
@@ -13,6 +15,19 @@ from setuptools import setup
 from setuptools.command.build_py import build_py
 
 ROOT = Path(__file__).resolve().parent
+PACKAGE_DIRS = {"harps": "harps_tui", "harps.core": "core", "harps.analysis": "analysis"}
+"""Import name -> source folder: the same mapping as ``[tool.setuptools.package-dir]``."""
+
+
+def find_packages() -> list[str]:
+    """Every package under the mapped folders: each folder (``__pycache__`` aside) with an ``__init__.py``."""
+    found = set()
+    for name, folder in PACKAGE_DIRS.items():
+        for init in sorted((ROOT / folder).rglob("__init__.py")):
+            parts = init.parent.relative_to(ROOT / folder).parts
+            if "__pycache__" not in parts:
+                found.add(".".join((name, *parts)))
+    return sorted(found)
 
 
 def _provenance() -> ModuleType:
@@ -41,4 +56,4 @@ class BuildPyWithCommit(build_py):
         target.write_text(json.dumps({"commit": found[0], "tree": found[1]}) + "\n")
 
 
-setup(cmdclass={"build_py": BuildPyWithCommit})
+setup(packages=find_packages(), cmdclass={"build_py": BuildPyWithCommit})

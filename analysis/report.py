@@ -1,5 +1,5 @@
 """Session logs (files or folders) to a metrics table, ``trials.csv`` and per-trial plots, and the
-tables ``harps analyze`` prints (the command itself is ``harps.analyze``).
+tables ``harps analyze`` prints (the command itself is ``harps.cli.analyze_command``).
 
 Output goes where ``--out`` says and nowhere else: writing next to the inputs by default would
 litter the log folders a study or a console session fills (and fail on read-only copies), so
@@ -19,7 +19,7 @@ from rich.table import Table
 from rich.text import Text
 
 from harps.analysis.metrics import COLUMNS, outcome, summary, trial_metrics, typed_table
-from harps.analysis.modes import CONTROL, mode_table, wants_mode_table
+from harps.analysis.mode_table import CONTROL, mode_table, wants_mode_table
 from harps.analysis.session_log import SessionLogError, load_session
 from harps.core.errors import HarpsError
 from harps.core.printable import visible

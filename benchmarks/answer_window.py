@@ -12,12 +12,12 @@ from __future__ import annotations
 
 import time
 
-from harps.arguments import OneLineParser, non_negative_int, positive_float, positive_int
-from harps.core.domain.predictive import LIVE_PLANNER
+from harps.cli.arguments import OneLineParser, non_negative_int, positive_float, positive_int
 from harps.core.domain.scenario import load_scenario
 from harps.core.domain.sensors import NO, YES
 from harps.core.mission.events import AnswerGiven, QuestionAsked
 from harps.core.mission.session import Session, SessionConfig
+from harps.core.planning.decision_maker import LIVE_PLANNER
 
 
 def play(seed: int, delay_s: float) -> tuple[int, int, int]:

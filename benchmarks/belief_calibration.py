@@ -17,12 +17,12 @@ from typing import NamedTuple
 
 import numpy as np
 
-from harps.arguments import OneLineParser, positive_float, seed_range
+from harps.cli.arguments import OneLineParser, positive_float, seed_range
 from harps.core.domain.dynamics import TARGET_X, TARGET_Y
 from harps.core.domain.model import target_moments
-from harps.core.domain.predictive import target_spread
 from harps.core.domain.scenario import load_scenario
 from harps.core.mission.session import Session, SessionConfig
+from harps.core.planning.decision_maker import target_spread
 from harps.core.pomdp.belief import ParticleBelief
 
 NEAR_M = 100.0

@@ -23,7 +23,7 @@ from collections.abc import Callable
 from typing import Any
 
 from harps.analysis.statistics import mcnemar_exact
-from harps.arguments import (
+from harps.cli.arguments import (
     OneLineParser,
     output_file,
     particles,
@@ -33,10 +33,10 @@ from harps.arguments import (
     seed_text,
 )
 from harps.core.domain.model import ROLLOUT_POLICIES
-from harps.core.domain.predictive import TIE_BREAKS, CloseSearch, harps_search
 from harps.core.domain.scenario import Scenario, load_scenario
 from harps.core.errors import SettingError
 from harps.core.mission.session import Session, SessionConfig
+from harps.core.planning.decision_maker import TIE_BREAKS, CloseSearch, harps_search
 from harps.core.pomdp.pomcp import PlannerConfig
 
 

@@ -32,10 +32,10 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository root: the test helpers live in tests/
 
-from harps.arguments import OneLineParser, positive_float, positive_int, typed
-from harps.commands import MAX_SPEED
+from harps.cli.arguments import OneLineParser, positive_float, positive_int, typed
+from harps.core.mission.pacing import MAX_SPEED
 from harps.core.mission.session import SessionConfig
-from tests.pseudo_terminal import PseudoTerminal
+from tests.support.pseudo_terminal import PseudoTerminal
 
 
 def harps(logs: str, *extra: str) -> list[str]:
@@ -43,10 +43,10 @@ def harps(logs: str, *extra: str) -> list[str]:
 
 
 async def _map_build(frames: int) -> dict[str, Any]:
-    from harps.app import create_app
+    from harps.console.app import create_app
+    from harps.console.widgets import MapView
     from harps.core.mission.session import SessionConfig
     from harps.core.mission.trial import TrialSpec
-    from harps.widgets import MapView
 
     with tempfile.TemporaryDirectory() as tmp:
         spec = TrialSpec(seed=1, session=SessionConfig(human="operator"))

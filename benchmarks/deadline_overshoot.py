@@ -16,7 +16,7 @@ import time
 
 import numpy as np
 
-from harps.arguments import OneLineParser, positive_int
+from harps.cli.arguments import OneLineParser, positive_int
 from harps.core.pomdp.belief import ParticleBelief
 from harps.core.pomdp.pomcp import POMCP, PlannerConfig
 from harps.core.pomdp.problems.rocksample import RockSample

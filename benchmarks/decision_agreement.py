@@ -15,11 +15,11 @@ import time
 
 import numpy as np
 
-from harps.arguments import OneLineParser, non_negative_int, positive_int, simulations
-from harps.core.domain.predictive import TIE_BREAKS, CloseSearch, harps_search
+from harps.cli.arguments import OneLineParser, non_negative_int, positive_int, simulations
 from harps.core.domain.scenario import load_scenario
 from harps.core.errors import SettingError
 from harps.core.mission.session import Session, SessionConfig
+from harps.core.planning.decision_maker import TIE_BREAKS, CloseSearch, harps_search
 from harps.core.pomdp.pomcp import PlannerConfig
 
 

@@ -14,7 +14,7 @@ import time
 
 import numpy as np
 
-from harps.arguments import OneLineParser, particles, positive_int
+from harps.cli.arguments import OneLineParser, particles, positive_int
 from harps.core.domain.codebook import Question
 from harps.core.domain.sensors import NO, YES
 from harps.core.domain.target_filter import TargetFilter

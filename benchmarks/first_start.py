@@ -21,8 +21,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository root: the test helpers live in tests/
 
-from harps.arguments import OneLineParser, positive_int
-from tests.pseudo_terminal import PseudoTerminal
+from harps.cli.arguments import OneLineParser, positive_int
+from tests.support.pseudo_terminal import PseudoTerminal
 
 ANSI = re.compile(rb"\x1b\[[0-9;?]*[ -/]*[@-~]|\x1b[@-Z\\-_]")
 

@@ -16,12 +16,12 @@ import threading
 
 import numpy as np
 
-from harps.arguments import OneLineParser, positive_int, simulations
+from harps.cli.arguments import OneLineParser, positive_int, simulations
 from harps.core.domain.model import HarpsModel
-from harps.core.domain.predictive import Allowance, DecisionMaker, Forecast, Plan, harps_search
 from harps.core.domain.scenario import load_scenario
 from harps.core.mission.events import Decision
 from harps.core.mission.session import Session, SessionConfig
+from harps.core.planning.decision_maker import Allowance, DecisionMaker, Forecast, Plan, harps_search
 from harps.core.pomdp.belief import ParticleBelief
 
 

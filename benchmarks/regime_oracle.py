@@ -26,15 +26,15 @@ from typing import Any, Literal
 import numpy as np
 
 from benchmarks.capture_runs import outcomes, run_trials, write_results
-from harps.arguments import OneLineParser, output_file, positive_float, positive_int, seed_range, seed_text
+from harps.cli.arguments import OneLineParser, output_file, positive_float, positive_int, seed_range, seed_text
 from harps.core.domain.dynamics import ZONES_CAPTURED, ZONES_NONE
 from harps.core.domain.model import HarpsModel
-from harps.core.domain.predictive import Plan, target_spread
 from harps.core.domain.scenario import load_scenario
 from harps.core.errors import SettingError
 from harps.core.mission.decisions import Decisions
 from harps.core.mission.policies import ClairvoyantPolicy
 from harps.core.mission.session import Session, SessionConfig
+from harps.core.planning.decision_maker import Plan, target_spread
 from harps.core.pomdp.belief import ParticleBelief
 from harps.core.pomdp.pomcp import SearchInfo
 from harps.core.sim.world import World

@@ -18,7 +18,7 @@ import numpy as np
 
 from benchmarks.capture_runs import discordant, outcomes, results_file, scenario_of, session_config
 from harps.analysis.statistics import mcnemar_exact
-from harps.arguments import OneLineParser
+from harps.cli.arguments import OneLineParser
 from harps.core.domain.dynamics import TARGET_X
 from harps.core.domain.scenario import load_scenario
 from harps.core.mission.events import DroneState

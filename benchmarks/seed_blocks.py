@@ -15,8 +15,8 @@ from pathlib import Path
 
 import pandas as pd
 
-from harps.analysis.studies import seed_blocks
-from harps.arguments import OneLineParser, positive_int, significance
+from harps.analysis.study_report import seed_blocks
+from harps.cli.arguments import OneLineParser, positive_int, significance
 
 
 def block_table(blocks: pd.DataFrame, arm: str, control: str, alpha: float) -> str:

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from harps.arguments import OneLineParser, positive_int
+from harps.cli.arguments import OneLineParser, positive_int
 from harps.core.domain.scenario import load_scenario
 from harps.core.mission.events import (
     AnswerGiven,

@@ -15,7 +15,7 @@ from functools import cache
 import numpy as np
 
 from harps.analysis.statistics import mcnemar_exact
-from harps.arguments import OneLineParser, non_negative_int, positive_int, significance
+from harps.cli.arguments import OneLineParser, non_negative_int, positive_int, significance
 
 
 def subset_p_values(only_a: int, only_b: int, seeds: int, n: int, draws: int, rng: np.random.Generator) -> np.ndarray:

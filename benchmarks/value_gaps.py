@@ -35,10 +35,11 @@ from typing import Any
 
 import numpy as np
 
-from harps.arguments import MAX_SIMULATIONS, OneLineParser, non_negative_int, output_file, positive_int, typed
-from harps.core.domain.predictive import offer_questions
+from harps.cli.arguments import MAX_SIMULATIONS, OneLineParser, non_negative_int, output_file, positive_int, typed
 from harps.core.domain.scenario import load_scenario
 from harps.core.mission.session import Session, SessionConfig
+from harps.core.planning.decision_maker import offer_questions
+from harps.core.planning.tie_breaks import centroid_preference
 from harps.core.pomdp.pomcp import POMCP, preferred_among_ties
 
 
@@ -140,7 +141,7 @@ def value_gaps(
                 _, info = planner.plan(session.belief, rng, paired_returns=True)
                 assert info.paired_returns is not None
                 returns, legal = complete_rows(info.paired_returns)
-                by_action = model.centroid_preference(session.belief, session.world.drone_node)
+                by_action = centroid_preference(model, session.belief, session.world.drone_node)
                 by_group = np.array([by_action[model.action_groups == g].max() for g in range(len(legal))])
                 node = session.world.drone_node
                 densest = model.densest_move(session.belief, node, scenario.sensor.detect_m)

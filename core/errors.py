@@ -5,7 +5,7 @@ used, a sketch or statement it refuses, an operator action the mission does not 
 decision that cannot be made) is a :class:`HarpsError`, and its message says what was wrong
 and what to do instead. The front ends catch ``HarpsError`` and show the message; any other
 exception is a bug and is reported as one. The analysis and the console add their own
-subclasses (:mod:`harps.analysis.session_log`, :mod:`harps.commands`, ...).
+subclasses (:mod:`harps.analysis.session_log`, :mod:`harps.console.commands`, ...).
 """
 
 from __future__ import annotations

@@ -2,6 +2,6 @@
 
 import sys
 
-from harps.cli import main
+from harps.cli.main import main
 
 sys.exit(main())

@@ -1,4 +1,5 @@
-"""The import rules of the layers: each part of the core imports only the layers above it.
+"""The import rules of the layers: each part of the core and of the front end imports only the
+layers above it.
 
 Read from the sources (every import, module level or inside a function), so a forbidden import
 fails here before it can become a cycle or a leak of the truth into the robot's model.
@@ -16,12 +17,10 @@ ROOT = Path(__file__).resolve().parent.parent
 FOLDERS = {"core": "harps.core", "analysis": "harps.analysis", "harps_tui": "harps"}
 """Source folder -> the import name it installs as (pyproject.toml's package-dir)."""
 
-AGENT_MODEL = ("model", "target_filter", "questions", "predictive")
-"""The robot's own model and belief in harps.core.domain: the simulated truth must not read them."""
+AGENT_MODEL = ("harps.core.domain.model", "harps.core.domain.target_filter", "harps.core.planning")
+"""The robot's own model, belief and deciding: the simulated truth must not read them."""
 
-ROOT_EXPORTS = ("harps.core.CACHE_KERNELS",)
-"""What the core package itself exports to every layer: whether kernels are cached (decided in its
-``__init__`` before numba is first imported)."""
+CORE = ("harps.core",)
 
 LAYERS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
     # layer: (harps modules it may import, third-party packages it may import)
@@ -34,6 +33,10 @@ LAYERS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
         ("harps.core.errors", "harps.core.pomdp", "harps.core.domain"),
         ("numpy", "numba", "scipy", "shapely", "rich"),  # rich: only to validate a region's colour name
     ),
+    "harps.core.planning": (
+        ("harps.core.errors", "harps.core.pomdp", "harps.core.domain", "harps.core.planning"),
+        ("numpy", "numba"),
+    ),
     "harps.core.sim": (
         ("harps.core.errors", "harps.core.pomdp", "harps.core.domain", "harps.core.sim"),
         ("numpy", "numba"),
@@ -44,15 +47,35 @@ LAYERS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
             "harps.core.provenance",
             "harps.core.pomdp",
             "harps.core.domain",
+            "harps.core.planning",
             "harps.core.sim",
             "harps.core.mission",
         ),
         ("numpy", "numba", "mcap"),
     ),
-    "harps.core.studies": (("harps.core",), ("numpy", "numba", "distributed")),
+    "harps.core.studies": (CORE, ("numpy", "numba", "distributed")),
     "harps.analysis": (
-        ("harps.core", "harps.analysis"),
+        (*CORE, "harps.analysis"),
         ("numpy", "pandas", "scipy", "mcap", "zstandard", "matplotlib", "rich"),
+    ),
+    # The front end. The package's own modules only start the command line.
+    "harps": (("harps.cli.main",), ()),
+    # Canvases are text: no Textual, no app.
+    "harps.render": ((*CORE, "harps.render"), ("numpy", "rich", "shapely")),
+    "harps.console": (
+        (*CORE, "harps.analysis", "harps.render", "harps.console"),
+        ("textual", "rich", "numpy", "shapely"),
+    ),
+    # The replay viewer shares the console's widgets and screens (one look), never its app or session.
+    "harps.replay": (
+        (*CORE, "harps.analysis", "harps.render", "harps.replay", "harps.console.widgets", "harps.console.screens"),
+        ("textual", "rich", "numpy", "pandas"),  # pandas: the log's frames
+    ),
+    # The command line reaches the console and the replay viewer only through their app factories
+    # (and the scripted-trial driver, which runs the console the factory builds).
+    "harps.cli": (
+        (*CORE, "harps.analysis", "harps.cli", "harps.console.app", "harps.console.script", "harps.replay.app"),
+        ("rich", "numpy"),
     ),
 }
 
@@ -133,14 +156,14 @@ def violations(module: str, imports: list[str]) -> list[str]:
         if top != "harps":
             if top not in packages_allowed:
                 found.append(f"{module} ({layer}) imports the package {top}")
-        elif not _within(name, harps_allowed + ROOT_EXPORTS):
+        elif not _within(name, harps_allowed):
             found.append(f"{module} ({layer}) imports {name}")
-        elif layer == "harps.core.sim" and _within(name, tuple(f"harps.core.domain.{m}" for m in AGENT_MODEL)):
+        elif layer == "harps.core.sim" and _within(name, AGENT_MODEL):
             found.append(f"{module}: the simulated truth imports the robot's model ({name})")
     return found
 
 
-SOURCES = sorted(p for folder in ("core", "analysis") for p in (ROOT / folder).rglob("*.py"))
+SOURCES = sorted(p for folder in FOLDERS for p in (ROOT / folder).rglob("*.py"))
 
 
 @pytest.mark.parametrize("path", SOURCES, ids=lambda p: str(p.relative_to(ROOT)))
@@ -159,10 +182,21 @@ def test_the_rules_see_every_layer_and_no_source_is_left_out() -> None:
         "provenance.py",
         "pomdp",
         "domain",
+        "planning",
         "sim",
         "mission",
         "studies",
     }
+
+
+def test_the_front_end_is_only_rooms() -> None:
+    """``harps_tui/`` (the ``harps`` package) holds its entry points and subpackages, nothing else."""
+    top = ROOT / "harps_tui"
+    files = {p.name for p in top.iterdir() if p.is_file()}
+    assert files == {"__init__.py", "__main__.py", "py.typed"}
+    rooms = {p.name for p in top.iterdir() if p.is_dir() and p.name != "__pycache__"}
+    assert rooms == {"cli", "console", "render", "replay"}
+    assert all((top / room / "__init__.py").is_file() for room in rooms)
 
 
 @pytest.mark.parametrize(
@@ -175,8 +209,16 @@ def test_the_rules_see_every_layer_and_no_source_is_left_out() -> None:
         ("harps.core.sim.world", "harps.core.domain.target_filter"),
         ("harps.core.mission.session", "harps.core.studies.bench"),
         ("harps.core.mission.session", "textual"),  # the core never imports Textual
-        ("harps.analysis.metrics", "harps.app"),  # nor does the analysis import the console
+        ("harps.analysis.metrics", "harps.console.app"),  # nor does the analysis import the console
         ("harps.core.errors", "harps.core.pomdp"),
+        ("harps.core.domain.model", "harps.core.planning.decision_maker"),  # the world model does not decide
+        ("harps.core.planning.questions", "harps.core.sim.world"),  # deciding never reads the truth
+        ("harps.render.map", "harps.console.app"),  # canvases never import the app
+        ("harps.render.canvas", "textual"),
+        ("harps.cli.sim_command", "harps.console.controller"),  # the command line: the factory only
+        ("harps.cli.main", "harps.console.widgets"),
+        ("harps.replay.app", "harps.console.controller"),
+        ("harps.console.app", "harps.cli.main"),  # the console does not reach back into the command line
     ],
 )
 def test_a_forbidden_import_is_caught(module: str, name: str) -> None:
@@ -186,24 +228,25 @@ def test_a_forbidden_import_is_caught(module: str, name: str) -> None:
 def test_every_way_of_importing_is_seen() -> None:
     """By package, inside a function, relative, and by importlib: all are named in full."""
     text = (
-        "import importlib\nfrom harps.core.domain import model\nfrom ..domain import questions\n"
+        "import importlib\nfrom harps.core.domain import model\nfrom ..planning import questions\n"
         "from . import human\nfrom harps.core import errors\n"
         "def f():\n    import harps.core.domain.target_filter as t\n"
-        "    return importlib.import_module('harps.core.domain.predictive')\n"
+        "    return importlib.import_module('harps.core.planning.decision_maker')\n"
     )
     names = _imports_of(text, "harps.core.sim.probe", "harps.core.sim")
     for name in (
         "harps.core.domain.model",
-        "harps.core.domain.questions",
+        "harps.core.planning.questions",
         "harps.core.sim.human",
         "harps.core.errors",
         "harps.core.domain.target_filter",
-        "harps.core.domain.predictive",
+        "harps.core.planning.decision_maker",
     ):
         assert name in names, name
     assert "harps.core" not in names  # the package a module is taken from is not itself imported
     found = violations("harps.core.sim.probe", names)
-    assert len(found) == 4 and all("the robot's model" in f for f in found)
+    assert len(found) == 4  # the model and the filter read, the planning layer imported twice
+    assert sum("the robot's model" in f for f in found) == 2
 
 
 def test_allowed_imports_pass() -> None:

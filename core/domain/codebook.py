@@ -17,7 +17,6 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from harps.core import CACHE_KERNELS
 from harps.core.domain.dynamics import MODE, ROAD, TARGET_X, TARGET_Y
 from harps.core.domain.geometry import convex_hull, distances_to_polygon, reduce_hull, signed_area
 from harps.core.domain.scenario import Area, Camera, SketchConfig
@@ -34,6 +33,9 @@ from harps.core.domain.softmax import (
 )
 from harps.core.errors import GeometryError, SketchError
 from harps.core.pomdp.kernel import refcount_free
+from harps.core.pomdp.kernel_cache import cache_kernels
+
+CACHE_KERNELS = cache_kernels()
 
 ON_ROAD = len(RELATIONS)
 """Relation id of the mode question: is the target on a road?"""

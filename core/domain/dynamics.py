@@ -30,12 +30,14 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from harps.core import CACHE_KERNELS
 from harps.core.domain.geometry import point_in_polygon
 from harps.core.domain.roadmap import RoadMap
 from harps.core.domain.scenario import Area, TargetConfig
 from harps.core.errors import SettingError
 from harps.core.pomdp.kernel import refcount_free
+from harps.core.pomdp.kernel_cache import cache_kernels
+
+CACHE_KERNELS = cache_kernels()
 
 # State vector layout.
 TIME = 0  # simulated seconds since the trial started

@@ -13,8 +13,10 @@ import numpy as np
 from numba import njit
 from scipy.spatial import ConvexHull, QhullError
 
-from harps.core import CACHE_KERNELS
 from harps.core.errors import GeometryError
+from harps.core.pomdp.kernel_cache import cache_kernels
+
+CACHE_KERNELS = cache_kernels()
 
 
 def distinct_points(points: np.ndarray, tolerance: float = 1e-9) -> np.ndarray:

@@ -4,7 +4,7 @@ Actions are ``move_slot * (1 + K) + question_slot``: ``move_slot`` indexes the d
 destinations from its current node (neighbours, then neighbours of neighbours; see
 :func:`harps.core.domain.roadmap.drone_moves`), ``question_slot`` 0 asks nothing and 1..K ask one of the K
 questions offered for this decision (the top K by expected information gain; see
-:mod:`harps.core.domain.questions`). The action space therefore has a fixed size however many sketches
+:mod:`harps.core.planning.questions`). The action space therefore has a fixed size however many sketches
 exist, which is what keeps planning from collapsing as sketches multiply (the paper's H2).
 
 Observations are ``reading + 3 * answer``: the highest drone reading over the flight (none,
@@ -25,7 +25,6 @@ from typing import Any, NamedTuple
 import numpy as np
 from numba import njit
 
-from harps.core import CACHE_KERNELS
 from harps.core.domain.codebook import Codebook, Question, SemanticParams, state_truth
 from harps.core.domain.dynamics import (
     DRONE_NODE,
@@ -62,11 +61,14 @@ from harps.core.domain.sensors import (
     sample_answer,
     sample_flight_reading,
 )
-from harps.core.domain.sighting import sighting_rates
 from harps.core.pomdp.belief import ParticleBelief
 from harps.core.pomdp.compiled import ModelKernels
-from harps.core.pomdp.generative import GenerativeModel, zero_leaf_value
+from harps.core.pomdp.default_kernels import zero_leaf_value
+from harps.core.pomdp.generative import GenerativeModel
 from harps.core.pomdp.kernel import refcount_free
+from harps.core.pomdp.kernel_cache import cache_kernels
+
+CACHE_KERNELS = cache_kernels()
 
 N_READINGS = 3
 
@@ -494,37 +496,6 @@ class HarpsModel(GenerativeModel):
         """The belief heuristic's action at ``node``: fly toward the intersection with the most
         belief within the detection range (:meth:`densest_move`), asking nothing."""
         return self.flight_to(node, self.densest_move(belief, node, self.scenario.sensor.detect_m))
-
-    def centroid_preference(self, belief: ParticleBelief, node: int) -> np.ndarray:
-        """A score per action at ``node`` for breaking the search's ties (higher preferred): minus
-        the distance from the move's destination to the belief's mean position; empty move slots
-        score below every real move (the planner takes finite scores only).
-
-        Of the tie-breakers weighed on the tuning seeds 1-8, this one gives up the least of the
-        search's value (the move nearest the belief's mean is worth 2.7% less than the best on
-        average, the move toward its densest place 6.9%; ``benchmarks/value_gaps.py``); it still
-        costs captures (see ``SessionConfig.tie_break``)."""
-        mean, _ = target_moments(belief)
-        row = self.moves[int(node)]
-        return self._per_action(row, -np.hypot(*(self.roads.nodes[row[row >= 0]] - mean).T))
-
-    def sighting_preference(self, belief: ParticleBelief, node: int) -> np.ndarray:
-        """A score per action at ``node`` for breaking the search's ties (higher preferred): the
-        rate at which the move's flight would see the belief's target
-        (:func:`~harps.core.domain.sighting.sighting_rates`, at the mean flight speed); the
-        questions under a move share its score, and empty move slots score below every real move."""
-        row = self.moves[int(node)]
-        drone = self.scenario.drone
-        speed = max(float(drone.min_speed), float(drone.speed_mean))  # as a flight's speed is drawn
-        rates = sighting_rates(self.motion, self.sensor, float(drone.flight_time_s), belief, row[row >= 0], speed)
-        return self._per_action(row, rates)
-
-    def _per_action(self, row: np.ndarray, move_scores: np.ndarray) -> np.ndarray:
-        """Scores of the real moves in ``row`` (a node's -1 padded move slots) spread over every
-        action: each question variant gets its move's score, an empty slot one below the lowest."""
-        score = np.full(row.shape[0], move_scores.min() - 1.0)
-        score[row >= 0] = move_scores
-        return np.repeat(score, self.slots)
 
     def node_mass(self, belief: ParticleBelief, radius_m: float) -> np.ndarray:
         """The belief within ``radius_m`` of each intersection, (n,)."""

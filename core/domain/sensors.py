@@ -18,9 +18,11 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from harps.core import CACHE_KERNELS
 from harps.core.domain.scenario import ASSUMED_LOW, HumanConfig
 from harps.core.errors import SettingError
+from harps.core.pomdp.kernel_cache import cache_kernels
+
+CACHE_KERNELS = cache_kernels()
 
 ZONE_NONE, ZONE_DETECTED, ZONE_CAPTURED = 0, 1, 2
 ZONE_NAMES = ("none", "detected", "captured")

@@ -35,8 +35,10 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from harps.core import CACHE_KERNELS
 from harps.core.domain.geometry import centroid, inflate_convex, is_convex, minimum_width, signed_area
+from harps.core.pomdp.kernel_cache import cache_kernels
+
+CACHE_KERNELS = cache_kernels()
 
 RELATIONS: tuple[str, ...] = ("inside", "near", "north", "south", "east", "west")
 """Spatial relations, index = relation id. Compass relations are ids 2..5."""

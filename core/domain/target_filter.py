@@ -20,7 +20,6 @@ from collections.abc import Callable
 import numpy as np
 from numba import njit
 
-from harps.core import CACHE_KERNELS
 from harps.core.domain.codebook import SemanticParams, relation_truths
 from harps.core.domain.dynamics import (
     DRONE_NODE,
@@ -46,6 +45,9 @@ from harps.core.domain.sensors import (
 )
 from harps.core.pomdp.belief import FilterConfig, ParticleBelief, UpdateReport, posterior
 from harps.core.pomdp.kernel import refcount_free
+from harps.core.pomdp.kernel_cache import cache_kernels
+
+CACHE_KERNELS = cache_kernels()
 
 
 @njit(cache=CACHE_KERNELS, nogil=True, inline="always")

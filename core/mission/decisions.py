@@ -11,9 +11,9 @@ from typing import NamedTuple
 import numpy as np
 
 from harps.core.domain.model import HarpsModel
-from harps.core.domain.predictive import Allowance, DecisionMaker, Forecast, Plan, PlanSource
 from harps.core.mission.events import Decision
 from harps.core.mission.policies import Baseline
+from harps.core.planning.decision_maker import Allowance, DecisionMaker, Forecast, Plan, PlanSource
 from harps.core.pomdp.belief import ParticleBelief
 from harps.core.pomdp.pomcp import SearchInfo
 
@@ -45,7 +45,7 @@ class Anytime:
     """Planning ends this much before the action does, so the next decision never waits for it."""
     cap: int | None = None
     """At most this many simulations per decision (scaled like the budget by the close search on a
-    concentrated belief, see :class:`~harps.core.domain.predictive.CloseSearch`); None for no cap."""
+    concentrated belief, see :class:`~harps.core.planning.decision_maker.CloseSearch`); None for no cap."""
 
     def seconds_for(self, action_s: float) -> float:
         """Wall-clock seconds to plan during an action of ``action_s`` simulated seconds."""
@@ -83,7 +83,7 @@ class _Ahead:
 
 
 class Decisions:
-    """The plans of one mission, made with one :class:`~harps.core.domain.predictive.DecisionMaker`,
+    """The plans of one mission, made with one :class:`~harps.core.planning.decision_maker.DecisionMaker`,
     or by a baseline policy (:mod:`harps.core.mission.policies`), which plans nothing ahead."""
 
     def __init__(

@@ -6,7 +6,7 @@ volunteered statements, new sketches) is fused the second it happens. A new sket
 codebook and model version at once; the planner sees its questions from the next decision on.
 The next decision is planned when the action has ended, from the belief its observation
 updated; or, with the planner "predictive" (the live console's), while the action executes, for
-each likely observation (:mod:`harps.core.domain.predictive`), and the robot acts at once from
+each likely observation (:mod:`harps.core.planning.decision_maker`), and the robot acts at once from
 the plan for the observation that came. Capture or the flight-time limit ends the trial.
 
 The session does no I/O and knows no UI: :meth:`Session.step` advances one simulated second and
@@ -34,14 +34,6 @@ from harps.core.domain.codebook import Codebook, Sketch, make_sketch, reference_
 from harps.core.domain.dynamics import MODE_NAMES, ROAD
 from harps.core.domain.geometry import bearing_deg
 from harps.core.domain.model import ROLLOUT_POLICIES, HarpsModel, observation
-from harps.core.domain.predictive import (
-    HARPS_SEARCH,
-    TIE_BREAKS,
-    CloseSearch,
-    DecisionMaker,
-    PlannerKind,
-    TieBreakName,
-)
 from harps.core.domain.scenario import Scenario
 from harps.core.domain.sensors import NO, NULL, YES, ZONE_DETECTED
 from harps.core.domain.statements import Statement
@@ -64,6 +56,14 @@ from harps.core.mission.events import (
 from harps.core.mission.flight_cursor import FlightCursor
 from harps.core.mission.modes import MODES, NOBODY, Mode
 from harps.core.mission.policies import POLICIES, PolicyName, make_baseline
+from harps.core.planning.decision_maker import (
+    HARPS_SEARCH,
+    TIE_BREAKS,
+    CloseSearch,
+    DecisionMaker,
+    PlannerKind,
+    TieBreakName,
+)
 from harps.core.pomdp.belief import ParticleBelief
 from harps.core.pomdp.pomcp import PlannerConfig
 from harps.core.pomdp.seeding import spawn_streams
@@ -83,7 +83,7 @@ class SessionConfig:
     """Plan the next decision once the action has ended, from the updated belief ("replan"); or
     during the action, per possible observation ("predictive", the paper's and the live console's,
     which plans for as long as the action flies) or on the dynamics alone ("blind"). See
-    :data:`~harps.core.domain.predictive.PlannerKind`. "replan" was chosen on the tuning seeds:
+    :data:`~harps.core.planning.decision_maker.PlannerKind`. "replan" was chosen on the tuning seeds:
     0.88 of the targets alone against 0.86 predictive (seeds 1-200), 0.99 against 0.96 with the
     simulated operator (seeds 1-100), and a trial takes about half the wall time."""
     policy: PolicyName = "pomcp"
@@ -98,7 +98,7 @@ class SessionConfig:
     close_search: CloseSearch | None = field(default_factory=CloseSearch)
     """How the robot searches once its belief is concentrated (spread at most ``close_search.spread_m``):
     a tree ``tree_depth`` actions deep with ``budget_factor`` times the budget (see
-    :class:`~harps.core.domain.predictive.CloseSearch`); None keeps ``search`` throughout."""
+    :class:`~harps.core.planning.decision_maker.CloseSearch`); None keeps ``search`` throughout."""
     default_move: Literal["none", "heuristic"] = "none"
     """A move each search keeps unless it finds a better one by ``search.default_z`` paired
     standard errors: "heuristic", toward the belief's densest place. It makes two searches of one
@@ -109,13 +109,10 @@ class SessionConfig:
     tie_break: TieBreakName = "sighting"
     """How a search chooses among the moves its paired returns cannot tell from the best (within
     ``search.default_z`` standard errors): "none", by its own noise (the highest mean); "sighting",
-    the move whose flight would see the belief's target most (:meth:`HarpsModel.sighting_preference`);
-    "centroid", the move ending nearest the belief's mean (:meth:`HarpsModel.centroid_preference`).
-    Two searches of one belief then choose alike where the choice is a draw. The sighting
-    tie-break was chosen on the tuning seeds 601-2200, alone: 1402 captures of 1600 against the
-    plain search's 1373 (154 against 125 discordant seeds, McNemar p = 0.094), and two searches
-    choosing the same move at 0.63 of the decisions against about 0.26. The centroid cost captures
-    on the tuning seeds 1-600 (497 against 530, 32 against 65, p = 0.001). Not with ``default_move``."""
+    the move whose flight would see the belief's target most
+    (:func:`~harps.core.planning.tie_breaks.sighting_preference`); "centroid", the move ending nearest
+    the belief's mean (:func:`~harps.core.planning.tie_breaks.centroid_preference`). Not with
+    ``default_move``; why sighting: decision record 007."""
     particles: int = 10_000
     """Belief particles."""
     min_branch_probability: float = 0.02

@@ -56,6 +56,12 @@ class TrialSpec:
         return dataclasses.asdict(self)
 
 
+def default_console_log(log_dir: str | Path, seed: int, start_ns: int) -> Path:
+    """``<dir>/session-<UTC start>-seed<N>.mcap``: start time and seed name the session."""
+    stamp = time.strftime("%Y%m%dT%H%M%SZ", time.gmtime(start_ns / 1e9))
+    return Path(log_dir) / f"session-{stamp}-seed{seed}.mcap"
+
+
 def session_metadata(spec: TrialSpec, scenario: Scenario) -> dict[str, Any]:
     """The log's metadata record for a session of ``spec`` (scenario, seed, configuration, versions)."""
     return {

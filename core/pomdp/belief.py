@@ -19,9 +19,11 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from harps.core import CACHE_KERNELS
 from harps.core.errors import BeliefError, SettingError
 from harps.core.pomdp.generative import GenerativeModel
+from harps.core.pomdp.kernel_cache import cache_kernels
+
+CACHE_KERNELS = cache_kernels()
 
 
 @dataclass(frozen=True)

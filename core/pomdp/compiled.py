@@ -46,6 +46,8 @@ import numpy as np
 from numba import types
 from numba.core.typing.templates import Signature
 
+from harps.core.pomdp.default_kernels import no_exogenous
+
 STATE = types.float64[::1]
 MASK = types.boolean[::1]
 RNG = numba.typeof(np.random.default_rng(0))
@@ -144,8 +146,6 @@ class ModelKernels:
     ) -> ModelKernels:
         """Fix each dispatcher to the signature implied by the type of ``params`` (``exogenous``:
         None for a model without action-independent randomness to share)."""
-        from harps.core.pomdp.generative import no_exogenous  # the default hook lives with the others
-
         ptype = numba.typeof(params)
         return cls(
             params=params,

@@ -24,7 +24,9 @@ from typing import Any
 
 from numba import njit
 
-from harps.core import CACHE_KERNELS
+from harps.core.pomdp.kernel_cache import cache_kernels
+
+CACHE_KERNELS = cache_kernels()
 
 
 def refcount_free(func: Callable[..., Any]) -> Any:

@@ -27,7 +27,9 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from harps.core import CACHE_KERNELS
+from harps.core.pomdp.kernel_cache import cache_kernels
+
+CACHE_KERNELS = cache_kernels()
 
 # Indices into the ``stats`` array the kernel accumulates into.
 STAT_SIMS, STAT_STEPS, STAT_TREE_DEPTH, STAT_DEPTH = 0, 1, 2, 3

@@ -24,11 +24,11 @@ import numpy as np
 
 from harps.core.domain.codebook import Codebook, Sketch, make_sketch, parse_speed
 from harps.core.domain.model import HarpsModel
-from harps.core.domain.predictive import PlannerKind, harps_search
 from harps.core.domain.scenario import Scenario, load_scenario
 from harps.core.errors import SettingError
 from harps.core.mission.events import Decision, Event, TrialEnded
 from harps.core.mission.session import Session, SessionConfig
+from harps.core.planning.decision_maker import PlannerKind, harps_search
 from harps.core.pomdp.belief import BootstrapFilter, ParticleBelief, systematic_resample
 from harps.core.pomdp.episode import run_episode
 from harps.core.pomdp.generative import GenerativeModel
@@ -124,7 +124,7 @@ DEFAULT_PLANNERS: dict[str, dict[str, Any]] = {
 """Planner settings per problem when none are given (why: README, Benchmarks). The Tiger
 constant is its reward span; RockSample's is the span of a sample's reward. Tiger uses max
 backups: with mean backups 1000 simulations are too few to see that listening pays. HARPS uses
-the mission's own settings (:data:`~harps.core.domain.predictive.HARPS_SEARCH`)."""
+the mission's own settings (:data:`~harps.core.planning.decision_maker.HARPS_SEARCH`)."""
 
 BENCH_SKETCHES: tuple[tuple[str, str | None], ...] = (("Pond", "impassable"), ("Town", None), ("Woods", "slow"))
 """The sketches of ``harps bench``: true landmarks of the default scenario, drawn as their outlines."""

@@ -12,11 +12,11 @@ from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from typing import Any, Literal
 
-from harps.core.domain.predictive import PlannerKind, TieBreakName
 from harps.core.mission.modes import Mode
 from harps.core.mission.policies import PolicyName
 from harps.core.mission.session import SessionConfig
 from harps.core.mission.trial import TrialSpec
+from harps.core.planning.decision_maker import PlannerKind, TieBreakName
 from harps.core.sim.human import SimulatedHumanConfig
 
 TUNING_SEEDS = range(1, 10_000)

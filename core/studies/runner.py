@@ -6,7 +6,7 @@ result beside it (``<out>/<arm>/seed<k>.mcap`` and ``.json``). So a log under it
 always complete, and a trial whose result exists is not run again: an interrupted study resumes
 where it stopped and a finished one costs nothing to re-run. The temporary files of a trial that
 was killed are removed by the next run. The results come back as plain dicts (arm, its
-parameters, the trial summary); the statistics are :mod:`harps.analysis.studies`'s.
+parameters, the trial summary); the statistics are :mod:`harps.analysis.study_report`'s.
 
 One run at a time per study folder: :func:`run_tasks` holds an exclusive lock on
 ``<out>/.lock`` (:func:`study_lock`) and refuses with :class:`StudyBusyError` while another run

@@ -9,6 +9,7 @@ import time
 from pathlib import Path
 
 from harps.analysis import load_session, metrics_table
+from tests.support.paths import REPOSITORY
 
 # The child runs a real trial into a log, printing the simulated time after every second it logged.
 CHILD = """
@@ -29,7 +30,7 @@ while not session.finished:
 
 def test_sigkill_leaves_an_analysable_cut_log(tmp_path: Path) -> None:
     path = tmp_path / "killed.mcap"
-    root = Path(__file__).resolve().parents[2]
+    root = REPOSITORY
     proc = subprocess.Popen([sys.executable, "-c", CHILD, str(path)], cwd=root, stdout=subprocess.PIPE, text=True)
     assert proc.stdout is not None
     deadline = time.monotonic() + 120

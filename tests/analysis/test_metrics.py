@@ -15,7 +15,7 @@ from harps.analysis.metrics import COLUMNS, metrics_table, summary, trial_metric
 from harps.analysis.report import render_table
 from harps.analysis.session_log import load_session
 from harps.core.mission.events import TrialEnded, Truth
-from tests.analysis.logs import METADATA, long_events, write_events, write_trial
+from tests.support.session_logs import METADATA, long_events, write_events, write_trial
 
 
 @pytest.fixture(scope="module")

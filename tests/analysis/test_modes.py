@@ -11,14 +11,14 @@ import pandas as pd
 import pytest
 from scipy import stats
 
-from harps.analysis.modes import mode_table, wants_mode_table
+from harps.analysis.mode_table import mode_table, wants_mode_table
 from harps.analysis.report import analyze
-from harps.cli import main
+from harps.cli.main import main
+from harps.console.controller import ConsoleSession
 from harps.core.mission.modes import Mode
 from harps.core.mission.session import SessionConfig
 from harps.core.mission.survey import SURVEY_ITEMS
 from harps.core.mission.trial import TrialSpec
-from harps.live import ConsoleSession
 
 QUICK = {"simulations": 200, "particles": 2000}
 
@@ -91,7 +91,7 @@ def test_one_mode_of_headless_trials_gets_no_mode_table() -> None:
 
 
 def test_conditions_keep_simulated_humans_and_robots_alone_apart_and_cut_sessions_out() -> None:
-    from harps.analysis.modes import condition
+    from harps.analysis.mode_table import condition
 
     assert condition("both", "operator") == "both" and condition("both", "none") == "robot"
     assert condition("active", "sim") == "active (sim)" and condition("robot", "operator") == "robot"

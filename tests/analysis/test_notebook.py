@@ -17,8 +17,9 @@ from nbclient import NotebookClient
 
 from harps.core.mission.session import SessionConfig
 from harps.core.mission.trial import TrialSpec, run_trial
+from tests.support.paths import REPOSITORY
 
-NOTEBOOK = Path(__file__).resolve().parents[2] / "examples" / "harps_analysis.ipynb"
+NOTEBOOK = REPOSITORY / "examples" / "harps_analysis.ipynb"
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
 

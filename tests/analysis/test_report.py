@@ -18,11 +18,11 @@ from mcap.writer import Writer
 from harps.analysis.plots import plot_belief_spread, plot_trajectory
 from harps.analysis.report import AnalyzeInputError, analyze, session_files
 from harps.analysis.session_log import load_session
-from harps.analyze import run_analyze
+from harps.cli.analyze_command import run as run_analyze
 from harps.core.mission.events import SketchAdded
-from tests.analysis.logs import METADATA, long_events, trial_events, write_events, write_trial
-from tests.hostile_text import FILE_TEXT, SHOWN, hostile_trial, injected
-from tests.mcap_summary import summary_of
+from tests.support.hostile_text import FILE_TEXT, SHOWN, hostile_trial, injected
+from tests.support.mcap_summary import summary_of
+from tests.support.session_logs import METADATA, long_events, trial_events, write_events, write_trial
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 

@@ -16,7 +16,8 @@ from harps.analysis.session_log import TOP_ACTIONS_KEY, SessionLogError, frame_k
 from harps.core.errors import HarpsError
 from harps.core.mission.events import EVENT_TYPES, AnswerGiven
 from harps.core.mission.recording import Recorder
-from tests.analysis.logs import (
+from tests.support.mcap_summary import summary_of
+from tests.support.session_logs import (
     METADATA,
     START_NS,
     long_events,
@@ -24,7 +25,6 @@ from tests.analysis.logs import (
     write_events,
     write_trial,
 )
-from tests.mcap_summary import summary_of
 
 TOPIC_KEYS = {frame_key(kind.TOPIC) for kind in EVENT_TYPES} | {"log", "session", TOP_ACTIONS_KEY}
 

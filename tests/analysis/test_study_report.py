@@ -9,7 +9,7 @@ import pandas as pd
 import pytest
 
 from harps.analysis.statistics import mcnemar_exact, wilson_interval
-from harps.analysis.studies import arm_table, trials_table, write_report
+from harps.analysis.study_report import arm_table, trials_table, write_report
 from harps.core.studies.catalogue import make_study
 
 

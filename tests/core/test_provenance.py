@@ -14,8 +14,9 @@ from harps.analysis.session_log import load_session
 from harps.core.mission.session import SessionConfig
 from harps.core.mission.trial import TrialSpec, run_trial
 from harps.core.provenance import BUILD_INFO, UNKNOWN, checkout_commit, describe_software, software_versions
+from tests.support.paths import REPOSITORY
 
-REPOSITORY = Path(__file__).resolve().parents[2]
+REPOSITORY = REPOSITORY
 HAS_GIT = shutil.which("git") is not None and (REPOSITORY / ".git").exists()
 
 

@@ -14,12 +14,12 @@ import pytest
 from mcap.writer import Writer
 
 from harps.analysis.session_log import ForeignLogError, SessionLogError, load_session
-from harps.cli import EXIT_USAGE, main
+from harps.cli.main import EXIT_USAGE, main
 from harps.core.mission.events import BeliefSummary
 from harps.core.mission.recording import event_schema
-from tests.analysis.logs import START_NS, write_trial
-from tests.fuzz.budget import examples
-from tests.mcap_summary import summary_of
+from tests.support.fuzz_budget import examples
+from tests.support.mcap_summary import summary_of
+from tests.support.session_logs import START_NS, write_trial
 
 GOOD_BELIEF = {
     "t": 1.0, "mean_x": 1.0, "mean_y": 2.0, "cov_xx": 1.0, "cov_xy": 0.0, "cov_yy": 1.0, "spread_m": 1.4,

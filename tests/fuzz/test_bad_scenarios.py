@@ -12,10 +12,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from harps.cli import EXIT_USAGE, main
+from harps.cli.main import EXIT_USAGE, main
 from harps.core.domain.scenario import load_scenario
 from harps.core.errors import ConfigError
-from tests.fuzz.budget import examples
+from tests.support.fuzz_budget import examples
 
 DEFAULT = (resources.files("harps.core.domain") / "scenarios" / "default.toml").read_text()
 

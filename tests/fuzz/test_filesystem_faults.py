@@ -10,9 +10,10 @@ from pathlib import Path
 import pytest
 
 from harps.analysis.session_log import load_session
-from harps.cli import EXIT_USAGE, main
+from harps.cli.main import EXIT_USAGE, main
 from harps.core.mission import recording
-from tests.analysis.logs import write_trial
+from tests.support.paths import REPOSITORY
+from tests.support.session_logs import write_trial
 
 QUICK = ["--sims", "30", "--particles", "300"]
 READ_ONLY = Path("/sys/harps-test")
@@ -80,7 +81,7 @@ def test_study_tui_and_script_refuse_an_output_folder_they_cannot_write(tmp_path
     _one_line(capsys.readouterr().err, folder, words)
     assert main(["tui", "--log-dir", str(folder)]) == EXIT_USAGE
     _one_line(capsys.readouterr().err, folder, words)
-    script = Path(__file__).resolve().parents[2] / "examples" / "operator.harps"
+    script = REPOSITORY / "examples" / "operator.harps"
     assert main(["script", str(script), "--out", str(out)]) == EXIT_USAGE
     _one_line(capsys.readouterr().err, folder, words)
 

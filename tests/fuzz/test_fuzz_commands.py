@@ -14,9 +14,9 @@ import time
 
 import numpy as np
 
-from harps.commands import MAX_COMMAND_LENGTH, VERBS, CommandError, parse_command
+from harps.console.commands import MAX_COMMAND_LENGTH, VERBS, CommandError, parse_command
 from harps.core.domain.codebook import RELATION_NAMES
-from tests.fuzz.budget import examples
+from tests.support.fuzz_budget import examples
 
 LABELS = ("Pond", "Big Pond", "Town", "Café", "橋")
 WORDS = (

@@ -22,7 +22,7 @@ from harps.core.domain.softmax import RELATIONS
 from harps.core.domain.target_filter import TargetFilter
 from harps.core.errors import SketchError
 from harps.core.pomdp.belief import FilterConfig, ParticleBelief
-from tests.fuzz.budget import examples
+from tests.support.fuzz_budget import examples
 
 SCENARIO = load_scenario("default")
 AREA = SCENARIO.area

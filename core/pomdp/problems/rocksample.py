@@ -17,14 +17,13 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from harps.core import CACHE_KERNELS
 from harps.core.errors import SettingError
 from harps.core.pomdp.compiled import ModelKernels
-from harps.core.pomdp.generative import (
-    GenerativeModel,
-    uniform_legal_rollout,
-    zero_leaf_value,
-)
+from harps.core.pomdp.default_kernels import uniform_legal_rollout, zero_leaf_value
+from harps.core.pomdp.generative import GenerativeModel
+from harps.core.pomdp.kernel_cache import cache_kernels
+
+CACHE_KERNELS = cache_kernels()
 
 NORTH, EAST, SOUTH, WEST, SAMPLE, FIRST_CHECK = 0, 1, 2, 3, 4, 5
 OBS_NONE, OBS_GOOD, OBS_BAD = 0, 1, 2

@@ -13,14 +13,13 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from harps.core import CACHE_KERNELS
 from harps.core.errors import SettingError
 from harps.core.pomdp.compiled import ModelKernels
-from harps.core.pomdp.generative import (
-    GenerativeModel,
-    uniform_legal_rollout,
-    zero_leaf_value,
-)
+from harps.core.pomdp.default_kernels import uniform_legal_rollout, zero_leaf_value
+from harps.core.pomdp.generative import GenerativeModel
+from harps.core.pomdp.kernel_cache import cache_kernels
+
+CACHE_KERNELS = cache_kernels()
 
 LISTEN, OPEN_LEFT, OPEN_RIGHT = 0, 1, 2
 HEAR_LEFT, HEAR_RIGHT, NOTHING = 0, 1, 2

@@ -1,0 +1,1 @@
+"""The replay viewer: a logged session as a function of time, played back read-only."""

@@ -1,0 +1,288 @@
+"""The mission loop: what ends a trial, what each mode lets the human do, sketches mid-trial, replay."""
+
+from __future__ import annotations
+
+import dataclasses
+import threading
+import time
+
+import numpy as np
+import pytest
+
+from harps.core.domain.codebook import make_sketch
+from harps.core.domain.dynamics import MODE_NAMES
+from harps.core.domain.scenario import load_scenario
+from harps.core.domain.sensors import YES
+from harps.core.domain.statements import Statement
+from harps.core.errors import SessionError, SketchError
+from harps.core.mission.decisions import Anytime
+from harps.core.mission.events import (
+    AnswerGiven,
+    BeliefSummary,
+    Decision,
+    DroneState,
+    QuestionAsked,
+    SketchAdded,
+    StatementMade,
+    TrialEnded,
+    TrialStarted,
+    Truth,
+)
+from harps.core.mission.session import Session, SessionConfig
+from harps.core.planning.decision_maker import CloseSearch, PlannerKind
+from harps.core.sim.human import SimulatedHumanConfig
+
+FAST = {"simulations": 100, "particles": 1000}
+BUSY_HUMAN = SimulatedHumanConfig(sketch_interval_s=12.0, statement_interval_s=10.0)
+
+
+@pytest.fixture(scope="module")
+def scenario():
+    return load_scenario("default")
+
+
+def short(scenario, seconds: float):
+    """The scenario with a shorter flight time."""
+    return dataclasses.replace(scenario, drone=dataclasses.replace(scenario.drone, flight_time_s=seconds))
+
+
+def play(scenario, seed: int, **config) -> list:
+    events: list = []
+    Session(scenario, SessionConfig(**config).with_budget(**FAST), seed=seed).run(events.append)
+    return events
+
+
+def of(events: list, kind: type) -> list:
+    return [e for e in events if isinstance(e, kind)]
+
+
+def test_capture_ends_the_trial_at_the_capture_second(scenario) -> None:
+    events = play(scenario, 4, human="none")  # a seed the robot alone captures on, quickly
+    end = events[-1]
+    assert isinstance(events[0], TrialStarted) and isinstance(end, TrialEnded)
+    assert end.reason == "capture" and end.captured and end.time_to_capture_s == end.t
+    last_truth = of(events, Truth)[-1]
+    assert last_truth.t == end.t and last_truth.zone == 2  # the target was in the capture zone then
+    assert all(t.zone != 2 for t in of(events, Truth)[:-1])  # and never before: that would have ended it
+    assert len(of(events, TrialEnded)) == 1
+
+
+def test_the_flight_time_limit_ends_the_trial(scenario) -> None:
+    events = play(short(scenario, 40.0), 2, human="none")
+    end = events[-1]
+    assert isinstance(end, TrialEnded) and end.reason == "timeout" and not end.captured
+    assert end.time_to_capture_s is None and end.t == pytest.approx(40.0)
+    assert max(e.t for e in events) == pytest.approx(40.0)
+    drone = of(events, DroneState)
+    assert drone[-1].flight_time_left_s == pytest.approx(0.0)
+    assert [round(d.t - c.t, 6) for c, d in zip(drone, drone[1:], strict=False)] == [1.0] * (len(drone) - 1) or all(
+        0 < d.t - c.t <= 1.0 + 1e-9 for c, d in zip(drone, drone[1:], strict=False)
+    )
+
+
+@pytest.mark.parametrize(
+    "mode, sketches, questions, statements",
+    [
+        ("robot", False, False, False),
+        ("active", True, True, False),
+        ("passive", True, False, True),
+        ("both", True, True, True),
+    ],
+)
+def test_modes_restrict_what_the_human_may_do(scenario, mode, sketches, questions, statements) -> None:
+    events = play(short(scenario, 150.0), 4, mode=mode, human_model=BUSY_HUMAN)
+    assert bool(of(events, SketchAdded)) == sketches
+    assert bool(of(events, QuestionAsked)) == questions
+    assert bool(of(events, StatementMade)) == statements
+    assert all(d.question_id == -1 for d in of(events, Decision)) == (not questions)
+    end = events[-1]
+    assert (end.sketches, end.questions, end.statements) == (
+        len(of(events, SketchAdded)),
+        len(of(events, QuestionAsked)),
+        len(of(events, StatementMade)),
+    )
+    assert end.answers == sum(a.answer in ("yes", "no") for a in of(events, AnswerGiven))
+    assert len(of(events, AnswerGiven)) == len(of(events, QuestionAsked))  # every question gets an answer or a Null
+
+
+def test_no_human_means_robot_only_whatever_the_mode(scenario) -> None:
+    events = play(short(scenario, 100.0), 4, mode="both", human="none", human_model=BUSY_HUMAN)
+    assert not of(events, SketchAdded) and not of(events, QuestionAsked) and not of(events, StatementMade)
+
+
+def test_a_sketch_changes_the_question_set_from_the_next_decision(scenario) -> None:
+    events = play(short(scenario, 150.0), 4, mode="active", human_model=BUSY_HUMAN)
+    assert len(of(events, SketchAdded)) >= 2
+    for i, sketch in enumerate(events):
+        if not isinstance(sketch, SketchAdded):
+            continue
+        before = [e for e in events[:i] if isinstance(e, Decision)]
+        after = [e for e in events[i:] if isinstance(e, Decision)]
+        if before:
+            assert before[-1].codebook_version < sketch.codebook_version
+        if after:
+            first = after[0]
+            assert first.codebook_version >= sketch.codebook_version
+            assert first.source == "search"  # the forecast made under the old codebook is void
+            n_questions = 1 + 6 * first.codebook_version
+            assert all(0 <= q < n_questions for q in first.offered)
+    # A question about a sketch is asked only after the sketch exists.
+    seen: set[str] = set()
+    for e in events:
+        if isinstance(e, SketchAdded):
+            seen.add(e.label)
+        elif isinstance(e, QuestionAsked) and e.question_id > 0:
+            assert any(label in e.text for label in seen)
+
+
+def test_same_seed_same_trial(scenario) -> None:
+    def strip(events: list) -> list:
+        return [dataclasses.replace(e, elapsed_s=0.0) if isinstance(e, Decision) else e for e in events]
+
+    sc = short(scenario, 120.0)
+    first, second = play(sc, 7, human_model=BUSY_HUMAN), play(sc, 7, human_model=BUSY_HUMAN)
+    assert strip(first) == strip(second)
+    assert strip(first) != strip(play(sc, 8, human_model=BUSY_HUMAN))
+
+
+def test_blind_and_predictive_plans_are_labelled(scenario) -> None:
+    sc = short(scenario, 120.0)
+    for planner, later in (("predictive", "predicted"), ("blind", "blind")):
+        sources = [d.source for d in of(play(sc, 3, planner=planner, human="none"), Decision)]
+        assert sources[0] == "search"
+        assert later in sources[1:] and set(sources) <= {"search", later}
+    # Re-planning plans nothing ahead: every decision is searched once its observation is in.
+    replanned = of(play(sc, 3, planner="replan", human="none"), Decision)
+    assert len(replanned) > 1 and {d.source for d in replanned} == {"search"}
+
+
+def test_every_update_is_summarised_and_finite(scenario) -> None:
+    events = play(short(scenario, 120.0), 5, human_model=BUSY_HUMAN)
+    beliefs = of(events, BeliefSummary)
+    assert len(beliefs) >= len(of(events, DroneState))
+    for b in beliefs:
+        assert 0.0 <= b.p_road <= 1.0 and 1.0 <= b.ess <= 1000.0 + 1e-6 and b.spread_m >= 0.0
+
+
+def test_operator_input_is_checked_against_the_mode(scenario) -> None:
+    robot = Session(scenario, SessionConfig(mode="robot", human="operator").with_budget(**FAST), seed=1)
+    robot.step()
+    pond = make_sketch("Pond", scenario.region("Pond").polygon, scenario.sketch, scenario.area)
+    with pytest.raises(SessionError, match="not part of 'robot' mode"):
+        robot.submit_sketch(pond)
+    with pytest.raises(SessionError, match="not part of 'robot' mode"):
+        robot.submit_statement(Statement("road", None))
+    with pytest.raises(SessionError, match="no question is waiting"):
+        robot.submit_answer(YES)
+    both = Session(scenario, SessionConfig(mode="both", human="operator").with_budget(**FAST), seed=1)
+    both.step()
+    events = both.submit_sketch(pond)
+    assert isinstance(events[0], SketchAdded) and events[0].source == "operator" and both.codebook.labels == ("Pond",)
+    with pytest.raises(SketchError, match="exists already"):
+        both.submit_sketch(pond)
+    told = both.submit_statement(Statement("inside", "Pond", negated=True))
+    assert isinstance(told[0], StatementMade) and told[0].source == "operator" and isinstance(told[1], BeliefSummary)
+
+
+def test_the_session_clock_is_the_last_second_stepped(scenario) -> None:
+    session = Session(scenario, SessionConfig(human="none").with_budget(**FAST), seed=3)
+    for _ in range(5):
+        events = session.step()
+        assert session.time == of(events, DroneState)[-1].t
+    assert session.time == pytest.approx(5.0, abs=1.0)
+
+
+def test_the_target_path_of_a_seed_does_not_depend_on_what_the_robot_does(scenario) -> None:
+    """Paired arms meet the same target: its path comes from its own stream, second by second.
+    (Two policies: the planner and a random walk.)"""
+    a = Session(scenario, SessionConfig(human="none").with_budget(**FAST), seed=11)
+    b = Session(scenario, SessionConfig(human="none", policy="random"), seed=11)
+    ea: list = []
+    eb: list = []
+    a.run(ea.append)
+    b.run(eb.append)
+    assert [d.destination for d in of(ea, Decision)] != [d.destination for d in of(eb, Decision)]  # flew apart
+    assert a.world.start_node == b.world.start_node
+    np.testing.assert_array_equal(a.world.path, b.world.path)
+    for events, other in ((ea, b.world), (eb, a.world)):  # every truth one logged is on the other's path
+        truths = of(events, Truth)
+        assert len(truths) > 20
+        for truth in truths:
+            x, y, mode = other.target_at(truth.t)
+            assert (x, y) == pytest.approx((truth.target_x, truth.target_y), abs=1e-9)
+            assert MODE_NAMES[mode] == truth.mode
+
+
+def _anytime_trial(scenario, anytime: Anytime, seed: int = 4, wall_s_per_step: float = 0.0) -> tuple[list, Session]:
+    """A 60 s trial; ``wall_s_per_step`` paces it as the console's clock does (the forecast
+    thread plans while the session waits)."""
+    session = Session(
+        short(scenario, 60.0),
+        SessionConfig(human="none", planner="predictive").with_budget(**FAST),
+        seed=seed,
+        anytime=anytime,
+    )
+    events: list = []
+    while not session.finished:
+        events += session.step()
+        time.sleep(wall_s_per_step)
+    return events, session
+
+
+def test_anytime_planning_searches_past_the_budget_for_the_actions_wall_time(scenario) -> None:
+    """0.05 wall seconds per simulated second: a 5 s action gives its forecast 0.25 s, far more
+    than 100 simulations take; every search keeps the budget as its floor, and no planning thread
+    outlives the trial."""
+    events, session = _anytime_trial(scenario, Anytime(lambda: 0.05, margin_s=0.0), wall_s_per_step=0.05)
+    predicted = [d for d in of(events, Decision) if d.source == "predicted"]
+    assert predicted and max(d.simulations for d in predicted) > 10 * FAST["simulations"]
+    forecasts = session.planning.searches[1:]  # the first is the plan made at the start
+    assert all(s.simulations >= FAST["simulations"] * 0.5 for s in forecasts)
+    assert not [t for t in threading.enumerate() if t.name == "harps-plan-ahead"]
+
+
+def test_anytime_planning_obeys_its_cap_and_stops_at_its_floor_when_the_action_ends(scenario) -> None:
+    capped, _ = _anytime_trial(scenario, Anytime(lambda: 0.05, margin_s=0.0, cap=150))
+    decisions = of(capped, Decision)
+    # The close search (a tree deeper than one action) scales the cap with its budget.
+    assert all(d.simulations <= 150 for d in decisions if d.tree_depth <= 1)
+    assert all(d.simulations <= 150 * CloseSearch().budget_factor for d in decisions)
+    # An hour of wall time per simulated second: each forecast runs until the action ends, then
+    # stops at its floor; the trial is not held up for its allowance.
+    events, session = _anytime_trial(scenario, Anytime(lambda: 3600.0))
+    assert isinstance(events[-1], TrialEnded) and len(session.planning.searches) > 2
+    assert max(s.seconds for s in session.planning.searches) < 60.0
+
+
+def test_an_error_in_the_planning_thread_reaches_the_session(scenario, monkeypatch) -> None:
+    config = SessionConfig(human="none", planner="predictive").with_budget(**FAST)
+    session = Session(scenario, config, seed=1, anytime=Anytime(lambda: 0.01))
+
+    def broken(*args, **kwargs):
+        raise RuntimeError("planner bug")
+
+    monkeypatch.setattr(session.planning.maker, "forecast", broken)
+    with pytest.raises(RuntimeError, match="planner bug"):
+        for _ in range(200):
+            session.step()
+
+
+@pytest.mark.parametrize("planner", ["replan", "predictive"])
+def test_a_stop_ends_a_search_of_any_budget_at_once(scenario, planner: PlannerKind) -> None:
+    """A signal sets the session's cancel: the decision under way ends after its current batch,
+    not after a budget that would take minutes (ten million simulations; without the cancel this
+    step would run them all), and the trial can then be stopped."""
+    cancel = threading.Event()
+    config = SessionConfig(human="none", planner=planner).with_budget(simulations=10_000_000, particles=1000)
+    session = Session(scenario, config, seed=4, cancel=cancel)
+    cancel.set()
+    decision = next(e for e in session.step() if isinstance(e, Decision))
+    assert 1 <= decision.simulations < 100_000
+    assert session.planning.searches[-1].simulations < 100_000  # the forecast (predictive) too
+    assert [type(e) for e in session.stop()][-1] is TrialEnded and session.summary()["reason"] == "stopped"
+
+
+def test_without_a_stop_the_budget_is_spent(scenario) -> None:
+    session = Session(scenario, SessionConfig(human="none").with_budget(simulations=300, particles=1000), seed=4)
+    decision = next(e for e in session.step() if isinstance(e, Decision))
+    assert decision.simulations == 300
