@@ -113,22 +113,77 @@ class BeliefErrorSampler:
                 )
 
 
+@dataclass(frozen=True)
+class TrialSummary:
+    """What one headless trial came to: the contract of ``harps sim --json`` and of a study's results."""
+
+    captured: bool
+    """Whether the drone captured the target."""
+    time_to_capture_s: float | None
+    """Simulated seconds to the capture; None when not captured."""
+    first_sighting_s: float | None
+    """When the drone's sensor first detected or captured the target; None when never."""
+    reason: str | None
+    """How the trial ended: "capture", "timeout" or "stopped"."""
+    duration_s: float
+    """Simulated seconds the trial lasted."""
+    decisions: int
+    """Decisions made (one per action)."""
+    questions: int
+    """Questions the robot asked."""
+    answers: int
+    """Questions answered yes or no."""
+    statements: int
+    """Statements the operator volunteered."""
+    sketches: int
+    """Sketches the operator added."""
+    seed: int
+    """The session seed."""
+    mode: str
+    """What the operator could do (both, active, passive, robot)."""
+    human: str
+    """Who the operator was: "sim", "none" or "operator"."""
+    planner: str
+    """How the robot planned (predictive, blind, replan)."""
+    policy: str
+    """Who decided: "pomcp" or a baseline."""
+    file: str
+    """The trial's log."""
+    wall_s: float
+    """Wall-clock seconds the trial took."""
+    simulations: int
+    """Simulations over every search of the trial."""
+    planning_s: float
+    """Wall-clock seconds over every search of the trial."""
+    belief_error_m: tuple[float, ...]
+    """The belief's error every :data:`BELIEF_ERROR_EVERY_S` (:class:`BeliefErrorSampler`)."""
+
+    TIMINGS = ("wall_s", "planning_s")
+    """The wall-clock fields: left out where the same trial must give the same summary."""
+
+    def to_json(self, *, timings: bool = True) -> dict[str, Any]:
+        """JSON-ready form, in field order; without the wall-clock figures when ``timings`` is False."""
+        fields = dataclasses.asdict(self)
+        fields["belief_error_m"] = list(self.belief_error_m)
+        return {k: v for k, v in fields.items() if timings or k not in self.TIMINGS}
+
+
 def run_trial(
     spec: TrialSpec,
     path: str | Path,
     *,
+    scenario: Scenario | None = None,
     on_second: Callable[[float], None] | None = None,
     stop: threading.Event | None = None,
-) -> dict[str, Any]:
-    """Play the trial, log it to ``path`` (MCAP) and return its summary with ``file``, ``wall_s``,
-    the planner's effort (``simulations`` and ``planning_s``, wall seconds, over every search) and
-    ``belief_error_m`` (:class:`BeliefErrorSampler`'s samples).
+) -> TrialSummary:
+    """Play the trial, log it to ``path`` (MCAP) and return its summary.
 
-    ``on_second(t)`` is told the simulated time after every step (progress bars); once ``stop``
-    is set the trial ends as "stopped" and the log is finished, a search under way ending after its
-    current batch (milliseconds) rather than its simulation budget.
+    ``scenario`` is ``spec.load()`` when the caller has loaded it already (it is loaded here
+    otherwise). ``on_second(t)`` is told the simulated time after every step (progress bars);
+    once ``stop`` is set the trial ends as "stopped" and the log is finished, a search under way
+    ending after its current batch (milliseconds) rather than its simulation budget.
     """
-    scenario = spec.load()
+    scenario = spec.load() if scenario is None else scenario
     session = Session(scenario, spec.session, seed=spec.seed, cancel=stop)
     t0 = time.perf_counter()
     errors = BeliefErrorSampler()
@@ -150,11 +205,11 @@ def run_trial(
             if on_second is not None:
                 on_second(session.time)
     searches = session.planning.searches
-    return {
+    return TrialSummary(
         **session.summary(),
-        "file": str(path),
-        "wall_s": time.perf_counter() - t0,
-        "simulations": sum(s.simulations for s in searches),
-        "planning_s": sum(s.seconds for s in searches),
-        "belief_error_m": errors.samples,
-    }
+        file=str(path),
+        wall_s=time.perf_counter() - t0,
+        simulations=sum(s.simulations for s in searches),
+        planning_s=sum(s.seconds for s in searches),
+        belief_error_m=tuple(errors.samples),
+    )

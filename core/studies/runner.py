@@ -231,7 +231,8 @@ def study_tasks(study: Study, trials: int, out_dir: Path, first_seed: int = EVAL
 def read_result(task: TrialTask) -> dict[str, Any] | None:
     """The finished trial's result, or None when it has not run (or its result is unreadable)."""
     try:
-        return json.loads(task.result_path.read_text())
+        result: dict[str, Any] = json.loads(task.result_path.read_text())
+        return result
     except (OSError, ValueError):
         return None
 
@@ -267,7 +268,7 @@ def run_task(task: TrialTask) -> dict[str, Any]:
         "arm": task.arm,
         "params": task.params,
         "trial": task.trial,
-        **summary,
+        **summary.to_json(),
         "file": str(task.log),
     }
     _into_place(task.result_path, TMP_SUFFIX, lambda tmp: tmp.write_text(json.dumps(result)))
@@ -505,7 +506,7 @@ def _on_pool(workers: int, tasks: list[TrialTask], todo: list[int]) -> Iterator[
         initializer=_die_with_parent,
         initargs=(os.getpid(),),
     ) as pool:
-        futures: dict[Future, int] = {pool.submit(run_task, tasks[i]): i for i in todo}
+        futures: dict[Future[dict[str, Any]], int] = {pool.submit(run_task, tasks[i]): i for i in todo}
         try:
             for future in as_completed(futures):
                 i = futures[future]

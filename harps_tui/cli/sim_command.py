@@ -193,9 +193,10 @@ def run_sim(args: argparse.Namespace) -> tuple[dict[str, Any], int]:
     )
     with stop_on_signals() as request, progress:
         task = progress.add_task("trial", total=float(scenario.drone.flight_time_s))
-        summary = run_trial(spec, path, on_second=lambda t: progress.update(task, completed=t), stop=request.event)
-    for timing in ("wall_s", "planning_s"):  # the same summary for the same trial: no wall-clock figures in it
-        summary.pop(timing)
+        trial = run_trial(
+            spec, path, scenario=scenario, on_second=lambda t: progress.update(task, completed=t), stop=request.event
+        )
+    summary = trial.to_json(timings=False)  # the same summary for the same trial: no wall-clock figures in it
     if request.signum is not None:
         err.print(request.report("harps sim", summary["reason"]))
         return summary, request.exit_code()

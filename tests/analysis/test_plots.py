@@ -40,7 +40,7 @@ def sketched(tmp_path_factory: pytest.TempPathFactory) -> dict[str, pd.DataFrame
 
 
 def _boxes(fig: Figure, texts: list[Text]) -> list[Bbox]:
-    renderer = FigureCanvasAgg(fig).get_renderer()
+    renderer = FigureCanvasAgg(fig).get_renderer()  # type: ignore[no-untyped-call]  # the Agg backend is unannotated
     return [t.get_window_extent(renderer) for t in texts]
 
 
@@ -49,7 +49,7 @@ def _map_labels(fig: Figure) -> list[Text]:
 
 
 def _legend_clear_of_the_data(fig: Figure) -> bool:
-    renderer = FigureCanvasAgg(fig).get_renderer()
+    renderer = FigureCanvasAgg(fig).get_renderer()  # type: ignore[no-untyped-call]  # the Agg backend is unannotated
     legend = fig.axes[0].get_legend()
     return legend is not None and not any(
         legend.get_window_extent(renderer).overlaps(ax.get_window_extent(renderer)) for ax in fig.axes
@@ -94,7 +94,8 @@ def test_the_belief_and_capture_time_legends_are_beside_the_data(sketched: dict[
 def test_a_figure_is_returned_for_a_notebook_to_show(sketched: dict[str, pd.DataFrame]) -> None:
     """Jupyter shows a cell's value by its ``_repr_png_``: figures made without pyplot need one."""
     fig = trajectory_figure(sketched)
-    assert isinstance(fig, Figure) and fig.axes[0].get_title().startswith("sketched: trajectory")
+    assert isinstance(fig, Figure)
+    assert fig.axes[0].get_title().startswith("sketched: trajectory")
     assert fig._repr_png_().startswith(b"\x89PNG\r\n\x1a\n")
 
 
@@ -105,10 +106,10 @@ def test_a_trials_belief_error_samples_match_its_log(tmp_path: Path) -> None:
     error = belief_error(frames)
     seconds = error[frames["harps/belief"]["update"] == "second"]
     expected = [
-        float(seconds[seconds.index >= k * BELIEF_ERROR_EVERY_S].iloc[0]) for k in range(len(summary["belief_error_m"]))
+        float(seconds[seconds.index >= k * BELIEF_ERROR_EVERY_S].iloc[0]) for k in range(len(summary.belief_error_m))
     ]
-    assert summary["belief_error_m"] == pytest.approx(expected, abs=1e-9)
-    assert len(summary["belief_error_m"]) == int(summary["duration_s"] // BELIEF_ERROR_EVERY_S) + 1
+    assert list(summary.belief_error_m) == pytest.approx(expected, abs=1e-9)
+    assert len(summary.belief_error_m) == int(summary.duration_s // BELIEF_ERROR_EVERY_S) + 1
 
 
 def test_a_belief_error_curve_is_drawn_while_three_trials_still_search() -> None:
@@ -117,5 +118,6 @@ def test_a_belief_error_curve_is_drawn_while_three_trials_still_search() -> None
     (line,) = fig.axes[0].get_lines()  # "short" never has three trials at once
     x, y = np.asarray(line.get_xdata()), np.asarray(line.get_ydata())
     assert x.tolist() == [10.0 * k for k in range(30)]
-    assert y[:5].tolist() == [250.0] * 5 and y[5:].tolist() == [200.0] * 25
+    assert y[:5].tolist() == [250.0] * 5
+    assert y[5:].tolist() == [200.0] * 25
     assert line.get_label() == "long (4)"
