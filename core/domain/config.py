@@ -80,6 +80,23 @@ def _convert(tp: Any, value: Any, source: str, where: str) -> Any:
     origin = typing.get_origin(tp)
     if tp is float:
         return _number(value, source, where)
+    if tp is int or tp is bool or tp is str:
+        return _plain(tp, value, source, where)
+    if isinstance(tp, type) and dataclasses.is_dataclass(tp):
+        if not isinstance(value, dict):
+            raise ConfigError(source, where, f"expected a table, got {value!r}")
+        return from_table(tp, value, source, where)
+    if origin is tuple:
+        return _array(typing.get_args(tp), value, source, where)
+    if origin is typing.Union or str(origin) == "<class 'types.UnionType'>":
+        options = [a for a in typing.get_args(tp) if a is not type(None)]
+        if len(options) == 1:
+            return _convert(options[0], value, source, where)
+    raise TypeError(f"unsupported configuration field type {tp!r} at {where}")
+
+
+def _plain(tp: type[int] | type[bool] | type[str], value: Any, source: str, where: str) -> Any:
+    """``value`` as an ``int`` (never a bool), a ``bool`` or a ``str``: taken as it is, or refused."""
     if tp is int:
         if isinstance(value, bool) or not isinstance(value, int):
             raise ConfigError(source, where, f"expected a whole number, got {value!r}")
@@ -88,28 +105,20 @@ def _convert(tp: Any, value: Any, source: str, where: str) -> Any:
         if not isinstance(value, bool):
             raise ConfigError(source, where, f"expected true or false, got {value!r}")
         return value
-    if tp is str:
-        if not isinstance(value, str):
-            raise ConfigError(source, where, f"expected a string, got {value!r}")
-        return value
-    if isinstance(tp, type) and dataclasses.is_dataclass(tp):
-        if not isinstance(value, dict):
-            raise ConfigError(source, where, f"expected a table, got {value!r}")
-        return from_table(tp, value, source, where)
-    if origin is tuple:
-        args = typing.get_args(tp)
-        if not isinstance(value, list):
-            raise ConfigError(source, where, f"expected an array, got {value!r}")
-        if len(args) == 2 and args[1] is Ellipsis:
-            return tuple(_convert(args[0], v, source, f"{where}[{i}]") for i, v in enumerate(value))
-        if len(value) != len(args):
-            raise ConfigError(source, where, f"expected an array of {len(args)} values, got {value!r}")
-        return tuple(_convert(a, v, source, f"{where}[{i}]") for i, (a, v) in enumerate(zip(args, value, strict=True)))
-    if origin is typing.Union or str(origin) == "<class 'types.UnionType'>":
-        options = [a for a in typing.get_args(tp) if a is not type(None)]
-        if len(options) == 1:
-            return _convert(options[0], value, source, where)
-    raise TypeError(f"unsupported configuration field type {tp!r} at {where}")
+    if not isinstance(value, str):
+        raise ConfigError(source, where, f"expected a string, got {value!r}")
+    return value
+
+
+def _array(args: tuple[Any, ...], value: Any, source: str, where: str) -> tuple[Any, ...]:
+    """``value`` as a ``tuple[args]``: any length for ``tuple[X, ...]``, else exactly one value per type."""
+    if not isinstance(value, list):
+        raise ConfigError(source, where, f"expected an array, got {value!r}")
+    if len(args) == 2 and args[1] is Ellipsis:
+        return tuple(_convert(args[0], v, source, f"{where}[{i}]") for i, v in enumerate(value))
+    if len(value) != len(args):
+        raise ConfigError(source, where, f"expected an array of {len(args)} values, got {value!r}")
+    return tuple(_convert(a, v, source, f"{where}[{i}]") for i, (a, v) in enumerate(zip(args, value, strict=True)))
 
 
 def from_table(cls: type[T], table: dict[str, Any], source: str, where: str = "") -> T:
@@ -117,7 +126,10 @@ def from_table(cls: type[T], table: dict[str, Any], source: str, where: str = ""
     hints = typing.get_type_hints(cls)
     fields = {f.name: f for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
     values: dict[str, Any] = {}
+    retired: dict[str, str] = getattr(cls, "RETIRED_KEYS", {})
     for key, value in table.items():
+        if key in retired:
+            raise ConfigError(source, _join(where, key), f"no longer read: {retired[key]}; remove the key")
         if key not in fields:
             near = difflib.get_close_matches(key, list(fields), n=1)
             hint = f" (did you mean {near[0]!r}?)" if near else ""

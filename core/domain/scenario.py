@@ -1,6 +1,6 @@
 """Scenarios: the map (roads, terrain, cameras) and every model parameter, from TOML.
 
-The embedded scenarios ship as package data in ``core/scenarios/``: ``default`` (the
+The embedded scenarios ship as package data in ``core/domain/scenarios/``: ``default`` (the
 1000 m x 1000 m valley of the console and the studies) and ``small`` (a 400 m map for fast
 tests). :func:`load_scenario` takes one of those names or a path. Every mistake in a file is a
 :class:`~harps.core.domain.config.ConfigError` naming the file, the key and what was expected.
@@ -15,6 +15,7 @@ import math
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
+from typing import Any, ClassVar
 
 import numpy as np
 from rich.color import Color, ColorParseError
@@ -147,17 +148,23 @@ class RewardConfig:
     no_question: float = 0.0
     """Reward for an action without a question."""
     discount_per_s: float = 0.99
-    """Discount per simulated second; an action of duration d is discounted by this ** d."""
+    """Discount per simulated second; an action of duration d is discounted by this ** d (the
+    default's why: decision record 008)."""
 
 
 @dataclass(frozen=True)
 class HumanConfig:
-    """The operator as a sensor: the true behaviour (for simulated humans) and the robot's assumptions."""
+    """The operator as the robot assumes it: how it reads answers and statements. A simulated
+    operator's true behaviour is its own configuration (``harps sim --accuracy``, a study's arms)."""
 
-    accuracy: float = 0.9
-    """True probability that an answer agrees with the truth model."""
-    availability: float = 0.9
-    """True probability that a question is answered at all (else Null)."""
+    RETIRED_KEYS: ClassVar[dict[str, str]] = {
+        "accuracy": "the simulated operator's true accuracy is set by harps sim --accuracy or a study's arms;"
+        " the robot's is assumed_accuracy",
+        "availability": "the simulated operator's true availability is set by harps sim --availability or a"
+        " study's arms; the robot's is assumed_availability",
+    }
+    """Keys this table no longer has, and what to use instead."""
+
     assumed_accuracy: float = 0.9
     """The accuracy the robot assumes when it fuses answers and statements."""
     assumed_availability: float = 0.9
@@ -169,11 +176,11 @@ class HumanConfig:
     (not camera views or map points) with weight ``exp(-d / reference_scale_m)``, ``d`` the
     target's distance from the landmark's outline (0 inside it), so an operator is taken to talk
     about the landmark nearest the target (see ``reference_any``). Denials are read by their
-    relation alone."""
+    relation alone (decision record 012)."""
     reference_any: float = 0.2
     """The share of statements the robot assumes name a landmark whatever its distance from the
     target, at least 0.01 so that no statement rules a particle out by the landmark it names; 1
-    reads nothing from which landmark a statement names (the paper's model)."""
+    reads nothing from which landmark a statement names (the paper's model; decision record 012)."""
 
 
 @dataclass(frozen=True)
@@ -199,12 +206,14 @@ class QuestionConfig:
     """Which questions the planner is offered."""
 
     top_k: int = 5
-    """Questions offered per decision: the ones of highest expected information gain."""
+    """Questions offered per decision: the ones of highest expected information gain, which keeps the
+    action space bounded however many sketches there are (decision record 010)."""
     gain_particles: int = 2000
     """Particles (drawn systematically from the belief) used to estimate information gain."""
     answer_window_s: float = 15.0
-    """Simulated seconds a question stays open for its answer, across actions: the robot asks
-    no other question meanwhile, and an answer is read as being about the target when it was asked."""
+    """Simulated seconds a question stays open for its answer, across actions, so that a late answer
+    still finds it: the robot asks no other question meanwhile, and an answer is read as being about
+    the target when it was asked (decision record 011)."""
 
 
 @dataclass(frozen=True)
@@ -425,8 +434,7 @@ def validate(s: Scenario) -> None:
     _check(0 < se.capture_m < se.detect_m, src, "sensor.capture_m", "expected 0 < capture_m < detect_m")
     _check_range(se.accuracy, 1.0 / 3.0, 1.0, src, "sensor.accuracy", "a reading accuracy")
     _check(0 < s.reward.discount_per_s <= 1, src, "reward.discount_per_s", "expected a discount in (0, 1]")
-    for key in ("accuracy", "availability", "hedge_factor"):
-        _check_range(getattr(h, key), 0.0, 1.0, src, f"human.{key}", "a probability")
+    _check_range(h.hedge_factor, 0.0, 1.0, src, "human.hedge_factor", "a probability")
     # 0 would let one statement naming a far landmark rule out every particle nearer another one
     _check_range(h.reference_any, ASSUMED_LOW, 1.0, src, "human.reference_any", "a probability")
     _check(
@@ -461,7 +469,7 @@ def validate(s: Scenario) -> None:
     )
 
 
-def scenario_from_table(table: dict, source: str) -> Scenario:
+def scenario_from_table(table: dict[str, Any], source: str) -> Scenario:
     """A validated scenario from a parsed TOML table."""
     if "source" in table:
         raise ConfigError(source, "source", "is set by the loader; remove it from the file")

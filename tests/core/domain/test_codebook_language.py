@@ -37,16 +37,19 @@ def test_codebook_versions_and_case_insensitive_labels() -> None:
     b = a.add(sketch("Pond"))
     c = b.add(sketch("Barn", 100))
     assert (a.version, b.version, c.version) == (0, 1, 2)
-    assert a.sketches == () and len(b.sketches) == 1  # never mutated in place
+    assert a.sketches == ()
+    assert len(b.sketches) == 1
     with pytest.raises(SketchError, match="exists already"):
         c.add(sketch("pOND", 50))
-    assert c.find("barn") is c.sketches[1] and c.find("Cow") is None
+    assert c.find("barn") is c.sketches[1]
+    assert c.find("Cow") is None
 
 
 def test_questions_are_mode_then_relations_by_sketch_and_stable() -> None:
     b = Codebook().add(sketch("Pond"))
     qs = b.questions()
-    assert qs[0] == Question("road") and qs[0].render() == "Is the target on a road?"
+    assert qs[0] == Question("road")
+    assert qs[0].render() == "Is the target on a road?"
     assert [q.render() for q in qs[1:]] == [
         "Is the target inside Pond?",
         "Is the target near Pond?",
@@ -67,7 +70,7 @@ def test_bad_labels_are_refused(bad: str) -> None:
 
 
 @pytest.mark.parametrize(
-    "bad, code",
+    ("bad", "code"),
     [("Weir\x9b31m", "U+009B"), ("Mill\x1b]0;x", "U+001B"), ("Lake\u202eX", "U+202E"), ("a\x7fb", "U+007F")],
 )
 def test_a_label_with_a_control_character_is_refused_naming_it(bad: str, code: str) -> None:
@@ -81,7 +84,8 @@ def test_labels_in_any_script_are_kept() -> None:
 
 def test_speed_metadata() -> None:
     assert (parse_speed("slow"), parse_speed("FAST"), parse_speed("impassable")) == (0.5, 1.5, 0.0)
-    assert parse_speed("speed=0.7") == 0.7 and parse_speed("normal") is None
+    assert parse_speed("speed=0.7") == 0.7
+    assert parse_speed("normal") is None
     for bad in ("quick", "speed=9", "speed=-1"):
         with pytest.raises(SketchError, match="slow, fast, impassable|too fast"):
             parse_speed(bad)
@@ -237,6 +241,8 @@ SMALL_TEXT = (resources.files("harps.core.domain") / "scenarios" / "small.toml")
             "crosses itself",
         ),
         (lambda t: t + "\n[sensor]\naccuracy = 1.5\n", "sensor.accuracy", "between"),
+        (lambda t: t + "\n[human]\naccuracy = 0.7\n", "human.accuracy", "no longer read"),  # the robot's: assumed_
+        (lambda t: t + "\n[human]\navailability = 0.7\n", "human.availability", "assumed_availability"),
         (lambda t: t.replace("[area]", "[area"), "", "not valid TOML"),
     ],
 )
@@ -246,7 +252,8 @@ def test_broken_scenarios_name_file_key_and_expectation(tmp_path: Path, edit, ke
         load_scenario(path)
     text = str(info.value)
     assert text.startswith(str(path))
-    assert key in text and message in text
+    assert key in text
+    assert message in text
 
 
 def test_missing_scenario_file(tmp_path: Path) -> None:
@@ -267,7 +274,8 @@ def test_statements_about_what_a_camera_shows_and_about_a_point_round_trip() -> 
     for text, (relation, label, negated, hedged, rendered) in cases.items():
         s = parse_statement(text, ())
         assert (s.relation, s.label, s.negated, s.hedged) == (relation, label, negated, hedged)
-        assert s.render() == rendered and parse_statement(rendered, ()) == s
+        assert s.render() == rendered
+        assert parse_statement(rendered, ()) == s
     assert Question("inside", "cam 3").render() == "Is the target seen by cam 3?"
     assert Question("inside", "430,210").render() == "Is the target near 430,210?"
     assert parse_statement("target is near Pond", ("Pond",)).relation == "near"  # a sketch label as before
@@ -275,9 +283,11 @@ def test_statements_about_what_a_camera_shows_and_about_a_point_round_trip() -> 
     disc = reference_outline("430,210", scenario.area, scenario.cameras)
     assert disc is not None
     points, source = disc
-    assert source == "point" and np.allclose(np.hypot(points[:, 0] - 430, points[:, 1] - 210), 75.0)
+    assert source == "point"
+    assert np.allclose(np.hypot(points[:, 0] - 430, points[:, 1] - 210), 75.0)
     sector = reference_outline("cam 1", scenario.area, scenario.cameras)
     assert sector is not None
     view, source = sector
-    assert source == "camera" and tuple(view[0]) == scenario.cameras[0].position
+    assert source == "camera"
+    assert tuple(view[0]) == scenario.cameras[0].position
     assert reference_outline("Pond", scenario.area, scenario.cameras) is None
