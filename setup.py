@@ -33,7 +33,8 @@ def find_packages() -> list[str]:
 def _provenance() -> ModuleType:
     # The module uses the standard library only: it is loaded from its file, before harps is installed.
     spec = importlib.util.spec_from_file_location("_harps_provenance", ROOT / "core" / "provenance.py")
-    assert spec is not None and spec.loader is not None
+    assert spec is not None
+    assert spec.loader is not None
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module

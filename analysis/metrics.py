@@ -113,7 +113,7 @@ def _meta(frames: dict[str, pd.DataFrame]) -> dict[str, Any]:
 
     Not the scenario: the trial start holds its display name, which ``load_scenario`` need not know.
     """
-    meta = frames["session"].iloc[0].to_dict()
+    meta: dict[str, Any] = frames["session"].iloc[0].to_dict()
     start = frames["harps/trial/start"]
     if len(start):
         first = start.iloc[0]

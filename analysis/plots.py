@@ -124,7 +124,7 @@ def _overlaps(box: Bbox, others: list[Bbox]) -> bool:
 def separate_labels(fig: Figure, ax: Axes, labels: list[Text], tries: int = 12) -> None:
     """Move each label of ``ax`` that overlaps one placed before it down (then up) by steps of its own
     height until it overlaps none, in the order given (earlier labels keep their places)."""
-    renderer = FigureCanvasAgg(fig).get_renderer()
+    renderer = FigureCanvasAgg(fig).get_renderer()  # type: ignore[no-untyped-call]  # the Agg backend is unannotated
     placed: list[Bbox] = []
     for label in labels:
         box = label.get_window_extent(renderer).expanded(1.05, 1.1)

@@ -210,10 +210,14 @@ def _records(handle: BinaryIO) -> Iterator[Any]:
     return StreamReader(_Bounded(handle), validate_crcs=True, record_size_limit=1 << 30).records  # type: ignore[arg-type]
 
 
+_Decoders = dict[int, tuple[str, Callable[[Message], dict[str, Any]]]]
+"""Channel id -> (topic, decoder), for the channels whose messages are read."""
+
+
 def _scan(handle: BinaryIO) -> _Scan:
     """Read every record up to the footer or the first one that cannot be read."""
     scan = _Scan()
-    decoders: dict[int, tuple[str, Callable[[Message], dict[str, Any]]]] = {}  # channel id -> (topic, decoder)
+    decoders: _Decoders = {}
     records = _records(handle)
     read_to = len(MCAP_MAGIC)  # where the last whole record ends (the reader takes the magic first)
     while True:
@@ -223,64 +227,80 @@ def _scan(handle: BinaryIO) -> _Scan:
             break
         except _READ_ERRORS as exc:
             # The generator is finished after raising: everything read up to here is kept.
-            where = handle.tell()
-            if isinstance(exc, (EndOfFile, struct.error)):
-                scan.error = (
-                    f"the file ends after its last whole record, at byte {where}"
-                    if where == read_to
-                    else f"the file ends inside a record at byte {where}"
-                )
-            elif isinstance(exc, CRCValidationError):
-                scan.damaged = True
-                scan.error = f"damaged: a record before byte {where} fails its CRC check; nothing after it is read"
-            else:
-                scan.damaged = True
-                scan.error = f"damaged record before byte {where} ({type(exc).__name__}: {exc})"
+            _note_read_error(scan, exc, handle.tell(), read_to)
             break
         read_to = handle.tell()
         if isinstance(record, Message):
-            scan.messages += 1
-            entry = decoders.get(record.channel_id)
-            if entry is None:
-                continue
-            topic, decode = entry
-            try:
-                payload = decode(record)
-            except (ValueError, TypeError, KeyError):  # one garbled message must not lose the trial
-                scan.skipped += 1
-                scan.damaged = True
-                continue
-            check = _CHECKS.get(topic)
-            if check is not None:
-                check(payload, len(scan.rows[topic]))
-            elif scan.start_ns is not None:  # a Foxglove message: its stamp is on the log's clock
-                payload["t"] = (record.log_time - scan.start_ns) / 1e9
-            scan.rows[topic].append(payload)
-        elif isinstance(record, Channel):
-            _check_channel(record, scan.schemas.get(record.schema_id))
-            scan.channels[record.id] = record
-            decoder = _decoder(record.topic)
-            if decoder is not None:
-                decoders[record.id] = (record.topic, decoder)
-                scan.rows.setdefault(record.topic, [])
-        elif isinstance(record, Schema):
-            scan.schemas[record.id] = record
-        elif isinstance(record, Metadata) and record.name == METADATA_NAME:
-            scan.metadata = dict(record.metadata)
-            with contextlib.suppress(ValueError):
-                scan.start_ns = int(scan.metadata.get("start_ns", ""))
-        elif isinstance(record, DataEnd):
-            scan.data_end = True
-        elif isinstance(record, Statistics):
-            scan.stated_messages = record.message_count
-        elif isinstance(record, Footer):
-            scan.footer = True
+            _take_message(scan, record, decoders)
+        else:
+            _take_record(scan, record, decoders)
     if scan.stated_messages is not None and scan.stated_messages != scan.messages and not scan.error:
         # A damaged record length makes the reader step over whole records; the CRCs still match
         # (the bytes stepped over are read), but the count the writer stated does not.
         scan.damaged = True
         scan.error = f"damaged: the file states {scan.stated_messages} messages, {scan.messages} could be read"
     return scan
+
+
+def _note_read_error(scan: _Scan, exc: BaseException, where: int, read_to: int) -> None:
+    """Why reading stopped at byte ``where`` (the last whole record ending at ``read_to``): a cut
+    file, or damage."""
+    if isinstance(exc, (EndOfFile, struct.error)):
+        scan.error = (
+            f"the file ends after its last whole record, at byte {where}"
+            if where == read_to
+            else f"the file ends inside a record at byte {where}"
+        )
+    elif isinstance(exc, CRCValidationError):
+        scan.damaged = True
+        scan.error = f"damaged: a record before byte {where} fails its CRC check; nothing after it is read"
+    else:
+        scan.damaged = True
+        scan.error = f"damaged record before byte {where} ({type(exc).__name__}: {exc})"
+
+
+def _take_message(scan: _Scan, record: Message, decoders: _Decoders) -> None:
+    """A message: counted, and decoded into its topic's rows when its channel is one that is read."""
+    scan.messages += 1
+    entry = decoders.get(record.channel_id)
+    if entry is None:
+        return
+    topic, decode = entry
+    try:
+        payload = decode(record)
+    except (ValueError, TypeError, KeyError):  # one garbled message must not lose the trial
+        scan.skipped += 1
+        scan.damaged = True
+        return
+    check = _CHECKS.get(topic)
+    if check is not None:
+        check(payload, len(scan.rows[topic]))
+    elif scan.start_ns is not None:  # a Foxglove message: its stamp is on the log's clock
+        payload["t"] = (record.log_time - scan.start_ns) / 1e9
+    scan.rows[topic].append(payload)
+
+
+def _take_record(scan: _Scan, record: Any, decoders: _Decoders) -> None:
+    """A record other than a message: a channel (and its decoder), schema, metadata or end mark."""
+    if isinstance(record, Channel):
+        _check_channel(record, scan.schemas.get(record.schema_id))
+        scan.channels[record.id] = record
+        decoder = _decoder(record.topic)
+        if decoder is not None:
+            decoders[record.id] = (record.topic, decoder)
+            scan.rows.setdefault(record.topic, [])
+    elif isinstance(record, Schema):
+        scan.schemas[record.id] = record
+    elif isinstance(record, Metadata) and record.name == METADATA_NAME:
+        scan.metadata = dict(record.metadata)
+        with contextlib.suppress(ValueError):
+            scan.start_ns = int(scan.metadata.get("start_ns", ""))
+    elif isinstance(record, DataEnd):
+        scan.data_end = True
+    elif isinstance(record, Statistics):
+        scan.stated_messages = record.message_count
+    elif isinstance(record, Footer):
+        scan.footer = True
 
 
 class ForeignLogError(SessionLogError):
@@ -360,7 +380,8 @@ def _harps_payload(message: Message) -> dict[str, Any]:
 
 def _stamp(payload: dict[str, Any]) -> float:
     stamp = payload["timestamp"]
-    return stamp["sec"] + stamp["nsec"] * 1e-9
+    seconds: float = stamp["sec"] + stamp["nsec"] * 1e-9  # JSON numbers
+    return seconds
 
 
 def _grid_payload(message: Message) -> dict[str, Any]:

@@ -244,7 +244,8 @@ def baseline_figures(study: Study, trials: pd.DataFrame) -> BaselineFigures | No
 
 def _varied(arms: pd.DataFrame) -> str:
     """The column of what a study's own arms vary (the baselines' ``param_policy`` is not it)."""
-    return next(c for c in arms.columns if c.startswith("param_") and c != "param_policy")
+    column: str = next(c for c in arms.columns if c.startswith("param_") and c != "param_policy")
+    return column
 
 
 def _own(arms: pd.DataFrame) -> pd.DataFrame:

@@ -67,7 +67,8 @@ def placements(seed: int, config: SessionConfig | None = None) -> list[Placement
 def tenths(pits: np.ndarray) -> np.ndarray:
     """The share of ``pits`` in each tenth of [0, 1]."""
     counts, _ = np.histogram(pits, bins=10, range=(0.0, 1.0))
-    return counts / max(1, len(pits))
+    shares: np.ndarray = counts / max(1, len(pits))
+    return shares
 
 
 def main() -> None:

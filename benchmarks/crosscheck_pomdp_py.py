@@ -50,6 +50,7 @@ import sys
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -107,7 +108,9 @@ class LegalRandomRollout(pomdp_py.RandomRollout):
     def __init__(self, legal: Callable[[pomdp_py.State | None], list[NamedAction]]) -> None:
         self._legal = legal
 
-    def get_all_actions(self, state: pomdp_py.State | None = None, history: tuple | None = None) -> list:
+    def get_all_actions(
+        self, state: pomdp_py.State | None = None, history: tuple[Any, ...] | None = None
+    ) -> list[NamedAction]:
         return self._legal(state)
 
     def sample(self, state: pomdp_py.State, **kwargs: object) -> NamedAction:
@@ -238,7 +241,8 @@ def rock_state(x: int, y: int, good: int, collected: int) -> RockState:
 
 def check_efficiency(x: int, y: int, rock: int) -> float:
     rx, ry = RS_ROCKS[rock]
-    return 0.5 * (1.0 + 2.0 ** (-math.hypot(rx - x, ry - y) / RS_HALF_EFFICIENCY_DISTANCE))
+    efficiency: float = 0.5 * (1.0 + 2.0 ** (-math.hypot(rx - x, ry - y) / RS_HALF_EFFICIENCY_DISTANCE))
+    return efficiency
 
 
 def uncollected_rock_here(state: RockState) -> int:
@@ -489,7 +493,7 @@ def cython_in_use() -> bool:
     return not pomcp_module.__file__.endswith(".py")
 
 
-def summarize(settings: Settings, results: Sequence[EpisodeResult]) -> dict:
+def summarize(settings: Settings, results: Sequence[EpisodeResult]) -> dict[str, Any]:
     returns = [r.discounted_return for r in results]
     sem = statistics.stdev(returns) / math.sqrt(len(returns)) if len(returns) > 1 else float("nan")
     planning_s = sum(r.planning_s for r in results)

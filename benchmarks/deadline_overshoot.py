@@ -24,7 +24,7 @@ from harps.core.pomdp.problems.rocksample import RockSample
 DEADLINES_S = (0.01, 0.05, 0.2)
 
 
-def measure(searches: int) -> list[dict]:
+def measure(searches: int) -> list[dict[str, float]]:
     """Overshoot statistics per deadline."""
     model = RockSample()
     rows = []
@@ -51,7 +51,7 @@ def measure(searches: int) -> list[dict]:
     return rows
 
 
-def cancel_latency(searches: int) -> dict:
+def cancel_latency(searches: int) -> dict[str, float]:
     """Seconds from ``cancel.set()`` to the planner returning, over ``searches`` searches."""
     model = RockSample()
     planner = POMCP(model, PlannerConfig(simulations=None, time_limit_s=30.0, exploration=20.0, reuse_tree=False))

@@ -11,6 +11,7 @@ renumbers the questions that existed before it.
 from __future__ import annotations
 
 import re
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -178,7 +179,7 @@ class Sketch:
 
 def make_sketch(
     label: str,
-    points: np.ndarray | list,
+    points: np.ndarray | Sequence[Sequence[float]],
     config: SketchConfig,
     area: Area,
     speed_factor: float | None = None,
@@ -315,7 +316,7 @@ def relation_truths(sp: SemanticParams, question: int, states: np.ndarray, out: 
     """:func:`relation_truth` for every row of ``states``, into ``out``.
 
     Compiled without reference counting: numba would otherwise count the codebook's arrays on
-    every particle, which cost more than the softmax (about 85 ns per particle against 20).
+    every particle, which cost more than the softmax itself (decision record 014).
     """
     n = states.shape[0]
     rel = sp.question_relation[question]
@@ -400,7 +401,7 @@ class Codebook:
         """Distance from every row of ``points`` (``(N, 2)``) to each landmark's outline
         (:meth:`landmarks` order; 0 inside it), ``(N, K)``: how a person judges which landmark is
         nearest, so that a point by the end of a long river is near the river, not the field
-        beside the river's middle."""
+        beside the river's middle (decision record 013)."""
         polygons = [self.sketches[i].vertices for i in self.landmarks()]
         out = np.empty((len(points), len(polygons)))
         for k, polygon in enumerate(polygons):

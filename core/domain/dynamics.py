@@ -14,11 +14,11 @@ world uses the true terrain's factors; the robot's model uses the operator's ske
 The drone flies straight from intersection to intersection (macro-actions to neighbours and
 neighbours of neighbours); :mod:`harps.core.domain.flight` evaluates the sensor along the way.
 
-Speed: every helper that takes the random generator is inlined (``inline="always"``). Passing
-numba's Generator through a call costs about 20 ns per call layer, and the per-second path
-had four layers: inlined, a simulated second of road driving costs about 15 ns, not 140. The
-loops that call :func:`move_target` are :func:`harps.core.pomdp.kernel.refcount_free` kernels, which keeps
-numba's reference counting of the parameter arrays out of them.
+Speed: every helper that takes the random generator is inlined (``inline="always"``), because
+passing numba's Generator through each call layer of the per-second path cost far more than the
+driving itself. The loops that call :func:`move_target` are
+:func:`harps.core.pomdp.kernel.refcount_free` kernels, which keeps numba's reference counting of
+the parameter arrays out of them (decision record 014).
 """
 
 from __future__ import annotations

@@ -42,8 +42,10 @@ def centroid(polygon: np.ndarray) -> np.ndarray:
     cross = x * yn - xn * y
     area = 0.5 * cross.sum()
     if abs(area) < 1e-12:
-        return polygon.mean(axis=0)
-    return np.array([((x + xn) * cross).sum(), ((y + yn) * cross).sum()]) / (6.0 * area)
+        mean: np.ndarray = polygon.mean(axis=0)
+        return mean
+    weighted: np.ndarray = np.array([((x + xn) * cross).sum(), ((y + yn) * cross).sum()]) / (6.0 * area)
+    return weighted
 
 
 def convex_hull(points: np.ndarray) -> np.ndarray:
@@ -74,7 +76,8 @@ def deflection_angles(polygon: np.ndarray) -> np.ndarray:
     outgoing = np.roll(polygon, -1, axis=0) - polygon
     norms = np.linalg.norm(incoming, axis=1) * np.linalg.norm(outgoing, axis=1)
     cosine = np.einsum("ij,ij->i", incoming, outgoing) / np.where(norms > 0, norms, 1.0)
-    return np.arccos(np.clip(cosine, -1.0, 1.0))
+    angles: np.ndarray = np.arccos(np.clip(cosine, -1.0, 1.0))
+    return angles
 
 
 def reduce_hull(hull: np.ndarray, target: int) -> np.ndarray:

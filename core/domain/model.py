@@ -211,7 +211,7 @@ def answer_likelihood(p: HarpsParams, s: np.ndarray, q: int, answer: int) -> flo
 def _obs_prob(p: HarpsParams, s: np.ndarray, a: int, sp: np.ndarray, o: int) -> float:
     reading = o % N_READINGS
     answer = o // N_READINGS
-    pa = answer_likelihood(p, s, a % p.slots, answer)
+    pa: float = answer_likelihood(p, s, a % p.slots, answer)
     if pa == 0.0:
         return 0.0
     return pa * flight_reading_probability(
@@ -502,7 +502,8 @@ class HarpsModel(GenerativeModel):
         xy = belief.states[:, [TARGET_X, TARGET_Y]]
         nodes = self.roads.nodes
         d2 = ((xy[:, None, :] - nodes[None, :, :]) ** 2).sum(axis=2)  # (particles, nodes)
-        return (belief.weights[:, None] * (d2 <= radius_m**2)).sum(axis=0)
+        mass: np.ndarray = (belief.weights[:, None] * (d2 <= radius_m**2)).sum(axis=0)
+        return mass
 
     def speed_factor_at(self, x: float, y: float) -> float:
         """The modelled walking speed factor at a point."""

@@ -71,7 +71,7 @@ class RoadMap:
 
     def destinations(self, node: int) -> np.ndarray:
         """The nodes the drone can fly to from ``node``."""
-        row = self.moves[int(node)]
+        row: np.ndarray = self.moves[int(node)]
         return row[row >= 0]
 
     def flight_steps(self, min_speed: float) -> int:

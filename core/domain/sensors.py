@@ -79,8 +79,8 @@ def flight_reading_probability(
     Readings are independent per second, so ``P(max <= k) = prod_t P(reading_t <= k | zone_t)``.
     """
     c = 0.5 * (1.0 - accuracy)
-    at_most_none = accuracy**n_none * c ** (n_detected + n_captured)
-    at_most_detected = (accuracy + c) ** (n_none + n_detected) * (2.0 * c) ** n_captured
+    at_most_none: float = accuracy**n_none * c ** (n_detected + n_captured)
+    at_most_detected: float = (accuracy + c) ** (n_none + n_detected) * (2.0 * c) ** n_captured
     if reading == ZONE_NONE:
         return at_most_none
     if reading == ZONE_DETECTED:

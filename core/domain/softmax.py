@@ -68,7 +68,8 @@ class SoftmaxModel:
         logits = u @ self.weights[:, :2].T + self.weights[:, 2]
         logits -= logits.max(axis=1, keepdims=True)
         e = np.exp(logits)
-        return e / e.sum(axis=1, keepdims=True)
+        p: np.ndarray = e / e.sum(axis=1, keepdims=True)
+        return p
 
 
 def polygon_softmax(polygon: np.ndarray, steepness: float, centre: np.ndarray, scale: float) -> SoftmaxModel:
@@ -103,7 +104,7 @@ def outward_directions(outline: np.ndarray, points: np.ndarray) -> np.ndarray:
     nearest = np.argmin(np.einsum("nmk,nmk->nm", offset, offset), axis=1)
     rows = np.arange(len(points))
     away = offset[rows, nearest]
-    out = normals[np.argmax(signed, axis=1)].copy()
+    out: np.ndarray = normals[np.argmax(signed, axis=1)].copy()
     outside = signed.max(axis=1) > 0.0
     out[outside] = away[outside] / np.linalg.norm(away[outside], axis=1)[:, None]
     return out
@@ -134,7 +135,8 @@ class RelationModel:
             logits -= logits.max(axis=1, keepdims=True)
             e = np.exp(logits)
             compass = e[:, relation - FIRST_COMPASS] / e.sum(axis=1)
-            return (1.0 - self.classes.probabilities(points)[:, 0]) * compass
+            outside: np.ndarray = (1.0 - self.classes.probabilities(points)[:, 0]) * compass
+            return outside
         raise ValueError(f"unknown relation id {relation}")
 
 
@@ -226,4 +228,5 @@ def compass_probability(steepness: float, direction: int, dx: float, dy: float) 
     e = np.exp(b - top)
     w = np.exp(-b - top)
     mine = n if direction == 0 else s if direction == 1 else e if direction == 2 else w
-    return mine / (n + s + e + w)
+    p: float = mine / (n + s + e + w)
+    return p

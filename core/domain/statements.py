@@ -123,6 +123,24 @@ def parse_statement(text: str, labels: tuple[str, ...] | list[str]) -> Statement
         cleaned = cleaned[:-1].rstrip()
     words = cleaned.split()
     lower = [w.casefold() for w in words]
+    i, negated = _after_target_is(lower)
+    i, negated, hedged = _after_qualifiers(lower, i, negated)
+    rest = tuple(lower[i:])
+    if not rest:
+        raise StatementError(
+            f"say where the target is, e.g. 'north of <label>'; relations: {', '.join(_relation_words())}"
+        )
+    if rest in MODE_PHRASES:
+        on_road = MODE_PHRASES[rest]
+        return Statement("road", None, negated=(negated == on_road), hedged=hedged)
+    reference = _reference_statement(rest, negated, hedged)
+    if reference is not None:
+        return reference
+    return _relation_statement(words, i, labels, negated, hedged)
+
+
+def _after_target_is(lower: list[str]) -> tuple[int, bool]:
+    """Where the words after "[The] Target is" (or "isn't") start, and whether "isn't" negated it."""
     i = 0
     if lower[:1] == ["the"]:
         i = 1
@@ -137,6 +155,12 @@ def parse_statement(text: str, labels: tuple[str, ...] | list[str]) -> Statement
         negated = True
     else:
         raise StatementError("expected 'is' after 'Target', e.g. 'Target is north of Pond'")
+    return i, negated
+
+
+def _after_qualifiers(lower: list[str], i: int, negated: bool) -> tuple[int, bool, bool]:
+    """Past the "not" and the hedges from word ``i`` on, in any order: (where the rest starts,
+    negated, hedged). A second "not" is refused."""
     hedged = False
     while i < len(lower) and (lower[i] == "not" or lower[i] in HEDGES):
         if lower[i] == "not":
@@ -146,17 +170,14 @@ def parse_statement(text: str, labels: tuple[str, ...] | list[str]) -> Statement
         else:
             hedged = True
         i += 1
-    rest = tuple(lower[i:])
-    if not rest:
-        raise StatementError(
-            f"say where the target is, e.g. 'north of <label>'; relations: {', '.join(_relation_words())}"
-        )
-    if rest in MODE_PHRASES:
-        on_road = MODE_PHRASES[rest]
-        return Statement("road", None, negated=(negated == on_road), hedged=hedged)
-    reference = _reference_statement(rest, negated, hedged)
-    if reference is not None:
-        return reference
+    return i, negated, hedged
+
+
+def _relation_statement(
+    words: list[str], i: int, labels: tuple[str, ...] | list[str], negated: bool, hedged: bool
+) -> Statement:
+    """The statement "<relation> [of] <label>" that ``words`` say from word ``i`` on."""
+    rest = tuple(w.casefold() for w in words[i:])
     by_label = {normalise_label(label).casefold(): normalise_label(label) for label in labels}
     matches = sorted((k for k in RELATION_ALIASES if rest[: len(k)] == k), key=len, reverse=True)
     if not matches:
@@ -170,19 +191,21 @@ def parse_statement(text: str, labels: tuple[str, ...] | list[str]) -> Statement
         key = normalise_label(label_text).casefold()
         if key in by_label:
             return Statement(RELATION_ALIASES[phrase], by_label[key], negated=negated, hedged=hedged)
-    label_text = " ".join(words[i + len(matches[0]) :])
+    raise _no_such_label(" ".join(words[i + len(matches[0]) :]), " ".join(matches[0]), by_label)
+
+
+def _no_such_label(label_text: str, relation: str, by_label: dict[str, str]) -> StatementError:
+    """The refusal of ``label_text`` after the longest ``relation`` phrase: no known sketch is named."""
     if not label_text:
-        raise StatementError(f"name a sketch after {' '.join(matches[0])!r}, e.g. 'Target is north of Pond'")
+        return StatementError(f"name a sketch after {relation!r}, e.g. 'Target is north of Pond'")
     if not by_label:
-        raise StatementError(f"no sketch called {label_text!r}: there are no sketches yet; sketch the landmark first")
+        return StatementError(f"no sketch called {label_text!r}: there are no sketches yet; sketch the landmark first")
     first, joined, second = label_text.partition(" and ")
     if joined:
-        raise StatementError(
-            f"one statement at a time: say 'target is {' '.join(matches[0])} {first}', then the part after 'and'"
-        )
+        return StatementError(f"one statement at a time: say 'target is {relation} {first}', then the part after 'and'")
     known = sorted(by_label.values(), key=str.casefold)
     near = _suggest(label_text, known)
-    raise StatementError(
+    return StatementError(
         f"no sketch called {label_text!r}; "
         + (f"nearest: {near}" if near else f"the sketches are {', '.join(known[:8])}")
     )

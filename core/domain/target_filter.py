@@ -152,7 +152,8 @@ def reference_likelihoods(distances: np.ndarray, named: int, scale_m: float, any
     d = distances
     logits = -(d - d.min(axis=1, keepdims=True)) / scale_m  # the nearest landmark at 0: no underflow
     chosen = np.exp(logits[:, named]) / np.exp(logits).sum(axis=1)
-    return any_share / d.shape[1] + (1.0 - any_share) * chosen
+    likelihoods: np.ndarray = any_share / d.shape[1] + (1.0 - any_share) * chosen
+    return likelihoods
 
 
 class TargetFilter:

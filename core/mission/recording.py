@@ -430,7 +430,7 @@ class Recorder:
             return
         self._closed = True
         try:
-            self._writer.finish()
+            self._writer.finish()  # type: ignore[no-untyped-call]  # mcap's Writer.finish is unannotated
         finally:
             self._file.close()
 

@@ -83,29 +83,25 @@ class SessionConfig:
     """Plan the next decision once the action has ended, from the updated belief ("replan"); or
     during the action, per possible observation ("predictive", the paper's and the live console's,
     which plans for as long as the action flies) or on the dynamics alone ("blind"). See
-    :data:`~harps.core.planning.decision_maker.PlannerKind`. "replan" was chosen on the tuning seeds:
-    0.88 of the targets alone against 0.86 predictive (seeds 1-200), 0.99 against 0.96 with the
-    simulated operator (seeds 1-100), and a trial takes about half the wall time."""
+    :data:`~harps.core.planning.decision_maker.PlannerKind`. "replan" is the default because it gives
+    every decision the whole budget, and captured more in less time (decision record 001)."""
     policy: PolicyName = "pomcp"
     """Who decides: the POMCP planner, or a baseline (random, heuristic, clairvoyant; see
     :mod:`harps.core.mission.policies`). Baselines ask no questions."""
     search: PlannerConfig = HARPS_SEARCH
     """How each search runs: simulations per decision, depth, exploration, backup, action selection."""
     rollout: Literal["greedy", "random"] = "greedy"
-    """Rollout policy: fly at the simulated target (mostly), or random moves. Measured on seeds 1-60 at
-    1000 simulations: greedy captured 0.93 with the simulated operator and 0.75 without, random 0.88
-    and 0.77 (2000 simulations, greedy: 0.95 and 0.78)."""
+    """Rollout policy: fly at the simulated target (mostly), or random moves; why greedy: decision
+    record 003."""
     close_search: CloseSearch | None = field(default_factory=CloseSearch)
     """How the robot searches once its belief is concentrated (spread at most ``close_search.spread_m``):
     a tree ``tree_depth`` actions deep with ``budget_factor`` times the budget (see
     :class:`~harps.core.planning.decision_maker.CloseSearch`); None keeps ``search`` throughout."""
     default_move: Literal["none", "heuristic"] = "none"
     """A move each search keeps unless it finds a better one by ``search.default_z`` paired
-    standard errors: "heuristic", toward the belief's densest place. It makes two searches of one
-    belief agree on the move far more often (0.81 against 0.24 at z = 3, tuning seeds 1-10), but
-    captured fewer targets on the tuning seeds in every setting tried (alone, seeds 1-200:
-    163-172 against 176; with the simulated operator, seeds 1-200: 193 against 197), so it is off.
-    It needs ``tie_break="none"``."""
+    standard errors: "heuristic", toward the belief's densest place. Off by default: it makes two
+    searches agree only by keeping the default, and it cost captures (decision record 006). It needs
+    ``tie_break="none"``."""
     tie_break: TieBreakName = "sighting"
     """How a search chooses among the moves its paired returns cannot tell from the best (within
     ``search.default_z`` standard errors): "none", by its own noise (the highest mean); "sighting",
@@ -114,7 +110,7 @@ class SessionConfig:
     the belief's mean (:func:`~harps.core.planning.tie_breaks.centroid_preference`). Not with
     ``default_move``; why sighting: decision record 007."""
     particles: int = 10_000
-    """Belief particles."""
+    """Belief particles (decision record 004)."""
     min_branch_probability: float = 0.02
     """Forecast observations less likely than this get no plan of their own."""
     grid_cells: int = 40

@@ -41,8 +41,7 @@ the paper's) or on the dynamics alone ("blind"); or when the action has ended, f
 its observation updated, with the whole budget ("replan"). A forecast splits its budget over the
 likely observations, so the plan acted on after a rare one (a sighting) has the fewest
 simulations; re-planning gives every decision the whole budget, at the cost of planning while
-the drone waits at the intersection (about 12 ms for 2000 simulations, which the simulated clock
-does not charge)."""
+the drone waits at the intersection, which the simulated clock does not charge (decision record 001)."""
 TieBreak = Literal["centroid", "sighting"]
 """A rule for the ties a root sweep's paired returns cannot resolve (see :class:`DecisionMaker`)."""
 TieBreakName = Literal["none", "centroid", "sighting"]
@@ -52,24 +51,25 @@ PLANNERS: tuple[str, ...] = ("predictive", "blind", "replan")
 """Every :data:`PlannerKind`, in the order the command line lists them."""
 LIVE_PLANNER: PlannerKind = "predictive"
 """The live console's planner: it plans the next decision while the action flies, for as long as
-the action takes on the wall clock, so the plan acted on has tens to hundreds of times the batch
-budget whatever the observation (batch trials re-plan instead: see :data:`PlannerKind`)."""
+the action takes on the wall clock, so the plan acted on has many times the batch budget
+whatever the observation (batch trials re-plan instead: see :data:`PlannerKind` and decision
+record 001)."""
 
 HARPS_SEARCH = PlannerConfig(
     simulations=2000, exploration=100.0, max_depth=20, reuse_tree=False, root_sweep=True, tree_depth=1
 )
 """The robot's search settings unless told otherwise. 2000 simulations per decision (split over
-the forecast observations when predictive); depth 20 actions, about 200 simulated seconds,
-where the per-second discount 0.99 has fallen to 0.13; an exploration constant on the capture
-reward's scale (it picks the question under a move); no kept tree, because every search starts
-from a forecast belief that a kept subtree was not grown for.
+the forecast observations when predictive), as more search bought no captures and less may cost
+some (decision record 004); depth 20 actions, about 200 simulated seconds, where the per-second
+discount 0.99 has fallen to 0.13; an exploration constant on the capture reward's scale (it
+picks the question under a move); no kept tree, because every search starts from a forecast
+belief that a kept subtree was not grown for.
 
 Root sweeps over the moves and a tree one action deep: every particle drawn is simulated once
 under every move, each meeting the same future target (common random numbers, see the model's
-exogenous hook), and continued by the rollout. On the tuning seeds (1-200) that captured 0.86
-of the targets alone against 0.825 for a full UCB1 tree, at less planning time; deeper trees
-(2) and a rollout that searches before it chases did worse (0.75, 0.83). A concentrated belief
-is searched deeper instead (:class:`CloseSearch`)."""
+exogenous hook), and continued by the rollout: with the moves' values close, that compares them
+on the same futures and captured more than a full tree (decision record 002). A concentrated
+belief is searched deeper instead (:class:`CloseSearch`)."""
 
 
 @dataclass(frozen=True)
@@ -80,11 +80,8 @@ class CloseSearch:
     With the belief spread over the map, the moves' values are close and a one-action tree with
     greedy rollouts is as good as deeper planning. Once the target is nearly located, what matters
     is heading it off through its next turns, which a tree several actions deep can plan and a
-    rollout that chases the simulated target cannot. Measured alone on the tuning seeds 1-600: 530
-    captures against 515 with the one-action tree throughout (21 against 6 discordant seeds,
-    McNemar p = 0.006); after a sighting the target was lost 29 times against 43. On the held-out
-    seeds 10001-11000 it is level with the one-action tree (844 against 839, p = 0.60), and it
-    costs little: the belief is concentrated in about 2% of the decisions.
+    rollout that chases the simulated target cannot. It is on by default because it costs little,
+    the belief being concentrated in few decisions (decision record 005).
     """
 
     spread_m: float = 150.0
@@ -334,7 +331,7 @@ class DecisionMaker:
         cap = None if allowance is None else allowance.cap
         if close is not None:
             # The factor scales the floor and the console's cap alike: a deeper tree at the same
-            # budget is what measured worse than the one-action tree.
+            # budget did worse than the one-action tree (decision records 002 and 005).
             simulations = int(round(simulations * close.budget_factor))
             cap = None if cap is None else int(round(cap * close.budget_factor))
         default = preference = None

@@ -80,7 +80,8 @@ def _rates(
             )
             if elapsed > 0.0:
                 rates[m] += (s[ZONES_DETECTED] + capture_weight * s[ZONES_CAPTURED]) / elapsed
-    return rates / particles.shape[0]
+    mean_rates: np.ndarray = rates / particles.shape[0]
+    return mean_rates
 
 
 def sighting_rates(

@@ -14,7 +14,7 @@ def centroid_preference(model: HarpsModel, belief: ParticleBelief, node: int) ->
     """A score per action at ``node`` for breaking the search's ties (higher preferred): minus
     the distance from the move's destination to the belief's mean position; empty move slots
     score below every real move (the planner takes finite scores only). Of the cheap tie-breakers
-    it gives up the least of the search's value (see the tie-break decision record)."""
+    it gives up the least of the search's value (decision record 007)."""
     mean, _ = target_moments(belief)
     row = model.moves[int(node)]
     return _per_action(model, row, -np.hypot(*(model.roads.nodes[row[row >= 0]] - mean).T))

@@ -83,7 +83,8 @@ class ParticleBelief:
 
     def mean(self) -> np.ndarray:
         """Weighted mean state."""
-        return self.weights @ self.states
+        mean: np.ndarray = self.weights @ self.states
+        return mean
 
     def probability(self, mask: np.ndarray) -> float:
         """Total weight of the particles selected by a boolean mask."""

@@ -34,8 +34,9 @@ random numbers. A model's kernels therefore serve one search at a time.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, cast
 
 import numba
 
@@ -48,10 +49,13 @@ from numba.core.typing.templates import Signature
 
 from harps.core.pomdp.default_kernels import no_exogenous
 
+# numba.typeof is unannotated: typed once here, so the calls below are checked.
+_typeof = cast(Callable[[object], types.Type], numba.typeof)
+
 STATE = types.float64[::1]
 MASK = types.boolean[::1]
-RNG = numba.typeof(np.random.default_rng(0))
-GEN_RESULT = types.Tuple((types.int64, types.float64, types.boolean, types.float64))
+RNG = _typeof(np.random.default_rng(0))
+GEN_RESULT = types.Tuple((types.int64, types.float64, types.boolean, types.float64))  # type: ignore[no-untyped-call]
 
 
 def gen_signature(params_type: types.Type) -> Signature:
@@ -99,7 +103,7 @@ class CompiledFunction:
 
     def __wrapper_address__(self) -> int:
         if self._address is None:
-            self._address = _function_type._get_wrapper_address(self.dispatcher, self.signature)
+            self._address = _function_type._get_wrapper_address(self.dispatcher, self.signature)  # type: ignore[no-untyped-call]
         return self._address
 
     def compile(self) -> None:
@@ -118,7 +122,7 @@ class CompiledFunction:
 class ModelKernels:
     """The compiled functions and parameters of one model version, as the generic kernels use them."""
 
-    params: tuple
+    params: tuple[Any, ...]
     """The model's parameter tuple, passed unchanged to every function."""
     gen: CompiledFunction
     """One generative step from (state, action)."""
@@ -136,7 +140,7 @@ class ModelKernels:
     @classmethod
     def build(
         cls,
-        params: tuple,
+        params: tuple[Any, ...],
         gen: Any,
         obs_prob: Any,
         legal: Any,
@@ -146,7 +150,7 @@ class ModelKernels:
     ) -> ModelKernels:
         """Fix each dispatcher to the signature implied by the type of ``params`` (``exogenous``:
         None for a model without action-independent randomness to share)."""
-        ptype = numba.typeof(params)
+        ptype = _typeof(params)
         return cls(
             params=params,
             gen=CompiledFunction(gen, gen_signature(ptype)),
@@ -159,7 +163,7 @@ class ModelKernels:
 
     def with_policy(self, rollout: Any | None = None, leaf_value: Any | None = None) -> ModelKernels:
         """The same model with another rollout policy and/or leaf value estimate."""
-        ptype = numba.typeof(self.params)
+        ptype = _typeof(self.params)
         return ModelKernels(
             params=self.params,
             gen=self.gen,

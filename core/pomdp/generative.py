@@ -64,7 +64,8 @@ def likelihoods(
 @njit(cache=CACHE_KERNELS, nogil=True)
 def legal_mask(legal: Callable[..., Any], params: Any, state: np.ndarray, mask: np.ndarray) -> int:
     """Fill ``mask`` with the legal actions of ``state``; return their number."""
-    return legal(params, state, mask)
+    count: int = legal(params, state, mask)
+    return count
 
 
 @dataclass(frozen=True)

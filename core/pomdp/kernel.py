@@ -2,16 +2,14 @@
 
 Numba reference-counts every array it passes on, and a tuple of arrays (``MotionParams`` has
 eight) counts each member. When a kernel hands arrays through two levels of calls, inlined or
-not, the counting is left inside the per-particle or per-second loop (numba issue #2345):
-measured here it cost about 80 ns per particle-second, six times the dynamics themselves.
+not, the counting is left inside the per-particle or per-second loop (numba issue #2345), where
+it cost several times the dynamics themselves (decision record 014).
 
 :func:`refcount_free` compiles a kernel without the runtime's reference counting
 (numba's ``_nrt=False``). That is safe for kernels that only read and write arrays their
 caller owns, and numba enforces it: a kernel that would allocate (``np.empty``, a slice copy)
-fails to compile with "NRT required but not enabled" instead of leaking. Measured with
-``benchmarks/filter_step.py`` and ``harps bench``: one simulated second of 10,000 particles went
-from 2.4 ms to 0.40 ms and the HARPS planner from 25,600 to 84,600 simulations per second, with
-bit-identical results.
+fails to compile with "NRT required but not enabled" instead of leaking. Compiled so, the filter
+and the planner run several times faster with bit-identical results (decision record 014).
 
 ``_nrt`` is a private numba option (present since numba 0.19); ``pyproject.toml`` pins numba's
 range, and the test suite compiles every kernel that uses it.

@@ -370,33 +370,9 @@ class POMCP:
         ignored. With a root sweep, ``paired_returns`` keeps the sweep's returns particle by
         particle in :attr:`SearchInfo.paired_returns`.
         """
-        sims = self.config.simulations if simulations == "config" else simulations
-        limit = self.config.time_limit_s if time_limit_s == "config" else time_limit_s
-        if sims is None and limit is None:
-            raise SettingError("planner: give a simulation budget, a time limit, or both")
-        if sims is not None and sims < 1:
-            raise SettingError(f"planner: simulations must be at least 1, got {sims}")
-        if limit is not None and not limit > 0:
-            raise SettingError(f"planner: time_limit_s must be positive, got {limit}")
-        if min_simulations < 0:
-            raise SettingError(f"planner: min_simulations must be non-negative, got {min_simulations}")
-        if default_action is not None and preference is not None:
-            raise SettingError("planner: give a default action or a preference, not both")
-        if preference is not None:
-            preference = np.asarray(preference, dtype=np.float64)
-            if preference.shape != (self.model.n_actions,):
-                raise SettingError(
-                    f"planner: a preference is one score per action ({self.model.n_actions}),"
-                    f" got shape {preference.shape}"
-                )
-            if not np.all(np.isfinite(preference)):
-                raise SettingError("planner: a preference's scores must be finite (no NaN or infinity)")
-        floor = int(min_simulations) if sims is None else min(int(min_simulations), sims)
-        if belief.states.shape[1] != self.model.state_dim:
-            raise ValueError(
-                f"planner: belief states have {belief.states.shape[1]} columns; "
-                f"the model expects {self.model.state_dim}"
-            )
+        sims, limit, floor, preference = self._budget(
+            belief, simulations, time_limit_s, min_simulations, default_action, preference
+        )
         start = time.perf_counter()
         deadline = None if limit is None else start + limit
         k = self._kernels
@@ -457,6 +433,67 @@ class POMCP:
         elapsed = time.perf_counter() - start
         if self.config.reuse_tree:
             self._searched = tree
+        swept = sweep_returns[: sweep_state[2]] if paired else None  # the sweep's rows in use
+        return self._outcome(
+            tree, stats, root_legal, reason, elapsed, reused, swept, default_action, preference, paired_returns
+        )
+
+    def _budget(
+        self,
+        belief: ParticleBelief,
+        simulations: int | None | Literal["config"],
+        time_limit_s: float | None | Literal["config"],
+        min_simulations: int,
+        default_action: int | None,
+        preference: np.ndarray | None,
+    ) -> tuple[int | None, float | None, int, np.ndarray | None]:
+        """:meth:`plan`'s arguments checked: (simulations, time limit, floor of simulations, the
+        preference as floats). :class:`SettingError` for a bad budget or choice rule,
+        ``ValueError`` for a belief of the wrong width."""
+        sims = self.config.simulations if simulations == "config" else simulations
+        limit = self.config.time_limit_s if time_limit_s == "config" else time_limit_s
+        if sims is None and limit is None:
+            raise SettingError("planner: give a simulation budget, a time limit, or both")
+        if sims is not None and sims < 1:
+            raise SettingError(f"planner: simulations must be at least 1, got {sims}")
+        if limit is not None and not limit > 0:
+            raise SettingError(f"planner: time_limit_s must be positive, got {limit}")
+        if min_simulations < 0:
+            raise SettingError(f"planner: min_simulations must be non-negative, got {min_simulations}")
+        if default_action is not None and preference is not None:
+            raise SettingError("planner: give a default action or a preference, not both")
+        if preference is not None:
+            preference = np.asarray(preference, dtype=np.float64)
+            if preference.shape != (self.model.n_actions,):
+                raise SettingError(
+                    f"planner: a preference is one score per action ({self.model.n_actions}),"
+                    f" got shape {preference.shape}"
+                )
+            if not np.all(np.isfinite(preference)):
+                raise SettingError("planner: a preference's scores must be finite (no NaN or infinity)")
+        floor = int(min_simulations) if sims is None else min(int(min_simulations), sims)
+        if belief.states.shape[1] != self.model.state_dim:
+            raise ValueError(
+                f"planner: belief states have {belief.states.shape[1]} columns; "
+                f"the model expects {self.model.state_dim}"
+            )
+        return sims, limit, floor, preference
+
+    def _outcome(
+        self,
+        tree: _Tree,
+        stats: np.ndarray,
+        root_legal: np.ndarray,
+        reason: Literal["simulations", "deadline", "cancelled"],
+        elapsed: float,
+        reused: int,
+        swept: np.ndarray | None,
+        default_action: int | None,
+        preference: np.ndarray | None,
+        paired_returns: bool,
+    ) -> tuple[int, SearchInfo]:
+        """The action a finished search chooses, and its figures; raises when it can choose none.
+        ``swept`` is the root sweep's paired returns, None when they were not kept."""
         visits, values = tree.root_statistics()
         # Statistics inherited through advance() may cover actions no current particle allows.
         visits[~root_legal] = 0
@@ -471,10 +508,10 @@ class POMCP:
                 f"{self.model.name}: the search produced non-finite action values (NaN or infinite rewards?)"
             )
         kept = None
-        if paired and default_action is not None:
-            kept = self._default_group(int(default_action), sweep_returns[: sweep_state[2]], root_legal)
-        elif paired and preference is not None:
-            kept = self._preferred_group(preference, sweep_returns[: sweep_state[2]], root_legal)
+        if swept is not None and default_action is not None:
+            kept = self._default_group(int(default_action), swept, root_legal)
+        elif swept is not None and preference is not None:
+            kept = self._preferred_group(preference, swept, root_legal)
         action = self._choose(visits, values, kept)
         return action, SearchInfo(
             action=action,
@@ -488,7 +525,7 @@ class POMCP:
             stop_reason=reason,
             reused_simulations=reused,
             tree_nodes=int(tree.sizes[0]),
-            paired_returns=sweep_returns[: sweep_state[2]].copy() if paired and paired_returns else None,
+            paired_returns=swept.copy() if swept is not None and paired_returns else None,
         )
 
     def _default_group(self, default_action: int, returns: np.ndarray, root_legal: np.ndarray) -> int | None:

@@ -166,7 +166,8 @@ def _rollout(
         nxt[:] = cur
         _o, r, terminal, duration = gen(params, cur, a, rng, nxt)
         stats[STAT_STEPS] += 1
-        total += discount * r
+        gain: float = discount * r
+        total += gain
         discount *= np.exp(log_gamma * duration)
         d += 1
         if terminal:
@@ -176,7 +177,8 @@ def _rollout(
         cur, nxt = nxt, cur
     if d > stats[STAT_DEPTH]:
         stats[STAT_DEPTH] = d
-    return total + discount * leaf(params, cur)
+    tail: float = discount * leaf(params, cur)
+    return total + tail
 
 
 @njit(cache=CACHE_KERNELS, nogil=True)
@@ -185,8 +187,9 @@ def release_exogenous(exogenous: Callable[..., Any], params: Any, state: np.ndar
     exogenous(params, state, rng, False)
 
 
+# Complex by design: the whole search is one compiled hot loop; split into calls, every simulation pays their overhead.
 @njit(cache=CACHE_KERNELS, nogil=True)
-def search(
+def search(  # noqa: C901
     gen: Callable[..., Any],
     legal: Callable[..., Any],
     rollout: Callable[..., Any],
@@ -437,4 +440,5 @@ def find_child(
     child = q_child[first + action]
     while child >= 0 and v_obs[child] != obs:
         child = v_sibling[child]
-    return child
+    found: int = child
+    return found

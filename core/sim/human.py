@@ -109,7 +109,7 @@ def sketch_points(
     rel = on_outline - centre
     angle = np.arctan2(rel[:, 1], rel[:, 0]) + np.radians(angular_noise_deg) * rng.standard_normal(n)
     radius = np.hypot(rel[:, 0], rel[:, 1]) * np.maximum(0.05, 1.0 + radial_noise * rng.standard_normal(n))
-    pts = centre + np.column_stack([radius * np.cos(angle), radius * np.sin(angle)])
+    pts: np.ndarray = centre + np.column_stack([radius * np.cos(angle), radius * np.sin(angle)])
     pts[:, 0] = np.clip(pts[:, 0], 0.0, width)
     pts[:, 1] = np.clip(pts[:, 1], 0.0, height)
     return pts

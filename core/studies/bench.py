@@ -92,10 +92,10 @@ class BenchResult:
     """Simulations run over all planning steps."""
     warmup_s: float
     """Seconds spent compiling or loading the compiled kernels before any timing."""
-    settings: dict
+    settings: dict[str, Any]
     """The settings of the run, with the planner defaults filled in."""
 
-    def to_json(self) -> dict:
+    def to_json(self) -> dict[str, Any]:
         """The JSON object printed by ``harps bench --json``."""
         return asdict(self)
 
@@ -121,10 +121,10 @@ DEFAULT_PLANNERS: dict[str, dict[str, Any]] = {
         "max_depth": HARPS_MISSION.search.max_depth,
     },
 }
-"""Planner settings per problem when none are given (why: README, Benchmarks). The Tiger
-constant is its reward span; RockSample's is the span of a sample's reward. Tiger uses max
-backups: with mean backups 1000 simulations are too few to see that listening pays. HARPS uses
-the mission's own settings (:data:`~harps.core.planning.decision_maker.HARPS_SEARCH`)."""
+"""Planner settings per problem when none are given. The Tiger constant is its reward span;
+RockSample's is the span of a sample's reward. Tiger uses max backups, because mean backups at the
+bench's budget do not see that listening pays (decision record 009). HARPS uses the mission's own
+settings (:data:`~harps.core.planning.decision_maker.HARPS_SEARCH`)."""
 
 BENCH_SKETCHES: tuple[tuple[str, str | None], ...] = (("Pond", "impassable"), ("Town", None), ("Woods", "slow"))
 """The sketches of ``harps bench``: true landmarks of the default scenario, drawn as their outlines."""

@@ -26,11 +26,11 @@ class UsageError(HarpsError):
 
 
 MAX_SIMULATIONS = 1_000_000
-"""Simulations per decision at most: about ten seconds a decision at the planner's speed (thirty
-in the close search, which triples the budget), the longest a stop request (SIGTERM) waits for;
-the console's anytime search is not bound by it."""
+"""Simulations per decision at most: a bound on how long one decision takes (longer in the close
+search, which multiplies the budget), so on how long a stop request (SIGTERM) waits; the console's
+anytime search is not bound by it."""
 MAX_PARTICLES = 1_000_000
-"""Belief particles at most: about 120 MB of state, and about 50 ms a simulated second of filtering."""
+"""Belief particles at most: a bound on the belief's memory and on the time a simulated second of filtering takes."""
 
 
 class OneLineParser(argparse.ArgumentParser):
@@ -57,7 +57,9 @@ class OneLineParser(argparse.ArgumentParser):
             raise  # error() exits; this keeps the type checker sure of it
 
     def parse_args(self, args: Any = None, namespace: Any = None) -> argparse.Namespace:  # type: ignore[override]
-        parsed, extra = self.parse_known_args(args, namespace)
+        # typed here: with namespace Any, parse_known_args's overloads give Any
+        known: tuple[argparse.Namespace, list[str]] = self.parse_known_args(args, namespace)
+        parsed, extra = known
         if extra:
             owner = self.subcommands.get(str(getattr(parsed, "command", "")), self)
             owner.error(f"unrecognized arguments: {' '.join(extra)}")

@@ -20,7 +20,7 @@ from collections import deque
 from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 from rich.text import Text
@@ -48,7 +48,7 @@ from harps.console.widgets import (
     set_titles,
 )
 from harps.core.domain.scenario import Scenario
-from harps.core.mission.survey import scores
+from harps.core.mission.survey import SurveyItem, scores
 from harps.core.mission.trial import TrialSpec
 from harps.render.camera import camera_view, drone_view, render_view, target_in_view
 from harps.render.canvas import Terrain
@@ -59,7 +59,8 @@ TICK_S = 0.1
 MAX_BATCH = 8
 """Most simulated seconds one worker batch steps (a fast clock catches up in batches)."""
 HEAT_INTERVAL_S = 2.0
-"""Default wall seconds between heatmap recomputations: a full repaint is 20-70 KB, so 1-2 Hz at most over SSH."""
+"""Default wall seconds between heatmap recomputations: a full repaint is large, so it stays rare over
+SSH (decision record 015)."""
 
 
 @dataclass
@@ -176,7 +177,7 @@ class HarpsApp(LiteralApp):
         self._apply_layout(event.size)
 
     @property
-    def main_screen(self) -> Screen:
+    def main_screen(self) -> Screen[None]:
         """The console's own screen (help, result and survey screens stack above it)."""
         return self.screen_stack[0]
 
@@ -185,7 +186,7 @@ class HarpsApp(LiteralApp):
         state = "The mission is over." if self.live.finished else "The mission keeps running; Ctrl+Q ends it."
         apply_size_classes(self.main_screen, size, state)
 
-    def get_system_commands(self, screen: Screen) -> Iterable[SystemCommand]:
+    def get_system_commands(self, screen: Screen[Any]) -> Iterable[SystemCommand]:
         yield from super().get_system_commands(screen)
         yield SystemCommand("Pause or resume", "Stop or restart the simulation clock", self.action_toggle_pause)
         yield SystemCommand(
@@ -527,7 +528,7 @@ class HarpsApp(LiteralApp):
         elif choice == "quit":
             self.action_quit_session()
 
-    def _surveyed(self, answers: list | None) -> None:
+    def _surveyed(self, answers: list[tuple[SurveyItem, float | None]] | None) -> None:
         if answers:
             self.live.answer_survey(answers)
             s = scores(answers)

@@ -286,6 +286,15 @@ def parse_command(text: str, labels: tuple[str, ...], cameras: int) -> Command:
             return StatementCommand(parse_statement(line, labels))
         except StatementError as exc:
             raise CommandError(str(exc)) from None
+    command = _verb_command(verb, rest, cameras)
+    if command is None:
+        raise _unknown_command(verb, lower)
+    return command
+
+
+def _verb_command(verb: str, rest: str, cameras: int) -> Command | None:
+    """The command a line starting with ``verb`` (lower case) says, the rest of the line being
+    ``rest``; None when ``verb`` names no command."""
     if verb == "sketch":
         return _parse_sketch(rest)
     if verb == "v":
@@ -317,13 +326,18 @@ def parse_command(text: str, labels: tuple[str, ...], cameras: int) -> Command:
         if rest:
             raise CommandError(f"'{verb}' takes nothing after it")
         return simple[verb]
+    return None
+
+
+def _unknown_command(verb: str, lower: str) -> CommandError:
+    """The refusal of a line (``lower``, folded) whose first word ``verb`` names no command."""
     if any(word in _RELATION_WORDS for word in lower.split()):
-        raise CommandError(f"unknown command {verb!r}: a statement starts with 'target is', e.g. 'target is {lower}'")
+        return CommandError(f"unknown command {verb!r}: a statement starts with 'target is', e.g. 'target is {lower}'")
     # Only words of some length are close to anything: one-letter answers would match every short slip.
     near = difflib.get_close_matches(verb, [v for v in VERBS if len(v) > 1], n=3, cutoff=0.7)
     if near:
-        raise CommandError(f"unknown command {verb!r}; did you mean {' or '.join(repr(v) for v in near)}?")
-    raise CommandError(f"unknown command {verb!r} ('help' lists them all)")
+        return CommandError(f"unknown command {verb!r}; did you mean {' or '.join(repr(v) for v in near)}?")
+    return CommandError(f"unknown command {verb!r} ('help' lists them all)")
 
 
 _RELATION_WORDS = frozenset(("north", "south", "east", "west", "inside", "in", "near", "on", "off", "road"))

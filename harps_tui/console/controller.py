@@ -453,6 +453,27 @@ class ConsoleSession:
         """What ``command`` does: (the reply, the session's events). Raises with what to do instead."""
         if isinstance(command, _TRIAL_COMMANDS) and self.session.finished:
             raise SessionError("the trial is over: sketches, statements and answers no longer reach the robot")
+        if isinstance(command, (SketchCommand, VertexCommand, DoneCommand, UndoCommand, CancelCommand)):
+            return self._draw(command)
+        if isinstance(command, (StatementCommand, RemoveCommand, AnswerCommand)):
+            return self._tell(command)
+        if isinstance(command, CameraCommand):
+            self._camera = command.index
+            name = self.camera_name(command.index)
+            self._log(CameraSwitched(self.t, command.index, name))
+            return f"camera {command.index}: {name}", []
+        if isinstance(command, ClockCommand):
+            return self._set_clock(command), []
+        if isinstance(command, ViewCommand) and command.action == "heatmap":
+            self._heatmap = not self._heatmap
+            return "belief heatmap " + ("shown" if self._heatmap else "hidden"), []
+        assert isinstance(command, ViewCommand)
+        return command.action, []
+
+    def _draw(
+        self, command: SketchCommand | VertexCommand | DoneCommand | UndoCommand | CancelCommand
+    ) -> tuple[str, list[Event]]:
+        """A sketch in one line, or a step of drawing one vertex by vertex."""
         if isinstance(command, SketchCommand):
             return self._sketch(command.label, list(command.points), command.speed_factor)
         if isinstance(command, VertexCommand):
@@ -468,12 +489,14 @@ class ConsoleSession:
                 raise SessionError("no vertex to undo: the sketch is empty")
             x, y = self._draft.pop()
             return f"removed vertex {x:g}, {y:g}; {len(self._draft)} left", []
-        if isinstance(command, CancelCommand):
-            if not self._draft:
-                raise SessionError("no sketch is being drawn")
-            n = len(self._draft)
-            self._draft.clear()
-            return f"sketch cancelled ({n} vertices dropped)", []
+        if not self._draft:
+            raise SessionError("no sketch is being drawn")
+        n = len(self._draft)
+        self._draft.clear()
+        return f"sketch cancelled ({n} vertices dropped)", []
+
+    def _tell(self, command: StatementCommand | RemoveCommand | AnswerCommand) -> tuple[str, list[Event]]:
+        """A statement, a sketch's removal or an answer, handed to the session."""
         if isinstance(command, StatementCommand):
             events = self.session.submit_statement(command.statement)
             made = next(e for e in events if isinstance(e, StatementMade))
@@ -485,32 +508,23 @@ class ConsoleSession:
             events = self.session.submit_removal(command.label)
             label = next(e for e in events if isinstance(e, SketchRetired)).label
             return f"the robot no longer asks about {label!r} (your statements about it still count)", events
-        if isinstance(command, AnswerCommand):
-            events = self.session.submit_answer(command.answer)
-            answered = next(e for e in events if isinstance(e, AnswerGiven))
-            return f"answered: {outcome_phrase(answered.answer)}", events
-        if isinstance(command, CameraCommand):
-            self._camera = command.index
-            name = self.camera_name(command.index)
-            self._log(CameraSwitched(self.t, command.index, name))
-            return f"camera {command.index}: {name}", []
-        if isinstance(command, ClockCommand):
-            if self.session.finished:
-                raise SessionError("the trial is over: the clock has stopped for good")
-            if command.action == "pause":
-                self._paused = True
-            elif command.action == "resume":
-                self._paused = False
-            elif command.action == "toggle":
-                self._paused = not self._paused
-            else:
-                self._speed = float(command.speed)
-            return ("paused" if self._paused else "running") + f" at {self._speed:g}x", []
-        if isinstance(command, ViewCommand) and command.action == "heatmap":
-            self._heatmap = not self._heatmap
-            return "belief heatmap " + ("shown" if self._heatmap else "hidden"), []
-        assert isinstance(command, ViewCommand)
-        return command.action, []
+        events = self.session.submit_answer(command.answer)
+        answered = next(e for e in events if isinstance(e, AnswerGiven))
+        return f"answered: {outcome_phrase(answered.answer)}", events
+
+    def _set_clock(self, command: ClockCommand) -> str:
+        """Pause, resume or change the clock's speed; the reply."""
+        if self.session.finished:
+            raise SessionError("the trial is over: the clock has stopped for good")
+        if command.action == "pause":
+            self._paused = True
+        elif command.action == "resume":
+            self._paused = False
+        elif command.action == "toggle":
+            self._paused = not self._paused
+        else:
+            self._speed = float(command.speed)
+        return ("paused" if self._paused else "running") + f" at {self._speed:g}x"
 
     def _check_on_map(self, x: float, y: float) -> None:
         area = self.scenario.area

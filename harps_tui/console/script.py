@@ -35,6 +35,7 @@ from __future__ import annotations
 import math
 import shlex
 import threading
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -104,70 +105,110 @@ def parse_script(text: str, path: str = "<script>") -> Script:
     script = Script([], path=path)
     started = False
     for number, raw in enumerate(text.splitlines(), start=1):
-        line = raw.split("#", 1)[0].strip() if not raw.lstrip().startswith("type ") else raw.strip()
-        if not line or line.startswith("#"):
+        step = _script_step(number, raw)
+        if step is None:
             continue
-        verb, _, rest = line.partition(" ")
-        verb = verb.casefold()
-        try:
-            args = (rest,) if verb == "type" else tuple(shlex.split(rest))
-        except ValueError as exc:  # an unbalanced quote
-            raise ScriptError(f"line {number}: {exc}") from None
-        step = Step(number, verb, args)
+        verb = step.verb
         if verb in ("seed", "mode"):
             if started:
                 raise ScriptError(f"line {number}: '{verb}' must come before the first instruction")
-            if len(step.args) != 1:
-                raise ScriptError(f"line {number}: '{verb}' takes one value")
-            if verb == "seed":
-                if not (step.args[0].isascii() and step.args[0].isdecimal() and len(step.args[0]) <= 12):
-                    raise ScriptError(f"line {number}: seed must be a whole number, got {step.args[0]!r}")
-                script.seed = int(step.args[0])
-            else:
-                try:
-                    script.mode = as_mode(step.args[0])
-                except HarpsError as exc:
-                    raise ScriptError(f"line {number}: {exc}") from None
+            _set_up(script, step)
             continue
         started = True
-        if verb == "type":
-            if not rest.strip():
-                raise ScriptError(f"line {number}: 'type' needs the text to type")
-        elif verb == "keys":
-            if not step.args:
-                raise ScriptError(f"line {number}: 'keys' needs at least one key name")
-        elif verb == "click":
-            if len(step.args) != 2:
-                raise ScriptError(f"line {number}: 'click X Y' takes a map point in metres, e.g. 'click 150 300'")
-            for value in step.args:
-                _number(value, step, "click")
-        elif verb == "wait":
-            if len(step.args) != 1 or _number(step.args[0], step, "wait") < 0:
-                raise ScriptError(f"line {number}: 'wait S' takes one non-negative number of simulated seconds")
-        elif verb == "until":
-            if not step.args or step.args[0] != "end" or len(step.args) > 2:
-                raise ScriptError(f"line {number}: write 'until end' or 'until end S'")
-            if len(step.args) == 2:
-                _number(step.args[1], step, "until end S")
-        elif verb == "answer":
-            if not step.args or step.args[0] not in POLICIES:
-                raise ScriptError(f"line {number}: answer policy must be one of {', '.join(POLICIES)}")
-            for option in step.args[1:]:
-                key, _, value = option.partition("=")
-                if key not in ("delay", "accuracy") or not value:
-                    raise ScriptError(f"line {number}: unknown answer option {option!r}; use delay=S or accuracy=P")
-                _number(value, step, key)
-        elif verb == "survey":
-            if len(step.args) != 14:
-                raise ScriptError(
-                    f"line {number}: 'survey' takes the 14 answers (6 RTLX, 8 MDMT), got {len(step.args)}"
-                )
-        else:
+        check = _INSTRUCTION_CHECKS.get(verb)
+        if check is None:
             raise ScriptError(
                 f"line {number}: unknown instruction {verb!r}; use type, keys, click, wait, until, answer or survey"
             )
+        check(step)
         script.steps.append(step)
     return script
+
+
+def _script_step(number: int, raw: str) -> Step | None:
+    """Line ``number`` as an instruction (verb and arguments, unchecked); None for a blank or comment line."""
+    line = raw.split("#", 1)[0].strip() if not raw.lstrip().startswith("type ") else raw.strip()
+    if not line or line.startswith("#"):
+        return None
+    verb, _, rest = line.partition(" ")
+    verb = verb.casefold()
+    try:
+        args = (rest,) if verb == "type" else tuple(shlex.split(rest))
+    except ValueError as exc:  # an unbalanced quote
+        raise ScriptError(f"line {number}: {exc}") from None
+    return Step(number, verb, args)
+
+
+def _set_up(script: Script, step: Step) -> None:
+    """A ``seed`` or ``mode`` line, into the script's settings."""
+    number, verb = step.line, step.verb
+    if len(step.args) != 1:
+        raise ScriptError(f"line {number}: '{verb}' takes one value")
+    if verb == "seed":
+        if not (step.args[0].isascii() and step.args[0].isdecimal() and len(step.args[0]) <= 12):
+            raise ScriptError(f"line {number}: seed must be a whole number, got {step.args[0]!r}")
+        script.seed = int(step.args[0])
+    else:
+        try:
+            script.mode = as_mode(step.args[0])
+        except HarpsError as exc:
+            raise ScriptError(f"line {number}: {exc}") from None
+
+
+def _check_type(step: Step) -> None:
+    if not step.args[0].strip():
+        raise ScriptError(f"line {step.line}: 'type' needs the text to type")
+
+
+def _check_keys(step: Step) -> None:
+    if not step.args:
+        raise ScriptError(f"line {step.line}: 'keys' needs at least one key name")
+
+
+def _check_click(step: Step) -> None:
+    if len(step.args) != 2:
+        raise ScriptError(f"line {step.line}: 'click X Y' takes a map point in metres, e.g. 'click 150 300'")
+    for value in step.args:
+        _number(value, step, "click")
+
+
+def _check_wait(step: Step) -> None:
+    if len(step.args) != 1 or _number(step.args[0], step, "wait") < 0:
+        raise ScriptError(f"line {step.line}: 'wait S' takes one non-negative number of simulated seconds")
+
+
+def _check_until(step: Step) -> None:
+    if not step.args or step.args[0] != "end" or len(step.args) > 2:
+        raise ScriptError(f"line {step.line}: write 'until end' or 'until end S'")
+    if len(step.args) == 2:
+        _number(step.args[1], step, "until end S")
+
+
+def _check_answer(step: Step) -> None:
+    if not step.args or step.args[0] not in POLICIES:
+        raise ScriptError(f"line {step.line}: answer policy must be one of {', '.join(POLICIES)}")
+    for option in step.args[1:]:
+        key, _, value = option.partition("=")
+        if key not in ("delay", "accuracy") or not value:
+            raise ScriptError(f"line {step.line}: unknown answer option {option!r}; use delay=S or accuracy=P")
+        _number(value, step, key)
+
+
+def _check_survey(step: Step) -> None:
+    if len(step.args) != 14:
+        raise ScriptError(f"line {step.line}: 'survey' takes the 14 answers (6 RTLX, 8 MDMT), got {len(step.args)}")
+
+
+_INSTRUCTION_CHECKS: dict[str, Callable[[Step], None]] = {
+    "type": _check_type,
+    "keys": _check_keys,
+    "click": _check_click,
+    "wait": _check_wait,
+    "until": _check_until,
+    "answer": _check_answer,
+    "survey": _check_survey,
+}
+"""Each instruction's check of its arguments (a :class:`ScriptError` naming the line)."""
 
 
 class ScriptRunner:

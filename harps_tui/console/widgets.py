@@ -349,9 +349,8 @@ class CommandLine(Input):
 class Panel(Widget):
     """A fixed-size text panel whose content is always a literal ``Text``.
 
-    ``show`` repaints only this widget and only when the text changed. (``Static.update`` asks
-    for a new layout, which repaints the whole screen: measured at about 280 KB/s of terminal
-    output at 16x speed with the panels updated every simulated second.)
+    ``show`` repaints only this widget and only when the text changed, because ``Static.update``
+    asks for a new layout, which repaints the whole screen (decision record 015).
     """
 
     DEFAULT_CSS = "Panel { height: 1; }"

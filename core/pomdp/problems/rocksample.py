@@ -72,7 +72,8 @@ def _efficiency(params: Any, x: int, y: int, rock: int) -> float:
     half = params[3]
     dx = float(rocks[rock, 0] - x)
     dy = float(rocks[rock, 1] - y)
-    return 0.5 * (1.0 + 2.0 ** (-np.sqrt(dx * dx + dy * dy) / half))
+    efficiency: float = 0.5 * (1.0 + 2.0 ** (-np.sqrt(dx * dx + dy * dy) / half))
+    return efficiency
 
 
 @njit(cache=CACHE_KERNELS)
@@ -201,7 +202,8 @@ class RockSample(GenerativeModel):
 
     def _random_rocks(self, n: int, rng: np.random.Generator) -> np.ndarray:
         bits = rng.random((n, self.n_rocks)) < self.config.good_probability
-        return (bits * (1 << np.arange(self.n_rocks, dtype=np.int64))).sum(axis=1).astype(np.float64)
+        codes: np.ndarray = (bits * (1 << np.arange(self.n_rocks, dtype=np.int64))).sum(axis=1)
+        return codes.astype(np.float64)
 
     def sample_initial(self, n: int, rng: np.random.Generator) -> np.ndarray:
         states = np.zeros((n, 4), dtype=np.float64)

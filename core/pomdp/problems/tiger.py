@@ -58,7 +58,7 @@ def _gen(
 
 @njit(cache=CACHE_KERNELS)
 def _obs_prob(params: Any, s: np.ndarray, a: int, sp: np.ndarray, o: int) -> float:
-    accuracy = params[0]
+    accuracy: float = params[0]
     if a != LISTEN:
         return 1.0 if o == NOTHING else 0.0
     if o == NOTHING:
@@ -71,7 +71,8 @@ def _obs_prob(params: Any, s: np.ndarray, a: int, sp: np.ndarray, o: int) -> flo
 @njit(cache=CACHE_KERNELS)
 def _legal(params: Any, s: np.ndarray, mask: np.ndarray) -> int:
     mask[:] = True
-    return mask.shape[0]
+    count: int = mask.shape[0]
+    return count
 
 
 class Tiger(GenerativeModel):
