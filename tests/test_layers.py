@@ -200,7 +200,7 @@ def test_the_front_end_is_only_rooms() -> None:
 
 
 @pytest.mark.parametrize(
-    "module, name",
+    ("module", "name"),
     [
         ("harps.core.pomdp.belief", "harps.core.domain.model"),  # the engine knows no HARPS
         ("harps.core.pomdp.pomcp", "pandas"),

@@ -52,4 +52,5 @@ def test_sigkill_leaves_an_analysable_cut_log(tmp_path: Path) -> None:
     print(f"killed at {reached:.1f} s simulated, log reaches {last:.1f} s")
     assert reached - 6.0 <= last <= reached  # at most the open 4 KiB chunk, about five simulated seconds
     row = metrics_table([path]).iloc[0]
-    assert bool(row["cut"]) and row["decisions"] >= 1
+    assert bool(row["cut"])
+    assert row["decisions"] >= 1

@@ -26,7 +26,10 @@ def frames(tmp_path_factory: pytest.TempPathFactory) -> dict[str, pd.DataFrame]:
 def test_counts_capture_and_rates(frames) -> None:
     m = trial_metrics(frames)
     assert (m["session"], m["seed"], m["mode"], m["human"], m["planner"]) == ("trial", 7, "both", "sim", "predictive")
-    assert m["captured"] and m["time_to_capture_s"] == 42.0 and m["duration_s"] == 42.0 and m["reason"] == "capture"
+    assert m["captured"]
+    assert m["time_to_capture_s"] == 42.0
+    assert m["duration_s"] == 42.0
+    assert m["reason"] == "capture"
     assert (m["decisions"], m["questions"], m["answers"], m["no_answer"], m["statements"], m["sketches"]) == (
         2,
         4,
@@ -38,7 +41,9 @@ def test_counts_capture_and_rates(frames) -> None:
     assert m["availability"] == 3 / 4  # four questions, one answered Null
     assert m["sketch_rate_per_min"] == pytest.approx(2 / (42 / 60), rel=1e-12)
     assert math.isnan(m["view_rate_per_min"])  # the log has no camera topic
-    assert m["consistent"] is True and m["mismatch"] == "" and not m["cut"]
+    assert m["consistent"] is True
+    assert m["mismatch"] == ""
+    assert not m["cut"]
 
 
 def test_softmax_accuracy_by_hand(frames) -> None:
@@ -92,22 +97,32 @@ def test_compass_heuristic_edges(frames) -> None:
 def test_a_trial_end_that_disagrees_with_the_events_is_flagged(tmp_path: Path) -> None:
     wrong = TrialEnded(42.0, "capture", True, 41.0, 2, 5, 3, 4, 2)  # one question too many, capture 1 s early
     m = trial_metrics(load_session(write_trial(tmp_path / "wrong.mcap", end=wrong)))
-    assert m["consistent"] is False and m["mismatch"] == "questions,time_to_capture_s"
-    assert m["questions"] == 4 and m["time_to_capture_s"] == 42.0  # the events win
+    assert m["consistent"] is False
+    assert m["mismatch"] == "questions,time_to_capture_s"
+    assert m["questions"] == 4
+    assert m["time_to_capture_s"] == 42.0
 
 
 def test_a_timeout_lasts_the_flight_time_from_the_config(tmp_path: Path) -> None:
     meta = {**METADATA, "config": {"drone": {"flight_time_s": 25.0}}}
     # the log stops at 20 s: a timeout lasts the configured flight time, whatever was logged last
     m = trial_metrics(load_session(write_events(tmp_path / "timeout.mcap", long_events(20), meta)))
-    assert not m["captured"] and math.isnan(m["time_to_capture_s"]) and m["duration_s"] == 25.0
-    assert math.isnan(m["availability"]) and math.isnan(m["softmax_accuracy"]) and math.isnan(m["compass_accuracy"])
-    assert m["sketch_rate_per_min"] == 0.0 and m["consistent"] is True
+    assert not m["captured"]
+    assert math.isnan(m["time_to_capture_s"])
+    assert m["duration_s"] == 25.0
+    assert math.isnan(m["availability"])
+    assert math.isnan(m["softmax_accuracy"])
+    assert math.isnan(m["compass_accuracy"])
+    assert m["sketch_rate_per_min"] == 0.0
+    assert m["consistent"] is True
 
 
 def test_a_cut_trial_lasts_to_its_last_logged_second(tmp_path: Path) -> None:
     m = trial_metrics(load_session(write_events(tmp_path / "cut.mcap", long_events(30)[:-1])))
-    assert m["cut"] and m["duration_s"] == 30.0 and m["consistent"] is None and m["mismatch"] is None
+    assert m["cut"]
+    assert m["duration_s"] == 30.0
+    assert m["consistent"] is None
+    assert m["mismatch"] is None
     assert m["reason"] is None
 
 
@@ -122,9 +137,11 @@ def test_view_rate_counts_camera_switches_per_minute(frames) -> None:
 def test_the_table_and_its_summary(tmp_path: Path, frames) -> None:
     timeout = write_events(tmp_path / "timeout.mcap", long_events(25))
     table = metrics_table([frames, timeout])
-    assert list(table.columns) == list(COLUMNS) and len(table) == 2
+    assert list(table.columns) == list(COLUMNS)
+    assert len(table) == 2
     assert list(table["session"]) == ["trial", "timeout"]
-    assert table["decisions"].dtype == "Int64" and table["captured"].dtype == "boolean"
+    assert table["decisions"].dtype == "Int64"
+    assert table["captured"].dtype == "boolean"
     stats = summary(table)
     assert stats == {
         "n": 2,
@@ -139,7 +156,9 @@ def test_the_table_and_its_summary(tmp_path: Path, frames) -> None:
         "errors": 0,
     }
     empty = summary(table.iloc[:0])
-    assert empty["n"] == 0 and math.isnan(empty["capture_rate"]) and math.isnan(empty["mean_time_to_capture_s"])
+    assert empty["n"] == 0
+    assert math.isnan(empty["capture_rate"])
+    assert math.isnan(empty["mean_time_to_capture_s"])
 
 
 def test_a_target_seen_and_lost_counts_as_a_failed_interception(tmp_path: Path) -> None:
@@ -148,7 +167,8 @@ def test_a_target_seen_and_lost_counts_as_a_failed_interception(tmp_path: Path) 
         for e in long_events(25)
     ]
     seen = trial_metrics(load_session(write_events(tmp_path / "seen.mcap", events)))
-    assert seen["first_sighting_s"] == 12.0 and not seen["captured"]
+    assert seen["first_sighting_s"] == 12.0
+    assert not seen["captured"]
     never = write_events(tmp_path / "never.mcap", long_events(25))
     assert math.isnan(trial_metrics(load_session(never))["first_sighting_s"])
     table = metrics_table([tmp_path / "seen.mcap", never])
@@ -165,7 +185,8 @@ def test_belief_error_is_the_distance_from_the_belief_mean_to_the_interpolated_t
 
     frames = load_session(write_trial(tmp_path / "t.mcap"))
     error = belief_error(frames)
-    assert len(error) == len(frames["harps/belief"]) and error.name == "belief_error_m"
+    assert len(error) == len(frames["harps/belief"])
+    assert error.name == "belief_error_m"
     assert error.loc[1.0] == pytest.approx(math.hypot(40.0, 29.0))
     truth = frames["harps/truth"]
     halfway = pd.DataFrame({"mean_x": [100.0], "mean_y": [80.0]}, index=pd.Index([1.5], name="t"))

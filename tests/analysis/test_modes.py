@@ -55,14 +55,14 @@ def test_sessions_group_by_mode_with_the_papers_figures(folder: Path) -> None:
     active = table[table["mode"] == "active"]
     assert modes.loc["active", "capture_rate"] == active["captured"].astype(bool).mean()
     # workload: RTLX means 1 and 4 -> 2.5 +- 1.5; trust: (5*3 + 4*4)/7 and 2 -> mean and s.e.
-    assert modes.loc["active", "rtlx_mean"] == pytest.approx(2.5) and modes.loc["active", "rtlx_se"] == pytest.approx(
-        1.5
-    )
+    assert modes.loc["active", "rtlx_mean"] == pytest.approx(2.5)
+    assert modes.loc["active", "rtlx_se"] == pytest.approx(1.5)
     trust = [31 / 7, 2.0]
     assert modes.loc["active", "trust_mean"] == pytest.approx(sum(trust) / 2)
     assert modes.loc["active", "trust_se"] == pytest.approx(abs(trust[0] - trust[1]) / 2)
     assert modes.loc["both", "rtlx_se"] == pytest.approx(0.0)
-    assert math.isnan(modes.loc["robot", "rtlx_mean"]) and modes.loc["robot", "rtlx_n"] == 0
+    assert math.isnan(modes.loc["robot", "rtlx_mean"])
+    assert modes.loc["robot", "rtlx_n"] == 0
     assert math.isnan(modes.loc["robot", "p_binomial_vs_robot"])
     robot_rate = table[table["mode"] == "robot"]["captured"].astype(bool).mean()
     both = table[table["mode"] == "both"]["captured"].astype(bool)
@@ -77,12 +77,14 @@ def test_sessions_group_by_mode_with_the_papers_figures(folder: Path) -> None:
 def test_analyze_prints_the_mode_table_and_writes_modes_csv(folder: Path, tmp_path: Path, capsys) -> None:
     assert main(["analyze", str(folder), "--out", str(tmp_path / "out"), "--json"]) == 0
     printed = capsys.readouterr()
-    assert "by mode (the paper's Table III)" in printed.err and "workload (RTLX)" in printed.err
+    assert "by mode (the paper's Table III)" in printed.err
+    assert "workload (RTLX)" in printed.err
     line = json.loads(printed.out)
     assert [row["mode"] for row in line["modes"]] == ["active", "both", "robot"]
     written = pd.read_csv(tmp_path / "out" / "modes.csv")
     assert list(written["mode"]) == ["active", "both", "robot"]
-    assert "rtlx" in line["trials"][0] and "mdmt_trust" in line["trials"][0]
+    assert "rtlx" in line["trials"][0]
+    assert "mdmt_trust" in line["trials"][0]
 
 
 def test_one_mode_of_headless_trials_gets_no_mode_table() -> None:
@@ -93,8 +95,10 @@ def test_one_mode_of_headless_trials_gets_no_mode_table() -> None:
 def test_conditions_keep_simulated_humans_and_robots_alone_apart_and_cut_sessions_out() -> None:
     from harps.analysis.mode_table import condition
 
-    assert condition("both", "operator") == "both" and condition("both", "none") == "robot"
-    assert condition("active", "sim") == "active (sim)" and condition("robot", "operator") == "robot"
+    assert condition("both", "operator") == "both"
+    assert condition("both", "none") == "robot"
+    assert condition("active", "sim") == "active (sim)"
+    assert condition("robot", "operator") == "robot"
     table = pd.DataFrame(
         {
             "mode": ["both", "both", "both", "robot", "both"],
@@ -109,7 +113,11 @@ def test_conditions_keep_simulated_humans_and_robots_alone_apart_and_cut_session
     )
     modes = mode_table(table).set_index("mode")
     assert list(modes.index) == ["both", "both (sim)", "robot"]
-    assert modes.loc["both", "n"] == 1 and modes.loc["both", "cut"] == 1 and modes.loc["both", "rtlx_mean"] == 2.0
-    assert modes.loc["robot", "n"] == 2 and modes.loc["robot", "captured"] == 0
+    assert modes.loc["both", "n"] == 1
+    assert modes.loc["both", "cut"] == 1
+    assert modes.loc["both", "rtlx_mean"] == 2.0
+    assert modes.loc["robot", "n"] == 2
+    assert modes.loc["robot", "captured"] == 0
     # the control never captured: a binomial test against rate 0 means nothing, Fisher still applies
-    assert math.isnan(modes.loc["both", "p_binomial_vs_robot"]) and 0 < modes.loc["both", "p_fisher_vs_robot"] <= 1
+    assert math.isnan(modes.loc["both", "p_binomial_vs_robot"])
+    assert 0 < modes.loc["both", "p_fisher_vs_robot"] <= 1

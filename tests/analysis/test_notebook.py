@@ -69,7 +69,7 @@ def _images(cell: Any) -> list[bytes]:
 
 @pytest.fixture(scope="module")
 def stored() -> Any:
-    notebook = nbformat.read(NOTEBOOK, as_version=4)
+    notebook = nbformat.read(NOTEBOOK, as_version=4)  # type: ignore[no-untyped-call]  # nbformat is unannotated
     nbformat.validate(notebook)  # nbformat 4.5: every cell has an id
     return notebook
 
@@ -93,8 +93,10 @@ def test_the_notebook_runs_under_nbclient_and_reproduces_its_stored_outputs(stor
         assert len(_images(after)) == len(_images(before))
         assert all(png.startswith(PNG_SIGNATURE) and len(png) > 5000 for png in _images(after))
     printed = "".join(o.get("text", "") for _, cell in code for o in cell.outputs)
-    assert "12 session logs" in printed and "McNemar p =" in printed
-    assert "cut: True; " in printed and re.search(r"to t = (399|400) s of 600 s", printed)  # the cut is at 400 s
+    assert "12 session logs" in printed
+    assert "McNemar p =" in printed
+    assert "cut: True; " in printed
+    assert re.search(r"to t = (399|400) s of 600 s", printed)
 
 
 def test_the_parameters_cell_points_the_notebook_at_a_folder(stored: Any, tmp_path: Path) -> None:
@@ -104,7 +106,9 @@ def test_the_parameters_cell_points_the_notebook_at_a_folder(stored: Any, tmp_pa
         spec = TrialSpec(seed=2, session=SessionConfig(human=human).with_budget(simulations=100, particles=1000))
         run_trial(spec, logs / "nested" / f"{human}.mcap")
     notebook = copy.deepcopy(stored)
-    injected = nbformat.v4.new_code_cell(f"logs_dir = {str(logs)!r}", metadata={"tags": ["injected-parameters"]})
+    injected = nbformat.v4.new_code_cell(  # type: ignore[no-untyped-call]  # nbformat is unannotated
+        f"logs_dir = {str(logs)!r}", metadata={"tags": ["injected-parameters"]}
+    )
     notebook.cells.insert(_parameters_index(notebook) + 1, injected)
     ran = _execute(notebook, tmp_path)
     printed = "".join(o.get("text", "") for c in ran.cells if c.cell_type == "code" for o in c.outputs)

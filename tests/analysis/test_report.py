@@ -27,7 +27,7 @@ from tests.support.session_logs import METADATA, long_events, trial_events, writ
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
 
-@pytest.fixture()
+@pytest.fixture
 def logs(tmp_path: Path) -> Path:
     """A study folder: a captured trial, a cut one in a subfolder, a file that is not a log."""
     root = tmp_path / "logs"
@@ -59,14 +59,20 @@ def test_analyze_writes_the_table_and_plots_and_keeps_broken_files_as_rows(logs:
     table, stats = analyze([logs], out)
     assert list(table["session"]) == ["a-trial", "c-broken", "b-cut"]
     broken = table.set_index("session").loc["c-broken"]
-    assert "not an MCAP file" in broken["error"] and pd.isna(broken["decisions"])
+    assert "not an MCAP file" in broken["error"]
+    assert pd.isna(broken["decisions"])
     assert table.set_index("session").loc["b-cut", "cut"]
-    assert stats["n"] == 2 and stats["errors"] == 1 and stats["cut"] == 1 and stats["captured"] == 1
+    assert stats["n"] == 2
+    assert stats["errors"] == 1
+    assert stats["cut"] == 1
+    assert stats["captured"] == 1
     csv = pd.read_csv(out / "trials.csv")
-    assert list(csv["session"]) == ["a-trial", "c-broken", "b-cut"] and "error" in csv.columns
+    assert list(csv["session"]) == ["a-trial", "c-broken", "b-cut"]
+    assert "error" in csv.columns
     assert csv.loc[0, "softmax_accuracy"] == pytest.approx(4.225 / 7)
     for session in ("a-trial", "b-cut"):
-        assert _is_png(out / f"{session}-trajectory.png") and _is_png(out / f"{session}-belief.png")
+        assert _is_png(out / f"{session}-trajectory.png")
+        assert _is_png(out / f"{session}-belief.png")
     assert not (out / "c-broken-trajectory.png").exists()
     assert _is_png(out / "times.png")  # the Kaplan-Meier curve of the readable trials
 
@@ -78,18 +84,20 @@ def test_study_trials_are_named_by_arm_and_seed(tmp_path: Path) -> None:
     out = tmp_path / "out"
     table, _ = analyze([tmp_path / "study"], out)
     assert sorted(table["session"]) == ["human/seed10001", "none/seed10001"]
-    assert _is_png(out / "human-seed10001-trajectory.png") and _is_png(out / "none-seed10001-belief.png")
+    assert _is_png(out / "human-seed10001-trajectory.png")
+    assert _is_png(out / "none-seed10001-belief.png")
     assert _is_png(out / "times.png")
 
 
 def test_analyze_without_out_writes_nothing(logs: Path) -> None:
     before = sorted(p.name for p in logs.rglob("*"))
     table, _ = analyze([logs / "a-trial.mcap"])
-    assert len(table) == 1 and sorted(p.name for p in logs.rglob("*")) == before
+    assert len(table) == 1
+    assert sorted(p.name for p in logs.rglob("*")) == before
 
 
 @pytest.mark.parametrize(
-    "given, fragment", [("missing.mcap", "no such file or folder"), ("empty", "no .mcap session logs")]
+    ("given", "fragment"), [("missing.mcap", "no such file or folder"), ("empty", "no .mcap session logs")]
 )
 def test_usage_mistakes_raise(tmp_path: Path, given: str, fragment: str) -> None:
     (tmp_path / "empty").mkdir()
@@ -100,8 +108,10 @@ def test_usage_mistakes_raise(tmp_path: Path, given: str, fragment: str) -> None
 def test_run_analyze_exit_2_for_a_missing_path(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert run_analyze(_args(tmp_path / "nowhere")) == 2
     captured = capsys.readouterr()
-    assert "no such file or folder" in captured.err and str(tmp_path / "nowhere") in captured.err
-    assert captured.out == "" and "Traceback" not in captured.err
+    assert "no such file or folder" in captured.err
+    assert str(tmp_path / "nowhere") in captured.err
+    assert captured.out == ""
+    assert "Traceback" not in captured.err
 
 
 def test_run_analyze_exit_2_for_an_out_that_is_a_file(logs: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -116,17 +126,23 @@ def test_run_analyze_json_alone_on_stdout_and_exit_2_for_a_file_that_is_not_a_se
     assert run_analyze(_args(logs, out=out, json_line=True)) == 2  # the rest is still analysed and printed
     captured = capsys.readouterr()
     result = json.loads(captured.out)  # stdout is the one JSON object, the table is on stderr
-    assert set(result) == {"trials", "summary", "modes", "out"} and result["out"] == str(out)
+    assert set(result) == {"trials", "summary", "modes", "out"}
+    assert result["out"] == str(out)
     assert result["modes"] is None  # one mode of headless trials: no mode table
     trials = {row["session"]: row for row in result["trials"]}
-    assert trials["a-trial"]["captured"] is True and trials["a-trial"]["decisions"] == 2
+    assert trials["a-trial"]["captured"] is True
+    assert trials["a-trial"]["decisions"] == 2
     assert trials["a-trial"]["view_rate_per_min"] is None  # NaN becomes null
-    assert trials["b-cut"]["cut"] is True and trials["b-cut"]["consistent"] is None
+    assert trials["b-cut"]["cut"] is True
+    assert trials["b-cut"]["consistent"] is None
     assert "not an MCAP file" in trials["c-broken"]["error"]
-    assert result["summary"]["n"] == 2 and result["summary"]["errors"] == 1
+    assert result["summary"]["n"] == 2
+    assert result["summary"]["errors"] == 1
     assert "c-broken.mcap" in captured.err  # the unreadable file is reported
     table_text = captured.err
-    assert "a-trial" in table_text and "captured at 42 s" in table_text and "[cut]" in table_text
+    assert "a-trial" in table_text
+    assert "captured at 42 s" in table_text
+    assert "[cut]" in table_text
 
 
 def test_run_analyze_exit_0_when_every_file_reads(logs: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -151,12 +167,15 @@ def test_same_names_in_two_folders_get_distinct_plots_and_odd_logs_become_error_
         channel = writer.register_channel("/harps/answer", "json", 0)
         writer.add_metadata("harps.session", {"scenario": "default"})
         writer.add_message(channel, 1, json.dumps({"t": 1.0, "reply": "yes"}).encode(), 1)
-        writer.finish()
+        writer.finish()  # type: ignore[no-untyped-call]  # mcap's Writer.finish is unannotated
     out = tmp_path / "out"
     table, stats = analyze([tmp_path / "x", tmp_path / "y"], out)
     assert list(table["session"]) == ["run", "odd", "run"]
-    assert "not a session log HARPS wrote" in table.loc[1, "error"] and stats["errors"] == 1 and stats["n"] == 2
-    assert _is_png(out / "run-trajectory.png") and _is_png(out / "run-2-trajectory.png")
+    assert "not a session log HARPS wrote" in table.loc[1, "error"]
+    assert stats["errors"] == 1
+    assert stats["n"] == 2
+    assert _is_png(out / "run-trajectory.png")
+    assert _is_png(out / "run-2-trajectory.png")
 
 
 def test_plots_show_odd_labels_literally_without_warnings(tmp_path: Path) -> None:
@@ -190,10 +209,13 @@ def test_harps_analyze_prints_hostile_log_text_as_text(tmp_path: Path) -> None:
     assert run.returncode == 0, run.stderr.decode()
     assert injected(run.stdout + run.stderr) == []
     text = run.stderr.decode()  # --json: the table on stderr, stdout the one JSON object
-    assert f"odd{SHOWN}" in text and f"both{SHOWN}" in text and "[bold]B[_]" in text
+    assert f"odd{SHOWN}" in text
+    assert f"both{SHOWN}" in text
+    assert "[bold]B[_]" in text
     assert f"wrote {out / 'trials.csv'} and the plots" in text
     assert json.loads(run.stdout)["out"] == str(out)
-    assert (out / "trials.csv").exists() and _is_png(out / f"odd{FILE_TEXT}-trajectory.png")
+    assert (out / "trials.csv").exists()
+    assert _is_png(out / f"odd{FILE_TEXT}-trajectory.png")
 
 
 def test_mathtext_in_a_label_a_file_name_and_a_scenario_name_is_drawn_literally(tmp_path: Path) -> None:
@@ -208,7 +230,8 @@ def test_mathtext_in_a_label_a_file_name_and_a_scenario_name_is_drawn_literally(
     out = tmp_path / "out"
     assert run_analyze(_args(logs, out=out)) == 0
     assert list(pd.read_csv(out / "trials.csv")["session"]) == [math]
-    assert _is_png(out / f"{math}-trajectory.png") and _is_png(out / f"{math}-belief.png")
+    assert _is_png(out / f"{math}-trajectory.png")
+    assert _is_png(out / f"{math}-belief.png")
 
 
 def test_a_path_is_coloured_by_time_with_its_direction_and_ends_in_the_legend() -> None:
@@ -224,7 +247,8 @@ def test_a_path_is_coloured_by_time_with_its_direction_and_ends_in_the_legend() 
     lines = _timed_path(ax, track, "x", "y", "-", "drone", Normalize(0.0, 120.0))
     assert lines is not None
     colours = lines.get_array()
-    assert colours is not None and np.array_equal(colours, t[:-1])  # each segment's colour is its time
+    assert colours is not None
+    assert np.array_equal(colours, t[:-1])
     arrows = [a for a in ax.texts if isinstance(a, Annotation) and a.arrow_patch is not None]
     assert len(arrows) == len(np.arange(ARROW_EVERY_S / 2, 120.0, ARROW_EVERY_S))  # pointing east, the way it went
     assert all(a.xy[0] > a.xyann[0] for a in arrows)

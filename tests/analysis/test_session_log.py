@@ -36,8 +36,11 @@ def trial(tmp_path_factory: pytest.TempPathFactory) -> dict[str, pd.DataFrame]:
 
 def test_every_topic_has_a_frame_keyed_without_the_leading_slash(trial) -> None:
     assert set(trial) == TOPIC_KEYS
-    assert "harps/drone" in trial and "harps/trial/end" in trial and "belief/grid" in trial
-    assert "drone/fix" not in trial and "scene" not in trial
+    assert "harps/drone" in trial
+    assert "harps/trial/end" in trial
+    assert "belief/grid" in trial
+    assert "drone/fix" not in trial
+    assert "scene" not in trial
 
 
 def test_frames_are_indexed_by_simulated_time_with_a_session_column(trial) -> None:
@@ -49,17 +52,21 @@ def test_frames_are_indexed_by_simulated_time_with_a_session_column(trial) -> No
         assert (frame["session"] == "trial-7").all(), key
         assert frame.attrs == {"session": "trial-7", "cut": False}, key
     drone = trial["harps/drone"]
-    assert len(drone) == 42 and drone.index[0] == 1.0 and drone.index[-1] == 42.0
+    assert len(drone) == 42
+    assert drone.index[0] == 1.0
+    assert drone.index[-1] == 42.0
     assert drone.index.is_monotonic_increasing
 
 
 def test_columns_get_the_schema_dtypes_and_lists_stay_lists(trial) -> None:
     drone = trial["harps/drone"]
     # x and y were written as ints; the schema says number
-    assert drone["x"].dtype == np.float64 and drone["destination"].dtype == np.int64
+    assert drone["x"].dtype == np.float64
+    assert drone["destination"].dtype == np.int64
     assert drone.loc[3.0, "x"] == 30.0
     end = trial["harps/trial/end"]
-    assert end["captured"].dtype == bool and end["time_to_capture_s"].dtype == np.float64
+    assert end["captured"].dtype == bool
+    assert end["time_to_capture_s"].dtype == np.float64
     answers = trial["harps/answer"]
     assert "label_probabilities" not in answers  # named columns instead of a list in implicit order
     first = answers.iloc[0]
@@ -69,8 +76,10 @@ def test_columns_get_the_schema_dtypes_and_lists_stay_lists(trial) -> None:
     assert list(answers["answer"]) == ["yes", "no", "no_answer", "yes"]
     sketch = trial["harps/sketch"]
     assert list(sketch["label"]) == ["Pond", "Barn"]
-    assert np.isnan(sketch["speed_factor"].iloc[0]) and sketch["speed_factor"].iloc[1] == 0.5
-    assert isinstance(sketch["vertices"].iloc[1], list) and len(sketch["vertices"].iloc[1]) == 8
+    assert np.isnan(sketch["speed_factor"].iloc[0])
+    assert sketch["speed_factor"].iloc[1] == 0.5
+    assert isinstance(sketch["vertices"].iloc[1], list)
+    assert len(sketch["vertices"].iloc[1]) == 8
     assert trial["harps/decision"]["offered"].iloc[1] == [0, 1]
 
 
@@ -102,7 +111,8 @@ def test_the_ranked_actions_are_a_frame_of_their_own(trial) -> None:
     assert (first["decision"], first["rank"], first["action"], first["value"], first["visits"]) == (
         0, 1, "fly to 1", 2.5, 60
     )  # fmt: skip
-    assert top["visits"].dtype == np.int64 and top["value"].dtype == np.float64
+    assert top["visits"].dtype == np.int64
+    assert top["value"].dtype == np.float64
 
 
 def test_the_grid_is_decoded_to_arrays_rows_from_the_south(trial) -> None:
@@ -111,7 +121,8 @@ def test_the_grid_is_decoded_to_arrays_rows_from_the_south(trial) -> None:
     row = grid.iloc[0]
     assert (row["columns"], row["rows"], row["cell_m"]) == (2, 2, 500.0)
     probs = row["probabilities"]
-    assert probs.shape == (2, 2) and probs.dtype == np.float32
+    assert probs.shape == (2, 2)
+    assert probs.dtype == np.float32
     np.testing.assert_allclose(probs, [[0.1, 0.2], [0.3, 0.4]], rtol=1e-6)  # row 0 = the south edge
 
 
@@ -119,13 +130,22 @@ def test_the_session_row_parses_the_metadata(trial) -> None:
     meta = trial["session"]
     assert len(meta) == 1
     row = meta.iloc[0]
-    assert row["session"] == "trial-7" and row["file"].endswith("trial-7.mcap")
-    assert not row["cut"] and not row["truncated"] and row["ended"] and row["footer"] and row["cut_reason"] == ""
-    assert row["seed"] == 7 and row["start_ns"] == START_NS
-    assert row["config"] == {"simulations": 100, "grid_cells": 2} and row["versions"] == {"python": "3"}
+    assert row["session"] == "trial-7"
+    assert row["file"].endswith("trial-7.mcap")
+    assert not row["cut"]
+    assert not row["truncated"]
+    assert row["ended"]
+    assert row["footer"]
+    assert row["cut_reason"] == ""
+    assert row["seed"] == 7
+    assert row["start_ns"] == START_NS
+    assert row["config"] == {"simulations": 100, "grid_cells": 2}
+    assert row["versions"] == {"python": "3"}
     assert (row["scenario"], row["mode"], row["human"], row["planner"]) == ("default", "both", "sim", "predictive")
-    assert row["last_t"] == 42.0 and row["skipped_messages"] == 0
-    assert "/drone/fix" in row["topics"] and "/harps/answer" in row["topics"]
+    assert row["last_t"] == 42.0
+    assert row["skipped_messages"] == 0
+    assert "/drone/fix" in row["topics"]
+    assert "/harps/answer" in row["topics"]
 
 
 def test_log_lines_are_flat(trial) -> None:
@@ -152,7 +172,11 @@ def test_a_file_truncated_to_60_percent_reads_every_whole_chunk(tmp_path: Path) 
     cut.write_bytes(data[:at])
     frames = load_session(cut)
     row = frames["session"].iloc[0]
-    assert row["cut"] and row["truncated"] and not row["ended"] and not row["footer"] and not row["damaged"]
+    assert row["cut"]
+    assert row["truncated"]
+    assert not row["ended"]
+    assert not row["footer"]
+    assert not row["damaged"]
     assert "ends inside a record" in row["cut_reason"]
     assert frames["harps/drone"].attrs["cut"] is True
     assert len(frames["harps/trial/end"]) == 0
@@ -173,7 +197,8 @@ def test_a_file_cut_between_records_says_so(tmp_path: Path, whole: str) -> None:
     cut = tmp_path / "cut.mcap"
     cut.write_bytes(data[:at])
     row = load_session(cut)["session"].iloc[0]
-    assert row["cut"] and not row["damaged"]
+    assert row["cut"]
+    assert not row["damaged"]
     assert row["cut_reason"] == f"the file ends after its last whole record, at byte {at}"
 
 
@@ -189,7 +214,10 @@ def test_a_file_copied_while_the_session_runs_has_no_footer_and_loses_at_most_th
     rec.close()
     frames = load_session(snapshot)
     row = frames["session"].iloc[0]
-    assert row["cut"] and row["truncated"] and not row["footer"] and not row["ended"]
+    assert row["cut"]
+    assert row["truncated"]
+    assert not row["footer"]
+    assert not row["ended"]
     last = frames["harps/drone"].index.max()
     assert last == _chunk_end_t(live, snapshot.stat().st_size)
     spans = [(c.message_end_time - c.message_start_time) / 1e9 for c in summary_of(live).chunk_indexes]
@@ -208,7 +236,9 @@ def test_a_damaged_chunk_ends_the_reading_there(tmp_path: Path) -> None:
     damaged.write_bytes(bytes(data))
     frames = load_session(damaged)
     row = frames["session"].iloc[0]
-    assert row["cut"] and row["truncated"] and "damaged record" in row["cut_reason"]
+    assert row["cut"]
+    assert row["truncated"]
+    assert "damaged record" in row["cut_reason"]
     assert frames["harps/drone"].index.max() == (chunks[1].message_end_time - START_NS) / 1e9
 
 
@@ -219,14 +249,20 @@ def test_a_file_cut_in_its_footer_has_every_message_and_is_not_cut(tmp_path: Pat
     short.write_bytes(data[:-30])  # into the footer record: the data section is whole
     frames = load_session(short)
     row = frames["session"].iloc[0]
-    assert not row["footer"] and not row["truncated"] and row["ended"] and not row["cut"]
+    assert not row["footer"]
+    assert not row["truncated"]
+    assert row["ended"]
+    assert not row["cut"]
     assert len(frames["harps/drone"]) == 42
 
 
 def test_a_finished_file_without_a_trial_end_is_cut(tmp_path: Path) -> None:
     frames = load_session(write_events(tmp_path / "noend.mcap", long_events(20)[:-1]))
     row = frames["session"].iloc[0]
-    assert row["footer"] and not row["truncated"] and not row["ended"] and row["cut"]
+    assert row["footer"]
+    assert not row["truncated"]
+    assert not row["ended"]
+    assert row["cut"]
     assert "/harps/trial/end" in row["cut_reason"]
     assert frames["harps/truth"].attrs["cut"] is True
 
@@ -239,7 +275,9 @@ def test_a_file_cut_before_its_first_chunk_still_loads_empty_frames(tmp_path: Pa
     assert set(frames) == TOPIC_KEYS
     assert frames["session"]["cut"].iloc[0]
     drone = frames["harps/drone"]
-    assert len(drone) == 0 and drone.index.name == "t" and drone["x"].dtype == np.float64
+    assert len(drone) == 0
+    assert drone.index.name == "t"
+    assert drone["x"].dtype == np.float64
 
 
 def test_a_camera_channel_appears_as_its_own_frame(tmp_path: Path) -> None:
@@ -260,15 +298,16 @@ def test_a_camera_channel_appears_as_its_own_frame(tmp_path: Path) -> None:
             writer.add_message(
                 channel, START_NS + int(t * 1e9), json.dumps({"t": t, "camera": name}).encode(), START_NS
             )
-        writer.finish()
+        writer.finish()  # type: ignore[no-untyped-call]  # mcap's Writer.finish is unannotated
     frames = load_session(path)
     camera = frames["harps/camera"]
-    assert list(camera.index) == [2.0, 5.5] and list(camera["camera"]) == [2, 1]
+    assert list(camera.index) == [2.0, 5.5]
+    assert list(camera["camera"]) == [2, 1]
     assert frames["session"]["cut"].iloc[0]  # no trial end
 
 
 @pytest.mark.parametrize(
-    "content, fragment",
+    ("content", "fragment"),
     [
         (None, "no such file"),
         (b"", "empty"),
@@ -282,7 +321,8 @@ def test_what_is_not_a_session_log_says_so(tmp_path: Path, content: bytes | None
         path.write_bytes(content)
     with pytest.raises(SessionLogError) as exc:
         load_session(path)
-    assert fragment in str(exc.value) and str(path) in str(exc.value)
+    assert fragment in str(exc.value)
+    assert str(path) in str(exc.value)
     assert isinstance(exc.value, HarpsError)  # what the front ends catch
 
 
@@ -295,7 +335,7 @@ def test_a_folder_and_a_foreign_mcap_file_are_refused(tmp_path: Path) -> None:
         writer.start()
         channel = writer.register_channel("/camera/image", "json", 0)
         writer.add_message(channel, 1, b"{}", 1)
-        writer.finish()
+        writer.finish()  # type: ignore[no-untyped-call]  # mcap's Writer.finish is unannotated
     with pytest.raises(SessionLogError, match="not a HARPS session log"):
         load_session(foreign)
 
@@ -304,4 +344,5 @@ def test_an_old_null_answer_reads_as_no_answer(tmp_path: Path) -> None:
     """Logs from before don't-know, timeout and unavailable were told apart say "null"."""
     events = [e if not isinstance(e, AnswerGiven) else dataclasses.replace(e, answer="null") for e in trial_events()]
     answers = load_session(write_events(tmp_path / "old.mcap", events))["harps/answer"]
-    assert set(answers["answer"]) == {"no_answer"} and isinstance(answers["answer"].dtype, pd.CategoricalDtype)
+    assert set(answers["answer"]) == {"no_answer"}
+    assert isinstance(answers["answer"].dtype, pd.CategoricalDtype)

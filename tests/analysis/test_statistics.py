@@ -38,7 +38,9 @@ def test_paired_comparison_counts_discordant_trials() -> None:
     b = [True, False, False, False, False, True]
     c = compare("human", a, "none", b, paired=True)
     assert (c.a_only, c.b_only, c.test) == (3, 0, "mcnemar")
-    assert c.p == pytest.approx(0.25) and c.rate_a == pytest.approx(5 / 6) and c.rate_b == pytest.approx(2 / 6)
+    assert c.p == pytest.approx(0.25)
+    assert c.rate_a == pytest.approx(5 / 6)
+    assert c.rate_b == pytest.approx(2 / 6)
     assert c.p_binomial == pytest.approx(stats.binomtest(5, 6, 2 / 6).pvalue)
     with pytest.raises(ValueError, match="same trials"):
         compare("a", a, "b", b[:3], paired=True)
@@ -46,16 +48,19 @@ def test_paired_comparison_counts_discordant_trials() -> None:
 
 def test_unpaired_comparison_is_fisher() -> None:
     c = compare("a", [True] * 8 + [False] * 2, "b", [True] * 3 + [False] * 7, paired=False)
-    assert c.test == "fisher" and c.p == pytest.approx(stats.fisher_exact([[8, 2], [3, 7]]).pvalue)
+    assert c.test == "fisher"
+    assert c.p == pytest.approx(stats.fisher_exact([[8, 2], [3, 7]]).pvalue)
 
 
 def test_cochran_armitage_with_two_groups_is_the_chi_square_test() -> None:
     z, p = cochran_armitage([1, 5], [10, 10], [0, 1])
     chi2, p_chi2, _, _ = stats.chi2_contingency([[1, 9], [5, 5]], correction=False)
-    assert z == pytest.approx(math.sqrt(chi2)) and p == pytest.approx(p_chi2)
+    assert z == pytest.approx(math.sqrt(chi2))
+    assert p == pytest.approx(p_chi2)
     assert z > 0  # the rate rises with the score
     z_flat, p_flat = cochran_armitage([5, 5, 5], [10, 10, 10], [1, 2, 3])
-    assert z_flat == pytest.approx(0.0) and p_flat == pytest.approx(1.0)
+    assert z_flat == pytest.approx(0.0)
+    assert p_flat == pytest.approx(1.0)
 
 
 def test_mann_whitney_on_capture_times() -> None:
@@ -68,9 +73,11 @@ def test_mann_whitney_on_capture_times() -> None:
 def test_wilson_interval_contains_the_rate_at_the_ends() -> None:
     for n in (1, 7, 50, 250):
         lo, hi = wilson_interval(n, n)
-        assert hi == 1.0 and lo < 1.0
+        assert hi == 1.0
+        assert lo < 1.0
         lo, hi = wilson_interval(0, n)
-        assert lo == 0.0 and hi > 0.0
+        assert lo == 0.0
+        assert hi > 0.0
 
 
 def test_gap_closure_and_its_interval() -> None:
@@ -83,7 +90,8 @@ def test_gap_closure_and_its_interval() -> None:
     planner[:84] = True
     estimate, lo, hi = gap_closure(planner, floor, bound)
     assert estimate == pytest.approx(0.6)
-    assert lo < 0.6 < hi and 0.1 < hi - lo < 0.5
+    assert lo < 0.6 < hi
+    assert 0.1 < hi - lo < 0.5
     assert gap_closure(planner, floor, bound, seed=1) != (estimate, lo, hi)  # another resampling
     same = np.ones(10, dtype=bool)
     assert all(np.isnan(v) for v in gap_closure(same, same, same))  # no gap: no figure
@@ -103,6 +111,8 @@ def test_kaplan_meier_matches_a_hand_computed_example() -> None:
 def test_kaplan_meier_counts_timed_out_trials_instead_of_dropping_them() -> None:
     """Two captured at 100 s of four: a plot of the captured trials only would say 1.0 by 100 s."""
     t, survival = kaplan_meier([100, 100, 600, 600], [True, True, False, False])
-    assert 1.0 - survival[-1] == 0.5 and t[-1] == 100.0
+    assert 1.0 - survival[-1] == 0.5
+    assert t[-1] == 100.0
     t, survival = kaplan_meier([600.0, float("nan")], [False, True])  # nothing captured; NaN ignored
-    assert t.tolist() == [0.0] and survival.tolist() == [1.0]
+    assert t.tolist() == [0.0]
+    assert survival.tolist() == [1.0]

@@ -48,7 +48,8 @@ def test_a_bad_argument_is_refused_in_one_line(
         main()
     err = capsys.readouterr().err
     assert stop.value.code == 2
-    assert message in err and len(err.splitlines()) == 2  # the error, and where help is
+    assert message in err
+    assert len(err.splitlines()) == 2
 
 
 def _oracle_results(folder: Path, trials: list[dict[str, object]]) -> str:

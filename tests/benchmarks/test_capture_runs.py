@@ -19,8 +19,10 @@ def test_a_setting_plays_its_discount_and_close_search() -> None:
     default = load_scenario("default")
     assert capture_runs.scenario_of(SETTING) == default  # no discount given: the scenario's own
     changed = capture_runs.scenario_of({**SETTING, "discount": 0.995})
-    assert changed.reward.discount_per_s == 0.995 and default.reward.discount_per_s == 0.99
-    assert changed.roads == default.roads and changed.reward.capture == default.reward.capture
+    assert changed.reward.discount_per_s == 0.995
+    assert default.reward.discount_per_s == 0.99
+    assert changed.roads == default.roads
+    assert changed.reward.capture == default.reward.capture
     config = capture_runs.session_config({**SETTING, "close": {"tree_depth": 4, "spread_m": 300.0}})
     assert config.close_search == CloseSearch(spread_m=300.0, tree_depth=4)
     assert capture_runs.session_config({**SETTING, "close_search": False}).close_search is None
@@ -96,7 +98,8 @@ def test_compare_pairs_the_common_seeds(tmp_path: Path) -> None:
         )
     )
     line = capture_runs.compare(a, b)
-    assert line.startswith("2 common seeds:") and "only the first 1, only the second 1, McNemar p = 1" in line
+    assert line.startswith("2 common seeds:")
+    assert "only the first 1, only the second 1, McNemar p = 1" in line
     c = capture_runs.results_file(_trials(tmp_path / "c.json", [{"seed": 9, "captured": True}]))
     with pytest.raises(ValueError, match="share no seed"):
         capture_runs.compare(a, c)
@@ -121,4 +124,6 @@ def test_a_broken_results_file_is_told_in_one_line(
     with pytest.raises(SystemExit) as stop:
         capture_runs.main()
     err = capsys.readouterr().err
-    assert stop.value.code == 2 and message in err and len(err.splitlines()) == 2  # the error and the hint
+    assert stop.value.code == 2
+    assert message in err
+    assert len(err.splitlines()) == 2

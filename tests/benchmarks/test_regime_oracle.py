@@ -105,6 +105,8 @@ def test_with_the_operator_and_no_belief_in_the_regime_the_session_plays_as_with
     plain = Session(load_scenario("default"), config, seed=3)
     oracle.run()
     plain.run()
-    assert oracle.summary()["statements"] > 0 or oracle.summary()["answers"] > 0  # the operator took part
+    # the operator took part, both ways (seed 3: 16 statements and 35 answers)
+    assert oracle.summary()["statements"] > 0
+    assert oracle.summary()["answers"] > 0
     for key in ("captured", "duration_s", "decisions", "questions", "answers", "statements", "sketches"):
         assert oracle.summary()[key] == plain.summary()[key], key

@@ -25,10 +25,13 @@ def test_each_block_counts_its_own_seeds_paired_by_seed() -> None:
     arm = {s: s not in (3,) for s in range(1, 12)}  # misses seed 3
     control = {s: s in (1, 3, 6, 9, 10) for s in range(1, 11)}
     blocks = seed_blocks(_trials(arm, control), "human", "none", 4)
-    assert blocks["first_seed"].tolist() == [1, 5] and blocks["last_seed"].tolist() == [4, 8]
-    assert blocks["human"].tolist() == [3, 4] and blocks["none"].tolist() == [2, 1]
+    assert blocks["first_seed"].tolist() == [1, 5]
+    assert blocks["last_seed"].tolist() == [4, 8]
+    assert blocks["human"].tolist() == [3, 4]
+    assert blocks["none"].tolist() == [2, 1]
     # Block 1-4: the arm alone caught 2 and 4, the control alone 3; block 5-8: the arm alone 5, 7, 8.
-    assert blocks["only_human"].tolist() == [2, 3] and blocks["only_none"].tolist() == [1, 0]
+    assert blocks["only_human"].tolist() == [2, 3]
+    assert blocks["only_none"].tolist() == [1, 0]
     assert blocks["mcnemar_p"].tolist() == [mcnemar_exact(2, 1), mcnemar_exact(3, 0)]
 
 
@@ -74,7 +77,8 @@ def test_the_script_reads_a_study_folder(
     monkeypatch.setattr(sys, "argv", ["seed_blocks.py", str(tmp_path), "--arm", "operator"])
     with pytest.raises(SystemExit) as stop:
         main()
-    assert stop.value.code == 2 and "no arm 'operator'" in capsys.readouterr().err
+    assert stop.value.code == 2
+    assert "no arm 'operator'" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize(

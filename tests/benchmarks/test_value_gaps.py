@@ -19,7 +19,8 @@ def test_tied_moves_are_a_coin_toss_and_separated_ones_agree() -> None:
     assert figures["sims_to_separate"] > 10_000  # a gap of sampling noise only
     apart = np.column_stack([rng.normal(10.0, 1.0, 40_000), rng.normal(9.0, 1.0, 40_000)])
     figures = decision_figures(apart, [2000], 200, rng)
-    assert figures is not None and figures["agreement"]["highest mean"][2000] == 1.0
+    assert figures is not None
+    assert figures["agreement"]["highest mean"][2000] == 1.0
     assert abs(figures["gap_sd"] - 1.0 / np.sqrt(2.0)) < 0.02
     # 2 * sd(diff) / gap squared, times the two moves: 2 * (2 * 1.414 / 1) ** 2 = 16
     assert 14 < figures["sims_to_separate"] < 18
@@ -34,10 +35,12 @@ def test_a_tie_break_agrees_on_ties_and_gives_up_a_clear_winner_never() -> None:
     tied = rng.normal(10.0, 1.0, size=(40_000, 2))
     rules = {"prefer the second": preferred_tie(np.array([0.0, 1.0]), 2.0)}
     figures = decision_figures(tied, [2000], 200, rng, rules)
-    assert figures is not None and figures["agreement"]["prefer the second"][2000] > 0.9
+    assert figures is not None
+    assert figures["agreement"]["prefer the second"][2000] > 0.9
     apart = np.column_stack([rng.normal(10.0, 1.0, 40_000), rng.normal(9.0, 1.0, 40_000)])
     figures = decision_figures(apart, [2000], 200, rng, rules)
-    assert figures is not None and figures["agreement"]["prefer the second"][2000] == 1.0
+    assert figures is not None
+    assert figures["agreement"]["prefer the second"][2000] == 1.0
     assert abs(figures["loss_share"]["prefer the second"][2000]) < 1e-9
 
 

@@ -9,7 +9,8 @@ import sys
 
 import pytest
 
-from harps.cli.main import COMMANDS, EXIT_USAGE, build_parser, main
+from harps.cli.arguments import EXIT_USAGE
+from harps.cli.main import COMMANDS, build_parser, main
 from harps.core.errors import SettingError
 from harps.core.mission.session import SessionConfig
 
@@ -27,7 +28,8 @@ BENCH_KEYS = {
 def test_every_subcommand_has_a_handler() -> None:
     parser = build_parser()
     subcommands = next(a for a in parser._actions if a.dest == "command").choices
-    assert subcommands is not None and set(subcommands) == set(COMMANDS)
+    assert subcommands is not None
+    assert set(subcommands) == set(COMMANDS)
 
 
 def test_no_subcommand_means_the_console_with_its_options(monkeypatch) -> None:
@@ -38,7 +40,8 @@ def test_no_subcommand_means_the_console_with_its_options(monkeypatch) -> None:
         return 0
 
     monkeypatch.setitem(COMMANDS, "tui", console)
-    assert main([]) == 0 and main(["--seed", "4", "--mode", "active"]) == 0
+    assert main([]) == 0
+    assert main(["--seed", "4", "--mode", "active"]) == 0
     assert (seen[0].command, seen[0].seed, seen[0].mode) == ("tui", None, "both")
     assert (seen[1].seed, seen[1].mode, seen[1].log_dir) == (4, "active", "logs")
 
@@ -77,7 +80,7 @@ def test_parser_knows_every_contract_option() -> None:
 
 
 @pytest.mark.parametrize(
-    "argv, fragment",
+    ("argv", "fragment"),
     [
         (["bench", "--sims", "0"], "from 1 to 1,000,000"),
         (["bench", "--problem", "chess"], "invalid choice"),
@@ -97,32 +100,40 @@ def test_bad_input_gets_a_message_and_exit_2(argv, fragment, capsys) -> None:
         main(argv)
     assert exc.value.code == EXIT_USAGE
     err = capsys.readouterr().err
-    assert fragment in err and "Traceback" not in err
+    assert fragment in err
+    assert "Traceback" not in err
 
 
 def test_bench_harps_gives_the_same_keys(capsys) -> None:
     argv = ["bench", "--problem", "harps", "--sims", "50", "--episodes", "1", "--particles", "500", "--json"]
     assert main(argv) == 0
     result = json.loads(capsys.readouterr().out)
-    assert set(result) >= BENCH_KEYS and result["problem"] == "harps" and result["episodes"] == 1
+    assert set(result) >= BENCH_KEYS
+    assert result["problem"] == "harps"
+    assert result["episodes"] == 1
     # every decision gets at least its budget: a plan made now, or a forecast of 50 per likely branch
-    assert result["decisions"] >= 1 and result["simulations"] >= 50 * result["decisions"]
-    assert result["settings"]["max_depth"] == 20 and result["update_ms_mean"] > 0
+    assert result["decisions"] >= 1
+    assert result["simulations"] >= 50 * result["decisions"]
+    assert result["settings"]["max_depth"] == 20
+    assert result["update_ms_mean"] > 0
 
 
 def test_bench_json_is_the_last_line(capsys) -> None:
     assert main(["bench", "--problem", "tiger", "--sims", "50", "--episodes", "3", "--particles", "200", "--json"]) == 0
     out = capsys.readouterr().out.strip().splitlines()
     result = json.loads(out[-1])
-    assert set(result) >= BENCH_KEYS and result["episodes"] == 3
-    assert result["sims_per_s"] > 0 and result["decision_ms_median"] > 0
+    assert set(result) >= BENCH_KEYS
+    assert result["episodes"] == 3
+    assert result["sims_per_s"] > 0
+    assert result["decision_ms_median"] > 0
 
 
 def test_python_dash_m_is_the_same_entry_point() -> None:
     done = subprocess.run(
         [sys.executable, "-m", "harps", "replay", "x.mcap"], capture_output=True, text=True, timeout=120
     )
-    assert done.returncode == EXIT_USAGE and "harps replay: x.mcap: no such file" in done.stderr
+    assert done.returncode == EXIT_USAGE
+    assert "harps replay: x.mcap: no such file" in done.stderr
 
 
 def test_a_refusal_from_inside_a_command_is_one_line_and_exit_2(monkeypatch, capsys) -> None:

@@ -6,11 +6,13 @@ from __future__ import annotations
 import json
 import signal
 from pathlib import Path
+from typing import Any
 
 import pytest
 
 from harps.analysis.session_log import load_session
-from harps.cli.main import EXIT_USAGE, main
+from harps.cli.arguments import EXIT_USAGE
+from harps.cli.main import main
 from harps.console.script import ScriptError, parse_script
 from tests.support.paths import REPOSITORY
 from tests.support.stopping import end_reasons, stop_mid_trial
@@ -47,7 +49,8 @@ def test_script_mistakes_name_the_line(text: str, message: str) -> None:
 
 def test_the_example_parses() -> None:
     script = parse_script(EXAMPLE.read_text())
-    assert script.seed == 3 and script.mode == "both"
+    assert script.seed == 3
+    assert script.mode == "both"
     assert [s.verb for s in script.steps][:2] == ["answer", "type"]
     assert script.steps[1].args == ("v 905 690",)
 
@@ -65,7 +68,7 @@ def test_cli_reports_a_bad_script_and_a_missing_file_with_exit_2(tmp_path: Path,
     assert "the survey comes after the trial" in capsys.readouterr().err
 
 
-def _payloads(path: Path) -> dict[str, list]:
+def _payloads(path: Path) -> dict[str, list[dict[str, Any]]]:
     frames = load_session(path)
     out = {}
     for key, frame in frames.items():
@@ -84,8 +87,11 @@ def test_the_example_script_runs_the_console_and_repeats_exactly(tmp_path: Path,
         runs.append(json.loads(capsys.readouterr().out))
     assert {k: v for k, v in runs[0].items() if k != "file"} == {k: v for k, v in runs[1].items() if k != "file"}
     summary = runs[0]
-    assert summary["human"] == "operator" and summary["survey"] is True and summary["seed"] == 3
-    assert summary["sketches"] == 3 and summary["statements"] == 2
+    assert summary["human"] == "operator"
+    assert summary["survey"] is True
+    assert summary["seed"] == 3
+    assert summary["sketches"] == 3
+    assert summary["statements"] == 2
     a, b = _payloads(tmp_path / "a.mcap"), _payloads(tmp_path / "b.mcap")
     assert a == b
     commands = [row["text"] for row in a["harps/command"]]
@@ -103,7 +109,8 @@ def test_a_script_drives_the_quit_confirmation(tmp_path: Path, capsys) -> None:
     summary = json.loads(capsys.readouterr().out)
     assert summary["reason"] == "stopped"
     end = load_session(tmp_path / "q.mcap")["harps/trial/end"]
-    assert end["reason"].tolist() == ["stopped"] and 7.0 <= float(end.index[0]) < 8.0  # the "n" kept it flying
+    assert end["reason"].tolist() == ["stopped"]
+    assert 7.0 <= float(end.index[0]) < 8.0
 
 
 def test_a_script_draws_a_sketch_with_mouse_clicks(tmp_path: Path, capsys) -> None:
@@ -116,7 +123,9 @@ def test_a_script_draws_a_sketch_with_mouse_clicks(tmp_path: Path, capsys) -> No
     assert summary["sketches"] == 1
     sketch = load_session(tmp_path / "m.mcap")["harps/sketch"]
     points = sketch["points"].iloc[0]
-    assert len(points) == 8 and abs(points[0] - 905) < 15 and abs(points[1] - 690) < 30  # to the cell's size
+    assert len(points) == 8
+    assert abs(points[0] - 905) < 15
+    assert abs(points[1] - 690) < 30
     bad = tmp_path / "off.harps"
     bad.write_text("click 5000 10\n")
     assert main(["script", str(bad), "--out", str(tmp_path / "o.mcap")]) == EXIT_USAGE
@@ -135,5 +144,25 @@ def test_sigterm_stops_the_script_and_finishes_the_log(tmp_path: Path) -> None:
     assert done.returncode == 128 + signum, done.stderr
     assert f"{signal.Signals(signum).name} received: trial stopped, log finished" in done.stderr
     summary = json.loads(done.stdout.strip().splitlines()[-1])
-    assert summary["reason"] == "stopped" and not summary["captured"] and summary["duration_s"] < 530
+    assert summary["reason"] == "stopped"
+    assert not summary["captured"]
+    assert summary["duration_s"] < 530
     assert end_reasons(out) == ["stopped"]
+
+
+def test_the_readmes_first_mission_wins(tmp_path: Path, capsys) -> None:
+    """The walkthrough a newcomer follows: every command the script types is one the README's
+    "Your first mission" tells them to type, and played on its seed the mission captures."""
+    script = REPOSITORY / "examples" / "first-mission.harps"
+    readme = (REPOSITORY / "README.md").read_text()
+    walkthrough = readme[readme.index("## Your first mission") : readme.index("## Where next")]
+    typed = [line.removeprefix("type ") for line in script.read_text().splitlines() if line.startswith("type ")]
+    assert typed
+    for command in typed:
+        assert f"`{command}`" in walkthrough, command
+    seed = parse_script(script.read_text()).seed
+    assert f"--seed {seed}" in walkthrough
+    assert main(["script", str(script), "--out", str(tmp_path / "first.mcap"), "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert summary["captured"] is True
+    assert summary["answers"] > 0

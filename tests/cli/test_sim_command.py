@@ -6,11 +6,13 @@ import json
 import re
 import signal
 from pathlib import Path
+from typing import Any
 
 import pytest
 from mcap.reader import make_reader
 
-from harps.cli.main import EXIT_USAGE, build_parser, main
+from harps.cli.arguments import EXIT_USAGE
+from harps.cli.main import build_parser, main
 from harps.cli.sim_command import session_config
 from tests.support.mcap_summary import summary_of
 from tests.support.paths import REPOSITORY
@@ -30,8 +32,9 @@ SUMMARY_KEYS = {
 QUICK = ["--sims", "100", "--particles", "1000"]
 
 
-def last_json(text: str) -> dict:
-    return json.loads(text)  # --json: stdout is the one JSON object, nothing else
+def last_json(text: str) -> dict[str, Any]:
+    result: dict[str, Any] = json.loads(text)  # --json: stdout is the one JSON object, nothing else
+    return result
 
 
 def test_sim_prints_the_same_summary_twice_and_logs_it(tmp_path: Path, capsys) -> None:
@@ -41,7 +44,10 @@ def test_sim_prints_the_same_summary_twice_and_logs_it(tmp_path: Path, capsys) -
     first = last_json(capsys.readouterr().out)
     assert main(argv) == 0
     second = last_json(capsys.readouterr().out)
-    assert first == second and set(first) >= SUMMARY_KEYS and first["file"] == str(out) and first["seed"] == 4
+    assert first == second
+    assert set(first) >= SUMMARY_KEYS
+    assert first["file"] == str(out)
+    assert first["seed"] == 4
     with out.open("rb") as f:
         reader = make_reader(f)
         summary = reader.get_summary()
@@ -62,7 +68,9 @@ def test_sim_prints_the_same_summary_twice_and_logs_it(tmp_path: Path, capsys) -
         "/log",
     } <= topics
     end = [d for t, d in messages if t == "/harps/trial/end"]
-    assert len(end) == 1 and end[0]["captured"] == first["captured"] and end[0]["decisions"] == first["decisions"]
+    assert len(end) == 1
+    assert end[0]["captured"] == first["captured"]
+    assert end[0]["decisions"] == first["decisions"]
     assert sum(t == "/harps/decision" for t, _ in messages) == first["decisions"]
     assert sum(t == "/harps/sketch" for t, _ in messages) == first["sketches"]
 
@@ -73,7 +81,10 @@ def test_default_log_name_depends_on_the_settings_not_the_clock(tmp_path: Path, 
     a = last_json(capsys.readouterr().out)["file"]
     assert main(["sim", "--seed", "1", *QUICK, "--human", "sim", "--json"]) == 0
     b = last_json(capsys.readouterr().out)["file"]
-    assert a.startswith("logs/sim-seed1-") and a.endswith(".mcap") and a != b and (tmp_path / a).exists()
+    assert a.startswith("logs/sim-seed1-")
+    assert a.endswith(".mcap")
+    assert a != b
+    assert (tmp_path / a).exists()
 
 
 def test_bad_sim_input_exits_2_with_a_message(tmp_path: Path, capsys) -> None:
@@ -81,7 +92,8 @@ def test_bad_sim_input_exits_2_with_a_message(tmp_path: Path, capsys) -> None:
     assert "must end in .mcap" in capsys.readouterr().err
     assert main(["sim", "--scenario", str(tmp_path / "missing.toml")]) == EXIT_USAGE
     err = capsys.readouterr().err
-    assert "missing.toml" in err and "Traceback" not in err
+    assert "missing.toml" in err
+    assert "Traceback" not in err
 
 
 @pytest.mark.parametrize(
@@ -111,7 +123,8 @@ def test_options_a_trial_would_not_use_are_refused(argv: list[str], message: str
         code = stop.code
     assert code == EXIT_USAGE
     err = capsys.readouterr().err
-    assert message in err and "Traceback" not in err
+    assert message in err
+    assert "Traceback" not in err
 
 
 @pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGHUP])
@@ -122,7 +135,8 @@ def test_sigterm_and_sighup_finish_the_log(tmp_path: Path, signum: int) -> None:
     assert done.returncode == 128 + signum, done.stderr
     assert f"{signal.Signals(signum).name} received: trial stopped, log finished" in done.stderr
     summary = last_json(done.stdout)
-    assert summary["reason"] == "stopped" and not summary["captured"]
+    assert summary["reason"] == "stopped"
+    assert not summary["captured"]
     assert end_reasons(out) == ["stopped"]
 
 
@@ -143,7 +157,8 @@ def test_analyze_reproduces_the_sim_summary(tmp_path: Path, capsys) -> None:
     else:
         assert row["first_sighting_s"] == pytest.approx(summary["first_sighting_s"], abs=1e-6)
         assert not summary["captured"] or summary["first_sighting_s"] <= summary["time_to_capture_s"]
-    assert row["cut"] is False and row["consistent"] is True
+    assert row["cut"] is False
+    assert row["consistent"] is True
     channels = {c.topic for c in summary_of(out).channels.values()}
     documented = set(re.findall(r"^\| `(/[^`]+)` \|", (REPOSITORY / "docs" / "topics.md").read_text(), re.M))
     console_only = {"/harps/command", "/harps/camera", "/harps/survey", "/harps/sketch/retired"}
@@ -157,7 +172,8 @@ def test_markup_in_the_log_path_is_shown_as_typed(tmp_path: Path, capsys, monkey
     out = tmp_path / "x[/]" / "t[bold].mcap"
     assert main(["sim", "--seed", "1", *QUICK, "--human", "none", "--out", str(out), "--json"]) == 0
     printed = capsys.readouterr()
-    assert last_json(printed.out)["file"] == str(out) and out.exists()
+    assert last_json(printed.out)["file"] == str(out)
+    assert out.exists()
     assert str(out) in printed.err.splitlines()[-2]  # the table's log row, as typed, on stderr beside --json
 
 
@@ -165,8 +181,10 @@ def test_no_close_search_reaches_the_session_settings_and_their_record() -> None
     parser = build_parser()
     default = session_config(parser.parse_args(["sim", *QUICK]))
     off = session_config(parser.parse_args(["sim", *QUICK, "--no-close-search"]))
-    assert default.close_search is not None and default.close_search.tree_depth == 3
-    assert off.close_search is None and off.to_dict()["close_search"] is None
+    assert default.close_search is not None
+    assert default.close_search.tree_depth == 3
+    assert off.close_search is None
+    assert off.to_dict()["close_search"] is None
     assert default.to_dict()["close_search"] == {"spread_m": 150.0, "tree_depth": 3, "budget_factor": 3.0}
 
 
@@ -174,4 +192,5 @@ def test_tie_break_reaches_the_session_settings_and_their_record() -> None:
     parser = build_parser()
     assert session_config(parser.parse_args(["sim", *QUICK])).tie_break == "sighting"
     plain = session_config(parser.parse_args(["sim", *QUICK, "--tie-break", "none"]))
-    assert plain.tie_break == "none" and plain.to_dict()["tie_break"] == "none"
+    assert plain.tie_break == "none"
+    assert plain.to_dict()["tie_break"] == "none"

@@ -5,17 +5,20 @@ from __future__ import annotations
 import json
 import re
 from pathlib import Path
+from typing import Any
 
 import pytest
 
-from harps.cli.main import EXIT_USAGE, main
+from harps.cli.arguments import EXIT_USAGE
+from harps.cli.main import main
 from harps.core.provenance import describe_software, software_versions
 
 QUICK = ["--trials", "2", "--sims", "30", "--particles", "300", "--workers", "1"]
 
 
-def last_json(text: str) -> dict:
-    return json.loads(text)  # --json: stdout is the one JSON object, nothing else
+def last_json(text: str) -> dict[str, Any]:
+    result: dict[str, Any] = json.loads(text)  # --json: stdout is the one JSON object, nothing else
+    return result
 
 
 @pytest.mark.parametrize("name", ["human", "sketch-rate"])
@@ -24,19 +27,24 @@ def test_a_quick_study_runs_end_to_end_and_resumes(name: str, tmp_path: Path, ca
     assert main(argv) == 0
     report = last_json(capsys.readouterr().out)
     arms = report["arms"]
-    assert report["ran"] == 2 * len(arms) and report["resumed"] == 0 and report["failed"] == 0
+    assert report["ran"] == 2 * len(arms)
+    assert report["resumed"] == 0
+    assert report["failed"] == 0
     assert all(a["trials"] == 2 and 0 <= a["captured"] <= 2 for a in arms)
     folder = tmp_path / name
     for file in ("trials.csv", "arms.csv", "report.md", "capture.png", "times.png", "belief.png"):
         assert (folder / file).stat().st_size > 0, file
     md = (folder / "report.md").read_text()
-    assert f"harps study {name}" in md and "| arm | trials |" in md
+    assert f"harps study {name}" in md
+    assert "| arm | trials |" in md
     assert f"Report written by: {describe_software(software_versions())}" in md
     assert report["software"] == software_versions()
     assert len(report["comparisons"]) == len(arms) - 1
     assert main(argv) == 0  # the second time every trial is resumed, and the figures are the same
     again = last_json(capsys.readouterr().out)
-    assert again["ran"] == 0 and again["resumed"] == 2 * len(arms) and again["arms"] == arms
+    assert again["ran"] == 0
+    assert again["resumed"] == 2 * len(arms)
+    assert again["arms"] == arms
 
 
 def test_resuming_with_other_settings_is_refused_and_touches_nothing(tmp_path: Path, capsys) -> None:
@@ -56,8 +64,11 @@ def test_resuming_with_other_settings_is_refused_and_touches_nothing(tmp_path: P
     ):
         assert main([*quick, *other]) == EXIT_USAGE
         err = " ".join(capsys.readouterr().err.split())  # the message may wrap
-        assert said in err and "fresh --out" in err and "Traceback" not in err
-    assert sorted(folder.glob("*/*.json")) == results and (folder / "report.md").read_text() == report
+        assert said in err
+        assert "fresh --out" in err
+        assert "Traceback" not in err
+    assert sorted(folder.glob("*/*.json")) == results
+    assert (folder / "report.md").read_text() == report
     (folder / "settings.json").write_text("{not json")
     assert main([*quick, "--sims", "30"]) == EXIT_USAGE
     assert "cannot read" in capsys.readouterr().err
@@ -71,7 +82,9 @@ def test_resuming_with_other_settings_is_refused_and_touches_nothing(tmp_path: P
 def test_unknown_study_exits_2_listing_the_studies(capsys) -> None:
     assert main(["study", "chess"]) == EXIT_USAGE
     err = capsys.readouterr().err
-    assert "no study called 'chess'" in err and "sketch-count" in err and "Traceback" not in err
+    assert "no study called 'chess'" in err
+    assert "sketch-count" in err
+    assert "Traceback" not in err
 
 
 async def test_a_study_trial_replays_and_the_folder_analyses(tmp_path: Path, capsys) -> None:
@@ -102,7 +115,8 @@ async def test_a_study_trial_replays_and_the_folder_analyses(tmp_path: Path, cap
     app = create_replay(logs[0], clock="manual")
     async with app.run_test(size=(120, 40)) as pilot:
         await pilot.press("end")
-        assert app.t == app.recording.duration > 0 and app.recording.moments[-1].kind in ("capture", "end")
+        assert app.t == app.recording.duration > 0
+        assert app.recording.moments[-1].kind in ("capture", "end")
     assert main(["analyze", str(tmp_path / "modes"), "--json"]) == 0
     line = last_json(capsys.readouterr().out)
     # simulated operators get their own columns; they never pool with console sessions
@@ -124,7 +138,8 @@ def test_a_control_that_always_or_never_captured_gives_no_nan(tmp_path: Path, ca
     assert all(c["p_binomial"] is None for c in report["comparisons"])
     assert main(["study", "human", *quick]) == 0
     out = " ".join(capsys.readouterr().out.split())  # the table wraps at the terminal's width
-    assert not re.search(r"\bnan\b", out) and "no binomial test (the control's rate is 0 or 1)" in out
+    assert not re.search(r"\bnan\b", out)
+    assert "no binomial test (the control's rate is 0 or 1)" in out
     assert "random and clairvoyant captured at the same rate: no gap to close" in out
 
 
@@ -136,6 +151,7 @@ def test_markup_in_the_output_folder_is_shown_as_typed(tmp_path: Path, capsys, m
     assert main(["study", "human", *quick, "--out", str(out), "--json"]) == 0
     captured = capsys.readouterr()
     where = out / "human"
-    assert last_json(captured.out)["out"] == str(where) and (where / "report.md").exists()
+    assert last_json(captured.out)["out"] == str(where)
+    assert (where / "report.md").exists()
     assert f"(0 already done) into {where}" in captured.err
     assert f"report: {where / 'report.md'}" in captured.err  # --json: the lines on stderr

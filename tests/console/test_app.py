@@ -7,17 +7,19 @@ import asyncio
 import threading
 from pathlib import Path
 
+import pandas as pd
 from textual.widgets import Input, Static
 
 from harps.analysis.session_log import load_session
 from harps.console.screens import ConfirmQuitScreen, HelpScreen, LegendScreen, ResultScreen, SurveyScreen
 from harps.console.widgets import CommandLine, MapView
+from harps.core.mission.events import Event
 from tests.support.console_apps import console_app, type_line
 
 POND = "sketch Pond 215,330 300,300 330,230 240,190"
 
 
-def frames(app) -> dict:
+def frames(app) -> dict[str, pd.DataFrame]:
     app.live.close()
     return load_session(app.live.log_path)
 
@@ -52,14 +54,17 @@ async def test_sketch_by_map_cursor(tmp_path: Path) -> None:
         assert app.focused is view
         start = view.cursor
         await pilot.press("space", "right", "right", "right", "right", "space", "down", "down", "space")
-        assert len(app.live.draft) == 3 and view.cursor == (start[0] + 4, start[1] + 2)
+        assert len(app.live.draft) == 3
+        assert view.cursor == (start[0] + 4, start[1] + 2)
         proj = app.painter.projection(*view.canvas_size)
         assert app.live.draft[0] == tuple(round(v) for v in proj.point(*start))
         await pilot.press("enter")  # finish: the command line asks for the label
         command = app.query_one(CommandLine)
-        assert isinstance(app.focused, CommandLine) and command.value == "done "
+        assert isinstance(app.focused, CommandLine)
+        assert command.value == "done "
         await type_line(pilot, "Field")
-        assert app.live.labels == ("Field",) and not app.live.draft
+        assert app.live.labels == ("Field",)
+        assert not app.live.draft
     f = frames(app)
     assert f["harps/command"]["text"].str.startswith("v ").sum() == 3
     assert f["harps/sketch"]["vertices"].iloc[0]
@@ -69,7 +74,7 @@ async def test_a_bug_is_shown_as_an_internal_error_not_a_refusal(tmp_path: Path,
     """Only a HarpsError is a refusal; any other exception is reported as a bug, and the trial goes on."""
     app = console_app(tmp_path / "bug.mcap")
 
-    def broken(command: object) -> tuple[str, list]:
+    def broken(command: object) -> tuple[str, list[Event]]:
         raise ZeroDivisionError("a bug")
 
     async with app.run_test(size=(160, 50)) as pilot:
@@ -79,13 +84,17 @@ async def test_a_bug_is_shown_as_an_internal_error_not_a_refusal(tmp_path: Path,
         command.value = ""
         await type_line(pilot, "cam 2")
         notes = list(app._notifications)
-        assert notes[0].severity == "warning" and notes[0].title == "target is nort of Pond"
-        assert notes[-1].severity == "error" and notes[-1].title == "internal error"
-        assert "ZeroDivisionError: a bug" in notes[-1].message and "please report" in notes[-1].message
+        assert notes[0].severity == "warning"
+        assert notes[0].title == "target is nort of Pond"
+        assert notes[-1].severity == "error"
+        assert notes[-1].title == "internal error"
+        assert "ZeroDivisionError: a bug" in notes[-1].message
+        assert "please report" in notes[-1].message
         monkeypatch.undo()
         command.value = ""
         await type_line(pilot, "cam 3")  # the console still works
-        assert app.live.camera == 3 and not app.live.finished
+        assert app.live.camera == 3
+        assert not app.live.finished
     cmds = frames(app)["harps/command"]
     assert cmds["accepted"].tolist() == [False, False, True]
     assert "internal error" in cmds["reply"].tolist()[1]
@@ -99,7 +108,8 @@ async def test_statement_accepted_and_rejected_keeps_the_text(tmp_path: Path) ->
         command = app.query_one(CommandLine)
         assert command.value == "target is nort of Pond"  # nothing entered is lost
         reply = app.query_one("#reply")
-        assert reply.has_class("-error") and "did you mean: north" in str(reply.render())
+        assert reply.has_class("-error")
+        assert "did you mean: north" in str(reply.render())
         assert any("did you mean: north" in n.message for n in app._notifications)
         command.value = ""
         await type_line(pilot, "target is not north of Pond")
@@ -128,13 +138,15 @@ async def test_question_answered_by_key_and_one_left_to_time_out(tmp_path: Path)
                 break
         await pilot.pause()
         panel = app.query_one("#question")
-        assert "ROBOT ASKS" in str(panel.render()) and panel.has_class("-asking")
+        assert "ROBOT ASKS" in str(panel.render())
+        assert panel.has_class("-asking")
         assert len(bells) == 1  # the question arrived with a bell
         app.step_seconds(1)
         assert len(bells) == 1  # ... once, not every redraw
         window = app.live.scenario.questions.answer_window_s
         pending = app.live.pending
-        assert pending is not None and app.live.view.question_expires == pending[2] + window
+        assert pending is not None
+        assert app.live.view.question_expires == pending[2] + window
         await pilot.press("y")
         assert app.live.pending is None
         app.refresh_views()
@@ -155,13 +167,15 @@ async def test_camera_switch_by_key_and_command_is_logged(tmp_path: Path) -> Non
     app = console_app(tmp_path / "s.mcap")
     async with app.run_test(size=(160, 50)) as pilot:
         await pilot.press("escape", "3")
-        assert app.live.camera == 3 and app.query_one("#camera").border_title == "cam 3: Farm"
+        assert app.live.camera == 3
+        assert app.query_one("#camera").border_title == "cam 3: Farm"
         await pilot.press("colon")
         assert isinstance(app.focused, CommandLine)
         await type_line(pilot, "cam 0")
         assert app.query_one("#camera").border_title == "cam 0: Drone camera"
     cams = frames(app)["harps/camera"]
-    assert cams["camera"].tolist() == [3, 0] and cams["name"].tolist() == ["Farm", "Drone camera"]
+    assert cams["camera"].tolist() == [3, 0]
+    assert cams["name"].tolist() == ["Farm", "Drone camera"]
 
 
 async def test_pause_and_speed_on_the_wall_clock(tmp_path: Path) -> None:
@@ -176,10 +190,12 @@ async def test_pause_and_speed_on_the_wall_clock(tmp_path: Path) -> None:
         await pilot.pause(0.3)
         held = app.live.t
         await pilot.pause(0.5)
-        assert app.live.t == held and "PAUSED" in str(app.query_one("#status").render())
+        assert app.live.t == held
+        assert "PAUSED" in str(app.query_one("#status").render())
         await type_line(pilot, "speed 2")
         await type_line(pilot, "resume")
-        assert app.live.speed == 2.0 and not app.live.paused
+        assert app.live.speed == 2.0
+        assert not app.live.paused
     texts = frames(app)["harps/command"]["text"].tolist()
     assert texts == ["pause", "speed 2", "resume"]
 
@@ -195,13 +211,13 @@ async def test_end_of_trial_result_then_survey_with_a_mistake(tmp_path: Path) ->
         assert isinstance(app.screen, SurveyScreen)
         for value in ["3", "1", "9"]:  # 9 is out of range: refused, kept for correcting
             await type_line(pilot, value)
-        assert len(app.screen.answers) == 2 and "whole number from 0 (very low) to 7 (very high)" in str(
-            app.screen.query_one("#survey-error").render()
-        )
+        assert len(app.screen.answers) == 2
+        assert "whole number from 0 (very low) to 7 (very high)" in str(app.screen.query_one("#survey-error").render())
         app.screen.query_one("#survey-input", Input).value = ""
         for value in ["4", "2", "3", "2", "5", "5", "6", "na", "5", "5", "4", "na"]:
             await type_line(pilot, value)
-        assert app.live.survey_done and isinstance(app.screen, ResultScreen)  # the summary stays until q
+        assert app.live.survey_done
+        assert isinstance(app.screen, ResultScreen)
         summary = str(app.screen.query_one(Static).render())
         assert "Questionnaire saved. [q] quit" in summary
         await pilot.press("enter")  # the questionnaire is done: Enter does nothing now
@@ -213,7 +229,8 @@ async def test_end_of_trial_result_then_survey_with_a_mistake(tmp_path: Path) ->
                 break
         assert not app.is_running
     survey = frames(app)["harps/survey"]
-    assert len(survey) == 14 and survey["value"].isna().sum() == 2
+    assert len(survey) == 14
+    assert survey["value"].isna().sum() == 2
     assert survey["value"].tolist()[:3] == [3.0, 1.0, 4.0]
 
 
@@ -243,7 +260,8 @@ async def test_layout_follows_resizes_even_under_the_help_screen(tmp_path: Path)
         await type_line(pilot, "help")
         await pilot.resize_terminal(160, 50)
         await pilot.pause()
-        assert not app.main_screen.has_class("-compact") and not app.screen.has_class("-compact")
+        assert not app.main_screen.has_class("-compact")
+        assert not app.screen.has_class("-compact")
 
 
 async def test_wide_characters_in_a_label_keep_the_map_rows_aligned(tmp_path: Path) -> None:
@@ -289,7 +307,8 @@ async def test_lines_typed_during_a_step_queue_in_order_and_a_refused_one_comes_
         for line in (POND, "target is nort of Pond", "target is not north of Pond"):
             command.value = line
             await pilot.press("enter")
-        assert command.value == "" and not app.live.labels  # queued, the console did not wait
+        assert command.value == ""
+        assert not app.live.labels
         step.release()
         for _ in range(50):
             await pilot.pause(0.05)
@@ -318,7 +337,8 @@ async def test_map_keys_reach_the_app_as_typed_messages(tmp_path: Path) -> None:
             await pilot.press(key)
         await pilot.pause()
         assert isinstance(app.focused, CommandLine)
-        assert app.live.draft and not app.live.paused  # a vertex, and paused then resumed
+        assert app.live.draft
+        assert not app.live.paused
     kinds = [type(m) for m in posted]
     assert kinds == [
         MapView.AddVertex,
@@ -328,7 +348,8 @@ async def test_map_keys_reach_the_app_as_typed_messages(tmp_path: Path) -> None:
         MapView.ToCommandLine,
     ]
     texts = frames(app)["harps/command"]["text"].tolist()
-    assert texts[1:] == ["toggle", "heatmap", "toggle"] and texts[0].startswith("v ")
+    assert texts[1:] == ["toggle", "heatmap", "toggle"]
+    assert texts[0].startswith("v ")
 
 
 async def test_quitting_during_a_step_carries_out_the_lines_typed_before_it(tmp_path: Path) -> None:
@@ -340,16 +361,20 @@ async def test_quitting_during_a_step_carries_out_the_lines_typed_before_it(tmp_
             command.value = line
             await pilot.press("enter")
         await pilot.press("ctrl+q", "y")  # the UI does not wait for the step
-        assert app.is_running and not app.live.recorder.closed
+        assert app.is_running
+        assert not app.live.recorder.closed
         step.release()
         for _ in range(100):
             await pilot.pause(0.05)
             if not app.is_running:
                 break
-        assert app.live.recorder.closed and app.live.ended is not None and app.live.ended.reason == "stopped"
+        assert app.live.recorder.closed
+        assert app.live.ended is not None
+        assert app.live.ended.reason == "stopped"
     f = frames(app)
     assert f["harps/command"]["text"].tolist() == [POND, "target is not north of Pond"]
-    assert f["harps/command"]["accepted"].tolist() == [True, True] and len(f["harps/statement"]) == 1
+    assert f["harps/command"]["accepted"].tolist() == [True, True]
+    assert len(f["harps/statement"]) == 1
 
 
 async def test_the_quit_keys_ask_during_a_mission_and_not_after_it(tmp_path: Path) -> None:
@@ -360,16 +385,20 @@ async def test_the_quit_keys_ask_during_a_mission_and_not_after_it(tmp_path: Pat
             await pilot.press(key)
             assert isinstance(app.screen, ConfirmQuitScreen)
             await pilot.press("n" if key == "ctrl+c" else "escape")
-            assert not isinstance(app.screen, ConfirmQuitScreen) and app.is_running
+            assert not isinstance(app.screen, ConfirmQuitScreen)
+            assert app.is_running
         command = app.query_one(CommandLine)
-        assert command.has_focus and command.value == ""  # nothing typed is lost, focus is back
+        assert command.has_focus
+        assert command.value == ""
         assert not app.live.recorder.closed
         await pilot.press("ctrl+q", "y")
         for _ in range(100):
             await pilot.pause(0.05)
             if not app.is_running:
                 break
-        assert not app.is_running and app.live.ended is not None and app.live.ended.reason == "stopped"
+        assert not app.is_running
+        assert app.live.ended is not None
+        assert app.live.ended.reason == "stopped"
     finished = console_app(tmp_path / "f.mcap", flight_time_s=5)
     async with finished.run_test(size=(160, 50)) as pilot:
         finished.step_seconds(10)
@@ -399,11 +428,18 @@ async def test_the_summary_shows_the_truth_and_the_operators_figures(tmp_path: P
         assert isinstance(app.screen, ResultScreen)
         view = app.live.view
         f = view.figures
-        assert len(view.target_path) >= 50 and f.statements == 1 and f.sketches == 1 and f.distance_m > 100
-        assert f.questions == sum(n for _, n in f.outcomes) and ("yes", answered) in f.outcomes
+        assert len(view.target_path) >= 50
+        assert f.statements == 1
+        assert f.sketches == 1
+        assert f.distance_m > 100
+        assert f.questions == sum(n for _, n in f.outcomes)
+        assert ("yes", answered) in f.outcomes
         text = " ".join(str(app.screen.query_one(Static).render()).split())
-        assert "Not captured: the flight time ran out (60 s)" in text or "TARGET CAPTURED" in text
-        assert f"questions {f.questions} asked: {answered} yes" in text and "statements 1, " in text
+        # seed 1 with the operator above: the target is not caught in the 60 s of flight
+        assert "Not captured: the flight time ran out (60 s)" in text
+        assert "TARGET CAPTURED" not in text
+        assert f"questions {f.questions} asked: {answered} yes" in text
+        assert "statements 1, " in text
         assert f"answers {f.right_answers} of {answered} right" in text
     log = frames(app)
     answers = log["harps/answer"]
@@ -423,7 +459,9 @@ async def test_the_event_feed_pages_back_through_its_history(tmp_path: Path) -> 
         assert "cam 31" in newest.splitlines()[-1]  # the newest line is last
         await pilot.press("pageup")
         back = str(feed.render())
-        assert back != newest and app._feed_back > 0 and "lines back" in str(feed.border_title)
+        assert back != newest
+        assert app._feed_back > 0
+        assert "lines back" in str(feed.border_title)
         app.live.execute("cam 99")  # a new line while scrolled back: the page shown stays put
         app.refresh_views()
         assert str(feed.render()) == back
@@ -431,11 +469,9 @@ async def test_the_event_feed_pages_back_through_its_history(tmp_path: Path) -> 
         oldest = str(feed.render())
         assert app.live.view.feed[0].text in oldest
         await pilot.press("pagedown", "pagedown", "pagedown", "pagedown", "pagedown", "pagedown")
-        assert (
-            "cam 99" in str(feed.render()).splitlines()[-1]
-            and app._feed_back == 0
-            and str(feed.border_title) == "events"
-        )
+        assert "cam 99" in str(feed.render()).splitlines()[-1]
+        assert app._feed_back == 0
+        assert str(feed.border_title) == "events"
 
 
 async def test_esc_and_a_map_key_together_reach_the_map_not_the_line(tmp_path: Path) -> None:
@@ -446,7 +482,9 @@ async def test_esc_and_a_map_key_together_reach_the_map_not_the_line(tmp_path: P
         assert command.has_focus
         await pilot.press("alt+2")
         await pilot.pause()
-        assert app.live.camera == 2 and command.value == "" and app.query_one(MapView).has_focus
+        assert app.live.camera == 2
+        assert command.value == ""
+        assert app.query_one(MapView).has_focus
         await pilot.press("colon")  # back to the line; an Alt+letter that is no map key types as ever
         await pilot.press("alt+x")
         await pilot.pause()
@@ -483,9 +521,8 @@ async def test_the_legend_explains_every_glyph_and_the_map_names_destinations(tm
         await pilot.pause()
         telemetry = str(app.query_one("#telemetry").render())
         node = app.live.view.decision.destination
-        assert f"action: fly to node {node}" in telemetry and (
-            "in the " in telemetry or "near the " in telemetry or "valley's" in telemetry
-        )
+        assert f"action: fly to node {node}" in telemetry
+        assert "in the " in telemetry or "near the " in telemetry or "valley's" in telemetry
 
 
 async def test_a_click_on_the_map_moves_the_cursor_and_adds_vertices_while_drawing(tmp_path: Path) -> None:
@@ -494,7 +531,9 @@ async def test_a_click_on_the_map_moves_the_cursor_and_adds_vertices_while_drawi
         view = app.query_one(MapView)
         await pilot.click(MapView, offset=(21, 11))  # (1, 1) is the border's corner: content starts at (1, 1)
         await pilot.pause()
-        assert view.has_focus and view.cursor == (20, 10) and not app.live.draft  # no sketch under way: no vertex
+        assert view.has_focus
+        assert view.cursor == (20, 10)
+        assert not app.live.draft
         await pilot.press("space")  # the first vertex at the cursor starts a sketch
         for offset in ((31, 11), (31, 19), (21, 19)):
             await pilot.click(MapView, offset=offset)

@@ -48,7 +48,8 @@ def test_vertex_done_undo_cancel() -> None:
     assert parse("v 120,340") == VertexCommand(120.0, 340.0)
     assert parse("done Big Rock slow") == DoneCommand("Big Rock", 0.5)
     assert parse("done Pond") == DoneCommand("Pond", None)
-    assert parse("undo") == UndoCommand() and parse("cancel") == CancelCommand()
+    assert parse("undo") == UndoCommand()
+    assert parse("cancel") == CancelCommand()
 
 
 def test_statements_answers_cameras_clock_and_views() -> None:
@@ -57,10 +58,14 @@ def test_statements_answers_cameras_clock_and_views() -> None:
     assert (cmd.statement.relation, cmd.statement.label, cmd.statement.negated) == ("north", "Big Rock", True)
     assert parse("target is on the road").statement.relation == "road"
     assert [parse(w).answer for w in ("y", "YES", "n", "no", "d", "don't know")] == [YES, YES, NO, NO, NULL, NULL]
-    assert parse("cam 0") == CameraCommand(0) and parse("camera 7") == CameraCommand(7)
-    assert parse("pause") == ClockCommand("pause") and parse("resume") == ClockCommand("resume")
-    assert parse("speed 4") == ClockCommand("speed", 4.0) and parse("speed 0.5x") == ClockCommand("speed", 0.5)
-    assert parse("heatmap") == ViewCommand("heatmap") and parse("?") == ViewCommand("help")
+    assert parse("cam 0") == CameraCommand(0)
+    assert parse("camera 7") == CameraCommand(7)
+    assert parse("pause") == ClockCommand("pause")
+    assert parse("resume") == ClockCommand("resume")
+    assert parse("speed 4") == ClockCommand("speed", 4.0)
+    assert parse("speed 0.5x") == ClockCommand("speed", 0.5)
+    assert parse("heatmap") == ViewCommand("heatmap")
+    assert parse("?") == ViewCommand("help")
     assert isinstance(parse("  Y "), AnswerCommand)
 
 
@@ -119,7 +124,8 @@ def test_completion_of_commands_relations_and_labels() -> None:
     assert complete("Target is north of bi", LABELS) == "Target is north of big Rock"  # keeps what was typed
     assert complete("done Po", LABELS) is None  # done needs a new label: offering a taken one misleads
     assert complete("target is on", LABELS) == "target is on the road"
-    assert complete("zzz", LABELS) is None and complete("", LABELS) is None
+    assert complete("zzz", LABELS) is None
+    assert complete("", LABELS) is None
 
 
 def test_places_are_named_by_region_part_or_the_valleys_compass() -> None:

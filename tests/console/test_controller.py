@@ -37,12 +37,17 @@ def test_sketches_by_line_and_by_vertices_statements_and_cameras_are_logged(tmp_
         assert live.execute(line).ok
     assert live.draft == ((110.0, 610.0), (270.0, 640.0), (300.0, 560.0), (120.0, 470.0))
     reply = live.execute("done Woods slow")
-    assert reply.ok and "walking speed x0.5" in reply.message and not live.draft
+    assert reply.ok
+    assert "walking speed x0.5" in reply.message
+    assert not live.draft
     assert live.labels == ("Pond", "Woods")
     assert live.execute("target is not north of pond").ok
     bad = live.execute("target is nrth of pond")
-    assert not bad.ok and "did you mean: north" in bad.message
-    assert live.execute("cam 3").ok and live.camera == 3 and live.camera_name() == "Farm"
+    assert not bad.ok
+    assert "did you mean: north" in bad.message
+    assert live.execute("cam 3").ok
+    assert live.camera == 3
+    assert live.camera_name() == "Farm"
     live.run_for(5)
     live.close()
     frames = load_session(tmp_path / "c.mcap")
@@ -51,10 +56,12 @@ def test_sketches_by_line_and_by_vertices_statements_and_cameras_are_logged(tmp_
     assert commands["accepted"].tolist().count(False) == 1
     assert commands[~commands["accepted"]]["reply"].iloc[0] == bad.message
     sketches = frames["harps/sketch"]
-    assert sketches["label"].tolist() == ["Pond", "Woods"] and sketches["source"].tolist() == ["operator"] * 2
+    assert sketches["label"].tolist() == ["Pond", "Woods"]
+    assert sketches["source"].tolist() == ["operator"] * 2
     assert sketches["speed_factor"].tolist()[1] == 0.5
     statement = frames["harps/statement"].iloc[0]
-    assert statement["text"] == "Target is not North of Pond" and statement["source"] == "operator"
+    assert statement["text"] == "Target is not North of Pond"
+    assert statement["source"] == "operator"
     assert frames["harps/camera"]["name"].tolist() == ["Farm"]
     assert frames["harps/trial/end"]["reason"].tolist() == ["stopped"]
     assert not frames["session"]["cut"].iloc[0]
@@ -69,7 +76,9 @@ def test_drafting_mistakes_and_the_mode_are_explained(tmp_path: Path) -> None:
     assert "statements are not part of 'active' mode" in live.execute("target is on the road").message
     assert "no question is waiting" in live.execute("y").message
     assert "encloses" in live.execute("sketch Dot 1,1 2,1 1,2").message  # too small: refused by the codebook
-    assert live.execute("v 1 1").ok and live.execute("cancel").ok and live.draft == ()
+    assert live.execute("v 1 1").ok
+    assert live.execute("cancel").ok
+    assert live.draft == ()
     robot = console(tmp_path / "r", mode="robot")
     assert "sketches are not part of 'robot' mode" in robot.execute("sketch Pond 215,330 300,300 330,230").message
     assert "sketches are not part of 'robot' mode" in robot.execute("sketch Dot 1,1 2,1 1,2").message  # mode first
@@ -87,7 +96,8 @@ def test_questions_are_answered_or_time_out_as_null(tmp_path: Path) -> None:
         view = live.view
         if view.pending is not None and answered < 2:
             assert view.pending[1].startswith("Is the target")
-            assert view.question_expires is not None and view.question_expires >= view.t
+            assert view.question_expires is not None
+            assert view.question_expires >= view.t
             assert live.execute("n").ok
             answered += 1
         if live.finished:
@@ -96,22 +106,28 @@ def test_questions_are_answered_or_time_out_as_null(tmp_path: Path) -> None:
     answers = load_session(tmp_path / "c.mcap")["harps/answer"]
     assert answers["answer"].tolist()[:2] == ["no", "no"]
     timed_out = int((answers["answer"] == "no_answer").sum())
-    assert len(answers) >= 3 and timed_out == len(answers) - 2  # the later questions were never answered
+    assert len(answers) >= 3
+    assert timed_out == len(answers) - 2
 
 
 def test_pause_and_speed_are_console_state(tmp_path: Path) -> None:
     live = console(tmp_path)
-    assert live.execute("pause").ok and live.paused
+    assert live.execute("pause").ok
+    assert live.paused
     assert live.execute("speed 8").message == "paused at 8x"
-    assert live.execute("resume").ok and not live.paused and live.speed == 8.0
+    assert live.execute("resume").ok
+    assert not live.paused
+    assert live.speed == 8.0
     assert live.execute("heatmap").message == "belief heatmap hidden"
     live.close()
 
 
 def test_survey_items_ratings_and_scores(tmp_path: Path) -> None:
-    assert len(RTLX_ITEMS) == 6 and len(MDMT_ITEMS) == 8
+    assert len(RTLX_ITEMS) == 6
+    assert len(MDMT_ITEMS) == 8
     assert {i.scale for i in MDMT_ITEMS} == {"reliable", "capable"}
-    assert parse_rating("na", MDMT_ITEMS[0]) is None and parse_rating("6", RTLX_ITEMS[0]) == 6.0
+    assert parse_rating("na", MDMT_ITEMS[0]) is None
+    assert parse_rating("6", RTLX_ITEMS[0]) == 6.0
     with pytest.raises(
         RatingError, match=r"^Mental demand: .* whole number from 0 \(very low\) to 7 \(very high\); got 'na'"
     ):
@@ -131,7 +147,8 @@ def test_survey_items_ratings_and_scores(tmp_path: Path) -> None:
     live.close()
     survey = load_session(tmp_path / "c.mcap")["harps/survey"]
     assert survey["instrument"].tolist() == ["rtlx"] * 6 + ["mdmt"] * 8
-    assert survey["value"].isna().sum() == 2 and survey["value"].iloc[0] == 3.0
+    assert survey["value"].isna().sum() == 2
+    assert survey["value"].iloc[0] == 3.0
 
 
 def test_console_log_name_is_start_time_and_seed() -> None:
@@ -143,7 +160,8 @@ def test_nothing_reaches_the_robot_after_the_trial(tmp_path: Path) -> None:
     live.close()
     for line in ("target is on the road", "sketch Pond 215,330 300,300 330,230", "v 1 1", "y"):
         reply = live.execute(line)
-        assert not reply.ok and "the trial is over" in reply.message
+        assert not reply.ok
+        assert "the trial is over" in reply.message
     assert live.execute("cam 2").ok  # looking is still allowed
     assert live.session.summary()["statements"] == 0
 
@@ -194,7 +212,8 @@ def test_a_mode_refuses_by_name_before_anything_else_is_checked(tmp_path: Path) 
     }
     for line, message in refusals.items():
         reply = live.execute(line)
-        assert not reply.ok and message in reply.message, (line, reply.message)
+        assert not reply.ok, (line, reply.message)
+        assert message in reply.message, (line, reply.message)
     passive = console(tmp_path / "p", mode="passive")
     assert "questions are not part of 'passive' mode" in passive.execute("d").message
     live.close()
@@ -207,7 +226,8 @@ def test_the_clock_commands_are_refused_once_the_trial_is_over(tmp_path: Path) -
     assert live.finished
     for line in ("resume", "pause", "speed 4"):
         reply = live.execute(line)
-        assert not reply.ok and "the trial is over: the clock has stopped" in reply.message
+        assert not reply.ok
+        assert "the trial is over: the clock has stopped" in reply.message
     live.close()
 
 
@@ -225,13 +245,15 @@ def test_the_console_says_what_became_of_a_sketch_and_warns_of_a_contradiction(t
     # a 100 m square holds about 1% of the prior belief: saying the target is in it contradicts the belief
     assert live.execute("sketch Small 850,850 950,850 950,950 850,950").ok
     contradiction = live.execute("target is inside Small")
-    assert contradiction.ok and "(the robot thought this had probability 0.0" in contradiction.message
+    assert contradiction.ok
+    assert "(the robot thought this had probability 0.0" in contradiction.message
     assert contradiction.message.endswith("; sent anyway)")
     replies = [live.execute("target is inside Small").message for _ in range(3)]
     assert "sent anyway" not in replies[-1]  # by now the belief agrees
     live.close()
     believed = load_session(tmp_path / "c.mcap")["harps/statement"]["belief_probability"].tolist()
-    assert believed[0] < 0.05 and believed[0] < believed[1] < believed[2]  # each statement made the next likelier
+    assert believed[0] < 0.05
+    assert believed[0] < believed[1] < believed[2]
 
 
 def test_a_removed_sketch_is_never_asked_about_again(tmp_path: Path) -> None:
@@ -239,9 +261,11 @@ def test_a_removed_sketch_is_never_asked_about_again(tmp_path: Path) -> None:
     assert live.execute("sketch Pond 215,330 300,300 330,230 240,190").ok
     assert live.execute("sketch Farm 500,100 700,100 700,300 500,300").ok
     reply = live.execute("remove pond")
-    assert reply.ok and reply.message == "the robot no longer asks about 'Pond' (your statements about it still count)"
+    assert reply.ok
+    assert reply.message == "the robot no longer asks about 'Pond' (your statements about it still count)"
     again = live.execute("remove Pond")
-    assert not again.ok and "already asks nothing about 'Pond'" in again.message
+    assert not again.ok
+    assert "already asks nothing about 'Pond'" in again.message
     assert "no sketch called 'Lake'" in live.execute("remove Lake").message
     assert live.execute("target is not north of Pond").ok  # still a landmark to speak of
     pond = set(live.session.codebook.relation_question_ids("Pond"))
@@ -254,7 +278,8 @@ def test_a_removed_sketch_is_never_asked_about_again(tmp_path: Path) -> None:
             live.execute("d")
         if live.finished:
             break
-    assert offered and not offered & pond
+    assert offered
+    assert not offered & pond
     live.close()
     log = load_session(tmp_path / "c.mcap")
     assert log["harps/sketch/retired"]["label"].tolist() == ["Pond"]
@@ -271,7 +296,8 @@ def test_what_a_camera_shows_and_a_point_can_be_stated(tmp_path: Path) -> None:
     live = console(tmp_path)
     cam = live.scenario.cameras[1]
     seen = live.execute("target is seen by cam 2")
-    assert seen.ok and seen.message.startswith("told the robot: Target is seen by cam 2")
+    assert seen.ok
+    assert seen.message.startswith("told the robot: Target is seen by cam 2")
     assert live.execute("target is not near 500, 500").message == "told the robot: Target is not near 500,500"
     assert live.execute("target is probably in view of camera 2").ok  # the region exists now: no second sketch
     for line, message in (
@@ -280,10 +306,12 @@ def test_what_a_camera_shows_and_a_point_can_be_stated(tmp_path: Path) -> None:
         ("target is seen by Pond", "say which camera"),
     ):
         reply = live.execute(line)
-        assert not reply.ok and message in reply.message, (line, reply.message)
+        assert not reply.ok, (line, reply.message)
+        assert message in reply.message, (line, reply.message)
     assert live.labels == ("cam 2", "500,500")
     region = live.session.codebook.find("cam 2")
-    assert region is not None and region.relations is not None
+    assert region is not None
+    assert region.relations is not None
     x, y = cam.position
     heading = np.radians(cam.heading_deg)
     inside = (x + 0.6 * cam.range_m * np.sin(heading), y + 0.6 * cam.range_m * np.cos(heading))
@@ -291,17 +319,20 @@ def test_what_a_camera_shows_and_a_point_can_be_stated(tmp_path: Path) -> None:
     live.close()
     log = load_session(tmp_path / "c.mcap")
     sketches = log["harps/sketch"]
-    assert sketches["label"].tolist() == ["cam 2", "500,500"] and sketches["source"].tolist() == ["camera", "point"]
+    assert sketches["label"].tolist() == ["cam 2", "500,500"]
+    assert sketches["source"].tolist() == ["camera", "point"]
     statements = log["harps/statement"]
     assert statements["text"].tolist() == [
         "Target is seen by cam 2",
         "Target is not near 500,500",
         "Target is probably seen by cam 2",
     ]
-    assert statements["relation"].tolist() == ["inside"] * 3 and statements["truth_probability"].between(0, 1).all()
+    assert statements["relation"].tolist() == ["inside"] * 3
+    assert statements["truth_probability"].between(0, 1).all()
     recording = Recording(tmp_path / "c.mcap")
     history = [h for h in recording.history if h.kind == "statement"]
-    assert len(history) == 3 and all(h.accuracy is not None for h in history)
+    assert len(history) == 3
+    assert all(h.accuracy is not None for h in history)
 
 
 def test_a_failed_planner_warm_up_is_told_in_the_feed(tmp_path: Path) -> None:
@@ -316,5 +347,6 @@ def test_a_failed_planner_warm_up_is_told_in_the_feed(tmp_path: Path) -> None:
         live.advance()
     lines = [f.text for f in live.view.feed]
     assert sum("warm-up process failed (exit 3)" in line for line in lines) == 1
-    assert live.view.decision is not None and live.view.decision.source != "heuristic"  # the planner decided
+    assert live.view.decision is not None
+    assert live.view.decision.source != "heuristic"
     live.close()

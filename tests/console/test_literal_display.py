@@ -43,7 +43,8 @@ async def test_panels_titles_notifications_and_the_command_line_show_what_they_h
     async with app.run_test(size=(120, 40)) as pilot:
         reply = app.query_one("#reply", Panel)
         reply.show(Text(f"sketch {ESCAPES} [b]x[/b]", style="red"))
-        assert reply.text.plain == f"sketch {IN_TEXT} [b]x[/b]" and reply.text.style == "red"
+        assert reply.text.plain == f"sketch {IN_TEXT} [b]x[/b]"
+        assert reply.text.style == "red"
         feed = app.query_one("#feed", Panel)
         set_titles(feed, f"events {ESCAPES}")
         assert str(feed.border_title) == f"events {SHOWN}"
@@ -58,5 +59,6 @@ async def test_panels_titles_notifications_and_the_command_line_show_what_they_h
         assert line.render_line(0).text.startswith("sketch Mill␛[2J\ufffdX 215,330")
         await pilot.press("enter")
         await pilot.pause()
-        assert "contains U+001B" in reply.text.plain and app.live.labels == ()
+        assert "contains U+001B" in reply.text.plain
+        assert app.live.labels == ()
         assert line.value == pasted  # refused: the line stays as it was, for correcting

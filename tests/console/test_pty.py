@@ -39,7 +39,8 @@ def test_typed_sketch_and_statement_survive_a_hangup(tmp_path: Path) -> None:
     assert len(files) == 1
     frames = load_session(files[0])
     info = frames["session"].iloc[0]
-    assert not info["cut"] and info["footer"]  # finished properly: summary and footer written
+    assert not info["cut"]
+    assert info["footer"]
     assert frames["harps/trial/end"]["reason"].tolist() == ["stopped"]
     assert frames["harps/sketch"]["label"].tolist() == ["Pond"]
     assert frames["harps/statement"]["text"].tolist() == ["Target is not North of Pond"]

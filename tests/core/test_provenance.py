@@ -29,7 +29,8 @@ def test_the_running_code_reports_this_checkouts_commit() -> None:
     versions = software_versions()
     assert versions["harps_commit"] == _git("rev-parse", "HEAD")
     assert versions["harps_tree"] in ("clean", "modified")
-    assert versions["harps"] != UNKNOWN and versions["python"].count(".") == 2
+    assert versions["harps"] != UNKNOWN
+    assert versions["python"].count(".") == 2
 
 
 def test_a_folder_that_is_not_a_harps_checkout_has_no_commit(tmp_path: Path) -> None:
@@ -53,7 +54,8 @@ def test_a_checkout_reports_clean_then_modified(tmp_path: Path) -> None:
 @pytest.mark.skipif(not HAS_GIT, reason="not a git checkout")
 def test_a_built_package_carries_its_commit_and_data(built_package: Path) -> None:
     info = json.loads((built_package / "harps" / "core" / BUILD_INFO).read_text())
-    assert info["commit"] == _git("rev-parse", "HEAD") and info["tree"] in ("clean", "modified")
+    assert info["commit"] == _git("rev-parse", "HEAD")
+    assert info["tree"] in ("clean", "modified")
     core = built_package / "harps" / "core"
     assert (core / "domain" / "scenarios" / "default.toml").is_file()
     assert len(list((core / "mission" / "foxglove_schemas").glob("*.json"))) == 4
@@ -77,7 +79,8 @@ def test_every_log_and_report_line_carries_the_versions(tmp_path: Path) -> None:
     assert logged == software_versions()
     assert {"harps", "harps_commit", "harps_tree", "numpy", "numba", "mcap", "python"} <= set(logged)
     line = describe_software(logged)
-    assert line.startswith(f"HARPS {logged['harps']} (") and f"numba {logged['numba']}" in line
+    assert line.startswith(f"HARPS {logged['harps']} (")
+    assert f"numba {logged['numba']}" in line
     if logged["harps_commit"] != UNKNOWN:
         assert f"commit {logged['harps_commit'][:12]}, {logged['harps_tree']}" in line
     assert describe_software({"harps": "1"}) == "HARPS 1 (commit unknown)"

@@ -14,11 +14,13 @@ import pytest
 from mcap.writer import Writer
 
 from harps.analysis.session_log import ForeignLogError, SessionLogError, load_session
-from harps.cli.main import EXIT_USAGE, main
+from harps.cli.arguments import EXIT_USAGE
+from harps.cli.main import main
 from harps.core.mission.events import BeliefSummary
 from harps.core.mission.recording import event_schema
 from tests.support.fuzz_budget import examples
 from tests.support.mcap_summary import summary_of
+from tests.support.outcomes import returned_or_raised
 from tests.support.session_logs import START_NS, write_trial
 
 GOOD_BELIEF = {
@@ -45,7 +47,7 @@ def _foreign(
         writer.add_metadata("harps.session", metadata or {"scenario": "default", "seed": "1"})
         data = payload if isinstance(payload, bytes) else json.dumps(payload).encode()
         writer.add_message(channel, START_NS, data, START_NS)
-        writer.finish()
+        writer.finish()  # type: ignore[no-untyped-call]  # mcap's Writer.finish is unannotated
     return path
 
 
@@ -64,15 +66,18 @@ FOREIGN = [
 
 @pytest.mark.parametrize(("case", "payload", "options", "words"), FOREIGN, ids=[f[0] for f in FOREIGN])
 def test_a_foreign_or_ill_typed_log_is_refused_in_one_line(
-    tmp_path: Path, capsys, case: str, payload: Any, options: dict, words: str
+    tmp_path: Path, capsys, case: str, payload: Any, options: dict[str, Any], words: str
 ) -> None:
     path = _foreign(tmp_path / "foreign.mcap", payload, **options)
     with pytest.raises(ForeignLogError, match="not a session log HARPS wrote") as caught:
         load_session(path)
-    assert str(caught.value).startswith(str(path)) and words in str(caught.value)
+    assert str(caught.value).startswith(str(path))
+    assert words in str(caught.value)
     assert main(["analyze", str(path)]) == EXIT_USAGE
     err = capsys.readouterr().err
-    assert err.count("\n") == 1 and words in err and "Traceback" not in err
+    assert err.count("\n") == 1
+    assert words in err
+    assert "Traceback" not in err
 
 
 @pytest.mark.parametrize("payload", [b"[1, 2]", b"3", b'"text"', b"null"])
@@ -81,13 +86,18 @@ def test_a_message_that_is_json_but_not_an_object_is_left_out_and_the_file_marke
 ) -> None:
     frames = load_session(_foreign(tmp_path / "odd.mcap", payload))
     row = frames["session"].iloc[0]
-    assert row["damaged"] and row["cut"] and row["skipped_messages"] == 1 and len(frames["harps/belief"]) == 0
+    assert row["damaged"]
+    assert row["cut"]
+    assert row["skipped_messages"] == 1
+    assert len(frames["harps/belief"]) == 0
 
 
 def test_an_old_log_without_the_newer_fields_still_loads_with_empty_columns(tmp_path: Path) -> None:
     old = {k: v for k, v in GOOD_BELIEF.items() if k not in ("ess_before", "collapsed")}
     belief = load_session(_foreign(tmp_path / "old.mcap", old))["harps/belief"]
-    assert "ess_before" in belief and belief["ess_before"].isna().all() and "collapsed" in belief
+    assert "ess_before" in belief
+    assert belief["ess_before"].isna().all()
+    assert "collapsed" in belief
 
 
 def test_replay_refuses_a_foreign_log_in_one_line(tmp_path: Path) -> None:
@@ -96,7 +106,9 @@ def test_replay_refuses_a_foreign_log_in_one_line(tmp_path: Path) -> None:
         [sys.executable, "-m", "harps", "replay", str(path)], capture_output=True, text=True, timeout=120
     )
     assert proc.returncode == EXIT_USAGE
-    assert proc.stderr.count("\n") == 1 and "field 'ess'" in proc.stderr and "Traceback" not in proc.stderr
+    assert proc.stderr.count("\n") == 1
+    assert "field 'ess'" in proc.stderr
+    assert "Traceback" not in proc.stderr
 
 
 def _flip(data: bytes, rng: np.random.Generator, bits: int) -> bytes:
@@ -117,15 +129,15 @@ def test_bit_flipped_logs_are_refused_or_reported_damaged_never_read_as_complete
     flipped = tmp_path / "flipped.mcap"
     for _ in range(examples(40)):
         flipped.write_bytes(_flip(data, rng, int(rng.integers(1, 4))))
-        try:
-            frames = load_session(flipped)
-        except SessionLogError as exc:
-            assert "\n" not in str(exc)
+        frames = returned_or_raised(SessionLogError, load_session, flipped)
+        if isinstance(frames, SessionLogError):
+            assert "\n" not in str(frames)
             outcomes["refused"] += 1
             continue
         row = frames["session"].iloc[0]
         if row["damaged"] or row["cut"]:
-            assert row["cut"] and row["cut_reason"]
+            assert row["cut"]
+            assert row["cut_reason"]
             outcomes["damaged or cut"] += 1
             continue
         # read as complete: then every message is there and reads as before (the flip hit padding,
@@ -148,5 +160,7 @@ def test_analyze_reports_a_damaged_log_as_damaged(tmp_path: Path, capsys) -> Non
     main(["analyze", str(damaged), "--json"])
     captured = capsys.readouterr()
     row = json.loads(captured.out)["trials"][0]
-    assert row["damaged"] is True and row["cut"] is True
-    assert "damaged" in captured.err and str(damaged) in captured.err
+    assert row["damaged"] is True
+    assert row["cut"] is True
+    assert "damaged" in captured.err
+    assert str(damaged) in captured.err

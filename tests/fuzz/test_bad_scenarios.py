@@ -12,10 +12,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from harps.cli.main import EXIT_USAGE, main
+from harps.cli.arguments import EXIT_USAGE
+from harps.cli.main import main
 from harps.core.domain.scenario import load_scenario
 from harps.core.errors import ConfigError
 from tests.support.fuzz_budget import examples
+from tests.support.outcomes import returned_or_raised
 
 DEFAULT = (resources.files("harps.core.domain") / "scenarios" / "default.toml").read_text()
 
@@ -77,11 +79,15 @@ def test_a_broken_scenario_is_refused_in_one_line_naming_file_and_key(
     path = _write(tmp_path, case, content)
     with pytest.raises(ConfigError) as caught:
         load_scenario(path)
-    assert caught.value.source == str(path) and caught.value.key.startswith(key)
+    assert caught.value.source == str(path)
+    assert caught.value.key.startswith(key)
     assert main(["sim", "--scenario", str(path), "--out", str(tmp_path / "x.mcap")]) == EXIT_USAGE
     err = capsys.readouterr().err
-    assert err.count("\n") == 1 and str(path) in err and words in err, err
-    assert "\x1b" not in err and "\x9b" not in err  # the refusal names the character, it does not print it
+    assert err.count("\n") == 1, err
+    assert str(path) in err, err
+    assert words in err, err
+    assert "\x1b" not in err
+    assert "\x9b" not in err
     assert not (tmp_path / "x.mcap").exists()
 
 
@@ -109,7 +115,9 @@ def test_the_command_line_refuses_a_broken_scenario_with_exit_2(tmp_path: Path) 
         timeout=120,
     )
     assert proc.returncode == EXIT_USAGE
-    assert proc.stderr.count("\n") == 1 and "regions[0].color" in proc.stderr and "Traceback" not in proc.stderr
+    assert proc.stderr.count("\n") == 1
+    assert "regions[0].color" in proc.stderr
+    assert "Traceback" not in proc.stderr
 
 
 _VALUE = re.compile(r"^(\w+) = (.+)$", re.MULTILINE)
@@ -139,14 +147,15 @@ def test_randomly_broken_scenarios_load_or_are_refused_as_config_errors(tmp_path
     path = tmp_path / "mutant.toml"
     for text in mutated_scenarios(examples(150), seed=2):
         path.write_text(text)
-        try:
-            scenario = load_scenario(path)
-        except ConfigError as exc:
+        scenario = returned_or_raised(ConfigError, load_scenario, path)
+        if isinstance(scenario, ConfigError):
             refused += 1
-            assert str(exc).startswith(str(path)) and "\n" not in str(exc)
+            assert str(scenario).startswith(str(path))
+            assert "\n" not in str(scenario)
             continue
         accepted += 1
         model = HarpsModel(scenario, Codebook())
         states = model.sample_initial(200, np.random.default_rng(0))
         assert np.all(np.isfinite(states))
-    assert refused > 0 and accepted > 0
+    assert refused > 0
+    assert accepted > 0

@@ -10,7 +10,8 @@ from pathlib import Path
 import pytest
 
 from harps.analysis.session_log import load_session
-from harps.cli.main import EXIT_USAGE, main
+from harps.cli.arguments import EXIT_USAGE
+from harps.cli.main import main
 from harps.core.mission import recording
 from tests.support.paths import REPOSITORY
 from tests.support.session_logs import write_trial
@@ -62,8 +63,11 @@ def _one_line(err: str, path: Path, words: str) -> None:
     """One error line, naming the path; a full disk found at the first write may follow the
     command's own progress line ("compiling kernels ..."), which is not an error."""
     errors = [line for line in err.splitlines() if line.startswith("harps ")]
-    assert len(errors) == 1 and err.rstrip("\n").endswith(errors[0]), err
-    assert str(path) in errors[0] and words in errors[0] and "Traceback" not in err, err
+    assert len(errors) == 1, err
+    assert err.rstrip("\n").endswith(errors[0]), err
+    assert str(path) in errors[0], err
+    assert words in errors[0], err
+    assert "Traceback" not in err, err
 
 
 @pytest.mark.parametrize("fault", ["under a file", "a folder", "a full disk", "read-only"])
@@ -92,7 +96,9 @@ def test_analyze_refuses_an_output_folder_it_cannot_write(tmp_path: Path, capsys
     log = write_trial(tmp_path / "logs" / "trial.mcap")
     assert main(["analyze", str(log), "--out", str(out.parent / "analysis")]) == EXIT_USAGE
     err = capsys.readouterr().err
-    assert err.count("\n") == 1 and str(out.parent) in err and "Traceback" not in err, err
+    assert err.count("\n") == 1, err
+    assert str(out.parent) in err, err
+    assert "Traceback" not in err, err
 
 
 def test_a_disk_that_fills_mid_trial_leaves_a_readable_cut_log(tmp_path: Path, capsys, monkeypatch) -> None:
@@ -117,4 +123,6 @@ def test_a_disk_that_fills_mid_trial_leaves_a_readable_cut_log(tmp_path: Path, c
     assert 0 < out.stat().st_size <= 30_000
     frames = load_session(out)
     row = frames["session"].iloc[0]
-    assert row["cut"] and row["truncated"] and len(frames["harps/drone"]) > 0
+    assert row["cut"]
+    assert row["truncated"]
+    assert len(frames["harps/drone"]) > 0

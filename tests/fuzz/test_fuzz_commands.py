@@ -13,10 +13,12 @@ import contextlib
 import time
 
 import numpy as np
+import pytest
 
 from harps.console.commands import MAX_COMMAND_LENGTH, VERBS, CommandError, parse_command
 from harps.core.domain.codebook import RELATION_NAMES
 from tests.support.fuzz_budget import examples
+from tests.support.outcomes import returned_or_raised
 
 LABELS = ("Pond", "Big Pond", "Town", "Café", "橋")
 WORDS = (
@@ -39,7 +41,8 @@ def _number(rng: np.random.Generator) -> str:
     if kind == 2:
         return f"{rng.uniform(0, 10):.1e}"
     if kind == 3:
-        return rng.choice(["nan", "inf", "-inf", "1e999", "1_000", ".", "-", "+.5", "0x10"])
+        word: str = rng.choice(["nan", "inf", "-inf", "1e999", "1_000", ".", "-", "+.5", "0x10"])
+        return word
     if kind == 4:
         return "1" * int(rng.integers(50, 3000))  # long digit runs: the old vertex regex was quadratic in them
     return str(rng.integers(0, 10))
@@ -101,12 +104,12 @@ def test_every_fuzzed_line_parses_or_is_refused_in_one_clear_error() -> None:
     refused = 0
     for line in lines:
         start = time.perf_counter()
-        try:
-            parse_command(line, LABELS, 7)
-        except CommandError as exc:
-            refused += 1
-            assert str(exc) and "\n" not in str(exc), repr(line)
+        outcome = returned_or_raised(CommandError, parse_command, line, LABELS, 7)
         timings.append((time.perf_counter() - start, line))
+        if isinstance(outcome, CommandError):
+            refused += 1
+            assert str(outcome), repr(line)
+            assert "\n" not in str(outcome), repr(line)
     assert 0 < refused < len(lines)  # the generator reaches both outcomes
     for _, line in sorted(timings, reverse=True)[:20]:
         best = min(_timed(line) for _ in range(3))
@@ -122,12 +125,10 @@ def _timed(line: str) -> float:
 def test_an_overlong_line_is_refused_quickly_with_what_to_do() -> None:
     line = "sketch A " + "1" * 20000 + "x"
     assert min(_timed(line) for _ in range(3)) <= SLOWEST_ALLOWED_S
-    try:
+    with pytest.raises(CommandError) as refused:  # an overlong line is never accepted
         parse_command(line, LABELS, 7)
-    except CommandError as exc:
-        assert f"at most {MAX_COMMAND_LENGTH:,}" in str(exc) and "'v'" in str(exc)
-    else:
-        raise AssertionError("an overlong line was accepted")
+    assert f"at most {MAX_COMMAND_LENGTH:,}" in str(refused.value)
+    assert "'v'" in str(refused.value)
 
 
 def test_a_long_digit_run_just_under_the_cap_parses_in_linear_time() -> None:

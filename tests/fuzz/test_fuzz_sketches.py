@@ -23,6 +23,7 @@ from harps.core.domain.target_filter import TargetFilter
 from harps.core.errors import SketchError
 from harps.core.pomdp.belief import FilterConfig, ParticleBelief
 from tests.support.fuzz_budget import examples
+from tests.support.outcomes import returned_or_raised
 
 SCENARIO = load_scenario("default")
 AREA = SCENARIO.area
@@ -67,16 +68,19 @@ def test_random_sketches_become_models_or_clear_refusals_and_beliefs_stay_finite
     probe = rng.uniform(-500, 1500, (300, 2))
     made = refused = collapsed = 0
     for k in range(examples(300)):
-        try:
-            sketch = make_sketch(f"S{k}", _points(rng), SCENARIO.sketch, AREA, speed_factor=None)
-        except SketchError as exc:
+        sketch = returned_or_raised(
+            SketchError, make_sketch, f"S{k}", _points(rng), SCENARIO.sketch, AREA, speed_factor=None
+        )
+        if isinstance(sketch, SketchError):
             refused += 1
-            assert str(exc) and "\n" not in str(exc)
+            assert str(sketch)
+            assert "\n" not in str(sketch)
             continue
         made += 1
         for rel in range(len(RELATIONS)):
             p = sketch.relations.probability(rel, probe)
-            assert np.all(np.isfinite(p)) and np.all((p >= 0) & (p <= 1)), (RELATIONS[rel], sketch.vertices)
+            assert np.all(np.isfinite(p)), (RELATIONS[rel], sketch.vertices)
+            assert np.all((p >= 0) & (p <= 1)), (RELATIONS[rel], sketch.vertices)
         codebook = Codebook().add(sketch)
         model = base.with_codebook(codebook)
         belief = ParticleBelief.from_model(model, PARTICLES, rng)
@@ -87,8 +91,10 @@ def test_random_sketches_become_models_or_clear_refusals_and_beliefs_stay_finite
                 belief, report = filt.fuse_statement(model, belief, question, bool(rng.random() < 0.5), False, rng)
             else:
                 belief, report = filt.fuse_answer(model, belief, question, int(rng.choice([YES, NO])), rng)
-            assert np.all(np.isfinite(belief.weights)) and np.all(np.isfinite(belief.states))
-            assert abs(belief.weights.sum() - 1.0) < 1e-9 and belief.n == PARTICLES
+            assert np.all(np.isfinite(belief.weights))
+            assert np.all(np.isfinite(belief.states))
+            assert abs(belief.weights.sum() - 1.0) < 1e-9
+            assert belief.n == PARTICLES
             assert np.isfinite(report.ess)
             assert report.collapsed == (
                 not report.depleted
@@ -96,7 +102,8 @@ def test_random_sketches_become_models_or_clear_refusals_and_beliefs_stay_finite
                 and report.ess < filt.config.collapse_ess * PARTICLES
             )
             collapsed += report.collapsed
-    assert made > 0 and refused > 0  # the generator reaches both outcomes
+    assert made > 0
+    assert refused > 0
 
 
 def test_a_statement_that_leaves_a_few_particles_is_reported_and_refreshed() -> None:
@@ -116,8 +123,11 @@ def test_a_statement_that_leaves_a_few_particles_is_reported_and_refreshed() -> 
     filt = TargetFilter()
     question = codebook.question_id(Question("inside", "Hut"))
     belief, report = filt.fuse_statement(model, belief, question, True, False, rng)
-    assert report.collapsed and not report.depleted and report.ess < filt.config.collapse_ess * 2000
-    assert report.reinvigorated == round(filt.config.collapse_refresh * 2000) and belief.n == 2000
+    assert report.collapsed
+    assert not report.depleted
+    assert report.ess < filt.config.collapse_ess * 2000
+    assert report.reinvigorated == round(filt.config.collapse_refresh * 2000)
+    assert belief.n == 2000
     inside = sketch.relations.probability(0, belief.states[:, [TARGET_X, TARGET_Y]])
     assert float(belief.weights @ inside) > 0.7  # survivors and fresh particles alike fit it (the prior: 0.003)
     # more distinct particles than survived: the fresh ones are drawn, not copies of the survivors

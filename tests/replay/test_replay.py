@@ -8,7 +8,8 @@ from pathlib import Path
 
 import pytest
 
-from harps.cli.main import EXIT_USAGE, main
+from harps.cli.arguments import EXIT_USAGE
+from harps.cli.main import main
 from harps.console.widgets import CanvasView, Panel
 from harps.core.mission.session import SessionConfig
 from harps.core.mission.trial import TrialSpec, run_trial
@@ -29,7 +30,8 @@ def logs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
 
 def test_the_recording_at_any_second(logs: dict[str, Path]) -> None:
     r = Recording(logs["sim"])
-    assert not r.cut and r.duration > 0
+    assert not r.cut
+    assert r.duration > 0
     assert [m.t for m in r.moments] == sorted(m.t for m in r.moments)
     assert r.moments[-1].kind in ("capture", "end")
     answers = r.frames["harps/answer"]
@@ -43,11 +45,13 @@ def test_the_recording_at_any_second(logs: dict[str, Path]) -> None:
     answered = r.frames["harps/answer"].index[0]
     assert r.pending_question(answered) is None
     t = r.duration / 2
-    assert r.drone(t) is not None and len(r.trail(t)) <= len(r.trail(r.duration))
+    assert r.drone(t) is not None
+    assert len(r.trail(t)) <= len(r.trail(r.duration))
     assert all(s[1].shape[1] == 2 for s in r.sketches(r.duration))
     assert r.next_moment(0.0) == 0  # at the start, moments at t = 0 count
     last = r.previous_moment(r.duration)
-    assert last is not None and r.moments[last].t < r.duration
+    assert last is not None
+    assert r.moments[last].t < r.duration
 
 
 def test_every_moment_is_reached_in_order_even_several_in_one_second(logs: dict[str, Path]) -> None:
@@ -76,7 +80,9 @@ def test_a_question_asked_again_in_the_second_it_timed_out_is_waiting(logs: dict
         index=pd.Index([20.0], name="t"),
     )  # the first asking timed out at 20
     r = Recording(logs["sim"], frames=frames)
-    assert r.pending_question(15.0) == "Q?" and r.pending_question(20.0) == "Q?" and r.pending_question(5.0) is None
+    assert r.pending_question(15.0) == "Q?"
+    assert r.pending_question(20.0) == "Q?"
+    assert r.pending_question(5.0) is None
 
 
 def test_a_log_whose_scenario_is_gone_says_so_and_takes_one_given(tmp_path: Path, capsys) -> None:
@@ -87,11 +93,13 @@ def test_a_log_whose_scenario_is_gone_says_so_and_takes_one_given(tmp_path: Path
     run_trial(TrialSpec(seed=1, scenario=str(toml), session=SessionConfig().with_budget(**QUICK)), log)
     toml.unlink()
     r = Recording(log)
-    assert "cannot be loaded" in r.scenario_problem and r.scenario.name == "valley"
+    assert "cannot be loaded" in r.scenario_problem
+    assert r.scenario.name == "valley"
     from harps.core.domain.scenario import load_scenario
 
     given = Recording(log, scenario=load_scenario("small"))
-    assert given.scenario_problem == "" and given.scenario.name == "small"
+    assert given.scenario_problem == ""
+    assert given.scenario.name == "small"
     assert all(given.node(d) is not None for d in given.frames["harps/decision"]["destination"])
     assert r.node(10_000) is None
 
@@ -100,13 +108,15 @@ async def test_replay_keys_play_seek_jump_truth_and_cameras(logs: dict[str, Path
     app = create_replay(logs["console"], clock="manual")
     async with app.run_test(size=(120, 40)) as pilot:
         await pilot.pause()
-        assert app.t == 0 and not app.playing
+        assert app.t == 0
+        assert not app.playing
         await pilot.press("space")
         assert app.playing
         app.advance(10)
         assert app.t == pytest.approx(10)
         await pilot.press("space", "right")
-        assert not app.playing and app.t == pytest.approx(15)
+        assert not app.playing
+        assert app.t == pytest.approx(15)
         await pilot.press("shift+left")
         assert app.t == 0
         await pilot.press("n")
@@ -118,7 +128,8 @@ async def test_replay_keys_play_seek_jump_truth_and_cameras(logs: dict[str, Path
         await pilot.press("plus", "plus")
         assert app.speed == 4.0
         await pilot.press("t")
-        assert app.show_truth and "target (truth)" in str(app.query_one("#map").border_subtitle)
+        assert app.show_truth
+        assert "target (truth)" in str(app.query_one("#map").border_subtitle)
         await pilot.press("3")
         assert "Farm" in str(app.query_one("#camera", CanvasView).border_title)
         await pilot.click(Timeline, offset=(1, 1))
@@ -140,7 +151,8 @@ async def test_a_cut_file_plays_to_the_cut_with_a_notice(logs: dict[str, Path]) 
         assert 0 < app.recording.duration < full.duration
         await pilot.press("space")
         app.advance(10_000)
-        assert app.t == pytest.approx(app.recording.duration) and not app.playing
+        assert app.t == pytest.approx(app.recording.duration)
+        assert not app.playing
 
 
 def test_replay_snapshot(snap_compare, logs: dict[str, Path]) -> None:
@@ -172,6 +184,7 @@ async def test_moments_sharing_a_timeline_cell_show_the_weightiest(logs: dict[st
         kinds_at_start = {m.kind for m in app.recording.moments if m.t < 1.0}
         assert {"sketch", "statement"} <= kinds_at_start
         line = str(app.query_one(Timeline).text)
-        assert line[0] == "k" and line.rstrip("─")[-1] in "|C"
+        assert line[0] == "k"
+        assert line.rstrip("─")[-1] in "|C"
         status = str(app.query_one("#status").render())
         assert "PAUSED 1x" in status  # at 80 columns the clock state comes before the file name

@@ -202,10 +202,12 @@ def test_capture_is_detected_mid_flight_and_the_target_moves_all_the_way(scenari
     captured, timed_out, elapsed, steps = fly(
         crawl, sensor, 600.0, model.motion.nodes, s, 19, 15.0, np.random.default_rng(1), record, no_path(), 0.0, 0
     )
-    assert captured and not timed_out
+    assert captured
+    assert not timed_out
     # the drone starts 90 m east of the target, flies west at 15 m/s, the target at 1 m/s:
     # inside 75 m after about (90 - 75) / 14 = 1.1 s, i.e. at the second sub-step
-    assert steps == 2 and elapsed == pytest.approx(2.0)
+    assert steps == 2
+    assert elapsed == pytest.approx(2.0)
     # A flight that misses: the target sits far north; the flight to node 19 takes 100 / 15 s
     s = model.sample_initial(1, np.random.default_rng(0))[0]
     s[TARGET_X], s[TARGET_Y] = scenario.roads.nodes[41]  # the mountain top, driving down to node 40 (148 m)
@@ -215,13 +217,15 @@ def test_capture_is_detected_mid_flight_and_the_target_moves_all_the_way(scenari
     captured, timed_out, elapsed, steps = fly(
         steady, sensor, 600.0, model.motion.nodes, s, 19, 15.0, np.random.default_rng(1), record, no_path(), 0.0, 0
     )
-    assert not captured and not timed_out
+    assert not captured
+    assert not timed_out
     assert elapsed == pytest.approx(100.0 / 15.0)
     assert steps == 7  # six whole seconds and a partial one
     assert s[TIME] == pytest.approx(100.0 / 15.0)
     # the target drove for the whole flight, not one step: 20 m/s x 6.67 s down the mountain road
     assert np.hypot(s[TARGET_X] - before[0], s[TARGET_Y] - before[1]) == pytest.approx(20.0 * elapsed, rel=0.02)
-    assert s[DRONE_NODE] == 19 and (s[DRONE_X], s[DRONE_Y]) == tuple(scenario.roads.nodes[19])
+    assert s[DRONE_NODE] == 19
+    assert (s[DRONE_X], s[DRONE_Y]) == tuple(scenario.roads.nodes[19])
 
 
 def test_flight_respects_the_flight_time(scenario) -> None:
@@ -243,5 +247,7 @@ def test_flight_respects_the_flight_time(scenario) -> None:
         0.0,
         0,
     )
-    assert timed_out and not captured
-    assert elapsed == pytest.approx(1.5) and s[TIME] == pytest.approx(600.0)
+    assert timed_out
+    assert not captured
+    assert elapsed == pytest.approx(1.5)
+    assert s[TIME] == pytest.approx(600.0)

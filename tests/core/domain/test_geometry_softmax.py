@@ -32,7 +32,8 @@ def rough_rectangle(rng: np.random.Generator, n: int = 661) -> np.ndarray:
     side = np.minimum(t.astype(int), 3)
     frac = t - side
     start, end = corners[side], corners[(side + 1) % 4]
-    return start + frac[:, None] * (end - start) + rng.normal(0.0, 4.0, (n, 2))
+    stroke: np.ndarray = start + frac[:, None] * (end - start) + rng.normal(0.0, 4.0, (n, 2))
+    return stroke
 
 
 def test_paper_example_rough_rectangle_reduces_to_its_corners() -> None:
@@ -50,7 +51,8 @@ def test_paper_example_rough_rectangle_reduces_to_its_corners() -> None:
 def regular_polygon(sides: int, across: float, centre: tuple[float, float], rotation: float) -> np.ndarray:
     angles = rotation + 2 * math.pi * np.arange(sides) / sides
     radius = across / 2.0
-    return np.array(centre) + radius * np.stack([np.cos(angles), np.sin(angles)], axis=1)
+    outline: np.ndarray = np.array(centre) + radius * np.stack([np.cos(angles), np.sin(angles)], axis=1)
+    return outline
 
 
 @pytest.mark.parametrize("sides", [4, 6])
@@ -58,7 +60,7 @@ def regular_polygon(sides: int, across: float, centre: tuple[float, float], rota
 @pytest.mark.parametrize("centre", [(260.0, 260.0), (500.0, 500.0), (740.0, 700.0)])
 @pytest.mark.parametrize("rotation", [0.0, math.pi / 4, math.pi / 6])
 def test_answer_regions_make_sense_anywhere_at_any_size(
-    sides: int, across: float, centre: tuple, rotation: float
+    sides: int, across: float, centre: tuple[float, float], rotation: float
 ) -> None:
     poly = regular_polygon(sides, across, centre, rotation)
     sketch = make_sketch("Shape", poly, SketchConfig(vertices=sides), AREA)
@@ -92,7 +94,7 @@ def test_softmax_classes_sum_to_one_everywhere() -> None:
         [[0.0, 0.0], [0.06, 0.0], [0.07, 1.0], [0.0, 0.98]],  # thin: its frame scale is its width
     ],
 )
-def test_model_is_invariant_to_translation_and_scale(base: list) -> None:
+def test_model_is_invariant_to_translation_and_scale(base: list[list[float]]) -> None:
     a = make_sketch("A", 100 + 50 * np.array(base), SketchConfig(min_area_m2=1.0), AREA).relations
     b = make_sketch("B", 400 + 400 * np.array(base), CONFIG, AREA).relations
     unit = np.random.default_rng(1).uniform(-2, 3, (500, 2))
@@ -137,7 +139,7 @@ soft within about a tenth of the frame scale of an edge; the labelled points lie
 
 @pytest.mark.parametrize(("shape", "point", "true", "false"), HAND_LABELLED)
 def test_relations_mean_what_a_person_means_on_thin_square_and_large_sketches(
-    shape: str, point: tuple, true: set, false: set
+    shape: str, point: tuple[float, float], true: set[int], false: set[int]
 ) -> None:
     model = make_sketch("Landmark", LABELLED_SHAPES[shape], CONFIG, AREA).relations
     p = np.array([model.probability(rel, np.array([point], dtype=float))[0] for rel in range(len(RELATIONS))])
@@ -169,7 +171,7 @@ def test_a_thin_sketch_is_as_sharp_across_as_a_square() -> None:
         ([[0, 0], [2, 0], [3, 1], [2, 2], [0, 2], [-1, 1]], 2.0),
     ],
 )
-def test_minimum_width_of_convex_polygons(polygon: list, width: float) -> None:
+def test_minimum_width_of_convex_polygons(polygon: list[list[float]], width: float) -> None:
     assert minimum_width(np.array(polygon, dtype=float)) == pytest.approx(width)
 
 
@@ -201,7 +203,7 @@ def test_the_closing_vertex_is_never_repeated() -> None:
         ([[100, 100], [102, 100], [100, 102]], "draw around the whole landmark"),
     ],
 )
-def test_degenerate_sketches_are_refused_with_what_to_do(points: list, message: str) -> None:
+def test_degenerate_sketches_are_refused_with_what_to_do(points: list[list[float]], message: str) -> None:
     with pytest.raises(SketchError, match=message):
         make_sketch("Bad", np.array(points, dtype=float), CONFIG, AREA)
 

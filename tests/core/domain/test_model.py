@@ -18,11 +18,12 @@ from harps.core.domain.model import (
     toward_target_rollout,
 )
 from harps.core.domain.scenario import load_scenario
-from harps.core.domain.sensors import NO, NULL, YES, HumanSensor
+from harps.core.domain.sensors import NO, NULL, YES, ZONE_CAPTURED, HumanSensor
 from harps.core.domain.target_filter import TargetFilter, reference_likelihoods
 from harps.core.errors import SettingError
 from harps.core.planning.questions import information_gains, select_questions
 from harps.core.pomdp.belief import ParticleBelief
+from harps.core.pomdp.generative import Step
 from harps.core.pomdp.pomcp import POMCP, PlannerConfig
 from harps.core.sim.world import World, WorldStreams
 
@@ -39,7 +40,8 @@ def codebook() -> Codebook:
 
 def test_action_layout_and_legal_mask(codebook: Codebook) -> None:
     m = HarpsModel(SC, codebook, offered=(0, 4))
-    assert m.slots == 1 + SC.questions.top_k and m.n_actions == m.moves.shape[1] * m.slots
+    assert m.slots == 1 + SC.questions.top_k
+    assert m.n_actions == m.moves.shape[1] * m.slots
     s = m.sample_initial(1, np.random.default_rng(0))[0]
     legal = m.legal_actions(s)
     node = int(s[DRONE_NODE])
@@ -48,7 +50,8 @@ def test_action_layout_and_legal_mask(codebook: Codebook) -> None:
     assert all(a % m.slots in (0, 1, 2) for a in legal)
     assert m.parts(m.action(0, 2), node).question == m.questions[4]
     robot = HarpsModel(SC, codebook, questions_enabled=False)
-    assert robot.slots == 1 and len(robot.legal_actions(s)) == n_moves
+    assert robot.slots == 1
+    assert len(robot.legal_actions(s)) == n_moves
 
 
 def test_observation_likelihood_matches_the_generative_step(codebook: Codebook) -> None:
@@ -72,11 +75,20 @@ def test_no_question_means_a_null_answer_and_no_cost(codebook: Codebook) -> None
     m = HarpsModel(SC, codebook, offered=(0,))
     rng = np.random.default_rng(1)
     s = m.sample_initial(1, rng)[0]
+
+    def cost(step: Step) -> float:
+        """A step's reward less the capture reward it holds if its flight ended in a capture (the
+        scenario's, discounted over the flight): what the action's question part cost."""
+        if split_observation(step.observation)[0] != ZONE_CAPTURED:
+            return step.reward
+        question_cost: float = step.reward - SC.reward.capture * SC.reward.discount_per_s**step.duration
+        return question_cost
+
     step = m.step(s, m.action(0, 0), rng)
     assert split_observation(step.observation)[1] == NULL
-    assert step.reward == 0.0 or step.terminal
+    assert cost(step) == pytest.approx(0.0, abs=1e-9)
     asked = m.step(s, m.action(0, 1), rng)
-    assert asked.reward == pytest.approx(-1.0) or asked.terminal
+    assert cost(asked) == pytest.approx(-1.0)
     assert asked.next_state[TIME] == pytest.approx(asked.duration)
 
 
@@ -99,7 +111,8 @@ def test_belief_concentrates_inside_after_consistent_answers(codebook: Codebook)
         assert np.isfinite(report.ess)
     after = p_inside(belief)
     # the prior puts about a quarter of the road length in town; five yeses at 0.9 accuracy
-    assert before < 0.4 and after > 0.95
+    assert before < 0.4
+    assert after > 0.95
 
 
 def test_contradictions_never_give_nan_or_an_empty_belief(codebook: Codebook) -> None:
@@ -117,7 +130,9 @@ def test_contradictions_never_give_nan_or_an_empty_belief(codebook: Codebook) ->
         reports.append(report)
         belief, report = tracker.fuse_answer(m, belief, inside, YES if k % 3 else NO, rng)
         reports.append(report)
-        assert belief.n == 2000 and np.all(np.isfinite(belief.weights)) and np.all(np.isfinite(belief.states))
+        assert belief.n == 2000
+        assert np.all(np.isfinite(belief.weights))
+        assert np.all(np.isfinite(belief.states))
         assert belief.weights.sum() == pytest.approx(1.0)
     assert any(r.depleted for r in reports)
     assert all(r.reinvigorated > 0 or r.observation_discarded for r in reports if r.depleted)
@@ -144,12 +159,16 @@ def test_information_gain_prefers_informative_questions(codebook: Codebook) -> N
     states[:2000, MODE] = 1.0  # half the particles walking: the mode question is worth a full bit of doubt
     belief = ParticleBelief.uniform(states)
     gains = information_gains(m, belief)
-    assert gains.shape == (len(m.questions),) and np.all(gains >= 0)
+    assert gains.shape == (len(m.questions),)
+    assert np.all(gains >= 0)
     road = codebook.question_id(Question("road"))
     pond_inside = codebook.question_id(Question("inside", "Pond"))  # no road runs through the pond
-    assert gains[road] > 0.2 and gains[pond_inside] < 0.01
+    assert gains[road] > 0.2
+    assert gains[pond_inside] < 0.01
     chosen = select_questions(m, belief)
-    assert len(chosen) == SC.questions.top_k and list(chosen) == sorted(chosen) and road in chosen
+    assert len(chosen) == SC.questions.top_k
+    assert list(chosen) == sorted(chosen)
+    assert road in chosen
     assert select_questions(m, belief) == chosen  # deterministic
 
 
@@ -164,7 +183,8 @@ def test_world_and_planner_play_a_trial(codebook: Codebook) -> None:
         action, info = planner.plan(belief, rngs[2])
         parts = m.parts(action, world.drone_node)
         flight = world.fly_to(parts.destination)
-        assert flight.elapsed > 0 and len(flight.readings) == len(flight.record)
+        assert flight.elapsed > 0
+        assert len(flight.readings) == len(flight.record)
         if flight.captured or flight.timed_out:
             break
         belief, reports = tracker.observe_flight(m, belief, flight.observation, rngs[1])
@@ -178,9 +198,11 @@ def test_sketch_metadata_changes_only_the_robots_model() -> None:
     lake = np.asarray(SC.region("Lake").polygon)
     cb = Codebook().add(make_sketch("Lake", lake, SC.sketch, SC.area, speed_factor=0.0))
     m = HarpsModel(SC, cb)
-    assert m.speed_factor_at(300, 390) == 0.0 and HarpsModel(SC).speed_factor_at(300, 390) == 1.0
+    assert m.speed_factor_at(300, 390) == 0.0
+    assert HarpsModel(SC).speed_factor_at(300, 390) == 1.0
     m2 = m.with_offered((0,))
-    assert m2.version == m.version + 1 and m2.codebook is m.codebook
+    assert m2.version == m.version + 1
+    assert m2.codebook is m.codebook
 
 
 def test_the_greedy_rollout_flies_at_the_simulated_target_three_times_in_four() -> None:
@@ -210,7 +232,8 @@ def test_the_reference_likelihood_is_a_choice_among_the_sketches() -> None:
     assert list(np.argmax(each[:3], axis=1)) == [0, 1, 2]
     assert each[0, 0] == pytest.approx(0.2 / 3 + 0.8 / (1 + np.exp(-6.0) + np.exp(-12.0)))
     np.testing.assert_allclose(each[4, :2], 0.2 / 3 + 0.8 * 0.5, rtol=1e-3)  # halfway between two
-    assert np.all(np.isfinite(each[3])) and each[3].sum() == pytest.approx(1.0)  # 7 km away: no underflow
+    assert np.all(np.isfinite(each[3]))
+    assert each[3].sum() == pytest.approx(1.0)
     np.testing.assert_allclose(reference_likelihoods(distances, 1, 50.0, 1.0), 1.0 / 3)
 
 
@@ -224,13 +247,16 @@ def test_the_nearest_landmark_is_judged_by_its_outline_not_its_centre() -> None:
         cb = cb.add(make_sketch(label, outline, SC.sketch, SC.area))
     distances = cb.landmark_distances(np.array([[530.0, 60.0], [512.0, 500.0], [700.0, 100.0]]))
     np.testing.assert_allclose(distances[0], [6.0, 30.0], atol=1e-6)
-    assert distances[1, 0] == 0.0 and distances[2, 1] == 0.0
+    assert distances[1, 0] == 0.0
+    assert distances[2, 1] == 0.0
     near_end = cb.nearest(530.0, 60.0)  # the Field's centre (660, 100) is 136 m away, the River's (512, 500) 440 m
-    assert near_end is not None and near_end.label == "River"
+    assert near_end is not None
+    assert near_end.label == "River"
     states = np.zeros((2, 15))
     states[:, TARGET_X], states[:, TARGET_Y] = [530.0, 530.0], [60.0, 500.0]
     named = reference_likelihoods(cb.landmark_distances(states[:, [TARGET_X, TARGET_Y]]), 0, 50.0, 0.2)
-    assert named[0] > 0.55 and named[1] > 0.85  # "east of the River" by its end too (by centres: 0.10)
+    assert named[0] > 0.55
+    assert named[1] > 0.85
 
 
 def test_a_statement_reads_which_sketch_it_names_and_a_denial_does_not(codebook: Codebook) -> None:
@@ -272,7 +298,9 @@ def test_camera_views_and_points_are_references_not_landmarks(codebook: Codebook
         cb = cb.add(make_sketch(label, outline[0], SC.sketch, SC.area))
     assert [cb.labels[i] for i in cb.landmarks()] == ["Pond", "Town", "Lake"]
     assert cb.landmark_distances(np.zeros((4, 2))).shape == (4, 3)
-    assert cb.nearest(300.0, 300.0) is not None and cb.nearest(300.0, 300.0).label == "Lake"  # type: ignore[union-attr]
+    nearest = cb.nearest(300.0, 300.0)
+    assert nearest is not None
+    assert nearest.label == "Lake"
     assert Codebook().nearest(1.0, 1.0) is None
     rng = np.random.default_rng(2)
     prior = ParticleBelief.from_model(HarpsModel(SC, cb), 2000, rng)
@@ -295,7 +323,7 @@ def test_camera_views_and_points_are_references_not_landmarks(codebook: Codebook
         ({"reference_scale_m": float("nan")}, "reference_scale_m must be at least 1 m"),
     ],
 )
-def test_a_human_sensor_refuses_a_reading_of_statements_it_cannot_use(changes: dict, message: str) -> None:
+def test_a_human_sensor_refuses_a_reading_of_statements_it_cannot_use(changes: dict[str, float], message: str) -> None:
     with pytest.raises(SettingError, match=re.escape(message)):
         HumanSensor(**changes)
     assert HumanSensor.assumed(SC.human).reference_scale_m == SC.human.reference_scale_m == 50.0

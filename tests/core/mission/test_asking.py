@@ -18,7 +18,7 @@ from harps.core.domain.sensors import NO, NULL, YES
 from harps.core.domain.target_filter import TargetFilter
 from harps.core.errors import ConfigError, SessionError
 from harps.core.mission.asking import PendingQuestion, QuestionDesk
-from harps.core.mission.events import AnswerGiven, Decision, QuestionAsked
+from harps.core.mission.events import AnswerGiven, Decision, Event, QuestionAsked
 from harps.core.mission.session import Session, SessionConfig
 from harps.core.pomdp.belief import FilterConfig, ParticleBelief, systematic_resample
 from harps.core.sim.human import SimulatedHumanConfig
@@ -27,8 +27,8 @@ SC = load_scenario("default")
 ROAD_QUESTION = 0  # "Is the target on a road?": its truth is the particle's mode
 
 
-def _run(session: Session) -> list:
-    events: list = []
+def _run(session: Session) -> list[Event]:
+    events: list[Event] = []
     while not session.finished:
         events.extend(session.step())
     return events
@@ -37,18 +37,21 @@ def _run(session: Session) -> list:
 def test_the_desk_keeps_a_question_open_for_its_window_and_tells_the_endings_apart() -> None:
     desk = QuestionDesk(15.0)
     desk.ask(10.0, PendingQuestion(3, "Q?"))
-    assert desk.pending is not None and desk.pending.expires_t == 25.0
+    assert desk.pending is not None
+    assert desk.pending.expires_t == 25.0
     with pytest.raises(ValueError, match="open already"):
         desk.ask(11.0, PendingQuestion(4, "R?"))
     desk.start_action()  # a new action: the question stays open
-    assert desk.due(24.9) is None and desk.pending is not None
+    assert desk.due(24.9) is None
+    assert desk.pending is not None
     assert desk.due(25.0) == "no_answer"
     desk.close("no_answer", True)
     assert desk.answer_code == NULL
     # a simulated reply arrives after its latency, and only within the window
     desk.ask(30.0, PendingQuestion(3, "Q?"))
     desk.schedule("no", 4.0)
-    assert desk.due(33.0) is None and desk.due(34.0) == "no"
+    assert desk.due(33.0) is None
+    assert desk.due(34.0) == "no"
     desk.close("no", True)
     assert desk.answer_code == NO
     desk.start_action()
@@ -57,11 +60,13 @@ def test_the_desk_keeps_a_question_open_for_its_window_and_tells_the_endings_apa
     assert desk.answer_code == NULL
     desk.ask(40.0, PendingQuestion(3, "Q?"))
     desk.schedule("yes", 30.0)  # later than the window: never arrives
-    assert desk.due(54.0) is None and desk.due(55.0) == "no_answer"
+    assert desk.due(54.0) is None
+    assert desk.due(55.0) == "no_answer"
     desk.close("no_answer", True)
     desk.ask(60.0, PendingQuestion(3, "Q?"))
     desk.schedule("unavailable", 0.0)
-    assert desk.due(74.0) is None and desk.due(75.0) == "unavailable"
+    assert desk.due(74.0) is None
+    assert desk.due(75.0) == "unavailable"
 
 
 def test_an_answer_is_judged_where_each_particle_was_when_asked() -> None:
@@ -75,7 +80,8 @@ def test_an_answer_is_judged_where_each_particle_was_when_asked() -> None:
     later[:, MODE] = np.where(asked.states[:, MODE] == ROAD, FOOT, ROAD)
     # a resampling in between: ancestors travel with the rows
     moved = systematic_resample(ParticleBelief(later, asked.weights, asked.ancestors), np.random.default_rng(1))
-    assert moved.ancestors is not None and np.array_equal(moved.states[:, MODE] == FOOT, moved.ancestors < 1000)
+    assert moved.ancestors is not None
+    assert np.array_equal(moved.states[:, MODE] == FOOT, moved.ancestors < 1000)
     no_resample = TargetFilter(FilterConfig(resample_threshold=0.0, reinvigorate_fraction=0.0))
     rng = np.random.default_rng(2)
     then, _ = no_resample.fuse_answer(model, moved, ROAD_QUESTION, YES, rng, asked=asked.states)
@@ -98,12 +104,15 @@ def test_one_question_at_a_time_open_across_actions_for_the_window() -> None:
     answers = [e for e in events if isinstance(e, AnswerGiven)]
     decisions = [e for e in events if isinstance(e, Decision)]
     window = SC.questions.answer_window_s
-    assert len(asked) >= 3 and len(answers) == len(asked)
+    assert len(asked) >= 3
+    assert len(answers) == len(asked)
     for q, a in zip(asked, answers, strict=True):
-        assert q.expires_t == q.t + window and a.question_id == q.question_id
+        assert q.expires_t == q.t + window
+        assert a.question_id == q.question_id
         last = a is answers[-1] and events[-1].t < q.expires_t
         # closed in the first flight second at or after the window's end (a flight's last second may be short)
-        assert a.answer == "no_answer" and (last or q.expires_t <= a.t < q.expires_t + 1.0)
+        assert a.answer == "no_answer"
+        assert last or q.expires_t <= a.t < q.expires_t + 1.0
     for q, nxt in zip(asked, asked[1:], strict=False):
         assert nxt.t >= q.expires_t  # none asked while one is open
     spanning = [q for q in asked if sum(q.t < d.t < q.expires_t for d in decisions) > 0]
@@ -127,9 +136,11 @@ def test_a_late_answer_arrives_after_its_action_and_is_fused() -> None:
     late = [a for a in answers if a.answer in ("yes", "no") and any(a.t - a.latency_s < d < a.t for d in decisions)]
     assert late, "no answer came after the action that asked it"
     for a in answers:
-        assert a.answer in ("yes", "no", "no_answer") and a.latency_s < SC.questions.answer_window_s + 1.0
+        assert a.answer in ("yes", "no", "no_answer")
+        assert a.latency_s < SC.questions.answer_window_s + 1.0
     for q, a in zip(asked, answers, strict=True):  # one at a time: the n-th answer is to the n-th question
-        assert a.question_id == q.question_id and a.t - a.latency_s == pytest.approx(q.t)
+        assert a.question_id == q.question_id
+        assert a.t - a.latency_s == pytest.approx(q.t)
 
 
 def test_the_endings_are_logged_apart_and_only_yes_and_no_are_counted() -> None:
@@ -138,7 +149,8 @@ def test_the_endings_are_logged_apart_and_only_yes_and_no_are_counted() -> None:
     session = Session(SC, config, seed=1)
     events = _run(session)
     ends = {e.answer for e in events if isinstance(e, AnswerGiven)}
-    assert ends <= {"unavailable", "no_answer"} and "unavailable" in ends
+    assert ends <= {"unavailable", "no_answer"}
+    assert "unavailable" in ends
     assert session.summary()["answers"] == 0
     # the operator's own "don't know" is its own ending
     live = Session(SC, SessionConfig(human="operator").with_budget(simulations=200, particles=2000), seed=4)
@@ -165,7 +177,9 @@ def test_a_stopped_trial_closes_its_open_question() -> None:
     events = session.stop()
     assert [type(e).__name__ for e in events] == ["AnswerGiven", "TrialEnded"]
     closed = events[0]
-    assert isinstance(closed, AnswerGiven) and closed.answer == "no_answer" and session.pending_question is None
+    assert isinstance(closed, AnswerGiven)
+    assert closed.answer == "no_answer"
+    assert session.pending_question is None
 
 
 def test_an_answer_after_its_action_joins_no_observation_and_drops_the_forecast() -> None:
@@ -221,4 +235,6 @@ def test_removing_a_sketch_withdraws_an_open_question_about_it() -> None:
     )
     events = session.submit_removal("Pond")
     ends = [e for e in events if isinstance(e, AnswerGiven)]
-    assert len(ends) == 1 and ends[0].answer == "no_answer" and session.pending_question is None
+    assert len(ends) == 1
+    assert ends[0].answer == "no_answer"
+    assert session.pending_question is None

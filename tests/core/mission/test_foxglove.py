@@ -29,8 +29,9 @@ TOPICS = {
 }
 
 
-def published(name: str) -> dict:
-    return json.loads((SCHEMAS / f"{name}.json").read_text())
+def published(name: str) -> dict[str, Any]:
+    schema: dict[str, Any] = json.loads((SCHEMAS / f"{name}.json").read_text())
+    return schema
 
 
 @pytest.fixture(scope="module")
@@ -48,7 +49,7 @@ def test_the_kept_schemas_are_foxglove_schemas() -> None:
 
 def test_every_foxglove_message_validates_against_the_published_schema(logs: list[Path]) -> None:
     # One checked validator per schema: jsonschema.validate would re-check the schema for every message.
-    validators: dict[str, tuple[dict, Any]] = {}
+    validators: dict[str, tuple[dict[str, Any], Any]] = {}
     for name in set(TOPICS.values()):
         reference = published(name)
         cls = jsonschema.validators.validator_for(reference)
@@ -59,7 +60,8 @@ def test_every_foxglove_message_validates_against_the_published_schema(logs: lis
         with path.open("rb") as f:
             for schema, channel, message in make_reader(f, validate_crcs=True).iter_messages(topics=list(TOPICS)):
                 name = TOPICS[channel.topic]
-                assert schema is not None and schema.name == f"foxglove.{name}", (path.name, channel.topic)
+                assert schema is not None, (path.name, channel.topic)
+                assert schema.name == f"foxglove.{name}", (path.name, channel.topic)
                 payload = json.loads(message.data)
                 reference, validator = validators[name]
                 validator.validate(payload)
@@ -74,7 +76,8 @@ def test_the_grid_payload_decodes_as_its_fields_say(logs: list[Path]) -> None:
         _, _, message = next(iter(make_reader(f, validate_crcs=True).iter_messages(topics=["/belief/grid"])))
     grid = json.loads(message.data)
     (field,) = grid["fields"]
-    assert field["type"] == 7 and field["name"] == "probability"  # FLOAT32
+    assert field["type"] == 7
+    assert field["name"] == "probability"
     values = np.frombuffer(base64.b64decode(grid["data"]), dtype="<f4")
     assert len(values) * grid["cell_stride"] == len(base64.b64decode(grid["data"]))
     assert grid["row_stride"] == grid["column_count"] * grid["cell_stride"]
@@ -119,12 +122,14 @@ def test_every_scene_message_is_whole_on_its_own(logs: list[Path]) -> None:
                 elif channel.topic == "/scene/map":
                     ids = {e["id"] for e in payload["entities"]}
                     (roads,) = (e for e in payload["entities"] if e["id"] == "roads")
-                    assert len(roads["lines"][0]["points"]) > 80 and sketches <= ids, (path.name, sketches - ids)
+                    assert len(roads["lines"][0]["points"]) > 80, (path.name, sketches - ids)
+                    assert sketches <= ids, (path.name, sketches - ids)
                     maps += 1
                 elif channel.topic in ("/scene/drone", "/scene/target"):
                     (entity,) = payload["entities"]
                     assert entity["id"] == channel.topic.rsplit("/", 1)[1]
-        assert maps == 1 + len(sketches) and sketches, path.name  # the start, then each sketch
+        assert maps == 1 + len(sketches), path.name  # the start, then each sketch
+        assert sketches, path.name
 
 
 def test_the_drone_points_along_its_heading_with_its_cone() -> None:
@@ -136,13 +141,16 @@ def test_the_drone_points_along_its_heading_with_its_cone() -> None:
     (arrow,) = entity["arrows"]
     q = arrow["pose"]["orientation"]
     assert arrow["pose"]["position"] == {"x": 100.0, "y": 200.0, "z": 0.0}
-    assert abs(q["z"]) < 1e-12 and abs(q["w"] - 1.0) < 1e-12  # heading 90 (east) is no turn from +x
+    assert abs(q["z"]) < 1e-12
+    assert abs(q["w"] - 1.0) < 1e-12
     (cone,) = entity["triangles"]
     far = [p for p in cone["points"] if p["x"] > 0]
-    assert len(far) == 2 and all(abs(math.hypot(p["x"], p["y"]) - 150.0) < 1e-3 for p in far)  # to the mm
+    assert len(far) == 2
+    assert all(abs(math.hypot(p["x"], p["y"]) - 150.0) < 1e-3 for p in far)
     north = drone_scene(0, DroneState(1.0, 0.0, 0.0, 0.0, 15.0, 1, 0, 599.0), None)["entities"][0]
     qn = north["arrows"][0]["pose"]["orientation"]
-    assert abs(qn["z"] - math.sin(math.pi / 4)) < 1e-6 and north["triangles"] == []  # north: a quarter turn
+    assert abs(qn["z"] - math.sin(math.pi / 4)) < 1e-6
+    assert north["triangles"] == []
 
 
 def test_the_shipped_layout_shows_topics_the_logs_have(logs: list[Path]) -> None:
@@ -154,7 +162,8 @@ def test_the_shipped_layout_shows_topics_the_logs_have(logs: list[Path]) -> None
         return [node] if isinstance(node, str) else [p for k in ("first", "second") for p in panels(node[k])]  # type: ignore[index]
 
     ids = panels(layout["layout"])
-    assert sorted(ids) == sorted(layout["configById"]) and len(ids) == 5
+    assert sorted(ids) == sorted(layout["configById"])
+    assert len(ids) == 5
     with logs[0].open("rb") as f:
         topics = {c.topic for c in make_reader(f, validate_crcs=True).get_summary().channels.values()}  # type: ignore[union-attr]
     named = set(layout["configById"]["3D!harpsscene"]["topics"])

@@ -11,7 +11,7 @@ from harps.core.domain.dynamics import TARGET_X, TARGET_Y
 from harps.core.domain.model import HarpsModel
 from harps.core.domain.scenario import load_scenario
 from harps.core.errors import SettingError
-from harps.core.mission.events import Decision
+from harps.core.mission.events import Decision, Event
 from harps.core.mission.policies import HeuristicPolicy, PolicyName, RandomPolicy
 from harps.core.mission.session import Session, SessionConfig
 from harps.core.planning.decision_maker import harps_search
@@ -52,10 +52,11 @@ def test_the_heuristic_flies_toward_the_densest_intersection() -> None:
 
 @pytest.mark.parametrize("policy", ["random", "heuristic", "clairvoyant"])
 def test_a_baseline_flies_a_whole_trial_asking_nothing(policy: PolicyName) -> None:
-    events: list = []
+    events: list[Event] = []
     Session(SC, SessionConfig(policy=policy, human="sim"), seed=3).run(events.append)
     decisions = [e for e in events if isinstance(e, Decision)]
-    assert decisions and all(d.source == policy and d.question_id == -1 and d.simulations == 0 for d in decisions)
+    assert decisions
+    assert all(d.source == policy and d.question_id == -1 and d.simulations == 0 for d in decisions)
 
 
 def test_the_clairvoyant_bound_captures_every_target_of_these_seeds_soon() -> None:
@@ -82,7 +83,8 @@ def _check_moves(config: SessionConfig, expected: Callable[[Session, int], int])
             asked += parts.question_id is not None
             checked += 1
         session.step()
-    assert checked == 8 and asked > 0
+    assert checked == 8
+    assert asked > 0
 
 
 def test_a_search_with_the_heuristic_as_default_keeps_it_unless_it_finds_better() -> None:
@@ -122,7 +124,8 @@ def test_the_centroid_preference_ranks_every_action_by_its_move() -> None:
     session = Session(SC, SessionConfig(human="none"), seed=4)
     model, node = session.model, session.world.drone_node
     score = centroid_preference(model, session.belief, node)
-    assert score.shape == (model.n_actions,) and np.all(np.isfinite(score))
+    assert score.shape == (model.n_actions,)
+    assert np.all(np.isfinite(score))
     by_move = score.reshape(-1, model.slots)
     assert np.all(by_move == by_move[:, :1])
     row = model.moves[node]
@@ -151,7 +154,8 @@ def test_while_the_planner_is_on_standby_the_heuristic_decides_then_the_planner(
         deciding = session.action_end is None
         decisions.extend(e for e in session.step() if isinstance(e, Decision))
         if deciding and len(decisions) <= 2:
-            assert decisions[-1].destination == expected and session.planning.forecast is None
+            assert decisions[-1].destination == expected
+            assert session.planning.forecast is None
     assert [d.source for d in decisions] == ["heuristic", "heuristic", "search", "predicted", "predicted"]
     assert len(calls) == 3  # asked until ready, never again
 
@@ -164,7 +168,8 @@ def test_a_failed_warm_up_child_is_reported_and_the_planner_decides() -> None:
     warmup = PlannerWarmup([sys.executable, "-c", "raise SystemExit(3)"])
     while warmup.busy():
         pass
-    assert warmup.failed == 3 and not warmup.busy()
+    assert warmup.failed == 3
+    assert not warmup.busy()
     ok = PlannerWarmup([sys.executable, "-c", "pass"])
     while ok.busy():
         pass

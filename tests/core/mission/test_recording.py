@@ -7,6 +7,7 @@ import json
 import re
 import shutil
 import typing
+from collections.abc import Sequence
 from dataclasses import fields
 from pathlib import Path
 
@@ -27,6 +28,7 @@ from harps.core.mission.events import (
     CommandEntered,
     Decision,
     DroneState,
+    Event,
     QuestionAsked,
     SketchAdded,
     SketchRetired,
@@ -116,7 +118,7 @@ SAMPLES = [
 ]
 
 
-def record(path: Path, events: list, chunk_size: int = 4 * 1024, close: bool = True) -> Recorder:
+def record(path: Path, events: Sequence[Event], chunk_size: int = 4 * 1024, close: bool = True) -> Recorder:
     roads = (np.array([[0.0, 0.0], [100.0, 0.0], [100.0, 100.0]]), np.array([[0, 1], [1, 2]]))
     rec = Recorder(
         path,
@@ -174,12 +176,13 @@ def test_round_trip_every_topic_and_payload(tmp_path: Path) -> None:
     assert harps == [(e.TOPIC, json.loads(json.dumps(e.message()))) for e in SAMPLES if not isinstance(e, BeliefGrid)]
     grid = next(d for t, _, d, _ in got if t == "/belief/grid")
     values = np.frombuffer(__import__("base64").b64decode(grid["data"]), dtype="<f4")
-    assert (
-        grid["column_count"] == 2 and grid["row_stride"] == 8 and values.tolist() == pytest.approx([0.1, 0.2, 0.3, 0.4])
-    )
+    assert grid["column_count"] == 2
+    assert grid["row_stride"] == 8
+    assert values.tolist() == pytest.approx([0.1, 0.2, 0.3, 0.4])
     stamps = {t: ts for t, _, d, ts in got if t == "/harps/answer"}
     assert stamps["/harps/answer"] == 1_700_000_000_000_000_000 + 3_000_000_000  # wall start + simulated time
-    assert meta[0].name == METADATA_NAME and json.loads(meta[0].metadata["config"]) == {"mode": "both"}
+    assert meta[0].name == METADATA_NAME
+    assert json.loads(meta[0].metadata["config"]) == {"mode": "both"}
     assert meta[0].metadata["seed"] == "7"
     assert all(c.message_encoding == "json" for c in summary.channels.values())
     assert all(s.encoding == "jsonschema" for s in summary.schemas.values())
@@ -207,7 +210,8 @@ def test_messages_match_their_generated_schemas(tmp_path: Path) -> None:
 
 def test_optional_fields_are_nullable_in_the_schema() -> None:
     props = event_schema(TrialEnded)["properties"]
-    assert props["time_to_capture_s"]["type"] == ["number", "null"] and props["captured"]["type"] == "boolean"
+    assert props["time_to_capture_s"]["type"] == ["number", "null"]
+    assert props["captured"]["type"] == "boolean"
     assert event_schema(SketchAdded)["properties"]["points"] == {"type": "array", "items": {"type": "number"}}
     assert typing.get_type_hints(SketchAdded)["speed_factor"] == float | None
 
@@ -233,10 +237,12 @@ def test_chunks_stay_within_the_limit_and_a_cut_file_reads_up_to_the_cut(tmp_pat
                         times.append(payload["t"])
         except Exception:
             pass
-    assert times and max(times) >= 600 - 25  # at most the open chunk (about 20 s of these messages) is lost
+    assert times
+    assert max(times) >= 600 - 25
     with path.open("rb") as f:
         summary = make_reader(f).get_summary()
-    assert summary is not None and summary.statistics is not None
+    assert summary is not None
+    assert summary.statistics is not None
     assert summary.statistics.chunk_count > 10
     assert all(ci.chunk_length <= MAX_CHUNK_BYTES for ci in summary.chunk_indexes)
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import threading
 import time
+from typing import TypeVar, cast
 
 import numpy as np
 import pytest
@@ -21,6 +22,7 @@ from harps.core.mission.events import (
     BeliefSummary,
     Decision,
     DroneState,
+    Event,
     QuestionAsked,
     SketchAdded,
     StatementMade,
@@ -35,6 +37,8 @@ from harps.core.sim.human import SimulatedHumanConfig
 FAST = {"simulations": 100, "particles": 1000}
 BUSY_HUMAN = SimulatedHumanConfig(sketch_interval_s=12.0, statement_interval_s=10.0)
 
+E = TypeVar("E", bound=Event)
+
 
 @pytest.fixture(scope="module")
 def scenario():
@@ -46,23 +50,27 @@ def short(scenario, seconds: float):
     return dataclasses.replace(scenario, drone=dataclasses.replace(scenario.drone, flight_time_s=seconds))
 
 
-def play(scenario, seed: int, **config) -> list:
-    events: list = []
+def play(scenario, seed: int, **config) -> list[Event]:
+    events: list[Event] = []
     Session(scenario, SessionConfig(**config).with_budget(**FAST), seed=seed).run(events.append)
     return events
 
 
-def of(events: list, kind: type) -> list:
+def of(events: list[Event], kind: type[E]) -> list[E]:
     return [e for e in events if isinstance(e, kind)]
 
 
 def test_capture_ends_the_trial_at_the_capture_second(scenario) -> None:
     events = play(scenario, 4, human="none")  # a seed the robot alone captures on, quickly
     end = events[-1]
-    assert isinstance(events[0], TrialStarted) and isinstance(end, TrialEnded)
-    assert end.reason == "capture" and end.captured and end.time_to_capture_s == end.t
+    assert isinstance(events[0], TrialStarted)
+    assert isinstance(end, TrialEnded)
+    assert end.reason == "capture"
+    assert end.captured
+    assert end.time_to_capture_s == end.t
     last_truth = of(events, Truth)[-1]
-    assert last_truth.t == end.t and last_truth.zone == 2  # the target was in the capture zone then
+    assert last_truth.t == end.t
+    assert last_truth.zone == 2
     assert all(t.zone != 2 for t in of(events, Truth)[:-1])  # and never before: that would have ended it
     assert len(of(events, TrialEnded)) == 1
 
@@ -70,18 +78,28 @@ def test_capture_ends_the_trial_at_the_capture_second(scenario) -> None:
 def test_the_flight_time_limit_ends_the_trial(scenario) -> None:
     events = play(short(scenario, 40.0), 2, human="none")
     end = events[-1]
-    assert isinstance(end, TrialEnded) and end.reason == "timeout" and not end.captured
-    assert end.time_to_capture_s is None and end.t == pytest.approx(40.0)
+    assert isinstance(end, TrialEnded)
+    assert end.reason == "timeout"
+    assert not end.captured
+    assert end.time_to_capture_s is None
+    assert end.t == pytest.approx(40.0)
     assert max(e.t for e in events) == pytest.approx(40.0)
     drone = of(events, DroneState)
     assert drone[-1].flight_time_left_s == pytest.approx(0.0)
-    assert [round(d.t - c.t, 6) for c, d in zip(drone, drone[1:], strict=False)] == [1.0] * (len(drone) - 1) or all(
-        0 < d.t - c.t <= 1.0 + 1e-9 for c, d in zip(drone, drone[1:], strict=False)
-    )
+    # The drone reports once a second of flight; a report sooner than a second after the last is a
+    # flight's arrival, where the next decision is made, or the end of the flight time.
+    decided = [d.t for d in of(events, Decision)]
+    assert drone[0].t == pytest.approx(1.0)
+    for before, after in zip(drone, drone[1:], strict=False):
+        gap = after.t - before.t
+        assert 0 < gap <= 1.0 + 1e-9, (before.t, after.t)
+        if gap != pytest.approx(1.0):
+            assert after.t in decided or after is drone[-1], (before.t, after.t)
+    assert drone[-1].t == pytest.approx(end.t)
 
 
 @pytest.mark.parametrize(
-    "mode, sketches, questions, statements",
+    ("mode", "sketches", "questions", "statements"),
     [
         ("robot", False, False, False),
         ("active", True, True, False),
@@ -95,7 +113,7 @@ def test_modes_restrict_what_the_human_may_do(scenario, mode, sketches, question
     assert bool(of(events, QuestionAsked)) == questions
     assert bool(of(events, StatementMade)) == statements
     assert all(d.question_id == -1 for d in of(events, Decision)) == (not questions)
-    end = events[-1]
+    end = cast(TrialEnded, events[-1])  # a trial's events end with its TrialEnded
     assert (end.sketches, end.questions, end.statements) == (
         len(of(events, SketchAdded)),
         len(of(events, QuestionAsked)),
@@ -107,7 +125,9 @@ def test_modes_restrict_what_the_human_may_do(scenario, mode, sketches, question
 
 def test_no_human_means_robot_only_whatever_the_mode(scenario) -> None:
     events = play(short(scenario, 100.0), 4, mode="both", human="none", human_model=BUSY_HUMAN)
-    assert not of(events, SketchAdded) and not of(events, QuestionAsked) and not of(events, StatementMade)
+    assert not of(events, SketchAdded)
+    assert not of(events, QuestionAsked)
+    assert not of(events, StatementMade)
 
 
 def test_a_sketch_changes_the_question_set_from_the_next_decision(scenario) -> None:
@@ -136,7 +156,7 @@ def test_a_sketch_changes_the_question_set_from_the_next_decision(scenario) -> N
 
 
 def test_same_seed_same_trial(scenario) -> None:
-    def strip(events: list) -> list:
+    def strip(events: list[Event]) -> list[Event]:
         return [dataclasses.replace(e, elapsed_s=0.0) if isinstance(e, Decision) else e for e in events]
 
     sc = short(scenario, 120.0)
@@ -150,10 +170,12 @@ def test_blind_and_predictive_plans_are_labelled(scenario) -> None:
     for planner, later in (("predictive", "predicted"), ("blind", "blind")):
         sources = [d.source for d in of(play(sc, 3, planner=planner, human="none"), Decision)]
         assert sources[0] == "search"
-        assert later in sources[1:] and set(sources) <= {"search", later}
+        assert later in sources[1:]
+        assert set(sources) <= {"search", later}
     # Re-planning plans nothing ahead: every decision is searched once its observation is in.
     replanned = of(play(sc, 3, planner="replan", human="none"), Decision)
-    assert len(replanned) > 1 and {d.source for d in replanned} == {"search"}
+    assert len(replanned) > 1
+    assert {d.source for d in replanned} == {"search"}
 
 
 def test_every_update_is_summarised_and_finite(scenario) -> None:
@@ -161,7 +183,9 @@ def test_every_update_is_summarised_and_finite(scenario) -> None:
     beliefs = of(events, BeliefSummary)
     assert len(beliefs) >= len(of(events, DroneState))
     for b in beliefs:
-        assert 0.0 <= b.p_road <= 1.0 and 1.0 <= b.ess <= 1000.0 + 1e-6 and b.spread_m >= 0.0
+        assert 0.0 <= b.p_road <= 1.0
+        assert 1.0 <= b.ess <= 1000.0 + 1e-6
+        assert b.spread_m >= 0.0
 
 
 def test_operator_input_is_checked_against_the_mode(scenario) -> None:
@@ -177,11 +201,15 @@ def test_operator_input_is_checked_against_the_mode(scenario) -> None:
     both = Session(scenario, SessionConfig(mode="both", human="operator").with_budget(**FAST), seed=1)
     both.step()
     events = both.submit_sketch(pond)
-    assert isinstance(events[0], SketchAdded) and events[0].source == "operator" and both.codebook.labels == ("Pond",)
+    assert isinstance(events[0], SketchAdded)
+    assert events[0].source == "operator"
+    assert both.codebook.labels == ("Pond",)
     with pytest.raises(SketchError, match="exists already"):
         both.submit_sketch(pond)
     told = both.submit_statement(Statement("inside", "Pond", negated=True))
-    assert isinstance(told[0], StatementMade) and told[0].source == "operator" and isinstance(told[1], BeliefSummary)
+    assert isinstance(told[0], StatementMade)
+    assert told[0].source == "operator"
+    assert isinstance(told[1], BeliefSummary)
 
 
 def test_the_session_clock_is_the_last_second_stepped(scenario) -> None:
@@ -197,8 +225,8 @@ def test_the_target_path_of_a_seed_does_not_depend_on_what_the_robot_does(scenar
     (Two policies: the planner and a random walk.)"""
     a = Session(scenario, SessionConfig(human="none").with_budget(**FAST), seed=11)
     b = Session(scenario, SessionConfig(human="none", policy="random"), seed=11)
-    ea: list = []
-    eb: list = []
+    ea: list[Event] = []
+    eb: list[Event] = []
     a.run(ea.append)
     b.run(eb.append)
     assert [d.destination for d in of(ea, Decision)] != [d.destination for d in of(eb, Decision)]  # flew apart
@@ -213,7 +241,9 @@ def test_the_target_path_of_a_seed_does_not_depend_on_what_the_robot_does(scenar
             assert MODE_NAMES[mode] == truth.mode
 
 
-def _anytime_trial(scenario, anytime: Anytime, seed: int = 4, wall_s_per_step: float = 0.0) -> tuple[list, Session]:
+def _anytime_trial(
+    scenario, anytime: Anytime, seed: int = 4, wall_s_per_step: float = 0.0
+) -> tuple[list[Event], Session]:
     """A 60 s trial; ``wall_s_per_step`` paces it as the console's clock does (the forecast
     thread plans while the session waits)."""
     session = Session(
@@ -222,7 +252,7 @@ def _anytime_trial(scenario, anytime: Anytime, seed: int = 4, wall_s_per_step: f
         seed=seed,
         anytime=anytime,
     )
-    events: list = []
+    events: list[Event] = []
     while not session.finished:
         events += session.step()
         time.sleep(wall_s_per_step)
@@ -235,7 +265,8 @@ def test_anytime_planning_searches_past_the_budget_for_the_actions_wall_time(sce
     outlives the trial."""
     events, session = _anytime_trial(scenario, Anytime(lambda: 0.05, margin_s=0.0), wall_s_per_step=0.05)
     predicted = [d for d in of(events, Decision) if d.source == "predicted"]
-    assert predicted and max(d.simulations for d in predicted) > 10 * FAST["simulations"]
+    assert predicted
+    assert max(d.simulations for d in predicted) > 10 * FAST["simulations"]
     forecasts = session.planning.searches[1:]  # the first is the plan made at the start
     assert all(s.simulations >= FAST["simulations"] * 0.5 for s in forecasts)
     assert not [t for t in threading.enumerate() if t.name == "harps-plan-ahead"]
@@ -250,7 +281,8 @@ def test_anytime_planning_obeys_its_cap_and_stops_at_its_floor_when_the_action_e
     # An hour of wall time per simulated second: each forecast runs until the action ends, then
     # stops at its floor; the trial is not held up for its allowance.
     events, session = _anytime_trial(scenario, Anytime(lambda: 3600.0))
-    assert isinstance(events[-1], TrialEnded) and len(session.planning.searches) > 2
+    assert isinstance(events[-1], TrialEnded)
+    assert len(session.planning.searches) > 2
     assert max(s.seconds for s in session.planning.searches) < 60.0
 
 
@@ -262,9 +294,13 @@ def test_an_error_in_the_planning_thread_reaches_the_session(scenario, monkeypat
         raise RuntimeError("planner bug")
 
     monkeypatch.setattr(session.planning.maker, "forecast", broken)
-    with pytest.raises(RuntimeError, match="planner bug"):
+
+    def step_200_times() -> None:
         for _ in range(200):
             session.step()
+
+    with pytest.raises(RuntimeError, match="planner bug"):
+        step_200_times()
 
 
 @pytest.mark.parametrize("planner", ["replan", "predictive"])
@@ -279,7 +315,8 @@ def test_a_stop_ends_a_search_of_any_budget_at_once(scenario, planner: PlannerKi
     decision = next(e for e in session.step() if isinstance(e, Decision))
     assert 1 <= decision.simulations < 100_000
     assert session.planning.searches[-1].simulations < 100_000  # the forecast (predictive) too
-    assert [type(e) for e in session.stop()][-1] is TrialEnded and session.summary()["reason"] == "stopped"
+    assert [type(e) for e in session.stop()][-1] is TrialEnded
+    assert session.summary()["reason"] == "stopped"
 
 
 def test_without_a_stop_the_budget_is_spent(scenario) -> None:

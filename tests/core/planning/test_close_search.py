@@ -32,18 +32,24 @@ def test_a_concentrated_belief_gets_the_deeper_search_and_a_spread_one_the_usual
     model = HarpsModel(SC, start_node=29)  # the farmhouse, far from town
     prior, close = beliefs(model)
     assert target_spread(prior) > 150.0 >= 60.0 >= target_spread(close) > 0.0
-    assert CloseSearch().applies(close) and not CloseSearch().applies(prior)
+    assert CloseSearch().applies(close)
+    assert not CloseSearch().applies(prior)
     maker = DecisionMaker(harps_search(simulations=200), kind="replan", close=CloseSearch())
-    assert maker.close_search_for(close) == CloseSearch() and maker.close_search_for(prior) is None
+    assert maker.close_search_for(close) == CloseSearch()
+    assert maker.close_search_for(prior) is None
     wide = maker.plan_now(model, prior, np.random.default_rng(1)).info
-    assert wide.simulations == 200 and wide.tree_depth == 1  # one action deep, then rollouts
+    assert wide.simulations == 200
+    assert wide.tree_depth == 1
     deep = maker.plan_now(model, close, np.random.default_rng(1)).info
-    assert deep.simulations == 600 and 2 <= deep.tree_depth <= 3  # the budget times 3, the tree 3 deep
+    assert deep.simulations == 600
+    assert 2 <= deep.tree_depth <= 3
     again = maker.plan_now(model, prior, np.random.default_rng(1)).info  # back to the usual search
-    assert again.simulations == 200 and again.tree_depth == 1
+    assert again.simulations == 200
+    assert again.tree_depth == 1
     plain = DecisionMaker(harps_search(simulations=200), kind="replan", close=None)
     off = plain.plan_now(model, close, np.random.default_rng(1)).info
-    assert off.simulations == 200 and off.tree_depth == 1
+    assert off.simulations == 200
+    assert off.tree_depth == 1
     assert plain.close_search_for(close) is None
 
 
@@ -64,7 +70,8 @@ def test_a_copy_searches_alike_with_its_own_planners() -> None:
         theirs = twin.plan_now(model, belief, np.random.default_rng(3))
         assert (mine.action, mine.info.simulations) == (theirs.action, theirs.info.simulations)
         assert np.array_equal(mine.info.visits, theirs.info.visits)
-    assert twin._planner is not maker._planner and twin._close_planner is not maker._close_planner
+    assert twin._planner is not maker._planner
+    assert twin._close_planner is not maker._close_planner
 
 
 def test_the_console_cap_and_floor_scale_alike_while_the_action_flies() -> None:
@@ -80,13 +87,15 @@ def test_the_console_cap_and_floor_scale_alike_while_the_action_flies() -> None:
     assert wide.plans[None].info.simulations == 100
     full = DecisionMaker(harps_search(simulations=100, tree_depth=None), kind="replan", close=CloseSearch())
     full.plan_now(model, close, np.random.default_rng(2))
-    assert full._close_planner is not None and full._close_planner.config.tree_depth is None
+    assert full._close_planner is not None
+    assert full._close_planner.config.tree_depth is None
 
 
 def test_the_threshold_is_the_belief_spread_the_log_shows() -> None:
     session = Session(SC, SessionConfig(human="none").with_budget(simulations=50, particles=2000), seed=4)
     summaries = [e for e in session.step() if isinstance(e, BeliefSummary)]
-    assert summaries and summaries[-1].spread_m == pytest.approx(target_spread(session.belief), rel=1e-9)
+    assert summaries
+    assert summaries[-1].spread_m == pytest.approx(target_spread(session.belief), rel=1e-9)
     assert session.planning.maker.close == CloseSearch()  # on by default
     assert SessionConfig(close_search=None).close_search is None
     with pytest.raises(SettingError, match="close_search"):

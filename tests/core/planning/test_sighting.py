@@ -39,8 +39,10 @@ def test_the_flight_toward_the_belief_s_target_sees_it_most(move: int) -> None:
     """Walkers gathered at one move's destination (72 to 304 m off): that move's flight has them
     in view for longest per second of flight."""
     r = rates(walkers_at(MODEL.roads.nodes[move]))
-    assert r.shape == (len(MOVES),) and np.all(r >= 0.0)
-    assert int(MOVES[np.argmax(r)]) == move and r.max() > 0.0
+    assert r.shape == (len(MOVES),)
+    assert np.all(r >= 0.0)
+    assert int(MOVES[np.argmax(r)]) == move
+    assert r.max() > 0.0
 
 
 def test_the_rates_are_a_function_of_the_belief() -> None:
@@ -63,7 +65,8 @@ def test_the_sighting_preference_ranks_every_action_by_its_move() -> None:
     every real move."""
     belief = walkers_at(MODEL.roads.nodes[int(MOVES[2])])
     score = sighting_preference(MODEL, belief, 20)
-    assert score.shape == (MODEL.n_actions,) and np.all(np.isfinite(score))
+    assert score.shape == (MODEL.n_actions,)
+    assert np.all(np.isfinite(score))
     by_move = score.reshape(-1, MODEL.slots)
     assert np.all(by_move == by_move[:, :1])
     row = MODEL.moves[20]

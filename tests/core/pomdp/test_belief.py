@@ -57,14 +57,16 @@ def test_filter_matches_exact_bayes_on_tiger(threshold: float) -> None:
         estimate = belief.probability(belief.states[:, 0] == TIGER_LEFT)
         tolerance = 4 * np.sqrt(exact * (1 - exact) / n) + 1e-3  # resampling adds a little noise
         assert abs(estimate - exact) < tolerance, (k, estimate, exact)
-        assert not report.depleted and np.isfinite(belief.weights).all()
+        assert not report.depleted
+        assert np.isfinite(belief.weights).all()
         # evidence is p(o | b, a): under the exact prior predictive
         prior = exact_tiger_left(observations[: k - 1])
         like_left = 0.85 if observations[k - 1] == HEAR_LEFT else 0.15
         predictive = prior * like_left + (1 - prior) * (1 - like_left)
         assert report.evidence == pytest.approx(predictive, abs=0.02)
     if threshold == 1.0:
-        assert report.resampled and belief.ess() == pytest.approx(n)
+        assert report.resampled
+        assert belief.ess() == pytest.approx(n)
     if threshold == 0.0:
         assert not report.resampled
 
@@ -77,9 +79,11 @@ def test_systematic_resampling_is_low_variance() -> None:
     for _ in range(20):
         counts = np.bincount(systematic_indices(weights, rng.random(), 1000), minlength=1000)
         expected = 1000 * weights
-        assert np.all(counts >= np.floor(expected) - 1e-9) and np.all(counts <= np.ceil(expected) + 1e-9)
+        assert np.all(counts >= np.floor(expected) - 1e-9)
+        assert np.all(counts <= np.ceil(expected) + 1e-9)
     belief = systematic_resample(ParticleBelief(np.arange(1000.0).reshape(-1, 1), weights), rng)
-    assert belief.n == 1000 and np.allclose(belief.weights, 1e-3)
+    assert belief.n == 1000
+    assert np.allclose(belief.weights, 1e-3)
 
 
 def test_depletion_recovers_through_the_reinvigoration_hook() -> None:
@@ -91,14 +95,19 @@ def test_depletion_recovers_through_the_reinvigoration_hook() -> None:
     states[:, 2] = 0b10  # only rock 1 good
     belief = ParticleBelief.uniform(states)
     new, report = BootstrapFilter(rs).update(belief, FIRST_CHECK + 1, OBS_BAD, rng)
-    assert report.depleted and report.reinvigorated > 0 and not report.observation_discarded
+    assert report.depleted
+    assert report.reinvigorated > 0
+    assert not report.observation_discarded
     assert report.evidence == 0.0
-    assert new.n == 500 and np.isfinite(new.weights).all() and new.weights.sum() == pytest.approx(1.0)
+    assert new.n == 500
+    assert np.isfinite(new.weights).all()
+    assert new.weights.sum() == pytest.approx(1.0)
     # the posterior agrees with the (exact) observation: no weight on rock 1 being good
     rock1_good = (new.states[:, 2].astype(int) >> 1) & 1 == 1
     assert new.probability(rock1_good) == 0.0
     # and keeps what was known for certain: position and collected rocks
-    assert np.all(new.states[:, 0:2] == rs.config.rocks[1]) and np.all(new.states[:, 3] == 0)
+    assert np.all(new.states[:, 0:2] == rs.config.rocks[1])
+    assert np.all(new.states[:, 3] == 0)
 
 
 @pytest.mark.parametrize("seed", range(20))
@@ -110,7 +119,8 @@ def test_depletion_recovery_for_any_seed(seed: int) -> None:
     states[:, 0:2] = rs.config.rocks[1]
     states[:, 2] = 0b10
     new, report = BootstrapFilter(rs).update(ParticleBelief.uniform(states), FIRST_CHECK + 1, OBS_BAD, rng)
-    assert report.depleted and new.n == 300
+    assert report.depleted
+    assert new.n == 300
     assert new.probability((new.states[:, 2].astype(int) >> 1) & 1 == 1) == 0.0
 
 
@@ -128,7 +138,9 @@ def test_recovery_keeps_the_number_of_particles() -> None:
     states[:, 0:2] = rs.config.rocks[1]
     states[:, 2] = 0b10
     new, report = BootstrapFilter(rs).update(ParticleBelief.uniform(states), FIRST_CHECK + 1, OBS_BAD, rng)
-    assert report.depleted and report.resampled and new.n == 500
+    assert report.depleted
+    assert report.resampled
+    assert new.n == 500
 
 
 def test_mixed_in_particles_agree_with_the_observation() -> None:
@@ -140,7 +152,8 @@ def test_mixed_in_particles_agree_with_the_observation() -> None:
     belief = ParticleBelief.uniform(states)
     filt = BootstrapFilter(rs, FilterConfig(resample_threshold=1.0, reinvigorate_fraction=0.1))
     new, report = filt.update(belief, FIRST_CHECK + 1, OBS_BAD, rng)
-    assert report.resampled and report.reinvigorated == 200
+    assert report.resampled
+    assert report.reinvigorated == 200
     assert new.probability((new.states[:, 2].astype(int) >> 1) & 1 == 1) == 0.0
 
 
@@ -151,8 +164,11 @@ def test_depletion_without_a_hook_discards_the_observation() -> None:
     belief = ParticleBelief.from_model(tiger, 1000, rng)
     before = belief.probability(belief.states[:, 0] == TIGER_LEFT)
     new, report = BootstrapFilter(tiger).update(belief, LISTEN, NOTHING, rng)
-    assert report.depleted and report.observation_discarded and report.reinvigorated == 0
-    assert new.n == 1000 and np.isfinite(new.weights).all()
+    assert report.depleted
+    assert report.observation_discarded
+    assert report.reinvigorated == 0
+    assert new.n == 1000
+    assert np.isfinite(new.weights).all()
     assert new.probability(new.states[:, 0] == TIGER_LEFT) == pytest.approx(before)
 
 
@@ -169,7 +185,9 @@ def test_repeated_contradictions_never_produce_nan() -> None:
         obs = OBS_GOOD if k % 2 else OBS_BAD  # a liar alternating answers about the same rock
         belief, report = filt.update(belief, FIRST_CHECK + 3, obs, rng)
         depletions += report.depleted
-        assert belief.n == 300 and np.isfinite(belief.weights).all() and np.isfinite(belief.states).all()
+        assert belief.n == 300
+        assert np.isfinite(belief.weights).all()
+        assert np.isfinite(belief.states).all()
         assert belief.weights.sum() == pytest.approx(1.0)
         good = belief.probability((belief.states[:, 2].astype(int) >> 3) & 1 == 1)
         assert good == pytest.approx(1.0 if obs == OBS_GOOD else 0.0, abs=1e-12)  # recovered to the latest exact answer
@@ -203,8 +221,10 @@ def test_systematic_indices_property(weights: np.ndarray, u: float, count: int) 
     """For any weights, offset and count: valid sorted indices, each count within 1 of count * w."""
     w = weights / weights.sum()
     idx = systematic_indices(w, u, count)
-    assert idx.shape == (count,) and np.all(np.diff(idx) >= 0)
-    assert idx.min() >= 0 and idx.max() < len(w)
+    assert idx.shape == (count,)
+    assert np.all(np.diff(idx) >= 0)
+    assert idx.min() >= 0
+    assert idx.max() < len(w)
     counts = np.bincount(idx, minlength=len(w))
     assert np.all(np.abs(counts - count * w) < 1 + 1e-6)
     assert np.all(w[idx] > 0)  # a particle of weight zero is never copied

@@ -83,17 +83,17 @@ def _rocksample_returns(simulations: int, episodes: int = 30) -> np.ndarray:
 
 @pytest.mark.slow
 def test_rocksample_return_is_positive_and_grows_with_budget() -> None:
-    """RockSample(7,8), random legal rollouts, seeds 0-29 paired across budgets of 100 and 3000.
+    """RockSample(7,8), random legal rollouts, seeds 0-29 paired across budgets of 100 and 1500.
 
     Walking straight to the exit earns 10 * 0.95 ** 6 = 7.35; the large budget must beat that
     by 2 standard errors, and beat the small budget by 2 paired standard errors.
     """
     small = _rocksample_returns(100)
-    large = _rocksample_returns(3000)
+    large = _rocksample_returns(1500)
     diff = large - small
     paired_sem = float(np.std(diff, ddof=1) / np.sqrt(len(diff)))
     large_sem = float(np.std(large, ddof=1) / np.sqrt(len(large)))
-    print(f"rocksample: 100 sims {small.mean():.2f}, 3000 sims {large.mean():.2f} +- {large_sem:.2f}")
+    print(f"rocksample: 100 sims {small.mean():.2f}, 1500 sims {large.mean():.2f} +- {large_sem:.2f}")
     assert small.mean() - 3 * float(np.std(small, ddof=1) / np.sqrt(len(small))) > 0.0
     assert large.mean() - 2 * large_sem > 10 * 0.95**6
     assert diff.mean() > 2 * paired_sem

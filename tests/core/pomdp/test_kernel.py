@@ -61,4 +61,5 @@ def test_the_filter_kernel_leaves_every_reference_count_as_it_was() -> None:
             model.motion, model.sensor, states, 1.0, float(second), 500.0, 500.0, 1.0, 0.0, 0, True, rng, lik
         )
     assert [sys.getrefcount(a) for a in arrays] == before
-    assert np.all(np.isfinite(states)) and np.all(lik >= 0.0)
+    assert np.all(np.isfinite(states))
+    assert np.all(lik >= 0.0)

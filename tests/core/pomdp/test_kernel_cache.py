@@ -33,7 +33,8 @@ def test_the_cache_folder_is_named_by_every_source_so_an_edited_callee_gets_a_fr
     (package / "domain").mkdir()
     (package / "domain" / "dynamics.py").write_text("speed = 1.0\n")
     before = sources_digest(package)
-    assert before == sources_digest(package) and len(before) == 16
+    assert before == sources_digest(package)
+    assert len(before) == 16
     folder, _ = kernel_cache_dir(package, {}, tmp_path / "home", tmp_path / "tmp")
     assert folder == tmp_path / "home" / ".cache" / "harps" / "numba" / before
     (package / "domain" / "dynamics.py").write_text("speed = 2.0\n")  # same size, other code
@@ -48,7 +49,9 @@ def test_the_users_own_numba_cache_dir_is_the_root(tmp_path: Path) -> None:
     package = _installed(tmp_path)
     root = tmp_path / "mine"
     folder, notice = kernel_cache_dir(package, {"NUMBA_CACHE_DIR": str(root)}, tmp_path, tmp_path)
-    assert folder == root / sources_digest(package) and folder.is_dir() and notice == ""
+    assert folder == root / sources_digest(package)
+    assert folder.is_dir()
+    assert notice == ""
     # a worker process inherits the folder itself and uses it as it is
     assert kernel_cache_dir(package, {"NUMBA_CACHE_DIR": str(folder)}, tmp_path, tmp_path) == (folder, "")
 
@@ -57,7 +60,8 @@ def test_an_installed_package_caches_in_the_users_cache_folder(tmp_path: Path) -
     package = _installed(tmp_path)
     folder, notice = kernel_cache_dir(package, {}, tmp_path / "home", tmp_path / "tmp")
     assert folder == tmp_path / "home" / ".cache" / "harps" / "numba" / sources_digest(package)
-    assert folder.is_dir() and notice == ""
+    assert folder.is_dir()
+    assert notice == ""
     xdg, _ = kernel_cache_dir(package, {"XDG_CACHE_HOME": str(tmp_path / "xdg")}, tmp_path, tmp_path)
     assert xdg == tmp_path / "xdg" / "harps" / "numba" / sources_digest(package)
 
@@ -88,7 +92,8 @@ def test_old_versions_caches_are_pruned_to_the_most_recently_used(tmp_path: Path
     left = sorted(f.name for f in root.iterdir())
     kept = {running.name, fresh.name, "notes", old[0].name, old[1].name, old[2].name}  # the four most recent
     kept.add(numbas[1].name)  # numba's own, used within the month
-    assert KEPT_KERNEL_CACHES == 4 and set(left) == kept
+    assert KEPT_KERNEL_CACHES == 4
+    assert set(left) == kept
 
 
 def test_a_folder_a_running_process_holds_is_never_pruned(tmp_path: Path) -> None:
@@ -101,7 +106,8 @@ def test_a_folder_a_running_process_holds_is_never_pruned(tmp_path: Path) -> Non
     with open(old[-1] / IN_USE, "a") as lock:  # a process of that version, started two hours ago
         fcntl.flock(lock, fcntl.LOCK_SH)
         kernel_cache_dir(_installed(tmp_path), {}, tmp_path / "home", tmp_path / "tmp", digest=f"{99:016x}")
-        assert old[-1].is_dir() and not old[-2].exists()
+        assert old[-1].is_dir()
+        assert not old[-2].exists()
     assert (root / f"{99:016x}" / IN_USE).is_file()  # and this process holds its own
 
 
@@ -119,7 +125,8 @@ def test_a_folder_inherited_from_another_version_is_not_nested(tmp_path: Path) -
     parent.mkdir(parents=True)
     package = _installed(tmp_path)
     folder, notice = kernel_cache_dir(package, {"NUMBA_CACHE_DIR": str(parent)}, tmp_path, tmp_path)
-    assert folder == parent.parent / sources_digest(package) and notice == ""
+    assert folder == parent.parent / sources_digest(package)
+    assert notice == ""
 
 
 def test_an_editors_lock_file_or_an_unreadable_source_does_not_stop_the_import(tmp_path: Path) -> None:
@@ -150,10 +157,13 @@ def test_a_temporary_folder_root_someone_else_could_write_is_refused(tmp_path: P
     shared.chmod(0o777)
     package = _installed(tmp_path)
     folder, notice = kernel_cache_dir(package, {}, READ_ONLY, temp)
-    assert folder is None and "no folder" in notice
+    assert folder is None
+    assert "no folder" in notice
     shared.chmod(0o700)
     folder, notice = kernel_cache_dir(package, {}, READ_ONLY, temp)
-    assert folder is not None and folder.parent == shared and str(folder) in notice
+    assert folder is not None
+    assert folder.parent == shared
+    assert str(folder) in notice
     assert (folder.stat().st_mode & 0o077) == 0
 
 
@@ -172,19 +182,25 @@ def test_numba_imported_before_harps_caches_in_the_digest_folder_too(tmp_path: P
     assert proc.returncode == 0, proc.stderr
     folder, kernel = proc.stdout.split()
     expected = tmp_path / ".cache" / "harps" / "numba" / sources_digest(CORE_SOURCES)
-    assert Path(folder) == expected and Path(kernel).is_relative_to(expected)
+    assert Path(folder) == expected
+    assert Path(kernel).is_relative_to(expected)
 
 
 @pytest.mark.skipif(os.access("/sys", os.W_OK) and not Path("/sys/kernel").exists(), reason="no read-only /sys")
 def test_a_read_only_install_and_home_fall_back_to_the_temporary_folder_with_a_notice(tmp_path: Path) -> None:
     folder, notice = kernel_cache_dir(_installed(tmp_path), {}, READ_ONLY, tmp_path)
-    assert folder is not None and folder.parent.parent == tmp_path and folder.parent.name.startswith("harps-numba-")
-    assert notice.count("\n") == 0 and str(folder) in notice
+    assert folder is not None
+    assert folder.parent.parent == tmp_path
+    assert folder.parent.name.startswith("harps-numba-")
+    assert notice.count("\n") == 0
+    assert str(folder) in notice
     nothing, notice = kernel_cache_dir(_installed(tmp_path / "b"), {}, READ_ONLY, READ_ONLY)
-    assert nothing is None and "no folder" in notice
+    assert nothing is None
+    assert "no folder" in notice
     unwritable = {"NUMBA_CACHE_DIR": str(READ_ONLY)}  # the user's own folder, read-only
     nothing, notice = kernel_cache_dir(_installed(tmp_path / "c"), unwritable, tmp_path, tmp_path)
-    assert nothing is None and "no folder" in notice
+    assert nothing is None
+    assert "no folder" in notice
 
 
 def _run_installed(package: Path, home: Path, temp: Path) -> subprocess.CompletedProcess[str]:
@@ -211,7 +227,9 @@ def test_a_read_only_install_with_a_read_only_home_imports_compiles_and_caches_i
     proc = _run_installed(built_package, READ_ONLY, tmp_path)
     assert proc.returncode == 0, proc.stderr
     where, cached, inside = proc.stdout.strip().split(" ", 2)
-    assert Path(where).is_relative_to(built_package) and cached == "True" and inside == "[True, False]"
+    assert Path(where).is_relative_to(built_package)
+    assert cached == "True"
+    assert inside == "[True, False]"
     assert any((tmp_path).glob("harps-numba-*/*/**/*.nbi"))  # the kernels were cached there
     assert not any(built_package.rglob("*.nbi"))  # and nothing was left in the install
 
@@ -223,9 +241,12 @@ def test_with_no_writable_folder_at_all_the_kernels_compile_uncached_with_a_noti
     proc = _run_installed(built_package, READ_ONLY, READ_ONLY)
     assert proc.returncode == 0, proc.stderr
     where, cached, inside = proc.stdout.strip().split(" ", 2)
-    assert Path(where).is_relative_to(built_package) and cached == "False" and inside == "[True, False]"
+    assert Path(where).is_relative_to(built_package)
+    assert cached == "False"
+    assert inside == "[True, False]"
     notices = [line for line in proc.stderr.splitlines() if line.startswith("harps:")]
-    assert len(notices) == 1 and "compiled in every process" in notices[0]
+    assert len(notices) == 1
+    assert "compiled in every process" in notices[0]
 
 
 def test_importing_the_error_root_creates_no_file_and_prints_nothing(tmp_path: Path) -> None:

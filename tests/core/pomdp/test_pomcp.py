@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import threading
 import time
+from typing import Any
 
 import numpy as np
 import pytest
@@ -39,7 +40,8 @@ def test_discount_is_per_unit_of_duration() -> None:
     action, info = POMCP(chain, PlannerConfig(simulations=50)).plan(_belief(chain), np.random.default_rng(0))
     assert action == 0
     assert info.values[0] == pytest.approx(1 + 0.9**2 + 0.9**4)
-    assert info.visits[0] == 50 and info.simulations == 50
+    assert info.visits[0] == 50
+    assert info.simulations == 50
 
 
 def test_rollouts_stop_at_terminal_states() -> None:
@@ -82,13 +84,17 @@ def test_max_backup_values_the_best_branch() -> None:
 def test_simulation_budget_is_exact_and_info_is_consistent() -> None:
     rs = RockSample()
     action, info = POMCP(rs, PlannerConfig(simulations=777, exploration=20)).plan(_belief(rs), np.random.default_rng(1))
-    assert info.simulations == 777 and info.stop_reason == "simulations"
-    assert info.visits.sum() == 777 and info.visits[action] > 0
+    assert info.simulations == 777
+    assert info.stop_reason == "simulations"
+    assert info.visits.sum() == 777
+    assert info.visits[action] > 0
     legal = set(rs.legal_actions(rs.sample_initial(1, np.random.default_rng(0))[0]).tolist())
     assert set(np.flatnonzero(info.visits).tolist()) <= legal  # never tries an illegal action
-    assert np.isnan(info.values[info.visits == 0]).all() and np.isfinite(info.values[info.visits > 0]).all()
+    assert np.isnan(info.values[info.visits == 0]).all()
+    assert np.isfinite(info.values[info.visits > 0]).all()
     assert action == int(np.nanargmax(info.values))
-    assert 1 <= info.tree_depth <= info.max_depth <= 90 and info.model_steps > info.simulations
+    assert 1 <= info.tree_depth <= info.max_depth <= 90
+    assert info.model_steps > info.simulations
     assert info.ranked_actions()[0][0] == action
 
 
@@ -109,7 +115,8 @@ def test_same_seed_same_search_and_batching_does_not_matter() -> None:
         results.append(planner.plan(belief, np.random.default_rng(42)))
     (a0, i0) = results[0]
     for a, info in results[1:]:
-        assert a == a0 and info.model_steps == i0.model_steps
+        assert a == a0
+        assert info.model_steps == i0.model_steps
         np.testing.assert_array_equal(info.visits, i0.visits)
         np.testing.assert_array_equal(info.values, i0.values)  # bit-identical, not approximately
     other = POMCP(rs, PlannerConfig(simulations=2000, exploration=20)).plan(belief, np.random.default_rng(43))[1]
@@ -124,7 +131,8 @@ def test_deadline_is_honoured() -> None:
     overshoots = []
     for seed in range(5):
         _, info = planner.plan(_belief(rs), np.random.default_rng(seed))
-        assert info.stop_reason == "deadline" and info.simulations > 100
+        assert info.stop_reason == "deadline"
+        assert info.simulations > 100
         overshoots.append(info.elapsed_s - 0.05)
     print(f"deadline overshoot over 5 searches: max {1e3 * max(overshoots):.2f} ms")
     # The driver's batches are ~5 ms, and alone on this machine the overshoot stays under 1 ms
@@ -137,7 +145,8 @@ def test_both_budgets_whichever_first() -> None:
     rs = RockSample()
     planner = POMCP(rs, PlannerConfig(simulations=50, time_limit_s=10.0, exploration=20))
     _, info = planner.plan(_belief(rs), np.random.default_rng(0))
-    assert info.simulations == 50 and info.stop_reason == "simulations"
+    assert info.simulations == 50
+    assert info.stop_reason == "simulations"
 
 
 def test_cancel_event_stops_a_search_from_another_thread() -> None:
@@ -151,7 +160,9 @@ def test_cancel_event_stops_a_search_from_another_thread() -> None:
     action, info = planner.plan(_belief(rs), np.random.default_rng(0), cancel=cancel)
     waited = time.perf_counter() - t0
     timer.join()
-    assert info.stop_reason == "cancelled" and info.simulations > 0 and info.visits[action] > 0
+    assert info.stop_reason == "cancelled"
+    assert info.simulations > 0
+    assert info.visits[action] > 0
     assert waited < 2.0  # far below the 30 s budget: the worker thread ran while the search did
 
 
@@ -175,12 +186,14 @@ def test_a_floor_of_simulations_outlasts_the_deadline_and_cancel() -> None:
     _, stopped = planner.plan(belief, np.random.default_rng(5), cancel=cancel, min_simulations=700)
     fixed = POMCP(rs, PlannerConfig(simulations=700, exploration=20)).plan(belief, np.random.default_rng(5))[1]
     for info, reason in ((late, "deadline"), (stopped, "cancelled")):
-        assert info.simulations == 700 and info.stop_reason == reason
+        assert info.simulations == 700
+        assert info.stop_reason == reason
         np.testing.assert_array_equal(info.visits, fixed.visits)
     capped = POMCP(rs, PlannerConfig(simulations=300, exploration=20)).plan(
         belief, np.random.default_rng(5), min_simulations=700
     )[1]
-    assert capped.simulations == 300 and capped.stop_reason == "simulations"  # the cap wins over the floor
+    assert capped.simulations == 300
+    assert capped.stop_reason == "simulations"
     with pytest.raises(SettingError, match="min_simulations"):
         planner.plan(belief, np.random.default_rng(5), min_simulations=-1)
 
@@ -211,9 +224,11 @@ def test_bad_budget_overrides_and_actions_are_refused() -> None:
 
 
 def test_model_with_nan_rewards_or_bad_discount_is_refused() -> None:
+    broken = Chain(reward=float("nan"))
+    planner = POMCP(broken, PlannerConfig(simulations=20))  # refused at the search, not before
+    belief = _belief(broken)
     with pytest.raises(ValueError, match="non-finite"):
-        broken = Chain(reward=float("nan"))
-        POMCP(broken, PlannerConfig(simulations=20)).plan(_belief(broken), np.random.default_rng(0))
+        planner.plan(belief, np.random.default_rng(0))
     with pytest.raises(SettingError, match="discount"):
         POMCP(Chain(discount=0.0))
 
@@ -234,7 +249,7 @@ def test_reused_statistics_never_choose_an_action_illegal_now() -> None:
 
 
 @pytest.mark.parametrize(
-    "kwargs, message",
+    ("kwargs", "message"),
     [
         ({"simulations": None}, "budget"),
         ({"simulations": 0}, "at least 1"),
@@ -280,16 +295,17 @@ def test_tree_reuse_carries_the_subtree_over() -> None:
     copied = _kept(planner)
     np.testing.assert_array_equal(copied.q_visits[:3], expected_visits)
     np.testing.assert_array_equal(copied.q_value[:3], expected_values)
-    assert copied.v_visits[0] == old.v_visits[child] and copied.sizes[0] < old.sizes[0]
+    assert copied.v_visits[0] == old.v_visits[child]
+    assert copied.sizes[0] < old.sizes[0]
     _, info = planner.plan(belief, np.random.default_rng(1))
     assert info.reused_simulations == old.v_visits[child] > 0
     assert info.visits.sum() == expected_visits.sum() + 500
 
 
-def _canonical(tree: _Tree, node: int = 0) -> tuple:
+def _canonical(tree: _Tree, node: int = 0) -> tuple[int, tuple[Any, ...]]:
     """The subtree below ``node`` as nested tuples: visits, and per action (visits, value, children by obs)."""
     first = int(tree.v_first_q[node])
-    actions: tuple = ()
+    actions: tuple[Any, ...] = ()
     if first >= 0:
         rows = []
         for a in range(tree.n_actions):
@@ -388,7 +404,8 @@ def test_whole_episodes_replay_bit_identically() -> None:
     ]
     for a, b in zip(first.decisions, second.decisions, strict=False):
         np.testing.assert_array_equal(a.info.values, b.info.values)
-        assert a.info.model_steps == b.info.model_steps and a.info.reused_simulations == b.info.reused_simulations
+        assert a.info.model_steps == b.info.model_steps
+        assert a.info.reused_simulations == b.info.reused_simulations
     assert [d.action for d in other.decisions] != [d.action for d in first.decisions]
 
 
@@ -408,7 +425,8 @@ def test_a_default_action_is_kept_unless_the_sweep_finds_better() -> None:
     better = Bandit((0.0, 0.5, 0.0))
     for seed in range(10):
         action, info = POMCP(better, config).plan(_belief(better), np.random.default_rng(seed), default_action=2)
-        assert action == 1 and info.visits.sum() == 1000
+        assert action == 1
+        assert info.visits.sum() == 1000
     # without a sweep there are no paired samples: the default is ignored
     plain = PlannerConfig(simulations=1000, exploration=1.0)
     assert POMCP(better, plain).plan(_belief(better), np.random.default_rng(0), default_action=2)[0] == 1
@@ -489,7 +507,8 @@ def test_a_sweep_keeps_its_paired_returns_when_asked() -> None:
     better = Bandit((0.0, 0.5, 0.0))
     sweep = PlannerConfig(simulations=6000, root_sweep=True, exploration=1.0)
     _, info = POMCP(better, sweep).plan(_belief(better), np.random.default_rng(3), paired_returns=True)
-    assert info.paired_returns is not None and info.paired_returns.shape == (2000, 3)
+    assert info.paired_returns is not None
+    assert info.paired_returns.shape == (2000, 3)
     assert np.all(np.isfinite(info.paired_returns))
     np.testing.assert_allclose(info.paired_returns.mean(axis=0), (0.0, 0.5, 0.0), atol=0.09)
     # the returns are the ones the search's statistics average
@@ -505,4 +524,5 @@ def test_a_sweep_grows_its_paired_returns_past_the_first_allocation() -> None:
     tied = Bandit((0.0, 0.0, 0.0))
     config = PlannerConfig(simulations=30_000, root_sweep=True, exploration=1.0, default_z=3.0)
     action, info = POMCP(tied, config).plan(_belief(tied), np.random.default_rng(5), default_action=0)
-    assert action == 0 and info.simulations == 30_000
+    assert action == 0
+    assert info.simulations == 30_000

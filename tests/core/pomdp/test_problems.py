@@ -36,7 +36,7 @@ def _all_states(model) -> np.ndarray:
     if isinstance(model, Tiger):
         return np.array([[TIGER_LEFT], [TIGER_RIGHT]], dtype=float)
     rng = np.random.default_rng(3)
-    states = model.sample_initial(50, rng)
+    states: np.ndarray = model.sample_initial(50, rng)
     states[:, 0] = rng.integers(0, model.config.size, 50)
     states[:, 1] = rng.integers(0, model.config.size, 50)
     states[:, 3] = rng.integers(0, 2**model.n_rocks, 50)
@@ -95,10 +95,13 @@ def _rs_state(x: int, y: int, good: int = 0, collected: int = 0) -> np.ndarray:
 
 def test_rocksample_silver_instance() -> None:
     rs = RockSample()
-    assert rs.n_actions == 13 and rs.n_rocks == 8
-    assert rs.config.rocks[3] == (6, 3) and rs.config.start == (0, 3)
+    assert rs.n_actions == 13
+    assert rs.n_rocks == 8
+    assert rs.config.rocks[3] == (6, 3)
+    assert rs.config.start == (0, 3)
     init = rs.sample_initial(4000, np.random.default_rng(2))
-    assert np.all(init[:, :2] == [0, 3]) and np.all(init[:, 3] == 0)
+    assert np.all(init[:, :2] == [0, 3])
+    assert np.all(init[:, 3] == 0)
     good_fraction = np.mean([(int(g) >> i) & 1 for g in init[:, 2] for i in range(8)])
     assert abs(good_fraction - 0.5) < 0.02
 
@@ -106,28 +109,37 @@ def test_rocksample_silver_instance() -> None:
 def test_rocksample_legal_actions() -> None:
     rs = RockSample()
     corner = rs.legal_actions(_rs_state(0, 0))
-    assert NORTH in corner and EAST in corner and SOUTH not in corner and WEST not in corner
+    assert NORTH in corner
+    assert EAST in corner
+    assert SOUTH not in corner
+    assert WEST not in corner
     assert SAMPLE not in corner  # no rock at (0, 0)
     on_rock = rs.legal_actions(_rs_state(2, 0))  # rock 0
     assert SAMPLE in on_rock
     collected = rs.legal_actions(_rs_state(2, 0, collected=0b1))
-    assert SAMPLE not in collected and FIRST_CHECK not in collected and FIRST_CHECK + 1 in collected
+    assert SAMPLE not in collected
+    assert FIRST_CHECK not in collected
+    assert FIRST_CHECK + 1 in collected
     top_right = rs.legal_actions(_rs_state(6, 6))
-    assert NORTH not in top_right and EAST in top_right
+    assert NORTH not in top_right
+    assert EAST in top_right
 
 
 def test_rocksample_sampling_exit_and_checks() -> None:
     rs = RockSample()
     rng = np.random.default_rng(0)
     good = rs.step(_rs_state(2, 0, good=0b1), SAMPLE, rng)
-    assert good.reward == 10.0 and not good.terminal
-    assert int(good.next_state[2]) & 1 == 0 and int(good.next_state[3]) & 1 == 1  # now bad and collected
+    assert good.reward == 10.0
+    assert not good.terminal
+    assert int(good.next_state[2]) & 1 == 0
+    assert int(good.next_state[3]) & 1 == 1
     bad = rs.step(_rs_state(2, 0, good=0b0), SAMPLE, rng)
     assert bad.reward == -10.0
     exit_ = rs.step(_rs_state(6, 2), EAST, rng)
     assert (exit_.reward, exit_.terminal) == (10.0, True)
     moved = rs.step(_rs_state(3, 2), WEST, rng)
-    assert tuple(moved.next_state[:2]) == (2, 2) and moved.observation == OBS_NONE
+    assert tuple(moved.next_state[:2]) == (2, 2)
+    assert moved.observation == OBS_NONE
     # A check on the rock's own cell is exact; at distance 20 it is right with probability 0.75.
     on = _rs_state(2, 0, good=0b1)
     assert rs.likelihood(on, FIRST_CHECK, on, OBS_GOOD)[0] == pytest.approx(1.0)
@@ -138,7 +150,7 @@ def test_rocksample_sampling_exit_and_checks() -> None:
 
 
 @pytest.mark.parametrize(
-    "config, message",
+    ("config", "message"),
     [
         (RockSampleConfig(size=3, rocks=((3, 0),)), "outside"),
         (RockSampleConfig(size=3, rocks=((1, 1), (1, 1)), start=(0, 0)), "share a cell"),
@@ -153,7 +165,8 @@ def test_rocksample_rejects_bad_instances(config, message) -> None:
 def test_random_instance_is_valid() -> None:
     config = RockSampleConfig.random_instance(5, 6, np.random.default_rng(4))
     rs = RockSample(config)
-    assert rs.n_rocks == 6 and len(set(config.rocks)) == 6
+    assert rs.n_rocks == 6
+    assert len(set(config.rocks)) == 6
 
 
 def test_bad_state_shape_and_action_are_refused() -> None:

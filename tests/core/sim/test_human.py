@@ -44,7 +44,8 @@ def test_answers_follow_the_true_accuracy_and_availability(scenario) -> None:
     assert (codes == YES).mean() == pytest.approx(0.6 * 0.8, abs=0.015)
     assert (codes == NO).mean() == pytest.approx(0.6 * 0.2, abs=0.01)
     latencies = np.array([lat for a, lat in answers if a != NULL])
-    assert latencies.mean() == pytest.approx(3.0, rel=0.05) and n == 20_000
+    assert latencies.mean() == pytest.approx(3.0, rel=0.05)
+    assert n == 20_000
     assert all(lat == 0.0 for a, lat in answers if a == NULL)
 
 
@@ -56,7 +57,8 @@ def test_statements_are_correct_with_the_true_accuracy(scenario) -> None:
     )
     heard = [human.statement(float(t), Codebook(), (0.0, 0.0), True, lambda label: [0.0] * 6) for t in range(1, 20_001)]
     said = [s for s in heard if s is not None]
-    assert len(said) > 5000 and all(s.relation == "road" for s in said)
+    assert len(said) > 5000
+    assert all(s.relation == "road" for s in said)
     assert np.mean([s.holds for s in said]) == pytest.approx(0.7, abs=0.02)  # the target is on a road
 
 
@@ -120,7 +122,8 @@ def test_sketches_surround_the_true_landmark_with_poisson_plus_3_points(scenario
         sketch = make_sketch("Lake", pts, scenario.sketch, scenario.area)
         offsets.append(np.hypot(*(centroid(sketch.vertices) - true_centre)))
         sizes.append(math.sqrt(sketch.area))
-    assert min(counts) >= 3 and np.mean(counts) == pytest.approx(6.0, abs=0.2)
+    assert min(counts) >= 3
+    assert np.mean(counts) == pytest.approx(6.0, abs=0.2)
     assert np.median(offsets) < 0.25 * true_size  # centred on the landmark
     assert 0.5 * true_size < np.median(sizes) < 1.1 * true_size  # about its size (a hull of few points is smaller)
 
@@ -140,7 +143,9 @@ def test_sketches_arrive_at_the_configured_mean_interval_and_tag_terrain(scenari
                 factors[sketch.label] = sketch.speed_factor
         assert len(cb.sketches) <= len(scenario.regions)
     assert np.mean(gaps) == pytest.approx(20.5, rel=0.06)
-    assert factors["Pond"] == 0.0 and factors["Woods"] == 0.5 and factors["Town"] is None
+    assert factors["Pond"] == 0.0
+    assert factors["Woods"] == 0.5
+    assert factors["Town"] is None
 
 
 def test_no_sketch_interval_means_no_sketches(scenario) -> None:
@@ -149,7 +154,8 @@ def test_no_sketch_interval_means_no_sketches(scenario) -> None:
 
 
 @pytest.mark.parametrize(
-    "field, value", [("accuracy", 1.2), ("availability", -0.1), ("sketch_interval_s", 0.0), ("answer_latency_s", -1.0)]
+    ("field", "value"),
+    [("accuracy", 1.2), ("availability", -0.1), ("sketch_interval_s", 0.0), ("answer_latency_s", -1.0)],
 )
 def test_bad_settings_are_refused(field, value) -> None:
     with pytest.raises(SettingError, match=field):

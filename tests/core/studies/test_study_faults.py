@@ -13,11 +13,13 @@ import threading
 import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import pytest
 
 from harps.analysis.report import session_files
-from harps.cli.main import EXIT_USAGE, main
+from harps.cli.arguments import EXIT_USAGE
+from harps.cli.main import main
 from harps.core.studies import runner
 from harps.core.studies.catalogue import StudySettings, make_study
 from harps.core.studies.runner import (
@@ -40,7 +42,7 @@ STARTUP_S = 240.0
 """Only a bound on failure: with a cold numba cache a new process compiles the kernels first."""
 
 
-def strip(results: list[dict]) -> list[dict]:
+def strip(results: list[dict[str, Any]]) -> list[dict[str, Any]]:
     """What must not depend on where or when a trial ran."""
     return [{k: v for k, v in r.items() if k not in ("wall_s", "planning_s", "file")} for r in results]
 
@@ -106,12 +108,14 @@ def test_a_second_study_on_the_same_folder_is_refused_and_leaves_the_first_intac
     ]
     assert first.wait(timeout=STARTUP_S + 120) == 0
     logs = session_files([folder])
-    assert len(logs) == 10 and all(log.suffix == ".mcap" for log in logs)  # 2 arms and 3 baselines, 2 seeds
+    assert len(logs) == 10
+    assert all(log.suffix == ".mcap" for log in logs)
     rows = (folder / "trials.csv").read_text().splitlines()
     assert len(rows) == 11
     assert main([*argv, "--json"]) == 0  # the first run's trials are all there: nothing to re-run
     report = json.loads(capsys.readouterr().out)
-    assert report["ran"] == 0 and report["resumed"] == 10
+    assert report["ran"] == 0
+    assert report["resumed"] == 10
     assert (folder / "trials.csv").read_text().splitlines() == rows
 
 
@@ -130,8 +134,10 @@ def test_the_lock_is_the_threads_own_and_another_thread_is_refused(tmp_path: Pat
         thread.start()
         thread.join()
         results, failures = run_tasks(tasks, workers=1)  # the holder itself may run trials
-    assert len(refused) == 1 and f"(pid {os.getpid()}) is running in {tmp_path}" in str(refused[0])
-    assert not failures and len(results) == 1
+    assert len(refused) == 1
+    assert f"(pid {os.getpid()}) is running in {tmp_path}" in str(refused[0])
+    assert not failures
+    assert len(results) == 1
     again, _ = run_tasks(tasks, workers=1)  # released: anyone may take it now
     assert again == results
 
@@ -145,7 +151,9 @@ def test_where_files_cannot_be_locked_a_run_goes_on_and_spares_other_runs_files(
     with study_lock(tmp_path) as exclusive:
         assert exclusive is False
         results, failures = run_tasks(tasks, workers=1)
-    assert not failures and len(results) == 1 and other.exists()
+    assert not failures
+    assert len(results) == 1
+    assert other.exists()
 
 
 # -- a trial's own files -----------------------------------------------------------------------
@@ -163,22 +171,27 @@ def test_a_killed_trials_leftovers_never_count_and_are_cleared(tmp_path: Path) -
     first.log.write_bytes(b"a log renamed in place by a run killed before its result")
     assert session_files([first.log.parent]) == [first.log]  # analysis never sees a log being written
     results, failures = run_tasks(tasks, workers=1)
-    assert not failures and strip(results) == strip(reference)
-    assert not part.exists() and not half.exists()
+    assert not failures
+    assert strip(results) == strip(reference)
+    assert not part.exists()
+    assert not half.exists()
     assert sorted(p.name for p in first.log.parent.iterdir()) == [first.result_path.name, first.log.name]
     assert results[0]["file"] == str(first.log)
 
 
 def test_a_trial_that_raises_leaves_no_log_and_no_result(tmp_path: Path, monkeypatch) -> None:
-    def crash(spec: object, path: Path) -> dict:
+    def crash(spec: object, path: Path) -> dict[str, Any]:
         Path(path).write_bytes(b"the start of a log")
         raise RuntimeError("the trial broke")
 
     monkeypatch.setattr(runner, "run_trial", crash)
     tasks = tiny_tasks(tmp_path)[:1]
     results, failures = run_tasks(tasks, workers=1)
-    assert results == [] and len(failures) == 1 and "the trial broke" in failures[0].error
-    assert list(tasks[0].log.parent.iterdir()) == [] and read_result(tasks[0]) is None
+    assert results == []
+    assert len(failures) == 1
+    assert "the trial broke" in failures[0].error
+    assert list(tasks[0].log.parent.iterdir()) == []
+    assert read_result(tasks[0]) is None
 
 
 # -- workers die with the run ------------------------------------------------------------------
@@ -268,7 +281,9 @@ def test_a_malformed_scheduler_is_a_usage_error_before_anything_runs(
         run_tasks(tiny_tasks(tmp_path / "api"), scheduler=address)
     assert main(["study", "human", "--trials", "1", "--out", str(tmp_path), "--scheduler", address]) == EXIT_USAGE
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and err[0].startswith(f"harps study: --scheduler {address!r}") and says in err[0]
+    assert len(err) == 1
+    assert err[0].startswith(f"harps study: --scheduler {address!r}")
+    assert says in err[0]
     assert list(tmp_path.iterdir()) == []
 
 
@@ -306,7 +321,8 @@ def test_a_cluster_without_workers_stops_the_study_and_a_rerun_resumes(tmp_path:
     ) as cluster:
         address = cluster.scheduler_address
         first, failures = run_tasks(tasks[:1], scheduler=address)
-        assert not failures and strip(first) == strip(inline[:1])
+        assert not failures
+        assert strip(first) == strip(inline[:1])
         cluster.scale(0)  # every worker gone
         wait_for(lambda: not cluster.scheduler.workers, 10, "the worker to leave")
         with pytest.raises(SchedulerError) as stopped:
@@ -315,12 +331,14 @@ def test_a_cluster_without_workers_stops_the_study_and_a_rerun_resumes(tmp_path:
             f"the Dask cluster at {address} has had no workers for 1 s, so the study stopped; the trials "
             "that finished (0 in this run) are kept and running the study again resumes after them"
         )
-        assert read_result(tasks[0]) is not None and all(read_result(t) is None for t in tasks[1:])
+        assert read_result(tasks[0]) is not None
+        assert all(read_result(t) is None for t in tasks[1:])
         assert session_files([tmp_path / "dask"]) == [tasks[0].log]
         cluster.scale(1)
         ran: list[TrialTask] = []
         resumed, failures = run_tasks(tasks, scheduler=address, on_done=lambda t, _r: ran.append(t))
-    assert not failures and sorted(t.log for t in ran) == sorted(t.log for t in tasks[1:])
+    assert not failures
+    assert sorted(t.log for t in ran) == sorted(t.log for t in tasks[1:])
     assert strip(resumed) == strip(inline)
 
 

@@ -62,7 +62,9 @@ def test_trials_from_before_the_record_are_taken_with_a_warning(tmp_path: Path) 
         claim_settings(tmp_path, StudySettings(simulations=500))
     assert not (tmp_path / SETTINGS_NAME).exists()
     warning = claim_settings(tmp_path, StudySettings(simulations=500, tie_break="none"))
-    assert warning is not None and "before studies recorded their settings" in warning and "500" in warning
+    assert warning is not None
+    assert "before studies recorded their settings" in warning
+    assert "500" in warning
     assert json.loads((tmp_path / SETTINGS_NAME).read_text())["simulations"] == 500
 
 
