@@ -78,6 +78,9 @@ def run(args: argparse.Namespace) -> int:
     start_ns = time.time_ns()
     path = default_console_log(args.log_dir, spec.seed, start_ns)
     prepare_output_file(path)
+    # A line before the first paint: building the session and the screen takes seconds, more on a first start.
+    sys.stderr.write(visible(f"harps: starting the console, seed {spec.seed}, log {path}") + "\n")
+    sys.stderr.flush()
     app = create_app(scenario, spec, path, speed=args.speed, start_ns=start_ns, sims_cap=args.sims)
     try:
         app.run()

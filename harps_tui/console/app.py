@@ -35,7 +35,7 @@ from textual.timer import Timer
 
 from harps.console.commands import ClockCommand, ViewCommand
 from harps.console.controller import ConsoleSession, ConsoleView, Reply
-from harps.console.panels import feed_text, question_text, status_text, telemetry_text
+from harps.console.panels import InputMode, feed_text, key_hints_text, question_text, status_text, telemetry_text
 from harps.console.screens import ConfirmQuitScreen, HelpScreen, LegendScreen, ResultScreen, SurveyScreen
 from harps.console.widgets import (
     CanvasView,
@@ -152,6 +152,7 @@ class HarpsApp(LiteralApp):
         yield Panel(id="feed", wrap=False)
         yield Panel(id="reply")
         yield CommandLine(lambda: self.live.labels, id="command")
+        yield Panel(id="keys", wrap=False)
         yield TooSmall(id="too-small")
 
     def on_mount(self) -> None:
@@ -185,6 +186,15 @@ class HarpsApp(LiteralApp):
         size = size or self.size  # during a resize event, self.size is still the old size
         state = "The mission is over." if self.live.finished else "The mission keeps running; Ctrl+Q ends it."
         apply_size_classes(self.main_screen, size, state)
+        self.call_after_refresh(self._keep_focus)
+
+    def _keep_focus(self) -> None:
+        """After a resize (the layout hidden below 80x24 and shown again), the keyboard goes back to
+        the command line if nothing on the console's screen has it."""
+        if self.screen is self.main_screen and not self.main_screen.has_class("-too-small"):
+            focused = self.focused
+            if focused is None or not focused.display or not focused.is_attached:
+                self.query_one(CommandLine).focus()
 
     def get_system_commands(self, screen: Screen[Any]) -> Iterable[SystemCommand]:
         yield from super().get_system_commands(screen)
@@ -203,8 +213,8 @@ class HarpsApp(LiteralApp):
         if live.finished:
             self._show_end()
             return
-        if live.paused or self._stepping:
-            return
+        if live.paused or self._stepping or self.screen is not self.main_screen:
+            return  # an overlay (help, legend, a dialog) holds the clock: nothing runs out unseen
         self._budget += TICK_S * live.speed
         n = int(self._budget)
         if n >= 1:
@@ -248,11 +258,34 @@ class HarpsApp(LiteralApp):
 
     # -- drawing -------------------------------------------------------------------------------
 
+    def input_mode(self, view: ConsoleView | None = None) -> InputMode:
+        """Where a key goes now: the command line, the map's shortcuts, or the map answering a question."""
+        if not self.query_one(MapView).has_focus:
+            return "COMMAND"
+        view = view or self.live.view
+        return "ANSWER" if view.pending is not None and not view.finished else "MAP"
+
+    def show_mode(self, view: ConsoleView | None = None) -> None:
+        """The mode and its keys, in the status bar and the key-hint footer."""
+        view = view or self.live.view
+        mode = self.input_mode(view)
+        self.query_one(MapView).answering = view.pending is not None and not view.finished
+        self.query_one("#status", Panel).show(status_text(self.live, view, mode))
+        self.query_one("#keys", Panel).show(
+            key_hints_text(mode, drawing=bool(view.draft), asking=view.pending is not None)
+        )
+
+    def on_descendant_focus(self) -> None:
+        self.show_mode()
+
+    def on_descendant_blur(self) -> None:
+        self.show_mode()
+
     def refresh_views(self) -> None:
         """Redraw everything that may have changed, from one snapshot of the session."""
         live = self.live
         view = live.view
-        self.query_one("#status", Panel).show(status_text(live, view))
+        self.show_mode(view)
         compact = self.main_screen.has_class("-compact")
         telemetry = telemetry_text(view, live.scenario, compact=compact, wall_times=self.show_wall_times)
         self.query_one("#telemetry", Panel).show(telemetry)
@@ -307,7 +340,7 @@ class HarpsApp(LiteralApp):
             sketches=list(s.sketches),
             draft=list(s.draft),
             heat=heat,
-            cursor=view.cursor if view.has_focus else None,
+            cursor=view.cursor if view.has_focus or view.pointed else None,
             target_path=list(s.target_path),  # empty until the trial is over
             camera=s.camera,
         )
@@ -315,7 +348,7 @@ class HarpsApp(LiteralApp):
         view.show(canvas)
         self.map_build_ms.append((time.perf_counter() - t0) * 1000.0)
         subtitle = proj.scale_bar()
-        if view.has_focus:
+        if view.has_focus or view.pointed:
             x, y = proj.point(*view.cursor)
             subtitle += f"  cursor {x:.0f}, {y:.0f}"
         elif size.width >= 60:
@@ -357,11 +390,8 @@ class HarpsApp(LiteralApp):
         text = event.value.strip()
         if not text:
             return
-        event.input.remember(text)
-        accepted = self.run_line(text)
-        if accepted is not False:  # accepted, or queued behind a step (restored if refused)
-            event.input.value = ""
-        # refused: the text stays in the input for correcting (and is in the history)
+        event.input.remember(text)  # a refused line is recalled with Up; the next line starts clean
+        self.run_line(text)
 
     def run_line(self, text: str) -> bool | None:
         """Run one command line as the operator typed it: True accepted, False refused, None
@@ -415,10 +445,6 @@ class HarpsApp(LiteralApp):
                 self.notify(reply.message, title="internal error", severity="error", markup=False, timeout=15)
             else:
                 self.notify(reply.message, title=text, severity="warning", markup=False, timeout=4)
-            command_line = self.query_one(CommandLine)
-            if queued and not command_line.value:
-                command_line.value = text  # nothing entered is lost: the refused line comes back
-                command_line.cursor_position = len(text)
         command = reply.command
         if isinstance(command, ViewCommand) and command.action == "help":
             self.action_help()
@@ -461,6 +487,11 @@ class HarpsApp(LiteralApp):
             line.show(Text("name the sketch: done LABEL [slow|fast|impassable|speed=F], Enter"))
             line.set_class(False, "-error")
         command.focus()
+
+    def on_map_view_type_in_command_line(self, message: MapView.TypeInCommandLine) -> None:
+        command = self.query_one(CommandLine)
+        command.focus()
+        command.insert_text_at_cursor(message.character)
 
     def on_command_line_leave(self, message: CommandLine.Leave) -> None:
         self.query_one(MapView).focus()

@@ -6,6 +6,8 @@ Everything that comes from the operator or the scenario is appended as plain tex
 
 from __future__ import annotations
 
+from typing import Literal
+
 from rich.text import Text
 
 from harps.console.controller import ConsoleSession, ConsoleView
@@ -23,8 +25,43 @@ FEED_STYLES = {
 }
 
 
-def status_text(live: ConsoleSession, view: ConsoleView) -> Text:
-    """One line: scenario, seed, mode, time, clock."""
+InputMode = Literal["COMMAND", "MAP", "ANSWER"]
+"""Where a key goes: the command line; the map's single-key shortcuts; the map with the answer
+keys bound, while a question waits."""
+
+KEY_HINTS: dict[str, tuple[tuple[str, str], ...]] = {
+    "COMMAND": (("Enter", "run"), ("Up/Down", "history"), ("Tab", "complete"), ("Esc", "map keys"), ("F1", "help")),
+    "MAP": (
+        ("arrows", "cursor"),
+        ("space", "vertex"),
+        ("Enter", "finish"),
+        ("0-9", "camera"),
+        ("p", "pause"),
+        ("h", "heatmap"),
+        ("Esc", "command line"),
+    ),
+    "ANSWER": (("y", "yes"), ("n", "no"), ("d", "don't know"), ("0-9", "camera"), ("Esc", "command line")),
+}
+"""The keys each mode offers, as the footer lists them."""
+
+
+def key_hints_text(mode: InputMode, *, drawing: bool = False, asking: bool = False) -> Text:
+    """The footer: the mode, then its keys (as lazygit, k9s and htop show theirs)."""
+    text = Text()
+    text.append(f" {mode} ", style="bold reverse")
+    hints = list(KEY_HINTS[mode])
+    if mode == "COMMAND" and asking:
+        hints.insert(0, ("y/n/d Enter", "answer"))
+    if mode == "MAP" and drawing:
+        hints.insert(0, ("Backspace", "undo vertex"))
+    for key, what in [*hints, ("Ctrl+Q", "quit")]:
+        text.append(f" {key}", style="bold")
+        text.append(f" {what} ")
+    return text
+
+
+def status_text(live: ConsoleSession, view: ConsoleView, input_mode: InputMode = "COMMAND") -> Text:
+    """One line: scenario, seed, mode, time, clock, and where keys go."""
     s = live.scenario
     clock = "PAUSED" if view.paused else f"running {view.speed:g}x"
     if view.finished:
@@ -38,6 +75,9 @@ def status_text(live: ConsoleSession, view: ConsoleView) -> Text:
         text.append(f"  drawing: {len(view.draft)} vertices", style="dark_orange")
     if view.planner_compiling:
         text.append("  planner compiling (first start): flying to the likeliest place", style="bold magenta")
+    text.append(f"  keys: {input_mode}", style="bold cyan")
+    if view.pending is not None and not view.finished:
+        text.append("  QUESTION WAITING", style="bold yellow")
     return text
 
 

@@ -45,14 +45,23 @@ COMMAND_HELP: tuple[tuple[str, str], ...] = (
     ("help / quit", "this screen / end the session (the log is kept)"),
 )
 KEY_HELP: tuple[tuple[str, str], ...] = (
-    ("Esc", "command line -> map (single-key shortcuts)"),
+    (
+        "modes",
+        "COMMAND: keys type into the command line; MAP: single-key shortcuts; ANSWER: the map"
+        " while a question waits (y n d answer). The footer shows the mode and its keys",
+    ),
+    ("Esc", "command line -> map (single-key shortcuts); on the map, back to the command line"),
     (": or Enter", "map -> command line (Enter finishes a cursor sketch first)"),
+    ("any other key on the map", "goes to the command line, as typed"),
+    ("mouse click", "moves the map cursor (and adds a vertex while a sketch is drawn); the keyboard stays"),
     ("arrows (shift: x5)", "move the map cursor"),
     ("space / backspace", "add a vertex at the cursor / undo it"),
-    ("1-7, 0", "camera 1-7, the drone's camera"),
-    ("y n d", "answer the question"),
+    ("1-7, 0 (or Esc then the digit)", "camera 1-7, the drone's camera"),
+    ("y n d", "answer the question (on the map only while one waits)"),
     ("h / p", "heatmap on/off / pause or resume"),
-    ("up / down (command line)", "recall earlier commands; right arrow accepts a completion"),
+    ("up / down (command line)", "recall earlier commands, refused ones too; Tab or right arrow accepts a completion"),
+    ("pasting several lines", "each line is one command, run in order"),
+    ("while help, the legend or a dialog is open", "the clock stands still, so no question runs out unseen"),
     ("? / F1", "this help;  ctrl+p: command palette;  ctrl+q or ctrl+c: quit (asks first during a mission)"),
 )
 

@@ -21,7 +21,7 @@ from rich.style import Style
 from rich.text import Text
 from textual.app import App
 from textual.binding import Binding
-from textual.events import Click, Key, Resize
+from textual.events import Click, Key, Paste, Resize
 from textual.geometry import Region, Size
 from textual.message import Message
 from textual.notifications import SeverityLevel
@@ -181,6 +181,7 @@ class MapView(CanvasView, can_focus=True):
         Binding("space", "vertex", "add vertex"),
         Binding("enter", "finish", "finish sketch / command line"),
         Binding("colon", "command_line", "command line"),
+        Binding("escape", "command_line", "command line", show=False),
         Binding("backspace", "run('undo')", "undo vertex", show=False),
         Binding("y", "run('y')", "yes"),
         Binding("n", "run('n')", "no"),
@@ -191,12 +192,59 @@ class MapView(CanvasView, can_focus=True):
         *[Binding(str(i), f"run('cam {i}')", f"camera {i}", show=False) for i in range(10)],
     ]
 
+    FOCUS_ON_CLICK = False
+    """A click points (and adds a vertex while drawing); the keyboard stays where it was."""
+
+    ANSWER_KEYS = frozenset("ynd")
+    """Keys that answer the robot's question: bound only while one is waiting (the ANSWER mode)."""
+
+    answering: bool = False
+    """A question is waiting for its answer (set by the app from each view)."""
+
+    def bound(self, key: str) -> bool:
+        """Whether ``key`` is one of the map's shortcuts now (the answer keys only while a question waits)."""
+        if key in self.ANSWER_KEYS and not self.answering:
+            return False
+        bindings = [*self.BINDINGS, *(self.app.BINDINGS if self.is_attached else [])]  # the app's: ? for help
+        return any(isinstance(b, Binding) and key in b.key.split(",") for b in bindings)
+
+    def check_action(self, action: str, parameters: tuple[object, ...]) -> bool | None:
+        if action == "run" and parameters and parameters[0] in self.ANSWER_KEYS:
+            return self.answering
+        return True
+
     def press_key(self, key: str) -> None:
-        """Carry out the map's single-key shortcut ``key`` (see :data:`MAP_KEYS`)."""
+        """Carry out the map's single-key shortcut ``key`` (see :data:`MAP_KEYS`); any other key
+        goes to the command line as typed."""
+        if not self.bound(key):
+            if len(key) == 1 and key.isprintable():
+                self.post_message(self.TypeInCommandLine(key))
+            return
         for binding in self.BINDINGS:
             if isinstance(binding, Binding) and binding.key == key:
                 self.call_later(self.run_action, binding.action)
                 return
+
+    def on_key(self, event: Key) -> None:
+        """A printable key the map does not bind now is the start of a command: it goes to the
+        command line with that key, never to a shortcut (Esc+digit, which Textual reads as a
+        glyph, is the camera it names)."""
+        character = ESC_DIGIT_GLYPHS.get(event.character or "", event.character)
+        if character is not None and character != event.character:
+            event.prevent_default()
+            event.stop()
+            self.press_key(character)
+            return
+        if event.is_printable and event.character and not self.bound(event.key):
+            event.prevent_default()
+            event.stop()
+            self.post_message(self.TypeInCommandLine(event.character))
+
+    @dataclass
+    class TypeInCommandLine(Message):
+        """A key the map does not bind: focus the command line and type it there."""
+
+        character: str
 
     @dataclass
     class RunLine(Message):
@@ -223,6 +271,8 @@ class MapView(CanvasView, can_focus=True):
     def __init__(self, *, id: str | None = None) -> None:
         super().__init__(id=id)
         self._cursor: tuple[int, int] | None = None
+        self.pointed = False
+        """The operator clicked the map: its cursor is shown without the keyboard."""
 
     @property
     def cursor(self) -> tuple[int, int]:
@@ -239,7 +289,7 @@ class MapView(CanvasView, can_focus=True):
         offset = event.get_content_offset(self)
         if offset is None or event.chain > 1:
             return  # on the border, or the second click of a double click (one vertex, not two)
-        self.focus()
+        self.pointed = True
         self._cursor = (offset.x, offset.y)
         self._cursor = self.cursor  # clamped to the map
         self.post_message(self.Resized(self))
@@ -287,6 +337,10 @@ class CommandSuggester(Suggester):
 MAP_KEYS = frozenset("0123456789yndhlp")
 """The map's single-key shortcuts that Esc-then-key may carry from the command line."""
 
+ESC_DIGIT_GLYPHS = {"¡": "1", "™": "2", "£": "3", "¢": "4", "∞": "5", "§": "6", "¶": "7", "•": "8", "ª": "9", "º": "0"}
+"""Esc and a digit arriving in one read: Textual parses them as these glyphs (the macOS Option
+table), so the digit they stand for is taken instead of the glyph."""
+
 
 class CommandLine(Input):
     """The one command line: Enter runs it, up/down recall earlier lines, Esc goes to the map."""
@@ -295,6 +349,7 @@ class CommandLine(Input):
         Binding("up", "history(-1)", "earlier command", show=False),
         Binding("down", "history(1)", "later command", show=False),
         Binding("escape", "leave", "to the map", show=False),
+        Binding("tab", "complete", "complete", show=False),
     ]
 
     class Leave(Message):
@@ -308,12 +363,44 @@ class CommandLine(Input):
         key: str
 
     def on_key(self, event: Key) -> None:
-        # Over SSH, Esc and the key after it often arrive in one read and parse as alt+key.
+        # Over SSH, Esc and the key after it often arrive in one read and parse as alt+key, or
+        # (Esc and a digit) as a glyph.
         key = event.key.removeprefix("alt+")
-        if event.key.startswith("alt+") and key in MAP_KEYS:
+        digit = ESC_DIGIT_GLYPHS.get(event.character or "")
+        if digit is not None or (event.key.startswith("alt+") and key in MAP_KEYS):
             event.prevent_default()
             event.stop()
-            self.post_message(self.LeaveWith(key))
+            self.post_message(self.LeaveWith(digit or key))
+
+    async def action_submit(self) -> None:
+        """Enter: the line is a command of its own. It is taken and the line emptied at once, so
+        keys that arrive before the app has read it (type-ahead, a burst over SSH) start the next line."""
+        text = self.value
+        self.value = ""
+        self._recall = None
+        self.post_message(self.Submitted(self, text))
+
+    def _on_paste(self, event: Paste) -> None:
+        """A paste of several lines is several commands, in order; a paste within one line is typed
+        (by the Input's own handler, which Textual calls after this one)."""
+        lines = event.text.replace("\r\n", "\n").replace("\r", "\n").split("\n")
+        if len(lines) == 1:
+            return
+        event.prevent_default()
+        event.stop()
+        first, *rest = lines
+        self.insert_text_at_cursor(first)
+        for text in [self.value, *rest]:
+            self.value = ""
+            if text.strip():
+                self.post_message(self.Submitted(self, text))
+        self._recall = None
+
+    def action_complete(self) -> None:
+        """Tab: accept the completion shown (the command line keeps the focus)."""
+        if self._suggestion:
+            self.value = self._suggestion
+            self.cursor_position = len(self.value)
 
     def __init__(self, labels: Callable[[], tuple[str, ...]], *, id: str | None = None) -> None:
         # select_on_focus off: coming back from the map must not let the next key replace the line.

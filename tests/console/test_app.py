@@ -100,17 +100,19 @@ async def test_a_bug_is_shown_as_an_internal_error_not_a_refusal(tmp_path: Path,
     assert "internal error" in cmds["reply"].tolist()[1]
 
 
-async def test_statement_accepted_and_rejected_keeps_the_text(tmp_path: Path) -> None:
+async def test_a_refused_line_is_recalled_by_up_and_the_next_line_starts_clean(tmp_path: Path) -> None:
     app = console_app(tmp_path / "s.mcap")
     async with app.run_test(size=(160, 50)) as pilot:
         await type_line(pilot, POND)
         await type_line(pilot, "target is nort of Pond")
         command = app.query_one(CommandLine)
-        assert command.value == "target is nort of Pond"  # nothing entered is lost
+        assert command.value == ""  # the next line starts clean
         reply = app.query_one("#reply")
         assert reply.has_class("-error")
         assert "did you mean: north" in str(reply.render())
         assert any("did you mean: north" in n.message for n in app._notifications)
+        await pilot.press("up")
+        assert command.value == "target is nort of Pond"  # nothing entered is lost: Up recalls it
         command.value = ""
         await type_line(pilot, "target is not north of Pond")
         assert not reply.has_class("-error")
@@ -299,7 +301,7 @@ class StepInProgress:
         self._thread.join()
 
 
-async def test_lines_typed_during_a_step_queue_in_order_and_a_refused_one_comes_back(tmp_path: Path) -> None:
+async def test_lines_typed_during_a_step_queue_in_order_and_a_refused_one_is_recalled(tmp_path: Path) -> None:
     app = console_app(tmp_path / "s.mcap")
     async with app.run_test(size=(160, 50)) as pilot:
         step = StepInProgress(app)
@@ -315,7 +317,9 @@ async def test_lines_typed_during_a_step_queue_in_order_and_a_refused_one_comes_
             if not app._draining:
                 break
         assert app.live.labels == ("Pond",)
-        assert command.value == "target is nort of Pond"  # refused after the step: put back for correcting
+        assert command.value == ""  # the line the operator types next is not overwritten
+        await pilot.press("up", "up")
+        assert command.value == "target is nort of Pond"  # refused after the step: recalled by Up
     f = frames(app)
     assert f["harps/command"]["text"].tolist() == [POND, "target is nort of Pond", "target is not north of Pond"]
     assert f["harps/command"]["accepted"].tolist() == [True, False, True]
@@ -531,10 +535,10 @@ async def test_a_click_on_the_map_moves_the_cursor_and_adds_vertices_while_drawi
         view = app.query_one(MapView)
         await pilot.click(MapView, offset=(21, 11))  # (1, 1) is the border's corner: content starts at (1, 1)
         await pilot.pause()
-        assert view.has_focus
+        assert isinstance(app.focused, CommandLine)  # a click points; the keyboard stays
         assert view.cursor == (20, 10)
         assert not app.live.draft
-        await pilot.press("space")  # the first vertex at the cursor starts a sketch
+        await pilot.press("escape", "space")  # on the map, the first vertex at the cursor starts a sketch
         for offset in ((31, 11), (31, 19), (21, 19)):
             await pilot.click(MapView, offset=offset)
             await pilot.pause()

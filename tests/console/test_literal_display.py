@@ -61,4 +61,5 @@ async def test_panels_titles_notifications_and_the_command_line_show_what_they_h
         await pilot.pause()
         assert "contains U+001B" in reply.text.plain
         assert app.live.labels == ()
-        assert line.value == pasted  # refused: the line stays as it was, for correcting
+        assert line.value == ""  # refused: the next line starts clean
+        assert line.history[-1] == pasted  # and Up recalls the refused one for correcting
