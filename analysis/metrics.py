@@ -19,7 +19,7 @@ import pandas as pd
 from harps.analysis.accuracy import compass_accuracy, observations, softmax_accuracy
 from harps.analysis.session_log import load_session
 from harps.core.domain.sensors import ZONE_CAPTURED, ZONE_DETECTED
-from harps.core.mission.asking import OUTCOMES
+from harps.core.mission.asking import CLOSED_OUTCOMES, OUTCOMES
 from harps.core.mission.survey import score_values
 
 TTC_TOLERANCE_S = 1e-3
@@ -153,9 +153,11 @@ def trial_metrics(frames: dict[str, pd.DataFrame]) -> dict[str, Any]:
       session config (``flight_time_s``), else the last simulated time logged.
     - ``decisions``, ``questions``, ``statements``, ``sketches``: messages on those topics;
       ``answers`` the Yes/No answers; ``dont_know``, ``no_answer`` (the window closed first; a
-      log written before outcomes were told apart says "null") and ``unavailable`` count how the
-      other questions ended (:mod:`harps.core.mission.asking`); ``availability`` = answers /
-      questions (NaN when nothing was asked).
+      log written before outcomes were told apart says "null"), ``unavailable`` and the
+      ``closed_by_*`` endings (cut off while open: by the capture, the flight time, a stop, the
+      sketch's removal) count how the other questions ended (:mod:`harps.core.mission.asking`);
+      ``availability`` = answers / the questions not cut off (NaN when there are none): a question
+      cut off says nothing of whether the operator would have answered it.
     - ``sketch_rate_per_min``: sketches per minute of ``duration_s`` (the paper's sketches per
       scenario time); ``view_rate_per_min``: camera switches (``/harps/camera`` messages) per
       minute, NaN when the log has no camera topic.
@@ -181,6 +183,7 @@ def trial_metrics(frames: dict[str, pd.DataFrame]) -> dict[str, Any]:
     answers = frames["harps/answer"]["answer"]
     questions = len(frames["harps/question"])
     answered = int(answers.isin(("yes", "no")).sum())
+    judged = questions - int(answers.isin(CLOSED_OUTCOMES).sum())  # the questions the operator had time for
     counted: dict[str, Any] = {
         "captured": captured,
         "time_to_capture_s": ttc,
@@ -214,7 +217,7 @@ def trial_metrics(frames: dict[str, pd.DataFrame]) -> dict[str, Any]:
         "first_sighting_s": _first_time_in(frames, ZONE_DETECTED),
         "duration_s": duration,
         **{e: int((answers == e).sum()) for e in ENDING_COLUMNS},  # load_session reads an old "null" as no_answer
-        "availability": answered / questions if questions else math.nan,
+        "availability": answered / judged if judged > 0 else math.nan,
         "sketch_rate_per_min": per_minute(counted["sketches"]),
         "view_rate_per_min": views,
         "observations": len(obs),

@@ -33,6 +33,7 @@ from harps.analysis.statistics import kaplan_meier
 from harps.core.domain.geometry import centroid
 from harps.core.domain.scenario import Scenario, load_scenario
 from harps.core.errors import ConfigError
+from harps.core.mission.asking import CLOSED_OUTCOMES, outcome_phrase
 
 FEW_TRIALS = 30
 """Up to this many trials in a group, a plot shows each one, not only the curve through them."""
@@ -284,6 +285,7 @@ def belief_figure(frames: dict[str, pd.DataFrame]) -> NotebookFigure:
         "dont_know": ("o", "#f9a825", "don't know"),
         "no_answer": ("x", "#757575", "no answer in time"),
         "unavailable": ("x", "#b0bec5", "operator unavailable"),
+        **{o: ("+", "#9e9e9e", outcome_phrase(o)) for o in CLOSED_OUTCOMES},
     }
     for value, (marker, color, label) in styles.items():
         ts = answers.index[answers["answer"] == value].to_numpy(dtype=float)

@@ -5,7 +5,7 @@ Plays whole missions with a scripted operator at the console's planner (predicti
 budget): whenever a question has been open for ``--delay`` simulated seconds, it answers from the
 truth (yes when the relation holds at the target). At 1x a simulated second is a wall-clock
 second, so this is the operator at 1x. Reports the share of the questions asked that got that
-answer; the rest ended with no answer (the trial ended first, or the window closed).
+answer; the rest were cut off by the end of the trial, or ended with no answer (the window closed).
 """
 
 from __future__ import annotations
@@ -32,7 +32,7 @@ def play(seed: int, delay_s: float) -> tuple[int, int, int]:
     asked = sum(isinstance(e, QuestionAsked) for e in events)
     answers = [e for e in events if isinstance(e, AnswerGiven)]
     answered = sum(a.answer in ("yes", "no") for a in answers)
-    cut = sum(a.answer == "no_answer" and a.latency_s < delay_s for a in answers)
+    cut = sum(a.answer in ("closed_by_capture", "closed_by_timeout") for a in answers)
     return asked, answered, cut
 
 

@@ -51,9 +51,10 @@ class ComparingDecisionMaker(DecisionMaker):
         rng: np.random.Generator,
         allowance: Allowance | None = None,
         cancel: threading.Event | None = None,
+        withheld: frozenset[int] = frozenset(),
     ) -> Forecast:
-        result = super().forecast(model, belief, action, rng, allowance, cancel)
-        plans = [self._blind.forecast(model, belief, action, r).plans.get(None) for r in self._rngs]
+        result = super().forecast(model, belief, action, rng, allowance, cancel, withheld)
+        plans = [self._blind.forecast(model, belief, action, r, withheld=withheld).plans.get(None) for r in self._rngs]
         self.blind_plans = [p for p in plans if p is not None]
         return result
 

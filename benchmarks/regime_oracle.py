@@ -82,12 +82,19 @@ class RegimeOracle(Decisions):
         return close if self.regime == "close" else not close
 
     def next_plan(
-        self, model: HarpsModel, belief: ParticleBelief, codebook_version: int, node: int, may_ask: bool = True
+        self,
+        model: HarpsModel,
+        belief: ParticleBelief,
+        codebook_version: int,
+        node: int,
+        may_ask: bool = True,
+        withheld: frozenset[int] = frozenset(),
     ) -> Plan:
         if not self.in_regime(belief):
-            return super().next_plan(model, belief, codebook_version, node, may_ask)
+            return super().next_plan(model, belief, codebook_version, node, may_ask, withheld)
         if self.knows == "present":
-            return super().next_plan(model, present_belief(self.oracle.world, belief), codebook_version, node, may_ask)
+            present = present_belief(self.oracle.world, belief)
+            return super().next_plan(model, present, codebook_version, node, may_ask, withheld)
         action = model.flight_to(node, self.oracle.choose(model, belief, node))
         return Plan(action, SearchInfo.unsearched(action, model.n_actions), model, "clairvoyant")
 

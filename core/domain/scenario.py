@@ -214,6 +214,9 @@ class QuestionConfig:
     """Simulated seconds a question stays open for its answer, across actions, so that a late answer
     still finds it: the robot asks no other question meanwhile, and an answer is read as being about
     the target when it was asked (decision record 011)."""
+    recent_statement_s: float = 30.0
+    """Simulated seconds after a statement about a label (or the mode) during which the robot asks
+    no question about it: it does not ask what the operator has just told it; 0 turns this off."""
 
 
 @dataclass(frozen=True)
@@ -466,6 +469,12 @@ def validate(s: Scenario) -> None:
         src,
         "questions.answer_window_s",
         "expected at least 1 second",
+    )
+    _check(
+        math.isfinite(s.questions.recent_statement_s) and s.questions.recent_statement_s >= 0.0,
+        src,
+        "questions.recent_statement_s",
+        "expected 0 or more seconds",
     )
 
 

@@ -10,7 +10,11 @@ judges each particle where its ancestor stood.
 How a question ends (the :data:`OUTCOMES`): answered ``yes`` or ``no``; ``dont_know``, the
 operator said so; ``no_answer``, the window closed first; ``unavailable``, the simulated operator
 was not there to answer (a person at the console is never known to be unavailable: their silence
-is ``no_answer``). Only Yes and No carry information; the others are logged and fused as Null.
+is ``no_answer``); or cut off while still open (the :data:`CLOSED_OUTCOMES`):
+``closed_by_capture`` and ``closed_by_timeout``, the trial ended (the target captured, the flight
+time up), ``closed_by_stop``, the trial was stopped (a quit, a signal), ``closed_by_removal``, the
+operator removed the sketch it is about. Only Yes and No carry information; the others are logged
+and fused as Null.
 
 The planner's model reads an answer as part of the observation of the action that asked it. The
 desk gives an action's observation a Yes or No only when it came during that very action; a
@@ -28,15 +32,42 @@ import numpy as np
 
 from harps.core.domain.sensors import NO, NULL, YES
 
-Outcome = Literal["yes", "no", "dont_know", "no_answer", "unavailable"]
-OUTCOMES: tuple[Outcome, ...] = ("yes", "no", "dont_know", "no_answer", "unavailable")
+Outcome = Literal[
+    "yes",
+    "no",
+    "dont_know",
+    "no_answer",
+    "unavailable",
+    "closed_by_capture",
+    "closed_by_timeout",
+    "closed_by_stop",
+    "closed_by_removal",
+]
+OUTCOMES: tuple[Outcome, ...] = (
+    "yes",
+    "no",
+    "dont_know",
+    "no_answer",
+    "unavailable",
+    "closed_by_capture",
+    "closed_by_timeout",
+    "closed_by_stop",
+    "closed_by_removal",
+)
 """How a question can end, in the order tables list them."""
+CLOSED_OUTCOMES: tuple[Outcome, ...] = ("closed_by_capture", "closed_by_timeout", "closed_by_stop", "closed_by_removal")
+"""Endings that cut a question off while its window was open: they say nothing of whether the
+operator would have answered, so availability leaves them out."""
 OUTCOME_PHRASES: dict[str, str] = {
     "yes": "yes",
     "no": "no",
     "dont_know": "don't know",
     "no_answer": "no answer in time",
     "unavailable": "operator unavailable",
+    "closed_by_capture": "closed: target captured",
+    "closed_by_timeout": "closed: flight time up",
+    "closed_by_stop": "closed: trial stopped",
+    "closed_by_removal": "closed: sketch removed",
 }
 """How the console, replay and reports say each outcome."""
 
@@ -46,8 +77,8 @@ def outcome_phrase(outcome: str) -> str:
     return OUTCOME_PHRASES.get(outcome, outcome)
 
 
-OUTCOME_CODES: dict[Outcome, int] = {"yes": YES, "no": NO, "dont_know": NULL, "no_answer": NULL, "unavailable": NULL}
-"""The answer code each outcome gives the filter and the planner's observation."""
+OUTCOME_CODES: dict[Outcome, int] = {o: YES if o == "yes" else NO if o == "no" else NULL for o in OUTCOMES}
+"""The answer code each outcome gives the filter and the planner's observation (Null but for Yes and No)."""
 
 
 @dataclass

@@ -117,11 +117,19 @@ class Decisions:
         """Every planning step of the mission, in order (for ``harps bench``)."""
 
     def next_plan(
-        self, model: HarpsModel, belief: ParticleBelief, codebook_version: int, node: int, may_ask: bool = True
+        self,
+        model: HarpsModel,
+        belief: ParticleBelief,
+        codebook_version: int,
+        node: int,
+        may_ask: bool = True,
+        withheld: frozenset[int] = frozenset(),
     ) -> Plan:
         """The plan to act on now at ``node``: the baseline's move; or the forecast's plan for the
-        observation that came, else a new search (of the moves alone without ``may_ask``: a
-        question is still open; a forecast's plan may still ask, and the session drops it)."""
+        observation that came, unless it offers one of the ``withheld`` question ids (a statement
+        came during the action); else a new search, offering none of them (of the moves alone
+        without ``may_ask``: a question is still open; a forecast's plan may still ask, and the
+        session drops it)."""
         if self.baseline is not None:
             return _unsearched(
                 model, model.flight_to(node, self.baseline.choose(model, belief, node)), self.baseline.name
@@ -134,28 +142,33 @@ class Decisions:
         self._collect()
         if self.forecast is not None and self.observation is not None and not self._stale:
             plan = self.forecast.plan_for(self.observation, codebook_version)
+            if plan is not None and withheld.intersection(plan.model.offered):
+                plan = None  # made before a statement it could not foresee
         if plan is None:
-            plan = self.maker.plan_now(model, belief, self.rng, may_ask, self.cancel)
+            plan = self.maker.plan_now(model, belief, self.rng, may_ask, self.cancel, withheld)
             info = plan.info
             self.searches.append(Search(int(info.simulations), int(info.model_steps), float(info.elapsed_s)))
         return plan
 
-    def plan_ahead(self, plan: Plan, belief: ParticleBelief, action_s: float) -> None:
+    def plan_ahead(
+        self, plan: Plan, belief: ParticleBelief, action_s: float, withheld: frozenset[int] = frozenset()
+    ) -> None:
         """While ``plan``'s action (``action_s`` simulated seconds long) flies, plan the decision
-        after it: now, with the simulation budget, or in a thread for the action's wall-clock time
-        (see :class:`Anytime`). A baseline plans nothing ahead."""
+        after it, offering none of the ``withheld`` question ids: now, with the simulation budget,
+        or in a thread for the action's wall-clock time (see :class:`Anytime`). A baseline plans
+        nothing ahead."""
         self.forecast = None
         self._stale = False  # a forecast from the belief as it is now
         if self.baseline is not None or self.standby is not None:  # nothing ahead until the planner is ready
             return
         maker, model, action, rng = self.maker, plan.model, plan.action, self.rng
         if self.anytime is None:
-            self._record(maker.forecast(model, belief, action, rng, cancel=self.cancel))
+            self._record(maker.forecast(model, belief, action, rng, cancel=self.cancel, withheld=withheld))
             return
         allowance = Allowance(self.anytime.seconds_for(action_s), self.anytime.cap)
         # The thread owns the planner, its stream and the model's search scratch until _collect:
         # the session touches none of them during a flight (its filter and fusing use neither).
-        self._ahead = _Ahead(lambda a: maker.forecast(model, belief, action, rng, a), allowance)
+        self._ahead = _Ahead(lambda a: maker.forecast(model, belief, action, rng, a, withheld=withheld), allowance)
 
     def _collect(self) -> None:
         """The forecast of a plan-ahead thread, once the action has ended."""

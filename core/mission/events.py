@@ -208,10 +208,13 @@ class AnswerGiven(Event):
     text: str
     """The question."""
     answer: str
-    """How the question ended: yes, no, dont_know (the operator said so), no_answer (its window
-    closed first, or the trial ended) or unavailable (the simulated operator was not there)."""
+    """How the question ended (:data:`~harps.core.mission.asking.OUTCOMES`): yes, no, dont_know
+    (the operator said so), no_answer (its window closed first), unavailable (the simulated
+    operator was not there), or cut off while open: closed_by_capture, closed_by_timeout (the
+    trial ended), closed_by_stop (it was stopped), closed_by_removal (its sketch was removed)."""
     latency_s: float
-    """Simulated seconds from the question to the answer (or to the end of its window)."""
+    """Simulated seconds from the question to the answer (or to the end of its window, or to what
+    cut it off)."""
     relation: str
     label: str
     """The sketch asked about ("" for the mode question)."""

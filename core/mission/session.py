@@ -1,6 +1,7 @@
 """One trial of human-assisted search (paper Algorithm 2), advanced one simulated second at a time.
 
-Each decision the planner picks a move and perhaps a question; the drone flies it while the
+Each decision the planner picks a move and perhaps a question (never about a label the operator
+made a statement about in the last ``questions.recent_statement_s``); the drone flies it while the
 per-second filter fuses its sensor readings, and whatever the human does meanwhile (answers,
 volunteered statements, new sketches) is fused the second it happens. A new sketch gives a new
 codebook and model version at once; the planner sees its questions from the next decision on.
@@ -222,6 +223,8 @@ class Session:
         self.planning = Decisions(maker, self.streams["planner"], baseline, anytime, standby, cancel)
         self.desk = QuestionDesk(scenario.questions.answer_window_s)
         self._last_question: tuple[str, float, Outcome] | None = None
+        self._stated: dict[str | None, float] = {}
+        """When the operator last made a statement about each label (casefolded; None: the mode)."""
         self.tally = Tally()
         self._cursor: FlightCursor | None = None
         self._started = False
@@ -267,6 +270,23 @@ class Session:
         """Simulated second at which the open question's window closes (None when none is open)."""
         p = self.desk.pending
         return None if p is None else p.expires_t
+
+    @property
+    def withheld_questions(self) -> frozenset[int]:
+        """Question ids the robot would not ask now (see :meth:`_withheld`)."""
+        return self._withheld(self.time)
+
+    def _withheld(self, t: float) -> frozenset[int]:
+        """Question ids not to offer at ``t``: those about a label the operator (a person or the
+        simulated one) made a statement about less than ``questions.recent_statement_s`` simulated
+        seconds before, and the mode question after a statement about the mode. The robot does not
+        ask what it has just been told."""
+        window = self.scenario.questions.recent_statement_s
+        out: set[int] = set()
+        for label, stated_t in self._stated.items():
+            if t - stated_t < window:
+                out.update([0] if label is None else self.codebook.relation_question_ids(label))
+        return frozenset(out)
 
     def question_truth(self, question_id: int) -> float:
         """The relation model of question ``question_id`` at the true target now (what a perfectly
@@ -326,7 +346,7 @@ class Session:
             return []
         events: list[Event] = []
         if self.desk.pending is not None:  # the open question ends with the trial: every asking gets its end
-            events.extend(self._take_answer("no_answer", self.time))
+            events.extend(self._take_answer(self.desk.due(self.time) or "closed_by_stop", self.time))
         return [*events, self._end("stopped", self.time)]
 
     def summary(self) -> dict[str, Any]:
@@ -355,7 +375,10 @@ class Session:
     def _decide(self) -> list[Event]:
         t = self.time
         node = self.world.drone_node
-        plan = self.planning.next_plan(self.model, self.belief, self.codebook.version, node, self.desk.pending is None)
+        withheld = self._withheld(t)
+        plan = self.planning.next_plan(
+            self.model, self.belief, self.codebook.version, node, self.desk.pending is None, withheld
+        )
         if self.desk.pending is not None and plan.model.parts(plan.action, node).question_id is not None:
             # One question at a time: a forecast made while the question was open may still ask.
             move = plan.model.flight_to(node, plan.model.parts(plan.action, node).destination)
@@ -394,7 +417,8 @@ class Session:
         self.tally.decisions += 1
         self._cursor = FlightCursor(self.world.fly_to(parts.destination), t)
         # The next decision, planned while this action flies.
-        self.planning.plan_ahead(plan, self.belief, self._cursor.end_t - t)
+        end_t = self._cursor.end_t
+        self.planning.plan_ahead(plan, self.belief, end_t - t, self._withheld(end_t))
         return events
 
     # -- one second of a flight --------------------------------------------------------------
@@ -416,8 +440,9 @@ class Session:
             belief_event,
         ]
         if s.last and (flight.captured or flight.timed_out):
-            if self.desk.pending is not None:  # the trial ends: a reply due by now counts, else none came
-                events.extend(self._take_answer(self.desk.due(s.t) or "no_answer", s.t))
+            if self.desk.pending is not None:  # the trial ends: a reply due by now counts, else it is cut off
+                cut: Outcome = "closed_by_capture" if flight.captured else "closed_by_timeout"
+                events.extend(self._take_answer(self.desk.due(s.t) or cut, s.t))
             events.append(self._end("capture" if flight.captured else "timeout", s.t))
             return events
         events.extend(self._human_second(s.t))
@@ -480,6 +505,7 @@ class Session:
         x, y, _ = self._target_now()
         believed = self.tracker.filter.statement_probability(self.model, self.belief, qid, statement.holds)
         self.tally.statements += 1
+        self._stated[None if statement.label is None else statement.label.casefold()] = t
         return [
             StatementMade(
                 t,
@@ -535,7 +561,7 @@ class Session:
         events: list[Event] = [SketchRetired(self.time, sketch.label, self.codebook.version)]
         p = self.desk.pending
         if p is not None and p.question_id in self.codebook.relation_question_ids(sketch.label):
-            events.extend(self._take_answer("no_answer", self.time))  # withdrawn with its sketch
+            events.extend(self._take_answer("closed_by_removal", self.time))  # withdrawn with its sketch
         return events
 
     def submit_statement(self, statement: Statement) -> list[Event]:

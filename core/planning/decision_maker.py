@@ -186,11 +186,12 @@ class Allowance:
     """Set to end the forecast early (the action ended sooner): each search stops at its floor."""
 
 
-def offer_questions(model: HarpsModel, belief: ParticleBelief) -> HarpsModel:
-    """``model`` offering the top-K questions for ``belief`` (the same object when they are unchanged)."""
+def offer_questions(model: HarpsModel, belief: ParticleBelief, withheld: frozenset[int] = frozenset()) -> HarpsModel:
+    """``model`` offering the top-K questions for ``belief`` but the ``withheld`` ones (the same
+    object when they are unchanged)."""
     if model.top_k == 0:
         return model
-    offered = select_questions(model, belief)
+    offered = select_questions(model, belief, withheld=withheld)
     return model if offered == model.offered else model.with_offered(offered)
 
 
@@ -317,14 +318,16 @@ class DecisionMaker:
         until: float = 0.0,
         may_ask: bool = True,
         cancel: threading.Event | None = None,
+        withheld: frozenset[int] = frozenset(),
     ) -> tuple[int, SearchInfo, HarpsModel]:
         """One search of ``simulations``; with an ``allowance``, of at least that many, until the
         ``perf_counter`` time ``until`` (or the allowance's stop), at most its cap. Without
-        ``may_ask`` (a question is still open) the search compares the moves alone. Setting
-        ``cancel`` (the trial is being stopped) ends a search of the simulation budget after its
-        current batch, whatever its budget: what it decides no longer matters."""
+        ``may_ask`` (a question is still open) the search compares the moves alone; with it, the
+        questions offered are the top K but the ``withheld`` ids. Setting ``cancel`` (the trial is
+        being stopped) ends a search of the simulation budget after its current batch, whatever
+        its budget: what it decides no longer matters."""
         if may_ask:
-            model = offer_questions(model, belief)
+            model = offer_questions(model, belief, withheld)
         elif model.offered:
             model = model.with_offered(())
         planner, close = self._planner_for(model, belief)
@@ -393,10 +396,13 @@ class DecisionMaker:
         rng: np.random.Generator,
         may_ask: bool = True,
         cancel: threading.Event | None = None,
+        withheld: frozenset[int] = frozenset(),
     ) -> Plan:
-        """Search from the current belief with the whole budget (asking nothing without ``may_ask``),
-        or until ``cancel`` is set."""
-        action, info, chosen = self._search(model, belief, rng, self.simulations, may_ask=may_ask, cancel=cancel)
+        """Search from the current belief with the whole budget (asking nothing without ``may_ask``,
+        none of the ``withheld`` questions with it), or until ``cancel`` is set."""
+        action, info, chosen = self._search(
+            model, belief, rng, self.simulations, may_ask=may_ask, cancel=cancel, withheld=withheld
+        )
         return Plan(action, info, chosen, "search")
 
     def forecast(
@@ -407,12 +413,13 @@ class DecisionMaker:
         rng: np.random.Generator,
         allowance: Allowance | None = None,
         cancel: threading.Event | None = None,
+        withheld: frozenset[int] = frozenset(),
     ) -> Forecast:
         """Plans for the decision after ``action``, made while it executes: with the simulation
         budget (each observation's search a share in proportion to p(o | b, a)), or anytime within
         an ``allowance`` (each search until its share of the time, see :data:`TIME_SHARE_POWER`,
         is spent, and never below its share of the budget). ``cancel`` ends the simulation
-        budget's searches early, as in :meth:`plan_now`."""
+        budget's searches early, as in :meth:`plan_now`; no search offers a ``withheld`` question."""
         version = model.codebook.version
         if self.kind == "replan":  # no plan ahead: the decision is searched once its observation is in
             return Forecast(version, {}, 0)
@@ -423,7 +430,7 @@ class DecisionMaker:
             if predicted is None:
                 return Forecast(version, {}, 0)
             a, info, chosen = self._search(
-                model, predicted, rng, self.simulations, allowance, start + seconds, cancel=cancel
+                model, predicted, rng, self.simulations, allowance, start + seconds, cancel=cancel, withheld=withheld
             )
             plan = Plan(a, info, chosen, "blind", forecast_simulations=info.simulations)
             return Forecast(version, {None: plan}, info.simulations, info.elapsed_s, info.model_steps)
@@ -438,7 +445,7 @@ class DecisionMaker:
             budget = max(self.min_branch_simulations, int(round(self.simulations * p / total)))
             share += p**TIME_SHARE_POWER / weight  # a search that ends early (its cap) leaves its time to the next
             a, info, chosen = self._search(
-                model, predicted, rng, budget, allowance, start + seconds * share, cancel=cancel
+                model, predicted, rng, budget, allowance, start + seconds * share, cancel=cancel, withheld=withheld
             )
             plans[o] = Plan(a, info, chosen, "predicted", observation=o, probability=p)
             spent += info.simulations

@@ -4,10 +4,13 @@ The gain of a question is the mutual information between the operator's answer a
 target's state, ``H(answer) - E_s[H(answer | s)]``, under the robot's assumed accuracy and
 availability, estimated over (a systematic subsample of) the belief's particles. Offering only
 the K most informative questions keeps the action space at ``moves x (1 + K)`` however many
-sketches the operator makes.
+sketches the operator makes. Questions the session withholds (about a label the operator made a
+statement about in the last ``questions.recent_statement_s``) are not offered, however informative.
 """
 
 from __future__ import annotations
+
+from collections.abc import Collection
 
 import numpy as np
 from numba import njit
@@ -76,8 +79,11 @@ def information_gains(model: HarpsModel, belief: ParticleBelief, questions: np.n
     return question_gains(model.params.semantic, states, weights, qids, human.accuracy, human.availability)
 
 
-def select_questions(model: HarpsModel, belief: ParticleBelief, k: int | None = None) -> tuple[int, ...]:
-    """The ``k`` (default: the model's K) question ids of highest gain, ascending by id.
+def select_questions(
+    model: HarpsModel, belief: ParticleBelief, k: int | None = None, withheld: Collection[int] = ()
+) -> tuple[int, ...]:
+    """The ``k`` (default: the model's K) question ids of highest gain, ascending by id, none of
+    them a retired sketch's or ``withheld`` (the session's: about what the operator just stated).
 
     Sorting by id (not by gain) keeps the action meaning stable when the same set wins again,
     so the planner's tree survives between decisions. Ties go to the lower id.
@@ -87,6 +93,9 @@ def select_questions(model: HarpsModel, belief: ParticleBelief, k: int | None = 
         return ()
     gains = information_gains(model, belief)
     askable = model.codebook.askable()
+    for q in withheld:
+        if 0 <= q < len(askable):
+            askable[q] = False
     order = np.lexsort((np.arange(len(gains)), -gains))  # by gain descending, then id
     best = [int(q) for q in order if askable[q]][:k]  # the best k of those still askable
     return tuple(sorted(best))

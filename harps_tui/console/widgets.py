@@ -352,6 +352,9 @@ class CommandLine(Input):
         Binding("tab", "complete", "complete", show=False),
     ]
 
+    _recall: int | None
+    """Where Up and Down are in the history (None: at the line being typed)."""
+
     class Leave(Message):
         """Esc: move focus to the map."""
 
@@ -412,7 +415,7 @@ class CommandLine(Input):
             select_on_focus=False,
         )
         self.history: list[str] = []
-        self._recall: int | None = None
+        self._recall = None
 
     def remember(self, text: str) -> None:
         """Add a run line to the history."""

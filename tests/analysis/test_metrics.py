@@ -14,8 +14,8 @@ from harps.analysis.accuracy import Observation, compass_holds, softmax_term
 from harps.analysis.metrics import COLUMNS, metrics_table, summary, trial_metrics
 from harps.analysis.report import render_table
 from harps.analysis.session_log import load_session
-from harps.core.mission.events import TrialEnded, Truth
-from tests.support.session_logs import METADATA, long_events, write_events, write_trial
+from harps.core.mission.events import AnswerGiven, QuestionAsked, TrialEnded, Truth
+from tests.support.session_logs import METADATA, long_events, trial_events, write_events, write_trial
 
 
 @pytest.fixture(scope="module")
@@ -44,6 +44,27 @@ def test_counts_capture_and_rates(frames) -> None:
     assert m["consistent"] is True
     assert m["mismatch"] == ""
     assert not m["cut"]
+
+
+def test_questions_cut_off_are_left_out_of_the_availability(tmp_path: Path) -> None:
+    """A question its sketch's removal or the capture closed says nothing of whether the operator
+    would have answered: it is counted apart and not in the availability's denominator."""
+    events = trial_events(TrialEnded(42.0, "capture", True, 42.0, 2, 6, 3, 4, 2))
+    end = events.pop()
+    near = "Is the target near Pond?"
+    events += [
+        QuestionAsked(36.0, 2, near, 1, 51.0),
+        AnswerGiven(37.0, 2, near, "closed_by_removal", 1.0, "near", "Pond", 0.5, [0.5] * 6, 140.0, 50.0),
+        QuestionAsked(40.0, 0, "Is the target on a road?", 1, 55.0),
+        AnswerGiven(42.0, 0, "Is the target on a road?", "closed_by_capture", 2.0, "road", "", 1.0, [], 140.0, 50.0),
+        end,
+    ]
+    m = trial_metrics(load_session(write_events(tmp_path / "cut.mcap", events)))
+    assert (m["questions"], m["answers"], m["no_answer"]) == (6, 3, 1)
+    assert (m["closed_by_capture"], m["closed_by_removal"], m["closed_by_stop"], m["closed_by_timeout"]) == (1, 1, 0, 0)
+    assert m["availability"] == 3 / 4  # as without them: three of the four the operator had time for
+    assert m["consistent"] is True
+    assert m["observations"] == 7  # fused as Null: no observation
 
 
 def test_softmax_accuracy_by_hand(frames) -> None:

@@ -86,7 +86,17 @@ def test_columns_get_the_schema_dtypes_and_lists_stay_lists(trial) -> None:
 def test_closed_sets_are_categoricals_and_an_old_null_answer_reads_as_no_answer(trial) -> None:
     answers = trial["harps/answer"]
     assert isinstance(answers["answer"].dtype, pd.CategoricalDtype)
-    assert list(answers["answer"].cat.categories) == ["yes", "no", "dont_know", "no_answer", "unavailable"]
+    assert list(answers["answer"].cat.categories) == [
+        "yes",
+        "no",
+        "dont_know",
+        "no_answer",
+        "unavailable",
+        "closed_by_capture",
+        "closed_by_timeout",
+        "closed_by_stop",
+        "closed_by_removal",
+    ]
     assert isinstance(answers["relation"].dtype, pd.CategoricalDtype)
     assert isinstance(trial["harps/belief"]["update"].dtype, pd.CategoricalDtype)
     assert answers["answer"].value_counts()["no_answer"] == 1

@@ -116,7 +116,8 @@ def test_a_script_drives_the_quit_confirmation(tmp_path: Path, capsys) -> None:
 def test_a_script_draws_a_sketch_with_mouse_clicks(tmp_path: Path, capsys) -> None:
     script = tmp_path / "mouse.harps"
     script.write_text(
-        "seed 3\nclick 905 690\nkeys escape space\nclick 962 690\nclick 965 722\nclick 910 735\ntype done Pond\nwait 2\n"
+        "seed 3\nclick 905 690\nkeys escape space\nclick 962 690\nclick 965 722\nclick 910 735\n"
+        "type done Pond\nwait 2\n"
     )
     assert main(["script", str(script), "--out", str(tmp_path / "m.mcap"), "--json"]) == 0
     summary = json.loads(capsys.readouterr().out)

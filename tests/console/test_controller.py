@@ -22,6 +22,7 @@ from harps.core.mission.survey import (
     scores,
 )
 from harps.core.mission.trial import TrialSpec, default_console_log
+from harps.core.planning.decision_maker import LIVE_PLANNER
 from harps.replay.playback import Recording
 
 
@@ -350,3 +351,26 @@ def test_a_failed_planner_warm_up_is_told_in_the_feed(tmp_path: Path) -> None:
     assert live.view.decision is not None
     assert live.view.decision.source != "heuristic"
     live.close()
+
+
+def test_a_statement_at_the_console_keeps_the_robot_from_asking_about_it(tmp_path: Path) -> None:
+    """``you said: Target is seen by cam 2`` is not followed by a question about cam 2 for the
+    scenario's ``questions.recent_statement_s`` (the live console's planner plans ahead)."""
+    spec = TrialSpec(seed=3, session=SessionConfig(human="operator", planner=LIVE_PLANNER).with_budget(300, 2000))
+    live = ConsoleSession(spec.load(), spec, tmp_path / "c.mcap", start_ns=0)
+    for _ in range(3):
+        live.advance()
+    assert live.execute("target is seen by cam 2").ok
+    told_t = live.view.t
+    cam = set(live.session.codebook.relation_question_ids("cam 2"))
+    assert live.session.withheld_questions == cam
+    for _ in range(45):
+        live.advance()
+    live.close()
+    frames = load_session(tmp_path / "c.mcap")
+    window = spec.load().questions.recent_statement_s
+    decisions = frames["harps/decision"]
+    soon = decisions[(decisions.index >= told_t) & (decisions.index < told_t + window)]
+    assert len(soon)
+    assert all(not cam & {*offered, asked} for offered, asked in zip(soon["offered"], soon["question_id"], strict=True))
+    assert cam & set(decisions[decisions.index >= told_t + window]["offered"].explode())  # then it may ask again

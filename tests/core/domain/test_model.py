@@ -327,3 +327,18 @@ def test_a_human_sensor_refuses_a_reading_of_statements_it_cannot_use(changes: d
     with pytest.raises(SettingError, match=re.escape(message)):
         HumanSensor(**changes)
     assert HumanSensor.assumed(SC.human).reference_scale_m == SC.human.reference_scale_m == 50.0
+
+
+def test_withheld_questions_are_never_offered_and_none_withheld_changes_nothing(codebook: Codebook) -> None:
+    m = HarpsModel(SC, codebook)
+    states = m.sample_initial(4000, np.random.default_rng(6))
+    states[:2000, MODE] = 1.0  # the mode question is among the best
+    belief = ParticleBelief.uniform(states)
+    chosen = select_questions(m, belief)
+    road = codebook.question_id(Question("road"))
+    assert road in chosen
+    assert select_questions(m, belief, withheld=()) == chosen
+    without = select_questions(m, belief, withheld={road})
+    assert road not in without
+    assert len(without) == SC.questions.top_k
+    assert set(chosen) - {road} <= set(without)  # the next best takes its slot, the rest stay

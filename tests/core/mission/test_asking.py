@@ -1,5 +1,6 @@
 """A question's life: open for its window across actions, one at a time, answered about the
-target as it was when asked, and how it ended told apart (yes, no, don't know, no answer, unavailable)."""
+target as it was when asked, and how it ended told apart (yes, no, don't know, no answer,
+unavailable, or cut off: by the capture, the flight time, a stop, its sketch's removal)."""
 
 from __future__ import annotations
 
@@ -17,8 +18,15 @@ from harps.core.domain.scenario import load_scenario, scenario_from_table
 from harps.core.domain.sensors import NO, NULL, YES
 from harps.core.domain.target_filter import TargetFilter
 from harps.core.errors import ConfigError, SessionError
-from harps.core.mission.asking import PendingQuestion, QuestionDesk
-from harps.core.mission.events import AnswerGiven, Decision, Event, QuestionAsked
+from harps.core.mission.asking import (
+    CLOSED_OUTCOMES,
+    OUTCOME_CODES,
+    OUTCOMES,
+    PendingQuestion,
+    QuestionDesk,
+    outcome_phrase,
+)
+from harps.core.mission.events import AnswerGiven, Decision, Event, QuestionAsked, TrialEnded
 from harps.core.mission.session import Session, SessionConfig
 from harps.core.pomdp.belief import FilterConfig, ParticleBelief, systematic_resample
 from harps.core.sim.human import SimulatedHumanConfig
@@ -97,7 +105,8 @@ def test_an_answer_is_judged_where_each_particle_was_when_asked() -> None:
 
 def test_one_question_at_a_time_open_across_actions_for_the_window() -> None:
     """Nobody answers: each question stays open for the whole window, through the actions that
-    follow, and no other is asked meanwhile; the log says no_answer."""
+    follow, and no other is asked meanwhile; the log says no_answer (or, for one the trial's
+    end cut off, how the trial ended)."""
     config = SessionConfig(human="operator").with_budget(simulations=200, particles=2000)
     events = _run(Session(SC, config, seed=5))
     asked = [e for e in events if isinstance(e, QuestionAsked)]
@@ -111,7 +120,10 @@ def test_one_question_at_a_time_open_across_actions_for_the_window() -> None:
         assert a.question_id == q.question_id
         last = a is answers[-1] and events[-1].t < q.expires_t
         # closed in the first flight second at or after the window's end (a flight's last second may be short)
-        assert a.answer == "no_answer"
+        end = events[-1]
+        assert isinstance(end, TrialEnded)
+        cut = "closed_by_capture" if end.captured else "closed_by_timeout"
+        assert a.answer == (cut if last else "no_answer")
         assert last or q.expires_t <= a.t < q.expires_t + 1.0
     for q, nxt in zip(asked, asked[1:], strict=False):
         assert nxt.t >= q.expires_t  # none asked while one is open
@@ -136,7 +148,7 @@ def test_a_late_answer_arrives_after_its_action_and_is_fused() -> None:
     late = [a for a in answers if a.answer in ("yes", "no") and any(a.t - a.latency_s < d < a.t for d in decisions)]
     assert late, "no answer came after the action that asked it"
     for a in answers:
-        assert a.answer in ("yes", "no", "no_answer")
+        assert a.answer in ("yes", "no", "no_answer", "closed_by_capture", "closed_by_timeout")
         assert a.latency_s < SC.questions.answer_window_s + 1.0
     for q, a in zip(asked, answers, strict=True):  # one at a time: the n-th answer is to the n-th question
         assert a.question_id == q.question_id
@@ -149,7 +161,7 @@ def test_the_endings_are_logged_apart_and_only_yes_and_no_are_counted() -> None:
     session = Session(SC, config, seed=1)
     events = _run(session)
     ends = {e.answer for e in events if isinstance(e, AnswerGiven)}
-    assert ends <= {"unavailable", "no_answer"}
+    assert ends <= {"unavailable", "closed_by_capture", "closed_by_timeout"}  # away: never "no answer in time"
     assert "unavailable" in ends
     assert session.summary()["answers"] == 0
     # the operator's own "don't know" is its own ending
@@ -178,8 +190,49 @@ def test_a_stopped_trial_closes_its_open_question() -> None:
     assert [type(e).__name__ for e in events] == ["AnswerGiven", "TrialEnded"]
     closed = events[0]
     assert isinstance(closed, AnswerGiven)
-    assert closed.answer == "no_answer"
+    assert closed.answer == "closed_by_stop"
     assert session.pending_question is None
+
+
+def test_the_cut_off_endings_are_outcomes_of_their_own_said_as_closed_and_fused_as_null() -> None:
+    assert set(CLOSED_OUTCOMES) == {"closed_by_capture", "closed_by_timeout", "closed_by_stop", "closed_by_removal"}
+    assert set(CLOSED_OUTCOMES) <= set(OUTCOMES)
+    assert outcome_phrase("closed_by_capture") == "closed: target captured"
+    assert outcome_phrase("closed_by_timeout") == "closed: flight time up"
+    assert outcome_phrase("closed_by_stop") == "closed: trial stopped"
+    assert outcome_phrase("closed_by_removal") == "closed: sketch removed"
+    assert all(OUTCOME_CODES[o] == NULL for o in CLOSED_OUTCOMES)
+    desk = QuestionDesk(15.0)
+    desk.ask(10.0, PendingQuestion(3, "Q?"))
+    desk.close("closed_by_capture", True)
+    assert desk.answer_code == NULL
+    assert desk.pending is None
+
+
+@pytest.mark.parametrize(
+    ("seed", "flight_time_s", "reason", "outcome"),
+    [(6, None, "capture", "closed_by_capture"), (4, 60.0, "timeout", "closed_by_timeout")],
+)
+def test_the_end_of_the_trial_cuts_an_open_question_off(
+    seed: int, flight_time_s: float | None, reason: str, outcome: str
+) -> None:
+    """Nobody answers and the window outlasts the trial: the question is still open when the trial
+    ends, and its end says how (not "no answer in time": its window had not closed)."""
+    sc = dataclasses.replace(SC, questions=dataclasses.replace(SC.questions, answer_window_s=10_000.0))
+    if flight_time_s is not None:
+        sc = dataclasses.replace(sc, drone=dataclasses.replace(sc.drone, flight_time_s=flight_time_s))
+    session = Session(sc, SessionConfig(human="operator").with_budget(simulations=100, particles=1000), seed=seed)
+    events = _run(session)
+    end = events[-1]
+    assert isinstance(end, TrialEnded)
+    assert end.reason == reason
+    asked = [e for e in events if isinstance(e, QuestionAsked)]
+    (closed,) = [e for e in events if isinstance(e, AnswerGiven)]
+    assert len(asked) == 1
+    assert closed.answer == outcome
+    assert closed.t == end.t
+    assert closed.latency_s == pytest.approx(end.t - asked[0].t)
+    assert session.summary()["answers"] == 0
 
 
 def test_an_answer_after_its_action_joins_no_observation_and_drops_the_forecast() -> None:
@@ -236,5 +289,5 @@ def test_removing_a_sketch_withdraws_an_open_question_about_it() -> None:
     events = session.submit_removal("Pond")
     ends = [e for e in events if isinstance(e, AnswerGiven)]
     assert len(ends) == 1
-    assert ends[0].answer == "no_answer"
+    assert ends[0].answer == "closed_by_removal"
     assert session.pending_question is None

@@ -5,17 +5,20 @@ from __future__ import annotations
 import dataclasses
 import threading
 import time
+import tomllib
+from pathlib import Path
 from typing import TypeVar, cast
 
 import numpy as np
 import pytest
 
+from harps.core.domain import scenario as scenario_module
 from harps.core.domain.codebook import make_sketch
 from harps.core.domain.dynamics import MODE_NAMES
-from harps.core.domain.scenario import load_scenario
+from harps.core.domain.scenario import load_scenario, scenario_from_table
 from harps.core.domain.sensors import YES
-from harps.core.domain.statements import Statement
-from harps.core.errors import SessionError, SketchError
+from harps.core.domain.statements import Statement, parse_statement
+from harps.core.errors import ConfigError, SessionError, SketchError
 from harps.core.mission.decisions import Anytime
 from harps.core.mission.events import (
     AnswerGiven,
@@ -323,3 +326,98 @@ def test_without_a_stop_the_budget_is_spent(scenario) -> None:
     session = Session(scenario, SessionConfig(human="none").with_budget(simulations=300, particles=1000), seed=4)
     decision = next(e for e in session.step() if isinstance(e, Decision))
     assert decision.simulations == 300
+
+
+def _recent(scenario, seconds: float):
+    """The scenario with another ``questions.recent_statement_s``."""
+    return dataclasses.replace(scenario, questions=dataclasses.replace(scenario.questions, recent_statement_s=seconds))
+
+
+def _asked_about_what_was_just_said(session: Session, events: list[Event], window: float) -> tuple[int, int]:
+    """(decisions within ``window`` seconds after a statement, those that offered or asked a
+    question about its label, or the mode question after a mode statement)."""
+    said = of(events, StatementMade)
+    near = bad = 0
+    for d in of(events, Decision):
+        for s in said:
+            if 0.0 <= d.t - s.t < window:
+                ids = {0} if s.relation == "road" else set(session.codebook.relation_question_ids(s.label))
+                near += 1
+                bad += bool(ids & {*d.offered, d.question_id})
+    return near, bad
+
+
+def test_the_robot_asks_nothing_about_what_the_operator_just_said(scenario) -> None:
+    """At the console: "seen by cam 2", and the robot does not ask about cam 2 for
+    ``questions.recent_statement_s``; with the rule off it asks "Is the target inside cam 2?"
+    seconds later (seed 3), which is what the rule is for."""
+    window = scenario.questions.recent_statement_s
+    assert window == 30.0
+
+    def tell(sc) -> tuple[Session, float, set[int], list[Event]]:
+        session = Session(sc, SessionConfig(human="operator").with_budget(**FAST), seed=3)
+        while session.time < 3.0:
+            session.step()
+        events = session.submit_statement(parse_statement("Target is seen by cam 2", session.codebook.labels))
+        told_t = session.time
+        cam = set(session.codebook.relation_question_ids("cam 2"))
+        while session.time < told_t + window + 15.0 and not session.finished:
+            events.extend(session.step())
+        return session, told_t, cam, events
+
+    session, told_t, cam, events = tell(scenario)
+    assert of(events, StatementMade)[0].source == "operator"
+    soon = [d for d in of(events, Decision) if d.t - told_t < window]
+    later = [d for d in of(events, Decision) if d.t - told_t >= window and d.offered]
+    assert soon
+    assert all(not cam & {*d.offered, d.question_id} for d in soon)
+    assert later
+    assert any(cam & set(d.offered) for d in later)  # the rule lapses: cam 2 may be asked about again
+    assert session.withheld_questions == frozenset()
+    off, off_t, _, off_events = tell(_recent(scenario, 0.0))
+    assert any(q.question_id in cam and q.t - off_t < window for q in of(off_events, QuestionAsked))
+    assert off.withheld_questions == frozenset()
+
+
+def test_the_rule_reads_the_time_of_every_statement_and_lapses(scenario) -> None:
+    session = Session(scenario, SessionConfig(human="operator").with_budget(**FAST), seed=1)
+    session.step()
+    pond = make_sketch("Pond", scenario.region("Pond").polygon, scenario.sketch, scenario.area)
+    session.submit_sketch(pond)
+    assert session.withheld_questions == frozenset()
+    session.submit_statement(Statement("north", "pond"))  # any case names the sketch
+    session.submit_statement(Statement("road", None, negated=True))
+    told_t = session.time
+    assert session.withheld_questions == {0, *session.codebook.relation_question_ids("Pond")}
+    while session.time < told_t + scenario.questions.recent_statement_s:
+        session.step()
+    assert session.withheld_questions == frozenset()
+
+
+@pytest.mark.parametrize("planner", ["replan", "predictive"])
+def test_nor_about_what_the_simulated_operator_just_said(scenario, planner: PlannerKind) -> None:
+    """The simulated operator's statements count as the console's do, whether the decision is
+    searched when the action ends or taken from a forecast made before the statement came."""
+    config = SessionConfig(human_model=BUSY_HUMAN, planner=planner).with_budget(**FAST)
+    window = scenario.questions.recent_statement_s
+    runs = {}
+    for seconds in (window, 0.0):
+        session = Session(_recent(short(scenario, 150.0), seconds), config, seed=4)
+        events: list[Event] = []
+        session.run(events.append)
+        assert {s.source for s in of(events, StatementMade)} == {"sim"}
+        runs[seconds] = _asked_about_what_was_just_said(session, events, window)
+    near, bad = runs[window]
+    assert near > 10
+    assert bad == 0
+    assert runs[0.0][1] > 0  # without the rule it offers what it was just told
+
+
+@pytest.mark.parametrize("seconds", [-1.0, float("nan"), float("inf")])
+def test_a_bad_recent_statement_window_is_refused_by_name(seconds: float) -> None:
+    table = tomllib.loads((Path(scenario_module.__file__).parent / "scenarios" / "default.toml").read_text())
+    table["questions"]["recent_statement_s"] = seconds
+    with pytest.raises(ConfigError, match="questions.recent_statement_s"):
+        scenario_from_table(table, "test.toml")
+    table["questions"]["recent_statement_s"] = 0.0  # off
+    assert scenario_from_table(table, "test.toml").questions.recent_statement_s == 0.0
