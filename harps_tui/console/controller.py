@@ -238,11 +238,17 @@ class ConsoleSession:
         self.scenario = scenario
         self.spec = spec
         self.config: SessionConfig = spec.session
+        self._speed = float(speed)
         planning = Anytime(lambda: 1.0 / self._speed, cap=sims_cap) if anytime else None
         # Live only: the planner compiles in a child process meanwhile (a scripted run stays exact).
         self.warmup = PlannerWarmup() if anytime and spec.session.policy == "pomcp" else None
         standby = None if self.warmup is None else self.warmup.busy
         self.session = Session(scenario, spec.session, seed=spec.seed, anytime=planning, standby=standby)
+        self.wall_answer_window = anytime
+        """The answer window is the scenario's in wall-clock seconds (the live console): at 2x a
+        question stays open for twice the simulated time, the same time for the person reading it.
+        Off (scripted trials), it is in simulated seconds, so a script is exact."""
+        self._pace_answer_window()
         self.start_ns = time.time_ns() if start_ns is None else int(start_ns)
         self.log_path = Path(log_path)
         metadata = session_metadata(spec, scenario)
@@ -266,7 +272,6 @@ class ConsoleSession:
         self._draft: list[tuple[float, float]] = []
         self._camera = 1 if scenario.cameras else 0
         self._paused = False
-        self._speed = float(speed)
         self._heatmap = True
         self._feed: deque[FeedLine] = deque(maxlen=FEED_LINES)
         self._feed_count = 0
@@ -524,7 +529,13 @@ class ConsoleSession:
             self._paused = not self._paused
         else:
             self._speed = float(command.speed)
+            self._pace_answer_window()
         return ("paused" if self._paused else "running") + f" at {self._speed:g}x"
+
+    def _pace_answer_window(self) -> None:
+        """Set the window of the questions asked from now on (one already open keeps its own)."""
+        if self.wall_answer_window:
+            self.session.desk.window_s = self.scenario.questions.answer_window_s * self._speed
 
     def _check_on_map(self, x: float, y: float) -> None:
         area = self.scenario.area

@@ -140,6 +140,8 @@ def question_text(live: ConsoleSession, view: ConsoleView) -> Text:
         return Text("No question pending.", style="dim")
     question = view.pending[1]
     left = None if view.question_expires is None else max(0.0, view.question_expires - view.t)
+    if left is not None and live.wall_answer_window:
+        left /= view.speed  # the person's seconds, as the window is counted
     text = Text()
     text.append("ROBOT ASKS: ", style="bold cyan")
     text.append(question + "\n", style="bold")

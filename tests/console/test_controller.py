@@ -374,3 +374,25 @@ def test_a_statement_at_the_console_keeps_the_robot_from_asking_about_it(tmp_pat
     assert len(soon)
     assert all(not cam & {*offered, asked} for offered, asked in zip(soon["offered"], soon["question_id"], strict=True))
     assert cam & set(decisions[decisions.index >= told_t + window]["offered"].explode())  # then it may ask again
+
+
+def test_the_live_answer_window_is_in_wall_clock_seconds(tmp_path: Path) -> None:
+    """At 2x a question stays open twice the simulated time, the same time for the person; a
+    scripted (manual-clock) console keeps simulated seconds, so a script is exact."""
+    spec = TrialSpec(seed=1, session=SessionConfig(human="operator").with_budget(simulations=100, particles=500))
+    scenario = spec.load()
+    window = scenario.questions.answer_window_s
+    live = ConsoleSession(scenario, spec, tmp_path / "live.mcap", start_ns=0, speed=2.0, anytime=True)
+    try:
+        assert live.session.desk.window_s == 2 * window
+        live.execute("speed 4")
+        assert live.session.desk.window_s == 4 * window
+    finally:
+        live.close()
+        if live.warmup is not None:
+            live.warmup.stop()
+    scripted = ConsoleSession(scenario, spec, tmp_path / "script.mcap", start_ns=0, speed=2.0)
+    try:
+        assert scripted.session.desk.window_s == window
+    finally:
+        scripted.close()
