@@ -1,8 +1,11 @@
 """Snapshots of the console (pytest-textual-snapshot): the main screen at 80x24 and 160x50, the
-help and the questionnaire. Seeds, the clock and the log start are fixed; the planner's wall
-time is hidden and the cursor does not blink, so the pictures only change when the console does.
-Update them with ``pytest tests/harps_tui/test_snapshots.py --snapshot-update`` after a
-deliberate change, and look at the report before committing."""
+key-hint footer in each mode, the help, the questionnaire and the end of a mission.
+
+Most render a recorded view (:mod:`tests.support.recorded_views`) on a console that never
+steps, so only a change of the console repaints them, not a change of the planner or the filter;
+one, the live main screen, plays the seeded session end to end. The planner's wall time is
+hidden and the cursor does not blink. Update them with ``pytest tests/console/test_snapshots.py
+--snapshot-update`` after a deliberate change, and look at the report before committing."""
 
 from __future__ import annotations
 
@@ -10,6 +13,15 @@ from pathlib import Path
 
 from harps.console.widgets import CommandLine
 from tests.support.console_apps import console_app, type_line
+from tests.support.recorded_views import recorded_app
+
+
+async def _recorded(pilot) -> None:
+    """Show the recorded view as it stands: no step, no typing."""
+    pilot.app.query_one(CommandLine).cursor_blink = False
+    await pilot.pause()
+    pilot.app.refresh_views()
+    await pilot.pause()
 
 
 async def _steady(pilot) -> None:
@@ -24,15 +36,50 @@ async def _steady(pilot) -> None:
 
 
 def test_main_screen_80x24(snap_compare, tmp_path: Path) -> None:
-    assert snap_compare(console_app(tmp_path / "a.mcap"), terminal_size=(80, 24), run_before=_steady)
+    assert snap_compare(recorded_app(tmp_path / "a.mcap", "steady"), terminal_size=(80, 24), run_before=_recorded)
 
 
 def test_below_80x24_a_notice_replaces_the_layout(snap_compare, tmp_path: Path) -> None:
-    assert snap_compare(console_app(tmp_path / "s.mcap"), terminal_size=(60, 20), run_before=_steady)
+    assert snap_compare(recorded_app(tmp_path / "s.mcap", "steady"), terminal_size=(60, 20), run_before=_recorded)
 
 
 def test_main_screen_160x50(snap_compare, tmp_path: Path) -> None:
-    assert snap_compare(console_app(tmp_path / "b.mcap"), terminal_size=(160, 50), run_before=_steady)
+    assert snap_compare(recorded_app(tmp_path / "b.mcap", "steady"), terminal_size=(160, 50), run_before=_recorded)
+
+
+def test_the_live_main_screen_end_to_end(snap_compare, tmp_path: Path) -> None:
+    """The one snapshot of the live path: the seeded session played, typed and stepped."""
+    assert snap_compare(console_app(tmp_path / "live.mcap"), terminal_size=(120, 40), run_before=_steady)
+
+
+def test_the_map_mode_footer(snap_compare, tmp_path: Path) -> None:
+    """No question waiting, the map with the keyboard: its shortcuts, and no answer keys."""
+    import dataclasses
+
+    async def run_before(pilot) -> None:
+        live = pilot.app.live
+        live._view = dataclasses.replace(live._view, pending=None, question_expires=None)
+        await _recorded(pilot)
+        await pilot.press("escape")
+        await pilot.pause()
+
+    assert snap_compare(recorded_app(tmp_path / "m.mcap", "steady"), terminal_size=(120, 40), run_before=run_before)
+
+
+def test_the_answer_mode_footer(snap_compare, tmp_path: Path) -> None:
+    """A question waiting, the map with the keyboard: the answer keys are offered."""
+    import dataclasses
+
+    async def run_before(pilot) -> None:
+        live = pilot.app.live
+        live._view = dataclasses.replace(
+            live._view, pending=(1, "Is the target North of Pond?", live._view.t), question_expires=live._view.t + 9
+        )
+        await _recorded(pilot)
+        await pilot.press("escape")
+        await pilot.pause()
+
+    assert snap_compare(recorded_app(tmp_path / "q.mcap", "steady"), terminal_size=(120, 40), run_before=run_before)
 
 
 def test_help_screen(snap_compare, tmp_path: Path) -> None:
@@ -64,11 +111,18 @@ def test_survey_screen(snap_compare, tmp_path: Path) -> None:
 
 
 def test_end_of_mission_summary_over_the_truth(snap_compare, tmp_path: Path, monkeypatch) -> None:
-    async def run_before(pilot) -> None:
-        await _steady(pilot)
-        pilot.app.step_seconds(60)
-        await pilot.pause()
-
     monkeypatch.chdir(tmp_path)  # the summary shows the log's path: a relative one is the same every run
-    app = console_app(Path("e.mcap"), flight_time_s=60)
-    assert snap_compare(app, terminal_size=(120, 40), run_before=run_before)
+    app = recorded_app(Path("e.mcap"), "mission-over", flight_time_s=60)
+    assert snap_compare(app, terminal_size=(120, 40), run_before=_recorded)
+
+
+def test_the_recorded_views_have_every_field_of_todays_view() -> None:
+    """A field added to the console's view needs the fixtures recorded again
+    (``python -m tests.support.recorded_views``), or the snapshots would draw a stale view."""
+    import dataclasses
+
+    from harps.console.controller import ConsoleView
+    from tests.support.recorded_views import load_view
+
+    for name in ("steady", "mission-over"):
+        assert set(vars(load_view(name))) == {f.name for f in dataclasses.fields(ConsoleView)}, name

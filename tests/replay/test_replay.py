@@ -155,14 +155,17 @@ async def test_a_cut_file_plays_to_the_cut_with_a_notice(logs: dict[str, Path]) 
         assert not app.playing
 
 
-def test_replay_snapshot(snap_compare, logs: dict[str, Path]) -> None:
+def test_replay_snapshot(snap_compare) -> None:
+    """A recorded log (tests.support.recorded_views): only a change of the replay repaints it."""
+    from tests.support.recorded_views import REPLAY_LOG
+
     async def run_before(pilot) -> None:
         await pilot.pause()
         await pilot.press("n", "n", "n", "t")
         pilot.app.clear_notifications()  # toasts time out in wall time
         await pilot.pause()
 
-    app = ReplayApp(Recording(logs["sim"]), clock="manual")
+    app = ReplayApp(Recording(REPLAY_LOG), clock="manual")
     assert snap_compare(app, terminal_size=(120, 40), run_before=run_before)
 
 
