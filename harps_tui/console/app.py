@@ -302,7 +302,8 @@ class HarpsApp(LiteralApp):
         self._feed_seen = view.feed_count
         self._feed_back = min(self._feed_back, max(0, len(view.feed) - height))
         feed.show(feed_text(view, height, self._feed_back))
-        title = "events" if not self._feed_back else f"events: {self._feed_back} lines back (PgDn for newer)"
+        back = self._feed_back
+        title = "events" if not back else f"events: {back} line{'' if back == 1 else 's'} back (PgDn for newer)"
         if title != self._feed_title:
             set_titles(feed, title)
             self._feed_title = title

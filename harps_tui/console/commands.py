@@ -249,7 +249,9 @@ def _parse_vertex(rest: str) -> VertexCommand:
 def _parse_speed(rest: str) -> ClockCommand:
     words = rest.split()
     if len(words) != 1:
-        raise CommandError(f"say how fast, e.g. 'speed 2' (simulated seconds per second, up to {MAX_SPEED:g})")
+        raise CommandError(
+            f"say how fast, e.g. 'speed 2': simulated seconds per second, above 0 and at most {MAX_SPEED:g}"
+        )
     value = _number(words[0].rstrip("x"), "speed")
     if not 0 < value <= MAX_SPEED:
         raise CommandError(f"speed must lie above 0 and at most {MAX_SPEED:g}, got {value:g}")
@@ -390,6 +392,8 @@ def complete(text: str, labels: tuple[str, ...]) -> str | None:
     m = re.match(r"^(the )?target is (not |probably |not probably |probably not )?", lower)
     if m:
         rest = lower[m.end() :]
+        if rest == "no" and not m.group(2):  # "not", more often than "north of", at this point
+            return text + "t "
         for phrase in _RELATION_PHRASES:
             if phrase.startswith(rest) and phrase != rest and rest:
                 return text + phrase[len(rest) :]

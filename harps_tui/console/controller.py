@@ -498,7 +498,7 @@ class ConsoleSession:
             raise SessionError("no sketch is being drawn")
         n = len(self._draft)
         self._draft.clear()
-        return f"sketch cancelled ({n} vertices dropped)", []
+        return f"sketch cancelled ({n} {'vertex' if n == 1 else 'vertices'} dropped)", []
 
     def _tell(self, command: StatementCommand | RemoveCommand | AnswerCommand) -> tuple[str, list[Event]]:
         """A statement, a sketch's removal or an answer, handed to the session."""

@@ -465,7 +465,7 @@ async def test_the_event_feed_pages_back_through_its_history(tmp_path: Path) -> 
         back = str(feed.render())
         assert back != newest
         assert app._feed_back > 0
-        assert "lines back" in str(feed.border_title)
+        assert str(feed.border_title) == f"events: {app._feed_back} lines back (PgDn for newer)"
         app.live.execute("cam 99")  # a new line while scrolled back: the page shown stays put
         app.refresh_views()
         assert str(feed.render()) == back

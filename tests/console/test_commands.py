@@ -119,7 +119,7 @@ def test_numbers_read_the_same_in_vertices_sketches_and_speeds() -> None:
 
 def test_completion_of_commands_relations_and_labels() -> None:
     assert complete("sk", LABELS) == "sketch"
-    assert complete("target is no", LABELS) == "target is north of"
+    assert complete("target is nor", LABELS) == "target is north of"
     assert complete("target is not so", LABELS) == "target is not south of"
     assert complete("Target is north of bi", LABELS) == "Target is north of big Rock"  # keeps what was typed
     assert complete("done Po", LABELS) is None  # done needs a new label: offering a taken one misleads
@@ -139,3 +139,14 @@ def test_places_are_named_by_region_part_or_the_valleys_compass() -> None:
     assert place_name(scenario, max(xs) - 5.0, max(ys) - 5.0) == "in the Town's north-east"
     names = {place_name(scenario, float(x), float(y)) for x, y in scenario.roads.nodes}
     assert len(names) >= 30  # most intersections get a name of their own
+
+
+def test_no_after_target_is_completes_to_not_and_speed_bounds_read_alike() -> None:
+    assert complete("target is no", ()) == "target is not "
+    assert complete("target is not no", ()) == "target is not north of"
+    with pytest.raises(CommandError, match="above 0 and at most 64") as missing:
+        parse("speed")
+    with pytest.raises(CommandError, match="above 0 and at most 64") as too_fast:
+        parse("speed 100")
+    assert "e.g. 'speed 2'" in str(missing.value)
+    assert "got 100" in str(too_fast.value)

@@ -78,7 +78,9 @@ def test_drafting_mistakes_and_the_mode_are_explained(tmp_path: Path) -> None:
     assert "no question is waiting" in live.execute("y").message
     assert "encloses" in live.execute("sketch Dot 1,1 2,1 1,2").message  # too small: refused by the codebook
     assert live.execute("v 1 1").ok
-    assert live.execute("cancel").ok
+    cancelled = live.execute("cancel")
+    assert cancelled.ok
+    assert cancelled.message == "sketch cancelled (1 vertex dropped)"
     assert live.draft == ()
     robot = console(tmp_path / "r", mode="robot")
     assert "sketches are not part of 'robot' mode" in robot.execute("sketch Pond 215,330 300,300 330,230").message
