@@ -204,7 +204,7 @@ class HarpsApp(LiteralApp):
         )
         yield SystemCommand("Help", "Commands and keys", self.action_help)
         yield SystemCommand("Drone camera", "Show the drone's own camera", lambda: self.run_line("cam 0"))
-        yield SystemCommand("Quit session", "End the trial and finish the log", self.action_quit_session)
+        yield SystemCommand("Quit session", "End the trial and finish the log (asks first)", self.action_ask_to_quit)
 
     # -- the clock -----------------------------------------------------------------------------
 
@@ -453,7 +453,7 @@ class HarpsApp(LiteralApp):
             if not isinstance(self.screen, LegendScreen):
                 self.push_screen(LegendScreen(self.live.scenario))
         elif isinstance(command, ViewCommand) and command.action == "quit":
-            self.action_quit_session()
+            self.action_ask_to_quit()  # as the quit keys: during a mission, ask first
             return True
         elif isinstance(command, ClockCommand):
             self._budget = 0.0
@@ -514,6 +514,10 @@ class HarpsApp(LiteralApp):
 
     def action_toggle_pause(self) -> None:
         self.run_line("toggle")  # decided when carried out: two presses during a step pause and resume
+
+    async def action_quit(self) -> None:
+        """Textual's own quit (the command palette's "Quit the application") asks first too."""
+        self.action_ask_to_quit()
 
     def action_ask_to_quit(self) -> None:
         """Ctrl+Q or Ctrl+C: during a mission, ask first (a slip of the hand would end a trial);

@@ -158,11 +158,12 @@ class LegendScreen(PageScreen):
 
 
 class ConfirmQuitScreen(ModalScreen[bool]):
-    """Ask before a key ends a running mission: y ends it, n or Esc keeps flying."""
+    """Ask before a key or a command ends a running mission: only y ends it; n, Esc and Enter keep
+    flying (an Enter typed ahead, meant for the command line, must not end a trial)."""
 
     BINDINGS = [
-        Binding("y,enter", "answer(True)", "end the mission"),
-        Binding("n,escape", "answer(False)", "keep flying"),
+        Binding("y", "answer(True)", "end the mission"),
+        Binding("n,escape,enter", "answer(False)", "keep flying"),
     ]
     DEFAULT_CSS = """
     ConfirmQuitScreen { align: center middle; }
@@ -174,7 +175,10 @@ class ConfirmQuitScreen(ModalScreen[bool]):
         with Vertical():
             yield Static(Text("End the mission now?", style="bold"))
             yield Static(
-                Text("\nThe trial is logged as stopped and the console closes.\n\n[y] end it    [n] / Esc keep flying")
+                Text(
+                    "\nThe trial is logged as stopped and the console closes.\n\n"
+                    "[y] end it    [n] / Esc / Enter keep flying"
+                )
             )
 
     def action_answer(self, end: bool) -> None:

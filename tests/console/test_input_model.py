@@ -165,7 +165,7 @@ async def test_an_overlay_holds_the_clock_so_no_question_runs_out_unseen(tmp_pat
     app = console_app(tmp_path / "s.mcap", clock="wall", speed=32)
     async with app.run_test(size=(160, 50)) as pilot:
         await pilot.press("f1")
-        for _ in range(40):  # a step under way finishes first
+        for _ in range(200):  # a step under way finishes first (seconds on a loaded machine)
             await pilot.pause(0.05)
             if isinstance(app.screen, HelpScreen) and not app._stepping:
                 break
@@ -174,8 +174,26 @@ async def test_an_overlay_holds_the_clock_so_no_question_runs_out_unseen(tmp_pat
         await pilot.pause(0.6)
         assert app.live.t == held
         await pilot.press("escape")
-        for _ in range(40):
+        for _ in range(300):  # the clock runs again (its first step may take seconds on a loaded machine)
             await pilot.pause(0.1)
             if app.live.t > held:
                 break
         assert app.live.t > held
+
+
+async def test_every_way_to_quit_asks_first_and_enter_keeps_flying(tmp_path: Path) -> None:
+    from harps.console.screens import ConfirmQuitScreen
+
+    app = console_app(tmp_path / "s.mcap")
+    async with app.run_test(size=(160, 50)) as pilot:
+        await type_line(pilot, "quit")
+        assert isinstance(app.screen, ConfirmQuitScreen)
+        await pilot.press("enter")  # an Enter typed ahead for the command line does not end the trial
+        assert not isinstance(app.screen, ConfirmQuitScreen)
+        assert app.is_running
+        await app.action_quit()  # the command palette's "Quit the application"
+        await pilot.pause()
+        assert isinstance(app.screen, ConfirmQuitScreen)
+        await pilot.press("escape")
+        assert app.is_running
+        assert not app.live.recorder.closed
