@@ -132,6 +132,9 @@ class MissionFigures:
     sketches: int = 0
     distance_m: float = 0.0
     """How far the drone flew."""
+    first_seen_s: float | None = None
+    """When the drone's sensor first detected the target (None: never), so a miss says whether the
+    search or the interception failed."""
 
 
 @dataclass(frozen=True)
@@ -577,7 +580,7 @@ class ConsoleSession:
         ordered = tuple((o, self._outcomes[o]) for o in OUTCOMES if o in self._outcomes)
         return MissionFigures(
             tally.questions, ordered, self._right["answers"], tally.statements, self._right["statements"],
-            tally.sketches, self._distance,
+            tally.sketches, self._distance, self.session.first_sighting_s,
         )  # fmt: skip
 
     # -- events -> log and screen state (with the lock held) -----------------------------------

@@ -226,6 +226,10 @@ def result_text(ended: TrialEnded, f: MissionFigures, log_path: str, survey_done
             ended.reason, ended.reason
         )
         text.append(f"Not captured: {visible(why)} ({ended.t:.0f} s)\n", style="bold red")
+        if f.first_seen_s is None:
+            text.append("The drone never saw the target: the search did not find it.\n")
+        else:
+            text.append(f"The drone first saw the target at {f.first_seen_s:.0f} s, and lost it.\n")
     text.append("The map shows the target's true path ", style="dim")
     text.append("•", style="bold bright_red")
     text.append(" over the drone's ·\n\n", style="dim")

@@ -126,3 +126,17 @@ def test_the_recorded_views_have_every_field_of_todays_view() -> None:
 
     for name in ("steady", "mission-over"):
         assert set(vars(load_view(name))) == {f.name for f in dataclasses.fields(ConsoleView)}, name
+
+
+def test_a_miss_says_whether_the_target_was_ever_seen() -> None:
+    import dataclasses
+
+    from harps.console.screens import result_text
+    from tests.support.recorded_views import load_view
+
+    view = load_view("mission-over")
+    assert view.ended is not None
+    never = result_text(view.ended, dataclasses.replace(view.figures, first_seen_s=None), "x.mcap", False).plain
+    assert "never saw the target" in never
+    seen = result_text(view.ended, dataclasses.replace(view.figures, first_seen_s=41.6), "x.mcap", False).plain
+    assert "first saw the target at 42 s, and lost it" in seen
