@@ -67,6 +67,7 @@ nav:
       - "013 The nearest landmark by its outline": decisions/013-nearest-landmark-by-outline.md
       - "014 Hot kernels without reference counting": decisions/014-refcount-free-kernels.md
       - "015 The console's repaint budget": decisions/015-console-repaint-budget.md
+      - "016 No question about what was just said": decisions/016-no-question-about-what-was-just-said.md
   - Reliability: reliability.md
   - Architecture: architecture.md
   - Development: development.md
