@@ -365,7 +365,14 @@ class CommandLine(Input):
 
         key: str
 
-    def on_key(self, event: Key) -> None:
+    async def _on_key(self, event: Key) -> None:
+        # Enter is taken here, in the line's own queue of keys, not through a binding: a binding's
+        # action runs later, after the keys of a burst behind it were typed into this line.
+        if event.key == "enter":
+            event.prevent_default()
+            event.stop()
+            self._submit_line()
+            return
         # Over SSH, Esc and the key after it often arrive in one read and parse as alt+key, or
         # (Esc and a digit) as a glyph.
         key = event.key.removeprefix("alt+")
@@ -376,8 +383,12 @@ class CommandLine(Input):
             self.post_message(self.LeaveWith(digit or key))
 
     async def action_submit(self) -> None:
-        """Enter: the line is a command of its own. It is taken and the line emptied at once, so
-        keys that arrive before the app has read it (type-ahead, a burst over SSH) start the next line."""
+        """Enter (from elsewhere than a key, e.g. a Pilot): submit the line."""
+        self._submit_line()
+
+    def _submit_line(self) -> None:
+        """The line is a command of its own: taken and emptied at once, so the keys after it (type-ahead,
+        a burst over SSH) start the next line."""
         text = self.value
         self.value = ""
         self._recall = None
