@@ -197,3 +197,19 @@ async def test_every_way_to_quit_asks_first_and_enter_keeps_flying(tmp_path: Pat
         await pilot.press("escape")
         assert app.is_running
         assert not app.live.recorder.closed
+
+
+async def test_a_burst_queued_at_once_on_the_command_line_stays_one_command_per_enter(tmp_path: Path) -> None:
+    """Every key of the burst is in the line's queue before the first is handled, as when a
+    terminal delivers one read: each Enter must still end its own line."""
+    app = console_app(tmp_path / "s.mcap")
+    async with app.run_test(size=(160, 50)) as pilot:
+        command = app.query_one(CommandLine)
+        for ch in "cam 3\rcam 99\rcam 5\r":
+            key = "enter" if ch == "\r" else ("space" if ch == " " else ch)
+            command.post_message(events.Key(key, None if ch == "\r" else ch))
+        for _ in range(10):
+            await pilot.pause()
+        assert command.value == ""
+        assert app.live.camera == 5
+    assert commands(app)["text"].tolist() == ["cam 3", "cam 99", "cam 5"]
