@@ -160,6 +160,12 @@ def render_results_index(data: Path = RESULTS_DATA) -> str:
     records = sorted(data.glob("*.json")) if data.is_dir() else []
     if not records:
         return "\n".join([*lines, "No study has been run for the docs yet.", ""])
+    from harps.core.studies.catalogue import STUDIES
+
+    kept = {json.loads(p.read_text())["study"] for p in records}
+    missing = [name for name in STUDIES if name not in kept]
+    if missing:
+        lines += [f"Not yet played for these pages: {', '.join(missing)} (`--study NAME` plays one).", ""]
     lines += ["| study | trials per arm | first seed | software | page |", "|---|---|---|---|---|"]
     for path in records:
         record = json.loads(path.read_text())
