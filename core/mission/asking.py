@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Literal, get_args
 
 import numpy as np
 
@@ -43,17 +43,7 @@ Outcome = Literal[
     "closed_by_stop",
     "closed_by_removal",
 ]
-OUTCOMES: tuple[Outcome, ...] = (
-    "yes",
-    "no",
-    "dont_know",
-    "no_answer",
-    "unavailable",
-    "closed_by_capture",
-    "closed_by_timeout",
-    "closed_by_stop",
-    "closed_by_removal",
-)
+OUTCOMES: tuple[Outcome, ...] = get_args(Outcome)
 """How a question can end, in the order tables list them."""
 CLOSED_OUTCOMES: tuple[Outcome, ...] = ("closed_by_capture", "closed_by_timeout", "closed_by_stop", "closed_by_removal")
 """Endings that cut a question off while its window was open: they say nothing of whether the
